@@ -1,0 +1,60 @@
+"""The ``symfactor`` command line.
+
+Subcommands: ``check`` (all proof-checks, the main job), ``derive`` (symbolic results and the
+LaTeX document), ``fixed-point`` and ``orbit`` (numerics for any model and policy), ``analyze``
+(the whole story of one policy) and ``figures``.
+
+Bad input exits with status 2 and one line on stderr naming the problem; never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from symfactor.symbolic.errors import SymfactorError
+
+# subcommand -> module under symfactor.proofs providing ``add_parser(subparsers)`` and ``run(args)``.
+COMMANDS = {
+    "check": "cmd_check",
+    "derive": "cmd_derive",
+    "fixed-point": "cmd_numeric",
+    "orbit": "cmd_numeric",
+    "analyze": "cmd_analyze",
+    "figures": "cmd_figures",
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, status 2
+        sys.stderr.write(f"symfactor: error: {message}\n")
+        sys.exit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="symfactor", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    seen = set()
+    for name, module in COMMANDS.items():
+        if module in seen:
+            continue
+        seen.add(module)
+        importlib.import_module(f"symfactor.proofs.{module}").add_parser(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.run(args) or 0)
+    except SymfactorError as exc:
+        sys.stderr.write(f"symfactor: error: {exc}\n")
+        return 2
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,335 @@
+"""SLIP models as data (Section 2.4 of the paper).
+
+A :class:`SlipModel` holds the potential ``V(y, z, theta)`` (without gravity), the total energy
+``E0`` and, for the 3DoF model, the moment of inertia ``I``.  From these it builds the stance
+vector field (13), the flight vector field (16) and its flow (17), the energy, the time-reversal
+symmetries (14), (18), the reduced Poincare coordinates and the maps Sigma, Pi of (22)-(24).
+
+The assumptions P1-P3 are checked when a model is built; a potential that violates P2 or P3 is
+refused with :class:`~symfactor.symbolic.errors.InvalidModel` naming the condition.
+
+Coordinates (dimensionless, Section 2.4.1):
+
+* full state ``xhat = (y, z, theta, yd, zd, thetad)`` (3DoF) or ``(y, z, yd, zd)`` (2DoF);
+* reduced state ``x = (z, theta, zd, thetad)`` or ``(z, zd)`` on the touchdown section (20).
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import sympy as sp
+
+from .errors import InvalidModel, InvalidParameter
+from .expressions import parse_constant, parse_expression
+
+__all__ = [
+    "t", "y", "z", "theta", "yd", "zd", "thetad",
+    "z0", "zd0", "theta0", "thetad0", "zeta", "psi",
+    "SlipModel", "slip2d", "slip3d", "model_from_cli",
+    "DEFAULT_2D", "DEFAULT_3D",
+]
+
+# Time and state symbols.  All real; the leg length zeta is positive.
+t = sp.Symbol("t", real=True)
+y, z, theta = sp.symbols("y z theta", real=True)
+yd, zd, thetad = sp.symbols("yd zd thetad", real=True)
+# Liftoff state (arguments of a policy phi(t, x0)).
+z0, zd0, theta0, thetad0 = sp.symbols("z0 zd0 theta0 thetad0", real=True)
+# Polar coordinates of the COM about the toe (Fig. 1): y = zeta sin(psi), z = zeta cos(psi).
+zeta = sp.Symbol("zeta", positive=True)
+psi = sp.Symbol("psi", real=True)
+
+#: Defaults of the paper's examples (Section 3.3.2 and the Fig. 5 caption), exact.
+DEFAULT_2D = MappingProxyType({"E0": sp.Rational(21, 10), "gamma": sp.Integer(13)})
+DEFAULT_3D = MappingProxyType(
+    {
+        "E0": sp.Rational(21, 10),
+        "gamma": sp.Rational(53, 4),
+        "I": sp.Rational(489, 1000),
+        "c_tt": sp.Integer(400),
+        "c_tp": sp.Integer(-12),
+        "c_pp": sp.Integer(0),
+    }
+)
+
+_ZETA = sp.sqrt(y**2 + z**2)
+_PSI = sp.atan(y / z)
+
+
+def _random_rational(rng: random.Random, lo: float, hi: float) -> sp.Rational:
+    return sp.Rational(rng.randint(int(lo * 997), int(hi * 997)), 997)
+
+
+def _is_zero(expr: sp.Expr, symbols, ranges, *, seed: int = 2004, points: int = 6) -> bool:
+    """True when ``expr`` simplifies to zero *and* vanishes at random rational points."""
+    expr = sp.sympify(expr)
+    if expr == 0:
+        return True
+    rng = random.Random(seed)
+    for _ in range(points):
+        subs = {s: _random_rational(rng, *r) for s, r in zip(symbols, ranges)}
+        val = sp.N(expr.subs(subs), 30)
+        if not val.is_number or abs(complex(val)) > 1e-20:
+            return False
+    return sp.simplify(expr) == 0
+
+
+@dataclass(frozen=True)
+class SlipModel:
+    """A 2DoF or 3DoF SLIP model satisfying P1-P3.
+
+    Parameters
+    ----------
+    dof : {2, 3}
+        2: point mass (no pitch); 3: rigid body with pitch ``theta`` (Fig. 1).
+    V_r : sympy.Expr
+        Radial factor of the potential as a function of :data:`zeta`, with ``V_r(1) = 0`` (P3).
+    V_p : sympy.Expr
+        Second factor, a function of ``y, z, theta`` and/or :data:`psi` (P3); ``1`` for the
+        plain radial spring.
+    params : mapping
+        Exact values of the named parameters (``E0``, ``gamma``, ``I``, potential constants).
+    name : str
+        Label used in reports.
+
+    Notes
+    -----
+    The potential is ``V = V_r(zeta) V_p`` (P3); total potential energy ``z + V`` (P1).
+    Construction checks P2, ``V(y, z, theta) = V(-y, z, -theta)``, symbolically, and P3,
+    ``V_r(1) = 0``.  Use :meth:`from_potential` for a potential given as one expression.
+    """
+
+    dof: int
+    V_r: sp.Expr
+    V_p: sp.Expr = sp.Integer(1)
+    params: Mapping[str, sp.Expr] = field(default_factory=dict)
+    name: str = ""
+    check: bool = True
+
+    def __post_init__(self):
+        if self.dof not in (2, 3):
+            raise InvalidParameter("dof", self.dof, "2 (slip2d) or 3 (slip3d)")
+        object.__setattr__(self, "params", MappingProxyType(dict(self.params)))
+        if "E0" not in self.params:
+            raise InvalidParameter("E0", None, "the total energy E0 among the model parameters")
+        if self.dof == 3 and "I" not in self.params:
+            raise InvalidParameter("I", None, "the moment of inertia I for the 3DoF model")
+        for key, value in self.params.items():
+            if not (sp.sympify(value).is_number and sp.sympify(value).is_real):
+                raise InvalidParameter(key, value, "a real number")
+        if self.dof == 3 and not sp.sympify(self.params["I"]) > 0:
+            raise InvalidParameter("I", self.params["I"], "a positive moment of inertia")
+        if self.check:
+            self.validate()
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_potential(cls, dof: int, V: sp.Expr, params: Mapping[str, sp.Expr], name: str = ""):
+        """Build a model from one potential expression ``V(y, z, theta)``.
+
+        P3 is then checked as ``V = 0`` on the unit circle ``zeta = 1`` (for analytic ``V``
+        this is equivalent to a factorisation ``V = (zeta - 1) W``); ``V_r`` is recorded as
+        ``zeta - 1`` and ``V_p`` as ``V / (zeta - 1)``.
+        """
+        Vc = sp.sympify(V).subs({zeta: _ZETA, psi: _PSI})
+        # P3 on zeta = 1, parametrised by the angle.
+        a = sp.Symbol("a", real=True)
+        on_circle = Vc.subs({y: sp.sin(a), z: sp.cos(a)}, simultaneous=True)
+        on_circle = on_circle.subs({sp.Symbol(k, real=True): v for k, v in params.items()})
+        if not _is_zero(on_circle, [a, theta], [(-1.2, 1.2), (-1, 1)]):
+            raise InvalidModel("P3", f"V = {V} does not vanish on the rest-length circle zeta = 1")
+        return cls(dof=dof, V_r=zeta - 1, V_p=sp.simplify(Vc / (_ZETA - 1)), params=params, name=name)
+
+    # ------------------------------------------------------------------ potential
+    @property
+    def symbols(self) -> dict[str, sp.Symbol]:
+        """Parameter symbols by name (as they appear in ``V_r`` and ``V_p``)."""
+        return {k: sp.Symbol(k, real=True) for k in self.params}
+
+    def _bind(self, expr: sp.Expr) -> sp.Expr:
+        subs = {}
+        for s in sp.sympify(expr).free_symbols:
+            if s.name in self.params and s not in (y, z, theta, zeta, psi):
+                subs[s] = self.params[s.name]
+        return sp.sympify(expr).subs(subs)
+
+    @property
+    def V(self) -> sp.Expr:
+        """The potential ``V(y, z, theta)`` with parameter values substituted (P3 product)."""
+        return self._bind(self.V_r * self.V_p).subs({zeta: _ZETA, psi: _PSI})
+
+    @property
+    def V_symbolic(self) -> sp.Expr:
+        """The potential with parameters kept as symbols, in ``zeta, psi`` where given so."""
+        return self.V_r * self.V_p
+
+    @property
+    def E0(self) -> sp.Expr:
+        return sp.sympify(self.params["E0"])
+
+    @property
+    def I(self) -> sp.Expr:  # noqa: E743 - the paper's name
+        return sp.sympify(self.params.get("I", 0))
+
+    def validate(self) -> None:
+        """Check P1-P3 (Section 2.4.1); raise :class:`InvalidModel` naming the failed one."""
+        Vr1 = self._bind(self.V_r).subs(zeta, 1)
+        if sp.simplify(Vr1) != 0:
+            raise InvalidModel("P3", f"V_r(1) = {sp.simplify(Vr1)} != 0 for V_r = {self.V_r}")
+        V = self.V
+        if self.dof == 2 and theta in V.free_symbols:
+            raise InvalidModel("P1", "the 2DoF model has no pitch: V must not depend on theta")
+        free = V.free_symbols - {y, z, theta}
+        if free:
+            raise InvalidModel("P1", f"V has unbound parameters {sorted(map(str, free))}; give their values")
+        mirrored = V.subs({y: -y, theta: -theta}, simultaneous=True)
+        if not _is_zero(V - mirrored, [y, z, theta], [(-0.7, 0.7), (0.5, 1.2), (-0.5, 0.5)]):
+            raise InvalidModel("P2", f"V(y, z, theta) != V(-y, z, -theta) for V = {V}")
+
+    # ------------------------------------------------------------------ coordinates
+    @property
+    def state(self) -> tuple[sp.Symbol, ...]:
+        """Full state ``xhat`` in the paper's order."""
+        return (y, z, theta, yd, zd, thetad) if self.dof == 3 else (y, z, yd, zd)
+
+    @property
+    def reduced(self) -> tuple[sp.Symbol, ...]:
+        """Reduced Poincare coordinates ``x = Pi(xhat)``."""
+        return (z, theta, zd, thetad) if self.dof == 3 else (z, zd)
+
+    @property
+    def coordinate_names(self) -> list[str]:
+        return ["z", "theta", "zd", "thetad"] if self.dof == 3 else ["z", "zd"]
+
+    @property
+    def liftoff(self) -> tuple[sp.Symbol, ...]:
+        """Liftoff-state symbols, arguments of a policy ``phi(t, x0)``."""
+        return (z0, theta0, zd0, thetad0) if self.dof == 3 else (z0, zd0)
+
+    # ------------------------------------------------------------------ vector fields
+    def stance_field(self) -> sp.Matrix:
+        """Stance vector field :math:`\\hat f_1` of eq. (13)."""
+        V = self.V
+        rows = [yd, zd, -sp.diff(V, y), -1 - sp.diff(V, z)]
+        if self.dof == 3:
+            rows = [yd, zd, thetad, -sp.diff(V, y), -1 - sp.diff(V, z), -sp.diff(V, theta) / self.I]
+        return sp.Matrix(rows)
+
+    def flight_field(self) -> sp.Matrix:
+        """Flight vector field :math:`\\hat f_2` of eq. (16)."""
+        rows = [yd, zd, thetad, 0, -1, 0] if self.dof == 3 else [yd, zd, 0, -1]
+        return sp.Matrix(rows)
+
+    def flight_flow(self, time: sp.Expr = t, start=None) -> sp.Matrix:
+        """Closed-form flight flow :math:`\\hat f_2^t(\\hat x_0)` of eq. (17) on the full state."""
+        s = dict(zip(self.state, start)) if start is not None else {v: v for v in self.state}
+        Y, Z, YD, ZD = s[y], s[z], s[yd], s[zd]
+        rows = [Y + YD * time, Z + ZD * time - time**2 / 2]
+        if self.dof == 3:
+            rows += [s[theta] + s[thetad] * time, YD, ZD - time, s[thetad]]
+        else:
+            rows += [YD, ZD - time]
+        return sp.Matrix(rows)
+
+    def energy(self) -> sp.Expr:
+        """Total energy (kinetic + gravity + V), conserved in stance and flight."""
+        kin = (yd**2 + zd**2) / 2 + (self.I * thetad**2 / 2 if self.dof == 3 else 0)
+        return kin + z + self.V
+
+    # ------------------------------------------------------------------ symmetries
+    @property
+    def G_hat(self) -> sp.Matrix:
+        """Common time-reversal symmetry :math:`\\hat G` of (14) and (18) (the ``-`` choice)."""
+        d = [-1, 1, -1, 1, -1, 1] if self.dof == 3 else [-1, 1, 1, -1]
+        return sp.diag(*d)
+
+    @property
+    def G(self) -> sp.Matrix:
+        """Restriction of :math:`\\hat G` to the reduced coordinates: ``diag(1, -1, -1, 1)``."""
+        return sp.diag(1, -1, -1, 1) if self.dof == 3 else sp.diag(1, -1)
+
+    # ------------------------------------------------------------------ section maps
+    def ydot_squared(self, x=None) -> sp.Expr:
+        """``ydot^2`` from energy conservation on the touchdown section (V = 0 there, P3)."""
+        x = dict(zip(self.reduced, x)) if x is not None else {v: v for v in self.reduced}
+        val = 2 * (self.E0 - x[z]) - x[zd] ** 2
+        if self.dof == 3:
+            val -= self.I * x[thetad] ** 2
+        return val
+
+    def Sigma(self, x=None) -> sp.Matrix:
+        """Lift of a reduced touchdown state to the full state, eq. (23).
+
+        ``y = -sqrt(1 - z^2)`` (COM behind the toe, eq. (20)), ``ydot = +sqrt(ydot^2)``.
+        """
+        x = list(x) if x is not None else list(self.reduced)
+        xs = dict(zip(self.reduced, x))
+        Y = -sp.sqrt(1 - xs[z] ** 2)
+        YD = sp.sqrt(self.ydot_squared(x))
+        if self.dof == 3:
+            return sp.Matrix([Y, xs[z], xs[theta], YD, xs[zd], xs[thetad]])
+        return sp.Matrix([Y, xs[z], YD, xs[zd]])
+
+    def Pi(self, xhat=None) -> sp.Matrix:
+        """Projection :math:`\\Pi` of the full state onto the reduced coordinates."""
+        xhat = dict(zip(self.state, xhat)) if xhat is not None else {v: v for v in self.state}
+        return sp.Matrix([xhat[v] for v in self.reduced])
+
+    def __repr__(self) -> str:
+        params = ", ".join(f"{k}={v}" for k, v in self.params.items())
+        label = self.name or f"slip{self.dof}d"
+        return f"SlipModel({label}: V={sp.sstr(self.V_symbolic)}; {params})"
+
+
+def slip2d(E0=None, gamma=None, potential: sp.Expr | str | None = None, params=None, name="slip2d") -> SlipModel:
+    """The 2DoF SLIP; defaults ``E0 = 2.1``, ``V = gamma/2 (zeta - 1)^2`` with ``gamma = 13``."""
+    p = dict(DEFAULT_2D)
+    p.update(params or {})
+    if E0 is not None:
+        p["E0"] = sp.nsimplify(E0) if not isinstance(E0, sp.Basic) else E0
+    if gamma is not None:
+        p["gamma"] = sp.nsimplify(gamma) if not isinstance(gamma, sp.Basic) else gamma
+    if potential is None:
+        g = sp.Symbol("gamma", real=True)
+        return SlipModel(2, V_r=g / 2 * (zeta - 1) ** 2, V_p=sp.Integer(1), params=p, name=name)
+    V = _potential_expr(potential, p)
+    return SlipModel.from_potential(2, V, p, name=name)
+
+
+def slip3d(E0=None, gamma=None, I=None, potential: sp.Expr | str | None = None, params=None, name="slip3d") -> SlipModel:
+    """The 3DoF SLIP of Fig. 5: ``V_r = gamma/2 (zeta-1)^2``, ``V_p = 1 + c_tt theta^2 + c_tp theta psi + c_pp psi^2``."""
+    p = dict(DEFAULT_3D)
+    p.update(params or {})
+    for key, val in (("E0", E0), ("gamma", gamma), ("I", I)):
+        if val is not None:
+            p[key] = sp.nsimplify(val) if not isinstance(val, sp.Basic) else val
+    if potential is None:
+        g, ctt, ctp, cpp = (sp.Symbol(n, real=True) for n in ("gamma", "c_tt", "c_tp", "c_pp"))
+        V_p = 1 + ctt * theta**2 + ctp * theta * psi + cpp * psi**2
+        return SlipModel(3, V_r=g / 2 * (zeta - 1) ** 2, V_p=V_p, params=p, name=name)
+    V = _potential_expr(potential, p)
+    return SlipModel.from_potential(3, V, p, name=name)
+
+
+def _potential_expr(potential, params) -> sp.Expr:
+    if isinstance(potential, str):
+        names = {"y": y, "z": z, "theta": theta, "zeta": zeta, "psi": psi}
+        names.update({k: sp.Symbol(k, real=True) for k in params})
+        return parse_expression(potential, names, what="potential")
+    return sp.sympify(potential)
+
+
+def model_from_cli(model: str, E0=None, gamma=None, I=None, potential=None, params=None) -> SlipModel:
+    """Build a model from CLI strings (``--model``, ``--E0``, ``--gamma``, ``--I``, ``--potential``)."""
+    conv = {k: (parse_constant(v, k) if isinstance(v, str) else v) for k, v in (("E0", E0), ("gamma", gamma), ("I", I))}
+    if model == "slip2d":
+        if I is not None:
+            raise InvalidParameter("--I", I, "no moment of inertia for slip2d (it has no pitch)")
+        return slip2d(conv["E0"], conv["gamma"], potential, params)
+    if model == "slip3d":
+        return slip3d(conv["E0"], conv["gamma"], conv["I"], potential, params)
+    raise InvalidParameter("--model", model, "slip2d or slip3d")
