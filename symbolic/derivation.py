@@ -1,0 +1,197 @@
+"""Derivations as data: steps, results, and findings against the printed paper.
+
+Every symbolic result of :mod:`symfactor.symbolic` is returned as a :class:`Derivation`: a
+titled sequence of steps (text and labelled equations), the main SymPy result, whether the
+claimed identity was *proved* (``simplify(lhs - rhs) == 0`` and evaluation at random rational
+points), and a tuple of :class:`Finding` records comparing what the paper prints with what was
+derived.  The checker (``symfactor.proofs``) and the LaTeX export read these records; nothing
+is re-derived there.
+
+Derivation functions register themselves with :func:`register`; :func:`all_derivations` runs
+them all (each once, cached).
+"""
+
+from __future__ import annotations
+
+import importlib
+import random
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import sympy as sp
+
+__all__ = [
+    "Equation", "Finding", "Derivation", "register", "all_derivations", "get", "all_findings",
+    "identity_holds", "VERDICTS", "DERIVATION_MODULES",
+]
+
+#: Verdicts of a :class:`Finding`.
+#: ``agrees``: printed form equals the derived one; ``typo``: a transcription/typesetting slip
+#: (lost overdot, square, sign) whose intended form is unambiguous; ``discrepancy``: the printed
+#: statement differs in substance (wrong range, incomplete solution set, different quantity).
+VERDICTS = ("agrees", "typo", "discrepancy")
+
+#: Modules whose import registers derivations (in document order).
+DERIVATION_MODULES = (
+    "symfactor.symbolic.symmetry",
+    "symfactor.symbolic.flight_map",
+    "symfactor.symbolic.characteristics",
+    "symfactor.symbolic.involution",
+    "symfactor.symbolic.body_frame",
+    "symfactor.symbolic.apex",
+)
+
+
+@dataclass(frozen=True)
+class Equation:
+    """One displayed equation ``lhs = rhs`` with the paper's label (``"(33)"``) or ``""``."""
+
+    lhs: Any
+    rhs: Any
+    label: str = ""
+    note: str = ""
+
+    def latex(self) -> str:
+        from .latex import latex_of
+
+        lhs = self.lhs if isinstance(self.lhs, str) else latex_of(self.lhs)
+        rhs = self.rhs if isinstance(self.rhs, str) else latex_of(self.rhs)
+        return f"{lhs} = {rhs}"
+
+
+@dataclass(frozen=True)
+class Finding:
+    """A comparison of a printed statement with the derived one.
+
+    Parameters
+    ----------
+    ref : str
+        Where in the paper, e.g. ``"eq. (30)"``.
+    printed : str
+        The statement as printed (LaTeX), read from the transcript.
+    derived : str
+        What symfactor derived (LaTeX).
+    verdict : {"agrees", "typo", "discrepancy"}
+    note : str
+        How and why they differ, and which reading the paper's figures and numbers support.
+    """
+
+    ref: str
+    printed: str
+    derived: str
+    verdict: str
+    note: str = ""
+
+    def __post_init__(self):
+        if self.verdict not in VERDICTS:
+            raise ValueError(f"Finding.verdict: received {self.verdict!r}, expected one of {VERDICTS}")
+
+
+@dataclass(frozen=True)
+class Derivation:
+    """A derivation of one of the paper's symbolic results.
+
+    Parameters
+    ----------
+    key : str
+        Stable identifier, e.g. ``"flight_det_2d"``.
+    title : str
+        Section title for reports.
+    refs : tuple of str
+        Paper equations/claims covered, e.g. ``("(30)", "(31)")``.
+    steps : tuple
+        Text paragraphs (``str``, LaTeX allowed) and :class:`Equation` objects, in order.
+    result : Any
+        The main result (a SymPy expression, matrix, set or dict of them).
+    proved : bool
+        Whether every identity asserted by this derivation was established.
+    findings : tuple of Finding
+    seconds : float
+        Time the derivation took (filled by :func:`all_derivations`).
+    """
+
+    key: str
+    title: str
+    refs: tuple[str, ...]
+    steps: tuple[Any, ...]
+    result: Any = None
+    proved: bool = True
+    findings: tuple[Finding, ...] = ()
+    seconds: float = field(default=0.0, compare=False)
+
+    def latex(self) -> str:
+        """LaTeX for this derivation: a subsection with its steps and findings."""
+        from .latex import derivation_latex
+
+        return derivation_latex(self)
+
+
+_REGISTRY: dict[str, Callable[[], Derivation]] = {}
+_CACHE: dict[str, Derivation] = {}
+
+
+def register(key: str):
+    """Decorator registering a zero-argument function returning a :class:`Derivation`."""
+
+    def deco(fn: Callable[[], Derivation]):
+        _REGISTRY[key] = fn
+        return fn
+
+    return deco
+
+
+def _load() -> None:
+    for mod in DERIVATION_MODULES:
+        try:
+            importlib.import_module(mod)
+        except ModuleNotFoundError as exc:  # a derivation module not written yet
+            if exc.name != mod:
+                raise
+
+
+def get(key: str) -> Derivation:
+    """Run (once) and return the registered derivation ``key``."""
+    _load()
+    if key not in _CACHE:
+        start = time.perf_counter()
+        d = _REGISTRY[key]()
+        object.__setattr__(d, "seconds", time.perf_counter() - start)
+        _CACHE[key] = d
+    return _CACHE[key]
+
+
+def all_derivations() -> list[Derivation]:
+    """All registered derivations, in module/registration order."""
+    _load()
+    return [get(k) for k in list(_REGISTRY)]
+
+
+def all_findings() -> list[tuple[str, Finding]]:
+    """``(derivation key, finding)`` for every finding of every derivation."""
+    return [(d.key, f) for d in all_derivations() for f in d.findings]
+
+
+def identity_holds(lhs, rhs, symbols: Sequence[sp.Symbol], ranges=None, *, points: int = 8,
+                   seed: int = 2004, tol: float = 1e-25, simplify: bool = True) -> bool:
+    """Establish ``lhs == rhs``: ``simplify(lhs - rhs) == 0`` **and** at random rational points.
+
+    The numerical evaluation (30 digits) at ``points`` random rational points drawn from
+    ``ranges`` (default ``(-0.9, 0.9)`` per symbol) guards against a wrong simplification;
+    ``simplify`` guards against a coincidence at the points.  Both must hold.
+    """
+    diff = sp.sympify(lhs) - sp.sympify(rhs)
+    if isinstance(diff, sp.MatrixBase):
+        return all(identity_holds(e, 0, symbols, ranges, points=points, seed=seed, tol=tol, simplify=simplify)
+                   for e in diff)
+    ranges = ranges or [(-0.9, 0.9)] * len(symbols)
+    rng = random.Random(seed)
+    for _ in range(points):
+        subs = {s: sp.Rational(rng.randint(int(lo * 1000), int(hi * 1000)), 1000) for s, (lo, hi) in zip(symbols, ranges)}
+        val = sp.N(diff.subs(subs), 30)
+        if not val.is_number or abs(complex(val)) > tol:
+            return False
+    if not simplify:
+        return True
+    return sp.simplify(diff) == 0
