@@ -44,7 +44,11 @@ def _number(value, text: str) -> sp.Expr:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InvalidExpression(text, f"literal {value!r} is not a number")
     if isinstance(value, int):
+        if abs(value) > 10**300:
+            raise InvalidExpression(text, f"integer literal with {len(str(value))} digits is too large")
         return sp.Integer(value)
+    if value != value or value in (float("inf"), float("-inf")):
+        raise InvalidExpression(text, f"literal {value!r} is not a finite number")
     return sp.Rational(repr(value))  # exact decimal: 3.3 -> 33/10
 
 
