@@ -1,0 +1,563 @@
+"""Flight phase: closed-form flow (17), touchdown event (19) and the flight map F2 with its
+implicit-function Jacobian (Section 3.1.2).
+
+The flight map acts on REDUCED liftoff coordinates ``x0 = (z0, zd0)`` (2DoF) or
+``(z0, theta0, zd0, thetad0)`` (3DoF).  The flow (17) is
+
+.. math::  z(t) = z_0 + \\dot z_0 t - t^2/2,\\quad \\dot z(t) = \\dot z_0 - t,\\quad
+           \\theta(t) = \\theta_0 + \\dot\\theta_0 t,\\quad \\dot\\theta(t) = \\dot\\theta_0 .
+
+The touchdown event is the FIRST ``t > 0`` with
+
+.. math::  h_2(x_0, t) = z(t) - \\cos\\phi(t, x_0) = 0      \\qquad (19)
+
+(for ``active_after="apex"`` policies the first root after the apex time
+``t_A = max(0, zd0)``; before it the toe is held clear of the ground, as the paper assumes for
+(44), (46), (47)).  Event rule: the search runs over ``(t_start, t_fall]`` with ``t_fall`` the
+instant the COM would reach ``z = 0``.  It is bracketed on a grid in double precision whose
+spacing is adapted to the policy's angular rate, every grid cell is additionally tested with the
+cubic Hermite interpolant of ``h2`` and ``dh2/dt`` (cells where a double crossing is possible
+are subdivided), then the root is refined by safeguarded Newton in mpmath to working precision
+and its residual verified.  A root exactly at the starting instant is skipped by rule: only a
+sign change strictly after it counts, and ``h2 = 0`` at liftoff with the toe moving down is
+refused as "toe below ground".
+
+The Jacobian of ``F2(x0) = f_2^{t(x0)}(x0)`` follows from the implicit-function theorem:
+
+.. math::  \\nabla t = -\\nabla_{x_0} h_2 / \\partial_t h_2, \\qquad
+           D F_2 = \\partial_{x_0} f_2^{t} + f_2(x(t))\\,\\nabla t ,
+
+with ``\\nabla_{x0} h2 = \\partial_{x0} z(t) + \\sin\\phi\\,\\nabla_{x0}\\phi`` and
+``\\partial_t h2 = \\dot z(t) + \\sin\\phi\\,\\partial_t\\phi``, using the policy's symbolic partial
+derivatives (no finite differences).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import mpmath
+import sympy as sp
+from sympy.core.function import AppliedUndef
+from mpmath import mp
+
+from symfactor.symbolic.errors import InvalidParameter, InvalidPolicy, InvalidState, NoConvergence, NoTouchdown
+from symfactor.symbolic.models import SlipModel, t as T_SYM
+from symfactor.symbolic.policy import Policy
+
+__all__ = [
+    "FlightResult",
+    "CompiledPolicy",
+    "CallablePolicy",
+    "compile_policy",
+    "flight_flow",
+    "touchdown",
+    "h2",
+    "to_mpf_vector",
+]
+
+_GUARD = 8  # guard digits used internally
+
+
+# ----------------------------------------------------------------------------- helpers
+def to_mpf_vector(x, n: int, name: str = "x") -> tuple:
+    """Convert a sequence of numbers/strings to a tuple of ``n`` mpf at the current precision.
+
+    Raises
+    ------
+    InvalidParameter
+        Wrong length, non-numeric or non-finite entries.
+    """
+    try:
+        vals = list(x)
+    except TypeError:
+        raise InvalidParameter(name, x, f"a sequence of {n} real numbers") from None
+    if len(vals) != n:
+        raise InvalidParameter(name, x, f"a sequence of {n} real numbers (received {len(vals)})")
+    out = []
+    for v in vals:
+        try:
+            if isinstance(v, sp.Basic):
+                v = sp.N(v, mp.dps + 5)
+                v = mpmath.mpf(str(v))
+            else:
+                v = mpmath.mpf(v)
+        except (TypeError, ValueError):
+            raise InvalidParameter(name, x, f"{n} real numbers; {v!r} is not a real number") from None
+        if not mpmath.isfinite(v):
+            raise InvalidParameter(name, x, f"{n} finite real numbers")
+        out.append(v)
+    return tuple(out)
+
+
+def _real(value, what: str, t, x0):
+    """Return ``value`` as mpf; refuse complex results (e.g. acos of an argument > 1)."""
+    if isinstance(value, mpmath.mpc):
+        if abs(value.imag) > mpmath.mpf(10) ** (-mp.dps + 3) * max(1, abs(value.real)):
+            raise InvalidPolicy(
+                f"{what} is not real at t={mpmath.nstr(t, 8)}, x0={[mpmath.nstr(v, 8) for v in x0]}: "
+                f"{mpmath.nstr(value, 8)}; the policy is undefined there (e.g. acos/asin/sqrt outside "
+                "their domain)"
+            )
+        return value.real
+    return mpmath.mpf(value)
+
+
+# ----------------------------------------------------------------------------- policies
+@dataclass(frozen=True)
+class CallablePolicy:
+    """A leg-angle policy given as Python callables instead of a SymPy expression.
+
+    Parameters
+    ----------
+    phi : callable ``phi(t, x0) -> angle``
+        Evaluated with mpf arguments (``x0`` a tuple in reduced order) at the working
+        precision; must return an mpf accurate to that precision (and may be called with floats
+        during bracketing).
+    dphi_dt : callable ``(t, x0) -> d phi / dt``
+        Exact partial derivative in time (no finite differences are taken by symfactor).
+    dphi_dx0 : callable ``(t, x0) -> sequence``
+        Exact partial derivatives with respect to the reduced liftoff coordinates, in the order
+        of ``x0``.
+    active_after : {"liftoff", "apex"}
+    max_rate : float, optional
+        An upper bound of ``|d phi/dt|`` on the flight interval; sets the bracketing grid.
+    name : str
+    """
+
+    phi: Callable
+    dphi_dt: Callable
+    dphi_dx0: Callable
+    active_after: str = "liftoff"
+    max_rate: float | None = None
+    name: str = "callable policy"
+
+    def __post_init__(self):
+        for attr in ("phi", "dphi_dt", "dphi_dx0"):
+            if not callable(getattr(self, attr)):
+                raise InvalidParameter(attr, getattr(self, attr), "a callable (t, x0) -> value")
+        if self.active_after not in ("liftoff", "apex"):
+            raise InvalidParameter("active_after", self.active_after, "'liftoff' or 'apex'")
+
+
+@dataclass(frozen=True)
+class CompiledPolicy:
+    """A policy bound to a model and compiled to mpmath (and float) functions, once.
+
+    Attributes
+    ----------
+    phi, dphi_dt, dphi_dx0 : callables on ``(t, *x0)``
+    phi_float, dphi_dt_float : float versions for bracketing (``None`` if not available)
+    active_after : str
+    name : str
+    expr : sympy.Expr or None
+        The bound expression (None for callables).
+    """
+
+    phi: Callable
+    dphi_dt: Callable
+    dphi_dx0: Callable
+    phi_float: Callable | None
+    dphi_dt_float: Callable | None
+    active_after: str
+    name: str
+    n: int
+    expr: sp.Expr | None = None
+    max_rate: float | None = None
+    _source: object = field(default=None, repr=False, compare=False)
+
+    def angle(self, tt, x0):
+        return _real(self.phi(tt, *x0), "phi", tt, x0)
+
+    def rate(self, tt, x0):
+        return _real(self.dphi_dt(tt, *x0), "d phi/dt", tt, x0)
+
+    def gradient(self, tt, x0):
+        return tuple(_real(v, "d phi/dx0", tt, x0) for v in self.dphi_dx0(tt, *x0))
+
+
+_CACHE: dict = {}
+
+
+def compile_policy(model: SlipModel, policy) -> CompiledPolicy:
+    """Bind ``policy`` to ``model`` and compile phi and its partial derivatives (cached).
+
+    Raises
+    ------
+    InvalidPolicy
+        Unbound parameters, pitch variables with a 2DoF model, undefined functions (e.g. an
+        abstract ``alpha(t)`` without a profile), or variables other than the liftoff state.
+    """
+    if isinstance(policy, CompiledPolicy):
+        return policy
+    n = len(model.reduced)
+    if isinstance(policy, CallablePolicy):
+        def wrap(f):
+            return lambda tt, *x0: f(tt, tuple(x0))
+        return CompiledPolicy(
+            phi=wrap(policy.phi), dphi_dt=wrap(policy.dphi_dt), dphi_dx0=wrap(policy.dphi_dx0),
+            phi_float=None, dphi_dt_float=None, active_after=policy.active_after, name=policy.name,
+            n=n, expr=None, max_rate=policy.max_rate, _source=policy,
+        )
+    if not isinstance(policy, Policy):
+        raise InvalidParameter("policy", policy, "a symfactor Policy, CallablePolicy or CompiledPolicy")
+    key = (repr(model), repr(policy))
+    hit = _CACHE.get(key)
+    if hit is not None:
+        return hit
+    expr = policy.bound(model)
+    if expr.atoms(AppliedUndef):
+        raise InvalidPolicy(
+            f"policy {policy.name or policy.expr}: contains undefined function(s) "
+            f"{sorted(map(str, expr.atoms(AppliedUndef)))}; give a concrete profile"
+        )
+    args = (T_SYM, *model.liftoff)
+    # model.liftoff is ordered like model.reduced: (z0, theta0, zd0, thetad0) or (z0, zd0)
+    extra = expr.free_symbols - set(args)
+    if extra:
+        raise InvalidPolicy(f"policy {policy.name or policy.expr}: unknown variables {sorted(map(str, extra))}")
+    d_t = sp.diff(expr, T_SYM)
+    d_x = [sp.diff(expr, s) for s in model.liftoff]
+    phi = sp.lambdify(args, expr, modules="mpmath")
+    dphi_dt = sp.lambdify(args, d_t, modules="mpmath")
+    grad = sp.lambdify(args, d_x, modules="mpmath")
+    try:
+        phi_f = sp.lambdify(args, expr, modules="math")
+        dphi_dt_f = sp.lambdify(args, d_t, modules="math")
+    except Exception:  # pragma: no cover - exotic functions without a math equivalent
+        phi_f = dphi_dt_f = None
+    cp = CompiledPolicy(
+        phi=phi, dphi_dt=dphi_dt, dphi_dx0=lambda tt, *x0: grad(tt, *x0),
+        phi_float=phi_f, dphi_dt_float=dphi_dt_f, active_after=policy.active_after,
+        name=policy.name or str(policy.expr), n=n, expr=expr, _source=policy,
+    )
+    if len(_CACHE) > 256:
+        _CACHE.clear()
+    _CACHE[key] = cp
+    return cp
+
+
+# ----------------------------------------------------------------------------- flow
+def flight_flow(x0: Sequence, time) -> tuple:
+    """Closed-form flight flow (17) on reduced coordinates; ``time`` may be negative.
+
+    ``x0`` is ``(z0, zd0)`` or ``(z0, theta0, zd0, thetad0)`` (mpf); returns the state at ``time``.
+    """
+    if len(x0) == 2:
+        z0, zd0 = x0
+        return (z0 + zd0 * time - time * time / 2, zd0 - time)
+    z0, th0, zd0, thd0 = x0
+    return (z0 + zd0 * time - time * time / 2, th0 + thd0 * time, zd0 - time, thd0)
+
+
+def _split(x0):
+    if len(x0) == 2:
+        return x0[0], x0[1]
+    return x0[0], x0[2]
+
+
+def h2(cp: CompiledPolicy, x0, tt):
+    """Threshold function (19): ``z(t) - cos(phi(t, x0))``."""
+    z0, zd0 = _split(x0)
+    return z0 + zd0 * tt - tt * tt / 2 - mpmath.cos(cp.angle(tt, x0))
+
+
+def _dh2_dt(cp, x0, tt):
+    z0, zd0 = _split(x0)
+    return zd0 - tt + mpmath.sin(cp.angle(tt, x0)) * cp.rate(tt, x0)
+
+
+# ----------------------------------------------------------------------------- result
+@dataclass(frozen=True)
+class FlightResult:
+    """Result of one flight phase (touchdown event of eq. (19)).
+
+    Attributes
+    ----------
+    t : mpf
+        Flight time ``t_TD`` (liftoff to touchdown).
+    x : tuple of mpf
+        Reduced touchdown state ``F2(x0)``.
+    jacobian : mpmath.matrix or None
+        ``D F2(x0)`` by the implicit-function theorem.
+    grad_t : tuple of mpf or None
+        ``nabla_{x0} t_TD``.
+    residual : mpf
+        ``h2`` re-evaluated at the returned time.
+    dps : int
+    x0 : tuple of mpf
+        The liftoff state.
+    phi : mpf
+        Leg angle at touchdown; ``sin(phi)`` is the COM's fore-aft position relative to the new
+        toe (must be ``< 0`` for the Poincare section (20)).
+    dh2_dt : mpf
+        ``d h2 / dt`` at touchdown (transversality; nonzero).
+    t_start : mpf
+        Instant from which the root was searched (0, or the apex time for apex policies).
+    """
+
+    t: mpmath.mpf
+    x: tuple
+    jacobian: object
+    grad_t: tuple | None
+    residual: mpmath.mpf
+    dps: int
+    x0: tuple = ()
+    phi: mpmath.mpf | None = None
+    dh2_dt: mpmath.mpf | None = None
+    t_start: mpmath.mpf | None = None
+
+    @property
+    def y_touchdown(self):
+        """Fore-aft COM position relative to the new toe at touchdown, ``sin(phi)``."""
+        return mpmath.sin(self.phi)
+
+    @property
+    def on_section(self) -> bool:
+        """True when the touchdown lies on the Poincare section (20) (COM behind the toe)."""
+        return bool(mpmath.sin(self.phi) < 0)
+
+
+# ----------------------------------------------------------------------------- bracketing
+def _float_h(cp, x0f, tt):
+    z0, zd0 = _split(x0f)
+    if cp.phi_float is not None:
+        ph = cp.phi_float(tt, *x0f)
+        rate = cp.dphi_dt_float(tt, *x0f)
+        if isinstance(ph, complex) or isinstance(rate, complex):
+            raise ValueError("complex")
+    else:
+        with mp.workdps(15):
+            ph = float(cp.angle(mpmath.mpf(tt), tuple(mpmath.mpf(v) for v in x0f)))
+            rate = float(cp.rate(mpmath.mpf(tt), tuple(mpmath.mpf(v) for v in x0f)))
+    h = z0 + zd0 * tt - 0.5 * tt * tt - math.cos(ph)
+    dh = zd0 - tt + math.sin(ph) * rate
+    return h, dh, rate
+
+
+def _hermite_may_cross(a, b, ha, hb, da, db) -> bool:
+    """Could a function with these end values/slopes cross zero twice inside (a, b)?
+
+    Uses the cubic Hermite interpolant sampled densely plus a slope-bound test.
+    """
+    L = b - a
+    # slope-bound: if |h| at both ends exceeds what the larger end slope can undo, no crossing
+    m = max(abs(da), abs(db))
+    for i in range(1, 16):
+        s = i / 16.0
+        h00 = 2 * s**3 - 3 * s**2 + 1
+        h10 = s**3 - 2 * s**2 + s
+        h01 = -2 * s**3 + 3 * s**2
+        h11 = s**3 - s**2
+        v = h00 * ha + h10 * L * da + h01 * hb + h11 * L * db
+        if (v > 0) != (ha > 0):
+            return True
+    # the end slopes point towards zero from both sides and the values are small: suspicious
+    if (ha > 0) == (hb > 0):
+        toward = (da < 0 if ha > 0 else da > 0) and (db > 0 if hb > 0 else db < 0)
+        if toward and min(abs(ha), abs(hb)) < m * L:
+            return True
+    return False
+
+
+def _bracket(cp, x0, t_start: float, t_end: float):
+    """First sign change of h2 on (t_start, t_end] in double precision: (a, b) or None."""
+    x0f = tuple(float(v) for v in x0)
+    samples = 64
+    # probe the angular rate to size the grid
+    rates = []
+    for i in range(samples + 1):
+        tt = t_start + (t_end - t_start) * i / samples
+        try:
+            rates.append(abs(_float_h(cp, x0f, tt)[2]))
+        except (ValueError, OverflowError, ZeroDivisionError):
+            rates.append(0.0)
+    omega = max([cp.max_rate or 0.0] + rates)
+    span = t_end - t_start
+    dt = min(span / 200.0, 0.05 / max(omega, 1e-9), 0.02)
+    n = max(int(math.ceil(span / dt)), 1)
+    dt = span / n
+
+    def ev(tt):
+        try:
+            return _float_h(cp, x0f, tt)
+        except (ValueError, OverflowError, ZeroDivisionError):
+            raise InvalidPolicy(
+                f"policy {cp.name}: cannot be evaluated at t={tt:.6g} for liftoff state "
+                f"{[f'{v:.6g}' for v in x0f]} (outside the domain of a function in it)"
+            ) from None
+
+    a = t_start
+    ha, da, _ = ev(a)
+    if ha == 0.0:
+        # a root exactly at the start instant is skipped by rule; the sign just after it decides
+        ha = da if da != 0.0 else 0.0
+    for i in range(1, n + 1):
+        b = t_start + i * dt if i < n else t_end
+        hb, db, _ = ev(b)
+        if hb == 0.0 or (hb > 0) != (ha > 0):
+            return a, b
+        if _hermite_may_cross(a, b, ha, hb, da, db):
+            # subdivide this cell finely
+            m = 64
+            aa, haa = a, ha
+            for j in range(1, m + 1):
+                bb = a + (b - a) * j / m
+                hbb, _, _ = ev(bb)
+                if hbb == 0.0 or (hbb > 0) != (haa > 0):
+                    return aa, bb
+                aa, haa = bb, hbb
+        a, ha, da = b, hb, db
+    return None
+
+
+# ----------------------------------------------------------------------------- touchdown
+def touchdown(model: SlipModel, policy, x0, *, dps: int = 30, jacobian: bool = False) -> FlightResult:
+    """Flight map ``F2``: from the reduced liftoff state ``x0`` to the touchdown state.
+
+    Parameters
+    ----------
+    model : SlipModel
+    policy : Policy or CallablePolicy or CompiledPolicy
+        Leg angle ``phi(t, x0)`` of eq. (19).
+    x0 : sequence
+        Reduced liftoff state ``(z0, zd0)`` or ``(z0, theta0, zd0, thetad0)`` (mpf, str, float).
+    dps : int
+        Working precision (decimal digits).
+    jacobian : bool
+        Also return ``D F2(x0)`` and ``nabla t_TD`` (implicit-function theorem, Section 3.1.2).
+
+    Returns
+    -------
+    FlightResult
+
+    Raises
+    ------
+    InvalidParameter
+        Malformed ``x0`` or ``dps``.
+    InvalidState
+        ``z0 <= 0`` (COM on or below the ground).
+    NoTouchdown
+        The toe is below the ground at liftoff (or at activation for apex policies), or never
+        reaches it before the COM would hit the ground.
+    NoConvergence
+        The touchdown time could not be refined to the working precision.
+
+    References
+    ----------
+    Eqs. (17), (19), (26), (30)-(31) of Altendorfer, Koditschek, Holmes (2004).
+    """
+    _check_dps(dps)
+    cp = compile_policy(model, policy)
+    n = len(model.reduced)
+    with mp.workdps(dps + _GUARD):
+        x0 = to_mpf_vector(x0, n, "x0")
+        z0, zd0 = _split(x0)
+        if z0 <= 0:
+            raise InvalidState(f"liftoff state x0={_fmt(x0)}: z0={mpmath.nstr(z0, 8)} <= 0, expected the COM above ground")
+        t_fall = zd0 + mpmath.sqrt(zd0 * zd0 + 2 * z0)
+        t_start = mpmath.mpf(0)
+        if cp.active_after == "apex" and zd0 > 0:
+            t_start = zd0
+        h_start = h2(cp, x0, t_start)
+        scale_tol = mpmath.mpf(10) ** (-(dps + _GUARD) + 4)
+        if h_start < -scale_tol:
+            where = "at liftoff" if t_start == 0 else f"at activation t_A={mpmath.nstr(t_start, 8)}"
+            raise NoTouchdown(
+                f"policy {cp.name}: toe below ground {where} (h2 = z - cos(phi) = {mpmath.nstr(h_start, 8)} < 0) "
+                f"for liftoff state x0={_fmt(x0)}; expected the toe above ground (h2 > 0)",
+                t_max=t_fall, state=x0,
+            )
+        if abs(h_start) <= scale_tol:
+            slope = _dh2_dt(cp, x0, t_start)
+            if slope <= 0:
+                raise NoTouchdown(
+                    f"policy {cp.name}: toe on the ground and moving down at t={mpmath.nstr(t_start, 8)} "
+                    f"(h2 = 0, dh2/dt = {mpmath.nstr(slope, 8)} <= 0) for x0={_fmt(x0)}",
+                    t_max=t_fall, state=x0,
+                )
+        br = _bracket(cp, x0, float(t_start), float(t_fall))
+        if br is None:
+            raise NoTouchdown(
+                f"policy {cp.name}: the toe never reaches the ground before the COM would hit it "
+                f"(t in ({mpmath.nstr(t_start, 8)}, {mpmath.nstr(t_fall, 8)}]) for liftoff state x0={_fmt(x0)}",
+                t_max=t_fall, state=x0,
+            )
+        a, b = (mpmath.mpf(v) for v in br)
+        b = min(b, t_fall)
+        tt = _refine(cp, x0, a, b, dps)
+        res = h2(cp, x0, tt)
+        ph = cp.angle(tt, x0)
+        dh = _dh2_dt(cp, x0, tt)
+        tol = mpmath.mpf(10) ** (-dps) * max(1, abs(dh) * max(1, abs(tt)))
+        if not abs(res) <= tol:
+            raise NoConvergence("touchdown time (h2 = 0)", mpmath.nstr(res, 5), mpmath.nstr(tol, 5))
+        xt = flight_flow(x0, tt)
+        jac = grad = None
+        if jacobian:
+            if dh == 0:
+                raise NoTouchdown(f"policy {cp.name}: grazing touchdown (dh2/dt = 0) at t={mpmath.nstr(tt, 8)}; the flight map is not differentiable there")
+            gphi = cp.gradient(tt, x0)
+            s = mpmath.sin(ph)
+            if n == 2:
+                dz = (mpmath.mpf(1), tt)
+            else:
+                dz = (mpmath.mpf(1), mpmath.mpf(0), tt, mpmath.mpf(0))
+            grad = tuple(-(dz[i] + s * gphi[i]) / dh for i in range(n))
+            if n == 2:
+                flow = mpmath.matrix([[1, tt], [0, 1]])
+                f = (xt[1], mpmath.mpf(-1))
+            else:
+                flow = mpmath.matrix([[1, 0, tt, 0], [0, 1, 0, tt], [0, 0, 1, 0], [0, 0, 0, 1]])
+                f = (xt[2], xt[3], mpmath.mpf(-1), mpmath.mpf(0))
+            jac = mpmath.matrix(n, n)
+            for i in range(n):
+                for j in range(n):
+                    jac[i, j] = flow[i, j] + f[i] * grad[j]
+        return FlightResult(t=tt, x=tuple(xt), jacobian=jac, grad_t=grad, residual=res, dps=dps,
+                            x0=x0, phi=ph, dh2_dt=dh, t_start=t_start)
+
+
+def _refine(cp, x0, a, b, dps):
+    """Safeguarded Newton (bisection fallback) for h2 = 0 on the bracket [a, b]."""
+    ha = h2(cp, x0, a)
+    hb = h2(cp, x0, b)
+    if ha == 0 and a > 0:
+        return a
+    if hb == 0:
+        return b
+    if abs(ha) <= mpmath.mpf(10) ** (-(dps + _GUARD) + 4):
+        # root at the start instant: move a slightly inside (bracket's sign is that just after)
+        ha = _dh2_dt(cp, x0, a) * (b - a) * mpmath.mpf("1e-300")
+    tt = (a + b) / 2
+    eps = mpmath.mpf(10) ** (-(dps + _GUARD - 2))
+    for it in range(200):
+        h = h2(cp, x0, tt)
+        if h == 0:
+            return tt
+        if (h > 0) == (ha > 0):
+            a, ha = tt, h
+        else:
+            b, hb = tt, h
+        d = _dh2_dt(cp, x0, tt)
+        new = tt - h / d if d != 0 else (a + b) / 2
+        if not (a < new < b):
+            new = (a + b) / 2
+        step = abs(new - tt)
+        tt = new
+        if step <= eps * max(1, abs(tt)):
+            return tt
+        if b - a <= eps * max(1, abs(tt)):
+            return (a + b) / 2
+    raise NoConvergence("touchdown time refinement", mpmath.nstr(h2(cp, x0, tt), 5), mpmath.nstr(eps, 5), 200)
+
+
+def _check_dps(dps):
+    if isinstance(dps, bool) or not isinstance(dps, int) or dps < 10 or dps > 2000:
+        raise InvalidParameter("dps", dps, "an integer number of decimal digits between 10 and 2000")
+
+
+def _fmt(x):
+    return "(" + ", ".join(mpmath.nstr(v, 10) for v in x) + ")"
