@@ -1,0 +1,504 @@
+"""Arbitrary-precision stance integration with exact liftoff location (Sections 2.4, 3.1.1).
+
+The stance field :math:`\\hat f_1` of eq. (13) is compiled once per model into a Taylor tape
+(:mod:`symfactor.numeric.taylor`) and integrated by a high-order Taylor method on gmpy2
+``mpfr`` numbers.  Liftoff is the :class:`Event` ``g = y^2 + z^2 - 1`` (``zeta = 1``) crossed
+upwards (``direction=+1``) at ``t > 0``; the stance map :math:`\\hat F_1` of Section 3.1.1 maps
+a touchdown state to the liftoff state.
+
+Order and step (Jorba & Zou 2005, Section 3.2): with a per-step tolerance
+``eps = 10^-(dps + 4)`` (four digits of margin for the error accumulated over the steps) the order is
+
+.. math::  p = \\lceil -\\tfrac12 \\ln \\varepsilon + 1 \\rceil = \\lceil 1.1513\\,(\\mathrm{dps}+4) + 1\\rceil
+
+and the step is :math:`h = e^{-2} e^{-0.7/(p-1)} \\min(\\rho_{p-1}, \\rho_p)` with
+:math:`\\rho_m = (\\max(1, \\|x_0\\|_\\infty) / \\|x_m\\|_\\infty)^{1/m}` from the last two
+coefficient norms.  Arithmetic is done at ``ceil(dps log2 10) + 24`` bits.
+
+Events (never missed inside a step): on every step the Taylor polynomial ``P(tau)`` of ``g`` is
+formed; the number of its roots in ``(0, h]`` is bounded by Descartes' rule of signs applied to
+``(1+u)^p P(h/(1+u))`` (a rigorous upper bound for the polynomial, which equals ``g`` on the step
+to the working tolerance).  A zero count proves the step free of crossings; otherwise the
+interval is bisected until the first root is isolated, and the root is polished by safeguarded
+Newton on ``P`` to working precision.  The root at ``t = 0`` of a touchdown state is skipped by
+rule: if ``|g(x0)| <= 10^-(dps-3)`` the first step uses ``P(tau)/tau`` (the factor ``tau`` divided
+out exactly), whose value at 0 is ``g'(0) = 2 (y ydot + z zdot)`` and must be negative
+(compression).  Every event is verified by re-evaluating ``zeta - 1`` at the event state
+(``event_residual``) and refused beyond ``10^-(dps-1)``.
+
+Variational equations: :math:`\\Phi' = D_x \\hat f_1(x)\\,\\Phi`, ``Phi(0) = I``, integrated in the
+same tape (``D_x f`` compiled symbolically).  The derivative of the stance map with the
+event-time correction is
+
+.. math:: D\\hat F_1 = \\Phi + \\hat f_1(x(t_e))\\,\\nabla t, \\qquad
+          \\nabla t = -\\frac{\\nabla g(x(t_e))\\,\\Phi}{\\nabla g(x(t_e)) \\cdot \\hat f_1(x(t_e))}.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import gmpy2
+import mpmath
+import sympy as sp
+
+from symfactor.symbolic.errors import InvalidParameter, InvalidState, NoConvergence, NoLiftoff
+from symfactor.symbolic.models import SlipModel, y, z
+
+from .taylor import cached_tape, compile_tape, horner, mpfr_context, prec_bits, to_mpf, to_mpfr
+
+__all__ = ["Event", "LIFTOFF", "StanceResult", "integrate_stance", "stance_flow", "taylor_order", "default_t_max"]
+
+GUARD_BITS = 24
+MAX_STEPS = 20000
+
+
+@dataclass(frozen=True)
+class Event:
+    """A terminal event ``function(x) = 0`` crossed in ``direction`` (+1: from below to above).
+
+    ``function`` is a SymPy expression in the model's full state.  A start on the event
+    surface (``|function| <= 10^-(dps-3)``) is not an event: that root at ``t = 0`` is removed
+    by dividing the step polynomial by ``tau``.
+    """
+
+    function: sp.Expr
+    direction: int = +1
+    name: str = "event"
+
+    def __post_init__(self):
+        if self.direction != +1:
+            raise InvalidParameter("direction", self.direction, "+1 (upward crossing; the only rule used in stance)")
+        object.__setattr__(self, "function", sp.sympify(self.function))
+
+
+#: Liftoff: the leg length zeta returns to its rest length 1 while extending (Section 2.4).
+LIFTOFF = Event(y**2 + z**2 - 1, +1, "liftoff zeta = 1")
+
+
+@dataclass(frozen=True)
+class StanceResult:
+    """Outcome of :func:`integrate_stance` (the stance map :math:`\\hat F_1`, Section 3.1.1).
+
+    Attributes
+    ----------
+    t : mpf
+        Stance duration (liftoff time).
+    x : tuple of mpf
+        Full liftoff state in ``model.state`` order.
+    stm : mpmath.matrix or None
+        State-transition matrix :math:`\\Phi = \\partial x(t)/\\partial x_0` at fixed ``t``.
+    jacobian : mpmath.matrix or None
+        :math:`D\\hat F_1 = \\Phi + \\hat f_1(x(t))\\nabla t`.
+    grad_t : mpmath.matrix or None
+        Row vector :math:`\\nabla t` (1 x n).
+    event_residual : mpf
+        ``zeta - 1`` re-evaluated at the returned state.
+    steps : int
+        Taylor steps taken.
+    dps : int
+        Precision of every number above.
+    """
+
+    t: object
+    x: tuple
+    stm: object
+    jacobian: object
+    grad_t: object
+    event_residual: object
+    steps: int
+    dps: int
+
+
+def taylor_order(dps: int) -> int:
+    """Jorba-Zou order for ``dps`` digits with a 4-digit margin: ``ceil(1.1513 (dps+4) + 1)``."""
+    return int(math.ceil(0.5 * math.log(10) * (dps + 4) + 1))
+
+
+# ------------------------------------------------------------------------------ compilation
+def _phi_symbols(n):
+    return [[sp.Symbol(f"_Phi_{i}_{j}", real=True) for j in range(n)] for i in range(n)]
+
+
+def _stance_tape(model: SlipModel, jacobian: bool):
+    def build():
+        f = list(model.stance_field())
+        X = list(model.state)
+        if not jacobian:
+            return compile_tape(f, X, mode="ode")
+        n = len(X)
+        J = sp.Matrix(f).jacobian(X)
+        P = _phi_symbols(n)
+        rhs = list(f)
+        for i in range(n):
+            for j in range(n):
+                rhs.append(sum((J[i, k] * P[k][j] for k in range(n) if J[i, k] != 0), sp.Integer(0)))
+        return compile_tape(rhs, X + [P[i][j] for i in range(n) for j in range(n)], mode="ode")
+
+    return cached_tape((repr(model), "stance+var" if jacobian else "stance"), build)
+
+
+def _map_tape(model: SlipModel, what: str, exprs_fn):
+    return cached_tape((repr(model), what), lambda: compile_tape(exprs_fn(), list(model.state), mode="map"))
+
+
+def default_t_max(model: SlipModel) -> float:
+    """Ten linear-spring periods ``2 pi / sqrt(k)``, ``k = d^2 V/dz^2`` at ``y = 0, z = 1`` (100 if k <= 0)."""
+    subs = {s: 0 for s in model.state if s != z}
+    k = sp.diff(model.V, z, 2).subs(subs).subs(z, 1)
+    try:
+        kf = float(sp.N(k, 20))
+    except (TypeError, ValueError):
+        kf = float("nan")
+    if not math.isfinite(kf) or kf <= 0:
+        return 100.0
+    return 10 * 2 * math.pi / math.sqrt(kf)
+
+
+# ------------------------------------------------------------------------------ input checks
+def _check_dps(dps):
+    if isinstance(dps, bool) or not isinstance(dps, int) or dps < 10 or dps > 2000:
+        raise InvalidParameter("dps", dps, "an integer number of decimal digits between 10 and 2000")
+
+
+def _state_in(model: SlipModel, xhat0, name="xhat0"):
+    names = [str(s) for s in model.state]
+    try:
+        values = list(xhat0)
+    except TypeError:
+        raise InvalidParameter(name, xhat0, f"a sequence of {len(names)} numbers {names}") from None
+    if len(values) != len(names):
+        raise InvalidParameter(name, xhat0, f"{len(names)} numbers in the order {names}")
+    return [to_mpfr(v, f"{name}[{n}]") for v, n in zip(values, names)]
+
+
+# ------------------------------------------------------------------------------ polynomial tools
+def _step_size(series, order, hmax):
+    """Jorba-Zou step from the last two coefficient norms (see module docstring)."""
+    norm0 = max(abs(float(s[0])) for s in series)
+    na = max(abs(float(s[order - 1])) for s in series)
+    nb = max(abs(float(s[order])) for s in series)
+    scale = max(1.0, norm0)
+    rhos = []
+    if na > 0:
+        rhos.append((scale / na) ** (1.0 / (order - 1)))
+    if nb > 0:
+        rhos.append((scale / nb) ** (1.0 / order))
+    if not rhos:
+        return hmax
+    h = min(rhos) * math.exp(-2.0 - 0.7 / (order - 1))
+    return min(h, hmax)
+
+
+def _taylor_shift(c, a):
+    """Coefficients of ``P(x + a)`` (in place on a copy)."""
+    c = list(c)
+    n = len(c) - 1
+    for i in range(n):
+        for j in range(n - 1, i - 1, -1):
+            c[j] = c[j] + a * c[j + 1]
+    return c
+
+
+def _descartes(c, a, w):
+    """Descartes bound on the roots of ``P`` in ``(a, a + w)``: sign variations of
+    ``(1+u)^n Q(1/(1+u))`` with ``Q(s) = P(a + w s)``."""
+    q = _taylor_shift(c, a) if a != 0 else list(c)
+    p = w
+    for k in range(1, len(q)):
+        q[k] = q[k] * p
+        p = p * w
+    q.reverse()
+    # shift by 1: Horner scheme, additions only
+    n = len(q) - 1
+    for i in range(n):
+        for j in range(n - 1, i - 1, -1):
+            q[j] = q[j] + q[j + 1]
+    count = 0
+    last = 0
+    for v in q:
+        if v > 0:
+            s = 1
+        elif v < 0:
+            s = -1
+        else:
+            continue
+        if last and s != last:
+            count += 1
+        last = s
+    return count
+
+
+def _horner_d(c, x):
+    p = c[-1] * 1
+    d = p * 0
+    for a in reversed(c[:-1]):
+        d = d * x + p
+        p = p * x + a
+    return p, d
+
+
+def _first_upward_root_bracket(c, h, depth_max=80):
+    """First ``[a, b]`` in ``(0, h]`` with ``P(a) < 0 <= P(b)`` holding a root, or None.
+
+    Requires ``P(0) < 0``.  Uses Descartes' rule of signs to discard root-free intervals.
+    """
+    stack = [(h * 0, h, 0)]
+    while stack:
+        a, b, depth = stack.pop()
+        cnt = _descartes(c, a, b - a)
+        if cnt == 0:
+            continue
+        pa = horner(c, a)
+        pb = horner(c, b)
+        if cnt == 1 and pa < 0 <= pb:
+            return a, b
+        if depth >= depth_max:
+            if pa < 0 <= pb:
+                return a, b
+            continue
+        m = (a + b) / 2
+        stack.append((m, b, depth + 1))  # right half examined after the left
+        stack.append((a, m, depth + 1))
+    return None
+
+
+def _newton_root(c, a, b, tol, maxit=200):
+    """Root of ``P`` in ``[a, b]`` with ``P(a) < 0 <= P(b)``: Newton safeguarded by bisection."""
+    x = (a + b) / 2
+    for it in range(maxit):
+        p, d = _horner_d(c, x)
+        if p == 0:
+            return x, it
+        if p < 0:
+            a = x
+        else:
+            b = x
+        xn = x - p / d if d > 0 else None
+        if xn is None or not (a <= xn <= b):
+            xn = (a + b) / 2
+        if abs(xn - x) <= tol or b - a <= tol:
+            return xn, it
+        x = xn
+    raise NoConvergence("liftoff event time (Newton on the step polynomial)", float(b - a), float(tol), maxit,
+                        "the event polynomial is too flat; the leg may graze zeta = 1")
+
+
+def _positive_on(c, h):
+    """True if the polynomial is > 0 on ``[0, h]`` (cheap bound, else Descartes with bisection)."""
+    if c[0] <= 0:
+        return False
+    ah = abs(h)
+    bound = c[0]
+    p = ah
+    for a in c[1:]:
+        bound -= abs(a) * p
+        p *= ah
+    if bound > 0:
+        return True
+    if h < 0:  # reflect for backward steps
+        c = [a if k % 2 == 0 else -a for k, a in enumerate(c)]
+    neg = [-a for a in c]
+    return _first_upward_root_bracket(neg, ah, depth_max=40) is None and horner(c, ah) > 0
+
+
+def _finite(series):
+    return all(gmpy2.is_finite(s[0]) for s in series)
+
+
+# ------------------------------------------------------------------------------ integrator core
+def _advance(series, tau):
+    return [horner(s, tau) for s in series]
+
+
+def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None, event=LIFTOFF):
+    n = len(model.state)
+    tape = _stance_tape(model, jacobian)
+    order = taylor_order(dps)
+    gt = _map_tape(model, ("event", str(event.function)), lambda: [event.function])
+    zi = list(model.state).index(z)
+    state = list(x0)
+    if jacobian:
+        for i in range(n):
+            for j in range(n):
+                state.append(gmpy2.mpfr(1 if i == j else 0))
+    t = gmpy2.mpfr(0)
+    steps = 0
+    tol_section = gmpy2.mpfr(10) ** (-(dps - 3))
+    if t_end is not None:
+        remaining_fn = lambda: abs(t_end - t)  # noqa: E731
+        sign = 1 if t_end >= 0 else -1
+        hcap = float(abs(t_end)) if t_end != 0 else 0.0
+    else:
+        sign = 1
+        hcap = float(t_max)
+    first = True
+    on_section = False
+    if t_end is None:
+        g0 = gt([v for v in state[:n]])[0]
+        if g0 > tol_section:
+            raise InvalidState(
+                f"state {[float(v) for v in x0]} has zeta = {float(gmpy2.sqrt(g0 + 1))} > 1: "
+                "stance starts on the touchdown section zeta = 1 or inside it (zeta < 1)")
+        on_section = abs(g0) <= tol_section
+    while True:
+        if t_end is not None and t == t_end:
+            return t, state, steps, None
+        if steps >= MAX_STEPS:
+            raise NoLiftoff(t_max if t_max is not None else float(t_end), [float(v) for v in state[:n]],
+                            f"step size collapsed after {steps} steps (singular field: leg length near 0?)")
+        series = tape.series(state, order)
+        if not _finite(series):
+            raise InvalidState(f"stance field not finite at state {[float(v) for v in state[:n]]} (leg length zeta = 0?)")
+        if t_end is not None:
+            hmax = float(abs(t_end - t))
+        else:
+            hmax = max(float(t_max) - float(t), 1e-300) * 1.0 + 1.0
+        h = gmpy2.mpfr(_step_size(series, order, hmax))
+        if t_end is not None:
+            rem = abs(t_end - t)
+            if h >= rem:
+                h = rem
+            h = h * sign
+        steps += 1
+        if t_end is None:
+            gser = gt.series([s for s in series[:n]], order)[0]
+            if first and on_section:
+                poly = gser[1:]
+                if not poly[0] < 0:
+                    raise InvalidState(
+                        f"touchdown state {[float(v) for v in x0]} is on zeta = 1 but not compressing: "
+                        f"d(zeta^2)/dt = 2(y yd + z zd) = {float(poly[0])} >= 0; expected < 0")
+            else:
+                poly = gser
+                if not poly[0] < 0:
+                    raise InvalidState(f"leg length zeta >= 1 at t = {float(t)} inside stance (state {[float(v) for v in state[:n]]})")
+            first = False
+            br = _first_upward_root_bracket(poly, h)
+            if br is None and horner(poly, h) > 0:  # sign change the bound cannot have missed: bisect it
+                br = (h * 0, h)
+            if br is not None:
+                tol = gmpy2.mpfr(2) ** (-(gmpy2.get_context().precision - 2)) * max(1, abs(t) + abs(h))
+                tau, _ = _newton_root(poly, br[0], br[1], tol)
+                zc = series[zi]
+                if not _positive_on(zc, tau):
+                    raise InvalidState(f"leg collapsed: COM height z reached 0 during stance near t = {float(t)}")
+                return t + tau, _advance(series, tau), steps, tau
+        if not _positive_on(series[zi], h):
+            raise InvalidState(f"leg collapsed: COM height z reaches 0 during stance near t = {float(t)} "
+                               f"(state {[float(v) for v in state[:n]]})")
+        state = _advance(series, h)
+        t = t + h
+        if t_end is None and t > t_max:
+            raise NoLiftoff(t_max, [float(v) for v in state[:n]], "the leg length did not return to 1")
+
+
+def _mat(rows):
+    return mpmath.matrix(rows)
+
+
+def integrate_stance(model: SlipModel, xhat0, *, dps: int = 30, jacobian: bool = False, t_max=None) -> StanceResult:
+    """Integrate the stance field (13) from ``xhat0`` to liftoff (stance map F1 of Section 3.1.1).
+
+    Parameters
+    ----------
+    model : SlipModel
+    xhat0 : sequence of mpf, str, int, float or mpfr
+        Full state in ``model.state`` order, on the touchdown section (``zeta = 1`` to working
+        precision, compressing) or inside it (``zeta < 1``, e.g. mid-stance ``y = 0, zd = 0``).
+    dps : int
+        Decimal digits of every returned number.
+    jacobian : bool
+        Also integrate the variational equations and return ``stm``, ``grad_t``, ``jacobian``.
+    t_max : number, optional
+        Largest stance time; default :func:`default_t_max` (ten linear-spring periods).
+
+    Returns
+    -------
+    StanceResult
+
+    Raises
+    ------
+    InvalidState
+        ``zeta > 1`` off the section, a touchdown state that is not compressing, or a collapse
+        (``z`` reaching 0, singular field) during stance.
+    NoLiftoff
+        No liftoff before ``t_max``.
+    NoConvergence
+        The event could not be verified (``|zeta - 1| > 10^-(dps-1)`` at the located event).
+
+    Examples
+    --------
+    >>> from symfactor.symbolic.models import slip2d
+    >>> import mpmath
+    >>> z0, zd0 = mpmath.mpf("0.8772"), mpmath.mpf("-0.0764")
+    >>> x0 = [-mpmath.sqrt(1 - z0**2), z0, mpmath.sqrt(2 * (mpmath.mpf("2.1") - z0) - zd0**2), zd0]
+    >>> r = integrate_stance(slip2d(), x0, dps=20)
+    >>> abs(r.event_residual) < mpmath.mpf(10) ** -18
+    True
+    """
+    if not isinstance(model, SlipModel):
+        raise InvalidParameter("model", model, "a SlipModel (symfactor.symbolic.models.slip2d / slip3d)")
+    _check_dps(dps)
+    n = len(model.state)
+    tmax = default_t_max(model) if t_max is None else t_max
+    try:
+        tmax_f = float(tmax)
+    except (TypeError, ValueError):
+        raise InvalidParameter("t_max", t_max, "a positive number") from None
+    if not (math.isfinite(tmax_f) and tmax_f > 0):
+        raise InvalidParameter("t_max", t_max, "a positive finite number")
+    prec = prec_bits(dps, GUARD_BITS)
+    with mpfr_context(prec):
+        x0 = _state_in(model, xhat0)
+        te, st, steps, _tau = _run(model, x0, dps, jacobian=jacobian, t_max=tmax_f)
+        xe = st[:n]
+        zeta_minus_1 = gmpy2.sqrt(xe[0] ** 2 + xe[1] ** 2) - 1
+        stm = gradt = jac = None
+        if jacobian:
+            ft = _map_tape(model, "field", lambda: list(model.stance_field()))
+            gg = _map_tape(model, ("event-grad", str(LIFTOFF.function)),
+                           lambda: [sp.diff(LIFTOFF.function, s) for s in model.state])
+            f = ft(xe)
+            dg = gg(xe)
+            Phi = [[st[n + i * n + j] for j in range(n)] for i in range(n)]
+            denom = gmpy2.fsum(a * b for a, b in zip(dg, f))
+            if denom <= 0:
+                raise InvalidState(f"liftoff is tangential: grad(g) . f = {float(denom)} <= 0 at the event")
+            gPhi = [gmpy2.fsum(dg[k] * Phi[k][j] for k in range(n)) for j in range(n)]
+            gt_row = [-v / denom for v in gPhi]
+            J = [[Phi[i][j] + f[i] * gt_row[j] for j in range(n)] for i in range(n)]
+    with mpmath.mp.workdps(dps):
+        res = to_mpf(zeta_minus_1)
+        tol = mpmath.mpf(10) ** (-(dps - 1))
+        if abs(res) > tol:
+            raise NoConvergence("liftoff event verification |zeta - 1|", res, tol, None,
+                                "the located event state is not on zeta = 1; report this state")
+        out_x = tuple(to_mpf(v) for v in xe)
+        if jacobian:
+            stm = _mat([[to_mpf(v) for v in row] for row in Phi])
+            jac = _mat([[to_mpf(v) for v in row] for row in J])
+            gradt = _mat([[to_mpf(v) for v in gt_row]])
+        return StanceResult(t=to_mpf(te), x=out_x, stm=stm, jacobian=jac, grad_t=gradt,
+                            event_residual=res, steps=steps, dps=dps)
+
+
+def stance_flow(model: SlipModel, xhat0, time, *, dps: int = 30):
+    """The stance flow :math:`\\hat f_1^{\\,time}(\\hat x_0)` of eq. (13) (no event; ``time`` may be negative).
+
+    Returns
+    -------
+    tuple of mpf
+        The full state after ``time``.
+    """
+    if not isinstance(model, SlipModel):
+        raise InvalidParameter("model", model, "a SlipModel")
+    _check_dps(dps)
+    prec = prec_bits(dps, GUARD_BITS)
+    with mpfr_context(prec):
+        x0 = _state_in(model, xhat0)
+        T = to_mpfr(time, "time")
+        _t, st, _steps, _ = _run(model, x0, dps, jacobian=False, t_end=T)
+    with mpmath.mp.workdps(dps):
+        return tuple(to_mpf(v) for v in st)

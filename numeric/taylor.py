@@ -1,0 +1,574 @@
+"""Taylor-mode automatic differentiation compiled from SymPy expressions.
+
+A list of SymPy expressions in some input symbols is compiled (after :func:`sympy.cse`) into a
+flat *tape* of elementary operations, each carrying the recurrence for its Taylor coefficients
+(Moore 1966; Jorba & Zou 2005, Section 2).  The tape is then turned into straight-line Python
+source (one line per operation and order) and ``exec``-compiled once, so that evaluating a
+series costs no per-step SymPy and no interpretive dispatch.
+
+Two modes:
+
+* ``"ode"``: the expressions are the right-hand side ``f`` of ``x' = f(x)``; given ``x(0)`` the
+  compiled function returns the Taylor coefficients ``x_0 .. x_p`` of the solution, using
+  ``x_{k+1} = (f(x))_k / (k + 1)``.
+* ``"map"``: the expressions are functions ``g(x)``; given the Taylor coefficients of ``x`` it
+  returns those of ``g(x(t))`` (used for event functions and for plain evaluation, order 0).
+
+Numbers: the same tape runs on gmpy2 ``mpfr`` (inside a local gmpy2 context at the requested
+precision in bits, see :func:`mpfr_context`) and on Python ``float``.
+
+Recurrences used (``a, b`` inputs, ``v`` the output, ``D_j = j a_j``):
+
+.. math::
+
+    (ab)_k &= \\sum_{j=0}^k a_j b_{k-j}, \\qquad
+    (a/b)_k = \\Big(a_k - \\sum_{j=1}^k b_j v_{k-j}\\Big)/b_0, \\\\
+    (\\sqrt a)_k &= \\Big(a_k - \\sum_{j=1}^{k-1} v_j v_{k-j}\\Big)/(2 v_0), \\qquad
+    (a^r)_k = \\frac{1}{k a_0}\\sum_{j=1}^k (r j - k + j)\\, a_j v_{k-j}, \\\\
+    (e^a)_k &= \\frac1k \\sum_{j=1}^k D_j v_{k-j}, \\quad
+    (\\sin a)_k = \\frac1k \\sum_{j=1}^k D_j (\\cos a)_{k-j}, \\quad
+    (\\cos a)_k = -\\frac1k \\sum_{j=1}^k D_j (\\sin a)_{k-j}, \\\\
+    (\\log a)_k &= \\Big(a_k - \\frac1k\\sum_{j=1}^{k-1} j v_j a_{k-j}\\Big)/a_0, \\qquad
+    (\\arctan a)_k = \\Big(k a_k - \\sum_{j=1}^{k-1} j v_j d_{k-j}\\Big)/(k d_0),\\ d = 1 + a^2,
+
+and ``arcsin`` like ``arctan`` with ``d = sqrt(1 - a^2)``.  Integer powers are expanded into
+products (so ``y**2`` at ``y = 0`` is fine); half-integer powers use ``sqrt``.
+
+References
+----------
+A. Jorba, M. Zou, "A software package for the numerical integration of ODEs by means of
+high-order Taylor methods", Experimental Mathematics 14 (2005) 99-117.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from operator import mul
+
+import gmpy2
+import sympy as sp
+
+from symfactor.symbolic.errors import InvalidExpression, InvalidParameter
+
+__all__ = [
+    "Op",
+    "Tape",
+    "compile_tape",
+    "cached_tape",
+    "mpfr_context",
+    "prec_bits",
+    "to_mpfr",
+    "to_mpf",
+    "horner",
+]
+
+_KINDS = ("mpfr", "float")
+
+
+def prec_bits(dps: int, guard: int = 24) -> int:
+    """Working precision in bits for ``dps`` decimal digits plus ``guard`` guard bits."""
+    if isinstance(dps, bool) or not isinstance(dps, int) or dps < 5:
+        raise InvalidParameter("dps", dps, "an integer number of decimal digits >= 5")
+    return int(math.ceil(dps * math.log2(10))) + guard
+
+
+def mpfr_context(prec: int):
+    """A local gmpy2 context at ``prec`` bits (nothing leaks to the caller's context)."""
+    return gmpy2.context(gmpy2.get_context(), precision=prec)
+
+
+def to_mpfr(value, name: str = "value"):
+    """Convert mpf / str / int / float / mpfr / SymPy number to ``mpfr`` at the current context.
+
+    mpmath ``mpf`` is converted exactly through its mantissa and exponent (then rounded to the
+    current gmpy2 precision); strings are read by MPFR at the current precision.
+    """
+    import mpmath
+
+    if isinstance(value, bool):
+        raise InvalidParameter(name, value, "a real number (mpf, str, int, float or mpfr)")
+    if isinstance(value, gmpy2.mpfr().__class__):
+        return +value
+    if isinstance(value, mpmath.mpf):
+        sign, man, exp, _bc = value._mpf_
+        if not man:
+            if exp == 0 or value == 0:
+                return gmpy2.mpfr(0)
+            raise InvalidParameter(name, value, "a finite real number")
+        m = gmpy2.mpz(-man if sign else man)
+        return gmpy2.mul_2exp(gmpy2.mpfr(m, max(gmpy2.get_context().precision, int(m.bit_length()))), exp) * 1
+    if isinstance(value, (int, gmpy2.mpz().__class__)):
+        return gmpy2.mpfr(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise InvalidParameter(name, value, "a finite real number")
+        return gmpy2.mpfr(value)
+    if isinstance(value, str):
+        try:
+            out = gmpy2.mpfr(value.strip())
+        except (ValueError, TypeError):
+            raise InvalidParameter(name, value, "a decimal number string such as '0.8772'") from None
+        if not gmpy2.is_finite(out):
+            raise InvalidParameter(name, value, "a finite real number")
+        return out
+    if isinstance(value, sp.Basic):
+        if not (value.is_number and value.is_real):
+            raise InvalidParameter(name, value, "a real number")
+        digits = int(gmpy2.get_context().precision * 0.30103) + 10
+        return gmpy2.mpfr(str(sp.N(value, digits)))
+    if isinstance(value, mpmath.mpc):
+        raise InvalidParameter(name, value, "a real number, not complex")
+    raise InvalidParameter(name, value, "a real number (mpf, str, int, float or mpfr)")
+
+
+def to_mpf(value):
+    """Convert an ``mpfr`` (or float) to an mpmath ``mpf`` at the current mpmath precision."""
+    import mpmath
+    from mpmath.libmp import from_man_exp
+
+    if isinstance(value, float):
+        return mpmath.mpf(value)
+    if not gmpy2.is_finite(value):
+        raise InvalidParameter("value", value, "a finite number (computation overflowed)")
+    if value == 0:
+        return mpmath.mpf(0)
+    man, exp = value.as_mantissa_exp()
+    return mpmath.mpf(from_man_exp(int(man), int(exp), mpmath.mp.prec, "n"))
+
+
+def horner(coeffs, tau):
+    """Evaluate ``sum_k coeffs[k] tau^k``."""
+    acc = coeffs[-1] * 1
+    for c in reversed(coeffs[:-1]):
+        acc = acc * tau + c
+    return acc
+
+
+# ----------------------------------------------------------------------------------- the tape
+@dataclass(frozen=True)
+class Op:
+    """One tape operation: ``out = kind(args)``; ``const`` indexes the constant table."""
+
+    kind: str
+    out: int
+    args: tuple = ()
+    const: int | None = None
+    param: object = None
+
+
+@dataclass(frozen=True)
+class Tape:
+    """A compiled list of expressions.
+
+    Attributes
+    ----------
+    inputs : tuple of str
+        Names of the input symbols (node ``i`` is input ``i``).
+    ops : tuple of Op
+        Operations in evaluation order.
+    outputs : tuple of int
+        Node index of each compiled expression.
+    constants : tuple of sympy.Expr
+        Exact constants (converted per precision when run).
+    mode : {"ode", "map"}
+    source : str
+        The generated Python source (for inspection).
+    """
+
+    inputs: tuple
+    ops: tuple
+    outputs: tuple
+    constants: tuple
+    mode: str
+    n_nodes: int
+    source: str = field(repr=False, default="")
+    _fn: object = field(repr=False, compare=False, default=None)
+    _kconst: dict = field(repr=False, compare=False, default_factory=dict)
+
+    def __post_init__(self):
+        if self.mode not in ("ode", "map"):
+            raise InvalidParameter("mode", self.mode, "'ode' or 'map'")
+        if self.mode == "ode" and len(self.outputs) != len(self.inputs):
+            raise InvalidParameter("exprs", len(self.outputs), f"{len(self.inputs)} right-hand sides (one per state variable)")
+
+    # -------------------------------------------------------------- constants per precision
+    def _constants(self, kind: str):
+        if kind == "float":
+            key = ("float",)
+        else:
+            key = ("mpfr", gmpy2.get_context().precision)
+        vals = self._kconst.get(key)
+        if vals is None:
+            if kind == "float":
+                vals = tuple(float(sp.N(c, 20)) for c in self.constants)
+            else:
+                vals = tuple(to_mpfr(c) for c in self.constants)
+            self._kconst[key] = vals
+        return vals
+
+    def _namespace(self, kind: str):
+        if kind == "mpfr":
+            return {"sqrt": gmpy2.sqrt, "exp": gmpy2.exp, "log": gmpy2.log, "sin_cos": gmpy2.sin_cos,
+                    "atan": gmpy2.atan, "asin": gmpy2.asin, "fsum": gmpy2.fsum, "zero": gmpy2.mpfr(0)}
+        return {"sqrt": math.sqrt, "exp": math.exp, "log": math.log,
+                "sin_cos": lambda a: (math.sin(a), math.cos(a)), "atan": math.atan, "asin": math.asin,
+                "fsum": math.fsum, "zero": 0.0}
+
+    def series(self, x, order: int, kind: str = "mpfr"):
+        """Taylor coefficients.
+
+        Parameters
+        ----------
+        x : sequence
+            ``"ode"`` mode: the initial values (one number per input);
+            ``"map"`` mode: for each input the list of its coefficients ``0..order``.
+        order : int
+            Highest coefficient returned.
+        kind : {"mpfr", "float"}
+            Number type; for ``"mpfr"`` call inside :func:`mpfr_context`.
+
+        Returns
+        -------
+        tuple of lists
+            ``"ode"``: coefficients ``0..order`` of each state variable;
+            ``"map"``: coefficients ``0..order`` of each output.
+        """
+        if kind not in _KINDS:
+            raise InvalidParameter("kind", kind, "'mpfr' or 'float'")
+        if len(x) != len(self.inputs):
+            raise InvalidParameter("x", len(x), f"{len(self.inputs)} inputs {self.inputs}")
+        fn = self._fn.get(kind) if self._fn else None
+        if fn is None:
+            ns = dict(self._namespace(kind))
+            ns["mul"] = mul
+            exec(compile(self.source, f"<taylor tape {kind}>", "exec"), ns)  # noqa: S102 - our own generated code
+            fn = ns["run"]
+            self._fn[kind] = fn
+        return fn(x, order, self._constants(kind))
+
+    def __call__(self, x, kind: str = "mpfr"):
+        """Evaluate the expressions at a point (order 0)."""
+        if self.mode == "ode":
+            return tuple(c[1] for c in self.series(x, 1, kind))
+        return tuple(c[0] for c in self.series([[v] for v in x], 0, kind))
+
+
+class _Builder:
+    def __init__(self, inputs):
+        self.inputs = list(inputs)
+        self.ops: list[Op] = []
+        self.constants: list[sp.Expr] = []
+        self.const_index: dict = {}
+        self.memo: dict = {s: i for i, s in enumerate(self.inputs)}
+        self.n = len(self.inputs)
+        self.cse_syms: set = set()
+        self.live = set(self.inputs)
+
+    def const(self, value) -> int:
+        value = sp.nsimplify(value) if isinstance(value, float) else sp.sympify(value)
+        if value not in self.const_index:
+            self.const_index[value] = len(self.constants)
+            self.constants.append(value)
+        return self.const_index[value]
+
+    def emit(self, kind, args=(), const=None, param=None, key=None) -> int:
+        if key is not None and key in self.memo:
+            return self.memo[key]
+        out = self.n
+        self.n += 1
+        self.ops.append(Op(kind, out, tuple(args), const, param))
+        if key is not None:
+            self.memo[key] = out
+        return out
+
+    # ---------------------------------------------------------------------- conversion
+    def node(self, e) -> int:
+        e = sp.sympify(e)
+        if e in self.memo:
+            return self.memo[e]
+        if not (e.free_symbols & self.live):
+            if e.free_symbols:
+                raise InvalidExpression(str(e), f"unknown symbols {sorted(map(str, e.free_symbols))}; expected only {[str(s) for s in self.inputs]}")
+            if not e.is_real and e.is_real is not None:
+                raise InvalidExpression(str(e), "a constant that is not real")
+            return self.emit("const", const=self.const(e), key=e)
+        if isinstance(e, sp.Symbol):
+            raise InvalidExpression(str(e), f"unknown symbol; expected one of {[str(s) for s in self.inputs]}")
+        if isinstance(e, sp.Add):
+            return self._add(e)
+        if isinstance(e, sp.Mul):
+            return self._mul(e)
+        if isinstance(e, sp.Pow):
+            return self._pow(e)
+        fn = type(e)
+        if fn in (sp.exp, sp.log, sp.sin, sp.cos, sp.tan, sp.atan, sp.asin, sp.acos):
+            a = self.node(e.args[0])
+            if fn is sp.exp:
+                d = self.emit("dlist", (a,), key=("dlist", a))
+                return self.emit("exp", (a, d), key=e)
+            if fn is sp.log:
+                return self.emit("log", (a,), key=e)
+            if fn in (sp.sin, sp.cos, sp.tan):
+                d = self.emit("dlist", (a,), key=("dlist", a))
+                s = self.emit("sincos", (a, d), key=("sincos", a))
+                c = s + 1  # the pair occupies two consecutive nodes
+                if ("sincos_c", a) not in self.memo:
+                    self.n += 1
+                    self.memo[("sincos_c", a)] = c
+                c = self.memo[("sincos_c", a)]
+                if fn is sp.sin:
+                    self.memo[e] = s
+                    return s
+                if fn is sp.cos:
+                    self.memo[e] = c
+                    return c
+                return self.emit("div", (s, c), key=e)
+            if fn is sp.atan:
+                sq = self.emit("mul", (a, a), key=("mul", a, a))
+                d = self.emit("cadd", (sq,), const=self.const(1), key=("cadd1", sq))
+                return self.emit("atan", (a, d), param=1, key=e)
+            # asin, acos: u' = +- a' / sqrt(1 - a^2)
+            sq = self.emit("mul", (a, a), key=("mul", a, a))
+            neg = self.emit("cmul", (sq,), const=self.const(-1), key=("cmul-1", sq))
+            om = self.emit("cadd", (neg,), const=self.const(1), key=("cadd1", neg))
+            d = self.emit("sqrt", (om,), key=("sqrt", om))
+            if fn is sp.asin:
+                return self.emit("asin", (a, d), param=1, key=e)
+            return self.emit("asin", (a, d), param=-1, key=e)
+        raise InvalidExpression(str(e), f"function {fn.__name__} is not supported by the Taylor compiler "
+                                "(supported: + - * / powers sqrt exp log sin cos tan atan asin acos)")
+
+    def _add(self, e) -> int:
+        const_part = sp.Integer(0)
+        terms = []
+        for term in e.args:
+            if not (term.free_symbols & self.live):
+                const_part += term
+            else:
+                terms.append(term)
+        acc = None
+        for term in terms:
+            negative = term.could_extract_minus_sign()
+            n = self.node(-term if negative else term)
+            if acc is None:
+                acc = self.emit("neg", (n,), key=("neg", n)) if negative else n
+            else:
+                acc = self.emit("sub" if negative else "add", (acc, n), key=("sub" if negative else "add", acc, n))
+        if const_part != 0:
+            acc = self.emit("cadd", (acc,), const=self.const(const_part), key=("cadd", acc, const_part))
+        self.memo[e] = acc
+        return acc
+
+    def _mul(self, e) -> int:
+        coeff = sp.Integer(1)
+        num, den = [], []
+        for f in e.args:
+            if not (f.free_symbols & self.live):
+                coeff *= f
+            elif isinstance(f, sp.Pow) and f.exp.is_number and f.exp.is_negative:
+                den.append(sp.Pow(f.base, -f.exp))
+            else:
+                num.append(f)
+        acc = None
+        for f in num:
+            n = self.node(f)
+            acc = n if acc is None else self.emit("mul", (acc, n), key=("mul", acc, n))
+        dacc = None
+        for f in den:
+            n = self.node(f)
+            dacc = n if dacc is None else self.emit("mul", (dacc, n), key=("mul", dacc, n))
+        if dacc is not None:
+            if acc is None:
+                acc = self.emit("recip", (dacc,), key=("recip", dacc))
+            else:
+                acc = self.emit("div", (acc, dacc), key=("div", acc, dacc))
+        if coeff == -1:
+            acc = self.emit("neg", (acc,), key=("neg", acc))
+        elif coeff != 1:
+            acc = self.emit("cmul", (acc,), const=self.const(coeff), key=("cmul", acc, coeff))
+        self.memo[e] = acc
+        return acc
+
+    def _ipow(self, a: int, n: int) -> int:
+        if n == 1:
+            return a
+        half = self._ipow(a, n // 2)
+        sq = self.emit("mul", (half, half), key=("mul", half, half))
+        if n % 2:
+            return self.emit("mul", (sq, a), key=("mul", sq, a))
+        return sq
+
+    def _pow(self, e) -> int:
+        base, ex = e.base, e.exp
+        if not (ex.free_symbols & self.live) and ex.is_Rational:
+            a = self.node(base)
+            p, q = int(ex.p), int(ex.q)
+            if q == 1:
+                out = self._ipow(a, abs(p))
+                if p < 0:
+                    out = self.emit("recip", (out,), key=("recip", out))
+            elif q == 2:
+                s = self.emit("sqrt", (a,), key=("sqrt", a))
+                out = self._ipow(s, abs(p))
+                if p < 0:
+                    out = self.emit("recip", (out,), key=("recip", out))
+            else:
+                out = self.emit("pow", (a,), const=self.const(ex), key=("pow", a, ex))
+            self.memo[e] = out
+            return out
+        # general power: exp(ex * log(base))
+        return self.node(sp.exp(ex * sp.log(base)))
+
+
+def _emit_source(b: _Builder, outputs, mode: str) -> str:
+    """Straight-line Python source for the tape (see module docstring for the recurrences)."""
+    V = lambda i: f"v{i}"  # noqa: E731
+    n_in = len(b.inputs)
+    head = ["def run(x, order, K):"]
+    for ci in range(len(b.constants)):
+        head.append(f"    K{ci} = K[{ci}]")
+    body0, bodyk = [], []
+    if mode == "ode":
+        for i in range(n_in):
+            head.append(f"    v{i} = [x[{i}]]")
+    else:
+        for i in range(n_in):
+            head.append(f"    x{i} = x[{i}]")
+            head.append(f"    v{i} = [x{i}[0]]")
+            bodyk.append(f"v{i}.append(x{i}[k])")
+    for op in b.ops:
+        o = V(op.out)
+        a = V(op.args[0]) if op.args else None
+        bb = V(op.args[1]) if len(op.args) > 1 else None
+        k = op.kind
+        if k == "const":
+            body0.append(f"{o} = [K{op.const}]")
+            bodyk.append(f"{o}.append(zero)")
+        elif k == "add":
+            body0.append(f"{o} = [{a}[0] + {bb}[0]]")
+            bodyk.append(f"{o}.append({a}[k] + {bb}[k])")
+        elif k == "sub":
+            body0.append(f"{o} = [{a}[0] - {bb}[0]]")
+            bodyk.append(f"{o}.append({a}[k] - {bb}[k])")
+        elif k == "neg":
+            body0.append(f"{o} = [-{a}[0]]")
+            bodyk.append(f"{o}.append(-{a}[k])")
+        elif k == "cadd":
+            body0.append(f"{o} = [{a}[0] + K{op.const}]")
+            bodyk.append(f"{o}.append({a}[k])")
+        elif k == "cmul":
+            body0.append(f"{o} = [{a}[0] * K{op.const}]")
+            bodyk.append(f"{o}.append({a}[k] * K{op.const})")
+        elif k == "mul":
+            body0.append(f"{o} = [{a}[0] * {bb}[0]]")
+            bodyk.append(f"{o}.append(fsum(map(mul, {a}, reversed({bb}))))")
+        elif k == "recip":
+            body0.append(f"{o} = [1 / {a}[0]]")
+            bodyk.append(f"{o}.append(-fsum(map(mul, {a}[1:], reversed({o}))) * {o}[0])")
+        elif k == "div":
+            body0.append(f"{o} = [{a}[0] / {bb}[0]]")
+            body0.append(f"r{op.out} = 1 / {bb}[0]")
+            bodyk.append(f"{o}.append(({a}[k] - fsum(map(mul, {bb}[1:], reversed({o})))) * r{op.out})")
+        elif k == "sqrt":
+            body0.append(f"{o} = [sqrt({a}[0])]")
+            body0.append(f"r{op.out} = 1 / (2 * {o}[0])")
+            bodyk.append(f"t_ = {o}[1:]")
+            bodyk.append(f"{o}.append(({a}[k] - fsum(map(mul, t_, reversed(t_)))) * r{op.out})")
+        elif k == "pow":
+            body0.append(f"{o} = [{a}[0] ** K{op.const}]")
+            bodyk.append(f"{o}.append(fsum((K{op.const} * j - k + j) * {a}[j] * {o}[k - j] for j in range(1, k + 1)) / (k * {a}[0]))")
+        elif k == "dlist":
+            body0.append(f"{o} = [zero]")
+            bodyk.append(f"{o}.append(k * {a}[k])")
+        elif k == "exp":
+            d = V(op.args[1])
+            body0.append(f"{o} = [exp({a}[0])]")
+            bodyk.append(f"{o}.append(fsum(map(mul, {d}[1:], reversed({o}))) / k)")
+        elif k == "sincos":
+            d = V(op.args[1])
+            c = V(op.out + 1)
+            body0.append(f"{o}, {c} = sin_cos({a}[0])")
+            body0.append(f"{o} = [{o}]; {c} = [{c}]")
+            bodyk.append(f"t_ = {d}[1:]")
+            bodyk.append(f"s_ = fsum(map(mul, t_, reversed({c}))) / k")
+            bodyk.append(f"{c}.append(-fsum(map(mul, t_, reversed({o}))) / k)")
+            bodyk.append(f"{o}.append(s_)")
+        elif k == "log":
+            body0.append(f"{o} = [log({a}[0])]")
+            bodyk.append(f"{o}.append(({a}[k] - fsum(j * {o}[j] * {a}[k - j] for j in range(1, k)) / k) / {a}[0])")
+        elif k in ("atan", "asin"):
+            d = V(op.args[1])
+            fn = "atan" if k == "atan" else "asin"
+            sign = "" if op.param == 1 else "-"
+            if k == "asin" and op.param == -1:
+                body0.append(f"{o} = [K_halfpi - asin({a}[0])]")
+            else:
+                body0.append(f"{o} = [{fn}({a}[0])]")
+            bodyk.append(f"{o}.append(({sign}k * {a}[k] - fsum(j * {o}[j] * {d}[k - j] for j in range(1, k))) / (k * {d}[0]))")
+        else:  # pragma: no cover - builder emits only the kinds above
+            raise AssertionError(k)
+    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
+        head.append("    K_halfpi = K[-1]")
+    lines = list(head)
+    lines += ["    " + s for s in body0]
+    if mode == "ode":
+        for i, oi in enumerate(outputs):
+            lines.append(f"    v{i}.append(v{oi}[0])")
+        lines.append("    for k in range(1, order):")
+        lines += ["        " + s for s in bodyk if not s.startswith("v") or True]
+        for i, oi in enumerate(outputs):
+            lines.append(f"        v{i}.append(v{oi}[k] / (k + 1))")
+        lines.append("    return (" + ", ".join(f"v{i}" for i in range(n_in)) + ",)")
+    else:
+        lines.append("    for k in range(1, order + 1):")
+        lines += ["        " + s for s in bodyk]
+        lines.append("    return (" + ", ".join(f"v{oi}" for oi in outputs) + ",)")
+    return "\n".join(lines) + "\n"
+
+
+def compile_tape(exprs, inputs, mode: str = "ode") -> Tape:
+    """Compile SymPy expressions into a :class:`Tape`.
+
+    Parameters
+    ----------
+    exprs : sequence of sympy.Expr
+        Right-hand sides (``mode="ode"``, one per input, in input order) or functions
+        (``mode="map"``).
+    inputs : sequence of sympy.Symbol
+        The state symbols.
+    mode : {"ode", "map"}
+
+    Raises
+    ------
+    InvalidExpression
+        For a function outside the supported set or a symbol not among ``inputs``.
+    """
+    if mode not in ("ode", "map"):
+        raise InvalidParameter("mode", mode, "'ode' or 'map'")
+    inputs = tuple(inputs)
+    exprs = [sp.sympify(e) for e in exprs]
+    reps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_cse"))
+    b = _Builder(inputs)
+    for sym, sub in reps:
+        b.live.add(sym)
+    for sym, sub in reps:
+        b.memo[sym] = b.node(sub)
+    outputs = tuple(b.node(e) for e in reduced)
+    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
+        b.constants.append(sp.pi / 2)
+    source = _emit_source(b, outputs, mode)
+    return Tape(inputs=tuple(str(s) for s in inputs), ops=tuple(b.ops), outputs=outputs,
+                constants=tuple(b.constants), mode=mode, n_nodes=b.n, source=source, _fn={})
+
+
+_CACHE: dict = {}
+
+
+def cached_tape(key, build):
+    """Return the tape cached under ``key`` (e.g. ``(repr(model), "stance+var")``), building it once."""
+    tape = _CACHE.get(key)
+    if tape is None:
+        tape = build()
+        _CACHE[key] = tape
+    return tape
