@@ -1,0 +1,478 @@
+"""Symmetric fixed points of the factored return map R = R2 o R1 (Sections 2.3, 3.1.3, 3.3.2).
+
+Strategy
+--------
+1. **Structure (footnote 12).**  A fixed point of the stance factor lies on a symmetric stance
+   orbit, which passes through ``Fix G_hat = {y = 0, zd = 0 (, theta = 0)}`` at mid-stance.  With
+   ``E0`` fixed these orbits form a family parametrised by the mid-stance height ``z_m`` (2DoF) or
+   by ``(z_m, thetad_m)`` (3DoF).  Integrating from mid-stance to liftoff gives the liftoff state
+   ``x0 = (z0[, theta0], zd0[, thetad0])``; the touchdown state is ``G x0``.  The flight is
+   symmetric too when the toe lands exactly at ``t = 2 zd0`` (``h2(x0, 2 zd0) = 0``) and, for
+   3DoF, when the apex pitch vanishes, ``theta0 + thetad0 zd0 = 0``.  These 1 (2DoF) or 2 (3DoF)
+   scalar conditions are scanned along the family, bracketed and solved at low precision; each
+   candidate is checked against the first-root touchdown rule.
+2. **Polish.**  Full Newton on ``R(x) - x`` with the exact Jacobian ``D R = D R2 D R1`` at the
+   working precision (quadratic convergence; the residual history is returned).
+3. **Quality.**  Residual ``|R(x) - x|_inf`` refused if above ``tol``; eigenvalues and determinant
+   of ``D R``; ``symmetric`` when ``R1(x) = x`` and ``R2(x) = x``; eigenvalues of ``D R1``
+   (Appendix C: ``+-1``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mpmath
+import sympy as sp
+from mpmath import mp
+
+from symfactor.symbolic.errors import InvalidParameter, NoConvergence, SymfactorError
+from symfactor.symbolic.models import SlipModel, theta as TH_SYM, y as Y_SYM, z as Z_SYM
+from symfactor.symbolic.policy import Policy
+
+from .flight import _check_dps, compile_policy, h2, to_mpf_vector, touchdown
+from .return_map import ReturnMap, mp_const
+
+__all__ = ["FixedPoint", "find_fixed_point", "symmetric_candidates", "continuation", "classify"]
+
+_SCAN_DPS = 20
+
+
+@dataclass(frozen=True)
+class FixedPoint:
+    """A fixed point of the return map with its quality and linear stability.
+
+    Attributes
+    ----------
+    x : tuple of mpf
+        Reduced touchdown state ``x_bar`` (``coordinates`` order).
+    residual : mpf
+        ``|R(x_bar) - x_bar|_inf`` at the working precision.
+    iterations : int
+        Newton iterations used in the polish.
+    jacobian : mpmath.matrix
+        ``D R(x_bar) = D R2(R1(x_bar)) D R1(x_bar)``.
+    eigenvalues : tuple of mpc
+    det : mpf
+    stability : {"asymptotically stable", "neutral", "unstable", "singular"}
+    symmetric : bool
+        ``R1(x_bar) = x_bar`` and ``R2(x_bar) = x_bar`` to ``tol_symmetric``.
+    dps : int
+    coordinates : list of str
+    R1_eigenvalues : tuple of mpc
+        Eigenvalues of ``D R1(x_bar)`` (an involution's: ``+-1`` at a symmetric fixed point).
+    R1_jacobian, R2_jacobian : mpmath.matrix
+    eigen_stability : str or None
+        Eigenvalue class when ``stability == "singular"``.
+    symmetry_residual : mpf
+        ``max(|R1(x) - x|, |R2(x) - x|)``.
+    history : tuple of mpf
+        Residual before each Newton step (shows the quadratic convergence).
+    tol : mpf
+    midstance : tuple or None
+        Mid-stance parameters of the symmetric orbit used for the initial guess.
+    """
+
+    x: tuple
+    residual: mpmath.mpf
+    iterations: int
+    jacobian: object
+    eigenvalues: tuple
+    det: mpmath.mpf
+    stability: str
+    symmetric: bool
+    dps: int
+    coordinates: list = field(default_factory=list)
+    R1_eigenvalues: tuple = ()
+    R1_jacobian: object = None
+    R2_jacobian: object = None
+    eigen_stability: str | None = None
+    symmetry_residual: mpmath.mpf | None = None
+    history: tuple = ()
+    tol: mpmath.mpf | None = None
+    midstance: tuple | None = None
+
+    @property
+    def spectral_radius(self):
+        return max(abs(v) for v in self.eigenvalues)
+
+
+# ----------------------------------------------------------------------------- classification
+def classify(eigenvalues, det, tol) -> tuple[str, str | None]:
+    """Stability class from eigenvalues and determinant.
+
+    ``"singular"`` when ``|det| <= tol`` (then the eigenvalue class is returned second);
+    otherwise ``"asymptotically stable"`` (all ``|lambda| < 1 - tol``), ``"unstable"`` (some
+    ``|lambda| > 1 + tol``) or ``"neutral"`` (max ``|lambda| = 1`` within ``tol``).
+    """
+    rho = max(abs(v) for v in eigenvalues)
+    if rho > 1 + tol:
+        eig = "unstable"
+    elif rho < 1 - tol:
+        eig = "asymptotically stable"
+    else:
+        eig = "neutral"
+    if abs(det) <= tol:
+        return "singular", eig
+    return eig, None
+
+
+# ----------------------------------------------------------------------------- family of symmetric orbits
+class _Family:
+    """Symmetric stance orbits through Fix G_hat, parametrised by mid-stance values."""
+
+    def __init__(self, model: SlipModel, policy, dps: int):
+        self.model = model
+        self.cp = compile_policy(model, policy)
+        self.dps = dps
+        self.n = len(model.reduced)
+        V = model.V
+        self._V = sp.lambdify((Y_SYM, Z_SYM, TH_SYM), V, modules="mpmath")
+
+    def midstance_state(self, zm, thdm=0):
+        E0, I = mp_const(self.model.E0), mp_const(self.model.I)
+        zero = mpmath.mpf(0)
+        yd2 = 2 * (E0 - zm - self._V(zero, zm, zero)) - (I * thdm**2 if self.n == 3 else 0)
+        if not yd2 > 0:
+            return None
+        yd = mpmath.sqrt(yd2)
+        if self.n == 2:
+            return (zero, zm, yd, zero)
+        return (zero, zm, zero, yd, zero, thdm)
+
+    def liftoff(self, zm, thdm=0):
+        """Reduced liftoff state of the symmetric orbit, or None if there is none."""
+        from . import stance  # noqa: PLC0415
+
+        xh = self.midstance_state(zm, thdm)
+        if xh is None:
+            return None
+        try:
+            st = stance.integrate_stance(self.model, xh, dps=self.dps)
+        except SymfactorError:
+            return None
+        X = st.x
+        if self.n == 2:
+            return (X[1], X[3])
+        return (X[1], X[2], X[4], X[5])
+
+    def conditions(self, lo):
+        """Symmetric-flight conditions at a liftoff state: h2(lo, 2 zd0) [, theta0 + thetad0 zd0]."""
+        zd0 = lo[1] if self.n == 2 else lo[2]
+        if not zd0 > 0:
+            return None
+        try:
+            g1 = h2(self.cp, lo, 2 * zd0)
+        except SymfactorError:
+            return None
+        if self.n == 2:
+            return (g1,)
+        return (g1, lo[1] + lo[3] * zd0)
+
+    def z_range(self, thdm=0):
+        """Interval of mid-stance heights with ydot^2 > 0 (scanned on a grid)."""
+        grid = [mpmath.mpf(i) / 400 for i in range(1, 400)]
+        ok = [zm for zm in grid if self.midstance_state(zm, thdm) is not None]
+        if not ok:
+            return None
+        return ok[0], mpmath.mpf(399) / 400
+
+
+def _secant_bisect(f, a, b, fa, fb, tol, max_iter=80):
+    """Illinois (regula falsi) on a sign-change bracket; f may return None (treated as failure)."""
+    side = 0
+    for _ in range(max_iter):
+        c = (a * fb - b * fa) / (fb - fa)
+        if not (min(a, b) < c < max(a, b)):
+            c = (a + b) / 2
+        fc = f(c)
+        if fc is None:
+            c = (a + b) / 2
+            fc = f(c)
+            if fc is None:
+                return None
+        if abs(fc) <= tol or abs(b - a) <= tol:
+            return c
+        if (fc > 0) == (fb > 0):
+            b, fb = c, fc
+            if side == -1:
+                fa /= 2
+            side = -1
+        else:
+            a, fa = c, fc
+            if side == 1:
+                fb /= 2
+            side = 1
+    return (a + b) / 2
+
+
+def symmetric_candidates(model: SlipModel, policy, *, points: int = 48, dps: int = _SCAN_DPS):
+    """Candidate symmetric fixed points from the family of symmetric stance orbits.
+
+    Scans the mid-stance height ``z_m`` (for 3DoF solving the apex-pitch condition for
+    ``thetad_m`` at each ``z_m``), brackets the sign changes of ``h2(x0, 2 zd0)`` and solves them at
+    ``dps`` digits.  Each candidate is kept only if the FIRST touchdown of its liftoff state is at
+    ``t = 2 zd0`` (the policy might hit the ground earlier) on the section (COM behind the toe).
+
+    Returns
+    -------
+    list of (x_touchdown, midstance_parameters), sorted by decreasing mid-stance height.
+    """
+    fam = _Family(model, policy, dps)
+    out = []
+    with mp.workdps(dps):
+        tol = mpmath.mpf(10) ** (-(dps - 6))
+        rng = fam.z_range()
+        if rng is None:
+            return []
+        lo_z, hi_z = rng
+
+        if fam.n == 2:
+            def g(zm):
+                lo = fam.liftoff(zm)
+                if lo is None:
+                    return None
+                c = fam.conditions(lo)
+                return None if c is None else c[0]
+
+            def params_of(zm):
+                return (zm,)
+        else:
+            cache = {}
+
+            def thd_for(zm):
+                """Solve the apex-pitch condition theta0 + thetad0 zd0 = 0 for thetad_m."""
+                key = mpmath.nstr(zm, dps)
+                if key in cache:
+                    return cache[key]
+
+                def p(thd):
+                    lo = fam.liftoff(zm, thd)
+                    if lo is None or not lo[2] > 0:
+                        return None
+                    return lo[1] + lo[3] * lo[2]
+
+                sol = None
+                a, fa = mpmath.mpf(0), p(mpmath.mpf(0))
+                if fa is not None:
+                    # secant from 0 with a small step (the condition is linear near 0 by symmetry)
+                    b = mpmath.mpf("0.05")
+                    fb = p(b)
+                    for _ in range(30):
+                        if fb is None or fb == fa:
+                            break
+                        c = b - fb * (b - a) / (fb - fa)
+                        a, fa = b, fb
+                        b, fb = c, p(c)
+                        if fb is not None and abs(fb) <= tol:
+                            sol = b
+                            break
+                cache[key] = sol
+                return sol
+
+            def g(zm):
+                thd = thd_for(zm)
+                if thd is None:
+                    return None
+                lo = fam.liftoff(zm, thd)
+                if lo is None:
+                    return None
+                c = fam.conditions(lo)
+                return None if c is None else c[0]
+
+            def params_of(zm):
+                return (zm, thd_for(zm))
+
+        grid = [lo_z + (hi_z - lo_z) * mpmath.mpf(i) / (points - 1) for i in range(points)]
+        vals = [g(zm) for zm in grid]
+        for i in range(points - 1):
+            fa, fb = vals[i], vals[i + 1]
+            if fa is None or fb is None or (fa > 0) == (fb > 0):
+                continue
+            # reject brackets across a jump of cos(phi) wrap? h2 is continuous; verify magnitude later
+            zm = _secant_bisect(g, grid[i], grid[i + 1], fa, fb, tol)
+            if zm is None:
+                continue
+            prm = params_of(zm)
+            lo = fam.liftoff(*prm)
+            if lo is None:
+                continue
+            zd0 = lo[1] if fam.n == 2 else lo[2]
+            try:
+                fl = touchdown(model, fam.cp, lo, dps=dps)
+            except SymfactorError:
+                continue
+            if abs(fl.t - 2 * zd0) > mpmath.mpf(10) ** (-(dps // 2)) or not fl.on_section:
+                continue
+            x = (lo[0], -lo[1]) if fam.n == 2 else (lo[0], -lo[1], -lo[2], lo[3])
+            out.append((x, prm))
+    out.sort(key=lambda c: -c[1][0])
+    return out
+
+
+# ----------------------------------------------------------------------------- Newton
+def _solve(M, v):
+    return mpmath.lu_solve(M, v)
+
+
+def _newton(rm: ReturnMap, x, tol, max_iter):
+    """Damped Newton on R(x) - x; returns (x, residual, iterations, history, final R result)."""
+    n = rm.n
+    eye = mpmath.eye(n)
+    history = []
+    it = 0
+    r = rm.R(x, jacobian=True)
+    F = [r.x[i] - x[i] for i in range(n)]
+    res = max(abs(v) for v in F)
+    while True:
+        history.append(res)
+        if res <= tol or it >= max_iter:
+            break
+        J = r.jacobian - eye
+        try:
+            step = _solve(J, mpmath.matrix(F))
+        except ZeroDivisionError:
+            raise NoConvergence("fixed-point Newton", mpmath.nstr(res, 5), mpmath.nstr(tol, 5), it,
+                                "D R - I is singular (an eigenvalue 1)") from None
+        lam = mpmath.mpf(1)
+        accepted = False
+        for _ in range(12):
+            xn = tuple(x[i] - lam * step[i] for i in range(n))
+            try:
+                rn = rm.R(xn, jacobian=True)
+            except SymfactorError:
+                lam /= 2
+                continue
+            Fn = [rn.x[i] - xn[i] for i in range(n)]
+            resn = max(abs(v) for v in Fn)
+            if resn < res or resn <= tol:
+                accepted = True
+                break
+            lam /= 2
+        it += 1
+        if not accepted:
+            break
+        x, r, F, res = xn, rn, Fn, resn
+    return x, res, it, tuple(history), r
+
+
+def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol=None, max_iter: int = 30,
+                     candidate: int = 0, points: int = 48) -> FixedPoint:
+    """Symmetric fixed point of ``R = R2 o R1`` by structure-based guess and full Newton.
+
+    Parameters
+    ----------
+    model : SlipModel
+    policy : Policy or CallablePolicy
+    guess : sequence, optional
+        Reduced touchdown state to start Newton from; without it the family of symmetric stance
+        orbits (footnote 12) is scanned for candidates.
+    dps : int
+        Working precision.
+    tol : mpf or str, optional
+        Accepted residual ``|R(x) - x|_inf``; default ``10**(-dps)``.
+    max_iter : int
+        Newton iteration limit.
+    candidate : int
+        Which scan candidate to polish (sorted by decreasing mid-stance height).
+    points : int
+        Scan grid size.
+
+    Returns
+    -------
+    FixedPoint
+
+    Raises
+    ------
+    NoConvergence
+        No candidate found, or Newton did not reach ``tol`` (residual and tol in the message).
+    InvalidParameter, InvalidState, EnergyTooLow
+        Bad input.
+
+    References
+    ----------
+    Footnote 12, eqs. (24), (35), (50) and Appendix C of Altendorfer, Koditschek, Holmes (2004).
+    """
+    _check_dps(dps)
+    if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
+        raise InvalidParameter("max_iter", max_iter, "a positive integer")
+    rm = ReturnMap(model, policy, dps=dps)
+    n = rm.n
+    midstance = None
+    with mp.workdps(dps + 8):
+        tol_v = mpmath.mpf(10) ** (-dps) if tol is None else mpmath.mpf(tol)
+        if not tol_v > 0:
+            raise InvalidParameter("tol", tol, "a positive tolerance")
+        if guess is None:
+            cands = symmetric_candidates(model, policy, points=points, dps=min(_SCAN_DPS, dps))
+            if not cands:
+                raise NoConvergence(
+                    "symmetric fixed-point search", "no candidate", "a sign change of h2(x0, 2 zd0)", None,
+                    f"no symmetric orbit of {policy!r} found on the family of symmetric stance orbits; "
+                    "give --guess",
+                )
+            if not (0 <= candidate < len(cands)):
+                raise InvalidParameter("candidate", candidate, f"an index below {len(cands)}")
+            x, midstance = cands[candidate]
+        else:
+            x = to_mpf_vector(guess, n, "guess")
+        x, res, it, hist, r = _newton(rm, x, tol_v, max_iter)
+        if not res <= tol_v:
+            raise NoConvergence("fixed-point Newton on R(x) - x", mpmath.nstr(res, 5), mpmath.nstr(tol_v, 5), it,
+                                "try another --guess or a higher --dps")
+        J = r.jacobian
+        E, _ = mpmath.eig(J)
+        det = mpmath.det(J)
+        r1 = rm.R1(x, jacobian=True)
+        r2 = rm.R2(x, jacobian=True)
+        sym_res = max(max(abs(r1.x[i] - x[i]) for i in range(n)), max(abs(r2.x[i] - x[i]) for i in range(n)))
+        tol_sym = mpmath.mpf(10) ** (-(dps - 5)) if tol is None else max(tol_v * 10**5, mpmath.mpf(10) ** (-(dps - 5)))
+        E1, _ = mpmath.eig(r1.jacobian)
+        tol_class = mpmath.mpf(10) ** (-max(dps - 5, 5))
+        stability, eig_cls = classify(E, det, tol_class)
+        return FixedPoint(
+            x=tuple(x), residual=res, iterations=it, jacobian=J, eigenvalues=tuple(E), det=det,
+            stability=stability, symmetric=bool(sym_res <= tol_sym), dps=dps,
+            coordinates=list(model.coordinate_names), R1_eigenvalues=tuple(E1), R1_jacobian=r1.jacobian,
+            R2_jacobian=r2.jacobian, eigen_stability=eig_cls, symmetry_residual=sym_res, history=hist,
+            tol=tol_v, midstance=midstance,
+        )
+
+
+# ----------------------------------------------------------------------------- continuation
+def _with_param(model: SlipModel, policy, param: str, value):
+    value = sp.nsimplify(value) if not isinstance(value, sp.Basic) else value
+    if isinstance(policy, Policy) and (param in policy.params or param in {s.name for s in policy.parameter_symbols}):
+        return model, policy.with_params(**{param: value})
+    if param in model.params:
+        p = dict(model.params)
+        p[param] = value
+        return SlipModel(model.dof, model.V_r, model.V_p, p, model.name), policy
+    raise InvalidParameter("param", param, "a parameter of the policy or of the model "
+                           f"(policy: {sorted(getattr(policy, 'params', {}))}, model: {sorted(model.params)})")
+
+
+def continuation(model: SlipModel, policy, param: str, values, *, guess=None, dps: int = 30, **kw) -> list:
+    """Fixed points along a parameter (e.g. ``k`` of (49) or ``E0``), each from the previous one.
+
+    The first point uses ``guess`` (or the structural scan); each later Newton starts at the
+    previous fixed point, falling back to the scan if that fails.
+
+    Returns
+    -------
+    list of (value, FixedPoint)
+    """
+    out = []
+    prev = guess
+    for v in values:
+        m, p = _with_param(model, policy, param, v)
+        try:
+            fp = find_fixed_point(m, p, guess=prev, dps=dps, **kw)
+        except NoConvergence:
+            if prev is None:
+                raise
+            fp = find_fixed_point(m, p, guess=None, dps=dps, **kw)
+        out.append((v, fp))
+        prev = fp.x
+    return out

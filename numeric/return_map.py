@@ -1,0 +1,403 @@
+"""The symmetry-factored return map R = R2 o R1 of eq. (24), its factors and section maps.
+
+On the reduced touchdown section ``x = (z, zd)`` (2DoF) or ``(z, theta, zd, thetad)`` (3DoF):
+
+.. math::
+    R_1 = \\Pi \\circ \\hat G \\circ \\hat F_1 \\circ \\Sigma, \\qquad R_2 = F_2 \\circ G, \\qquad
+    R = R_2 \\circ R_1 = \\Pi \\circ \\hat F_2 \\circ \\hat F_1 \\circ \\Sigma      \\quad (22), (24)
+
+with the lift :math:`\\Sigma` of (23) (``y = -sqrt(1 - z^2)`` behind the toe, ``ydot > 0`` from
+energy, ``V = 0`` on the section by P3), the projection :math:`\\Pi`, and the involutions
+``G_hat = diag(-1, 1, -1, 1, -1, 1)`` / ``diag(-1, 1, 1, -1)``, ``G = diag(1, -1, -1, 1)`` /
+``diag(1, -1)``.  Jacobians follow from the chain rule:
+``D R1 = Pi G_hat D F1_hat D Sigma`` (stance Jacobian with the event-time correction, from
+:func:`symfactor.numeric.stance.integrate_stance`) and ``D R2(x) = D F2(G x) G``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mpmath
+import sympy as sp
+from mpmath import mp
+
+from symfactor.symbolic.errors import EnergyTooLow, InvalidParameter, InvalidState
+from symfactor.symbolic.models import SlipModel
+
+from .flight import FlightResult, _check_dps, compile_policy, to_mpf_vector, touchdown
+
+__all__ = ["MapResult", "StrideResult", "ApexResult", "ReturnMap", "mp_const"]
+
+_GUARD = 8
+
+
+def mp_const(value) -> mpmath.mpf:
+    """An exact SymPy constant (e.g. ``21/10``) as an mpf at the current precision."""
+    v = sp.sympify(value)
+    if v.is_Rational:
+        return mpmath.mpf(int(v.p)) / int(v.q)
+    return mpmath.mpf(str(sp.N(v, mp.dps + 10)))
+
+
+@dataclass(frozen=True)
+class MapResult:
+    """Image of a reduced state under R1, R2 or R.
+
+    Attributes
+    ----------
+    x : tuple of mpf
+        The image.
+    jacobian : mpmath.matrix or None
+    dps : int
+    stance : StanceResult or None
+        The stance integration used (R1, R).
+    flight : FlightResult or None
+        The flight phase used (R2, R).
+    """
+
+    x: tuple
+    jacobian: object
+    dps: int
+    stance: object = None
+    flight: FlightResult | None = None
+
+
+@dataclass(frozen=True)
+class StrideResult:
+    """One full stride ``S_hat = F2_hat o G_hat o G_hat o F1_hat`` (21) from a touchdown state.
+
+    Attributes
+    ----------
+    liftoff : tuple of mpf
+        Full liftoff state (COM relative to the stance toe).
+    touchdown : tuple of mpf
+        Full state at the next touchdown, COM still relative to the OLD toe (no reset).
+    next_state : tuple of mpf
+        The same state with ``y`` reset to the new toe, ``y = sin(phi_TD)`` (on the section (20)
+        when ``y < 0``).
+    x : tuple of mpf
+        ``Pi`` of the next touchdown state (equals ``R(x)``).
+    t_stance, t_flight : mpf
+    step : mpf
+        Fore-aft distance from the old toe to the new toe.
+    dps : int
+    """
+
+    liftoff: tuple
+    touchdown: tuple
+    next_state: tuple
+    x: tuple
+    t_stance: mpmath.mpf
+    t_flight: mpmath.mpf
+    step: mpmath.mpf
+    dps: int
+
+
+@dataclass(frozen=True)
+class ApexResult:
+    """The apex section map ``T_A`` of Appendix B applied to a touchdown state ``x``.
+
+    ``(z_LO, zd_LO) = G o R1(x)`` is the liftoff state of the stance that starts at ``x``; the
+    next apex is reached ``t_apex = zd_LO`` after liftoff, so
+
+    .. math:: y_A = \\sqrt{1 - z_{LO}^2} + \\dot y_{LO}\\, \\dot z_{LO}, \\qquad
+              z_A = z_{LO} + \\dot z_{LO}^2 / 2,
+
+    with the fore-aft speed at LIFTOFF from energy, ``ydot_LO = sqrt(2 (E0 - z_LO) - zd_LO^2
+    [- I thetad_LO^2])``.  The paper prints ``sqrt(2 (E0 - z) - zd^2)`` with the TOUCHDOWN
+    ``(z, zd)``; ``y_A_printed`` evaluates that reading (they agree at symmetric fixed points).
+
+    Attributes
+    ----------
+    y_A, z_A : mpf
+    theta_A, thetad_A : mpf or None (3DoF)
+    t_apex : mpf
+        Apex time after liftoff, ``zd_LO``.
+    yd_liftoff, yd_touchdown : mpf
+        The two fore-aft speeds (liftoff: correct; touchdown: the printed formula's).
+    y_A_printed : mpf
+        ``y_A`` with the printed formula.
+    u_A : mpf or None
+        Apex-to-touchdown time ``t_TD - zd_LO`` (eq. (56)), when the flight could be computed.
+    liftoff : tuple of mpf
+        Reduced liftoff state ``G o R1(x)``.
+    dps : int
+    """
+
+    y_A: mpmath.mpf
+    z_A: mpmath.mpf
+    theta_A: mpmath.mpf | None
+    thetad_A: mpmath.mpf | None
+    t_apex: mpmath.mpf
+    yd_liftoff: mpmath.mpf
+    yd_touchdown: mpmath.mpf
+    y_A_printed: mpmath.mpf
+    u_A: mpmath.mpf | None
+    liftoff: tuple
+    dps: int
+
+
+def _stance_module():
+    from . import stance  # noqa: PLC0415 - written by a parallel helper; imported lazily
+
+    return stance
+
+
+class ReturnMap:
+    """The factored return map of a SLIP model under a leg-angle policy, at fixed precision.
+
+    Parameters
+    ----------
+    model : SlipModel
+    policy : Policy or CallablePolicy
+    dps : int, default 30
+        Working precision of every evaluation (scoped; results carry ``dps``).
+
+    Examples
+    --------
+    >>> from symfactor.symbolic.models import slip2d
+    >>> from symfactor.symbolic.policy import rhex
+    >>> rm = ReturnMap(slip2d(), rhex(14, 1, "pi"))
+    >>> r = rm.R(["0.8772", "-0.0764"], jacobian=True)       # doctest: +SKIP
+
+    References
+    ----------
+    Eqs. (21)-(24) and Appendix B of Altendorfer, Koditschek, Holmes (2004).
+    """
+
+    def __init__(self, model: SlipModel, policy, dps: int = 30):
+        if not isinstance(model, SlipModel):
+            raise InvalidParameter("model", model, "a SlipModel (slip2d() or slip3d())")
+        _check_dps(dps)
+        self.model = model
+        self.policy = policy
+        self.dps = dps
+        self.n = len(model.reduced)
+        self.compiled = compile_policy(model, policy)
+        self._E0 = model.E0
+        self._I = model.I
+
+    def __repr__(self) -> str:
+        return f"ReturnMap({self.model!r}, {self.policy!r}, dps={self.dps})"
+
+    # ------------------------------------------------------------------ constants
+    def _consts(self):
+        return mp_const(self._E0), mp_const(self._I)
+
+    def _vec(self, x, name="x"):
+        return to_mpf_vector(x, self.n, name)
+
+    # ------------------------------------------------------------------ section maps
+    def ydot_squared(self, x) -> mpmath.mpf:
+        """``ydot^2 = 2 (E0 - z) - zd^2 [- I thetad^2]`` on the touchdown section (V = 0, P3)."""
+        with mp.workdps(self.dps + _GUARD):
+            x = self._vec(x)
+            E0, I = self._consts()
+            if self.n == 2:
+                return 2 * (E0 - x[0]) - x[1] ** 2
+            return 2 * (E0 - x[0]) - x[2] ** 2 - I * x[3] ** 2
+
+    def Sigma(self, x) -> tuple:
+        """Lift (23) of a reduced touchdown state to the full state on the section (20).
+
+        Raises
+        ------
+        InvalidState
+            ``z`` outside ``(0, 1)`` (off the section ``y^2 + z^2 = 1, y < 0`` with the COM above
+            ground).
+        EnergyTooLow
+            ``ydot^2 < 0``.
+        """
+        with mp.workdps(self.dps + _GUARD):
+            x = self._vec(x)
+            z = x[0]
+            if not (0 < z < 1):
+                raise InvalidState(
+                    f"touchdown state x={_fmt(x)}: z={mpmath.nstr(z, 10)} is off the Poincare section (20); "
+                    "expected 0 < z < 1 (leg length 1, COM behind the toe and above ground)"
+                )
+            yd2 = self.ydot_squared(x)
+            if yd2 < 0:
+                raise EnergyTooLow(str(self._E0), _fmt(x), mpmath.nstr(yd2, 10))
+            Y = -mpmath.sqrt(1 - z * z)
+            YD = mpmath.sqrt(yd2)
+            if self.n == 2:
+                return (Y, z, YD, x[1])
+            return (Y, z, x[1], YD, x[2], x[3])
+
+    def DSigma(self, x) -> mpmath.matrix:
+        """Jacobian of :meth:`Sigma` (full state rows, reduced columns)."""
+        with mp.workdps(self.dps + _GUARD):
+            x = self._vec(x)
+            xh = self.Sigma(x)
+            E0, I = self._consts()
+            z = x[0]
+            if self.n == 2:
+                Y, _, YD, _ = xh
+                J = mpmath.matrix(4, 2)
+                J[0, 0] = -z / Y  # d(-sqrt(1-z^2))/dz = z / sqrt(1-z^2) = -z / Y
+                J[1, 0] = 1
+                J[2, 0] = -1 / YD
+                J[2, 1] = -x[1] / YD
+                J[3, 1] = 1
+                return J
+            Y, _, _, YD, _, _ = xh
+            J = mpmath.matrix(6, 4)
+            J[0, 0] = -z / Y
+            J[1, 0] = 1
+            J[2, 1] = 1
+            J[3, 0] = -1 / YD
+            J[3, 2] = -x[2] / YD
+            J[3, 3] = -I * x[3] / YD
+            J[4, 2] = 1
+            J[5, 3] = 1
+            return J
+
+    def Pi(self, xhat) -> tuple:
+        """Projection onto the reduced coordinates (drops ``y, ydot``)."""
+        xhat = tuple(xhat)
+        if self.n == 2:
+            if len(xhat) != 4:
+                raise InvalidParameter("xhat", xhat, "a full 2DoF state (y, z, yd, zd)")
+            return (xhat[1], xhat[3])
+        if len(xhat) != 6:
+            raise InvalidParameter("xhat", xhat, "a full 3DoF state (y, z, theta, yd, zd, thetad)")
+        return (xhat[1], xhat[2], xhat[4], xhat[5])
+
+    def G(self, x) -> tuple:
+        """Reduced involution ``G = diag(1, -1)`` or ``diag(1, -1, -1, 1)``."""
+        x = tuple(x)
+        if len(x) != self.n:
+            raise InvalidParameter("x", x, f"{self.n} reduced coordinates {self.model.coordinate_names}")
+        if self.n == 2:
+            return (x[0], -x[1])
+        return (x[0], -x[1], -x[2], x[3])
+
+    def G_hat(self, xhat) -> tuple:
+        """Full involution (14)/(18): ``diag(-1, 1, 1, -1)`` or ``diag(-1, 1, -1, 1, -1, 1)``."""
+        xhat = tuple(xhat)
+        if self.n == 2:
+            return (-xhat[0], xhat[1], xhat[2], -xhat[3])
+        return (-xhat[0], xhat[1], -xhat[2], xhat[3], -xhat[4], xhat[5])
+
+    def _G_matrix(self):
+        d = [1, -1] if self.n == 2 else [1, -1, -1, 1]
+        return mpmath.diag(d)
+
+    def _Ghat_Pi_matrix(self):
+        """``Pi G_hat`` as a matrix (reduced rows, full columns)."""
+        if self.n == 2:
+            M = mpmath.matrix(2, 4)
+            M[0, 1] = 1
+            M[1, 3] = -1
+            return M
+        M = mpmath.matrix(4, 6)
+        M[0, 1] = 1
+        M[1, 2] = -1
+        M[2, 4] = -1
+        M[3, 5] = 1
+        return M
+
+    # ------------------------------------------------------------------ factors
+    def stance(self, x, jacobian: bool = False):
+        """Stance phase from the touchdown state ``Sigma(x)``: the StanceResult of N1's integrator."""
+        xh = self.Sigma(x)
+        return _stance_module().integrate_stance(self.model, xh, dps=self.dps + _GUARD, jacobian=jacobian)
+
+    def R1(self, x, jacobian: bool = False) -> MapResult:
+        """Stance factor ``R1 = Pi o G_hat o F1_hat o Sigma`` (24), an involution (Section 3.1.1)."""
+        with mp.workdps(self.dps + _GUARD):
+            x = self._vec(x)
+            st = self.stance(x, jacobian=jacobian)
+            xo = self.Pi(self.G_hat(st.x))
+            J = None
+            if jacobian:
+                J = self._Ghat_Pi_matrix() * st.jacobian * self.DSigma(x)
+            return MapResult(x=tuple(xo), jacobian=J, dps=self.dps, stance=st)
+
+    def R2(self, x, jacobian: bool = False) -> MapResult:
+        """Flight factor ``R2 = F2 o G`` (24); ``D R2(x) = D F2(G x) G``."""
+        with mp.workdps(self.dps + _GUARD):
+            x = self._vec(x)
+            fl = touchdown(self.model, self.compiled, self.G(x), dps=self.dps + _GUARD, jacobian=jacobian)
+            J = fl.jacobian * self._G_matrix() if jacobian else None
+            return MapResult(x=tuple(fl.x), jacobian=J, dps=self.dps, flight=fl)
+
+    def R(self, x, jacobian: bool = False) -> MapResult:
+        """Return map ``R = R2 o R1`` (24) on the reduced touchdown section.
+
+        Raises
+        ------
+        InvalidState, EnergyTooLow
+            ``x`` off the section or with too little energy.
+        NoLiftoff, NoTouchdown
+            The runner does not complete the stride (falls).
+        """
+        with mp.workdps(self.dps + _GUARD):
+            r1 = self.R1(x, jacobian=jacobian)
+            r2 = self.R2(r1.x, jacobian=jacobian)
+            J = r2.jacobian * r1.jacobian if jacobian else None
+            return MapResult(x=r2.x, jacobian=J, dps=self.dps, stance=r1.stance, flight=r2.flight)
+
+    def __call__(self, x, jacobian: bool = False) -> MapResult:
+        return self.R(x, jacobian=jacobian)
+
+    # ------------------------------------------------------------------ full stride and apex
+    def stride(self, x) -> StrideResult:
+        """Full stride map ``S_hat = F2_hat o G_hat o G_hat o F1_hat`` (21) from ``Sigma(x)``.
+
+        Uses no involution: liftoff by the stance integrator, flight by the full flow (17) with
+        the touchdown time of the policy.  ``Pi`` of the result equals ``R(x)``.
+        """
+        with mp.workdps(self.dps + _GUARD):
+            x = self._vec(x)
+            st = self.stance(x)
+            lo = tuple(st.x)
+            fl = touchdown(self.model, self.compiled, self.Pi(lo), dps=self.dps + _GUARD)
+            tt = fl.t
+            if self.n == 2:
+                Y, Z, YD, ZD = lo
+                td = (Y + YD * tt, Z + ZD * tt - tt * tt / 2, YD, ZD - tt)
+            else:
+                Y, Z, TH, YD, ZD, THD = lo
+                td = (Y + YD * tt, Z + ZD * tt - tt * tt / 2, TH + THD * tt, YD, ZD - tt, THD)
+            y_new = mpmath.sin(fl.phi)
+            nxt = (y_new,) + td[1:]
+            return StrideResult(liftoff=lo, touchdown=td, next_state=nxt, x=self.Pi(td), t_stance=st.t,
+                                t_flight=tt, step=td[0] - y_new, dps=self.dps)
+
+    def apex(self, x, flight: bool = True) -> ApexResult:
+        """Apex coordinates ``T_A(x)`` of the apex following the stance from ``x`` (Appendix B)."""
+        with mp.workdps(self.dps + _GUARD):
+            x = self._vec(x)
+            E0, I = self._consts()
+            r1 = self.R1(x)
+            lo = self.G(r1.x)  # reduced liftoff state G o R1(x)
+            zl = lo[0]
+            zdl = lo[1] if self.n == 2 else lo[2]
+            yd2_lo = 2 * (E0 - zl) - zdl**2 - (I * lo[3] ** 2 if self.n == 3 else 0)
+            if yd2_lo < 0:
+                raise EnergyTooLow(str(self._E0), _fmt(lo), mpmath.nstr(yd2_lo, 10))
+            yd_lo = mpmath.sqrt(yd2_lo)
+            yd_td = mpmath.sqrt(self.ydot_squared(x))
+            y_lo = mpmath.sqrt(1 - zl * zl)
+            y_A = y_lo + yd_lo * zdl
+            y_A_printed = y_lo + yd_td * zdl
+            z_A = zl + zdl**2 / 2
+            th_A = thd_A = None
+            if self.n == 3:
+                th_A = lo[1] + lo[3] * zdl
+                thd_A = lo[3]
+            u_A = None
+            if flight:
+                fl = touchdown(self.model, self.compiled, lo, dps=self.dps + _GUARD)
+                u_A = fl.t - zdl
+            return ApexResult(y_A=y_A, z_A=z_A, theta_A=th_A, thetad_A=thd_A, t_apex=zdl, yd_liftoff=yd_lo,
+                              yd_touchdown=yd_td, y_A_printed=y_A_printed, u_A=u_A, liftoff=tuple(lo),
+                              dps=self.dps)
+
+
+def _fmt(x: Sequence) -> str:
+    return "(" + ", ".join(mpmath.nstr(v, 10) for v in x) + ")"
