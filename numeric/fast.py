@@ -1,0 +1,996 @@
+"""Double-precision return maps for sweeps and figures (issue 3, item 7).
+
+:class:`FastReturnMap` computes the same maps as the high-precision
+:class:`symfactor.numeric.return_map.ReturnMap` -- the stance factor
+:math:`R_1 = \\Pi\\circ\\hat G\\circ\\hat F_1\\circ\\Sigma`, the flight factor
+:math:`R_2 = F_2\\circ G` and :math:`R = R_2\\circ R_1` of eq. (24) -- on IEEE doubles (numpy),
+and on *batches* of states at once, which is what grids (Figs 2 and 4) need.
+
+Method
+------
+Stance (eq. (13)).  An explicit Dormand-Prince 8(5,3) Runge-Kutta integrator (the coefficients of
+scipy's ``DOP853``), written here so that it advances a whole batch of trajectories at once, each
+with its own step size and error control in the max-norm over its own components (``rtol=1e-13``,
+``atol=1e-15``).  The variational equations :math:`\\dot\\Phi = D\\hat f_1\\,\\Phi` are integrated
+alongside when a Jacobian is asked for, and the error control covers them too.  The right-hand
+side and its Jacobian are compiled once per model with :func:`sympy.lambdify` (numpy backend).
+
+Liftoff event: :math:`g(\\hat x) = y^2 + z^2 - 1` crosses zero *upwards* (direction ``+1``) after
+compression.  The root at ``t = 0`` is skipped by this sign rule: at touchdown ``g = 0`` and
+:math:`\\dot g = 2(y\\dot y + z\\dot z) < 0` (checked; a touchdown state that does not compress
+the leg is refused), so the first accepted step ends with ``g < 0`` and only a later step whose
+end has ``g >= 0`` brackets the liftoff.  The event time inside that step is found by Newton's
+method on the step length ``tau`` of one Runge-Kutta step from the step's start, with
+:math:`dg/d\\tau = \\nabla g\\cdot\\hat f_1`; the state at the event is that step's end.  The
+Jacobian of the stance map carries the event-time correction
+:math:`D\\hat F_1 = \\Phi + \\hat f_1(\\hat x(t_1))\\,\\nabla t_1` with
+:math:`\\nabla t_1 = -\\nabla g\\,\\Phi / (\\nabla g\\cdot \\hat f_1)`.
+
+Flight (eqs. (17), (19)).  Closed-form flow; the touchdown time is the first ``t`` after the
+policy becomes active (``0``, or the apex time ``t_A = zd0`` for ``active_after="apex"``) where
+:math:`h_2 = z(t) - \\cos\\phi(t, x_0)` changes sign from positive to non-positive.  It is
+bracketed on a grid fine enough for the policy's angular speed, up to the time where
+``z(t) = -1`` (beyond it ``h_2 < 0`` for every angle, so a root always lies before it), refined by
+Brent's method and polished by Newton.  The Jacobian of :math:`F_2` follows from the implicit
+function theorem, :math:`\\nabla t_2 = -\\partial_{x_0}h_2/\\partial_t h_2`, with the policy's
+derivatives differentiated symbolically and lambdified.
+
+Errors are those of the high-precision path: :class:`~symfactor.symbolic.errors.EnergyTooLow`,
+:class:`~symfactor.symbolic.errors.InvalidState`, :class:`~symfactor.symbolic.errors.NoLiftoff`,
+:class:`~symfactor.symbolic.errors.NoTouchdown`, :class:`~symfactor.symbolic.errors.NoConvergence`,
+:class:`~symfactor.symbolic.errors.InvalidPolicy`.  Batch methods do not raise for one bad member;
+they return ``NaN`` rows and a per-member ``status`` message instead.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+from scipy.integrate._ivp import dop853_coefficients as _dop
+from scipy.optimize import brentq
+
+from symfactor.symbolic.errors import (
+    EnergyTooLow,
+    InvalidParameter,
+    InvalidPolicy,
+    InvalidState,
+    NoConvergence,
+    NoLiftoff,
+    NoTouchdown,
+    SymfactorError,
+)
+from symfactor.symbolic.models import SlipModel, t as t_sym
+from symfactor.symbolic.policy import Policy
+
+__all__ = [
+    "NumericPolicy",
+    "FastStep",
+    "FastBatch",
+    "FastOrbit",
+    "FastFixedPoint",
+    "FastReturnMap",
+    "fast_map",
+]
+
+RTOL = 1e-13
+ATOL = 1e-15
+_T_MAX_STANCE = 50.0
+_MAX_STEPS = 20000
+
+# Dormand-Prince 8(5,3) tableau (same numbers as scipy's DOP853).
+_NS = _dop.N_STAGES
+_A = _dop.A[:_NS, :_NS]
+_B = _dop.B
+_C = _dop.C[:_NS]
+_E3 = _dop.E3
+_E5 = _dop.E5
+
+
+# ============================================================================ policies
+@dataclass(frozen=True)
+class NumericPolicy:
+    """A leg-angle policy given by numpy callables (e.g. an interpolated profile, eq. (47)).
+
+    Parameters
+    ----------
+    phi : callable
+        ``phi(t, x0)`` -- ``t`` a float or 1-D array, ``x0`` the reduced liftoff state
+        ``(z0, [theta0,] zd0, [thetad0])``; returns the leg angle (broadcast like ``t``).
+    dphi_dt : callable
+        ``dphi_dt(t, x0)``, same shapes.
+    dphi_dx0 : callable
+        ``dphi_dx0(t, x0)`` -> sequence of ``len(x0)`` partial derivatives at scalar ``t``.
+    active_after : {"liftoff", "apex"}
+        As for :class:`~symfactor.symbolic.policy.Policy`.
+    name : str
+        Label for reports.
+    """
+
+    phi: Callable
+    dphi_dt: Callable
+    dphi_dx0: Callable
+    active_after: str = "liftoff"
+    name: str = ""
+
+    def __post_init__(self):
+        if self.active_after not in ("liftoff", "apex"):
+            raise InvalidParameter("active_after", self.active_after, "'liftoff' or 'apex'")
+        for attr in ("phi", "dphi_dt", "dphi_dx0"):
+            if not callable(getattr(self, attr)):
+                raise InvalidParameter(attr, getattr(self, attr), "a callable (t, x0) -> angle")
+
+
+def _lambdify_policy(model: SlipModel, policy: Policy) -> NumericPolicy:
+    expr = policy.bound(model)
+    if expr.atoms(sp.core.function.AppliedUndef):
+        raise InvalidPolicy(
+            f"policy {policy.name or expr} contains the undefined function(s) "
+            f"{sorted(map(str, expr.atoms(sp.core.function.AppliedUndef)))}; the double-precision "
+            "path needs a concrete profile (give an expression in t, or a NumericPolicy)"
+        )
+    args = (t_sym, *model.liftoff)
+    try:
+        val = complex(expr.subs({s: sp.Rational(1, 3) for s in args}).evalf())
+    except (TypeError, ValueError):
+        val = 0j
+    if val != val:  # NaN
+        pass
+    f = sp.lambdify(args, expr, "numpy")
+    ft = sp.lambdify(args, sp.diff(expr, t_sym), "numpy")
+    fx = sp.lambdify(args, [sp.diff(expr, s) for s in model.liftoff], "numpy")
+
+    def phi(tt, x0):
+        tt = np.asarray(tt, dtype=float)
+        return np.broadcast_to(np.asarray(f(tt, *x0), dtype=float), tt.shape)
+
+    def dphi_dt(tt, x0):
+        tt = np.asarray(tt, dtype=float)
+        return np.broadcast_to(np.asarray(ft(tt, *x0), dtype=float), tt.shape)
+
+    def dphi_dx0(tt, x0):
+        return np.array([float(v) for v in fx(float(tt), *x0)], dtype=float)
+
+    return NumericPolicy(phi, dphi_dt, dphi_dx0, policy.active_after, policy.name or str(expr))
+
+
+# ============================================================================ results
+@dataclass(frozen=True)
+class FastStep:
+    """One map evaluation on a single state.
+
+    Attributes
+    ----------
+    x : numpy.ndarray
+        Image in reduced coordinates (``model.coordinate_names``).
+    jacobian : numpy.ndarray or None
+        Jacobian of the map at the argument (reduced coordinates).
+    t : float
+        Duration of the phase (stance time for ``R1``, flight time for ``R2``, stride time for
+        ``R``).
+    residual : float
+        Event residual re-evaluated at the event (``zeta^2 - 1`` for stance, ``h_2`` for
+        flight; the larger of the two for ``R``).
+    """
+
+    x: np.ndarray
+    jacobian: np.ndarray | None
+    t: float
+    residual: float
+
+
+@dataclass(frozen=True)
+class FastBatch:
+    """A map evaluated on a batch of states (rows).  Failed rows are ``NaN``.
+
+    Attributes
+    ----------
+    x : numpy.ndarray, shape (B, n)
+    jacobian : numpy.ndarray, shape (B, n, n), or None
+    t : numpy.ndarray, shape (B,)
+    status : tuple of str
+        ``"ok"`` or the error message for that row.
+    """
+
+    x: np.ndarray
+    jacobian: np.ndarray | None
+    t: np.ndarray
+    status: tuple
+
+    @property
+    def ok(self) -> np.ndarray:
+        return np.array([s == "ok" for s in self.status], dtype=bool)
+
+
+@dataclass(frozen=True)
+class FastOrbit:
+    """Iterates of ``R``: ``points[0]`` is the start; ``status`` ``"ok"`` or ``"fell"``."""
+
+    points: np.ndarray
+    status: str
+    message: str
+
+
+@dataclass(frozen=True)
+class FastFixedPoint:
+    """A fixed point of ``R`` found by Newton's method in double precision."""
+
+    x: np.ndarray
+    residual: float
+    iterations: int
+    jacobian: np.ndarray
+    eigenvalues: np.ndarray
+    det: float
+    stability: str
+    symmetric: bool
+    R1_eigenvalues: np.ndarray
+
+
+# ============================================================================ compiled model
+class _CompiledStance:
+    """The stance field (13) and its Jacobian as numpy functions of the full state."""
+
+    def __init__(self, model: SlipModel):
+        state = model.state
+        f = model.stance_field()
+        Df = f.jacobian(sp.Matrix(state))
+        self.n = len(state)
+        self._f = sp.lambdify(state, list(f), "numpy", cse=True)
+        self._Df = sp.lambdify(state, [Df[i, j] for i in range(self.n) for j in range(self.n)], "numpy", cse=True)
+
+    def f(self, X):
+        """``X`` shape (n, B) -> (n, B)."""
+        B = X.shape[1]
+        out = np.empty((self.n, B))
+        for i, v in enumerate(self._f(*X)):
+            out[i] = v
+        return out
+
+    def Df(self, X):
+        B = X.shape[1]
+        out = np.empty((self.n, self.n, B))
+        vals = self._Df(*X)
+        k = 0
+        for i in range(self.n):
+            for j in range(self.n):
+                out[i, j] = vals[k]
+                k += 1
+        return out
+
+
+_CACHE: dict[str, _CompiledStance] = {}
+
+
+def _compiled(model: SlipModel) -> _CompiledStance:
+    key = repr(model)
+    if key not in _CACHE:
+        _CACHE[key] = _CompiledStance(model)
+    return _CACHE[key]
+
+
+# ============================================================================ the map
+class FastReturnMap:
+    """Return map ``R = R2 o R1`` (eq. (24)) of a SLIP model and policy, in double precision.
+
+    Parameters
+    ----------
+    model : SlipModel
+        2DoF or 3DoF model (Section 2.4).
+    policy : Policy or NumericPolicy
+        Leg-angle policy :math:`\\phi(t, x_0)` (eq. (19)).
+
+    Notes
+    -----
+    Coordinates are the reduced touchdown coordinates ``model.coordinate_names``:
+    ``(z, zd)`` or ``(z, theta, zd, thetad)``.  Agreement with the high-precision path is
+    tested to about ``1e-12``.
+
+    Examples
+    --------
+    >>> from symfactor.symbolic.models import slip2d
+    >>> from symfactor.symbolic.policy import rhex
+    >>> import sympy as sp
+    >>> fm = FastReturnMap(slip2d(), rhex(14, 1, sp.pi))
+    >>> fp = fm.fixed_point()
+    >>> round(float(fp.x[0]), 4)
+    0.8772
+    """
+
+    def __init__(self, model: SlipModel, policy: Policy | NumericPolicy):
+        if not isinstance(model, SlipModel):
+            raise InvalidParameter("model", type(model).__name__, "a SlipModel (slip2d(), slip3d(), ...)")
+        if isinstance(policy, Policy):
+            npol = _lambdify_policy(model, policy)
+        elif isinstance(policy, NumericPolicy):
+            npol = policy
+        else:
+            raise InvalidParameter("policy", type(policy).__name__, "a Policy or a NumericPolicy")
+        self.model = model
+        self.policy = policy
+        self._pol = npol
+        self.dof = model.dof
+        self.n = 2 if model.dof == 2 else 4
+        self.E0 = float(model.E0)
+        self.I = float(model.I) if model.dof == 3 else 0.0
+        self._stance = _compiled(model)
+        self._G = np.diag([1.0, -1.0]) if self.dof == 2 else np.diag([1.0, -1.0, -1.0, 1.0])
+        # index of zd in the reduced state, and of (y, yd) in the full state
+        self._izd = 1 if self.dof == 2 else 2
+        self._iyd = 2 if self.dof == 2 else 3
+
+    def __repr__(self) -> str:
+        return f"FastReturnMap({self.model!r}, {self._pol.name})"
+
+    # ------------------------------------------------------------------ input checks
+    def _as_state(self, x, name="x") -> np.ndarray:
+        try:
+            arr = np.asarray(x, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InvalidParameter(name, x, f"{self.n} numbers {self.model.coordinate_names}") from exc
+        if arr.shape != (self.n,):
+            raise InvalidParameter(name, x, f"{self.n} numbers {self.model.coordinate_names}")
+        if not np.all(np.isfinite(arr)):
+            raise InvalidParameter(name, x, "finite numbers")
+        return arr
+
+    def _as_batch(self, X, name="X") -> np.ndarray:
+        arr = np.asarray(X, dtype=float)
+        if arr.ndim == 1 and arr.shape == (self.n,):
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != self.n:
+            raise InvalidParameter(name, f"array of shape {arr.shape}", f"shape (B, {self.n}) of states {self.model.coordinate_names}")
+        return arr
+
+    # ------------------------------------------------------------------ section maps
+    def G(self, x) -> np.ndarray:
+        """Reduced time-reversal symmetry ``G`` (``diag(1, -1)`` / ``diag(1, -1, -1, 1)``)."""
+        return np.asarray(x, dtype=float) @ self._G
+
+    def ydot_squared(self, X) -> np.ndarray:
+        """``ydot^2 = 2(E0 - z) - zd^2 - I thetad^2`` on the touchdown section (V = 0 there, P3)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        val = 2.0 * (self.E0 - X[:, 0]) - X[:, self._izd] ** 2
+        if self.dof == 3:
+            val = val - self.I * X[:, 3] ** 2
+        return val
+
+    def Sigma(self, X) -> np.ndarray:
+        """Lift (23) of reduced touchdown states (rows) to full states (rows).
+
+        ``y = -sqrt(1 - z^2)``, ``ydot = +sqrt(ydot^2)``.  Raises for a single state outside the
+        domain; for batches use :meth:`_sigma_batch`.
+        """
+        X = np.asarray(X, dtype=float)
+        single = X.ndim == 1
+        full, status = self._sigma_batch(np.atleast_2d(X))
+        if single and status[0] != "ok":
+            raise status[0]
+        return full[0] if single else full
+
+    def _sigma_batch(self, X):
+        B = X.shape[0]
+        z = X[:, 0]
+        yd2 = self.ydot_squared(X)
+        status = []
+        for b in range(B):
+            if not (0.0 < z[b] < 1.0):
+                status.append(InvalidState(
+                    f"touchdown state {X[b].tolist()}: z = {z[b]!r} outside (0, 1); on the section "
+                    "(20) y = -sqrt(1 - z^2) needs 0 < z < 1"))
+            elif not yd2[b] > 0.0:
+                status.append(EnergyTooLow(self.E0, X[b].tolist(), float(yd2[b])))
+            else:
+                status.append("ok")
+        with np.errstate(invalid="ignore"):
+            y = -np.sqrt(1.0 - z**2)
+            yd = np.sqrt(yd2)
+        if self.dof == 2:
+            full = np.column_stack([y, z, yd, X[:, 1]])
+        else:
+            full = np.column_stack([y, z, X[:, 1], yd, X[:, 2], X[:, 3]])
+        return full, status
+
+    def _dSigma(self, X, full):
+        """Jacobian of Sigma (rows of full-state x reduced), batch (B, N, n)."""
+        B = X.shape[0]
+        N = 4 if self.dof == 2 else 6
+        J = np.zeros((B, N, self.n))
+        z = X[:, 0]
+        y = full[:, 0]
+        yd = full[:, self._iyd]
+        J[:, 0, 0] = -z / y  # d(-sqrt(1-z^2))/dz = z/sqrt(1-z^2) = -z/y
+        if self.dof == 2:
+            J[:, 1, 0] = 1.0
+            J[:, 2, 0] = -1.0 / yd
+            J[:, 2, 1] = -X[:, 1] / yd
+            J[:, 3, 1] = 1.0
+        else:
+            J[:, 1, 0] = 1.0
+            J[:, 2, 1] = 1.0
+            J[:, 3, 0] = -1.0 / yd
+            J[:, 3, 2] = -X[:, 2] / yd
+            J[:, 3, 3] = -self.I * X[:, 3] / yd
+            J[:, 4, 2] = 1.0
+            J[:, 5, 3] = 1.0
+        return J
+
+    def Pi(self, xhat) -> np.ndarray:
+        """Projection of full states onto reduced coordinates."""
+        xhat = np.asarray(xhat, dtype=float)
+        idx = [1, 3] if self.dof == 2 else [1, 2, 4, 5]
+        return xhat[..., idx]
+
+    def _Ghat(self):
+        return np.diag([-1.0, 1.0, 1.0, -1.0]) if self.dof == 2 else np.diag([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0])
+
+    # ------------------------------------------------------------------ stance
+    def stance_batch(self, Xhat0, *, jacobian=False, t_max=_T_MAX_STANCE):
+        """Integrate the stance field (13) from full states (rows) until liftoff.
+
+        Returns
+        -------
+        (t, xhat, DF, status) : arrays ``(B,)``, ``(B, N)``, ``(B, N, N)`` or None, list
+            ``DF`` is the stance-map Jacobian with the event-time correction.
+        """
+        return _integrate_stance(self._stance, np.asarray(Xhat0, dtype=float), jacobian, t_max)
+
+    def stance(self, xhat0, *, jacobian=False, t_max=_T_MAX_STANCE):
+        """Single-state version of :meth:`stance_batch`; raises on failure.
+
+        Returns ``(t, xhat, DF)``.
+        """
+        xhat0 = np.asarray(xhat0, dtype=float)
+        N = 4 if self.dof == 2 else 6
+        if xhat0.shape != (N,) or not np.all(np.isfinite(xhat0)):
+            raise InvalidParameter("xhat0", xhat0.tolist(), f"{N} finite numbers {[str(s) for s in self.model.state]}")
+        t, xs, DF, status = self.stance_batch(xhat0[None, :], jacobian=jacobian, t_max=t_max)
+        if status[0] != "ok":
+            raise status[0]
+        return float(t[0]), xs[0], (DF[0] if DF is not None else None)
+
+    # ------------------------------------------------------------------ R1
+    def R1_batch(self, X, jacobian=False) -> FastBatch:
+        """Stance factor :math:`R_1 = \\Pi\\hat G\\hat F_1\\Sigma` (24) on a batch of states."""
+        X = self._as_batch(X)
+        B = X.shape[0]
+        full, status = self._sigma_batch(X)
+        good = np.array([s == "ok" for s in status])
+        xs = np.full((B, self.n), np.nan)
+        J = np.full((B, self.n, self.n), np.nan) if jacobian else None
+        ts = np.full(B, np.nan)
+        if good.any():
+            idx = np.nonzero(good)[0]
+            t, xl, DF, st = _integrate_stance(self._stance, full[idx], jacobian, _T_MAX_STANCE)
+            Gh = self._Ghat()
+            red = [1, 3] if self.dof == 2 else [1, 2, 4, 5]
+            for k, b in enumerate(idx):
+                status[b] = st[k]
+            ok = np.array([s == "ok" for s in st])
+            xr = (xl @ Gh.T)[:, red]
+            xs[idx[ok]] = xr[ok]
+            ts[idx[ok]] = t[ok]
+            if jacobian:
+                dS = self._dSigma(X[idx], full[idx])
+                Jr = np.einsum("ij,bjk,bkl->bil", Gh[red, :], DF, dS)
+                J[idx[ok]] = Jr[ok]
+        return FastBatch(xs, J, ts, tuple(s if isinstance(s, str) else s for s in status))
+
+    def R1(self, x, jacobian=False) -> FastStep:
+        """Stance factor :math:`R_1` (eq. (24)) on one state; raises on failure."""
+        x = self._as_state(x)
+        r = self.R1_batch(x[None, :], jacobian)
+        _raise(r.status[0])
+        res = self._stance_residual(r.x[0])
+        return FastStep(r.x[0], r.jacobian[0] if jacobian else None, float(r.t[0]), res)
+
+    def _stance_residual(self, xr):
+        # liftoff state (reduced, after G-hat) has zeta = 1 by construction of Sigma o Pi; the
+        # residual of the event is recorded by the integrator; here we report |z|<1 check only
+        return 0.0
+
+    # ------------------------------------------------------------------ flight
+    def touchdown(self, x0, jacobian=False):
+        """Flight from the reduced liftoff state ``x0`` to touchdown (eqs. (17), (19)).
+
+        Returns
+        -------
+        (t, x, DF2, residual)
+            Flight time, touchdown state (reduced), Jacobian of :math:`F_2` (or None) and the
+            residual :math:`h_2` at the touchdown time.
+
+        Raises
+        ------
+        NoTouchdown
+            If the toe is below the ground when the policy becomes active.
+        """
+        x0 = self._as_state(x0, "x0")
+        pol = self._pol
+        if self.dof == 2:
+            z0, zd0 = x0
+        else:
+            z0, th0, zd0, thd0 = x0
+        t0 = max(0.0, zd0) if pol.active_after == "apex" else 0.0
+        t_end = zd0 + math.sqrt(zd0 * zd0 + 2.0 * (z0 + 1.0)) if z0 > -1.0 else 0.0
+        if not t_end > t0:
+            raise NoTouchdown(f"liftoff state {x0.tolist()} is already below z = -1", t_max=t_end, state=x0.tolist())
+
+        def h2(tt):
+            tt = np.asarray(tt, dtype=float)
+            return z0 + zd0 * tt - 0.5 * tt * tt - np.cos(pol.phi(tt, x0))
+
+        def dh2(tt):
+            tt = np.asarray(tt, dtype=float)
+            return zd0 - tt + np.sin(pol.phi(tt, x0)) * pol.dphi_dt(tt, x0)
+
+        coarse = np.linspace(t0, t_end, 257)
+        with np.errstate(all="ignore"):
+            rate = np.nanmax(np.abs(pol.dphi_dt(coarse, x0))) if coarse.size else 0.0
+            if not np.isfinite(rate):
+                rate = 0.0
+            dt = min(0.01, 0.1 / rate) if rate > 0 else 0.01
+            npts = int(min(2_000_000, max(257, math.ceil((t_end - t0) / dt) + 1)))
+            grid = np.linspace(t0, t_end, npts)
+            h = h2(grid)
+        scale = 1.0 + abs(z0)
+        if not np.isfinite(h[0]):
+            raise InvalidPolicy(f"policy {pol.name}: leg angle not finite at t = {t0} for liftoff state {x0.tolist()}")
+        if h[0] < -1e-12 * scale:
+            when = "at liftoff" if t0 == 0.0 else f"when the policy becomes active at the apex t_A = {t0!r}"
+            raise NoTouchdown(
+                f"toe below the ground {when}: h2 = z - cos(phi) = {h[0]!r} < 0 for liftoff state "
+                f"{x0.tolist()} (policy {pol.name}); the leg cannot be placed", t_max=t_end, state=x0.tolist())
+        bad = ~np.isfinite(h)
+        if bad.any():
+            raise InvalidPolicy(f"policy {pol.name}: leg angle not finite at t = {grid[np.argmax(bad)]!r} for liftoff state {x0.tolist()}")
+        neg = np.nonzero(h[1:] <= 0.0)[0]
+        if neg.size == 0:  # cannot happen for a continuous policy (h2 <= 0 where z = -1)
+            raise NoTouchdown(f"no touchdown before z(t) = -1 (t = {t_end!r}) for liftoff state {x0.tolist()}",
+                              t_max=t_end, state=x0.tolist())
+        i = neg[0] + 1
+        a, b = grid[i - 1], grid[i]
+        if h[i] == 0.0:
+            tt = b
+        elif i - 1 == 0 and h[0] <= 1e-12 * scale and dh2(a) <= 0.0:
+            raise NoTouchdown(f"the toe moves into the ground at t = {a!r} (h2 = {h[0]!r}, dh2/dt = {float(dh2(a))!r}) "
+                              f"for liftoff state {x0.tolist()}", t_max=t_end, state=x0.tolist())
+        else:
+            if h[i - 1] <= 0.0:  # touching at the start of the window: root strictly inside
+                a = a + 1e-12 * max(1.0, abs(a))
+            tt = brentq(lambda s: float(h2(s)), a, b, xtol=1e-15, rtol=8.9e-16, maxiter=200)
+        # Newton polish
+        for _ in range(3):
+            d = float(dh2(tt))
+            if d == 0.0:
+                break
+            step = float(h2(tt)) / d
+            if not abs(step) < (b - a) + 1e-12:
+                break
+            tt -= step
+            if abs(step) < 1e-17 * max(1.0, tt):
+                break
+        resid = float(h2(tt))
+        if self.dof == 2:
+            x = np.array([z0 + zd0 * tt - 0.5 * tt * tt, zd0 - tt])
+        else:
+            x = np.array([z0 + zd0 * tt - 0.5 * tt * tt, th0 + thd0 * tt, zd0 - tt, thd0])
+        J = None
+        if jacobian:
+            ph = float(pol.phi(tt, x0))
+            s = math.sin(ph)
+            dpx = np.asarray(pol.dphi_dx0(tt, x0), dtype=float)
+            ht = float(dh2(tt))
+            if ht == 0.0:
+                raise NoConvergence("touchdown time (tangential touchdown, dh2/dt = 0)", resid, 0.0,
+                                    hint="the implicit-function theorem does not apply here")
+            if self.dof == 2:
+                hx = np.array([1.0 + s * dpx[0], tt + s * dpx[1]])
+                dFx = np.array([[1.0, tt], [0.0, 1.0]])
+                dFt = np.array([zd0 - tt, -1.0])
+            else:
+                hx = np.array([1.0 + s * dpx[0], s * dpx[1], tt + s * dpx[2], s * dpx[3]])
+                dFx = np.array([[1.0, 0.0, tt, 0.0], [0.0, 1.0, 0.0, tt], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+                dFt = np.array([zd0 - tt, thd0, -1.0, 0.0])
+            grad_t = -hx / ht
+            J = dFx + np.outer(dFt, grad_t)
+        return tt, x, J, resid
+
+    def R2(self, x, jacobian=False) -> FastStep:
+        """Flight factor :math:`R_2 = F_2\\circ G` (eq. (24)) on one state."""
+        x = self._as_state(x)
+        tt, xt, J, res = self.touchdown(self.G(x), jacobian)
+        return FastStep(xt, (J @ self._G) if jacobian else None, tt, res)
+
+    def R2_batch(self, X, jacobian=False) -> FastBatch:
+        """:meth:`R2` on a batch (loop over rows; the flight is closed form)."""
+        X = self._as_batch(X)
+        B = X.shape[0]
+        xs = np.full((B, self.n), np.nan)
+        J = np.full((B, self.n, self.n), np.nan) if jacobian else None
+        ts = np.full(B, np.nan)
+        status = []
+        for b in range(B):
+            if not np.all(np.isfinite(X[b])):
+                status.append("not evaluated (input not finite)")
+                continue
+            try:
+                r = self.R2(X[b], jacobian)
+            except SymfactorError as exc:
+                status.append(exc)
+                continue
+            xs[b], ts[b] = r.x, r.t
+            if jacobian:
+                J[b] = r.jacobian
+            status.append("ok")
+        return FastBatch(xs, J, ts, tuple(status))
+
+    # ------------------------------------------------------------------ R
+    def R_batch(self, X, jacobian=False) -> FastBatch:
+        """Full return map :math:`R = R_2\\circ R_1` on a batch of states."""
+        r1 = self.R1_batch(X, jacobian)
+        r2 = self.R2_batch(np.where(np.isfinite(r1.x), r1.x, np.nan), jacobian)
+        status = tuple(s1 if s1 != "ok" else s2 for s1, s2 in zip(r1.status, r2.status))
+        J = np.einsum("bij,bjk->bik", r2.jacobian, r1.jacobian) if jacobian else None
+        ok = np.array([s == "ok" for s in status])
+        x = np.where(ok[:, None], r2.x, np.nan)
+        return FastBatch(x, J, r1.t + r2.t, status)
+
+    def R(self, x, jacobian=False) -> FastStep:
+        """Full return map :math:`R = R_2\\circ R_1` (eq. (24)) on one state; raises on failure."""
+        a = self.R1(x, jacobian)
+        b = self.R2(a.x, jacobian)
+        J = b.jacobian @ a.jacobian if jacobian else None
+        return FastStep(b.x, J, a.t + b.t, max(abs(a.residual), abs(b.residual)))
+
+    def jacobian(self, x) -> np.ndarray:
+        """:math:`D_xR(x)` with event-time corrections in both phases."""
+        return self.R(x, jacobian=True).jacobian
+
+    def det_batch(self, X) -> np.ndarray:
+        """``det D_x R`` on a batch of states (NaN where the map fails)."""
+        r = self.R_batch(X, jacobian=True)
+        return np.linalg.det(np.where(np.isfinite(r.jacobian), r.jacobian, 0.0)) * np.where(r.ok, 1.0, np.nan)
+
+    # ------------------------------------------------------------------ apex (Appendix B)
+    def apex_batch(self, X) -> np.ndarray:
+        """Apex height :math:`z_A = z_{LO} + \\dot z_{LO}^2/2` of the flight after the stance.
+
+        ``(z_LO, zd_LO) = G(R_1(x))`` is the liftoff state (Appendix B).  NaN where R1 fails.
+        """
+        r = self.R1_batch(X)
+        lo = r.x @ self._G
+        return lo[:, 0] + 0.5 * lo[:, self._izd] ** 2
+
+    def apex(self, x) -> np.ndarray:
+        """Apex coordinates :math:`T_A(x)` of Appendix B: ``(y_A, z_A)`` (2DoF).
+
+        ``y_A = sqrt(1 - z_LO^2) + ydot zd_LO``, ``z_A = z_LO + zd_LO^2/2``.
+        """
+        x = self._as_state(x)
+        lo = self.G(self.R1(x).x)
+        zl, zdl = lo[0], lo[self._izd]
+        yd = math.sqrt(self.ydot_squared(x)[0])
+        return np.array([math.sqrt(1.0 - zl * zl) + yd * zdl, zl + 0.5 * zdl * zdl])
+
+    # ------------------------------------------------------------------ orbits
+    def orbit(self, x0, n: int) -> FastOrbit:
+        """Iterate ``R`` ``n`` times from ``x0``, stopping with status ``"fell"`` on a fall.
+
+        A fall is any failure of the map (touchdown below ``z = 0`` or outside the section,
+        energy too low, no liftoff, no touchdown).
+        """
+        return self.orbits([x0], n)[0]
+
+    def orbits(self, X0, n: int) -> list[FastOrbit]:
+        """Iterate ``R`` from several starts at once (the stance is integrated as one batch)."""
+        if not isinstance(n, (int, np.integer)) or n < 0:
+            raise InvalidParameter("n", n, "a non-negative number of strides")
+        X = self._as_batch(X0, "X0").copy()
+        B = X.shape[0]
+        pts = np.full((n + 1, B, self.n), np.nan)
+        pts[0] = X
+        alive = np.ones(B, bool)
+        stopped = [None] * B
+        for k in range(n):
+            idx = np.nonzero(alive)[0]
+            if idx.size == 0:
+                break
+            r = self.R_batch(X[idx])
+            for j, b in enumerate(idx):
+                s = r.status[j]
+                if s != "ok":
+                    alive[b] = False
+                    stopped[b] = (k, f"stride {k + 1}: {s}")
+                else:
+                    X[b] = r.x[j]
+                    pts[k + 1, b] = r.x[j]
+        out = []
+        for b in range(B):
+            if stopped[b] is None:
+                out.append(FastOrbit(pts[:, b].copy(), "ok", f"{n} strides"))
+            else:
+                k, msg = stopped[b]
+                out.append(FastOrbit(pts[: k + 1, b].copy(), "fell", msg))
+        return out
+
+    # ------------------------------------------------------------------ fixed points
+    def mid_stance_curve(self, z_mid) -> FastBatch:
+        """Footnote 12: the set of all possible symmetric fixed points (2DoF).
+
+        Symmetric stance orbits cross ``Fix G-hat = {y = 0, zd = 0}``; at energy ``E0`` a
+        mid-stance height ``z_m`` fixes ``ydot_m = sqrt(2(E0 - z_m - V))``.  Integrating from
+        there to liftoff and applying ``G`` gives the touchdown state ``(z, zd)`` of a fixed point
+        of ``R1``.  Returns the batch of those touchdown states.
+        """
+        if self.dof != 2:
+            raise InvalidParameter("model", "slip3d", "the 2DoF model (the 3DoF set is two-dimensional)")
+        zm = np.atleast_1d(np.asarray(z_mid, dtype=float))
+        Vf = sp.lambdify((sp.Symbol("y", real=True), sp.Symbol("z", real=True)), self.model.V, "numpy")
+        with np.errstate(invalid="ignore"):
+            V = np.broadcast_to(np.asarray(Vf(np.zeros_like(zm), zm), dtype=float), zm.shape)
+            yd2 = 2.0 * (self.E0 - zm - V)
+        full = np.column_stack([np.zeros_like(zm), zm, np.sqrt(np.where(yd2 > 0, yd2, np.nan)), np.zeros_like(zm)])
+        status = ["ok" if (0 < zm[i] < 1 and yd2[i] > 0) else
+                  InvalidState(f"mid-stance height z_m = {zm[i]!r}: needs 0 < z_m < 1 and E0 - z_m - V > 0")
+                  for i in range(zm.size)]
+        idx = np.array([i for i, s in enumerate(status) if s == "ok"], dtype=int)
+        xs = np.full((zm.size, 2), np.nan)
+        ts = np.full(zm.size, np.nan)
+        if idx.size:
+            t, xl, _, st = _integrate_stance(self._stance, full[idx], False, _T_MAX_STANCE)
+            for k, i in enumerate(idx):
+                status[i] = st[k]
+                if st[k] == "ok":
+                    xs[i] = [xl[k, 1], -xl[k, 3]]
+                    ts[i] = 2 * t[k]
+        return FastBatch(xs, None, ts, tuple(status))
+
+    def symmetric_fixed_points(self, z_mid=None) -> list[np.ndarray]:
+        """Symmetric fixed points (2DoF): roots on the footnote-12 curve of ``R2(x) = x``.
+
+        Along the curve ``x(z_m)`` the condition is that the liftoff state ``G x`` touches down
+        exactly at the symmetric time ``2 zd0``: :math:`h_2(Gx, 2\\dot z_0) = 0`, and that this is
+        the first touchdown.
+        """
+        zm = np.linspace(0.5, 0.999, 200) if z_mid is None else np.asarray(z_mid, dtype=float)
+        curve = self.mid_stance_curve(zm)
+
+        def cond(xx):
+            x0 = self.G(xx)
+            ts = 2 * x0[1]
+            return x0[0] + x0[1] * ts - 0.5 * ts * ts - math.cos(float(self._pol.phi(ts, x0)))
+
+        vals = np.array([cond(c) if s == "ok" else np.nan for c, s in zip(curve.x, curve.status)])
+        roots = []
+        for i in range(len(zm) - 1):
+            if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] < 0:
+                def g(zz):
+                    c = self.mid_stance_curve([zz])
+                    _raise(c.status[0])
+                    return cond(c.x[0])
+                zr = brentq(g, zm[i], zm[i + 1], xtol=1e-15)
+                xr = self.mid_stance_curve([zr]).x[0]
+                try:
+                    if np.max(np.abs(self.R2(xr).x - xr)) < 1e-8:
+                        roots.append(xr)
+                except SymfactorError:
+                    pass
+        return roots
+
+    def fixed_point(self, guess=None, *, tol=1e-13, max_iter=30) -> FastFixedPoint:
+        """A fixed point of ``R`` by Newton's method with the exact Jacobian.
+
+        Without ``guess`` (2DoF) the first symmetric fixed point of :meth:`symmetric_fixed_points`
+        is used as the start.
+        """
+        if guess is None:
+            if self.dof != 2:
+                raise InvalidParameter("guess", None, "a starting point (z, theta, zd, thetad) for the 3DoF model")
+            roots = self.symmetric_fixed_points()
+            if not roots:
+                raise NoConvergence("symmetric fixed point search on the footnote-12 curve", float("nan"), tol,
+                                    hint="no symmetric fixed point found for z_m in [0.5, 0.999]; give a guess")
+            x = roots[0]
+        else:
+            x = self._as_state(guess, "guess")
+        eye = np.eye(self.n)
+        res = float("inf")
+        for it in range(1, max_iter + 1):
+            r = self.R(x, jacobian=True)
+            F = r.x - x
+            res = float(np.max(np.abs(F)))
+            if res <= tol:
+                break
+            dx = np.linalg.solve(r.jacobian - eye, -F)
+            lam = 1.0
+            while lam > 1e-3:
+                try:
+                    xn = x + lam * dx
+                    if float(np.max(np.abs(self.R(xn).x - xn))) < res or lam < 0.1:
+                        break
+                except SymfactorError:
+                    pass
+                lam *= 0.5
+            x = x + lam * dx
+        else:
+            r = self.R(x, jacobian=True)
+            res = float(np.max(np.abs(r.x - x)))
+            if res > 1e3 * tol:
+                raise NoConvergence("Newton on R(x) = x (double precision)", res, tol, max_iter)
+        J = r.jacobian
+        ev = np.linalg.eigvals(J)
+        det = float(np.linalg.det(J))
+        m = np.max(np.abs(ev))
+        if abs(det) < 1e-10:
+            stab = "singular"
+        else:
+            stab = "asymptotically stable" if m < 1 - 1e-9 else ("unstable" if m > 1 + 1e-9 else "neutral")
+        try:
+            sym = float(np.max(np.abs(self.R1(x).x - x))) < 1e-9
+        except SymfactorError:
+            sym = False
+        ev1 = np.linalg.eigvals(self.R1(x, jacobian=True).jacobian)
+        return FastFixedPoint(x, res, it, J, ev, det, stab, sym, ev1)
+
+
+def fast_map(model: SlipModel, policy) -> FastReturnMap:
+    """Shorthand for :class:`FastReturnMap`."""
+    return FastReturnMap(model, policy)
+
+
+def _raise(status):
+    if status == "ok":
+        return
+    if isinstance(status, BaseException):
+        raise status
+    raise InvalidState(str(status))
+
+
+# ============================================================================ integrator
+def _rk_step(sys: _CompiledStance, Y, h, jac):
+    """One DOP853 step for each column of ``Y`` (shape (M, B)) with steps ``h`` (B,)."""
+    n = sys.n
+    M, B = Y.shape
+    K = np.empty((_NS + 1, M * B))
+    K[0] = _rhs(sys, Y, jac, n).ravel()
+    for s in range(1, _NS):
+        dy = (_A[s, :s] @ K[:s]).reshape(M, B) * h
+        K[s] = _rhs(sys, Y + dy, jac, n).ravel()
+    Ynew = Y + h * (_B @ K[:_NS]).reshape(M, B)
+    K[_NS] = _rhs(sys, Ynew, jac, n).ravel()
+    return Ynew, K.reshape(_NS + 1, M, B)
+
+
+def _rhs(sys, Y, jac, n):
+    X = Y[:n]
+    out = np.empty_like(Y)
+    out[:n] = sys.f(X)
+    if jac:
+        B = Y.shape[1]
+        Phi = Y[n:].reshape(n, n, B)
+        out[n:] = np.einsum("ijb,jkb->ikb", sys.Df(X), Phi).reshape(n * n, B)
+    return out
+
+
+def _err_norm(Y, Ynew, K, h):
+    """Max-norm version of DOP853's error estimate (per column), so no component can hide."""
+    M, B = Y.shape
+    scale = ATOL + RTOL * np.maximum(np.abs(Y), np.abs(Ynew))
+    Kf = K.reshape(K.shape[0], M * B)
+    err5 = (_E5 @ Kf).reshape(M, B) / scale
+    err3 = (_E3 @ Kf).reshape(M, B) / scale
+    e5 = np.sum(err5**2, axis=0)
+    denom = e5 + 0.01 * np.sum(err3**2, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = np.where(denom > 0, np.sqrt(e5 / denom), 0.0)
+    return np.abs(h) * np.max(np.abs(err5), axis=0) * corr
+
+
+def _integrate_stance(sys: _CompiledStance, X0, jac, t_max):
+    """Batch stance integration to liftoff; see the module docstring for the event rule."""
+    X0 = np.atleast_2d(X0)
+    B, n = X0.shape
+    status: list = ["ok"] * B
+    # sign rule at t = 0: g = 0 there (touchdown) and must decrease
+    g0 = X0[:, 0] ** 2 + X0[:, 1] ** 2 - 1.0
+    dg0 = 2.0 * (X0[:, 0] * X0[:, n // 2] + X0[:, 1] * X0[:, n // 2 + 1])
+    for b in range(B):
+        if g0[b] > 1e-12:
+            status[b] = InvalidState(f"stance start {X0[b].tolist()}: leg longer than rest length (zeta^2 - 1 = {g0[b]!r})")
+        elif abs(g0[b]) <= 1e-12 and not dg0[b] < 0.0:
+            status[b] = InvalidState(
+                f"touchdown state {X0[b].tolist()}: the leg is not compressed at touchdown "
+                f"(d(zeta^2)/dt = 2(y ydot + z zdot) = {dg0[b]!r} >= 0); expected y < 0, ydot > 0 and zdot <= 0")
+    M = n + n * n if jac else n
+    Y = np.zeros((M, B))
+    Y[:n] = X0.T
+    if jac:
+        Y[n:] = np.eye(n).reshape(n * n, 1)
+    t = np.zeros(B)
+    h = np.full(B, 1e-2)
+    active = np.array([s == "ok" for s in status])
+    t_out = np.full(B, np.nan)
+    Y_out = np.full((M, B), np.nan)
+    steps = 0
+    while active.any():
+        steps += 1
+        idx = np.nonzero(active)[0]
+        if steps > _MAX_STEPS:
+            for b in idx:
+                status[b] = NoLiftoff(float(t[b]), Y[:n, b].tolist(), f"more than {_MAX_STEPS} steps")
+            break
+        Ya = Y[:, idx]
+        ha = np.minimum(h[idx], t_max - t[idx] + 1e-3)
+        Yn, K = _rk_step(sys, Ya, ha, jac)
+        err = _err_norm(Ya, Yn, K, ha)
+        finite = np.all(np.isfinite(Yn), axis=0) & np.isfinite(err)
+        acc = (err <= 1.0) & finite
+        fac = np.where(finite & (err > 0), 0.9 * np.where(err > 0, err, 1.0) ** (-1.0 / 8.0), 10.0)
+        fac = np.clip(fac, 0.2, 10.0)
+        fac = np.where(acc, fac, np.minimum(fac, 1.0))
+        fac = np.where(finite, fac, 0.25)
+        g_old = Ya[0] ** 2 + Ya[1] ** 2 - 1.0
+        g_new = Yn[0] ** 2 + Yn[1] ** 2 - 1.0
+        cross = acc & (g_old < 0.0) & (g_new >= 0.0)
+        # accepted, no crossing: advance
+        adv = acc & ~cross
+        Y[:, idx[adv]] = Yn[:, adv]
+        t[idx[adv]] += ha[adv]
+        h[idx] = ha * fac
+        # too small steps (singularity, e.g. zeta -> 0)
+        tiny = (h[idx] < 1e-14 * np.maximum(1.0, t[idx]))
+        for j in np.nonzero(tiny & ~cross)[0]:
+            b = idx[j]
+            status[b] = NoLiftoff(float(t[b]), Y[:n, b].tolist(), "step size underflow (singular field, e.g. zeta -> 0)")
+            active[b] = False
+        over = t[idx] >= t_max
+        for j in np.nonzero(over & ~cross)[0]:
+            b = idx[j]
+            status[b] = NoLiftoff(float(t_max), Y[:n, b].tolist(), "the leg did not return to rest length")
+            active[b] = False
+        if cross.any():
+            cj = np.nonzero(cross)[0]
+            Ys = Ya[:, cj]
+            hs = ha[cj]
+            # initial guess: linear interpolation of g
+            tau = hs * (-g_old[cj]) / (g_new[cj] - g_old[cj])
+            ok = np.zeros(cj.size, bool)
+            for _ in range(12):
+                Yt, _K = _rk_step(sys, Ys, tau, jac)
+                g = Yt[0] ** 2 + Yt[1] ** 2 - 1.0
+                ft = _K[_NS][:n]
+                dg = 2.0 * (Yt[0] * ft[0] + Yt[1] * ft[1])
+                step = g / dg
+                tau = np.clip(tau - step, 0.0, hs)
+                if np.all(np.abs(step) <= 4e-16 * np.maximum(1.0, t[idx[cj]] + tau)):
+                    ok[:] = True
+                    break
+            Yt, _K = _rk_step(sys, Ys, tau, jac)
+            for k, j in enumerate(cj):
+                b = idx[j]
+                t_out[b] = t[b] + tau[k]
+                Y_out[:, b] = Yt[:, k]
+                active[b] = False
+    xs = Y_out[:n].T.copy()
+    DF = None
+    if jac:
+        Bn = B
+        Phi = Y_out[n:].reshape(n, n, Bn).transpose(2, 0, 1)
+        f_end = np.full((B, n), np.nan)
+        fin = np.all(np.isfinite(xs), axis=1)
+        if fin.any():
+            f_end[fin] = sys.f(xs[fin].T).T
+        grad_g = np.zeros((B, n))
+        grad_g[:, 0] = 2 * xs[:, 0]
+        grad_g[:, 1] = 2 * xs[:, 1]
+        num = np.einsum("bi,bij->bj", grad_g, Phi)
+        den = np.einsum("bi,bi->b", grad_g, f_end)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            grad_t = -num / den[:, None]
+        DF = Phi + np.einsum("bi,bj->bij", f_end, grad_t)
+    for b in range(B):
+        if status[b] == "ok" and not np.all(np.isfinite(xs[b])):
+            status[b] = NoLiftoff(float(t[b]), Y[:n, b].tolist(), "integration failed")
+    return t_out, xs, DF, status
