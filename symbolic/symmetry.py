@@ -1,0 +1,433 @@
+"""Time-reversal symmetries of vector fields (Definition 2, eqs. (7), (8); (14), (18); Theorem 3).
+
+A vector field :math:`f` admits the time-reversal symmetry :math:`G` (an involution,
+:math:`G\\circ G = \\mathrm{id}`) when
+
+.. math:: D_xG \\cdot f = -f\\circ G \\qquad (7)
+
+or equivalently :math:`G\\circ f^t = f^{-t}\\circ G` (8).  :func:`check_time_reversal` decides
+(7) for any SymPy vector field and any involution (linear: a matrix; nonlinear: a vector of
+expressions) and returns a :class:`SymmetryCheck` carrying the simplified residual and, when the
+check fails, a concrete rational counterexample point.  Undefined functions (a *generic*
+potential) are allowed: the symbolic residual must simplify to zero with the function left
+undefined, and it is also evaluated at random rational points after replacing every undefined
+function by random concrete polynomials (an independent route guarding against a wrong
+simplification).
+
+:func:`diagonal_time_reversals` solves (7) over all ``2**n`` diagonal sign matrices; the
+registered derivations compare the solution sets with what the paper prints in (14) and (18).
+"""
+
+from __future__ import annotations
+
+import itertools
+import random
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .derivation import Derivation, Equation, Finding, identity_holds, register
+from .errors import InvalidParameter
+from .models import SlipModel, slip2d, slip3d, t, theta, y, z
+
+__all__ = [
+    "SymmetryCheck",
+    "check_time_reversal",
+    "check_flow_symmetry",
+    "diagonal_time_reversals",
+    "generic_p2_potential",
+    "generic_stance_model",
+    "instantiate_functions",
+    "involution_jacobian_det",
+]
+
+_U = sp.Function("U")
+
+
+# ----------------------------------------------------------------------------- helpers
+def _undefined_functions(expr) -> set:
+    expr = sp.sympify(expr)
+    return {f.func for f in expr.atoms(sp.core.function.AppliedUndef)}
+
+
+def instantiate_functions(expr, seed: int = 7, functions: Mapping | None = None):
+    """Replace every undefined function in ``expr`` by a concrete random polynomial.
+
+    Used for the numeric half of an identity check with a *generic* function: a random
+    quadratic-plus-cubic polynomial of the function's arity with rational coefficients (seeded,
+    reproducible).  ``functions`` may map a function to a :class:`sympy.Lambda` to use instead.
+
+    Returns
+    -------
+    sympy.Expr or Matrix
+        ``expr`` with the functions replaced and derivatives/substitutions evaluated.
+    """
+    expr = sp.sympify(expr)
+    rng = random.Random(seed)
+    repl = dict(functions or {})
+    for app in sorted(expr.atoms(sp.core.function.AppliedUndef), key=str):
+        f = app.func
+        if f in repl:
+            continue
+        n = len(app.args)
+        a = sp.symbols(f"a0:{n}", real=True)
+        poly = sp.Rational(rng.randint(-9, 9), 7)
+        for i in range(n):
+            poly += sp.Rational(rng.randint(-9, 9), 5) * a[i]
+            poly += sp.Rational(rng.randint(-9, 9), 11) * a[i] ** 3
+            for j in range(i, n):
+                poly += sp.Rational(rng.randint(-9, 9), 13) * a[i] * a[j]
+        repl[f] = sp.Lambda(a, poly)
+    out = expr
+    for f, lam in repl.items():
+        out = out.replace(f, lam)
+    return out.doit()
+
+
+def _as_map(G, state: Sequence[sp.Symbol]) -> sp.Matrix:
+    """Column vector ``G(x)`` in the state symbols; ``G`` a square matrix or a column."""
+    n = len(state)
+    G = sp.Matrix(G)
+    X = sp.Matrix(list(state))
+    if G.shape == (n, n) and not (G.free_symbols & set(state)):
+        return G * X
+    if G.shape == (n, 1):
+        return G
+    if G.shape == (1, n):
+        return G.T
+    raise InvalidParameter("G", f"shape {G.shape}", f"an {n}x{n} matrix (linear) or an {n}-vector of expressions in {list(state)}")
+
+
+def _simplify_all(M: sp.Matrix) -> sp.Matrix:
+    return M.applyfunc(lambda e: sp.simplify(sp.sympify(e).doit()))
+
+
+def _rational_point(rng, state, ranges):
+    return {s: sp.Rational(rng.randint(int(lo * 1000), int(hi * 1000)), 1000) for s, (lo, hi) in zip(state, ranges)}
+
+
+def _numeric_zero(M: sp.Matrix, state, ranges, *, points=6, seed=2004, tol=1e-25):
+    """``(True, None)`` if ``M`` vanishes at random rational points, else ``(False, point)``."""
+    M = instantiate_functions(M)
+    rng = random.Random(seed)
+    for _ in range(points):
+        pt = _rational_point(rng, state, ranges)
+        vals = [sp.N(e.subs(pt), 30) for e in M]
+        if any((not v.is_number) or abs(complex(v)) > tol for v in vals):
+            return False, (pt, vals)
+    return True, None
+
+
+# ----------------------------------------------------------------------------- result
+@dataclass(frozen=True)
+class SymmetryCheck:
+    """Outcome of the time-reversal check (7) for a vector field and an involution.
+
+    Attributes
+    ----------
+    holds : bool
+        ``D_xG f + f o G == 0`` identically (symbolically *and* at random rational points).
+    involution : bool
+        ``G o G == id`` identically.
+    residual : sympy.Matrix
+        The simplified residual ``D_xG(x) f(x) + f(G(x))`` of eq. (7).
+    involution_residual : sympy.Matrix
+        ``G(G(x)) - x``.
+    counterexample : dict or None
+        When ``holds`` is False: ``{"point": {symbol name: rational str}, "residual": [decimal
+        str, ...]}`` (undefined functions replaced by concrete random polynomials, recorded in
+        ``"functions"``).
+    """
+
+    holds: bool
+    involution: bool
+    residual: sp.Matrix
+    involution_residual: sp.Matrix
+    counterexample: dict | None = None
+
+    def __bool__(self) -> bool:
+        return self.holds and self.involution
+
+
+def check_time_reversal(field, state: Sequence[sp.Symbol], G, *, ranges=None) -> SymmetryCheck:
+    """Check eq. (7), :math:`D_xG\\cdot f = -f\\circ G`, and :math:`G\\circ G = \\mathrm{id}`.
+
+    Parameters
+    ----------
+    field : sympy.Matrix
+        The vector field :math:`f(x)` as a column in the symbols ``state``; may contain
+        undefined functions (a generic potential).
+    state : sequence of Symbol
+        Coordinates :math:`x`.
+    G : sympy.Matrix
+        A linear involution (``n x n`` constant matrix) or a nonlinear map (column of ``n``
+        expressions in ``state``).
+    ranges : sequence of (lo, hi), optional
+        Boxes for the random rational evaluation points (default ``(-0.9, 0.9)``).
+
+    Returns
+    -------
+    SymmetryCheck
+
+    References
+    ----------
+    Definition 2, eq. (7) of the paper.
+    """
+    state = tuple(state)
+    f = sp.Matrix(field)
+    if f.shape != (len(state), 1):
+        raise InvalidParameter("field", f"shape {f.shape}", f"a column of {len(state)} components")
+    ranges = ranges or [(-0.9, 0.9)] * len(state)
+    Gx = _as_map(G, state)
+    DG = Gx.jacobian(state)
+    fG = f.subs(dict(zip(state, Gx)), simultaneous=True)
+    residual = _simplify_all(DG * f + fG)
+    GG = Gx.subs(dict(zip(state, Gx)), simultaneous=True)
+    inv_res = _simplify_all(GG - sp.Matrix(state))
+    inv_ok = all(e == 0 for e in inv_res) and _numeric_zero(GG - sp.Matrix(state), state, ranges)[0]
+    sym_ok = all(e == 0 for e in residual)
+    num_ok, bad = _numeric_zero(DG * f + fG, state, ranges)
+    counter = None
+    if not num_ok:
+        pt, vals = bad
+        counter = {"point": {str(k): str(v) for k, v in pt.items()},
+                   "residual": [sp.sstr(sp.N(v, 20)) for v in vals]}
+        if _undefined_functions(f):
+            counter["functions"] = {str(fn): "random polynomial (instantiate_functions, seed 7)"
+                                    for fn in _undefined_functions(f)}
+    return SymmetryCheck(sym_ok and num_ok, inv_ok, residual, inv_res, counter)
+
+
+def check_flow_symmetry(flow, state: Sequence[sp.Symbol], G, time: sp.Symbol = t, *, ranges=None) -> bool:
+    """Check eq. (8), :math:`G\\circ f^t = f^{-t}\\circ G`, for a flow given in closed form.
+
+    Parameters
+    ----------
+    flow : sympy.Matrix
+        :math:`f^t(x)` as a column in ``state`` and ``time``.
+    G : sympy.Matrix
+        Linear involution or nonlinear map (see :func:`check_time_reversal`).
+
+    Returns
+    -------
+    bool
+        Whether the identity holds (simplification *and* random rational points).
+    """
+    state = tuple(state)
+    Gx = _as_map(G, state)
+    lhs = Gx.subs(dict(zip(state, flow)), simultaneous=True)
+    rhs = sp.Matrix(flow).subs({**dict(zip(state, Gx)), time: -time}, simultaneous=True)
+    return identity_holds(lhs, rhs, list(state) + [time], (ranges or [(-0.9, 0.9)] * len(state)) + [(-2, 2)])
+
+
+def diagonal_time_reversals(field, state: Sequence[sp.Symbol], *, ranges=None) -> list[tuple[int, ...]]:
+    """All diagonal sign matrices :math:`\\mathrm{diag}(s_1..s_n)`, :math:`s_i=\\pm1`, solving (7).
+
+    Every diagonal sign matrix is an involution; each of the ``2**n`` candidates is first
+    screened at two random rational points (undefined functions instantiated), and survivors are
+    confirmed with :func:`check_time_reversal`.
+
+    Returns
+    -------
+    list of tuple of int
+        The sign vectors ``(s_1, ..., s_n)`` for which (7) holds identically.
+    """
+    state = tuple(state)
+    f = sp.Matrix(field)
+    ranges = ranges or [(-0.9, 0.9)] * len(state)
+    f_num = instantiate_functions(f)
+    rng = random.Random(11)
+    pts = [_rational_point(rng, state, ranges) for _ in range(2)]
+    found = []
+    for signs in itertools.product((1, -1), repeat=len(state)):
+        Gx = sp.Matrix([s * x for s, x in zip(signs, state)])
+        res = sp.diag(*signs) * f_num + f_num.subs(dict(zip(state, Gx)), simultaneous=True)
+        if any(abs(complex(sp.N(e.subs(p), 20))) > 1e-15 for p in pts for e in res):
+            continue
+        if check_time_reversal(f, state, sp.diag(*signs), ranges=ranges):
+            found.append(signs)
+    return found
+
+
+def involution_jacobian_det(G, state: Sequence[sp.Symbol]):
+    """Theorem 3, eqs. (9)-(10): ``(D G(G(x)) D G(x), det D G(x), fixed-point set)``.
+
+    Returns the product matrix of (9) (identity for an involution), the Jacobian determinant as
+    a function of ``x`` and SymPy's solution of ``G(x) = x``.
+    """
+    state = tuple(state)
+    Gx = _as_map(G, state)
+    DG = Gx.jacobian(state)
+    prod = _simplify_all(DG.subs(dict(zip(state, Gx)), simultaneous=True) * DG)
+    fixed = sp.solve(list(Gx - sp.Matrix(state)), list(state), dict=True)
+    return prod, sp.simplify(DG.det()), fixed
+
+
+# ----------------------------------------------------------------------------- generic models
+def generic_p2_potential(dof: int = 3, U: sp.Function = _U) -> sp.Expr:
+    """A generic P2-symmetric potential :math:`V = U(y,z,\\theta) + U(-y,z,-\\theta)`, U undefined.
+
+    Every P2 potential has this form (take ``U = V/2``), so a proof with ``U`` undefined covers
+    all of them.
+    """
+    if dof == 3:
+        return U(y, z, theta) + U(-y, z, -theta)
+    return U(y, z) + U(-y, z)
+
+
+def generic_stance_model(dof: int = 3, V: sp.Expr | None = None) -> SlipModel:
+    """A :class:`SlipModel` with a symbolic (possibly undefined-function) potential, unchecked.
+
+    Used to apply the model's own eq. (13) to a generic potential; P1-P3 validation is skipped
+    (``check=False``) because validation needs a concrete potential.
+    """
+    V = generic_p2_potential(dof) if V is None else V
+    params = {"E0": sp.Rational(21, 10)}
+    if dof == 3:
+        params["I"] = sp.Rational(489, 1000)
+    return SlipModel(dof, V_r=sp.Integer(1), V_p=V, params=params, name=f"generic{dof}d", check=False)
+
+
+_RANGES3 = [(-0.7, 0.7), (0.5, 1.2), (-0.5, 0.5), (-1, 1), (-1, 1), (-1, 1)]
+_RANGES2 = [(-0.7, 0.7), (0.5, 1.2), (-1, 1), (-1, 1)]
+
+
+def _ranges(dof):
+    return _RANGES3 if dof == 3 else _RANGES2
+
+
+def _diag_latex(signs) -> str:
+    return r"\mathrm{diag}(" + ", ".join("1" if s > 0 else "-1" for s in signs) + ")"
+
+
+# ----------------------------------------------------------------------------- derivations
+@register("time_reversal_stance")
+def derive_stance_symmetry() -> Derivation:
+    """Eq. (14): :math:`\\hat G_1` is a time-reversal symmetry of (13) for every P2 potential."""
+    steps = []
+    proved = True
+    gen3 = generic_stance_model(3)
+    gen2 = generic_stance_model(2)
+    G3 = slip3d().G_hat
+    G2 = slip2d().G_hat
+    steps.append("Generic P2 potential $V = U(y,z,\\theta) + U(-y,z,-\\theta)$ with $U$ an undefined "
+                 "function; stance field (13) built by the model code.")
+    steps.append(Equation(r"\hat f_1", gen3.stance_field(), "(13)"))
+    c3 = check_time_reversal(gen3.stance_field(), gen3.state, G3, ranges=_RANGES3)
+    c2 = check_time_reversal(gen2.stance_field(), gen2.state, G2, ranges=_RANGES2)
+    proved &= bool(c3) and bool(c2)
+    steps.append(Equation(r"D_x\hat G_1\,\hat f_1 + \hat f_1\circ\hat G_1", c3.residual, "(7)",
+                          note="residual with U undefined (3DoF); also zero for 2DoF"))
+    # Negative control: break P2 with an odd term in y.
+    broken = generic_stance_model(3, V=generic_p2_potential(3) + y * z)
+    cb = check_time_reversal(broken.stance_field(), broken.state, G3, ranges=_RANGES3)
+    proved &= not cb.holds
+    steps.append(Equation(r"\text{residual for } V + yz", cb.residual, "",
+                          note="a P2-violating potential: (7) fails (negative control)"))
+    # The full diagonal solution set for the stance field with a generic P2 potential.
+    sols3 = diagonal_time_reversals(gen3.stance_field(), gen3.state, ranges=_RANGES3)
+    steps.append("All diagonal involutions solving (7) for (13) with a generic P2 potential: $"
+                 + r",\ ".join(_diag_latex(s) for s in sols3) + "$.")
+    # P3 is not needed: a P2 potential that does not vanish on zeta = 1.
+    p2_only = generic_stance_model(3, V=(y**2 + z**2) * (1 + theta**2) + z)
+    proved &= bool(check_time_reversal(p2_only.stance_field(), p2_only.state, G3, ranges=_RANGES3))
+    p3_only = generic_stance_model(3, V=(sp.sqrt(y**2 + z**2) - 1) * (1 + y))
+    p3_fails = not check_time_reversal(p3_only.stance_field(), p3_only.state, G3, ranges=_RANGES3).holds
+    proved &= p3_fails
+    proved &= set(sols3) == {(1, 1, 1, -1, -1, -1), (-1, 1, -1, 1, -1, 1)}
+    findings = (
+        Finding("eq. (14)", r"\hat G_1 = \mathrm{diag}(-1, 1, -1, 1, -1, 1)",
+                r"\hat G_1 = \mathrm{diag}(-1, 1, -1, 1, -1, 1)", "agrees",
+                "Proved for a generic P2 potential (U undefined); fails for V + y z."),
+        Finding("Section 2.4.2, text before (14)", r"\text{``Using P3, } \hat f_1 \text{ admits (14)''}",
+                r"\text{(14) follows from P2 alone}", "typo",
+                "The symmetry (14) uses only P2: it holds for the P2 potential (y^2+z^2)(1+theta^2)+z, "
+                "which violates P3, and fails for the P3 potential (zeta-1)(1+y), which violates P2. "
+                "The text should cite P2."),
+        Finding("eqs. (14), (18)", r"\{\mathrm{diag}(\mp 1, 1, \mp 1, \pm 1, -1, \pm 1)\}",
+                r"\{" + r",\ ".join(_diag_latex(s) for s in sols3) + r"\}", "agrees",
+                "For a generic P2 potential the stance field admits exactly two diagonal involutive "
+                "time reversals: (14) and the plain velocity reversal diag(1,1,1,-1,-1,-1) (valid for "
+                "every potential). This two-element set is exactly what (18) prints for the FLIGHT field, where the true set has four elements (see the flight derivation). Only (14) maps the liftoff side y > 0 to the touchdown side y < 0 "
+                "of the section (20), which is why it is the one used."),
+    )
+    return Derivation("time_reversal_stance", "Time-reversal symmetry of the stance field",
+                      ("(7)", "(13)", "(14)"), tuple(steps), c3.residual, proved, findings)
+
+
+@register("time_reversal_flight")
+def derive_flight_symmetries() -> Derivation:
+    """Eq. (18): all diagonal involutive time reversals of the flight field (16)."""
+    m3, m2 = slip3d(), slip2d()
+    f3 = m3.flight_field()
+    sols3 = diagonal_time_reversals(f3, m3.state)
+    sols2 = diagonal_time_reversals(m2.flight_field(), m2.state)
+    s = sp.symbols("s1:7", real=True)
+    Gs = sp.diag(*s)
+    X = sp.Matrix(m3.state)
+    cond = Gs * f3 + f3.subs(dict(zip(m3.state, Gs * X)), simultaneous=True)
+    steps = [
+        Equation(r"\hat f_2", f3, "(16)"),
+        "Condition (7) for $G = \\mathrm{diag}(s_1,\\dots,s_6)$, $s_i^2 = 1$:",
+        Equation(r"D_xG\,\hat f_2 + \hat f_2\circ G", cond, "(7)"),
+        "Hence $s_4 = -s_1$, $s_5 = -1$ (so $s_2 = 1$), $s_6 = -s_3$, with the pairs "
+        "$(s_1, s_4)$ and $(s_3, s_6)$ chosen independently. Enumerating all 64 sign matrices:",
+        "$" + r",\ ".join(_diag_latex(v) for v in sols3) + "$ (3DoF); $"
+        + r",\ ".join(_diag_latex(v) for v in sols2) + "$ (2DoF).",
+    ]
+    printed = {(-1, 1, -1, 1, -1, 1), (1, 1, 1, -1, -1, -1)}
+    derived = set(sols3)
+    expected_pattern = {(a, 1, b, -a, -1, -b) for a in (1, -1) for b in (1, -1)}
+    proved = derived == expected_pattern and printed <= derived and set(sols2) == {(1, 1, -1, -1), (-1, 1, 1, -1)}
+    findings = (
+        Finding("eq. (18)", r"\hat G_2^\mp = \mathrm{diag}(\mp 1, 1, \mp 1, \pm 1, -1, \pm 1)",
+                r"\mathrm{diag}(s_y, 1, s_\theta, -s_y, -1, -s_\theta),\ s_y, s_\theta\in\{\pm1\}",
+                "discrepancy",
+                "Solving (7) for the flight field gives FOUR diagonal involutive time reversals: the "
+                "y/ydot and theta/thetadot sign pairs are independent. (18) lists only the two with "
+                "s_y = s_theta; it misses diag(-1,1,1,1,-1,-1) and diag(1,1,-1,-1,-1,1). The z sign "
+                "must be +1 and the zdot sign -1 (gravity). The choice (14) = G_2^- is among them, so "
+                "the paper's later use is unaffected. In 2DoF the two printed ones are all."),
+    )
+    return Derivation("time_reversal_flight", "Time-reversal symmetries of the flight field",
+                      ("(7)", "(16)", "(18)"), tuple(steps), tuple(sols3), proved, findings)
+
+
+@register("flight_flow_symmetry")
+def derive_flight_flow_symmetry() -> Derivation:
+    """Eq. (8) for the closed-form flight flow (17): :math:`\\hat G\\circ f^t = f^{-t}\\circ\\hat G`."""
+    steps, ok = [], True
+    for m in (slip3d(), slip2d()):
+        flow = m.flight_flow()
+        ok &= check_flow_symmetry(flow, m.state, m.G_hat)
+        for signs in diagonal_time_reversals(m.flight_field(), m.state):
+            ok &= check_flow_symmetry(flow, m.state, sp.diag(*signs))
+    m = slip3d()
+    steps.append(Equation(r"\hat f_2^t(\hat x_0)", m.flight_flow(), "(17)"))
+    lhs = m.G_hat * m.flight_flow()
+    steps.append(Equation(r"\hat G\circ \hat f_2^t = \hat f_2^{-t}\circ \hat G", lhs, "(8)",
+                          note="holds identically for every solution of (7) found above (2DoF and 3DoF)"))
+    return Derivation("flight_flow_symmetry", "Flow form (8) of the flight time reversal",
+                      ("(8)", "(17)"), tuple(steps), lhs, ok, ())
+
+
+@register("involution_jacobian")
+def derive_theorem3() -> Derivation:
+    """Theorem 3, eqs. (9)-(10), on a nonlinear involution whose Jacobian is not constant."""
+    u, v = sp.symbols("u v", real=True)
+    G = sp.Matrix([u * sp.exp(2 * v), -v])
+    prod, det, fixed = involution_jacobian_det(G, (u, v))
+    GG = G.subs({u: G[0], v: G[1]}, simultaneous=True)
+    inv = identity_holds(GG, sp.Matrix([u, v]), [u, v])
+    det_fix = [sp.simplify(det.subs(p)) for p in fixed]
+    ok = inv and prod == sp.eye(2) and all(d**2 == 1 for d in det_fix) and sp.simplify(det**2 - 1) != 0
+    steps = [
+        "Example: $G(u, v) = (u e^{2v}, -v)$, an involution conjugate to $\\mathrm{diag}(1,-1)$.",
+        Equation(r"D_xG(G(x))\,D_xG(x)", prod, "(9)"),
+        Equation(r"\det D_xG(x)", det, "", note="not of modulus one away from the fixed set"),
+        Equation(r"\mathrm{Fix}\,G", sp.Matrix([[sp.Symbol('u'), 0]]), ""),
+        Equation(r"\det{}^2 D_xG(\bar x)", sp.Integer(1), "(10)"),
+    ]
+    return Derivation("involution_jacobian", "Involutions preserve volume at their fixed points",
+                      ("Theorem 3", "(9)", "(10)"), tuple(steps), det, ok, ())
