@@ -1,0 +1,363 @@
+"""The claim registry: one check per claim of the paper, verdicts, and the runner.
+
+Every statement of Altendorfer, Koditschek and Holmes (2004) that can be checked -- a theorem, a
+lemma, a definition stating a property, a numbered relation, a figure, a printed number -- is a
+:class:`Claim`.  A claim knows where it comes from (``ref``, e.g. ``"Theorem 3, eq. (9)-(10)"``),
+what it says (a one-line ``statement``), how it is checked (``method``: a ``symbolic`` proof, a
+``numeric`` confirmation, or a ``counterexample``) and a function that runs the check and
+returns a :class:`ClaimResult`.
+
+Verdicts (:data:`VERDICTS`):
+
+``proved``
+    a symbolic identity was established (``simplify`` and evaluation at random rational points);
+``confirmed``
+    numerics agree with the paper to its printed digits or stated tolerance;
+``discrepancy``
+    the paper's printed statement, formula or number differs from what is derived or computed --
+    a *result*, whose note says how and why, with both values;
+``refuted``
+    the statement is false for the system checked (negative controls declare
+    ``expected_refuted=True``: there the theorem's hypothesis is broken on purpose);
+``failed``
+    the check itself could not run (an exception): a bug.
+
+Claims register themselves with :func:`claim` when their module (listed in
+:data:`CLAIM_MODULES`) is imported; :func:`run_claims` runs a selection and returns a
+:class:`Report`.  Expensive computations shared between claims (fixed points per ``(k, dps)``)
+go through :meth:`CheckContext.cached`.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import importlib
+import time
+import traceback
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+import mpmath
+
+__all__ = [
+    "VERDICTS", "METHODS", "CLAIM_MODULES", "ClaimResult", "Claim", "Outcome", "Report",
+    "CheckContext", "claim", "all_claims", "get_claim", "select", "run_claim", "run_claims",
+    "nstr", "compare_printed", "clear_cache",
+]
+
+VERDICTS = ("proved", "confirmed", "discrepancy", "refuted", "failed")
+METHODS = ("symbolic", "numeric", "counterexample")
+
+#: Modules whose import registers claims, in paper order.
+CLAIM_MODULES = (
+    "symfactor.proofs.claims_framework",
+    "symfactor.proofs.claims_slip",
+    "symfactor.proofs.claims_flight",
+    "symfactor.proofs.claims_singular",
+    "symfactor.proofs.claims_figures",
+    "symfactor.proofs.claims_appendix",
+    "symfactor.proofs.claims_numbers",
+)
+
+
+def _opt_str(value, name: str) -> str | None:
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return value
+    if isinstance(value, (mpmath.mpf, mpmath.mpc)):
+        return nstr(value)
+    return str(value)
+
+
+@dataclass(frozen=True)
+class ClaimResult:
+    """The outcome of one check.
+
+    Parameters
+    ----------
+    verdict : {"proved", "confirmed", "discrepancy", "refuted", "failed"}
+    paper_value : str or None
+        What the paper prints (a number, a formula, a statement), as text.
+    computed_value : str or None
+        What symfactor computed, at full working precision.
+    abs_difference : str or None
+        ``|paper - computed|`` where both are numbers.
+    tolerance : str or None
+        The tolerance the verdict was decided with.
+    note : str
+        How the check was done; for a discrepancy, how and why the values differ.
+    """
+
+    verdict: str
+    paper_value: str | None = None
+    computed_value: str | None = None
+    abs_difference: str | None = None
+    tolerance: str | None = None
+    note: str = ""
+
+    def __post_init__(self):
+        if self.verdict not in VERDICTS:
+            raise ValueError(f"ClaimResult.verdict: received {self.verdict!r}, expected one of {VERDICTS}")
+        for name in ("paper_value", "computed_value", "abs_difference", "tolerance"):
+            object.__setattr__(self, name, _opt_str(getattr(self, name), name))
+        if not isinstance(self.note, str):
+            raise ValueError(f"ClaimResult.note: received {type(self.note).__name__}, expected str")
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper and the function checking it.
+
+    Parameters
+    ----------
+    id : str
+        Stable identifier, e.g. ``"thm4.toy"``; ``--only`` patterns match it (and ``ref``).
+    ref : str
+        Where in the paper, e.g. ``"Theorem 3, eq. (9)-(10)"``.
+    statement : str
+        The claim in one line.
+    method : {"symbolic", "numeric", "counterexample"}
+    func : callable
+        ``func(ctx: CheckContext) -> ClaimResult``.
+    expected_refuted : bool
+        True for negative controls: the hypothesis is broken on purpose, ``refuted`` is expected.
+    section : str
+        Module/section label for grouping in reports.
+    """
+
+    id: str
+    ref: str
+    statement: str
+    method: str
+    func: Callable[["CheckContext"], ClaimResult] = field(repr=False, compare=False)
+    expected_refuted: bool = False
+    section: str = ""
+
+    def __post_init__(self):
+        if self.method not in METHODS:
+            raise ValueError(f"Claim {self.id!r}: method {self.method!r}, expected one of {METHODS}")
+        if not self.id or not self.ref or not self.statement:
+            raise ValueError(f"Claim {self.id!r}: id, ref and statement must be non-empty")
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A claim together with its result and the seconds its check took."""
+
+    claim: Claim
+    result: ClaimResult
+    seconds: float
+
+    @property
+    def unexpected(self) -> bool:
+        """True when this outcome makes ``symfactor check`` exit 1."""
+        v = self.result.verdict
+        if v == "failed":
+            return True
+        if v == "refuted":
+            return not self.claim.expected_refuted
+        return self.claim.expected_refuted and v != "refuted"
+
+    def as_dict(self) -> dict[str, Any]:
+        r = self.result
+        return {
+            "id": self.claim.id, "ref": self.claim.ref, "statement": self.claim.statement,
+            "method": self.claim.method, "verdict": r.verdict, "paper_value": r.paper_value,
+            "computed_value": r.computed_value, "abs_difference": r.abs_difference,
+            "tolerance": r.tolerance, "note": r.note,
+        }
+
+
+@dataclass(frozen=True)
+class Report:
+    """All outcomes of one run, with the precision and the elapsed wall time."""
+
+    dps: int
+    outcomes: tuple[Outcome, ...]
+    elapsed_s: float
+
+    @property
+    def summary(self) -> dict[str, int]:
+        counts = {v: 0 for v in VERDICTS}
+        for o in self.outcomes:
+            counts[o.result.verdict] += 1
+        return counts
+
+    @property
+    def exit_status(self) -> int:
+        """0 when no check failed or was refuted unexpectedly, 1 otherwise."""
+        return 1 if any(o.unexpected for o in self.outcomes) else 0
+
+    def as_dict(self) -> dict[str, Any]:
+        """The JSON report (schema of issue 4)."""
+        return {"dps": self.dps, "claims": [o.as_dict() for o in self.outcomes],
+                "summary": self.summary, "elapsed_s": round(self.elapsed_s, 3)}
+
+
+# ------------------------------------------------------------------------------ context
+_SHARED: dict[tuple, Any] = {}
+
+
+def clear_cache() -> None:
+    """Forget all shared computations (fixed points, orbits)."""
+    _SHARED.clear()
+
+
+@dataclass
+class CheckContext:
+    """What a check function receives: the working precision and the shared cache.
+
+    ``cached(name, fn, *args)`` computes ``fn(*args)`` once per ``(name, args, dps)`` for the whole
+    process, so that e.g. the fixed point for ``k = 1`` at dps 30 is found once and used by every
+    claim about it.  ``fn`` is called with precision scoped to ``dps``.
+    """
+
+    dps: int = 30
+
+    def __post_init__(self):
+        if not isinstance(self.dps, int) or self.dps < 15:
+            raise ValueError(f"CheckContext.dps: received {self.dps!r}, expected an integer >= 15")
+
+    def cached(self, name: str, fn: Callable[..., Any], *args) -> Any:
+        key = (name, args, self.dps)
+        if key not in _SHARED:
+            with mpmath.mp.workdps(self.dps):
+                _SHARED[key] = fn(*args)
+        return _SHARED[key]
+
+    @property
+    def tol(self) -> mpmath.mpf:
+        """Default agreement tolerance ``10^-(dps-5)``."""
+        return mpmath.mpf(10) ** (-(self.dps - 5))
+
+
+# ------------------------------------------------------------------------------ registry
+_CLAIMS: dict[str, Claim] = {}
+
+
+def claim(id: str, ref: str, statement: str, method: str, *, expected_refuted: bool = False):
+    """Decorator registering ``func(ctx) -> ClaimResult`` as a claim."""
+
+    def deco(func):
+        if id in _CLAIMS and _CLAIMS[id].func.__qualname__ != func.__qualname__:
+            raise ValueError(f"claim id {id!r} registered twice")
+        section = func.__module__.rsplit(".", 1)[-1].replace("claims_", "")
+        _CLAIMS[id] = Claim(id, ref, statement, method, func, expected_refuted, section)
+        return func
+
+    return deco
+
+
+def _load() -> None:
+    for mod in CLAIM_MODULES:
+        importlib.import_module(mod)
+
+
+def all_claims() -> list[Claim]:
+    """Every registered claim, in module (paper-section) and registration order."""
+    _load()
+    return list(_CLAIMS.values())
+
+
+def get_claim(id: str) -> Claim:
+    _load()
+    if id not in _CLAIMS:
+        raise KeyError(f"no claim {id!r}; known: {sorted(_CLAIMS)}")
+    return _CLAIMS[id]
+
+
+def select(pattern: str | None) -> list[Claim]:
+    """Claims whose id or ref matches ``pattern``.
+
+    ``pattern`` is a comma-separated list of shell-style globs or substrings, matched
+    case-insensitively against the id and the ref (``"fig3*"``, ``"Theorem 4"``, ``"(50)"``).
+    """
+    claims = all_claims()
+    if not pattern:
+        return claims
+    pats = [p.strip().lower() for p in pattern.split(",") if p.strip()]
+
+    def hit(c: Claim) -> bool:
+        keys = (c.id.lower(), c.ref.lower())
+        for p in pats:
+            for k in keys:
+                if p in k or fnmatch.fnmatchcase(k, p):
+                    return True
+        return False
+
+    return [c for c in claims if hit(c)]
+
+
+def run_claim(c: Claim, ctx: CheckContext) -> Outcome:
+    """Run one check; an exception becomes verdict ``failed`` with the error in the note."""
+    start = time.perf_counter()
+    try:
+        with mpmath.mp.workdps(ctx.dps):
+            result = c.func(ctx)
+        if not isinstance(result, ClaimResult):
+            raise TypeError(f"check {c.id} returned {type(result).__name__}, expected ClaimResult")
+    except Exception as exc:  # the check could not run: a bug, reported as such
+        tb = traceback.extract_tb(exc.__traceback__)
+        where = f" at {tb[-1].filename.rsplit('/', 1)[-1]}:{tb[-1].lineno}" if tb else ""
+        result = ClaimResult("failed", note=f"check could not run: {type(exc).__name__}: {exc}{where}")
+    return Outcome(c, result, time.perf_counter() - start)
+
+
+def run_claims(dps: int = 30, only: str | None = None,
+               progress: Callable[[Claim, Outcome | None], None] | None = None,
+               claims: Iterable[Claim] | None = None) -> Report:
+    """Run the selected claims at precision ``dps`` and return the :class:`Report`.
+
+    ``progress(claim, None)`` is called before and ``progress(claim, outcome)`` after each check.
+    """
+    ctx = CheckContext(dps)
+    chosen = list(claims) if claims is not None else select(only)
+    start = time.perf_counter()
+    outcomes = []
+    for c in chosen:
+        if progress:
+            progress(c, None)
+        o = run_claim(c, ctx)
+        outcomes.append(o)
+        if progress:
+            progress(c, o)
+    return Report(dps, tuple(outcomes), time.perf_counter() - start)
+
+
+# ------------------------------------------------------------------------------ helpers
+def nstr(x, digits: int | None = None) -> str:
+    """A number at full working precision (``mp.dps`` digits) as a decimal string."""
+    digits = digits or mpmath.mp.dps
+    if isinstance(x, (list, tuple)):
+        return "(" + ", ".join(nstr(v, digits) for v in x) + ")"
+    if isinstance(x, mpmath.mpc) or isinstance(x, complex):
+        x = mpmath.mpc(x)
+        sign = "-" if x.imag < 0 else "+"
+        return f"{mpmath.nstr(x.real, digits)} {sign} {mpmath.nstr(abs(x.imag), digits)}i"
+    return mpmath.nstr(mpmath.mpf(x), digits)
+
+
+def _decimals(printed: str) -> int:
+    s = printed.strip().lstrip("+-")
+    if "e" in s.lower():
+        return 0
+    return len(s.split(".")[1]) if "." in s else 0
+
+
+def compare_printed(printed: str, computed, *, note: str = "", explain: str = "") -> ClaimResult:
+    """Compare a number printed in the paper with our value: ``confirmed`` when the computed
+    value rounds to the printed digits (|difference| <= half a unit in the last printed place),
+    otherwise ``discrepancy`` with ``explain`` appended to the note.
+    """
+    p = mpmath.mpf(printed)
+    c = mpmath.mpf(computed)
+    d = abs(p - c)
+    half = mpmath.mpf(5) * mpmath.mpf(10) ** (-(_decimals(printed) + 1))
+    ok = d <= half
+    text = note
+    if not ok and explain:
+        text = f"{note} {explain}".strip()
+    return ClaimResult("confirmed" if ok else "discrepancy", printed, nstr(c), mpmath.nstr(d, 6),
+                       f"half a unit of the last printed digit ({mpmath.nstr(half, 2)})", text)

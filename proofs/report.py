@@ -1,0 +1,230 @@
+"""Reports of a ``symfactor check`` run: terminal table, JSON, Markdown and LaTeX.
+
+* :func:`print_table` -- a rich table (ref, statement, verdict, paper value, our value,
+  |difference|), then the summary;
+* :func:`to_json` / :func:`write_json` -- exactly the schema of issue 4
+  (``{"dps", "claims": [...], "summary", "elapsed_s"}``);
+* :func:`to_markdown` -- a table and, below it, the full note of every claim;
+* :func:`to_latex` -- a standalone article (``amsmath``, ``longtable``, ``geometry``: all in
+  ``texlive-latex-base``) that compiles with ``pdflatex``; :func:`write_reports` writes them all.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .registry import VERDICTS, Report
+
+__all__ = ["print_table", "to_json", "to_markdown", "to_latex", "write_reports", "progress_runner",
+           "VERDICT_STYLE"]
+
+VERDICT_STYLE = {"proved": "bold green", "confirmed": "green", "discrepancy": "yellow",
+                 "refuted": "magenta", "failed": "bold red"}
+
+
+def _short(text: str | None, n: int) -> str:
+    if text is None:
+        return "—"
+    text = " ".join(str(text).split())
+    return text if len(text) <= n else text[: n - 1] + "…"
+
+
+def _verdict_label(o) -> str:
+    v = o.result.verdict
+    if v == "refuted" and o.claim.expected_refuted:
+        return "refuted (expected)"
+    return v
+
+
+def print_table(report: Report, console=None, *, width: int = 40) -> None:
+    """Print the claim table and the summary with rich."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = console or Console()
+    table = Table(title=f"symfactor check — {len(report.outcomes)} claims at dps {report.dps}",
+                  show_lines=False, expand=False)
+    for col, kw in (("ref", {"max_width": 26}), ("statement", {"max_width": width}), ("verdict", {}),
+                    ("paper", {"max_width": 24}), ("ours", {"max_width": 36}), ("|diff|", {"max_width": 12})):
+        table.add_column(col, overflow="fold", **kw)
+    for o in report.outcomes:
+        r = o.result
+        table.add_row(o.claim.ref, _short(o.claim.statement, 120),
+                      f"[{VERDICT_STYLE[r.verdict]}]{_verdict_label(o)}[/]",
+                      _short(r.paper_value, 60), _short(r.computed_value, 80), _short(r.abs_difference, 14))
+    console.print(table)
+    s = report.summary
+    parts = [f"[{VERDICT_STYLE[v]}]{v} {s[v]}[/]" for v in VERDICTS]
+    console.print("  ".join(parts) + f"   elapsed {report.elapsed_s:.1f} s")
+    bad = [o for o in report.outcomes if o.unexpected]
+    for o in bad:
+        console.print(f"[bold red]unexpected:[/] {o.claim.id} ({o.claim.ref}): {o.result.verdict} — {o.result.note}")
+
+
+def progress_runner(console=None):
+    """A context manager yielding a ``progress(claim, outcome)`` callback drawing a rich bar."""
+    from contextlib import contextmanager
+
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    @contextmanager
+    def cm(total: int):
+        with Progress(TextColumn("[bold]checking[/]"), BarColumn(), MofNCompleteColumn(),
+                      TimeElapsedColumn(), TextColumn("{task.description}"), console=console,
+                      transient=True) as prog:
+            task = prog.add_task("", total=total)
+
+            def cb(c, outcome):
+                if outcome is None:
+                    prog.update(task, description=c.id)
+                else:
+                    prog.advance(task)
+
+            yield cb
+
+    return cm
+
+
+def to_json(report: Report) -> str:
+    return json.dumps(report.as_dict(), indent=2, ensure_ascii=False)
+
+
+def _md_cell(text: str | None) -> str:
+    if text is None:
+        return "—"
+    return " ".join(str(text).split()).replace("|", "\\|")
+
+
+def to_markdown(report: Report) -> str:
+    s = report.summary
+    lines = [
+        "# symfactor check report",
+        "",
+        "Claims of Altendorfer, Koditschek & Holmes (2004), *Stability Analysis of Legged Locomotion "
+        "Models by Symmetry-Factored Return Maps*, IJRR 23:979–999, checked one by one.",
+        "",
+        f"Working precision: **{report.dps} digits**; elapsed {report.elapsed_s:.1f} s.",
+        "",
+        "Summary: " + ", ".join(f"{v} **{s[v]}**" for v in VERDICTS),
+        "",
+        "| id | ref | statement | method | verdict | paper value | our value | abs difference | tolerance |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for o in report.outcomes:
+        r = o.result
+        lines.append("| " + " | ".join(_md_cell(v) for v in (
+            o.claim.id, o.claim.ref, o.claim.statement, o.claim.method, _verdict_label(o), r.paper_value,
+            r.computed_value, r.abs_difference, r.tolerance)) + " |")
+    lines += ["", "## Notes", ""]
+    for o in report.outcomes:
+        lines += [f"### `{o.claim.id}` — {o.claim.ref}: {_verdict_label(o)}", "",
+                  f"*{o.claim.statement}*", "", o.result.note or "(no note)", ""]
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------------------ LaTeX
+_TEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
+                "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
+_UNICODE = {"≈": r"$\approx$", "≠": r"$\neq$", "≤": r"$\leq$", "≥": r"$\geq$", "−": "-", "×": r"$\times$",
+            "→": r"$\to$", "↦": r"$\mapsto$", "∘": r"$\circ$", "∈": r"$\in$", "π": r"$\pi$", "φ": r"$\phi$",
+            "Φ": r"$\Phi$", "θ": r"$\theta$", "ζ": r"$\zeta$", "ψ": r"$\psi$", "ω": r"$\omega$",
+            "α": r"$\alpha$", "β": r"$\beta$", "γ": r"$\gamma$", "λ": r"$\lambda$", "τ": r"$\tau$",
+            "Δ": r"$\Delta$", "Σ": r"$\Sigma$", "Π": r"$\Pi$", "∂": r"$\partial$", "√": r"$\surd$",
+            "±": r"$\pm$", "∓": r"$\mp$", "·": r"$\cdot$", "…": r"\dots{}", "—": "---", "–": "--",
+            "²": r"$^2$", "³": r"$^3$", "¹": r"$^1$", "⁻": r"$^-$", "ż": r"$\dot z$", "ẏ": r"$\dot y$",
+            "θ̇": r"$\dot\theta$", "̇": "", "̄": "", "̂": "", "’": "'", "‘": "`", "“": "``", "”": "''",
+            "∇": r"$\nabla$", "∞": r"$\infty$", "⇒": r"$\Rightarrow$", "⟺": r"$\Leftrightarrow$",
+            "∀": r"$\forall$", "∃": r"$\exists$", "ε": r"$\varepsilon$", "σ": r"$\sigma$", "ρ": r"$\rho$",
+            "μ": r"$\mu$", "η": r"$\eta$", "κ": r"$\kappa$", "ν": r"$\nu$", "ξ": r"$\xi$", "χ": r"$\chi$",
+            "Ĝ": r"$\hat G$", "x̄": r"$\bar x$", "|": r"$|$", "<": r"$<$", ">": r"$>$", "ł": r"\l{}"}
+
+
+def tex_escape(text: str | None) -> str:
+    """Plain text (with unicode math) as safe LaTeX."""
+    if text is None:
+        return "---"
+    out = []
+    i = 0
+    text = str(text)
+    while i < len(text):
+        two = text[i:i + 2]
+        if two in _UNICODE:
+            out.append(_UNICODE[two])
+            i += 2
+            continue
+        ch = text[i]
+        if ch in _TEX_SPECIAL:
+            out.append(_TEX_SPECIAL[ch])
+        elif ch in _UNICODE:
+            out.append(_UNICODE[ch])
+        elif ord(ch) < 128:
+            out.append(ch)
+        else:
+            out.append("?")
+        i += 1
+    return "".join(out)
+
+
+def _tex_break(text: str | None) -> str:
+    """Escape and allow line breaks inside long numbers."""
+    s = tex_escape(text)
+    return s.replace(",", r",\allowbreak{}").replace("e-", r"e-\allowbreak{}")
+
+
+def to_latex(report: Report) -> str:
+    s = report.summary
+    rows = []
+    for o in report.outcomes:
+        r = o.result
+        rows.append(" & ".join([
+            r"\texttt{" + _tex_break(o.claim.id) + "}", tex_escape(o.claim.ref), tex_escape(o.claim.statement),
+            r"\textbf{" + tex_escape(_verdict_label(o)) + "}", _tex_break(r.paper_value),
+            _tex_break(r.computed_value),
+            _tex_break(r.abs_difference)]) + r" \\ \hline")
+    notes = []
+    for o in report.outcomes:
+        notes.append(r"\item[\texttt{" + tex_escape(o.claim.id) + "}] (" + tex_escape(o.claim.ref) + ", "
+                     + tex_escape(_verdict_label(o)) + ") " + tex_escape(o.result.note or "(no note)"))
+    summary = ", ".join(f"{v} {s[v]}" for v in VERDICTS)
+    return "\n".join([
+        r"\documentclass[9pt]{article}",
+        r"\usepackage[a4paper,landscape,margin=1.2cm]{geometry}",
+        r"\usepackage{amsmath,amssymb,longtable,array}",
+        r"\setlength{\parindent}{0pt}",
+        r"\renewcommand{\arraystretch}{1.15}",
+        r"\begin{document}",
+        r"\section*{symfactor check report}",
+        r"Claims of Altendorfer, Koditschek and Holmes (2004), \emph{Stability Analysis of Legged "
+        r"Locomotion Models by Symmetry-Factored Return Maps}, IJRR 23:979--999, checked one by one. "
+        + f"Working precision {report.dps} digits; elapsed {report.elapsed_s:.1f} s. Summary: {summary}.",
+        r"\small",
+        r"\begin{longtable}{|p{2.6cm}|p{2.8cm}|p{5.2cm}|p{1.7cm}|p{3.0cm}|p{5.4cm}|p{1.8cm}|}",
+        r"\hline \textbf{id} & \textbf{ref} & \textbf{statement} & \textbf{verdict} & \textbf{paper} & "
+        r"\textbf{ours} & \textbf{$|$diff$|$} \\ \hline \endhead",
+        *rows,
+        r"\end{longtable}",
+        r"\section*{Notes}",
+        r"\begin{description}",
+        *notes,
+        r"\end{description}",
+        r"\end{document}",
+        "",
+    ])
+
+
+def write_reports(report: Report, out_dir, *, latex: bool = False, pdf: bool = False) -> dict[str, Path]:
+    """Write ``report.json`` and ``report.md`` (and ``report.tex``, compiled when ``pdf``)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {"json": out / "report.json", "md": out / "report.md"}
+    paths["json"].write_text(to_json(report) + "\n", encoding="utf-8")
+    paths["md"].write_text(to_markdown(report), encoding="utf-8")
+    if latex:
+        paths["tex"] = out / "report.tex"
+        paths["tex"].write_text(to_latex(report), encoding="utf-8")
+        if pdf:
+            from symfactor.symbolic.latex import compile_pdf
+
+            paths["pdf"] = compile_pdf(paths["tex"])
+    return paths
