@@ -129,6 +129,10 @@ class _Family:
         self.n = len(model.reduced)
         V = model.V
         self._V = sp.lambdify((Y_SYM, Z_SYM, TH_SYM), V, modules="mpmath")
+        from . import stance  # noqa: PLC0415
+
+        self._stance = stance
+        self._t_max = stance.default_t_max(model)
 
     def midstance_state(self, zm, thdm=0):
         E0, I = mp_const(self.model.E0), mp_const(self.model.I)
@@ -143,13 +147,11 @@ class _Family:
 
     def liftoff(self, zm, thdm=0):
         """Reduced liftoff state of the symmetric orbit, or None if there is none."""
-        from . import stance  # noqa: PLC0415
-
         xh = self.midstance_state(zm, thdm)
         if xh is None:
             return None
         try:
-            st = stance.integrate_stance(self.model, xh, dps=self.dps)
+            st = self._stance.integrate_stance(self.model, xh, dps=self.dps, t_max=self._t_max)
         except SymfactorError:
             return None
         X = st.x
@@ -207,13 +209,16 @@ def _secant_bisect(f, a, b, fa, fb, tol, max_iter=80):
     return (a + b) / 2
 
 
-def symmetric_candidates(model: SlipModel, policy, *, points: int = 48, dps: int = _SCAN_DPS):
+def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int = _SCAN_DPS, limit: int | None = None):
     """Candidate symmetric fixed points from the family of symmetric stance orbits.
 
     Scans the mid-stance height ``z_m`` (for 3DoF solving the apex-pitch condition for
     ``thetad_m`` at each ``z_m``), brackets the sign changes of ``h2(x0, 2 zd0)`` and solves them at
     ``dps`` digits.  Each candidate is kept only if the FIRST touchdown of its liftoff state is at
     ``t = 2 zd0`` (the policy might hit the ground earlier) on the section (COM behind the toe).
+
+    The grid is walked from the highest mid-stance height down; with ``limit`` the scan stops
+    after that many valid candidates.
 
     Returns
     -------
@@ -284,13 +289,15 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 48, dps: int
             def params_of(zm):
                 return (zm, thd_for(zm))
 
-        grid = [lo_z + (hi_z - lo_z) * mpmath.mpf(i) / (points - 1) for i in range(points)]
-        vals = [g(zm) for zm in grid]
+        grid = [hi_z - (hi_z - lo_z) * mpmath.mpf(i) / (points - 1) for i in range(points)]
+        fb = g(grid[0])
         for i in range(points - 1):
-            fa, fb = vals[i], vals[i + 1]
+            if limit is not None and len(out) >= limit:
+                break
+            fa = fb
+            fb = g(grid[i + 1])
             if fa is None or fb is None or (fa > 0) == (fb > 0):
                 continue
-            # reject brackets across a jump of cos(phi) wrap? h2 is continuous; verify magnitude later
             zm = _secant_bisect(g, grid[i], grid[i + 1], fa, fb, tol)
             if zm is None:
                 continue
@@ -358,7 +365,7 @@ def _newton(rm: ReturnMap, x, tol, max_iter):
 
 
 def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol=None, max_iter: int = 30,
-                     candidate: int = 0, points: int = 48) -> FixedPoint:
+                     candidate: int = 0, points: int = 40) -> FixedPoint:
     """Symmetric fixed point of ``R = R2 o R1`` by structure-based guess and full Newton.
 
     Parameters
@@ -405,7 +412,7 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
         if not tol_v > 0:
             raise InvalidParameter("tol", tol, "a positive tolerance")
         if guess is None:
-            cands = symmetric_candidates(model, policy, points=points, dps=min(_SCAN_DPS, dps))
+            cands = symmetric_candidates(model, policy, points=points, dps=min(_SCAN_DPS, dps), limit=candidate + 1)
             if not cands:
                 raise NoConvergence(
                     "symmetric fixed-point search", "no candidate", "a sign change of h2(x0, 2 zd0)", None,
@@ -424,7 +431,7 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
         J = r.jacobian
         E, _ = mpmath.eig(J)
         det = mpmath.det(J)
-        r1 = rm.R1(x, jacobian=True)
+        r1 = r.factors[0]  # R1(x_bar) with its Jacobian, from the last Newton evaluation
         r2 = rm.R2(x, jacobian=True)
         sym_res = max(max(abs(r1.x[i] - x[i]) for i in range(n)), max(abs(r2.x[i] - x[i]) for i in range(n)))
         tol_sym = mpmath.mpf(10) ** (-(dps - 5)) if tol is None else max(tol_v * 10**5, mpmath.mpf(10) ** (-(dps - 5)))

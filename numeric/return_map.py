@@ -55,6 +55,8 @@ class MapResult:
         The stance integration used (R1, R).
     flight : FlightResult or None
         The flight phase used (R2, R).
+    factors : (MapResult, MapResult) or None
+        For ``R``: the results of ``R1(x)`` and ``R2(R1(x))``.
     """
 
     x: tuple
@@ -62,6 +64,7 @@ class MapResult:
     dps: int
     stance: object = None
     flight: FlightResult | None = None
+    factors: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -178,6 +181,7 @@ class ReturnMap:
         self.compiled = compile_policy(model, policy)
         self._E0 = model.E0
         self._I = model.I
+        self._t_max = None
 
     def __repr__(self) -> str:
         return f"ReturnMap({self.model!r}, {self.policy!r}, dps={self.dps})"
@@ -304,7 +308,10 @@ class ReturnMap:
     def stance(self, x, jacobian: bool = False):
         """Stance phase from the touchdown state ``Sigma(x)``: the StanceResult of N1's integrator."""
         xh = self.Sigma(x)
-        return _stance_module().integrate_stance(self.model, xh, dps=self.dps + _GUARD, jacobian=jacobian)
+        stance = _stance_module()
+        if self._t_max is None:
+            self._t_max = stance.default_t_max(self.model)  # computed once per map (symbolic work)
+        return stance.integrate_stance(self.model, xh, dps=self.dps + _GUARD, jacobian=jacobian, t_max=self._t_max)
 
     def R1(self, x, jacobian: bool = False) -> MapResult:
         """Stance factor ``R1 = Pi o G_hat o F1_hat o Sigma`` (24), an involution (Section 3.1.1)."""
@@ -339,7 +346,7 @@ class ReturnMap:
             r1 = self.R1(x, jacobian=jacobian)
             r2 = self.R2(r1.x, jacobian=jacobian)
             J = r2.jacobian * r1.jacobian if jacobian else None
-            return MapResult(x=r2.x, jacobian=J, dps=self.dps, stance=r1.stance, flight=r2.flight)
+            return MapResult(x=r2.x, jacobian=J, dps=self.dps, stance=r1.stance, flight=r2.flight, factors=(r1, r2))
 
     def __call__(self, x, jacobian: bool = False) -> MapResult:
         return self.R(x, jacobian=jacobian)
