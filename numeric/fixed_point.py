@@ -137,7 +137,7 @@ class _Family:
     def midstance_state(self, zm, thdm=0):
         E0, I = mp_const(self.model.E0), mp_const(self.model.I)
         zero = mpmath.mpf(0)
-        yd2 = 2 * (E0 - zm - self._V(zero, zm, zero)) - (I * thdm**2 if self.n == 3 else 0)
+        yd2 = 2 * (E0 - zm - self._V(zero, zm, zero)) - (I * thdm**2 if self.n == 4 else 0)
         if not yd2 > 0:
             return None
         yd = mpmath.sqrt(yd2)
@@ -246,9 +246,9 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
         else:
             cache = {}
 
-            def thd_for(zm):
-                """Solve the apex-pitch condition theta0 + thetad0 zd0 = 0 for thetad_m."""
-                key = mpmath.nstr(zm, dps)
+            def thd_for(zm, steps=30):
+                """Solve the apex-pitch condition theta0 + thetad0 zd0 = 0 for thetad_m (secant)."""
+                key = (mpmath.nstr(zm, dps), steps)
                 if key in cache:
                     return cache[key]
 
@@ -261,23 +261,24 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
                 sol = None
                 a, fa = mpmath.mpf(0), p(mpmath.mpf(0))
                 if fa is not None:
-                    # secant from 0 with a small step (the condition is linear near 0 by symmetry)
+                    # secant from 0 (the condition is nearly linear in thetad_m)
                     b = mpmath.mpf("0.05")
                     fb = p(b)
-                    for _ in range(30):
+                    for _ in range(steps):
                         if fb is None or fb == fa:
                             break
                         c = b - fb * (b - a) / (fb - fa)
                         a, fa = b, fb
                         b, fb = c, p(c)
                         if fb is not None and abs(fb) <= tol:
-                            sol = b
                             break
+                    if fb is not None and (steps < 30 or abs(fb) <= tol):
+                        sol = b
                 cache[key] = sol
                 return sol
 
-            def g(zm):
-                thd = thd_for(zm)
+            def g_scan(zm, steps=30):
+                thd = thd_for(zm, steps)
                 if thd is None:
                     return None
                 lo = fam.liftoff(zm, thd)
@@ -286,19 +287,30 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
                 c = fam.conditions(lo)
                 return None if c is None else c[0]
 
+            def g(zm):
+                return g_scan(zm)
+
             def params_of(zm):
                 return (zm, thd_for(zm))
 
+        # the grid uses a coarse pitch solve (2 secant steps) for 3DoF; brackets are refined fully
+        g_grid = g if fam.n == 2 else (lambda zm: g_scan(zm, 2))
         grid = [hi_z - (hi_z - lo_z) * mpmath.mpf(i) / (points - 1) for i in range(points)]
-        fb = g(grid[0])
+        fb = g_grid(grid[0])
         for i in range(points - 1):
             if limit is not None and len(out) >= limit:
                 break
             fa = fb
-            fb = g(grid[i + 1])
+            fb = g_grid(grid[i + 1])
             if fa is None or fb is None or (fa > 0) == (fb > 0):
                 continue
-            zm = _secant_bisect(g, grid[i], grid[i + 1], fa, fb, tol)
+            if fam.n == 4:
+                fa, fb_full = g(grid[i]), g(grid[i + 1])
+                if fa is None or fb_full is None or (fa > 0) == (fb_full > 0):
+                    continue
+                zm = _secant_bisect(g, grid[i], grid[i + 1], fa, fb_full, tol)
+            else:
+                zm = _secant_bisect(g, grid[i], grid[i + 1], fa, fb, tol)
             if zm is None:
                 continue
             prm = params_of(zm)

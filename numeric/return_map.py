@@ -384,7 +384,7 @@ class ReturnMap:
             lo = self.G(r1.x)  # reduced liftoff state G o R1(x)
             zl = lo[0]
             zdl = lo[1] if self.n == 2 else lo[2]
-            yd2_lo = 2 * (E0 - zl) - zdl**2 - (I * lo[3] ** 2 if self.n == 3 else 0)
+            yd2_lo = 2 * (E0 - zl) - zdl**2 - (I * lo[3] ** 2 if self.n == 4 else 0)
             if yd2_lo < 0:
                 raise EnergyTooLow(str(self._E0), _fmt(lo), mpmath.nstr(yd2_lo, 10))
             yd_lo = mpmath.sqrt(yd2_lo)
@@ -394,7 +394,7 @@ class ReturnMap:
             y_A_printed = y_lo + yd_td * zdl
             z_A = zl + zdl**2 / 2
             th_A = thd_A = None
-            if self.n == 3:
+            if self.n == 4:
                 th_A = lo[1] + lo[3] * zdl
                 thd_A = lo[3]
             u_A = None
