@@ -180,6 +180,7 @@ class FastStep:
     jacobian: np.ndarray | None
     t: float
     residual: float
+    phi: float | None = None
 
 
 @dataclass(frozen=True)
@@ -199,10 +200,23 @@ class FastBatch:
     jacobian: np.ndarray | None
     t: np.ndarray
     status: tuple
+    phi: np.ndarray | None = None
+    liftoff: np.ndarray | None = None
 
     @property
     def ok(self) -> np.ndarray:
         return np.array([s == "ok" for s in self.status], dtype=bool)
+
+    @property
+    def forward(self) -> np.ndarray:
+        """Rows whose stance ends moving forward past the toe (``y > 0`` and ``ydot > 0`` at
+        liftoff), i.e. a running stride rather than a bounce back (needs ``liftoff``)."""
+        if self.liftoff is None:
+            return self.ok
+        n = self.liftoff.shape[1]
+        iyd = 2 if n == 4 else 3
+        with np.errstate(invalid="ignore"):
+            return self.ok & (self.liftoff[:, 0] > 0) & (self.liftoff[:, iyd] > 0)
 
 
 @dataclass(frozen=True)
@@ -461,6 +475,7 @@ class FastReturnMap:
         xs = np.full((B, self.n), np.nan)
         J = np.full((B, self.n, self.n), np.nan) if jacobian else None
         ts = np.full(B, np.nan)
+        lift = np.full((B, full.shape[1]), np.nan)
         if good.any():
             idx = np.nonzero(good)[0]
             t, xl, DF, st = _integrate_stance(self._stance, full[idx], jacobian, _T_MAX_STANCE)
@@ -472,11 +487,12 @@ class FastReturnMap:
             xr = (xl @ Gh.T)[:, red]
             xs[idx[ok]] = xr[ok]
             ts[idx[ok]] = t[ok]
+            lift[idx[ok]] = xl[ok]
             if jacobian:
                 dS = self._dSigma(X[idx], full[idx])
                 Jr = np.einsum("ij,bjk,bkl->bil", Gh[red, :], DF, dS)
                 J[idx[ok]] = Jr[ok]
-        return FastBatch(xs, J, ts, tuple(s if isinstance(s, str) else s for s in status))
+        return FastBatch(xs, J, ts, tuple(status), None, lift)
 
     def R1(self, x, jacobian=False) -> FastStep:
         """Stance factor :math:`R_1` (eq. (24)) on one state; raises on failure."""
@@ -497,9 +513,10 @@ class FastReturnMap:
 
         Returns
         -------
-        (t, x, DF2, residual)
-            Flight time, touchdown state (reduced), Jacobian of :math:`F_2` (or None) and the
-            residual :math:`h_2` at the touchdown time.
+        (t, x, DF2, residual, phi)
+            Flight time, touchdown state (reduced), Jacobian of :math:`F_2` (or None), the
+            residual :math:`h_2` at the touchdown time and the leg angle there (``sin(phi) < 0``:
+            COM behind the new toe, on the section (20)).
 
         Raises
         ------
@@ -512,10 +529,10 @@ class FastReturnMap:
             z0, zd0 = x0
         else:
             z0, th0, zd0, thd0 = x0
+        if not z0 > 0.0:
+            raise InvalidState(f"liftoff state x0={x0.tolist()}: z0={z0!r} <= 0, expected the COM above ground")
         t0 = max(0.0, zd0) if pol.active_after == "apex" else 0.0
-        t_end = zd0 + math.sqrt(zd0 * zd0 + 2.0 * (z0 + 1.0)) if z0 > -1.0 else 0.0
-        if not t_end > t0:
-            raise NoTouchdown(f"liftoff state {x0.tolist()} is already below z = -1", t_max=t_end, state=x0.tolist())
+        t_end = zd0 + math.sqrt(zd0 * zd0 + 2.0 * z0)  # the COM would reach z = 0
 
         def h2(tt):
             tt = np.asarray(tt, dtype=float)
@@ -546,9 +563,10 @@ class FastReturnMap:
         if bad.any():
             raise InvalidPolicy(f"policy {pol.name}: leg angle not finite at t = {grid[np.argmax(bad)]!r} for liftoff state {x0.tolist()}")
         neg = np.nonzero(h[1:] <= 0.0)[0]
-        if neg.size == 0:  # cannot happen for a continuous policy (h2 <= 0 where z = -1)
-            raise NoTouchdown(f"no touchdown before z(t) = -1 (t = {t_end!r}) for liftoff state {x0.tolist()}",
-                              t_max=t_end, state=x0.tolist())
+        if neg.size == 0:
+            raise NoTouchdown(
+                f"policy {pol.name}: the toe never reaches the ground before the COM would hit it "
+                f"(t in ({t0!r}, {t_end!r}]) for liftoff state x0={x0.tolist()}", t_max=t_end, state=x0.tolist())
         i = neg[0] + 1
         a, b = grid[i - 1], grid[i]
         if h[i] == 0.0:
@@ -595,13 +613,13 @@ class FastReturnMap:
                 dFt = np.array([zd0 - tt, thd0, -1.0, 0.0])
             grad_t = -hx / ht
             J = dFx + np.outer(dFt, grad_t)
-        return tt, x, J, resid
+        return tt, x, J, resid, float(pol.phi(tt, x0))
 
     def R2(self, x, jacobian=False) -> FastStep:
         """Flight factor :math:`R_2 = F_2\\circ G` (eq. (24)) on one state."""
         x = self._as_state(x)
-        tt, xt, J, res = self.touchdown(self.G(x), jacobian)
-        return FastStep(xt, (J @ self._G) if jacobian else None, tt, res)
+        tt, xt, J, res, ph = self.touchdown(self.G(x), jacobian)
+        return FastStep(xt, (J @ self._G) if jacobian else None, tt, res, ph)
 
     def R2_batch(self, X, jacobian=False) -> FastBatch:
         """:meth:`R2` on a batch (loop over rows; the flight is closed form)."""
@@ -610,6 +628,7 @@ class FastReturnMap:
         xs = np.full((B, self.n), np.nan)
         J = np.full((B, self.n, self.n), np.nan) if jacobian else None
         ts = np.full(B, np.nan)
+        phis = np.full(B, np.nan)
         status = []
         for b in range(B):
             if not np.all(np.isfinite(X[b])):
@@ -620,11 +639,11 @@ class FastReturnMap:
             except SymfactorError as exc:
                 status.append(exc)
                 continue
-            xs[b], ts[b] = r.x, r.t
+            xs[b], ts[b], phis[b] = r.x, r.t, r.phi
             if jacobian:
                 J[b] = r.jacobian
             status.append("ok")
-        return FastBatch(xs, J, ts, tuple(status))
+        return FastBatch(xs, J, ts, tuple(status), phis)
 
     # ------------------------------------------------------------------ R
     def R_batch(self, X, jacobian=False) -> FastBatch:
@@ -635,14 +654,14 @@ class FastReturnMap:
         J = np.einsum("bij,bjk->bik", r2.jacobian, r1.jacobian) if jacobian else None
         ok = np.array([s == "ok" for s in status])
         x = np.where(ok[:, None], r2.x, np.nan)
-        return FastBatch(x, J, r1.t + r2.t, status)
+        return FastBatch(x, J, r1.t + r2.t, status, r2.phi, r1.liftoff)
 
     def R(self, x, jacobian=False) -> FastStep:
         """Full return map :math:`R = R_2\\circ R_1` (eq. (24)) on one state; raises on failure."""
         a = self.R1(x, jacobian)
         b = self.R2(a.x, jacobian)
         J = b.jacobian @ a.jacobian if jacobian else None
-        return FastStep(b.x, J, a.t + b.t, max(abs(a.residual), abs(b.residual)))
+        return FastStep(b.x, J, a.t + b.t, max(abs(a.residual), abs(b.residual)), b.phi)
 
     def jacobian(self, x) -> np.ndarray:
         """:math:`D_xR(x)` with event-time corrections in both phases."""
@@ -678,8 +697,9 @@ class FastReturnMap:
     def orbit(self, x0, n: int) -> FastOrbit:
         """Iterate ``R`` ``n`` times from ``x0``, stopping with status ``"fell"`` on a fall.
 
-        A fall is any failure of the map (touchdown below ``z = 0`` or outside the section,
-        energy too low, no liftoff, no touchdown).
+        A fall is any failure of the map (COM at or below the ground, energy too low, no liftoff,
+        no touchdown) or a touchdown off the Poincare section (20) (``sin(phi) >= 0``), as in
+        :func:`symfactor.numeric.orbit.orbit`.
         """
         return self.orbits([x0], n)[0]
 
@@ -700,6 +720,9 @@ class FastReturnMap:
             r = self.R_batch(X[idx])
             for j, b in enumerate(idx):
                 s = r.status[j]
+                if s == "ok" and not math.sin(r.phi[j]) < 0.0:
+                    s = (f"touchdown off the Poincare section (20): the COM is not behind the new toe "
+                         f"(sin(phi) = {math.sin(r.phi[j])!r} >= 0) at x = {r.x[j].tolist()}")
                 if s != "ok":
                     alive[b] = False
                     stopped[b] = (k, f"stride {k + 1}: {s}")

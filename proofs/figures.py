@@ -1,0 +1,608 @@
+"""The paper's figures, recomputed: data functions and plots for Figs 2(a)-(d), 3(a)-(d), 4, 5.
+
+Every figure has a *data function* returning plain data (lists, floats, strings) -- what the
+figure plots, the parameters used and a caption -- so that the checker (``symfactor check``) and
+the tests can examine the numbers behind the picture, not its pixels:
+
+* :func:`fig2_data` ``(panel)`` -- one-dimensional return-map images and their colour-coded
+  inverse images for the four globally singular policies (44), (45), (46), (47), with the curve
+  of all possible symmetric fixed points (footnote 12);
+* :func:`fig3a_data` -- numerical ``|det D_xR(x_bar)|`` (high precision, Newton fixed point)
+  against the closed form (50) for the five ``k`` of Section 3.3.2;
+* :func:`fig3_orbit_data` ``(k)`` -- return-map iterates near the fixed point for ``k = 3.3,
+  1/6, 1`` (Figs 3(b)-(d));
+* :func:`fig4_data` -- ``|det D_xR(x)|`` on a grid around the ``k = 1`` fixed point;
+* :func:`fig5_data` -- a 3DoF trajectory with policy (52) converging to its fixed point.
+
+The double-precision path :class:`symfactor.numeric.fast.FastReturnMap` computes the sweeps;
+Fig. 3(a) uses the high-precision :func:`symfactor.numeric.fixed_point.find_fixed_point` and the
+derived eq. (50) of :func:`symfactor.symbolic.flight_map.eq50`.
+
+Angle convention.  With the threshold (19) the toe touches down where ``z = cos(phi)``: the leg
+angle ``phi`` is measured from the downward vertical, and ``phi = 2 pi - beta`` touches down at
+``z = cos(beta)``.  The text of Section 3.3.1 writes the touchdown height of (44) as
+``sin(beta)`` (``beta`` from the horizontal) and the Fig. 5 caption writes
+``z0 = cos(theta0 + pi/2 - beta)`` (again ``beta`` from the horizontal).  Each data function says
+which reading it uses.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+import sympy as sp
+
+from symfactor.numeric.fast import FastReturnMap, NumericPolicy
+from symfactor.symbolic.errors import InvalidParameter, NoConvergence, SymfactorError
+from symfactor.symbolic.models import slip2d, slip3d
+from symfactor.symbolic.policy import body_constant, constant_angle, leg_retraction, raibert, rhex
+
+__all__ = [
+    "FIG2_PANELS",
+    "FIG3_K",
+    "fig2_data",
+    "fig3a_data",
+    "fig3_orbit_data",
+    "fig4_data",
+    "fig5_data",
+    "deadbeat_profile",
+    "FIGURES",
+]
+
+#: Fig. 2 panels: policy, parameters (our choice: the paper does not print them).
+FIG2_PANELS = {
+    "a": "(44) constant touchdown angle",
+    "b": "(45) Raibert",
+    "c": "(46) leg retraction",
+    "d": "(47) two-step deadbeat",
+}
+#: Section 3.3.2: the five gains k of Fig. 3(a) (exact).
+FIG3_K = (sp.Rational(1, 6), sp.Rational(1, 2), sp.Integer(1), sp.Integer(2), sp.Rational(33, 10))
+#: Fig. 3(b)-(d) panels and their k.
+FIG3_PANELS = {"b": sp.Rational(33, 10), "c": sp.Rational(1, 6), "d": sp.Integer(1)}
+
+X_BOX = ((0.8, 0.99), (-1.5, -0.1))  # the set X of Section 3.3.1
+ZA_RANGE = (0.92, 1.8)  # apex heights of the Fig. 2 caption
+OMEGA, ALPHA_A = sp.Integer(14), sp.pi  # Section 3.3.2
+FIG2_TARGET_APEX = 1.3  # our choice for (47)
+
+
+def _f(v) -> float:
+    return float(v)
+
+
+def _clean(a):
+    """numpy -> nested lists with None for NaN (JSON-safe)."""
+    arr = np.asarray(a, dtype=float)
+    if arr.ndim == 0:
+        v = float(arr)
+        return v if math.isfinite(v) else None
+    return [_clean(v) for v in arr]
+
+
+# ============================================================================ Fig. 2
+def _fig2_policy(panel: str, model):
+    """Policy and parameter record for a Fig. 2 panel (all parameters are our choice)."""
+    if panel == "a":
+        beta = sp.Rational(1, 2)
+        return constant_angle(beta), {"beta": "1/2", "beta_from": "vertical (phi = 2 pi - beta touches down at z = cos(beta))",
+                                      "touchdown_height": _f(sp.cos(beta))}
+    if panel == "b":
+        t_s, k_y, yd_star = sp.Rational(3, 4), sp.Rational(1, 20), sp.Rational(5, 4)
+        return raibert(t_s, k_y, yd_star), {"t_s": "3/4", "k_y": "1/20", "yd_star": "5/4",
+                                             "ydot0": "sqrt(2 (E0 - z_A))"}
+    if panel == "c":
+        alpha_A, omega = 2 * sp.pi - sp.Rational(3, 5), sp.Rational(3, 10)
+        return leg_retraction(alpha_A, omega), {"alpha_A": "2 pi - 3/5", "omega": "3/10"}
+    if panel == "d":
+        prof = deadbeat_profile(model, FIG2_TARGET_APEX)
+        return prof["policy"], {"target_apex_height": FIG2_TARGET_APEX,
+                                "alpha": "cubic spline through the numerically inverted apex-to-apex map (footnote 13)",
+                                "alpha_nodes": prof["nodes"]}
+    raise InvalidParameter("panel", panel, "one of 'a', 'b', 'c', 'd' (Fig. 2)")
+
+
+def _apex_after_touchdown(fm: FastReturnMap, zA, beta):
+    """Next apex height after touching down at angle ``beta`` (from vertical) from apex ``zA``."""
+    zt = np.cos(beta)
+    with np.errstate(invalid="ignore"):
+        X = np.column_stack([zt, -np.sqrt(2.0 * (zA - zt))])
+    r = fm.R1_batch(X)
+    lo = r.x @ fm._G
+    za = lo[:, 0] + 0.5 * lo[:, 1] ** 2
+    return np.where(r.forward, za, np.nan)
+
+
+def deadbeat_profile(model=None, target=FIG2_TARGET_APEX, *, zA_range=(0.75, 2.05), nodes=60):
+    """The leg-angle profile alpha of (47) by numerical inversion of the apex-to-apex map.
+
+    For each apex height ``z_A`` the touchdown angle ``beta*(z_A)`` (from vertical) is found for
+    which the next apex height equals ``target`` (the rising branch of the apex-to-apex map, by
+    vectorised bisection to double precision).  The touchdown happens ``Delta(z_A) =
+    sqrt(2 (z_A - cos beta*))`` after apex, so ``alpha(Delta(z_A)) = 2 pi - beta*(z_A)``; a cubic
+    spline through these nodes gives ``alpha`` and its derivative (footnote 13).
+
+    Returns
+    -------
+    dict
+        ``policy`` (a :class:`~symfactor.numeric.fast.NumericPolicy`, active after apex),
+        ``nodes`` (lists ``z_A``, ``beta``, ``Delta``), ``spline``.
+    """
+    from scipy.interpolate import CubicSpline
+
+    model = model or slip2d()
+    fm = FastReturnMap(model, constant_angle(sp.Rational(1, 2)))  # only its stance is used
+    zA = np.linspace(zA_range[0], zA_range[1], nodes)
+    # bracket on a grid of beta: first upward crossing of the target on the forward branch
+    betas = np.linspace(0.02, 1.3, 65)
+    vals = np.array([_apex_after_touchdown(fm, zA, np.full_like(zA, b)) for b in betas]) - target
+    lo = np.full(zA.size, np.nan)
+    hi = np.full(zA.size, np.nan)
+    for j in range(zA.size):
+        col = vals[:, j]
+        for i in range(len(betas) - 1):
+            if np.isfinite(col[i]) and np.isfinite(col[i + 1]) and col[i] < 0 <= col[i + 1]:
+                lo[j], hi[j] = betas[i], betas[i + 1]
+                break
+    keep = np.isfinite(lo)
+    zA, lo, hi = zA[keep], lo[keep], hi[keep]
+    if zA.size < 8:
+        raise NoConvergence("apex-to-apex inversion for the deadbeat profile (47)", "too few nodes", 8,
+                            hint=f"target apex height {target} not reachable at E0 = {model.E0}")
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        v = _apex_after_touchdown(fm, zA, mid) - target
+        up = v >= 0
+        hi = np.where(up, mid, hi)
+        lo = np.where(up, lo, mid)
+    beta = 0.5 * (lo + hi)
+    delta = np.sqrt(2.0 * (zA - np.cos(beta)))
+    order = np.argsort(delta)
+    if np.any(np.diff(delta[order]) <= 0) or not np.all(np.diff(zA[order]) > 0):
+        raise NoConvergence("deadbeat profile (47)", "Delta(z_A) not monotone", 0,
+                            hint="the inversion does not give a function of the time since apex")
+    spl = CubicSpline(delta[order], 2 * np.pi - beta[order], extrapolate=True)
+    d_lo = float(delta[order][0])
+    a_lo = float(spl(d_lo))
+
+    def alpha(s):
+        s = np.asarray(s, dtype=float)
+        return np.where(s < d_lo, a_lo, spl(np.maximum(s, d_lo)))
+
+    def dalpha(s):
+        s = np.asarray(s, dtype=float)
+        return np.where(s < d_lo, 0.0, spl(np.maximum(s, d_lo), 1))
+
+    n = 2
+
+    def phi(tt, x0):
+        return alpha(np.asarray(tt, dtype=float) - x0[1])
+
+    def dphi_dt(tt, x0):
+        return dalpha(np.asarray(tt, dtype=float) - x0[1])
+
+    def dphi_dx0(tt, x0):
+        return np.array([0.0, -float(dalpha(float(tt) - x0[1]))])
+
+    pol = NumericPolicy(phi, dphi_dt, dphi_dx0, "apex", f"(47) two-step deadbeat, target z_A = {target}")
+    return {"policy": pol, "spline": spl, "nodes": {"z_A": zA.tolist(), "beta": beta.tolist(), "Delta": delta.tolist()},
+            "dim": n}
+
+
+def _fixed_point_curve(fm: FastReturnMap, npts=200):
+    zm = np.linspace(0.5, 0.9999, npts)
+    c = fm.mid_stance_curve(zm)
+    return zm, c.x
+
+
+def _project_to_level(fm: FastReturnMap, X, level, iters=4):
+    """Newton-project points onto the level set ``z_A(x) = level`` along grad z_A."""
+    X = np.array(X, dtype=float)
+    for _ in range(iters):
+        r = fm.R1_batch(X, jacobian=True)
+        lo = r.x @ fm._G
+        za = lo[:, 0] + 0.5 * lo[:, 1] ** 2
+        GJ = np.einsum("ij,bjk->bik", fm._G, r.jacobian)
+        grad = GJ[:, 0, :] + lo[:, 1:2] * GJ[:, 1, :]
+        g2 = np.sum(grad**2, axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            X = X - ((za - level) / g2)[:, None] * grad
+    return X
+
+
+def fig2_data(panel: str, *, grid: int = 61, levels: int = 12, model=None) -> dict:
+    """Data of Fig. 2(panel): return-map image and colour-coded inverse images.
+
+    Over ``X = [0.8, 0.99] x [-1.5, -0.1]`` the apex height ``z_A(x)`` of the flight after the
+    stance from ``x`` is computed on a grid; its level sets for ``levels`` values in
+    ``z_A in [0.92, 1.8]`` are the inverse images ``R^{-1}(X'(z_Ai))`` (each level-set vertex is
+    projected onto the exact level by Newton).  Each is mapped by ``R`` to one point of the image
+    ``X' = R(X)`` (the policies are functions of ``t - t_A`` and ``z_A`` only, eq. (41)).  Also
+    returned: the footnote-12 curve of all possible symmetric fixed points (mid-stance
+    parametrisation ``y = 0, zd = 0``, energy ``E0``), the policy's symmetric fixed points, and
+    singular values of ``D_xR`` at sample points (rank 1).
+
+    Parameters
+    ----------
+    panel : {"a", "b", "c", "d"}
+    grid : int
+        Grid points per axis over ``X`` (tests use small grids).
+    levels : int
+        Number of apex-height levels.
+
+    Returns
+    -------
+    dict of plain data (see keys ``z``, ``zd``, ``z_A``, ``levels``, ``inverse_images``,
+    ``image_points``, ``image_spread``, ``image_curve``, ``fixed_point_curve``, ``fixed_points``,
+    ``singular_values``, ``params``, ``caption``).
+    """
+    import contourpy
+
+    if panel not in FIG2_PANELS:
+        raise InvalidParameter("panel", panel, "one of 'a', 'b', 'c', 'd' (Fig. 2)")
+    if not (isinstance(grid, int) and grid >= 5):
+        raise InvalidParameter("grid", grid, "an integer >= 5")
+    model = model or slip2d()
+    policy, params = _fig2_policy(panel, model)
+    fm = FastReturnMap(model, policy)
+    zs = np.linspace(*X_BOX[0], grid)
+    zds = np.linspace(*X_BOX[1], grid)
+    ZZ, DD = np.meshgrid(zs, zds)
+    Xg = np.column_stack([ZZ.ravel(), DD.ravel()])
+    r1 = fm.R1_batch(Xg)
+    lo = r1.x @ fm._G
+    za = lo[:, 0] + 0.5 * lo[:, 1] ** 2
+    za = np.where(r1.forward, za, np.nan).reshape(ZZ.shape)
+    lv = np.linspace(*ZA_RANGE, levels)
+    gen = contourpy.contour_generator(zs, zds, np.ma.masked_invalid(za))
+    dense = np.linspace(*ZA_RANGE, 60)
+    # all contour vertices of all levels (and one vertex per dense level), projected in one batch
+    chunks, owner = [], []
+    for i, level in enumerate(np.concatenate([lv, dense])):
+        lines = gen.lines(level)
+        pts = np.concatenate(lines, axis=0) if lines else np.zeros((0, 2))
+        if i >= levels:
+            pts = pts[:1]
+        elif len(pts) > 40:
+            pts = pts[np.linspace(0, len(pts) - 1, 40).astype(int)]
+        chunks.append(pts)
+        owner += [i] * len(pts)
+    owner = np.array(owner, dtype=int)
+    allpts = np.concatenate(chunks, axis=0) if owner.size else np.zeros((0, 2))
+    targets = np.concatenate([lv, dense])[owner] if owner.size else np.zeros(0)
+    if len(allpts):
+        allpts = _project_to_level(fm, allpts, targets)
+        inside = (np.all(np.isfinite(allpts), axis=1) & (allpts[:, 0] >= X_BOX[0][0]) & (allpts[:, 0] <= X_BOX[0][1])
+                  & (allpts[:, 1] >= X_BOX[1][0]) & (allpts[:, 1] <= X_BOX[1][1]))
+        rall = fm.R_batch(np.where(inside[:, None], allpts, np.nan))
+        good_all = rall.ok & inside
+    inv, img, spread, img_ok = [], [], [], []
+    for i in range(levels):
+        sel = owner == i
+        pts = allpts[sel & inside] if len(allpts) else np.zeros((0, 2))
+        inv.append(pts.tolist())
+        g = sel & good_all if len(allpts) else np.zeros(0, bool)
+        if g.any():
+            ims = rall.x[g]
+            c = np.median(ims, axis=0)
+            img.append(c.tolist())
+            spread.append(float(np.max(np.abs(ims - c))))
+            img_ok.append(int(g.sum()))
+        else:
+            img.append(None)
+            spread.append(None)
+            img_ok.append(0)
+    curve = []
+    for j, level in enumerate(dense):
+        g = (owner == levels + j) & good_all if len(allpts) else np.zeros(0, bool)
+        if g.any():
+            curve.append([float(level), *rall.x[np.nonzero(g)[0][0]].tolist()])
+    zm, fpc = _fixed_point_curve(fm)
+    fps = []
+    try:
+        for x in fm.symmetric_fixed_points(np.linspace(0.5, 0.9999, 120)):
+            try:
+                fp = fm.fixed_point(x)
+                fps.append({"x": fp.x.tolist(), "eigenvalues": [[float(v.real), float(v.imag)] for v in fp.eigenvalues],
+                            "det": fp.det, "stability": fp.stability})
+            except SymfactorError as exc:
+                fps.append({"x": x.tolist(), "error": str(exc)})
+    except SymfactorError:
+        pass
+    # rank of DR at sample points of X
+    samp = Xg[r1.forward.reshape(-1)][:: max(1, grid * grid // 25)]
+    sv = []
+    if len(samp):
+        rj = fm.R_batch(samp, jacobian=True)
+        for k in np.nonzero(rj.ok)[0]:
+            sv.append(np.linalg.svd(rj.jacobian[k], compute_uv=False).tolist())
+    two_step = None
+    if panel == "d":
+        za_flat = za.reshape(-1)
+        inrange = r1.forward.reshape(-1) & (za_flat >= ZA_RANGE[0]) & (za_flat <= ZA_RANGE[1])
+        pts = Xg[inrange][:: max(1, int(inrange.sum()) // 40)]
+        r = fm.R_batch(pts)
+        rr = fm.R_batch(r.x[r.ok])
+        ok2 = rr.ok
+        if ok2.any():
+            fin = rr.x[ok2]
+            c = np.median(fin, axis=0)
+            two_step = {"start": pts[r.ok][ok2].tolist(), "after_one": r.x[r.ok][ok2].tolist(),
+                        "after_two": fin.tolist(), "target_point": c.tolist(),
+                        "spread_after_two": float(np.max(np.abs(fin - c)))}
+    caption = (
+        f"Fig. 2({panel}) {FIG2_PANELS[panel]}: return-map image X' = R(X) (solid points joined by a black line) and the "
+        f"colour-coded inverse images R^-1(X'(z_Ai)) (level sets of the apex height z_A in X = [0.8, 0.99] x [-1.5, -0.1]) "
+        f"for z_A in [{ZA_RANGE[0]}, {ZA_RANGE[1]}]; black curve: all possible symmetric fixed points (footnote 12, "
+        f"mid-stance y = 0, zd = 0 at energy E0). E0 = {_f(model.E0)}, gamma = {_f(model.params['gamma'])}. Policy parameters "
+        f"(our choice; the paper does not print them): {params if panel != 'd' else {k: v for k, v in params.items() if k != 'alpha_nodes'}}. "
+        "Angles from the vertical as in (19): phi = 2 pi - beta touches down at z = cos(beta) (the paper's text of "
+        "Section 3.3.1 writes sin(beta), beta from the horizontal). Points of X whose stance does not end forward "
+        "(y > 0, ydot > 0 at liftoff) are left blank."
+    )
+    if panel == "d":
+        caption += " The deadbeat profile alpha is obtained by numerical inversion of the apex-to-apex map (footnote 13)."
+    return {
+        "figure": f"fig2{panel}",
+        "panel": panel,
+        "policy": FIG2_PANELS[panel],
+        "params": {k: (v if not isinstance(v, float) else v) for k, v in params.items()},
+        "model": {"E0": _f(model.E0), "gamma": _f(model.params["gamma"])},
+        "axes": ["z0", "zd0"],
+        "z": zs.tolist(),
+        "zd": zds.tolist(),
+        "z_A": _clean(za),
+        "levels": lv.tolist(),
+        "inverse_images": inv,
+        "image_points": img,
+        "image_spread": spread,
+        "image_counts": img_ok,
+        "image_curve": curve,
+        "fixed_point_curve": {"z_mid": zm.tolist(), "x": _clean(fpc)},
+        "fixed_points": fps,
+        "singular_values": sv,
+        "two_step": two_step,
+        "caption": caption,
+    }
+
+
+# ============================================================================ Fig. 3
+def fig3a_data(dps: int = 30) -> dict:
+    """Fig. 3(a): ``|det D_xR(x_bar)|`` by Newton at ``dps`` digits vs eq. (50) at the same ``x_bar``.
+
+    Uses :func:`symfactor.numeric.fixed_point.find_fixed_point` (the symmetric fixed point with
+    the highest mid-stance, candidate 0) and the derived
+    :func:`symfactor.symbolic.flight_map.eq50`.  Numbers are decimal strings at ``dps`` digits.
+    """
+    import mpmath
+
+    from symfactor.numeric.fixed_point import find_fixed_point
+    from symfactor.symbolic.flight_map import eq50
+
+    model = slip2d()
+    rows = []
+    for k in FIG3_K:
+        fp = find_fixed_point(model, rhex(OMEGA, k, ALPHA_A), dps=dps)
+        with mpmath.mp.workdps(dps):
+            num = abs(fp.det)
+            closed = abs(eq50(fp.x[0], fp.x[1], mpmath.mpf(k.p) / k.q, 14, dps=dps))
+            diff = abs(num - closed)
+            rows.append({
+                "k": str(k), "k_float": _f(k),
+                "x_bar": [mpmath.nstr(v, dps) for v in fp.x],
+                "det_numeric": mpmath.nstr(num, dps), "det_eq50": mpmath.nstr(closed, dps),
+                "abs_difference": mpmath.nstr(diff, 5),
+                "eigenvalues": [[mpmath.nstr(mpmath.re(v), 12), mpmath.nstr(mpmath.im(v), 12)] for v in fp.eigenvalues],
+                "stability": fp.stability, "residual": mpmath.nstr(fp.residual, 5),
+            })
+    return {
+        "figure": "fig3a", "dps": dps, "rows": rows, "axes": ["k", "|det D_xR(x_bar)|"],
+        "params": {"E0": 2.1, "gamma": 13, "omega": 14, "alpha_A": "pi"},
+        "caption": (f"Fig. 3(a): |det D_xR(x_bar)| from the Jacobian at the Newton fixed point (+) and eq. (50) evaluated "
+                    f"at the same x_bar (o), policy (49) with omega = 14, alpha_A = pi, E0 = 2.1, gamma = 13, at {dps} digits. "
+                    "The paper reports agreement to 1e-7; here the two agree to the working precision."),
+    }
+
+
+#: Fig. 3 orbit settings: start offset from x_bar (dz, dzd), strides, thinning (caption).
+FIG3_ORBITS = {
+    "b": {"starts": [(0.002, 0.0)], "strides": 315, "every": 9},
+    "c": {"starts": [(0.03, 0.0)], "strides": 500, "every": 5},
+    "d": {"starts": [(0.01, 0.0), (0.025, 0.0)], "strides": 1000, "every": 1},
+}
+
+
+def _k_panel(k) -> str:
+    k = sp.nsimplify(k)
+    for p, kk in FIG3_PANELS.items():
+        if kk == k:
+            return p
+    raise InvalidParameter("k", k, "3.3 (Fig. 3(b)), 1/6 (Fig. 3(c)) or 1 (Fig. 3(d))")
+
+
+def fig3_orbit_data(k, *, strides: int | None = None, starts=None) -> dict:
+    """Figs 3(b)-(d): iterates of ``R`` for policy (49) near the symmetric fixed point.
+
+    Parameters
+    ----------
+    k : 3.3, 1/6 or 1
+        Selects panel (b), (c) or (d).
+    strides : int, optional
+        Override the number of strides (default per panel, :data:`FIG3_ORBITS`).
+    starts : list of (dz, dzd), optional
+        Offsets of the starting points from ``x_bar``.
+
+    Returns
+    -------
+    dict
+        ``x_bar``, ``eigenvalues``, ``det`` (double precision), ``orbits`` (full lists of
+        iterates), ``shown`` (thinned as in the caption: every 9th in (b), every 5th in (c)),
+        ``distance`` (distance of each iterate to ``x_bar``), ``status``.
+    """
+    panel = _k_panel(k)
+    kk = FIG3_PANELS[panel]
+    cfg = dict(FIG3_ORBITS[panel])
+    if strides is not None:
+        if not isinstance(strides, int) or strides < 1:
+            raise InvalidParameter("strides", strides, "a positive integer")
+        cfg["strides"] = strides
+    if starts is not None:
+        cfg["starts"] = [tuple(map(float, s)) for s in starts]
+    fm = FastReturnMap(slip2d(), rhex(OMEGA, kk, ALPHA_A))
+    fp = fm.fixed_point((0.8772, -0.0764)) if panel == "d" else fm.fixed_point(_near_paper_guess(fm))
+    X0 = np.array([fp.x + np.array(s) for s in cfg["starts"]])
+    orbs = fm.orbits(X0, cfg["strides"])
+    every = cfg["every"]
+    dist = [np.linalg.norm(o.points - fp.x, axis=1).tolist() for o in orbs]
+    caption = {
+        "b": "Fig. 3(b): k = 3.3, unstable: iterates spiral away from x_bar (every 9th iterate shown, as in the caption).",
+        "c": "Fig. 3(c): k = 1/6, asymptotically stable: iterates spiral towards x_bar (every 5th iterate shown).",
+        "d": "Fig. 3(d): k = 1, neutral: iterates stay on closed invariant curves around x_bar (two orbits).",
+    }[panel] + " Policy (49), omega = 14, alpha_A = pi, E0 = 2.1, gamma = 13; double-precision path. Axes (z0, zd0)."
+    if panel == "b" and any(o.status != "ok" for o in orbs):
+        caption += " The orbit ends where the runner falls."
+    return {
+        "figure": f"fig3{panel}", "k": str(kk), "axes": ["z0", "zd0"],
+        "x_bar": fp.x.tolist(), "det": fp.det,
+        "eigenvalues": [[float(v.real), float(v.imag)] for v in fp.eigenvalues],
+        "stability": fp.stability, "strides": cfg["strides"], "every": every,
+        "orbits": [o.points.tolist() for o in orbs],
+        "shown": [o.points[::every].tolist() for o in orbs],
+        "distance": dist,
+        "status": [o.status for o in orbs], "messages": [o.message for o in orbs],
+        "caption": caption,
+    }
+
+
+def _near_paper_guess(fm: FastReturnMap):
+    """The symmetric fixed point with the smallest |zd| (the branch of Appendix C's x_bar)."""
+    roots = fm.symmetric_fixed_points(np.linspace(0.5, 0.9999, 120))
+    if not roots:
+        raise NoConvergence("symmetric fixed point scan", "none found", "a sign change", hint="check the policy")
+    return min(roots, key=lambda x: abs(x[1]))
+
+
+# ============================================================================ Fig. 4
+def fig4_data(*, grid: int = 41, half_width=(0.03, 0.08)) -> dict:
+    """Fig. 4: ``|det D_xR(x)|`` on a grid around the ``k = 1`` fixed point of (49).
+
+    Returns the grid, the determinant values, ``x_bar`` and ``|det D_xR(x_bar)|`` (which is 1 by
+    eq. (50)); the ``|det| = 1`` contour passes through ``x_bar``.
+    """
+    if not (isinstance(grid, int) and grid >= 5):
+        raise InvalidParameter("grid", grid, "an integer >= 5")
+    fm = FastReturnMap(slip2d(), rhex(OMEGA, 1, ALPHA_A))
+    fp = fm.fixed_point((0.8772, -0.0764))
+    zs = np.linspace(fp.x[0] - half_width[0], fp.x[0] + half_width[0], grid)
+    zds = np.linspace(fp.x[1] - half_width[1], fp.x[1] + half_width[1], grid)
+    ZZ, DD = np.meshgrid(zs, zds)
+    det = np.abs(fm.det_batch(np.column_stack([ZZ.ravel(), DD.ravel()]))).reshape(ZZ.shape)
+    return {
+        "figure": "fig4", "axes": ["z0", "zd0"], "z": zs.tolist(), "zd": zds.tolist(), "abs_det": _clean(det),
+        "x_bar": fp.x.tolist(), "abs_det_at_x_bar": abs(fp.det),
+        "eigenvalues": [[float(v.real), float(v.imag)] for v in fp.eigenvalues],
+        "caption": ("Fig. 4: contour plot of |det D_xR(x)| for policy (49) with k = 1 (omega = 14, alpha_A = pi, E0 = 2.1, "
+                    f"gamma = 13). The fixed point x_bar = ({fp.x[0]:.4f}, {fp.x[1]:.4f}) lies on the |det D_xR| = 1 contour "
+                    "(bold), while area is not preserved away from it. Double-precision path with variational equations."),
+    }
+
+
+# ============================================================================ Fig. 5
+FIG5_BETA = sp.Rational(10562, 10000)
+
+
+def _fig5_policy(reading: str):
+    """Policy (52) for the caption's beta = 1.0562 in one of the two readings.
+
+    ``"horizontal"``: beta measured from the horizontal, as the caption's
+    ``z0 = cos(theta0 + pi/2 - beta)`` implies: ``phi = 2 pi - (pi/2 - beta) - theta(t)``.
+    ``"vertical"``: beta from the vertical as in (19): ``phi = 2 pi - beta - theta(t)``.
+    """
+    if reading == "horizontal":
+        return body_constant(sp.pi / 2 - FIG5_BETA)
+    if reading == "vertical":
+        return body_constant(FIG5_BETA)
+    raise InvalidParameter("reading", reading, "'horizontal' or 'vertical'")
+
+
+def fig5_data(*, strides: int = 60, reading: str = "horizontal", start=None) -> dict:
+    """Fig. 5: 3DoF trajectory with policy (52) on the ``(zd0, theta0, thetad0)`` section.
+
+    Model: ``V_r = gamma/2 (zeta - 1)^2``, ``V_p = 1 + 400 theta^2 - 12 theta psi``, ``E0 = 2.1``,
+    ``gamma = 13.25``, ``I = 0.489`` (caption).  Both readings of ``beta = 1.0562`` are tried
+    (``reading_check``); the figure uses ``reading``.
+    """
+    model = slip3d()
+    checks = {}
+    for rd in ("horizontal", "vertical"):
+        checks[rd] = _fig5_fixed_point(model, rd)
+    chk = checks[reading]
+    if "x" not in chk:
+        raise NoConvergence(f"Fig. 5 fixed point ({reading} reading)", chk.get("error"), 0)
+    fm = FastReturnMap(model, _fig5_policy(reading))
+    xbar = np.array(chk["x"])
+    x0 = xbar + np.array([0.0, 0.01, 0.05, 0.3]) if start is None else np.asarray(start, dtype=float)
+    # start on the touchdown manifold of (52): z0 = cos(phi) at touchdown, via one stride
+    orb = fm.orbit(x0, strides)
+    pts = orb.points
+    zfun = [float(np.cos(float(fm._pol.phi(0.0, (0.0, -p[1], 0.0, 0.0))))) for p in pts]
+    dist = np.linalg.norm(pts - xbar, axis=1)
+    beta = float(FIG5_BETA)
+    return {
+        "figure": "fig5", "axes": ["zd0", "theta0", "thetad0"], "reading": reading,
+        "reading_check": checks,
+        "model": {"E0": 2.1, "gamma": 13.25, "I": 0.489, "c_tt": 400, "c_tp": -12, "c_pp": 0},
+        "beta": beta,
+        "x_bar": xbar.tolist(), "eigenvalues": chk["eigenvalues"], "stability": chk["stability"],
+        "points": pts.tolist(), "distance": dist.tolist(), "status": orb.status, "message": orb.message,
+        "z0_from_theta0": {"caption_formula": "z0 = cos(theta0 + pi/2 - beta)",
+                           "max_abs_deviation": float(np.max(np.abs(pts[1:, 0] - np.cos(pts[1:, 1] + np.pi / 2 - beta))))
+                           if len(pts) > 1 else None},
+        "caption": ("Fig. 5: a discrete trajectory of the 3DoF SLIP with policy (52) on the Poincare section (zd0, theta0, "
+                    "thetad0), converging to an asymptotically stable fixed point; z0 is a function of theta0. "
+                    "c_tt = 400, c_tp = -12, c_pp = 0, E0 = 2.1, gamma = 13.25, I = 0.489, beta = 1.0562. "
+                    f"beta read from the {reading} "
+                    + ("(as the caption's z0 = cos(theta0 + pi/2 - beta) implies; phi = 2 pi - (pi/2 - beta) - theta(t))"
+                       if reading == "horizontal" else "(as (19) measures phi; phi = 2 pi - beta - theta(t))")
+                    + f". The other reading gives: {_reading_summary(checks['vertical' if reading == 'horizontal' else 'horizontal'])}."),
+    }
+
+
+def _reading_summary(chk) -> str:
+    if "x" not in chk:
+        return f"no fixed point found ({chk.get('error')})"
+    rho = max(math.hypot(*e) for e in chk["eigenvalues"])
+    return f"fixed point x = {[round(v, 4) for v in chk['x']]}, {chk['stability']} (spectral radius {rho:.4f})"
+
+
+def _fig5_fixed_point(model, reading):
+    fm = FastReturnMap(model, _fig5_policy(reading))
+    beta = float(FIG5_BETA)
+    ztd = math.sin(beta) if reading == "horizontal" else math.cos(beta)
+    errs = []
+    for zd in (-0.1, -0.3, -0.5, -0.7, -0.9):
+        try:
+            fp = fm.fixed_point((ztd, 0.0, zd, 0.0), max_iter=40)
+        except SymfactorError as exc:
+            errs.append(str(exc))
+            continue
+        return {"x": fp.x.tolist(), "eigenvalues": [[float(v.real), float(v.imag)] for v in fp.eigenvalues],
+                "det": fp.det, "stability": fp.stability, "residual": fp.residual, "symmetric": fp.symmetric}
+    return {"error": errs[-1] if errs else "no start converged"}
+
+
+#: Figure name -> data function (defaults are the real figures).
+FIGURES: dict[str, Callable] = {
+    "fig2a": lambda **kw: fig2_data("a", **kw),
+    "fig2b": lambda **kw: fig2_data("b", **kw),
+    "fig2c": lambda **kw: fig2_data("c", **kw),
+    "fig2d": lambda **kw: fig2_data("d", **kw),
+    "fig3a": fig3a_data,
+    "fig3b": lambda **kw: fig3_orbit_data(sp.Rational(33, 10), **kw),
+    "fig3c": lambda **kw: fig3_orbit_data(sp.Rational(1, 6), **kw),
+    "fig3d": lambda **kw: fig3_orbit_data(1, **kw),
+    "fig4": fig4_data,
+    "fig5": fig5_data,
+}
