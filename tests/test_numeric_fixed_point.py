@@ -1,0 +1,153 @@
+"""Tests of symfactor.numeric.fixed_point on the 2DoF example of Section 3.3.2 and the 3DoF model.
+
+Independent route for |det DR(x_bar)|: det D F2(G x_bar) derived HERE by implicit
+differentiation of (19) in SymPy from the policy's partial derivatives, with t_TD = 2 zd0 and
+sin(phi_TD) = -sqrt(1 - z0^2) at a symmetric fixed point (this is eq. (50) for policy (49)).
+"""
+
+import mpmath
+import pytest
+import sympy as sp
+
+from symfactor.numeric.fixed_point import classify, continuation, find_fixed_point, symmetric_candidates
+from symfactor.numeric.return_map import ReturnMap
+from symfactor.symbolic.errors import InvalidParameter, NoConvergence
+from symfactor.symbolic.models import slip2d, slip3d, t, z0, zd0
+from symfactor.symbolic.policy import body_constant, rhex
+
+M2 = slip2d()
+KS = [sp.Rational(1, 6), sp.Rational(1, 2), sp.Integer(1), sp.Integer(2), sp.Rational(33, 10)]
+
+
+def det_DF2_symmetric(model, policy):
+    """det D F2(G x_bar) as a function of the touchdown fixed point (z_bar, zd_bar)."""
+    phi = policy.bound(model)
+    S = sp.Symbol("S")  # sin(phi) at touchdown
+    zt = z0 + zd0 * t - t**2 / 2
+    ht = sp.diff(zt, t) + S * sp.diff(phi, t)
+    grad = [-(sp.diff(zt, v) + S * sp.diff(phi, v)) / ht for v in (z0, zd0)]
+    flow = sp.Matrix([zt, zd0 - t])
+    DF = flow.jacobian(sp.Matrix([z0, zd0])) + sp.diff(flow, t) * sp.Matrix([grad])
+    det = DF.det().subs(S, -sp.sqrt(1 - z0**2)).subs(t, 2 * zd0)
+    zb, zdb = sp.symbols("zb zdb", real=True)
+    return sp.lambdify((zb, zdb), det.subs({z0: zb, zd0: -zdb}, simultaneous=True), modules="mpmath")
+
+
+@pytest.fixture(scope="module")
+def fixed_points_30():
+    return {k: find_fixed_point(M2, rhex(14, k, sp.pi), dps=30) for k in KS}
+
+
+@pytest.mark.parametrize("k", KS, ids=str)
+def test_symmetric_fixed_point_and_det_agree_with_eq50_at_dps30(fixed_points_30, k):
+    fp = fixed_points_30[k]
+    assert fp.dps == 30 and fp.symmetric and fp.residual <= mpmath.mpf(10) ** -30
+    with mpmath.workdps(30):
+        e50 = det_DF2_symmetric(M2, rhex(14, k, sp.pi))(fp.x[0], fp.x[1])
+        assert abs(abs(fp.det) - abs(e50)) <= mpmath.mpf(10) ** -25 * abs(e50)
+        # (35): |det DR1| = 1 at the symmetric fixed point; R1 eigenvalues +-1 (Appendix C)
+        assert abs(abs(mpmath.det(fp.R1_jacobian)) - 1) < mpmath.mpf(10) ** -25
+        ev = sorted(mpmath.re(v) for v in fp.R1_eigenvalues)
+        assert abs(ev[0] + 1) < mpmath.mpf(10) ** -25 and abs(ev[1] - 1) < mpmath.mpf(10) ** -25
+        # complex pair: |lambda|^2 = det
+        assert all(abs(mpmath.im(v)) > mpmath.mpf("0.1") for v in fp.eigenvalues)
+        assert abs(abs(fp.eigenvalues[0]) ** 2 - fp.det) < mpmath.mpf(10) ** -25
+
+
+def test_stability_classes_follow_eq50(fixed_points_30):
+    cls = {k: fixed_points_30[k].stability for k in KS}
+    assert cls[KS[0]] == cls[KS[1]] == "asymptotically stable"
+    assert cls[1] == "neutral"
+    assert cls[2] == cls[KS[4]] == "unstable"
+
+
+def test_appendix_C_values_to_printed_digits(fixed_points_30):
+    """x_bar ~ (0.8772, -0.0764), lambda ~ -0.6956 + 0.7185 i (Appendix C, k = 1)."""
+    fp = fixed_points_30[1]
+    assert mpmath.nstr(fp.x[0], 4) == "0.8772" and mpmath.nstr(fp.x[1], 3) == "-0.0764"
+    lam = [v for v in fp.eigenvalues if mpmath.im(v) > 0][0]
+    assert mpmath.nstr(mpmath.re(lam), 4) == "-0.6956" and mpmath.nstr(mpmath.im(lam), 4) == "0.7185"
+
+
+def test_newton_converges_quadratically_from_a_rough_guess():
+    fp = find_fixed_point(M2, rhex(14, 1, sp.pi), guess=("0.8772", "-0.0764"), dps=30)
+    h = fp.history
+    assert len(h) >= 3 and h[-1] <= mpmath.mpf(10) ** -30
+    for a, b in zip(h[:-1], h[1:]):
+        assert b <= 10 * a**2  # quadratic: e_{k+1} <= C e_k^2
+
+
+def test_dps30_vs_dps50_and_det_at_dps50():
+    fp50 = find_fixed_point(M2, rhex(14, 1, sp.pi), dps=50)
+    fp30 = find_fixed_point(M2, rhex(14, 1, sp.pi), guess=("0.8772", "-0.0764"), dps=30)
+    with mpmath.workdps(50):
+        assert all(abs(a - b) < mpmath.mpf(10) ** -28 for a, b in zip(fp30.x, fp50.x))
+        e50 = det_DF2_symmetric(M2, rhex(14, 1, sp.pi))(fp50.x[0], fp50.x[1])
+        assert abs(abs(fp50.det) - abs(e50)) <= mpmath.mpf(10) ** -45
+        assert fp50.residual <= mpmath.mpf(10) ** -50
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("k", [KS[0], KS[4]], ids=str)
+def test_eq50_agreement_at_dps50(k):
+    fp = find_fixed_point(M2, rhex(14, k, sp.pi), dps=50)
+    with mpmath.workdps(50):
+        e50 = det_DF2_symmetric(M2, rhex(14, k, sp.pi))(fp.x[0], fp.x[1])
+        assert abs(abs(fp.det) - abs(e50)) <= mpmath.mpf(10) ** -45 * abs(e50)
+        assert fp.symmetric
+
+
+def test_candidates_are_symmetric_orbits():
+    cands = symmetric_candidates(M2, rhex(14, 1, sp.pi), points=24, limit=1)
+    assert cands
+    rm = ReturnMap(M2, rhex(14, 1, sp.pi), dps=20)
+    x, _ = cands[0]
+    with mpmath.workdps(20):
+        assert max(abs(a - b) for a, b in zip(rm.R(x).x, x)) < mpmath.mpf("1e-10")
+
+
+def test_continuation_in_k_reuses_previous_point(fixed_points_30):
+    res = continuation(M2, rhex(14, KS[1], sp.pi), "k", [KS[1], KS[2]], guess=fixed_points_30[KS[0]].x, dps=30)
+    for k, fp in res:
+        with mpmath.workdps(30):
+            assert all(abs(a - b) < mpmath.mpf(10) ** -28 for a, b in zip(fp.x, fixed_points_30[k].x))
+    with pytest.raises(InvalidParameter, match="param"):
+        continuation(M2, rhex(14, 1, sp.pi), "nope", [1], dps=30)
+
+
+def test_newton_failure_reports_residual_and_tolerance():
+    with pytest.raises(NoConvergence, match=r"residual .* > tolerance"):
+        find_fixed_point(M2, rhex(14, 1, sp.pi), guess=("0.8772", "-0.0764"), dps=30, max_iter=1)
+    with pytest.raises(InvalidParameter, match="guess"):
+        find_fixed_point(M2, rhex(14, 1, sp.pi), guess=("0.8772",), dps=30)
+
+
+def test_classify():
+    assert classify([mpmath.mpc(0.5, 0.1)], mpmath.mpf("0.26"), mpmath.mpf("1e-20")) == ("asymptotically stable", None)
+    assert classify([mpmath.mpc(1.2, 0)], mpmath.mpf("1.2"), mpmath.mpf("1e-20")) == ("unstable", None)
+    assert classify([mpmath.mpc(0, 1)], mpmath.mpf(1), mpmath.mpf("1e-20")) == ("neutral", None)
+    assert classify([mpmath.mpc(0.5, 0), mpmath.mpc(0, 0)], mpmath.mpf(0), mpmath.mpf("1e-20")) == (
+        "singular", "asymptotically stable")
+
+
+def test_3dof_body_frame_policy_fixed_point_is_singular_and_stable():
+    """Fig. 5 model with (52).  beta = pi/2 - 1.0562: the caption's z0 = cos(theta0 + pi/2 - beta).
+
+    With the printed beta = 1.0562 inserted literally into (52)/(19) the touchdown height would be
+    cos(beta + theta) ~ 0.49, below every liftoff height of the symmetric stance orbits (see
+    test_3dof_literal_beta_has_no_symmetric_candidate).
+    """
+    m = slip3d()
+    pol = body_constant(sp.pi / 2 - sp.Rational(10562, 10000))
+    guess = ("0.8717363", "-0.0025350", "-0.1327134", "-0.0191010")
+    fp = find_fixed_point(m, pol, guess=guess, dps=20)
+    assert fp.symmetric and fp.stability == "singular" and fp.eigen_stability == "asymptotically stable"
+    with mpmath.workdps(20):
+        # touchdown height from (19): z = cos(phi_TD) with phi_TD = 2 pi - beta - theta_TD
+        beta = mpmath.pi / 2 - mpmath.mpf("1.0562")
+        assert abs(fp.x[0] - mpmath.cos(beta + fp.x[1])) < mpmath.mpf(10) ** -18
+
+
+@pytest.mark.slow
+def test_3dof_literal_beta_has_no_symmetric_candidate():
+    assert symmetric_candidates(slip3d(), body_constant(sp.Rational(10562, 10000)), points=12, dps=12) == []
