@@ -516,7 +516,7 @@ def _emit_source(b: _Builder, outputs, mode: str) -> str:
         for i, oi in enumerate(outputs):
             lines.append(f"    v{i}.append(v{oi}[0])")
         lines.append("    for k in range(1, order):")
-        lines += ["        " + s for s in bodyk if not s.startswith("v") or True]
+        lines += ["        " + s for s in bodyk]
         for i, oi in enumerate(outputs):
             lines.append(f"        v{i}.append(v{oi}[k] / (k + 1))")
         lines.append("    return (" + ", ".join(f"v{i}" for i in range(n_in)) + ",)")
@@ -548,6 +548,10 @@ def compile_tape(exprs, inputs, mode: str = "ode") -> Tape:
         raise InvalidParameter("mode", mode, "'ode' or 'map'")
     inputs = tuple(inputs)
     exprs = [sp.sympify(e) for e in exprs]
+    unknown = set().union(*(e.free_symbols for e in exprs)) - set(inputs) if exprs else set()
+    if unknown:
+        raise InvalidExpression(", ".join(map(str, exprs)),
+                                f"unknown symbols {sorted(map(str, unknown))}; expected only {[str(s) for s in inputs]}")
     reps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_cse"))
     b = _Builder(inputs)
     for sym, sub in reps:
