@@ -1,0 +1,90 @@
+"""Tests of ``symfactor fixed-point`` and ``symfactor orbit`` (issue-3 CLI contract).
+
+The parser is built with only the numeric subcommands (``cli.COMMANDS`` patched), so these
+tests do not depend on the other subcommand modules.
+"""
+
+import json
+
+import mpmath
+import pytest
+
+from symfactor.proofs import cli
+
+RHEX = ["--policy", "omega*t + k*acos(z0) + alpha_A", "--param", "omega=14", "--param", "alpha_A=pi"]
+
+
+@pytest.fixture(autouse=True)
+def _numeric_only(monkeypatch):
+    monkeypatch.setattr(cli, "COMMANDS", {"fixed-point": "cmd_numeric", "orbit": "cmd_numeric"})
+
+
+def _run(capsys, argv):
+    code = cli.main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_fixed_point_json_contract(capsys):
+    code, out, err = _run(capsys, ["fixed-point", *RHEX, "--param", "k=1", "--guess", "0.8772,-0.0764", "--json"])
+    assert code == 0, err
+    obj = json.loads(out)
+    assert set(obj) == {"x", "coordinates", "residual", "iterations", "eigenvalues", "det", "stability",
+                        "symmetric", "dps"}
+    assert obj["coordinates"] == ["z", "zd"] and obj["dps"] == 30 and obj["symmetric"] is True
+    assert obj["stability"] == "neutral" and isinstance(obj["iterations"], int)
+    assert all(isinstance(v, str) for v in obj["x"]) and len(obj["x"][0]) >= 30
+    assert all(len(p) == 2 and all(isinstance(v, str) for v in p) for p in obj["eigenvalues"])
+    with mpmath.workdps(30):
+        assert abs(mpmath.mpf(obj["x"][0]) - mpmath.mpf("0.877159505266438780579298683747")) < mpmath.mpf("1e-28")
+        assert mpmath.mpf(obj["residual"]) <= mpmath.mpf("1e-30")
+
+
+def test_fixed_point_without_guess_and_other_dps(capsys):
+    code, out, err = _run(capsys, ["fixed-point", *RHEX, "--param", "k=1/6", "--dps", "20", "--json"])
+    assert code == 0, err
+    obj = json.loads(out)
+    assert obj["dps"] == 20 and obj["stability"] == "asymptotically stable"
+
+
+def test_orbit_json_contract(capsys):
+    code, out, err = _run(capsys, ["orbit", *RHEX, "--param", "k=1", "--x0", "0.88,-0.1", "--strides", "3",
+                                   "--dps", "20", "--json"])
+    assert code == 0, err
+    obj = json.loads(out)
+    assert set(obj) == {"points", "status", "message"}
+    assert obj["status"] == "ok" and len(obj["points"]) == 4 and obj["points"][0] == ["0.88", "-0.1"]
+
+
+def test_orbit_fall_is_reported_not_raised(capsys):
+    code, out, err = _run(capsys, ["orbit", "--policy", "3.1 + 0*t", "--x0", "0.9,-0.2", "--strides", "3", "--json"])
+    assert code == 0
+    obj = json.loads(out)
+    assert obj["status"] == "fell" and "stride 1" in obj["message"]
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["fixed-point", *RHEX, "--json"], "unknown name 'k'"),                       # k missing
+    (["fixed-point", *RHEX, "--param", "k=1", "--guess", "0.9", "--json"], "--guess"),   # wrong length
+    (["fixed-point", *RHEX, "--param", "k=1", "--guess", "0.9,abc", "--json"], "guess"),
+    (["fixed-point", *RHEX, "--param", "k=1", "--dps", "5", "--json"], "--dps"),
+    (["fixed-point", "--policy", "__import__('os')", "--json"], "invalid expression"),
+    (["orbit", *RHEX, "--param", "k=1", "--x0", "0.9,-3", "--strides", "2"], "too low"),  # energy
+    (["orbit", *RHEX, "--param", "k=1", "--x0", "1.2,-0.1", "--strides", "2"], "off the Poincare section"),
+    (["orbit", "--policy", "0*t", "--x0", "0.9,-0.2", "--strides", "2"], None),             # toe below ground -> fell
+    (["fixed-point", *RHEX, "--param", "k=1", "--guess", "0.8772,-0.0764", "--E0", "0.5"], "too low"),
+])
+def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
+    code, out, err = _run(capsys, argv)
+    if needle is None:
+        assert code == 0 and "fell" in out
+        return
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("symfactor: error:") and needle in lines[0]
+    assert "Traceback" not in err
+
+
+def test_human_readable_output(capsys):
+    code, out, err = _run(capsys, ["fixed-point", *RHEX, "--param", "k=2", "--guess", "0.88,-0.06", "--dps", "15"])
+    assert code == 0 and "unstable" in out and "det DR" in out
