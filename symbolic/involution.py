@@ -120,12 +120,12 @@ def _normal(term):
             return inner[1]
         return ("G", inner)
     s, inner = term[1], _normal(term[2])
-    if sp.simplify(s) == 0:
+    if sp.expand(s) == 0:
         return inner
     if inner != "x0" and inner[0] == "G":  # (8): f^s o G = G o f^{-s}
         return _normal(("G", ("f", -s, inner[1])))
     if inner != "x0" and inner[0] == "f":  # group law f^s o f^r = f^{s+r}
-        return _normal(("f", sp.simplify(s + inner[1]), inner[2]))
+        return _normal(("f", sp.expand(s + inner[1]), inner[2]))
     return ("f", s, inner)
 
 
@@ -501,17 +501,29 @@ def derive_stance_case() -> Derivation:
     m, flow = linear_spring_stance_flow()
     # The closed-form flow solves (13) of the model (independent of the proof).
     ode_ok = identity_holds(sp.diff(flow, t), m.stance_field().subs(dict(zip(m.state, flow)), simultaneous=True),
-                            list(m.state) + [t])
+                            list(m.state) + [t], points=4)
     X = sp.Matrix(m.state)
-    zeta = lambda v: sp.sqrt(v[0] ** 2 + v[1] ** 2)  # noqa: E731
+    sq = lambda v: v[0] ** 2 + v[1] ** 2  # noqa: E731 - zeta^2
 
-    def h1(x, time):
-        ft = flow.subs(t, time).subs(dict(zip(m.state, x)), simultaneous=True)
-        return zeta(ft) - zeta(x)
+    def at(x, time):
+        return flow.subs(t, time).subs(dict(zip(m.state, x)), simultaneous=True)
 
-    lem = lemma2_condition(flow, m.G_hat, h1, m.state)
+    # h1(G f^t x0, t) + h1(x0, t) = [zeta(f^t G f^t x0) - zeta(x0)] + [zeta(f^t x0) - zeta(G f^t x0)];
+    # zeta >= 0, so each bracket vanishes iff the squares agree.
+    x1 = m.G_hat * at(X, t)
     rng = [(-0.7, 0.7), (0.5, 1.2), (-1, 1), (-1, 1), (-2, 2)]
-    inst_ok = identity_holds(lem, -h1(X, t), list(m.state) + [t], rng)
+    syms = list(m.state) + [t]
+    w = sp.sqrt(13)
+    c, s_ = sp.symbols("c s", real=True)
+
+    def trig_zero(expr):
+        """Exact: polynomial in c = cos(wt), s = sin(wt) reduced modulo c^2 + s^2 - 1."""
+        e = sp.expand(sp.expand_trig(expr).subs({sp.cos(w * t): c, sp.sin(w * t): s_}))
+        return sp.expand(sp.rem(sp.Poly(e, c, s_), sp.Poly(c**2 + s_**2 - 1, c, s_)).as_expr()) == 0
+
+    inst_ok = (trig_zero(sq(at(x1, t)) - sq(X)) and trig_zero(sq(at(X, t)) - sq(x1))
+               and identity_holds(sq(at(x1, t)), sq(X), syms, rng, simplify=False, points=4)
+               and identity_holds(sq(at(X, t)), sq(x1), syms, rng, simplify=False, points=4))
     steps = [
         "Facts used: $\\zeta\\circ\\hat G = \\zeta$ and eq. (8) for the stance flow (from (7), "
         "proved for a generic P2 potential). Terms normalised by (8), the group law and "
@@ -550,7 +562,7 @@ def derive_family53() -> Derivation:
     x1 = list(m3.G * sp.Matrix(xT))
     phi0 = _phi_at(phi, m3, x0, T)
     phi1 = _phi_at(phi, m3, x1, T)
-    gen = sp.simplify((z0 - sp.cos(phi1)).replace(sp.acos, lambda a: (2 * sp.pi * n - phi0) if a == ZT else sp.acos(a)))
+    gen = (z0 - sp.cos(phi1)).replace(sp.acos, lambda a: (2 * sp.pi * n - phi0) if a == ZT else sp.acos(a))
     ok = r1.involution and r1.proved and r1_2d.involution and (not rk.involution) and rk.counterexample is not None
     steps = [
         Equation(r"\phi(t, x_0)", phi, "(53)"),
