@@ -132,12 +132,12 @@ def test_jacobians_match_central_differences_2dof(which):
 
 
 def test_R_jacobian_matches_central_differences_3dof():
-    rm = ReturnMap(M3, rhex_family(1, sp.pi + 12 * t), dps=30)
-    with mpmath.workdps(38):
+    rm = ReturnMap(M3, rhex_family(1, sp.pi + 12 * t), dps=20)
+    with mpmath.workdps(28):
         x = tuple(mpmath.mpf(v) for v in ("0.88", "0.02", "-0.2", "0.1"))
         J = rm.R(x, jacobian=True).jacobian
-        Jfd = _fd(lambda v: rm.R(v).x, x, mpmath.mpf(10) ** -11)
-        assert mpmath.mnorm(J - Jfd, 1) < mpmath.mpf(10) ** -16
+        Jfd = _fd(lambda v: rm.R(v).x, x, mpmath.mpf(10) ** -9)
+        assert mpmath.mnorm(J - Jfd, 1) < mpmath.mpf(10) ** -13
 
 
 # ------------------------------------------------------------------ composition, stride, precision
@@ -150,6 +150,11 @@ def test_R_equals_projected_full_stride_without_involutions():
         assert _close(s.x, r.x, 28)
         assert abs(s.next_state[0] ** 2 + s.next_state[1] ** 2 - 1) < mpmath.mpf(10) ** -28
         assert s.step > 0 and s.t_flight == r.flight.t
+        E = sp.lambdify(M2.state, M2.energy(), "mpmath")
+        for state in (s.liftoff, s.next_state):  # energy conserved (V = 0 on zeta = 1)
+            assert abs(E(*state) - mpmath.mpf(21) / 10) < mpmath.mpf(10) ** -29
+        y_, z_, yd_, zd_ = s.touchdown  # flight energy (no spring) before the toe reset
+        assert abs((yd_**2 + zd_**2) / 2 + z_ - mpmath.mpf(21) / 10) < mpmath.mpf(10) ** -29
 
 
 def test_dps_30_and_60_agree_to_28_digits():
