@@ -121,12 +121,16 @@ def _phi_symbols(n):
     return [[sp.Symbol(f"_Phi_{i}_{j}", real=True) for j in range(n)] for i in range(n)]
 
 
-def _stance_tape(model: SlipModel, jacobian: bool):
+def _stance_tape(model: SlipModel, jacobian: bool, event: Event = None):
+    """Tape of the stance field (and of Phi' = Df Phi), with the event function as aux output."""
+    event = LIFTOFF if event is None else event
+
     def build():
         f = list(model.stance_field())
         X = list(model.state)
+        aux = [event.function]
         if not jacobian:
-            return compile_tape(f, X, mode="ode")
+            return compile_tape(f, X, mode="ode", aux=aux)
         n = len(X)
         J = sp.Matrix(f).jacobian(X)
         P = _phi_symbols(n)
@@ -134,13 +138,57 @@ def _stance_tape(model: SlipModel, jacobian: bool):
         for i in range(n):
             for j in range(n):
                 rhs.append(sum((J[i, k] * P[k][j] for k in range(n) if J[i, k] != 0), sp.Integer(0)))
-        return compile_tape(rhs, X + [P[i][j] for i in range(n) for j in range(n)], mode="ode")
+        return compile_tape(rhs, X + [P[i][j] for i in range(n) for j in range(n)], mode="ode", aux=aux)
 
-    return cached_tape((repr(model), "stance+var" if jacobian else "stance"), build)
+    return cached_tape((repr(model), "stance+var" if jacobian else "stance", str(event.function)), build)
 
 
-def _map_tape(model: SlipModel, what: str, exprs_fn):
+def _map_tape(model: SlipModel, what, exprs_fn):
     return cached_tape((repr(model), what), lambda: compile_tape(exprs_fn(), list(model.state), mode="map"))
+
+
+@dataclass(frozen=True)
+class _Compiled:
+    model_ref: object
+    stance: object
+    stance_var: object
+    field: object
+    event_grad: object
+    t_max: float
+    z_index: int
+
+
+_BY_ID: dict = {}
+
+
+def _compiled(model: SlipModel) -> _Compiled:
+    """Everything compiled for ``model``, cached by ``repr(model)`` (and by object identity,
+    validated through a weak reference, so repeated calls skip the SymPy printing of the key)."""
+    import weakref
+
+    hit = _BY_ID.get(id(model))
+    if hit is not None and hit.model_ref() is model:
+        return hit
+    c = _Compiled(
+        model_ref=weakref.ref(model),
+        stance=_stance_tape(model, False),
+        stance_var=None,
+        field=_map_tape(model, "field", lambda: list(model.stance_field())),
+        event_grad=_map_tape(model, ("event-grad", str(LIFTOFF.function)),
+                             lambda: [sp.diff(LIFTOFF.function, s) for s in model.state]),
+        t_max=default_t_max(model),
+        z_index=list(model.state).index(z),
+    )
+    if len(_BY_ID) > 64:
+        _BY_ID.clear()
+    _BY_ID[id(model)] = c
+    return c
+
+
+def _var_tape(model: SlipModel, comp: _Compiled):
+    if comp.stance_var is None:
+        object.__setattr__(comp, "stance_var", _stance_tape(model, True))
+    return comp.stance_var
 
 
 def default_t_max(model: SlipModel) -> float:
@@ -303,6 +351,19 @@ def _positive_on(c, h):
     return _first_upward_root_bracket(neg, ah, depth_max=40) is None and horner(c, ah) > 0
 
 
+def _negative_on(c, h):
+    """Cheap rigorous test that ``P < 0`` on ``[0, h]`` (``h > 0``): ``c_0 + sum_k max(c_k, 0) h^k < 0``."""
+    if not c[0] < 0:
+        return False
+    acc = c[0]
+    p = h
+    for a in c[1:]:
+        if a > 0:
+            acc += a * p
+        p *= h
+    return acc < 0
+
+
 def _finite(series):
     return all(gmpy2.is_finite(s[0]) for s in series)
 
@@ -312,12 +373,12 @@ def _advance(series, tau):
     return [horner(s, tau) for s in series]
 
 
-def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None, event=LIFTOFF):
+def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
     n = len(model.state)
-    tape = _stance_tape(model, jacobian)
+    comp = _compiled(model)
+    tape = _var_tape(model, comp) if jacobian else comp.stance
     order = taylor_order(dps)
-    gt = _map_tape(model, ("event", str(event.function)), lambda: [event.function])
-    zi = list(model.state).index(z)
+    zi = comp.z_index
     state = list(x0)
     if jacobian:
         for i in range(n):
@@ -336,11 +397,12 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None, event=LIFTOFF):
     first = True
     on_section = False
     if t_end is None:
-        g0 = gt([v for v in state[:n]])[0]
+        g0 = tape.series_aux(state, 1)[1][0][0]
         if g0 > tol_section:
             raise InvalidState(
-                f"state {[float(v) for v in x0]} has zeta = {float(gmpy2.sqrt(g0 + 1))} > 1: "
-                "stance starts on the touchdown section zeta = 1 or inside it (zeta < 1)")
+                f"state {[float(v) for v in x0]} has zeta^2 - 1 = {float(g0):.3e} > 0 (tolerance 1e-{dps - 3} "
+                f"at dps {dps}): stance starts on the touchdown section zeta = 1 (to working precision; "
+                "compute y = -sqrt(1 - z^2) at the requested dps) or inside it (zeta < 1)")
         on_section = abs(g0) <= tol_section
     while True:
         if t_end is not None and t == t_end:
@@ -348,7 +410,7 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None, event=LIFTOFF):
         if steps >= MAX_STEPS:
             raise NoLiftoff(t_max if t_max is not None else float(t_end), [float(v) for v in state[:n]],
                             f"step size collapsed after {steps} steps (singular field: leg length near 0?)")
-        series = tape.series(state, order)
+        series, (gser,) = tape.series_aux(state, order)
         if not _finite(series):
             raise InvalidState(f"stance field not finite at state {[float(v) for v in state[:n]]} (leg length zeta = 0?)")
         if t_end is not None:
@@ -363,7 +425,6 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None, event=LIFTOFF):
             h = h * sign
         steps += 1
         if t_end is None:
-            gser = gt.series([s for s in series[:n]], order)[0]
             if first and on_section:
                 poly = gser[1:]
                 if not poly[0] < 0:
@@ -375,7 +436,7 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None, event=LIFTOFF):
                 if not poly[0] < 0:
                     raise InvalidState(f"leg length zeta >= 1 at t = {float(t)} inside stance (state {[float(v) for v in state[:n]]})")
             first = False
-            br = _first_upward_root_bracket(poly, h)
+            br = None if _negative_on(poly, h) else _first_upward_root_bracket(poly, h)
             if br is None and horner(poly, h) > 0:  # sign change the bound cannot have missed: bisect it
                 br = (h * 0, h)
             if br is not None:
@@ -442,7 +503,7 @@ def integrate_stance(model: SlipModel, xhat0, *, dps: int = 30, jacobian: bool =
         raise InvalidParameter("model", model, "a SlipModel (symfactor.symbolic.models.slip2d / slip3d)")
     _check_dps(dps)
     n = len(model.state)
-    tmax = default_t_max(model) if t_max is None else t_max
+    tmax = _compiled(model).t_max if t_max is None else t_max
     try:
         tmax_f = float(tmax)
     except (TypeError, ValueError):
@@ -457,11 +518,9 @@ def integrate_stance(model: SlipModel, xhat0, *, dps: int = 30, jacobian: bool =
         zeta_minus_1 = gmpy2.sqrt(xe[0] ** 2 + xe[1] ** 2) - 1
         stm = gradt = jac = None
         if jacobian:
-            ft = _map_tape(model, "field", lambda: list(model.stance_field()))
-            gg = _map_tape(model, ("event-grad", str(LIFTOFF.function)),
-                           lambda: [sp.diff(LIFTOFF.function, s) for s in model.state])
-            f = ft(xe)
-            dg = gg(xe)
+            comp = _compiled(model)
+            f = comp.field(xe)
+            dg = comp.event_grad(xe)
             Phi = [[st[n + i * n + j] for j in range(n)] for i in range(n)]
             denom = gmpy2.fsum(a * b for a, b in zip(dg, f))
             if denom <= 0:

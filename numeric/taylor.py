@@ -182,6 +182,7 @@ class Tape:
     constants: tuple
     mode: str
     n_nodes: int
+    aux: tuple = ()
     source: str = field(repr=False, default="")
     _fn: object = field(repr=False, compare=False, default=None)
     _kconst: dict = field(repr=False, compare=False, default_factory=dict)
@@ -245,7 +246,21 @@ class Tape:
             exec(compile(self.source, f"<taylor tape {kind}>", "exec"), ns)  # noqa: S102 - our own generated code
             fn = ns["run"]
             self._fn[kind] = fn
-        return fn(x, order, self._constants(kind))
+        out = fn(x, order, self._constants(kind))
+        return out if self.mode == "map" or not self.aux else out[0]
+
+    def series_aux(self, x, order: int, kind: str = "mpfr"):
+        """``"ode"`` mode with auxiliary outputs: ``(state coefficients, aux coefficients)``.
+
+        The auxiliary expressions (e.g. an event function) share the tape's subexpressions;
+        their coefficients ``0..order`` cost one extra order of the tape.
+        """
+        if self.mode != "ode" or not self.aux:
+            raise InvalidParameter("tape", self.mode, "an 'ode' tape compiled with aux expressions")
+        if len(x) != len(self.inputs):
+            raise InvalidParameter("x", len(x), f"{len(self.inputs)} inputs {self.inputs}")
+        self.series(x, 1, kind)  # builds the function
+        return self._fn[kind](x, order, self._constants(kind))
 
     def __call__(self, x, kind: str = "mpfr"):
         """Evaluate the expressions at a point (order 0)."""
@@ -421,7 +436,7 @@ class _Builder:
         return self.node(sp.exp(ex * sp.log(base)))
 
 
-def _emit_source(b: _Builder, outputs, mode: str) -> str:
+def _emit_source(b: _Builder, outputs, mode: str, aux=()) -> str:
     """Straight-line Python source for the tape (see module docstring for the recurrences)."""
     V = lambda i: f"v{i}"  # noqa: E731
     n_in = len(b.inputs)
@@ -460,6 +475,12 @@ def _emit_source(b: _Builder, outputs, mode: str) -> str:
         elif k == "cmul":
             body0.append(f"{o} = [{a}[0] * K{op.const}]")
             bodyk.append(f"{o}.append({a}[k] * K{op.const})")
+        elif k == "mul" and op.args[0] == op.args[1]:
+            # square: (a^2)_k = 2 sum_{j < k/2} a_j a_{k-j} + [k even] a_{k/2}^2
+            body0.append(f"{o} = [{a}[0] * {a}[0]]")
+            bodyk.append(f"h_ = (k + 1) >> 1")
+            bodyk.append(f"s_ = fsum(map(mul, {a}[:h_], reversed({a}[k - h_ + 1:])))")
+            bodyk.append(f"{o}.append(s_ + s_ if k & 1 else s_ + s_ + {a}[h_] * {a}[h_])")
         elif k == "mul":
             body0.append(f"{o} = [{a}[0] * {bb}[0]]")
             bodyk.append(f"{o}.append(fsum(map(mul, {a}, reversed({bb}))))")
@@ -519,7 +540,13 @@ def _emit_source(b: _Builder, outputs, mode: str) -> str:
         lines += ["        " + s for s in bodyk]
         for i, oi in enumerate(outputs):
             lines.append(f"        v{i}.append(v{oi}[k] / (k + 1))")
-        lines.append("    return (" + ", ".join(f"v{i}" for i in range(n_in)) + ",)")
+        states = "(" + ", ".join(f"v{i}" for i in range(n_in)) + ",)"
+        if aux:
+            lines.append("    k = order")
+            lines += ["    " + s for s in bodyk]
+            lines.append(f"    return {states}, (" + ", ".join(f"v{oi}" for oi in aux) + ",)")
+        else:
+            lines.append(f"    return {states}")
     else:
         lines.append("    for k in range(1, order + 1):")
         lines += ["        " + s for s in bodyk]
@@ -527,7 +554,7 @@ def _emit_source(b: _Builder, outputs, mode: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def compile_tape(exprs, inputs, mode: str = "ode") -> Tape:
+def compile_tape(exprs, inputs, mode: str = "ode", aux=()) -> Tape:
     """Compile SymPy expressions into a :class:`Tape`.
 
     Parameters
@@ -538,6 +565,9 @@ def compile_tape(exprs, inputs, mode: str = "ode") -> Tape:
     inputs : sequence of sympy.Symbol
         The state symbols.
     mode : {"ode", "map"}
+    aux : sequence of sympy.Expr
+        ``"ode"`` mode only: further functions of the state whose coefficients
+        :meth:`Tape.series_aux` returns along with the solution's (sharing subexpressions).
 
     Raises
     ------
@@ -548,6 +578,11 @@ def compile_tape(exprs, inputs, mode: str = "ode") -> Tape:
         raise InvalidParameter("mode", mode, "'ode' or 'map'")
     inputs = tuple(inputs)
     exprs = [sp.sympify(e) for e in exprs]
+    aux = [sp.sympify(e) for e in aux]
+    if aux and mode != "ode":
+        raise InvalidParameter("aux", aux, "auxiliary outputs only in 'ode' mode")
+    n_main = len(exprs)
+    exprs = exprs + aux
     unknown = set().union(*(e.free_symbols for e in exprs)) - set(inputs) if exprs else set()
     if unknown:
         raise InvalidExpression(", ".join(map(str, exprs)),
@@ -558,12 +593,13 @@ def compile_tape(exprs, inputs, mode: str = "ode") -> Tape:
         b.live.add(sym)
     for sym, sub in reps:
         b.memo[sym] = b.node(sub)
-    outputs = tuple(b.node(e) for e in reduced)
+    nodes = tuple(b.node(e) for e in reduced)
+    outputs, aux_nodes = nodes[:n_main], nodes[n_main:]
     if any(op.kind == "asin" and op.param == -1 for op in b.ops):
         b.constants.append(sp.pi / 2)
-    source = _emit_source(b, outputs, mode)
+    source = _emit_source(b, outputs, mode, aux_nodes)
     return Tape(inputs=tuple(str(s) for s in inputs), ops=tuple(b.ops), outputs=outputs,
-                constants=tuple(b.constants), mode=mode, n_nodes=b.n, source=source, _fn={})
+                constants=tuple(b.constants), mode=mode, n_nodes=b.n, aux=aux_nodes, source=source, _fn={})
 
 
 _CACHE: dict = {}
