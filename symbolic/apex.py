@@ -84,7 +84,7 @@ def apex_from_liftoff(model: SlipModel | None = None, x_LO=None, dof: int = 2) -
         raise ArithmeticError(f"apex time: expected one solution of zdot(t) = 0, got {sols}")
     tA = sols[0]
     at = flow.subs(t, tA)
-    out = {"t_A": tA, "y_A": sp.simplify(at[m.state.index(y)]), "z_A": sp.expand(at[m.state.index(z)]),
+    out = {"t_A": tA, "y_A": at[m.state.index(y)], "z_A": sp.expand(at[m.state.index(z)]),
            "yd_A": at[m.state.index(yd)]}
     if m.dof == 3:
         out["theta_A"] = sp.expand(at[m.state.index(theta)])

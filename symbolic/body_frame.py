@@ -69,8 +69,9 @@ class LinearOperator:
         for v, c in self.coefficients.items():
             if c == 0:
                 continue
-            parts.append(f"({sp.latex(c)})\\,\\partial_{{{sp.latex(v)}}}")
-        return " + ".join(parts)
+            coef = "" if c == 1 else ("-" if c == -1 else f"({sp.latex(c)})")
+            parts.append(f"{coef}\\partial_{{{sp.latex(v)}}}")
+        return " + ".join(parts).replace("+ -", "- ")
 
 
 def body_output_map(model: SlipModel | None = None):
@@ -220,7 +221,9 @@ def derive_body_frame() -> Derivation:
     rng = [(0.1, 0.95), (-1, 1)]
     coeff_ok = identity_holds(coeff, derived_coeff, [z0, zd0], rng)
     printed_ok = identity_holds(coeff, PRINTED_COEFFICIENT, [z0, zd0], rng)
-    ratio = sp.simplify(PRINTED_COEFFICIENT / derived_coeff)
+    ratio = (1 + z0) ** sp.Rational(3, 2)
+    # both sides positive for |z0| < 1: compare squares (simplify cannot take the 3/2 root)
+    ratio_ok = identity_holds((PRINTED_COEFFICIENT / derived_coeff) ** 2, (1 + z0) ** 3, [z0, zd0], rng)
     expected_L = {t: 1, zd0: 1, z0: -zd0, theta0: -thetad0, thetad0: 0}
     L_ok = all(sp.simplify(L.coefficients[v] - c) == 0 for v, c in expected_L.items())
     ce = coefficient_counterexample(coeff)
@@ -239,7 +242,7 @@ def derive_body_frame() -> Derivation:
     # Lost overdot in the theta(t) rewriting of Section 3.4.
     th_ok = identity_holds(theta0 + thetad0 * t, (theta0 + thetad0 * zd0) + thetad0 * (t - zd0), [theta0, thetad0, zd0, t])
     th_printed = identity_holds(theta0 + thetad0 * t, (theta0 + thetad0 * z0) + thetad0 * (t - z0), [theta0, thetad0, z0, t])
-    proved = (geo["geometry_ok"] and L_ok and coeff_ok and (not printed_ok) and ce_ok and chain_ok
+    proved = (ratio_ok and geo["geometry_ok"] and L_ok and coeff_ok and (not printed_ok) and ce_ok and chain_ok
               and pde["L_theta"] == 0 and sp.simplify(pde["L_phiB"] + CB[1]) == 0 and th_ok and th_printed)
     steps = [
         "Leg geometry at liftoff: $(y_0, z_0) = (\\sin a_0, \\cos a_0)$ with $y_0 = +\\sqrt{1-z_0^2}$, so "

@@ -25,6 +25,7 @@ import random
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
+import mpmath
 import sympy as sp
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
@@ -236,17 +237,23 @@ def diagonal_time_reversals(field, state: Sequence[sp.Symbol], *, ranges=None) -
     state = tuple(state)
     f = sp.Matrix(field)
     ranges = ranges or [(-0.9, 0.9)] * len(state)
-    f_num = instantiate_functions(f)
+    f_num = sp.lambdify(state, list(instantiate_functions(f)), modules="mpmath")
     rng = random.Random(11)
-    pts = [_rational_point(rng, state, ranges) for _ in range(2)]
+    pts = [[mpmath.mpf(v.p) / v.q for v in _rational_point(rng, state, ranges).values()] for _ in range(2)]
     found = []
-    for signs in itertools.product((1, -1), repeat=len(state)):
-        Gx = sp.Matrix([s * x for s, x in zip(signs, state)])
-        res = sp.diag(*signs) * f_num + f_num.subs(dict(zip(state, Gx)), simultaneous=True)
-        if any(abs(complex(sp.N(e.subs(p), 20))) > 1e-15 for p in pts for e in res):
-            continue
-        if check_time_reversal(f, state, sp.diag(*signs), ranges=ranges):
-            found.append(signs)
+    with mpmath.workdps(30):
+        base = [f_num(*p) for p in pts]
+        for signs in itertools.product((1, -1), repeat=len(state)):
+            bad = False
+            for p, fp in zip(pts, base):
+                fg = f_num(*[si * v for si, v in zip(signs, p)])
+                if any(abs(si * a + b) > mpmath.mpf(10) ** -20 for si, a, b in zip(signs, fp, fg)):
+                    bad = True
+                    break
+            if bad:
+                continue
+            if check_time_reversal(f, state, sp.diag(*signs), ranges=ranges):
+                found.append(signs)
     return found
 
 
