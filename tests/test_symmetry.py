@@ -3,6 +3,8 @@
 import mpmath
 import pytest
 import sympy as sp
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from symfactor.symbolic.derivation import get
 from symfactor.symbolic.errors import InvalidParameter
@@ -116,3 +118,18 @@ def test_registered_derivations_are_proved_with_findings():
     verdicts = [f.verdict for f in get("time_reversal_flight").findings]
     assert verdicts == ["discrepancy"]
     assert {f.verdict for f in get("time_reversal_stance").findings} == {"agrees", "typo"}
+
+_coef = st.integers(-5, 5).map(lambda n: sp.Rational(n, 3))
+
+
+@settings(max_examples=6, deadline=None)
+@given(a=_coef, b=_coef, c=_coef, odd=st.integers(1, 4))
+def test_time_reversal_holds_iff_potential_is_p2(a, b, c, odd):
+    """Random polynomial potentials: even in (y, theta) -> (7) holds; plus an odd term -> fails."""
+    V_even = a * y**2 + b * z * theta**2 + c * y * theta + z**3 / 5
+    G = slip3d().G_hat
+    ok = check_time_reversal(generic_stance_model(3, V=V_even).stance_field(), slip3d().state, G, ranges=R3)
+    assert ok
+    bad = check_time_reversal(generic_stance_model(3, V=V_even + odd * y * z**2).stance_field(),
+                              slip3d().state, G, ranges=R3)
+    assert not bad.holds and bad.counterexample is not None
