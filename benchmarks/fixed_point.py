@@ -54,11 +54,12 @@ def run(dps_list, repeats=3):
         for k in KS:
             kk = sp.Rational(k) if "/" in k else sp.nsimplify(k)
             pol = rhex(14, kk, sp.pi)
-            times = []
+            times, cpus = [], []
             for _ in range(repeats):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 fp = find_fixed_point(model, pol, dps=dps)
                 times.append(time.perf_counter() - t0)
+                cpus.append(time.process_time() - c0)
             tg = None
             if prev is not None:
                 t0 = time.perf_counter()
@@ -80,7 +81,8 @@ def run(dps_list, repeats=3):
                     "stability": fp.stability, "symmetric": fp.symmetric,
                     "R1_eigenvalues": [mpmath.nstr(mpmath.re(v), 10) for v in fp.R1_eigenvalues],
                     "residual": mpmath.nstr(fp.residual, 3), "iterations": fp.iterations,
-                    "seconds_scan": statistics.median(times), "seconds_guess": tg,
+                    "seconds_scan": statistics.median(times), "cpu_seconds_scan": statistics.median(cpus),
+                    "seconds_guess": tg,
                 })
     return rows
 
@@ -100,7 +102,8 @@ def main():
         print(f"    lambda = {r['eigenvalues'][0][0]} +- {r['eigenvalues'][0][1].lstrip('-')} i   |lambda| = {r['abs_eig']}")
         print(f"    det DR = {r['det']}   eq.(50) = {r['eq50']}   |diff| = {r['abs_difference']} ({r['digits']} digits)")
         print(f"    {r['stability']}, symmetric={r['symmetric']}, R1 eigenvalues {r['R1_eigenvalues']}, "
-              f"residual {r['residual']} in {r['iterations']} it; time {r['seconds_scan']:.3f} s (scan)"
+              f"residual {r['residual']} in {r['iterations']} it; time {r['seconds_scan']:.3f} s wall / "
+              f"{r['cpu_seconds_scan']:.3f} s CPU (scan)"
               + (f", {r['seconds_guess']:.3f} s (from previous k)" if r['seconds_guess'] else ""))
 
 
