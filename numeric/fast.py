@@ -241,6 +241,7 @@ class FastFixedPoint:
     stability: str
     symmetric: bool
     R1_eigenvalues: np.ndarray
+    eigen_stability: str = ""
 
 
 # ============================================================================ compiled model
@@ -392,7 +393,7 @@ class FastReturnMap:
         for b in range(B):
             if not (0.0 < z[b] < 1.0):
                 status.append(InvalidState(
-                    f"touchdown state {X[b].tolist()}: z = {z[b]!r} outside (0, 1); on the section "
+                    f"touchdown state {X[b].tolist()}: z = {float(z[b])!r} outside (0, 1); on the section "
                     "(20) y = -sqrt(1 - z^2) needs 0 < z < 1"))
             elif not yd2[b] > 0.0:
                 status.append(EnergyTooLow(self.E0, X[b].tolist(), float(yd2[b])))
@@ -530,7 +531,7 @@ class FastReturnMap:
         else:
             z0, th0, zd0, thd0 = x0
         if not z0 > 0.0:
-            raise InvalidState(f"liftoff state x0={x0.tolist()}: z0={z0!r} <= 0, expected the COM above ground")
+            raise InvalidState(f"liftoff state x0={x0.tolist()}: z0={float(z0)!r} <= 0, expected the COM above ground")
         t0 = max(0.0, zd0) if pol.active_after == "apex" else 0.0
         t_end = zd0 + math.sqrt(zd0 * zd0 + 2.0 * z0)  # the COM would reach z = 0
 
@@ -555,24 +556,24 @@ class FastReturnMap:
         if not np.isfinite(h[0]):
             raise InvalidPolicy(f"policy {pol.name}: leg angle not finite at t = {t0} for liftoff state {x0.tolist()}")
         if h[0] < -1e-12 * scale:
-            when = "at liftoff" if t0 == 0.0 else f"when the policy becomes active at the apex t_A = {t0!r}"
+            when = "at liftoff" if t0 == 0.0 else f"when the policy becomes active at the apex t_A = {float(t0)!r}"
             raise NoTouchdown(
-                f"toe below the ground {when}: h2 = z - cos(phi) = {h[0]!r} < 0 for liftoff state "
+                f"toe below the ground {when}: h2 = z - cos(phi) = {float(h[0])!r} < 0 for liftoff state "
                 f"{x0.tolist()} (policy {pol.name}); the leg cannot be placed", t_max=t_end, state=x0.tolist())
         bad = ~np.isfinite(h)
         if bad.any():
-            raise InvalidPolicy(f"policy {pol.name}: leg angle not finite at t = {grid[np.argmax(bad)]!r} for liftoff state {x0.tolist()}")
+            raise InvalidPolicy(f"policy {pol.name}: leg angle not finite at t = {float(grid[np.argmax(bad)])!r} for liftoff state {x0.tolist()}")
         neg = np.nonzero(h[1:] <= 0.0)[0]
         if neg.size == 0:
             raise NoTouchdown(
                 f"policy {pol.name}: the toe never reaches the ground before the COM would hit it "
-                f"(t in ({t0!r}, {t_end!r}]) for liftoff state x0={x0.tolist()}", t_max=t_end, state=x0.tolist())
+                f"(t in ({float(t0)!r}, {float(t_end)!r}]) for liftoff state x0={x0.tolist()}", t_max=t_end, state=x0.tolist())
         i = neg[0] + 1
         a, b = grid[i - 1], grid[i]
         if h[i] == 0.0:
             tt = b
         elif i - 1 == 0 and h[0] <= 1e-12 * scale and dh2(a) <= 0.0:
-            raise NoTouchdown(f"the toe moves into the ground at t = {a!r} (h2 = {h[0]!r}, dh2/dt = {float(dh2(a))!r}) "
+            raise NoTouchdown(f"the toe moves into the ground at t = {float(a)!r} (h2 = {float(h[0])!r}, dh2/dt = {float(dh2(a))!r}) "
                               f"for liftoff state {x0.tolist()}", t_max=t_end, state=x0.tolist())
         else:
             if h[i - 1] <= 0.0:  # touching at the start of the window: root strictly inside
@@ -756,7 +757,7 @@ class FastReturnMap:
             yd2 = 2.0 * (self.E0 - zm - V)
         full = np.column_stack([np.zeros_like(zm), zm, np.sqrt(np.where(yd2 > 0, yd2, np.nan)), np.zeros_like(zm)])
         status = ["ok" if (0 < zm[i] < 1 and yd2[i] > 0) else
-                  InvalidState(f"mid-stance height z_m = {zm[i]!r}: needs 0 < z_m < 1 and E0 - z_m - V > 0")
+                  InvalidState(f"mid-stance height z_m = {float(zm[i])!r}: needs 0 < z_m < 1 and E0 - z_m - V > 0")
                   for i in range(zm.size)]
         idx = np.array([i for i, s in enumerate(status) if s == "ok"], dtype=int)
         xs = np.full((zm.size, 2), np.nan)
@@ -802,6 +803,94 @@ class FastReturnMap:
                     pass
         return roots
 
+    def _midstance_liftoff_3d(self, zm, thdm):
+        """Liftoff states (reduced, before G-hat) of symmetric stance orbits from mid-stance
+        ``y = 0, theta = 0, zd = 0`` with height ``zm`` and pitch rate ``thdm`` (3DoF)."""
+        zm = np.atleast_1d(np.asarray(zm, dtype=float))
+        thdm = np.broadcast_to(np.asarray(thdm, dtype=float), zm.shape)
+        Vf = sp.lambdify(tuple(sp.Symbol(n, real=True) for n in ("y", "z", "theta")), self.model.V, "numpy")
+        with np.errstate(invalid="ignore", divide="ignore"):
+            V = np.broadcast_to(np.asarray(Vf(np.zeros_like(zm), zm, np.zeros_like(zm)), dtype=float), zm.shape)
+            yd2 = 2.0 * (self.E0 - zm - V) - self.I * thdm**2
+            yd = np.sqrt(np.where(yd2 > 0, yd2, np.nan))
+        full = np.column_stack([np.zeros_like(zm), zm, np.zeros_like(zm), yd, np.zeros_like(zm), thdm])
+        out = np.full((zm.size, 4), np.nan)
+        good = np.isfinite(yd) & (zm > 0) & (zm < 1)
+        if good.any():
+            _, xl, _, st = _integrate_stance(self._stance, full[good], False, _T_MAX_STANCE)
+            ok = np.array([s == "ok" for s in st])
+            idx = np.nonzero(good)[0]
+            out[idx[ok]] = xl[ok][:, [1, 2, 4, 5]]
+        return out
+
+    def _symmetry_conditions(self, lo):
+        """For reduced liftoff states ``lo`` (rows): the two conditions for ``R2(G lo) = G lo``
+        (3DoF): apex pitch ``theta0 + thetad0 zd0 = 0`` and touchdown at the symmetric time
+        ``h2(lo, 2 zd0) = 0``."""
+        out = np.full((lo.shape[0], 2), np.nan)
+        for i, x0 in enumerate(lo):
+            if not np.all(np.isfinite(x0)):
+                continue
+            T = 2 * x0[2]
+            out[i, 0] = x0[1] + x0[3] * x0[2]
+            out[i, 1] = x0[0] + x0[2] * T - 0.5 * T * T - math.cos(float(self._pol.phi(T, x0)))
+        return out
+
+    def symmetric_fixed_points_3d(self, z_mid=None, thetad_mid=None) -> list[np.ndarray]:
+        """Symmetric fixed points (3DoF) on the two-parameter family of symmetric stance orbits.
+
+        A coarse grid over mid-stance ``(z_m, thetad_m)`` locates near-zeros of the two
+        conditions of :meth:`_symmetry_conditions`; Newton with finite-difference Jacobian (step
+        1e-7) polishes them; each is verified by ``R(x) = x`` to 1e-9.
+        """
+        zm = np.linspace(0.55, 0.995, 46) if z_mid is None else np.asarray(z_mid, dtype=float)
+        tm = np.linspace(-1.5, 1.5, 31) if thetad_mid is None else np.asarray(thetad_mid, dtype=float)
+        ZM, TM = np.meshgrid(zm, tm)
+        lo = self._midstance_liftoff_3d(ZM.ravel(), TM.ravel())
+        c = self._symmetry_conditions(lo).reshape(len(tm), len(zm), 2)
+        starts = []
+        for i in range(len(tm) - 1):
+            for j in range(len(zm) - 1):
+                cell = c[i:i + 2, j:j + 2]
+                if not np.all(np.isfinite(cell)):
+                    continue
+                if (cell[..., 0].min() <= 0 <= cell[..., 0].max()) and (cell[..., 1].min() <= 0 <= cell[..., 1].max()):
+                    starts.append((0.5 * (zm[j] + zm[j + 1]), 0.5 * (tm[i] + tm[i + 1])))
+        found = []
+        if not starts:
+            return found
+        P = np.array(starts, dtype=float)
+        eps = 1e-7
+        for _ in range(12):  # Newton on all starts at once, finite-difference Jacobian
+            batch = np.concatenate([P, P + [eps, 0.0], P + [0.0, eps]])
+            C = self._symmetry_conditions(self._midstance_liftoff_3d(batch[:, 0], batch[:, 1]))
+            S = len(P)
+            F, Fz, Ft = C[:S], C[S:2 * S], C[2 * S:]
+            J = np.stack([(Fz - F) / eps, (Ft - F) / eps], axis=2)
+            with np.errstate(all="ignore"):
+                det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
+                dz = (J[:, 1, 1] * F[:, 0] - J[:, 0, 1] * F[:, 1]) / det
+                dt = (-J[:, 1, 0] * F[:, 0] + J[:, 0, 0] * F[:, 1]) / det
+            step = np.column_stack([dz, dt])
+            step = np.where(np.isfinite(step), step, 0.0)
+            P = P - np.clip(step, -0.05, 0.05)
+            if np.all(np.abs(step) < 1e-13):
+                break
+        lo = self._midstance_liftoff_3d(P[:, 0], P[:, 1])
+        C = self._symmetry_conditions(lo)
+        for k in np.argsort(np.nanmax(np.abs(C), axis=1)):
+            if not (np.all(np.isfinite(C[k])) and np.max(np.abs(C[k])) < 1e-10):
+                continue
+            x = self.G(lo[k])
+            if any(np.max(np.abs(x - f)) < 1e-8 for f in found):
+                continue
+            try:
+                if np.max(np.abs(self.R(x).x - x)) < 1e-9:
+                    found.append(x)
+            except SymfactorError:
+                continue
+        return found
+
     def fixed_point(self, guess=None, *, tol=1e-13, max_iter=30) -> FastFixedPoint:
         """A fixed point of ``R`` by Newton's method with the exact Jacobian.
 
@@ -809,13 +898,11 @@ class FastReturnMap:
         is used as the start.
         """
         if guess is None:
-            if self.dof != 2:
-                raise InvalidParameter("guess", None, "a starting point (z, theta, zd, thetad) for the 3DoF model")
-            roots = self.symmetric_fixed_points()
+            roots = self.symmetric_fixed_points() if self.dof == 2 else self.symmetric_fixed_points_3d()
             if not roots:
-                raise NoConvergence("symmetric fixed point search on the footnote-12 curve", float("nan"), tol,
-                                    hint="no symmetric fixed point found for z_m in [0.5, 0.999]; give a guess")
-            x = roots[0]
+                raise NoConvergence("symmetric fixed point search on the family of symmetric stance orbits",
+                                    float("nan"), tol, hint="no symmetric fixed point found; give a guess")
+            x = min(roots, key=lambda r: abs(r[self._izd]))
         else:
             x = self._as_state(guess, "guess")
         eye = np.eye(self.n)
@@ -846,16 +933,14 @@ class FastReturnMap:
         ev = np.linalg.eigvals(J)
         det = float(np.linalg.det(J))
         m = np.max(np.abs(ev))
-        if abs(det) < 1e-10:
-            stab = "singular"
-        else:
-            stab = "asymptotically stable" if m < 1 - 1e-9 else ("unstable" if m > 1 + 1e-9 else "neutral")
+        eig = "asymptotically stable" if m < 1 - 1e-9 else ("unstable" if m > 1 + 1e-9 else "neutral")
+        stab = "singular" if abs(det) < 1e-10 else eig
         try:
             sym = float(np.max(np.abs(self.R1(x).x - x))) < 1e-9
         except SymfactorError:
             sym = False
         ev1 = np.linalg.eigvals(self.R1(x, jacobian=True).jacobian)
-        return FastFixedPoint(x, res, it, J, ev, det, stab, sym, ev1)
+        return FastFixedPoint(x, res, it, J, ev, det, stab, sym, ev1, eig)
 
 
 def fast_map(model: SlipModel, policy) -> FastReturnMap:
@@ -921,11 +1006,11 @@ def _integrate_stance(sys: _CompiledStance, X0, jac, t_max):
     dg0 = 2.0 * (X0[:, 0] * X0[:, n // 2] + X0[:, 1] * X0[:, n // 2 + 1])
     for b in range(B):
         if g0[b] > 1e-12:
-            status[b] = InvalidState(f"stance start {X0[b].tolist()}: leg longer than rest length (zeta^2 - 1 = {g0[b]!r})")
+            status[b] = InvalidState(f"stance start {X0[b].tolist()}: leg longer than rest length (zeta^2 - 1 = {float(g0[b])!r})")
         elif abs(g0[b]) <= 1e-12 and not dg0[b] < 0.0:
             status[b] = InvalidState(
                 f"touchdown state {X0[b].tolist()}: the leg is not compressed at touchdown "
-                f"(d(zeta^2)/dt = 2(y ydot + z zdot) = {dg0[b]!r} >= 0); expected y < 0, ydot > 0 and zdot <= 0")
+                f"(d(zeta^2)/dt = 2(y ydot + z zdot) = {float(dg0[b])!r} >= 0); expected y < 0, ydot > 0 and zdot <= 0")
     M = n + n * n if jac else n
     Y = np.zeros((M, B))
     Y[:n] = X0.T

@@ -543,7 +543,7 @@ def fig5_data(*, strides: int = 60, reading: str = "horizontal", start=None) -> 
         raise NoConvergence(f"Fig. 5 fixed point ({reading} reading)", chk.get("error"), 0)
     fm = FastReturnMap(model, _fig5_policy(reading))
     xbar = np.array(chk["x"])
-    x0 = xbar + np.array([0.0, 0.01, 0.05, 0.3]) if start is None else np.asarray(start, dtype=float)
+    x0 = xbar + np.array([0.0, 0.003, 0.0, 0.0]) if start is None else np.asarray(start, dtype=float)
     # start on the touchdown manifold of (52): z0 = cos(phi) at touchdown, via one stride
     orb = fm.orbit(x0, strides)
     pts = orb.points
@@ -556,6 +556,7 @@ def fig5_data(*, strides: int = 60, reading: str = "horizontal", start=None) -> 
         "model": {"E0": 2.1, "gamma": 13.25, "I": 0.489, "c_tt": 400, "c_tp": -12, "c_pp": 0},
         "beta": beta,
         "x_bar": xbar.tolist(), "eigenvalues": chk["eigenvalues"], "stability": chk["stability"],
+        "eigen_stability": chk["eigen_stability"], "spectral_radius": chk["spectral_radius"],
         "points": pts.tolist(), "distance": dist.tolist(), "status": orb.status, "message": orb.message,
         "z0_from_theta0": {"caption_formula": "z0 = cos(theta0 + pi/2 - beta)",
                            "max_abs_deviation": float(np.max(np.abs(pts[1:, 0] - np.cos(pts[1:, 1] + np.pi / 2 - beta))))
@@ -572,25 +573,35 @@ def fig5_data(*, strides: int = 60, reading: str = "horizontal", start=None) -> 
 
 def _reading_summary(chk) -> str:
     if "x" not in chk:
-        return f"no fixed point found ({chk.get('error')})"
-    rho = max(math.hypot(*e) for e in chk["eigenvalues"])
-    return f"fixed point x = {[round(v, 4) for v in chk['x']]}, {chk['stability']} (spectral radius {rho:.4f})"
+        return f"no symmetric fixed point found ({chk.get('error')})"
+    return (f"{len(chk['all'])} symmetric fixed point(s), the least unstable x = {[round(v, 4) for v in chk['x']]} "
+            f"with spectral radius {chk['spectral_radius']:.4f} ({chk['eigen_stability']})")
 
 
 def _fig5_fixed_point(model, reading):
+    """Symmetric fixed points of (52) in one reading of beta; the asymptotically stable one first."""
     fm = FastReturnMap(model, _fig5_policy(reading))
-    beta = float(FIG5_BETA)
-    ztd = math.sin(beta) if reading == "horizontal" else math.cos(beta)
-    errs = []
-    for zd in (-0.1, -0.3, -0.5, -0.7, -0.9):
+    try:
+        roots = fm.symmetric_fixed_points_3d()
+    except SymfactorError as exc:
+        return {"error": str(exc), "all": []}
+    allfp = []
+    for x in roots:
         try:
-            fp = fm.fixed_point((ztd, 0.0, zd, 0.0), max_iter=40)
-        except SymfactorError as exc:
-            errs.append(str(exc))
+            fp = fm.fixed_point(x)
+        except SymfactorError:
             continue
-        return {"x": fp.x.tolist(), "eigenvalues": [[float(v.real), float(v.imag)] for v in fp.eigenvalues],
-                "det": fp.det, "stability": fp.stability, "residual": fp.residual, "symmetric": fp.symmetric}
-    return {"error": errs[-1] if errs else "no start converged"}
+        allfp.append({"x": fp.x.tolist(), "eigenvalues": [[float(v.real), float(v.imag)] for v in fp.eigenvalues],
+                      "det": fp.det, "stability": fp.stability, "eigen_stability": fp.eigen_stability,
+                      "spectral_radius": float(np.max(np.abs(fp.eigenvalues))), "residual": fp.residual,
+                      "symmetric": fp.symmetric})
+    if not allfp:
+        return {"error": "no symmetric fixed point on the family of symmetric stance orbits "
+                         "(mid-stance z_m in [0.55, 0.995], thetad_m in [-1.5, 1.5])", "all": []}
+    allfp.sort(key=lambda d: d["spectral_radius"])
+    best = dict(allfp[0])
+    best["all"] = allfp
+    return best
 
 
 #: Figure name -> data function (defaults are the real figures).
