@@ -31,6 +31,7 @@ __all__ = [
     "singularity_operator",
     "body_frame_pde",
     "coefficient_counterexample",
+    "kinematic_rate_variant",
     "phi_B0", "phid_B0",
     "PRINTED_COEFFICIENT",
 ]
@@ -210,6 +211,49 @@ def coefficient_counterexample(coefficient: sp.Expr | None = None) -> dict:
     return {"states": states, "C_B": cbs, "values": vals}
 
 
+def kinematic_rate_variant(model: SlipModel | None = None, *, dps: int = 30) -> dict:
+    r"""Section 3.4 with the *kinematic* leg rate instead of (37): the conclusion persists.
+
+    Replaces :math:`\dot\phi_{B_0}` by :math:`K = z_0\dot y_0 - y_0\dot z_0 + \dot\theta_0`
+    (the COM polar-angle rate about the toe at liftoff, :math:`\dot y_0` from energy).  A
+    policy :math:`\Phi(t, \phi_{B_0}, K)` is globally singular iff
+    :math:`\partial_t\Phi + (L\phi_{B_0})\partial_{\phi_{B_0}}\Phi + (LK)\partial_K\Phi = 0`.
+    At three liftoff states sharing :math:`(\phi_{B_0}, K) = (1, 0.9)` the rows
+    :math:`(1, L\phi_{B_0}, LK)` are linearly independent, so the gradient of :math:`\Phi`
+    vanishes there: :math:`\Phi` is constant.
+
+    Returns
+    -------
+    dict
+        ``"L_phiB"``, ``"L_K"`` (symbolic), ``"states"`` (decimal strings), ``"det"`` (mpf).
+    """
+    import mpmath
+
+    model = model or slip3d()
+    L, _ = singularity_operator(model)
+    E0, I = model.E0, model.I
+    y0 = sp.sqrt(1 - z0**2)
+    yd0 = sp.sqrt(2 * (E0 - z0) - zd0**2 - I * thetad0**2)
+    B = sp.acos(z0) + theta0
+    K = z0 * yd0 - y0 * zd0 + thetad0
+    LB, LK = sp.simplify(L(B)), sp.simplify(L(K))
+    f = sp.lambdify((z0, theta0, zd0, thetad0), [B, K, LB, LK], "mpmath")
+    rows, states = [], []
+    with mpmath.workdps(dps):
+        Bt, Kt = mpmath.mpf(1), mpmath.mpf("0.9")
+        for zz, zzd in (("0.9", "0.3"), ("0.8", "0.1"), ("0.85", "-0.4")):
+            zz, zzd = mpmath.mpf(zz), mpmath.mpf(zzd)
+            th = Bt - mpmath.acos(zz)
+            thd = mpmath.findroot(lambda w: f(zz, th, zzd, w)[1] - Kt, mpmath.mpf("0.1"))
+            v = f(zz, th, zzd, thd)
+            rows.append([1, v[2], v[3]])
+            states.append({"z0": mpmath.nstr(zz, dps), "theta0": mpmath.nstr(th, dps),
+                           "zd0": mpmath.nstr(zzd, dps), "thetad0": mpmath.nstr(thd, dps),
+                           "phi_B0": mpmath.nstr(v[0], 10), "K": mpmath.nstr(v[1], 10)})
+        det = mpmath.det(mpmath.matrix(rows))
+    return {"L_phiB": LB, "L_K": LK, "states": states, "det": det}
+
+
 @register("body_frame")
 def derive_body_frame() -> Derivation:
     """Section 3.4: (37) from geometry, (40) -> (51), and constant body-frame policies."""
@@ -242,7 +286,9 @@ def derive_body_frame() -> Derivation:
     # Lost overdot in the theta(t) rewriting of Section 3.4.
     th_ok = identity_holds(theta0 + thetad0 * t, (theta0 + thetad0 * zd0) + thetad0 * (t - zd0), [theta0, thetad0, zd0, t])
     th_printed = identity_holds(theta0 + thetad0 * t, (theta0 + thetad0 * z0) + thetad0 * (t - z0), [theta0, thetad0, z0, t])
-    proved = (ratio_ok and geo["geometry_ok"] and L_ok and coeff_ok and (not printed_ok) and ce_ok and chain_ok
+    kin = kinematic_rate_variant()
+    kin_ok = abs(kin["det"]) > 1e-3
+    proved = (kin_ok and ratio_ok and geo["geometry_ok"] and L_ok and coeff_ok and (not printed_ok) and ce_ok and chain_ok
               and pde["L_theta"] == 0 and sp.simplify(pde["L_phiB"] + CB[1]) == 0 and th_ok and th_printed)
     steps = [
         "Leg geometry at liftoff: $(y_0, z_0) = (\\sin a_0, \\cos a_0)$ with $y_0 = +\\sqrt{1-z_0^2}$, so "
@@ -286,8 +332,10 @@ def derive_body_frame() -> Derivation:
                 "(37) is the rate of arccos z(t), i.e. the leg's angular velocity only while the leg "
                 "length is stationary. At SLIP liftoff the leg is extending (zetadot0 = y0 ydot0 + z0 zdot0 "
                 "> 0 in general), so the angular velocity of the leg about the toe at liftoff differs by "
-                "z0 zetadot0 / sqrt(1 - z0^2). (51) and its conclusion are derived for the output map (37) "
-                "as defined."),
+                "z0 zetadot0 / sqrt(1 - z0^2). (51) is derived for the output map (37) as defined; with the "
+                "kinematic rate K = z0 ydot0 - y0 zdot0 + thetadot0 instead, the conclusion (phi_CB "
+                "constant) still holds: at three liftoff states with equal (phi_B0, K) the rows "
+                f"(1, L phi_B0, L K) have determinant {float(kin['det']):.6g} != 0."),
     )
     return Derivation("body_frame", "Body-frame sensing (Section 3.4)", ("(36)", "(37)", "(38)", "(40)", "(51)"),
                       tuple(steps), coeff, proved, findings)

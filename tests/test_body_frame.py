@@ -89,3 +89,12 @@ def test_derivation_records():
     d = get("body_frame")
     assert d.proved
     assert [f.verdict for f in d.findings] == ["typo", "typo", "discrepancy"]
+
+
+def test_conclusion_persists_with_kinematic_leg_rate():
+    from symfactor.symbolic.body_frame import kinematic_rate_variant
+
+    kin = kinematic_rate_variant()
+    assert abs(kin["det"]) > 1e-3
+    # all three states share the body coordinates
+    assert len({(s["phi_B0"], s["K"]) for s in kin["states"]}) == 1
