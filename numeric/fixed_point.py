@@ -209,7 +209,8 @@ def _secant_bisect(f, a, b, fa, fb, tol, max_iter=80):
     return (a + b) / 2
 
 
-def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int = _SCAN_DPS, limit: int | None = None):
+def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int = _SCAN_DPS, limit: int | None = None,
+                         report: dict | None = None):
     """Candidate symmetric fixed points from the family of symmetric stance orbits.
 
     Scans the mid-stance height ``z_m`` (for 3DoF solving the apex-pitch condition for
@@ -218,7 +219,8 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
     ``t = 2 zd0`` (the policy might hit the ground earlier) on the section (COM behind the toe).
 
     The grid is walked from the highest mid-stance height down; with ``limit`` the scan stops
-    after that many valid candidates.
+    after that many valid candidates.  ``report`` (a dict), if given, receives ``min_abs_h2``
+    (smallest ``|h2(x0, 2 zd0)|`` seen on the grid), ``evaluated`` and ``brackets``.
 
     Returns
     -------
@@ -294,7 +296,15 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
                 return (zm, thd_for(zm))
 
         # the grid uses a coarse pitch solve (2 secant steps) for 3DoF; brackets are refined fully
-        g_grid = g if fam.n == 2 else (lambda zm: g_scan(zm, 2))
+        g0 = g if fam.n == 2 else (lambda zm: g_scan(zm, 2))
+        seen = []
+
+        def g_grid(zm):
+            v = g0(zm)
+            if v is not None:
+                seen.append(abs(v))
+            return v
+
         grid = [hi_z - (hi_z - lo_z) * mpmath.mpf(i) / (points - 1) for i in range(points)]
         fb = g_grid(grid[0])
         for i in range(points - 1):
@@ -304,6 +314,8 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             fb = g_grid(grid[i + 1])
             if fa is None or fb is None or (fa > 0) == (fb > 0):
                 continue
+            if report is not None:
+                report["brackets"] = report.get("brackets", 0) + 1
             if fam.n == 4:
                 fa, fb_full = g(grid[i]), g(grid[i + 1])
                 if fa is None or fb_full is None or (fa > 0) == (fb_full > 0):
@@ -326,6 +338,9 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
                 continue
             x = (lo[0], -lo[1]) if fam.n == 2 else (lo[0], -lo[1], -lo[2], lo[3])
             out.append((x, prm))
+        if report is not None:
+            report["min_abs_h2"] = min(seen) if seen else None
+            report["evaluated"] = len(seen)
     out.sort(key=lambda c: -c[1][0])
     return out
 
@@ -444,6 +459,8 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
     Footnote 12, eqs. (24), (35), (50) and Appendix C of Altendorfer, Koditschek, Holmes (2004).
     """
     _check_dps(dps)
+    if isinstance(candidate, bool) or not isinstance(candidate, int) or candidate < 0:
+        raise InvalidParameter("candidate", candidate, "a non-negative integer index")
     if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
         raise InvalidParameter("max_iter", max_iter, "a positive integer")
     rm = ReturnMap(model, policy, dps=dps)
@@ -454,15 +471,20 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
         if not tol_v > 0:
             raise InvalidParameter("tol", tol, "a positive tolerance")
         if guess is None:
-            cands = symmetric_candidates(model, policy, points=points, dps=min(_SCAN_DPS, dps), limit=candidate + 1)
-            if not cands:
+            info: dict = {}
+            cands = symmetric_candidates(model, policy, points=points, dps=min(_SCAN_DPS, dps), limit=candidate + 1,
+                                         report=info)
+            if len(cands) <= candidate:
+                low = info.get("min_abs_h2")
                 raise NoConvergence(
-                    "symmetric fixed-point search", "no candidate", "a sign change of h2(x0, 2 zd0)", None,
-                    f"no symmetric orbit of {policy!r} found on the family of symmetric stance orbits; "
-                    "give --guess",
+                    "symmetric fixed-point search along the symmetric stance orbits (footnote 12)",
+                    f"min |h2(x0, 2 zd0)| = {mpmath.nstr(low, 6) if low is not None else 'undefined'} "
+                    f"({info.get('evaluated', 0)} orbits, {info.get('brackets', 0)} sign changes, "
+                    f"{len(cands)} valid candidates)",
+                    "0 (a sign change with the first touchdown at t = 2 zd0)", None,
+                    f"no symmetric fixed point of {policy.name if hasattr(policy, 'name') else policy} "
+                    f"(candidate {candidate}); give a --guess for a non-symmetric one or change the parameters",
                 )
-            if not (0 <= candidate < len(cands)):
-                raise InvalidParameter("candidate", candidate, f"an index below {len(cands)}")
             x, midstance = cands[candidate]
         else:
             x = to_mpf_vector(guess, n, "guess")
