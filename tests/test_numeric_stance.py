@@ -147,9 +147,30 @@ def test_stm_liouville_and_variational_vs_finite_differences():
             assert abs(2 * r.x[0] * r.jacobian[0, j] + 2 * r.x[1] * r.jacobian[1, j]) < mpmath.mpf(10) ** -27
 
 
+def test_variational_touchdown_along_the_section_2dof():
+    """D F1 applied to the tangent of the circle zeta = 1 at a touchdown state vs a central
+    difference of touchdown states moved exactly along the circle."""
+    r = integrate_stance(M2, X2, dps=30, jacobian=True)
+    h = mpmath.mpf(10) ** -15
+    with mpmath.mp.workdps(60):
+        a0 = mpmath.asin(-mpmath.mpf(X2[0]))
+
+        def moved(da):
+            a = a0 + da
+            return [-mpmath.sin(a), mpmath.cos(a), X2[2], X2[3]]
+        rp = integrate_stance(M2, moved(h), dps=60)
+        rq = integrate_stance(M2, moved(-h), dps=60)
+        v = [-X2[1], X2[0], 0, 0]  # d/da (-sin a, cos a)
+        for i in range(4):
+            jv = sum(r.jacobian[i, k] * v[k] for k in range(4))
+            assert abs((rp.x[i] - rq.x[i]) / (2 * h) - jv) < mpmath.mpf(10) ** -24, i
+
+
 def test_variational_3dof_touchdown_velocity_directions():
     x0 = touchdown3("0.9", "0.01", "-0.1", "0.2", dps=60)
     r = integrate_stance(M3, x0, dps=25, jacobian=True)
+    with mpmath.mp.workdps(25):
+        assert abs(mpmath.det(r.stm) - 1) < mpmath.mpf(10) ** -22  # div f = 0 (Liouville)
     h = mpmath.mpf(10) ** -12
     with mpmath.mp.workdps(40):
         x0 = [mpmath.mpf(v) for v in x0]

@@ -132,3 +132,23 @@ def test_context_is_local():
     with mpfr_context(500):
         assert gmpy2.get_context().precision == 500
     assert gmpy2.get_context().precision == before
+
+
+def test_aux_outputs_share_the_tape():
+    """An ODE tape with an auxiliary function returns its series (here g = x^2 + w^2 - 1 on the
+    harmonic oscillator, constant along solutions) equal to the map-mode composition."""
+    ode = compile_tape([w, -x], [x, w], aux=[x**2 + w**2 - 1, x * w])
+    g = compile_tape([x**2 + w**2 - 1, x * w], [x, w], mode="map")
+    with mpfr_context(150):
+        states, aux = ode.series_aux([gmpy2.mpfr("0.6"), gmpy2.mpfr("0.8")], 20)
+        ref = g.series(states, 20)
+        assert len(aux[0]) == 21
+        for a, b in zip(aux, ref):
+            for u, v in zip(a, b):
+                assert abs(u - v) < gmpy2.mpfr(2) ** -140
+        assert abs(aux[0][0]) < gmpy2.mpfr(2) ** -140
+        assert all(abs(c) < gmpy2.mpfr(2) ** -140 for c in aux[0][1:])  # conserved quantity
+        # x*w = sin(2t)*(-0.48)... first coefficient d/dt (x w) = w^2 - x^2 = 0.28
+        assert abs(aux[1][1] - gmpy2.mpfr("0.28")) < gmpy2.mpfr(2) ** -140
+    with pytest.raises(InvalidParameter, match="aux"):
+        compile_tape([x], [x], mode="map", aux=[x])
