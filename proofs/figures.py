@@ -408,7 +408,7 @@ def fig3a_data(dps: int = 30) -> dict:
 
 #: Fig. 3 orbit settings: start offset from x_bar (dz, dzd), strides, thinning (caption).
 FIG3_ORBITS = {
-    "b": {"starts": [(0.002, 0.0)], "strides": 315, "every": 9},
+    "b": {"starts": [(0.0005, 0.0)], "strides": 405, "every": 9},
     "c": {"starts": [(0.03, 0.0)], "strides": 500, "every": 5},
     "d": {"starts": [(0.01, 0.0), (0.025, 0.0)], "strides": 1000, "every": 1},
 }
@@ -617,3 +617,186 @@ FIGURES: dict[str, Callable] = {
     "fig4": fig4_data,
     "fig5": fig5_data,
 }
+
+
+# ============================================================================ plotting
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _arr(v):
+    return np.array([[np.nan if e is None else e for e in row] for row in v], dtype=float)
+
+
+def _caption_box(fig, text):
+    import textwrap
+
+    fig.text(0.01, 0.01, "\n".join(textwrap.wrap(text, 130)), fontsize=6.5, va="bottom", ha="left")
+
+
+def plot_fig2(d, ax=None):
+    plt = _plt()
+    import matplotlib as mpl
+
+    fig = None
+    if ax is None:
+        fig, ax = plt.subplots(figsize=(7.2, 6.4))
+        fig.subplots_adjust(bottom=0.25)
+    cmap = mpl.colormaps["jet"]
+    norm = mpl.colors.Normalize(*ZA_RANGE)
+    za = _arr(d["z_A"])
+    ax.contour(d["z"], d["zd"], za, levels=d["levels"], cmap=cmap, norm=norm, linewidths=1.4)
+    ax.contourf(d["z"], d["zd"], np.where((za >= ZA_RANGE[0]) & (za <= ZA_RANGE[1]), 1.0, np.nan),
+                levels=[0.5, 1.5], colors=["0.93"])
+    fpc = _arr(d["fixed_point_curve"]["x"])
+    ax.plot(fpc[:, 0], fpc[:, 1], "k-", lw=1.6, label="possible symmetric fixed points (fn. 12)")
+    curve = np.array(d["image_curve"]) if d["image_curve"] else np.zeros((0, 3))
+    if len(curve):
+        ax.plot(curve[:, 1], curve[:, 2], "k-", lw=0.9)
+    for level, p in zip(d["levels"], d["image_points"]):
+        if p is not None:
+            ax.plot(p[0], p[1], "o", ms=7, color=cmap(norm(level)), mec="k", mew=0.6)
+    for f in d["fixed_points"]:
+        if "x" in f and "error" not in f:
+            ax.plot(f["x"][0], f["x"][1], "*", ms=13, color="w", mec="k", mew=1.0)
+    ax.add_patch(mpl.patches.Rectangle((X_BOX[0][0], X_BOX[1][0]), X_BOX[0][1] - X_BOX[0][0], X_BOX[1][1] - X_BOX[1][0],
+                                       fill=False, ls="--", lw=0.8, ec="0.4"))
+    ax.set_xlabel(r"$z_0$")
+    ax.set_ylabel(r"$\dot z_0$")
+    ax.set_xlim(0.78, 1.0)
+    ax.set_ylim(-1.6, 0.2)
+    ax.set_title(f"Fig. 2({d['panel']}) {d['policy']}", fontsize=10)
+    sm = mpl.cm.ScalarMappable(norm=norm, cmap=cmap)
+    cb = (fig or ax.figure).colorbar(sm, ax=ax, fraction=0.046, pad=0.03)
+    cb.set_label(r"apex height $z_A$")
+    ax.legend(loc="upper left", fontsize=7)
+    if fig is not None:
+        _caption_box(fig, d["caption"])
+    return fig
+
+
+def plot_fig3a(d):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    fig.subplots_adjust(bottom=0.25)
+    ks = [r["k_float"] for r in d["rows"]]
+    ax.plot(ks, [float(r["det_numeric"]) for r in d["rows"]], "k+", ms=12, mew=1.5, label=r"$|\det D_xR(\bar x)|$ (Jacobian)")
+    ax.plot(ks, [float(r["det_eq50"]) for r in d["rows"]], "o", ms=9, mfc="none", mec="C3", mew=1.2,
+            label=r"$|\det D_xF_2(G\bar x)|$, eq. (50)")
+    ax.axhline(1.0, color="0.6", lw=0.8, ls=":")
+    ax.set_xlabel(r"$k$")
+    ax.set_ylabel(r"$|\det|$")
+    ax.set_title("Fig. 3(a)", fontsize=10)
+    ax.legend(fontsize=8)
+    _caption_box(fig, d["caption"] + " Max |difference| = " + max((r["abs_difference"] for r in d["rows"]), key=float) + ".")
+    return fig
+
+
+def plot_fig3_orbit(d):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.4, 5.6))
+    fig.subplots_adjust(bottom=0.22)
+    for i, pts in enumerate(d["shown"]):
+        p = np.array(pts)
+        ax.plot(p[:, 0], p[:, 1], ".", ms=2.5, color=f"C{i}")
+    ax.plot(*d["x_bar"], "k+", ms=10, mew=1.5, label=r"$\bar x$")
+    ax.set_xlabel(r"$z_0$")
+    ax.set_ylabel(r"$\dot z_0$")
+    ax.set_title(f"Fig. {d['figure'][3:4]}({d['figure'][4:]}) k = {d['k']}", fontsize=10)
+    ax.legend(fontsize=8)
+    _caption_box(fig, d["caption"])
+    return fig
+
+
+def plot_fig4(d):
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6.6, 5.6))
+    fig.subplots_adjust(bottom=0.2)
+    det = _arr(d["abs_det"])
+    cs = ax.contour(d["z"], d["zd"], det, levels=15, cmap="viridis", linewidths=0.9)
+    ax.clabel(cs, fontsize=6, fmt="%.3f")
+    ax.contour(d["z"], d["zd"], det, levels=[1.0], colors="k", linewidths=2.2)
+    ax.plot(*d["x_bar"], "r*", ms=12, label=r"$\bar x$")
+    ax.set_xlabel(r"$z_0$")
+    ax.set_ylabel(r"$\dot z_0$")
+    ax.set_title(r"Fig. 4: $|\det D_xR(x)|$, k = 1 (bold: $|\det| = 1$)", fontsize=10)
+    ax.legend(fontsize=8)
+    _caption_box(fig, d["caption"])
+    return fig
+
+
+def plot_fig5(d):
+    plt = _plt()
+    fig = plt.figure(figsize=(6.8, 6.2))
+    ax = fig.add_subplot(111, projection="3d")
+    p = np.array(d["points"])
+    ax.plot(p[:, 2], p[:, 1], p[:, 3], "-", color="0.6", lw=0.6)
+    ax.scatter(p[:, 2], p[:, 1], p[:, 3], c=np.arange(len(p)), cmap="viridis", s=10)
+    xb = d["x_bar"]
+    ax.scatter([xb[2]], [xb[1]], [xb[3]], marker="*", s=120, color="r")
+    ax.set_xlabel(r"$\dot z_0$")
+    ax.set_ylabel(r"$\theta_0$")
+    ax.set_zlabel(r"$\dot\theta_0$")
+    ax.set_title("Fig. 5: 3DoF SLIP, policy (52)", fontsize=10)
+    fig.subplots_adjust(bottom=0.2)
+    _caption_box(fig, d["caption"])
+    return fig
+
+
+_PLOTTERS = {"fig2a": plot_fig2, "fig2b": plot_fig2, "fig2c": plot_fig2, "fig2d": plot_fig2, "fig3a": plot_fig3a,
+             "fig3b": plot_fig3_orbit, "fig3c": plot_fig3_orbit, "fig3d": plot_fig3_orbit, "fig4": plot_fig4,
+             "fig5": plot_fig5}
+
+
+def write_figures(out_dir, only=None, *, dps: int = 30, progress: bool = True) -> list[dict]:
+    """Compute and write the figures: ``<name>.png``, ``<name>.pdf``, ``<name>.json`` (data and
+    caption) and ``<name>.txt`` (caption) for each name in ``only`` (default all).
+
+    Returns a list of ``{"figure", "files", "seconds"}`` records.
+    """
+    import json
+    import time
+    from pathlib import Path
+
+    names = list(FIGURES) if not only else list(only)
+    bad = [n for n in names if n not in FIGURES]
+    if bad:
+        raise InvalidParameter("--only", ",".join(bad), f"names among {', '.join(FIGURES)}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    plt = _plt()
+    records = []
+
+    def run(name):
+        t0 = time.perf_counter()
+        data = FIGURES[name](dps=dps) if name == "fig3a" else FIGURES[name]()
+        fig = _PLOTTERS[name](data)
+        files = []
+        for ext in ("png", "pdf"):
+            path = out / f"{name}.{ext}"
+            fig.savefig(path, dpi=150)
+            files.append(str(path))
+        plt.close(fig)
+        (out / f"{name}.json").write_text(json.dumps(data, indent=1, default=str))
+        (out / f"{name}.txt").write_text(data["caption"] + "\n")
+        files += [str(out / f"{name}.json"), str(out / f"{name}.txt")]
+        records.append({"figure": name, "files": files, "seconds": round(time.perf_counter() - t0, 2)})
+
+    if progress:
+        from rich.progress import Progress
+
+        with Progress(transient=False) as bar:
+            task = bar.add_task("figures", total=len(names))
+            for name in names:
+                bar.update(task, description=f"figures: {name}")
+                run(name)
+                bar.advance(task)
+    else:
+        for name in names:
+            run(name)
+    return records
