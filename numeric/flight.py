@@ -14,11 +14,15 @@ The touchdown event is the FIRST ``t > 0`` with
 (for ``active_after="apex"`` policies the first root after the apex time
 ``t_A = max(0, zd0)``; before it the toe is held clear of the ground, as the paper assumes for
 (44), (46), (47)).  Event rule: the search runs over ``(t_start, t_fall]`` with ``t_fall`` the
-instant the COM would reach ``z = 0``.  It is bracketed on a grid in double precision whose
-spacing is adapted to the policy's angular rate, every grid cell is additionally tested with the
-cubic Hermite interpolant of ``h2`` and ``dh2/dt`` (cells where a double crossing is possible
-are subdivided), then the root is refined by safeguarded Newton in mpmath to working precision
-and its residual verified.  A root exactly at the starting instant is skipped by rule: only a
+instant the COM would reach ``z = 0``.  For SymPy policies the first crossing is bracketed
+RIGOROUSLY with interval arithmetic (``mpmath.iv``): cells are visited left to right, a cell whose
+enclosure of ``h2`` (natural and mean-value form) excludes 0 has no root, a cell whose enclosure
+of ``dh2/dt`` excludes 0 is monotone and has a root iff its end values differ in sign, other cells
+are bisected.  For callables (or expressions without an interval extension) a double-precision
+grid whose spacing is adapted to the policy's angular rate is used, each cell also tested with
+the cubic Hermite interpolant of ``h2`` and ``dh2/dt`` (possible double crossings are
+subdivided) -- a heuristic, stated as such.  The root is then refined by safeguarded Newton in
+mpmath to working precision and its residual verified.  A root exactly at the starting instant is skipped by rule: only a
 sign change strictly after it counts, and ``h2 = 0`` at liftoff with the toe moving down is
 refused as "toe below ground".
 
@@ -150,6 +154,8 @@ class CompiledPolicy:
     ----------
     phi, dphi_dt, dphi_dx0 : callables on ``(t, *x0)``
     phi_float, dphi_dt_float : float versions for bracketing (``None`` if not available)
+    phi_iv, dphi_dt_iv : interval versions (``mpmath.iv``) for the rigorous first-root search
+        (``None`` for callables or functions without an interval version)
     active_after : str
     name : str
     expr : sympy.Expr or None
@@ -166,6 +172,8 @@ class CompiledPolicy:
     n: int
     expr: sp.Expr | None = None
     max_rate: float | None = None
+    phi_iv: Callable | None = field(default=None, repr=False)
+    dphi_dt_iv: Callable | None = field(default=None, repr=False)
     _source: object = field(default=None, repr=False, compare=False)
 
     def angle(self, tt, x0):
@@ -228,15 +236,62 @@ def compile_policy(model: SlipModel, policy) -> CompiledPolicy:
         dphi_dt_f = sp.lambdify(args, d_t, modules="math")
     except Exception:  # pragma: no cover - exotic functions without a math equivalent
         phi_f = dphi_dt_f = None
+    phi_iv, dphi_dt_iv = _interval_functions(args, expr, d_t, n)
     cp = CompiledPolicy(
         phi=phi, dphi_dt=dphi_dt, dphi_dx0=lambda tt, *x0: grad(tt, *x0),
         phi_float=phi_f, dphi_dt_float=dphi_dt_f, active_after=policy.active_after,
-        name=policy.name or str(policy.expr), n=n, expr=expr, _source=policy,
+        name=policy.name or str(policy.expr), n=n, expr=expr, phi_iv=phi_iv, dphi_dt_iv=dphi_dt_iv,
+        _source=policy,
     )
     if len(_CACHE) > 256:
         _CACHE.clear()
     _CACHE[key] = cp
     return cp
+
+
+
+# ----------------------------------------------------------------------------- interval enclosures
+_IV = mpmath.iv
+
+
+def _iv_monotone(f, increasing: bool):
+    """Interval extension of a monotone real function (outward-rounded by a relative 2^-45)."""
+
+    def ext(x):
+        x = _IV.mpf(x)
+        with mp.workprec(80):
+            lo, hi = f(mpmath.mpf(x.a)), f(mpmath.mpf(x.b))
+            if isinstance(lo, mpmath.mpc) or isinstance(hi, mpmath.mpc):
+                raise ValueError("outside the domain")
+            if not increasing:
+                lo, hi = hi, lo
+            pad = mpmath.mpf(2) ** -45
+            return _IV.mpf([lo - pad * (1 + abs(lo)), hi + pad * (1 + abs(hi))])
+
+    return ext
+
+
+_IV_NAMESPACE = {
+    "mpf": _IV.mpf, "pi": _IV.pi, "e": _IV.e, "E": _IV.e,
+    "cos": _IV.cos, "sin": _IV.sin, "tan": _IV.tan, "exp": _IV.exp, "log": _IV.log, "sqrt": _IV.sqrt,
+    "acos": _iv_monotone(mpmath.acos, False), "asin": _iv_monotone(mpmath.asin, True),
+    "atan": _iv_monotone(mpmath.atan, True),
+}
+
+
+def _interval_functions(args, expr, d_t, n):
+    """Interval versions of phi and d phi/dt, or (None, None) if the expression has no extension."""
+    try:
+        f = sp.lambdify(args, expr, modules=[_IV_NAMESPACE, "mpmath"])
+        g = sp.lambdify(args, d_t, modules=[_IV_NAMESPACE, "mpmath"])
+        probe = [_IV.mpf([0.1, 0.2])] + [_IV.mpf(0.5)] * n
+        for fn in (f, g):
+            v = fn(*probe)
+            if not isinstance(_IV.mpf(v), type(_IV.mpf(1))):
+                return None, None
+        return f, g
+    except Exception:  # noqa: BLE001 - any failure means: use the float-grid bracketing instead
+        return None, None
 
 
 # ----------------------------------------------------------------------------- flow
@@ -413,6 +468,70 @@ def _bracket(cp, x0, t_start: float, t_end: float):
     return None
 
 
+
+def _interval_bracket(cp, x0, t_start, t_end, max_cells: int = 4000):
+    """First sign change of h2 on (t_start, t_end] by interval enclosures (rigorous), or None.
+
+    Cells are processed left to right.  A cell whose enclosure of ``h2`` excludes 0 holds no
+    root; a cell where the enclosure of ``dh2/dt`` excludes 0 is monotone, so it holds a root iff
+    the end values differ in sign (the first such cell is returned); other cells are bisected.
+    Below a width of ``1e-13`` a cell without sign change is a tangency (no crossing).
+    Returns ``"undecided"`` when ``max_cells`` is exceeded.
+    """
+    X = [_IV.mpf(v) for v in x0]
+    z0, zd0 = _split(X)
+
+    def H(T):
+        return z0 + zd0 * T - T * T / 2 - _IV.cos(cp.phi_iv(T, *X))
+
+    def D(T):
+        return zd0 - T + _IV.sin(cp.phi_iv(T, *X)) * cp.dphi_dt_iv(T, *X)
+
+    def sign(T):
+        e = H(T)
+        return 1 if e.a > 0 else (-1 if e.b < 0 else 0)
+
+    a, b = mpmath.mpf(t_start), mpmath.mpf(t_end)
+    s_a = sign(_IV.mpf(a))
+    if s_a == 0:
+        # a root at the start instant is skipped by rule: find delta with dh2/dt > 0 on [a, a + delta]
+        delta = (b - a) / 64
+        for _ in range(60):
+            if D(_IV.mpf([a, a + delta])).a > 0:
+                break
+            delta /= 2
+        else:
+            return "undecided"
+        a = a + delta
+    stack = [(a, b)]
+    cells = 0
+    while stack:
+        lo, hi = stack.pop()
+        cells += 1
+        if cells > max_cells:
+            return "undecided"
+        T = _IV.mpf([lo, hi])
+        d = D(T)
+        mid = (lo + hi) / 2
+        e = H(T)
+        # mean-value form h2(T) in h2(mid) + D(T) (T - mid), intersected with the natural enclosure
+        e_mv = H(_IV.mpf(mid)) + d * (T - mid)
+        if max(e.a, e_mv.a) > 0 or min(e.b, e_mv.b) < 0:
+            continue
+        s_lo, s_hi = sign(_IV.mpf(lo)), sign(_IV.mpf(hi))
+        if d.a > 0 or d.b < 0:
+            if s_lo != s_hi:
+                return lo, hi
+            continue
+        if hi - lo < mpmath.mpf("1e-13") * max(1, abs(hi)):
+            if s_lo != s_hi:
+                return lo, hi
+            continue
+        stack.append((mid, hi))
+        stack.append((lo, mid))
+    return None
+
+
 # ----------------------------------------------------------------------------- touchdown
 def touchdown(model: SlipModel, policy, x0, *, dps: int = 30, jacobian: bool = False) -> FlightResult:
     """Flight map ``F2``: from the reduced liftoff state ``x0`` to the touchdown state.
@@ -478,7 +597,15 @@ def touchdown(model: SlipModel, policy, x0, *, dps: int = 30, jacobian: bool = F
                     f"(h2 = 0, dh2/dt = {mpmath.nstr(slope, 8)} <= 0) for x0={_fmt(x0)}",
                     t_max=t_fall, state=x0,
                 )
-        br = _bracket(cp, x0, float(t_start), float(t_fall))
+        br = "undecided"
+        if cp.phi_iv is not None:
+            with mp.workdps(20):
+                try:
+                    br = _interval_bracket(cp, x0, t_start, t_fall)
+                except (ValueError, ZeroDivisionError, TypeError, ArithmeticError):
+                    br = "undecided"  # e.g. a domain edge inside the flight interval
+        if br == "undecided":
+            br = _bracket(cp, x0, float(t_start), float(t_fall))
         if br is None:
             raise NoTouchdown(
                 f"policy {cp.name}: the toe never reaches the ground before the COM would hit it "

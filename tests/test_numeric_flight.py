@@ -60,22 +60,40 @@ def test_touchdown_is_the_first_root_and_residual_verified(omega):
         assert abs(r.x[0] - mpmath.cos(r.phi)) < mpmath.mpf(10) ** -29
 
 
-def test_narrow_early_dip_is_not_missed():
+@pytest.mark.parametrize("center", ["0.2", "0.2037", "0.4111", "0.77"])
+def test_narrow_early_dip_is_not_missed(center):
     """A policy whose toe dips below the ground for a short time early in flight.
 
     phi = pi*(1 - b(t)) with a narrow bump b makes cos(phi) = -cos(pi b) jump up to +1 briefly
-    near t = 0.2 (width ~0.004); the true first root is inside that dip.
+    near t = center (width ~0.004); the true first root is inside that dip.  The interval
+    bracketing must find it wherever the bump sits.
     """
-    expr = sp.pi - sp.pi * sp.exp(-((t - sp.Rational(1, 5)) / sp.Rational(2, 1000)) ** 2)
+    c = sp.Rational(center)
+    expr = sp.pi - sp.pi * sp.exp(-((t - c) / sp.Rational(2, 1000)) ** 2)
     pol = Policy(expr, {}, "liftoff", "narrow dip")
     cp = compile_policy(M2, pol)
+    assert cp.phi_iv is not None  # the rigorous path is used for SymPy policies
     with mpmath.workdps(30):
         x0 = (mpmath.mpf("0.9"), mpmath.mpf("0.3"))
         r = touchdown(M2, pol, x0, dps=30)
-        assert r.t < mpmath.mpf("0.2")
+        cm = mpmath.mpf(center)
+        assert cm - mpmath.mpf("0.01") < r.t < cm
         assert abs(h2(cp, x0, r.t)) < mpmath.mpf(10) ** -28
-        dense = _dense_first_sign_change(cp, x0, mpmath.mpf("0.15"), mpmath.mpf("0.25"), n=2000)
+        dense = _dense_first_sign_change(cp, x0, cm - mpmath.mpf("0.05"), cm + mpmath.mpf("0.05"), n=2000)
         assert abs(dense - r.t) < mpmath.mpf("1e-4")
+
+
+@pytest.mark.parametrize("amplitude,early", [("1.5", False), ("2.6", True)])
+def test_dip_counts_only_if_toe_reaches_ground(amplitude, early):
+    """phi = pi + 4 t + A bump(t - 0.2): A = 1.5 brings the toe near but not onto the ground
+    (cos(pi + 2.3) = 0.67 < z(0.2) = 0.94); A = 2.6 makes it touch inside the dip."""
+    bump = sp.exp(-((t - sp.Rational(1, 5)) / sp.Rational(3, 1000)) ** 2)
+    pol = Policy(sp.pi + 4 * t + sp.Rational(amplitude) * bump, {}, "liftoff", "dip")
+    with mpmath.workdps(30):
+        r = touchdown(M2, pol, ("0.9", "0.3"), dps=30)
+        assert (r.t < mpmath.mpf("0.2")) is early
+        if not early:
+            assert r.t > mpmath.mpf("0.5")
 
 
 def _fd_jacobian(f, x, h):
