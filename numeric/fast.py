@@ -254,6 +254,7 @@ class _CompiledStance:
         Df = f.jacobian(sp.Matrix(state))
         self.n = len(state)
         self._f = sp.lambdify(state, list(f), "numpy", cse=True)
+        self.f_math = sp.lambdify(state, list(f), "math", cse=True)
         self._Df = sp.lambdify(state, [Df[i, j] for i in range(self.n) for j in range(self.n)], "numpy", cse=True)
 
     def f(self, X):
@@ -709,6 +710,8 @@ class FastReturnMap:
         if not isinstance(n, (int, np.integer)) or n < 0:
             raise InvalidParameter("n", n, "a non-negative number of strides")
         X = self._as_batch(X0, "X0").copy()
+        if X.shape[0] <= 4:  # few orbits: the scalar pure-Python stance is faster than a batch
+            return [self._orbit_scalar(x, n) for x in X]
         B = X.shape[0]
         pts = np.full((n + 1, B, self.n), np.nan)
         pts[0] = X
@@ -738,6 +741,20 @@ class FastReturnMap:
                 k, msg = stopped[b]
                 out.append(FastOrbit(pts[: k + 1, b].copy(), "fell", msg))
         return out
+
+    def _orbit_scalar(self, x, n):
+        pts = [np.array(x, dtype=float)]
+        for k in range(n):
+            try:
+                r = self.R(pts[-1])
+            except SymfactorError as exc:
+                return FastOrbit(np.array(pts), "fell", f"stride {k + 1}: {exc}")
+            if not math.sin(r.phi) < 0.0:
+                return FastOrbit(np.array(pts), "fell",
+                                 f"stride {k + 1}: touchdown off the Poincare section (20): the COM is not behind the "
+                                 f"new toe (sin(phi) = {math.sin(r.phi)!r} >= 0) at x = {r.x.tolist()}")
+            pts.append(r.x)
+        return FastOrbit(np.array(pts), "ok", f"{n} strides")
 
     # ------------------------------------------------------------------ fixed points
     def mid_stance_curve(self, z_mid) -> FastBatch:
@@ -1000,6 +1017,8 @@ def _integrate_stance(sys: _CompiledStance, X0, jac, t_max):
     """Batch stance integration to liftoff; see the module docstring for the event rule."""
     X0 = np.atleast_2d(X0)
     B, n = X0.shape
+    if B == 1 and not jac:
+        return _integrate_stance_scalar(sys, X0[0], t_max)
     status: list = ["ok"] * B
     # sign rule at t = 0: g = 0 there (touchdown) and must decrease
     g0 = X0[:, 0] ** 2 + X0[:, 1] ** 2 - 1.0
@@ -1102,3 +1121,91 @@ def _integrate_stance(sys: _CompiledStance, X0, jac, t_max):
         if status[b] == "ok" and not np.all(np.isfinite(xs[b])):
             status[b] = NoLiftoff(float(t[b]), Y[:n, b].tolist(), "integration failed")
     return t_out, xs, DF, status
+
+
+# Pure-Python version of the same scheme for one trajectory without variational equations
+# (orbits): same tableau, error norm, step control and event rule, on Python floats.
+_A_ROWS = [[(j, float(_A[s, j])) for j in range(s) if _A[s, j] != 0.0] for s in range(_NS)]
+_B_L = [(j, float(_B[j])) for j in range(_NS) if _B[j] != 0.0]
+_E5_L = [(j, float(_E5[j])) for j in range(_NS + 1) if _E5[j] != 0.0]
+_E3_L = [(j, float(_E3[j])) for j in range(_NS + 1) if _E3[j] != 0.0]
+
+
+def _rk_step_scalar(f, y, h):
+    n = len(y)
+    K = [f(*y)]
+    for s in range(1, _NS):
+        row = _A_ROWS[s]
+        K.append(f(*[y[i] + h * sum(a * K[j][i] for j, a in row) for i in range(n)]))
+    ynew = [y[i] + h * sum(b * K[j][i] for j, b in _B_L) for i in range(n)]
+    K.append(f(*ynew))
+    return ynew, K
+
+
+def _err_scalar(y, ynew, K, h):
+    n = len(y)
+    e5 = []
+    e3 = []
+    for i in range(n):
+        sc = ATOL + RTOL * max(abs(y[i]), abs(ynew[i]))
+        e5.append(sum(c * K[j][i] for j, c in _E5_L) / sc)
+        e3.append(sum(c * K[j][i] for j, c in _E3_L) / sc)
+    s5 = sum(v * v for v in e5)
+    den = s5 + 0.01 * sum(v * v for v in e3)
+    if den <= 0.0:
+        return 0.0
+    return abs(h) * max(abs(v) for v in e5) * math.sqrt(s5 / den)
+
+
+def _integrate_stance_scalar(sys: _CompiledStance, x0, t_max):
+    n = len(x0)
+    y = [float(v) for v in x0]
+    fail = lambda err: (np.array([np.nan]), np.full((1, n), np.nan), None, [err])  # noqa: E731
+    g0 = y[0] ** 2 + y[1] ** 2 - 1.0
+    dg0 = 2.0 * (y[0] * y[n // 2] + y[1] * y[n // 2 + 1])
+    if g0 > 1e-12:
+        return fail(InvalidState(f"stance start {y}: leg longer than rest length (zeta^2 - 1 = {g0!r})"))
+    if abs(g0) <= 1e-12 and not dg0 < 0.0:
+        return fail(InvalidState(
+            f"touchdown state {y}: the leg is not compressed at touchdown "
+            f"(d(zeta^2)/dt = 2(y ydot + z zdot) = {dg0!r} >= 0); expected y < 0, ydot > 0 and zdot <= 0"))
+    f = sys.f_math
+    t, h = 0.0, 1e-2
+    for _ in range(_MAX_STEPS):
+        ha = min(h, t_max - t + 1e-3)
+        try:
+            yn, K = _rk_step_scalar(f, y, ha)
+            err = _err_scalar(y, yn, K, ha)
+            finite = all(math.isfinite(v) for v in yn) and math.isfinite(err)
+        except (ValueError, ZeroDivisionError, OverflowError):
+            finite, err = False, float("inf")
+        acc = finite and err <= 1.0
+        if finite:
+            fac = 0.9 * err ** (-1.0 / 8.0) if err > 0 else 10.0
+            fac = min(10.0, max(0.2, fac))
+            if not acc:
+                fac = min(fac, 1.0)
+        else:
+            fac = 0.25
+        h = ha * fac
+        if acc:
+            g_old = y[0] ** 2 + y[1] ** 2 - 1.0
+            g_new = yn[0] ** 2 + yn[1] ** 2 - 1.0
+            if g_old < 0.0 <= g_new:
+                tau = ha * (-g_old) / (g_new - g_old)
+                for _ in range(12):
+                    yt, Kt = _rk_step_scalar(f, y, tau)
+                    g = yt[0] ** 2 + yt[1] ** 2 - 1.0
+                    ft = Kt[_NS]
+                    step = g / (2.0 * (yt[0] * ft[0] + yt[1] * ft[1]))
+                    tau = min(max(tau - step, 0.0), ha)
+                    if abs(step) <= 4e-16 * max(1.0, t + tau):
+                        break
+                yt, _ = _rk_step_scalar(f, y, tau)
+                return np.array([t + tau]), np.array([yt]), None, ["ok"]
+            y, t = yn, t + ha
+        if h < 1e-14 * max(1.0, t):
+            return fail(NoLiftoff(t, y, "step size underflow (singular field, e.g. zeta -> 0)"))
+        if t >= t_max:
+            return fail(NoLiftoff(float(t_max), y, "the leg did not return to rest length"))
+    return fail(NoLiftoff(t, y, f"more than {_MAX_STEPS} steps"))
