@@ -119,6 +119,12 @@ def to_mpfr(value, name: str = "value"):
         return gmpy2.mpfr(str(sp.N(value, digits)))
     if isinstance(value, mpmath.mpc):
         raise InvalidParameter(name, value, "a real number, not complex")
+    import numbers
+
+    if isinstance(value, numbers.Integral):  # numpy integers
+        return gmpy2.mpfr(int(value))
+    if isinstance(value, numbers.Real):  # numpy floating scalars
+        return to_mpfr(float(value), name)
     raise InvalidParameter(name, value, "a real number (mpf, str, int, float or mpfr)")
 
 
