@@ -57,6 +57,13 @@ class MapResult:
         The flight phase used (R2, R).
     factors : (MapResult, MapResult) or None
         For ``R``: the results of ``R1(x)`` and ``R2(R1(x))``.
+
+    Notes
+    -----
+    For ``R1``, :attr:`lifts_back` tells whether ``G_hat`` of the liftoff state lies on the
+    section (20) (``y_LO > 0``: COM ahead of the toe at liftoff).  Only then is
+    ``Sigma o Pi = id`` on it, the condition of Section 2.4.3 under which R1 inherits the
+    involution property of S1_hat; a very short stance ("bounce") can end with ``y_LO < 0``.
     """
 
     x: tuple
@@ -65,6 +72,13 @@ class MapResult:
     stance: object = None
     flight: FlightResult | None = None
     factors: tuple | None = None
+
+    @property
+    def lifts_back(self) -> bool:
+        """``Sigma o Pi = id`` on ``G_hat(liftoff)`` (COM ahead of the toe at liftoff); R1 only."""
+        if self.stance is None:
+            return True
+        return bool(self.stance.x[0] > 0)
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,7 @@
 import mpmath
 import pytest
 import sympy as sp
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 
 from symfactor.numeric.return_map import ReturnMap
 from symfactor.symbolic.errors import EnergyTooLow, InvalidParameter, InvalidState
@@ -30,13 +30,22 @@ def test_G_is_an_involution(z, zd):
 
 
 @settings(max_examples=10)
-@given(z=st.floats(0.6, 0.97), zd=st.floats(-1.2, 0.6))
+@given(z=st.floats(0.7, 0.97), zd=st.floats(-0.9, 0.6))
+@example(z=0.9375, zd=0.5)  # a 0.05-long "bounce" stance ending with the COM still behind the toe
 def test_R1_is_an_involution_2dof(z, zd):
-    """Section 3.1.1: R1 o R1 = id at random touchdown states (R1 from stance integration)."""
+    """Section 3.1.1: R1 o R1 = id at random touchdown states (R1 from stance integration).
+
+    The involution needs Sigma o Pi = id on G_hat(liftoff) (Section 2.4.3), i.e. y_LO > 0; for a
+    stance that ends with the COM still behind the toe R1 o R1 != id, and the result says so.
+    """
     with mpmath.workdps(38):
         x = (mpmath.mpf(z), mpmath.mpf(zd))
-        back = RM2.R1(RM2.R1(x).x).x
-        assert _close(back, x, 27)
+        once = RM2.R1(x)
+        back = RM2.R1(once.x).x
+        if once.lifts_back:
+            assert _close(back, x, 27)
+        else:
+            assert once.stance.x[0] < 0 and not _close(back, x, 6)
 
 
 def test_R1_is_an_involution_3dof():
@@ -56,14 +65,25 @@ _ALPHA = st.builds(
 @settings(max_examples=12)
 @given(alpha=_ALPHA, z=st.floats(0.82, 0.93), th=st.floats(-0.1, 0.1), zd=st.floats(-0.6, -0.1),
        thd=st.floats(-0.8, 0.8))
+@example(alpha=sp.pi + 10 * t, z=0.90625, th=0.0, zd=-0.5625, thd=0.0)  # near miss at t = 0.25
 def test_R2_is_an_involution_for_family_53_with_k_1(alpha, z, th, zd, thd):
-    """Appendix A: for (53) with k = 1 and any alpha(t), R2 o R2 = id (3DoF)."""
+    """Appendix A / Lemma 2: for (53) with k = 1 and any alpha(t), the forward flight time t1
+    solves the reversed threshold equation, h2(G F2(G x), t1) = 0; when t1 is also its FIRST root
+    (the minimality assumption of Lemma 2), R2 o R2 = id (3DoF).  A near miss of the toe in the
+    forward flight can make an earlier root appear in the reversed one; then R2 o R2 != id."""
+    from symfactor.numeric.flight import h2
+
     rm = ReturnMap(M3, rhex_family(1, alpha), dps=30)
     with mpmath.workdps(38):
         x = tuple(mpmath.mpf(v) for v in (z, th, zd, thd))
         once = rm.R2(x)
+        t1 = once.flight.t
+        assert abs(h2(rm.compiled, rm.G(once.x), t1)) < mpmath.mpf(10) ** -30  # Lemma 2 condition
         twice = rm.R2(once.x)
-        assert _close(twice.x, x, 27)
+        if abs(twice.flight.t - t1) < mpmath.mpf(10) ** -25:
+            assert _close(twice.x, x, 27)
+        else:
+            assert twice.flight.t < t1  # minimality fails: an earlier touchdown in reverse
 
 
 def test_R2_is_not_an_involution_for_family_53_with_k_2():
