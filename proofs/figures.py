@@ -97,7 +97,7 @@ def _fig2_policy(panel: str, model):
         alpha_A, omega = 2 * sp.pi - sp.Rational(3, 5), sp.Rational(3, 10)
         return leg_retraction(alpha_A, omega), {"alpha_A": "2 pi - 3/5", "omega": "3/10"}
     if panel == "d":
-        prof = deadbeat_profile(model, FIG2_TARGET_APEX)
+        prof = _deadbeat_cached(repr(model), model, FIG2_TARGET_APEX)
         return prof["policy"], {"target_apex_height": FIG2_TARGET_APEX,
                                 "alpha": "cubic spline through the numerically inverted apex-to-apex map (footnote 13)",
                                 "alpha_nodes": prof["nodes"]}
@@ -113,6 +113,15 @@ def _apex_after_touchdown(fm: FastReturnMap, zA, beta):
     lo = r.x @ fm._G
     za = lo[:, 0] + 0.5 * lo[:, 1] ** 2
     return np.where(r.forward, za, np.nan)
+
+
+_DEADBEAT: dict = {}
+
+
+def _deadbeat_cached(key, model, target):
+    if (key, target) not in _DEADBEAT:
+        _DEADBEAT[(key, target)] = deadbeat_profile(model, target)
+    return _DEADBEAT[(key, target)]
 
 
 def deadbeat_profile(model=None, target=FIG2_TARGET_APEX, *, zA_range=(0.75, 2.05), nodes=60):
