@@ -121,6 +121,32 @@ def _phi_symbols(n):
     return [[sp.Symbol(f"_Phi_{i}_{j}", real=True) for j in range(n)] for i in range(n)]
 
 
+def _field_jacobian(model: SlipModel) -> sp.Matrix:
+    """``D_x f`` of eq. (13) in block form ``[[0, 1], [-M^-1 H, 0]]``.
+
+    ``H`` is the Hessian of ``V`` in the positions ``q = (y, z[, theta])``, built once per
+    unordered pair so that the tape shares ``H_ab = H_ba``; ``M = diag(1, 1[, I])``.  (Position
+    rows of (13) are the velocities; velocity rows are ``-grad V / M`` minus gravity, whose
+    derivative in the velocities vanishes.)
+    """
+    X = list(model.state)
+    n = len(X)
+    d = n // 2
+    q = X[:d]
+    V = model.V
+    mass = [sp.Integer(1), sp.Integer(1), model.I][:d]
+    H = {}
+    for a in range(d):
+        for b in range(a, d):
+            H[a, b] = H[b, a] = sp.diff(V, q[a], q[b])
+    J = sp.zeros(n, n)
+    for a in range(d):
+        J[a, d + a] = 1
+        for b in range(d):
+            J[d + a, b] = -H[a, b] / mass[a]
+    return J
+
+
 def _stance_tape(model: SlipModel, jacobian: bool, event: Event = None):
     """Tape of the stance field (and of Phi' = Df Phi), with the event function as aux output."""
     event = LIFTOFF if event is None else event
@@ -132,7 +158,7 @@ def _stance_tape(model: SlipModel, jacobian: bool, event: Event = None):
         if not jacobian:
             return compile_tape(f, X, mode="ode", aux=aux)
         n = len(X)
-        J = sp.Matrix(f).jacobian(X)
+        J = _field_jacobian(model)
         P = _phi_symbols(n)
         rhs = list(f)
         for i in range(n):

@@ -523,7 +523,10 @@ def _emit_source(b: _Builder, outputs, mode: str, aux=()) -> str:
             bodyk.append(f"{o}.append(s_)")
         elif k == "log":
             body0.append(f"{o} = [log({a}[0])]")
-            bodyk.append(f"{o}.append(({a}[k] - fsum(j * {o}[j] * {a}[k - j] for j in range(1, k)) / k) / {a}[0])")
+            body0.append(f"w{op.out} = [zero]")
+            bodyk.append(f"u_ = ({a}[k] - fsum(map(mul, w{op.out}[1:], reversed({a}[1:k]))) / k) / {a}[0]")
+            bodyk.append(f"{o}.append(u_)")
+            bodyk.append(f"w{op.out}.append(k * u_)")
         elif k in ("atan", "asin"):
             d = V(op.args[1])
             fn = "atan" if k == "atan" else "asin"
@@ -532,7 +535,11 @@ def _emit_source(b: _Builder, outputs, mode: str, aux=()) -> str:
                 body0.append(f"{o} = [K_halfpi - asin({a}[0])]")
             else:
                 body0.append(f"{o} = [{fn}({a}[0])]")
-            bodyk.append(f"{o}.append(({sign}k * {a}[k] - fsum(j * {o}[j] * {d}[k - j] for j in range(1, k))) / (k * {d}[0]))")
+            # D_j = j u_j of the output kept alongside, so the sum is one C-level fsum
+            body0.append(f"w{op.out} = [zero]")
+            bodyk.append(f"u_ = ({sign}k * {a}[k] - fsum(map(mul, w{op.out}[1:], reversed({d}[1:k])))) / (k * {d}[0])")
+            bodyk.append(f"{o}.append(u_)")
+            bodyk.append(f"w{op.out}.append(k * u_)")
         else:  # pragma: no cover - builder emits only the kinds above
             raise AssertionError(k)
     if any(op.kind == "asin" and op.param == -1 for op in b.ops):

@@ -182,6 +182,19 @@ def test_variational_3dof_touchdown_velocity_directions():
                 assert abs((rp.x[i] - rq.x[i]) / (2 * h) - r.jacobian[i, j]) < mpmath.mpf(10) ** -18
 
 
+@pytest.mark.parametrize("model", [M2, MNR, M3], ids=["slip2d", "nonradial", "slip3d"])
+def test_block_jacobian_equals_sympy_jacobian(model):
+    """The hand-derived block form [[0, 1], [-M^-1 H, 0]] vs SymPy's jacobian of (13)."""
+    import sympy as sp
+    from symfactor.numeric.stance import _field_jacobian
+    X = list(model.state)
+    J1 = _field_jacobian(model)
+    J2 = sp.Matrix(list(model.stance_field())).jacobian(X)
+    pt = dict(zip(X, [sp.Rational(-3, 10), sp.Rational(9, 10), sp.Rational(1, 50), 1, sp.Rational(-1, 5), sp.Rational(1, 3)]))
+    for a, b in zip(J1, J2):
+        assert abs(sp.N((a - b).subs(pt), 30)) < 1e-25
+
+
 STATE = st.tuples(st.floats(-0.35, 0.35), st.floats(0.82, 0.95), st.floats(0.5, 1.8), st.floats(-0.8, 0.8))
 
 
