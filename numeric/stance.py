@@ -13,7 +13,8 @@ Order and step (Jorba & Zou 2005, Section 3.2): with a per-step tolerance
 
 and the step is :math:`h = e^{-2} e^{-0.7/(p-1)} \\min(\\rho_{p-1}, \\rho_p)` with
 :math:`\\rho_m = (\\max(1, \\|x_0\\|_\\infty) / \\|x_m\\|_\\infty)^{1/m}` from the last two
-coefficient norms.  Arithmetic is done at ``ceil(dps log2 10) + 24`` bits.
+coefficient norms of the state (not of the variational part, whose series has the same radius of
+convergence; so ``jacobian=True`` takes the same steps).  Arithmetic is done at ``ceil(dps log2 10) + 24`` bits.
 
 Events (never missed inside a step): on every step the Taylor polynomial ``P(tau)`` of ``g`` is
 formed; the number of its roots in ``(0, h]`` is bounded by Descartes' rule of signs applied to
@@ -443,7 +444,9 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
             hmax = float(abs(t_end - t))
         else:
             hmax = max(float(t_max) - float(t), 1e-300) * 1.0 + 1.0
-        h = gmpy2.mpfr(_step_size(series, order, hmax))
+        # step control on the state only: the variational series share its radius of convergence,
+        # and a run with jacobian=True then takes exactly the steps of one without
+        h = gmpy2.mpfr(_step_size(series[:n], order, hmax))
         if t_end is not None:
             rem = abs(t_end - t)
             if h >= rem:
