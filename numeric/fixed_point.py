@@ -37,6 +37,7 @@ from .return_map import ReturnMap, mp_const
 __all__ = ["FixedPoint", "find_fixed_point", "symmetric_candidates", "continuation", "classify"]
 
 _SCAN_DPS = 20
+_CLASSES = ("asymptotically stable", "neutral", "unstable", "singular")
 
 
 @dataclass(frozen=True)
@@ -92,6 +93,12 @@ class FixedPoint:
     history: tuple = ()
     tol: mpmath.mpf | None = None
     midstance: tuple | None = None
+
+    def __post_init__(self):
+        if self.stability not in _CLASSES:
+            raise InvalidParameter("stability", self.stability, f"one of {_CLASSES}")
+        if len(self.x) != len(self.eigenvalues):
+            raise InvalidParameter("eigenvalues", self.eigenvalues, f"{len(self.x)} eigenvalues for a {len(self.x)}-dim x")
 
     @property
     def spectral_radius(self):
