@@ -88,3 +88,18 @@ def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
 def test_human_readable_output(capsys):
     code, out, err = _run(capsys, ["fixed-point", *RHEX, "--param", "k=2", "--guess", "0.88,-0.06", "--dps", "15"])
     assert code == 0 and "unstable" in out and "det DR" in out
+
+
+def test_console_script_end_to_end():
+    """The installed ``symfactor`` entry point: JSON on success, exit 2 + one line on bad input."""
+    import subprocess
+    import sys
+
+    base = [sys.executable, "-m", "symfactor.proofs.cli"]
+    ok = subprocess.run(base + ["fixed-point", *RHEX, "--param", "k=1", "--guess", "0.8772,-0.0764", "--dps", "15",
+                                "--json"], capture_output=True, text=True, timeout=300)
+    assert ok.returncode == 0, ok.stderr
+    assert json.loads(ok.stdout)["stability"] == "neutral"
+    bad = subprocess.run(base + ["orbit", *RHEX, "--param", "k=1", "--x0", "0.9,-3", "--strides", "2"],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "Traceback" not in bad.stderr
