@@ -1,0 +1,47 @@
+"""``symfactor analyze``: the whole story of one leg-angle policy.
+
+Symbolic ``det D_xF_2`` and its value at a symmetric fixed point, global singularity and the
+sensing it needs, the involution test for ``R2``, the symmetric fixed points with eigenvalues and
+stability, and a phase portrait -- as a terminal summary, ``analysis.json`` and ``analysis.md``.
+"""
+
+from __future__ import annotations
+
+from symfactor.symbolic.errors import InvalidParameter
+
+from .cli_common import add_model_options, add_policy_options, emit_json, model_from_args, parse_vector, policy_from_args
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("analyze", help="full analysis of one policy (symbolic, fixed points, phase portrait)",
+                              description=__doc__.splitlines()[0])
+    add_model_options(p)
+    add_policy_options(p)
+    p.add_argument("--guess", default=None, help="start for Newton: z,zd (slip2d) or z,theta,zd,thetad (slip3d)")
+    p.add_argument("--dps", type=int, default=30, help="working precision of the fixed points (default 30)")
+    p.add_argument("--out", default="analysis", help="output directory (default ./analysis)")
+    p.add_argument("--strides", type=int, default=150, help="strides per orbit in the phase portrait (default 150)")
+    p.add_argument("--no-portrait", action="store_true", help="skip the phase portrait")
+    p.add_argument("--json", action="store_true", help="print analysis.json to stdout instead of the summary")
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from .analyze import print_summary, write_analysis
+
+    model = model_from_args(args)
+    policy = policy_from_args(args)
+    if not 15 <= args.dps <= 1000:
+        raise InvalidParameter("--dps", args.dps, "an integer between 15 and 1000")
+    if args.strides < 1:
+        raise InvalidParameter("--strides", args.strides, "a positive number of strides")
+    guess = parse_vector(args.guess, "--guess", len(model.reduced)) if args.guess else None
+    result = write_analysis(args.out, model, policy, guess=guess, dps=args.dps, portrait=not args.no_portrait,
+                            strides=args.strides)
+    if args.json:
+        emit_json(result)
+    else:
+        print_summary(result)
+        print(f"wrote {args.out}/analysis.json, {args.out}/analysis.md"
+              + (f", {args.out}/phase_portrait.png" if result.get("phase_portrait") else ""))
+    return 0
