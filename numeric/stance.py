@@ -443,7 +443,7 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
         if t_end is not None:
             hmax = float(abs(t_end - t))
         else:
-            hmax = max(float(t_max) - float(t), 1e-300) * 1.0 + 1.0
+            hmax = max(float(t_max) - float(t), 1e-300)  # never step past t_max
         # step control on the state only: the variational series share its radius of convergence,
         # and a run with jacobian=True then takes exactly the steps of one without
         h = gmpy2.mpfr(_step_size(series[:n], order, hmax))
@@ -480,7 +480,7 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
                                f"(state {[float(v) for v in state[:n]]})")
         state = _advance(series, h)
         t = t + h
-        if t_end is None and t > t_max:
+        if t_end is None and t >= t_max:
             raise NoLiftoff(t_max, [float(v) for v in state[:n]], "the leg length did not return to 1")
 
 
