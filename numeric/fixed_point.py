@@ -20,7 +20,6 @@ Strategy
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import mpmath

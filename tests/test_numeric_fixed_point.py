@@ -151,3 +151,13 @@ def test_3dof_body_frame_policy_fixed_point_is_singular_and_stable():
 @pytest.mark.slow
 def test_3dof_literal_beta_has_no_symmetric_candidate():
     assert symmetric_candidates(slip3d(), body_constant(sp.Rational(10562, 10000)), points=12, dps=12) == []
+
+
+def test_continuation_in_model_energy(fixed_points_30):
+    """Continuation along E0 (a model parameter); each point is a symmetric fixed point."""
+    res = continuation(M2, rhex(14, 1, sp.pi), "E0", ["2.1", "2.2"], guess=fixed_points_30[1].x, dps=20)
+    (e1, fp1), (e2, fp2) = res
+    assert fp1.symmetric and fp2.symmetric and fp1.stability == fp2.stability == "neutral"
+    with mpmath.workdps(20):
+        assert abs(fp1.x[0] - fixed_points_30[1].x[0]) < mpmath.mpf(10) ** -19
+        assert abs(fp2.x[0] - fp1.x[0]) > mpmath.mpf("1e-4")  # the fixed point moved with E0
