@@ -465,9 +465,17 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
                 if not poly[0] < 0:
                     raise InvalidState(f"leg length zeta >= 1 at t = {float(t)} inside stance (state {[float(v) for v in state[:n]]})")
             first = False
-            br = None if _negative_on(poly, h) else _first_upward_root_bracket(poly, h)
-            if br is None and horner(poly, h) > 0:  # sign change the bound cannot have missed: bisect it
-                br = (h * 0, h)
+            if _negative_on(poly, h):
+                br = None
+            elif not horner(poly, h) > 0 and _descartes(poly, h * 0, h / 2) == 0:
+                # a root near (or a pair inside) the step: if the first half is provably
+                # root-free, take the half step rather than isolating roots past it
+                h = h / 2
+                br = None
+            else:
+                br = _first_upward_root_bracket(poly, h)
+                if br is None and horner(poly, h) > 0:  # sign change the bound cannot have missed: bisect it
+                    br = (h * 0, h)
             if br is not None:
                 tol = gmpy2.mpfr(2) ** (-(gmpy2.get_context().precision - 2)) * max(1, abs(t) + abs(h))
                 tau, _ = _newton_root(poly, br[0], br[1], tol)
