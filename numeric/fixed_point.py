@@ -139,6 +139,7 @@ class _Family:
 
         self._stance = stance
         self._t_max = stance.default_t_max(model)
+        self._memo: dict = {}
 
     def midstance_state(self, zm, thdm=0):
         E0, I = mp_const(self.model.E0), mp_const(self.model.I)
@@ -152,7 +153,13 @@ class _Family:
         return (zero, zm, zero, yd, zero, thdm)
 
     def liftoff(self, zm, thdm=0):
-        """Reduced liftoff state of the symmetric orbit, or None if there is none."""
+        """Reduced liftoff state of the symmetric orbit, or None if there is none (memoised)."""
+        key = (mpmath.nstr(zm, self.dps + 5), mpmath.nstr(thdm, self.dps + 5), mp.prec)
+        if key not in self._memo:
+            self._memo[key] = self._liftoff(zm, thdm)
+        return self._memo[key]
+
+    def _liftoff(self, zm, thdm):
         xh = self.midstance_state(zm, thdm)
         if xh is None:
             return None
