@@ -589,6 +589,13 @@ def touchdown(model: SlipModel, policy, x0, *, dps: int = 30, jacobian: bool = F
                 f"for liftoff state x0={_fmt(x0)}; expected the toe above ground (h2 > 0)",
                 t_max=t_fall, state=x0,
             )
+        if t_start > 0 and h_start <= scale_tol:
+            raise NoTouchdown(
+                f"policy {cp.name}: toe on or below ground at activation t_A={mpmath.nstr(t_start, 8)} "
+                f"(h2 = z - cos(phi) = {mpmath.nstr(h_start, 8)} <= 0) for liftoff state x0={_fmt(x0)}; "
+                "an apex-activated policy must start with the toe above ground",
+                t_max=t_fall, state=x0,
+            )
         if abs(h_start) <= scale_tol:
             slope = _dh2_dt(cp, x0, t_start)
             if slope <= 0:
