@@ -24,7 +24,8 @@ interval is bisected until the first root is isolated, and the root is polished 
 Newton on ``P`` to working precision.  The root at ``t = 0`` of a touchdown state is skipped by
 rule: if ``|g(x0)| <= 10^-(dps-3)`` the first step uses ``P(tau)/tau`` (the factor ``tau`` divided
 out exactly), whose value at 0 is ``g'(0) = 2 (y ydot + z zdot)`` and must be negative
-(compression).  Every event is verified by re-evaluating ``zeta - 1`` at the event state
+(compression); for a grazing touchdown (``|g'(0)| <= 10^-(dps-3)``) ``tau`` is divided out once
+more and ``g''(0) < 0`` decides.  Every event is verified by re-evaluating ``zeta - 1`` at the event state
 (``event_residual``) and refused beyond ``10^-(dps-1)``.
 
 Variational equations: :math:`\\Phi' = D_x \\hat f_1(x)\\,\\Phi`, ``Phi(0) = I``, integrated in the
@@ -455,11 +456,20 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
         steps += 1
         if t_end is None:
             if first and on_section:
+                # the root at t = 0 is removed by rule: divide P by tau (and again by tau for a
+                # grazing touchdown whose radial velocity vanishes to working precision, so that
+                # compression is decided by the next derivative)
                 poly = gser[1:]
+                divided = 1
+                while abs(poly[0]) <= tol_section and divided < 3:
+                    poly = poly[1:]
+                    divided += 1
                 if not poly[0] < 0:
                     raise InvalidState(
                         f"touchdown state {[float(v) for v in x0]} is on zeta = 1 but not compressing: "
-                        f"d(zeta^2)/dt = 2(y yd + z zd) = {float(poly[0])} >= 0; expected < 0")
+                        f"the first non-vanishing derivative of zeta^2 - 1 (order {divided}) is "
+                        f"{float(poly[0]) * math.factorial(divided)} >= 0; expected < 0 "
+                        "(d(zeta^2)/dt = 2(y yd + z zd) < 0 at touchdown)")
             else:
                 poly = gser
                 if not poly[0] < 0:

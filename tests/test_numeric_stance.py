@@ -259,6 +259,22 @@ def test_event_polynomial_grazing_pair_is_not_missed():
         assert br[0] <= m("0.1") <= br[1] and br[1] < m("0.11")
 
 
+def test_grazing_touchdown_compresses_by_gravity():
+    """Zero radial velocity at touchdown: tau is divided out twice, zeta'' < 0 decides."""
+    with mpmath.mp.workdps(50):
+        z0 = mpmath.mpf("0.9")
+        y0 = -mpmath.sqrt(1 - z0**2)
+        yd = mpmath.mpf("0.5")  # speed^2 < z: zeta'' = speed^2 - z < 0 at touchdown
+        x0 = [y0, z0, yd, -y0 * yd / z0]
+    r = integrate_stance(M2, x0, dps=30)
+    ref = integrate_stance(M2, x0, dps=45)
+    with mpmath.mp.workdps(30):
+        assert r.t > mpmath.mpf("0.01")
+        assert r.x[0] * r.x[2] + r.x[1] * r.x[3] > 0  # a genuine upward crossing at liftoff
+        assert abs(r.t - ref.t) < mpmath.mpf(10) ** -27
+        assert abs(energy(M2, r.x) - energy(M2, x0)) < mpmath.mpf(10) ** -27
+
+
 def test_order_from_precision():
     assert taylor_order(30) == 41 and taylor_order(100) > taylor_order(50) > taylor_order(15)
     assert LIFTOFF.direction == 1
@@ -272,6 +288,12 @@ def test_errors():
     with pytest.raises(InvalidState, match="not compressing"):
         x = list(X2); x[2] = -x[2]; x[3] = -x[3]
         integrate_stance(M2, x)
+    with pytest.raises(InvalidState, match="order 2"):  # grazing, and zeta'' > 0: extends at once
+        with mpmath.mp.workdps(50):
+            z0 = mpmath.mpf("0.9")
+            y0 = -mpmath.sqrt(1 - z0**2)
+            xg = [y0, z0, mpmath.mpf(1), -y0 / z0]
+        integrate_stance(M2, xg)
     with pytest.raises(NoLiftoff) as e:
         integrate_stance(M2, X2, t_max="0.2")
     assert e.value.t_max == 0.2 and len(e.value.last_state) == 4
