@@ -161,3 +161,14 @@ def test_continuation_in_model_energy(fixed_points_30):
     with mpmath.workdps(20):
         assert abs(fp1.x[0] - fixed_points_30[1].x[0]) < mpmath.mpf(10) ** -19
         assert abs(fp2.x[0] - fp1.x[0]) > mpmath.mpf("1e-4")  # the fixed point moved with E0
+
+
+@pytest.mark.parametrize("k", KS, ids=str)
+def test_det_agrees_with_symbolic_layers_eq50(fixed_points_30, k):
+    """Cross-layer: |det DR(x_bar)| vs symfactor.symbolic.flight_map.eq50 at the same x_bar."""
+    from symfactor.symbolic.flight_map import eq50
+
+    fp = fixed_points_30[k]
+    with mpmath.workdps(30):
+        e = eq50(fp.x[0], fp.x[1], mpmath.mpf(k.p) / k.q, 14, dps=40)
+        assert abs(abs(fp.det) - abs(e)) <= mpmath.mpf(10) ** -25 * abs(e)
