@@ -860,8 +860,8 @@ class FastReturnMap:
         conditions of :meth:`_symmetry_conditions`; Newton with finite-difference Jacobian (step
         1e-7) polishes them; each is verified by ``R(x) = x`` to 1e-9.
         """
-        zm = np.linspace(0.55, 0.995, 46) if z_mid is None else np.asarray(z_mid, dtype=float)
-        tm = np.linspace(-1.5, 1.5, 31) if thetad_mid is None else np.asarray(thetad_mid, dtype=float)
+        zm = np.linspace(0.3, 0.995, 40) if z_mid is None else np.asarray(z_mid, dtype=float)
+        tm = np.linspace(-2.0, 2.0, 25) if thetad_mid is None else np.asarray(thetad_mid, dtype=float)
         ZM, TM = np.meshgrid(zm, tm)
         lo = self._midstance_liftoff_3d(ZM.ravel(), TM.ravel())
         c = self._symmetry_conditions(lo).reshape(len(tm), len(zm), 2)
@@ -895,7 +895,8 @@ class FastReturnMap:
                 break
         lo = self._midstance_liftoff_3d(P[:, 0], P[:, 1])
         C = self._symmetry_conditions(lo)
-        for k in np.argsort(np.nanmax(np.abs(C), axis=1)):
+        worst = np.max(np.where(np.isfinite(C), np.abs(C), np.inf), axis=1)
+        for k in np.argsort(worst):
             if not (np.all(np.isfinite(C[k])) and np.max(np.abs(C[k])) < 1e-10):
                 continue
             x = self.G(lo[k])

@@ -606,7 +606,7 @@ def _fig5_fixed_point(model, reading):
                       "symmetric": fp.symmetric})
     if not allfp:
         return {"error": "no symmetric fixed point on the family of symmetric stance orbits "
-                         "(mid-stance z_m in [0.55, 0.995], thetad_m in [-1.5, 1.5])", "all": []}
+                         "(mid-stance z_m in [0.3, 0.995], thetad_m in [-2, 2])", "all": []}
     allfp.sort(key=lambda d: d["spectral_radius"])
     best = dict(allfp[0])
     best["all"] = allfp
