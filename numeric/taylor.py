@@ -265,8 +265,11 @@ class Tape:
             raise InvalidParameter("tape", self.mode, "an 'ode' tape compiled with aux expressions")
         if len(x) != len(self.inputs):
             raise InvalidParameter("x", len(x), f"{len(self.inputs)} inputs {self.inputs}")
-        self.series(x, 1, kind)  # builds the function
-        return self._fn[kind](x, order, self._constants(kind))
+        fn = self._fn.get(kind)
+        if fn is None:
+            self.series(x, 1, kind)  # builds (and caches) the function
+            fn = self._fn[kind]
+        return fn(x, order, self._constants(kind))
 
     def __call__(self, x, kind: str = "mpfr"):
         """Evaluate the expressions at a point (order 0)."""
