@@ -503,8 +503,11 @@ def _emit_source(b: _Builder, outputs, mode: str, aux=()) -> str:
         elif k == "sqrt":
             body0.append(f"{o} = [sqrt({a}[0])]")
             body0.append(f"r{op.out} = 1 / (2 * {o}[0])")
-            bodyk.append(f"t_ = {o}[1:]")
-            bodyk.append(f"{o}.append(({a}[k] - fsum(map(mul, t_, reversed(t_)))) * r{op.out})")
+            # sum_{j=1}^{k-1} v_j v_{k-j} = 2 sum_{j=1}^{(k-1)//2} v_j v_{k-j} + [k even] v_{k/2}^2
+            bodyk.append(f"h_ = (k + 1) >> 1")
+            bodyk.append(f"s_ = fsum(map(mul, {o}[1:h_], reversed({o}[k - h_ + 1:k])))")
+            bodyk.append(f"s_ = s_ + s_ if k & 1 else s_ + s_ + {o}[h_] * {o}[h_]")
+            bodyk.append(f"{o}.append(({a}[k] - s_) * r{op.out})")
         elif k == "pow":
             body0.append(f"{o} = [{a}[0] ** K{op.const}]")
             bodyk.append(f"{o}.append(fsum((K{op.const} * j - k + j) * {a}[j] * {o}[k - j] for j in range(1, k + 1)) / (k * {a}[0]))")
