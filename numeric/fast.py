@@ -133,12 +133,6 @@ def _lambdify_policy(model: SlipModel, policy: Policy) -> NumericPolicy:
             "path needs a concrete profile (give an expression in t, or a NumericPolicy)"
         )
     args = (t_sym, *model.liftoff)
-    try:
-        val = complex(expr.subs({s: sp.Rational(1, 3) for s in args}).evalf())
-    except (TypeError, ValueError):
-        val = 0j
-    if val != val:  # NaN
-        pass
     f = sp.lambdify(args, expr, "numpy")
     ft = sp.lambdify(args, sp.diff(expr, t_sym), "numpy")
     fx = sp.lambdify(args, [sp.diff(expr, s) for s in model.liftoff], "numpy")
@@ -501,13 +495,9 @@ class FastReturnMap:
         x = self._as_state(x)
         r = self.R1_batch(x[None, :], jacobian)
         _raise(r.status[0])
-        res = self._stance_residual(r.x[0])
+        lo = r.liftoff[0]
+        res = float(lo[0] ** 2 + lo[1] ** 2 - 1.0)  # event residual zeta^2 - 1, re-evaluated at liftoff
         return FastStep(r.x[0], r.jacobian[0] if jacobian else None, float(r.t[0]), res)
-
-    def _stance_residual(self, xr):
-        # liftoff state (reduced, after G-hat) has zeta = 1 by construction of Sigma o Pi; the
-        # residual of the event is recorded by the integrator; here we report |z|<1 check only
-        return 0.0
 
     # ------------------------------------------------------------------ flight
     def touchdown(self, x0, jacobian=False):

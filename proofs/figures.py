@@ -576,7 +576,10 @@ def fig5_data(*, strides: int = 60, reading: str = "horizontal", start=None) -> 
                     f"beta read from the {reading} "
                     + ("(as the caption's z0 = cos(theta0 + pi/2 - beta) implies; phi = 2 pi - (pi/2 - beta) - theta(t))"
                        if reading == "horizontal" else "(as (19) measures phi; phi = 2 pi - beta - theta(t))")
-                    + f". The other reading gives: {_reading_summary(checks['vertical' if reading == 'horizontal' else 'horizontal'])}."),
+                    + f". The other reading gives: {_reading_summary(checks['vertical' if reading == 'horizontal' else 'horizontal'])}."
+                    + f" Start x_bar + {np.round(x0 - xbar, 6).tolist()} (z, theta, zd, thetad); with (52) active from liftoff the "
+                    "basin is small: perturbations of a few hundredths in zd0 or thetad0 already make the runner fall "
+                    "(toe below ground at liftoff, or touchdown off the section)."),
     }
 
 
@@ -748,9 +751,12 @@ def plot_fig5(d):
     ax.scatter(p[:, 2], p[:, 1], p[:, 3], c=np.arange(len(p)), cmap="viridis", s=10)
     xb = d["x_bar"]
     ax.scatter([xb[2]], [xb[1]], [xb[3]], marker="*", s=120, color="r")
-    ax.set_xlabel(r"$\dot z_0$")
-    ax.set_ylabel(r"$\theta_0$")
-    ax.set_zlabel(r"$\dot\theta_0$")
+    ax.set_xlabel(r"$\dot z_0$", labelpad=12)
+    ax.set_ylabel(r"$\theta_0$", labelpad=12)
+    ax.set_zlabel(r"$\dot\theta_0$", labelpad=12)
+    ax.tick_params(labelsize=7)
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(plt.MaxNLocator(4))
     ax.set_title("Fig. 5: 3DoF SLIP, policy (52)", fontsize=10)
     fig.subplots_adjust(bottom=0.2)
     _caption_box(fig, d["caption"])

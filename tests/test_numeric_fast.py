@@ -90,6 +90,13 @@ def test_energy_is_conserved_through_the_stance(fm2):
     assert abs(xl[0] ** 2 + xl[1] ** 2 - 1) < 1e-14  # event residual re-evaluated
 
 
+def test_event_residuals_are_reported(fm2):
+    r = fm2.R((0.88, -0.1))
+    assert abs(fm2.R1((0.88, -0.1)).residual) < 1e-14  # zeta^2 - 1 at liftoff
+    assert abs(fm2.R2((0.88, -0.1)).residual) < 1e-13  # h2 at touchdown
+    assert r.residual < 1e-13 and math.sin(r.phi) < 0  # COM behind the new toe
+
+
 def test_jacobian_matches_central_differences(fm2):
     x = np.array([0.88, -0.2])
     J = fm2.jacobian(x)
