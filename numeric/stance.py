@@ -540,11 +540,12 @@ def integrate_stance(model: SlipModel, xhat0, *, dps: int = 30, jacobian: bool =
     --------
     >>> from symfactor.symbolic.models import slip2d
     >>> import mpmath
-    >>> z0, zd0 = mpmath.mpf("0.8772"), mpmath.mpf("-0.0764")
-    >>> x0 = [-mpmath.sqrt(1 - z0**2), z0, mpmath.sqrt(2 * (mpmath.mpf("2.1") - z0) - zd0**2), zd0]
+    >>> with mpmath.mp.workdps(30):  # Sigma (23) at (at least) the requested precision
+    ...     z0, zd0 = mpmath.mpf("0.8772"), mpmath.mpf("-0.0764")
+    ...     x0 = [-mpmath.sqrt(1 - z0**2), z0, mpmath.sqrt(2 * (mpmath.mpf("2.1") - z0) - zd0**2), zd0]
     >>> r = integrate_stance(slip2d(), x0, dps=20)
-    >>> abs(r.event_residual) < mpmath.mpf(10) ** -18
-    True
+    >>> mpmath.nstr(r.t, 15), r.x[1] > 0, abs(r.event_residual) < mpmath.mpf(10) ** -18
+    ('0.631050446410755', True, True)
     """
     if not isinstance(model, SlipModel):
         raise InvalidParameter("model", model, "a SlipModel (symfactor.symbolic.models.slip2d / slip3d)")

@@ -322,3 +322,10 @@ def test_precision_does_not_leak():
     # the result carries 50 digits: it differs from its own 15-digit rounding
     with mpmath.mp.workdps(50):
         assert r.dps == 50 and abs(r.t - mpmath.mpf(float(r.t))) > mpmath.mpf(10) ** -45
+
+
+def test_docstring_examples_run():
+    import doctest
+
+    import symfactor.numeric.stance as stance
+    assert doctest.testmod(stance).failed == 0
