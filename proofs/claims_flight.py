@@ -1,0 +1,239 @@
+"""Claims of Sections 3.1.2-3.1.3 and 3.3.2 (flight factor): eqs. (29)-(35), (50), the
+eigenvalues of R2 at a fixed point, and the stability criterion at the five k of Sec. 3.3.2.
+
+Symbolic forms come from :mod:`symfactor.symbolic.flight_map` (derivations with findings);
+every one is also confronted with the numeric flight map (implicit-function Jacobian of
+:mod:`symfactor.numeric.flight`) at liftoff states off the fixed point.
+"""
+
+from __future__ import annotations
+
+import mpmath
+import sympy as sp
+
+from symfactor.symbolic.models import t, theta0, thetad0, z0, zd0
+from symfactor.symbolic.policy import Policy, rhex_family
+
+from .claims_shared import (K_PRINTED, K_VALUES, OMEGA, fixed_point, from_derivation, maxabs, model2, model3,
+                            points_near, return_map, rhex_policy, tol)
+from .registry import ClaimResult, claim, nstr
+
+__all__ = ["flight_det_cross_check", "policy53_3d"]
+
+
+def policy53_3d(k="1/2"):
+    """Family (53) in 3DoF with the concrete clock alpha(t) = 14 t + pi (a RHex-like profile)."""
+    return rhex_family(sp.Rational(k), profile=14 * t + sp.pi)
+
+
+_LIFTOFF_2D = ((0.877, 0.0764), (0.02, 0.03))
+_LIFTOFF_3D = ((0.877, 0.01, 0.08, -0.05), (0.01, 0.005, 0.02, 0.05))
+
+
+def _liftoffs(dof, n, seed):
+    c, r = _LIFTOFF_2D if dof == 2 else _LIFTOFF_3D
+    return points_near(c, r, n, seed=seed)
+
+
+def flight_det_cross_check(model, policy, dps, n=3, seed=21):
+    """Numeric ``det D F2`` (implicit function theorem) vs the corrected (30) with the numeric
+    gradient of ``t_TD``, vs the printed (30), and vs S2's symbolic (31)/(33) at ``t_TD``."""
+    from symfactor.numeric.flight import touchdown
+    from symfactor.symbolic.flight_map import det_flight_map
+
+    dsym = det_flight_map(model, policy)
+    args = (t, z0, theta0, zd0, thetad0) if model.dof == 3 else (t, z0, zd0)
+    fsym = sp.lambdify(args, dsym, "mpmath")
+    w_corr = w_sym = mpmath.mpf(0)
+    w_printed = mpmath.mpf("inf")
+    rows = []
+    for x0 in _liftoffs(model.dof, n, seed):
+        fl = touchdown(model, policy, x0, dps=dps, jacobian=True)
+        d_num = mpmath.det(fl.jacobian)
+        g = fl.grad_t
+        if model.dof == 2:
+            corr = 1 - g[1] + x0[1] * g[0]
+            printed = 1 - g[0] + x0[1] * g[0]
+        else:  # (z0, theta0, zd0, thetad0)
+            corr = 1 - g[2] + x0[2] * g[0] + x0[3] * g[1]
+            printed = 1 - g[0] + x0[2] * g[0] + x0[3] * g[1]
+        d_sym = fsym(fl.t, *x0)
+        w_corr = max(w_corr, abs(corr - d_num))
+        w_sym = max(w_sym, abs(d_sym - d_num))
+        w_printed = min(w_printed, abs(printed - d_num))
+        rows.append((x0, fl.t, d_num))
+    return w_corr, w_sym, w_printed, rows
+
+
+@claim("eq29.flight-time-invariance", "eq. (29), Sec. 3.1.2",
+       "only the touchdown time matters: a state-dependent constant angle φ(x0) = φ(t2(x0), x0) gives the same flight", "numeric")
+def _eq29(ctx):
+    from symfactor.numeric.flight import touchdown
+
+    pol = rhex_policy("1")
+    worst = mpmath.mpf(0)
+    for x0 in _liftoffs(2, 3, 29):
+        fl = touchdown(model2(), pol, x0, dps=ctx.dps)
+        const = Policy(sp.Float(mpmath.nstr(fl.phi, ctx.dps + 10), ctx.dps + 10), {}, "apex", "phi(x0) constant")
+        fl2 = touchdown(model2(), const, x0, dps=ctx.dps)
+        worst = max(worst, abs(fl2.t - fl.t))
+    t_ = tol(ctx, 8)
+    note = (f"policy (49) k = 1 vs the constant angle φ' = φ(t_TD(x0), x0) held from apex (the toe clear before): "
+            f"max |t_TD − t'_TD| = {mpmath.nstr(worst, 3)} over 3 liftoff states.")
+    return ClaimResult("confirmed" if worst < t_ else "refuted", "t_TD unchanged", f"max |Δt| = {mpmath.nstr(worst, 3)}",
+                       mpmath.nstr(worst, 3), nstr(t_), note)
+
+
+@claim("eq30.det-tTD", "eq. (30)",
+       "det D_xF2 = 1 − ∂_{ż0}t_TD + ż0∂_{z0}t_TD + θ̇0∂_{θ0}t_TD (printed first term ∂_{z0}: lost overdot)", "symbolic")
+def _eq30(ctx):
+    r = from_derivation("flight_det", refs=("(30)",))
+    lines = []
+    worst_c, worst_p = mpmath.mpf(0), mpmath.mpf("inf")
+    for m, pol, name in ((model2(), rhex_policy("1/6"), "2DoF, (49) k = 1/6"), (model3(), policy53_3d(), "3DoF, (53) k = 1/2")):
+        wc, ws, wp, rows = flight_det_cross_check(m, pol, ctx.dps)
+        worst_c, worst_p = max(worst_c, wc), min(worst_p, wp)
+        lines.append(f"{name}: corrected (30) with the numeric ∇t_TD matches det DF2 to {mpmath.nstr(wc, 3)}; "
+                     f"the printed (30) is off by ≥ {mpmath.nstr(wp, 3)}")
+    note = r.note + " Numeric cross-check (implicit-function Jacobian of the flight map): " + "; ".join(lines) + "."
+    verdict = r.verdict if worst_c < tol(ctx) else "refuted"
+    if verdict == "proved" and worst_p > tol(ctx):
+        verdict = "discrepancy"
+    return ClaimResult(verdict, r.paper_value or "1 − ∂_{z0}t + ż0∂_{z0}t + θ̇0∂_{θ0}t",
+                       r.computed_value, mpmath.nstr(worst_c, 3), nstr(tol(ctx)), note)
+
+
+@claim("eq31-33.det-formula", "eqs. (31), (33)",
+       "det D_xF2 = 1 + Δnum/Δden at t = t_TD in terms of the partials of φ (3DoF (31), 2DoF (33))", "symbolic")
+def _eq31(ctx):
+    r2 = from_derivation("flight_det_2d", refs=("(33)",))
+    r3 = from_derivation("flight_det", refs=("(31)",))
+    lines, worst = [], mpmath.mpf(0)
+    for m, pol, name in ((model2(), rhex_policy("1/6"), "2DoF (33), policy (49) k = 1/6"),
+                         (model2(), rhex_policy("33/10"), "2DoF (33), policy (49) k = 3.3"),
+                         (model3(), policy53_3d(), "3DoF (31), policy (53) k = 1/2, α = 14t + π")):
+        _, ws, _, rows = flight_det_cross_check(m, pol, ctx.dps, n=2, seed=31)
+        worst = max(worst, ws)
+        lines.append(f"{name}: symbolic det at t_TD vs numeric det DF2: max diff {mpmath.nstr(ws, 3)} "
+                     f"(e.g. det = {nstr(rows[0][2], 15)} at x0 = {nstr(rows[0][0], 6)})")
+    bad = [r for r in (r2, r3) if r.verdict != "proved"]
+    verdict = "refuted" if worst > tol(ctx) else ("discrepancy" if bad else "proved")
+    note = r3.note + " " + r2.note + " Numeric cross-check: " + "; ".join(lines) + "."
+    return ClaimResult(verdict, "; ".join(filter(None, (r3.paper_value, r2.paper_value))),
+                       "; ".join(filter(None, (r3.computed_value, r2.computed_value))), mpmath.nstr(worst, 3),
+                       nstr(tol(ctx)), note)
+
+
+@claim("eq32-34.det-R2-F2", "eqs. (32), (34)",
+       "det D_xR2(x) = det D_xF2(Gx) (3DoF, det G = 1) and = −det D_xF2(Gx) (2DoF, det G = −1)", "symbolic")
+def _eq32(ctx):
+    from symfactor.numeric.return_map import ReturnMap
+
+    r = from_derivation("flight_det_relations", refs=("(32)", "(34)"))
+    worst = mpmath.mpf(0)
+    for m, pol, sign in ((model2(), rhex_policy("1/6"), -1), (model3(), policy53_3d(), 1)):
+        rm = ReturnMap(m, pol, dps=ctx.dps)
+        for x0 in _liftoffs(m.dof, 2, 41):
+            x = rm.G(x0)  # a touchdown-coordinate point whose G-image is the liftoff x0
+            r2 = rm.R2(x, jacobian=True)
+            worst = max(worst, abs(mpmath.det(r2.jacobian) - sign * mpmath.det(r2.flight.jacobian)))
+    note = r.note + f" Numerically: max |det DR2(x) ∓ det DF2(Gx)| = {mpmath.nstr(worst, 3)} (2DoF sign −, 3DoF sign +)."
+    verdict = r.verdict if worst < tol(ctx) else "refuted"
+    return ClaimResult(verdict, r.paper_value, r.computed_value, mpmath.nstr(worst, 3), nstr(tol(ctx)), note)
+
+
+@claim("sec3.1.2.R2-eigenvalues", "Sec. 3.1.2 (text after (31) and (33))",
+       "at a fixed point of F2∘G the eigenvalues of D R2 are {1, −det D_xF2(Gx̄)} (2DoF) / {1, 1, −1, −det} (3DoF)", "numeric")
+def _r2_eig(ctx):
+    r = from_derivation("flight_det_relations", refs=("eigenvalues",))
+    lines, worst = [], mpmath.mpf(0)
+    for k in ("1/6", "1", "33/10"):
+        fp = fixed_point(ctx, k)
+        r2 = return_map(ctx, k).R2(fp.x, jacobian=True)
+        ev = sorted(mpmath.eig(r2.jacobian)[0], key=lambda e: -mpmath.re(e))
+        dF = mpmath.det(r2.flight.jacobian)
+        worst = max(worst, abs(ev[0] - 1), abs(ev[1] + dF))
+        lines.append(f"k = {K_PRINTED[k]}: eig D R2(x̄) = {nstr(ev[0], 12)}, {nstr(ev[1], 12)}; −det DF2(Gx̄) = {nstr(-dF, 12)}")
+    note = r.note + " Numerically (2DoF, policy (49)): " + "; ".join(lines) + "."
+    verdict = ("confirmed" if r.verdict == "proved" else r.verdict) if worst < tol(ctx) else "refuted"
+    return ClaimResult(verdict, "{1, −det D_x(F2∘G(x̄))}", "{1, −det D_xF2(Gx̄)} = {1, det D_xR2(x̄)}",
+                       mpmath.nstr(worst, 3), nstr(tol(ctx)), note)
+
+
+@claim("sec3.1.2.symmetric-flight", "Sec. 3.1.2 (text after (31))",
+       "at a symmetric fixed point t_TD = 2ż0 and sin φ(t_TD) = −√(1 − z̄0²) (and θ(t_TD) = −θ̄0 in 3DoF)", "numeric")
+def _sym_flight(ctx):
+    lines, worst = [], mpmath.mpf(0)
+    for k in K_VALUES:
+        fp = fixed_point(ctx, k)
+        fl = return_map(ctx, k).R2(fp.x).flight
+        z_, zd_ = fl.x0
+        d1, d2 = abs(fl.t - 2 * zd_), abs(mpmath.sin(fl.phi) + mpmath.sqrt(1 - z_**2))
+        worst = max(worst, d1, d2)
+        lines.append(f"k = {K_PRINTED[k]}: t_TD − 2ż0 = {mpmath.nstr(fl.t - 2 * zd_, 3)}, sin φ + √(1−z0²) = {mpmath.nstr(d2, 3)}")
+    note = "; ".join(lines) + ". (3DoF: see the Fig. 5 claim, where θ(t_TD) = −θ0 is checked at its fixed point.)"
+    return ClaimResult("confirmed" if worst < tol(ctx) else "refuted", "t_TD = 2ż0, sin φ = −√(1−z0²)",
+                       f"max defect {mpmath.nstr(worst, 3)}", mpmath.nstr(worst, 3), nstr(tol(ctx)), note)
+
+
+@claim("eq35.det-factorisation", "eq. (35)",
+       "|det D_xR(x̄)| = |det D_xR2(x̄)|·|det D_xR1(x̄)| with |det D_xR1(x̄)| = 1 at a symmetric fixed point", "numeric")
+def _eq35(ctx):
+    r = from_derivation("det_factorisation")
+    lines, worst = [], mpmath.mpf(0)
+    for k in K_VALUES:
+        fp = fixed_point(ctx, k)
+        d1 = mpmath.det(fp.R1_jacobian)
+        d2 = mpmath.det(fp.R2_jacobian)
+        worst = max(worst, abs(abs(fp.det) - abs(d2)), abs(abs(d1) - 1))
+        lines.append(f"k = {K_PRINTED[k]}: |det DR| = {nstr(abs(fp.det), 20)}, |det DR2| = {nstr(abs(d2), 20)}, det DR1 = {nstr(d1, 8)}")
+    note = r.note + " Numerically: " + "; ".join(lines) + "."
+    verdict = ("confirmed" if r.verdict == "proved" else r.verdict) if worst < tol(ctx) else "refuted"
+    return ClaimResult(verdict, "|det DR| = |det DR2|, |det DR1| = 1", f"max defect {mpmath.nstr(worst, 3)}",
+                       mpmath.nstr(worst, 3), nstr(tol(ctx)), note)
+
+
+@claim("eq50.closed-form", "eq. (50)",
+       "for policy (49): |det D_xR(x̄)| = |1 + (−ż̄(k−1))/(−ż̄ + ω√(1−z̄²))|", "symbolic")
+def _eq50(ctx):
+    return from_derivation("rhex_det", refs=("(50)",))
+
+
+@claim("eq50.k-intervals", "eq. (50), case distinction",
+       "|det| < 1 for ω√(1−z̄²)/ż̄ < k < 1, = 1 for k = 1, > 1 for k > 1", "symbolic")
+def _eq50_k(ctx):
+    from symfactor.symbolic.flight_map import k_intervals
+
+    r = from_derivation("rhex_det")
+    ki = k_intervals()
+    fp = fixed_point(ctx, "1")
+    zb, zdb = fp.x
+    with mpmath.mp.workdps(ctx.dps):
+        printed_lb = OMEGA * mpmath.sqrt(1 - zb**2) / zdb
+        derived_lb = 2 * OMEGA * mpmath.sqrt(1 - zb**2) / zdb - 1
+    note = (r.note + f" Derived quadratic N² − D² = {sp.sstr(ki['quadratic'])}, roots {sp.sstr(ki['roots'])}. "
+            f"At the k = 1 fixed point x̄ = ({nstr(zb, 12)}, {nstr(zdb, 12)}), ω = 14: printed lower bound "
+            f"ω√(1−z̄²)/ż̄ = {nstr(printed_lb, 12)}, derived k* = 2ω√(1−z̄²)/ż̄ − 1 = {nstr(derived_lb, 12)}; "
+            "|det| > 1 also for k < k* (not only k > 1). Both readings agree on the five k of Fig. 3 (all above both bounds).")
+    verdict = "discrepancy" if r.verdict in ("proved", "discrepancy") else r.verdict
+    return ClaimResult(verdict, "ω√(1−z̄²)/ż̄ < k < 1", f"k* < k < 1 with k* = {sp.sstr(ki['k_star'])}",
+                       nstr(abs(printed_lb - derived_lb), 12), None, note)
+
+
+@claim("sec3.3.2.stability-classes", "Sec. 3.3.2; Sec. 3.1.3",
+       "complex-conjugate eigenvalues at the five k, so |det| decides: k = 1/6, 0.5 stable, k = 1 neutral, k = 2, 3.3 unstable", "numeric")
+def _classes(ctx):
+    expected = {"1/6": "asymptotically stable", "1/2": "asymptotically stable", "1": "neutral", "2": "unstable",
+                "33/10": "unstable"}
+    lines, ok = [], True
+    for k in K_VALUES:
+        fp = fixed_point(ctx, k)
+        ev = fp.eigenvalues
+        cc = abs(mpmath.im(ev[0])) > 0 and abs(ev[0] - mpmath.conj(ev[1])) < tol(ctx)
+        by_det = ("asymptotically stable" if abs(fp.det) < 1 - tol(ctx) else
+                  "unstable" if abs(fp.det) > 1 + tol(ctx) else "neutral")
+        ok &= cc and by_det == expected[k] and fp.stability == expected[k]
+        lines.append(f"k = {K_PRINTED[k]}: λ = {nstr(ev[0], 10)}, {nstr(ev[1], 10)}; |det| = {nstr(abs(fp.det), 12)} → "
+                     f"{by_det}; eigenvalue class {fp.stability}")
+    return ClaimResult("confirmed" if ok else "refuted", "stable/neutral/unstable as printed",
+                       "; ".join(f"{K_PRINTED[k]}: {expected[k]}" for k in K_VALUES), None, None, "; ".join(lines) + ".")

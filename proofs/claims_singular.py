@@ -1,0 +1,204 @@
+"""Claims of Sections 3.2-3.3.1 (globally singular policies): eqs. (40)-(48), Sec. 3.2.2
+(deadbeat needs det = 0), the classification of the paper's policies (44)-(47), (49), (52),
+(53), the velocity-sensing claim of Sec. 3.3.1, and the touchdown-height convention of (44).
+"""
+
+from __future__ import annotations
+
+import mpmath
+import sympy as sp
+
+from symfactor.symbolic.models import t, z0, zd0
+from symfactor.symbolic.policy import (apex_clock, body_constant, constant_angle, leg_retraction, raibert, rhex,
+                                       rhex_family)
+
+from .claims_shared import from_derivation, model2, model3, points_near, tol
+from .registry import ClaimResult, claim, nstr
+
+__all__ = ["classify", "deadbeat_policies", "check_det_identically_zero"]
+
+
+def _derivation_with(label: str) -> str:
+    from symfactor.symbolic.derivation import all_derivations
+
+    for d in all_derivations():
+        if any(label == r or label in r for r in d.refs):
+            return d.key
+    raise KeyError(f"no registered derivation covers {label}")
+
+
+def classify(model, policy):
+    from symfactor.symbolic.characteristics import classify_singular
+
+    return classify_singular(model, policy)
+
+
+def deadbeat_policies():
+    """The singular policies of Sec. 3.3.1 with concrete parameters (our choice; the paper prints none).
+
+    (44) beta = 4/5 (touchdown at z = cos(4/5) = 0.697 by (19)); (45) t_s = 1, k_y = 1/20,
+    ydot* = 5/4; (46) alpha_A = 2 pi - 4/5, omega = 3/10; (47) a concrete clock
+    alpha(s) = 2 pi - 4/5 + s/4 (any alpha: det = 0 does not depend on it)."""
+    s = sp.Symbol("t", real=True)
+    return (("(44)", constant_angle(sp.Rational(4, 5))),
+            ("(45)", raibert(sp.Integer(1), sp.Rational(1, 20), sp.Rational(5, 4))),
+            ("(46)", leg_retraction(2 * sp.pi - sp.Rational(4, 5), sp.Rational(3, 10))),
+            ("(47)", apex_clock(2 * sp.pi - sp.Rational(4, 5) + s / 4)))
+
+
+def check_det_identically_zero(model, policy, dps, points, label=""):
+    """Numeric ``det D_xR`` at touchdown states of X (the Fig. 2 box) for a policy."""
+    from symfactor.numeric.return_map import ReturnMap
+
+    rm = ReturnMap(model, policy, dps=dps)
+    dets, norms = [], []
+    for x in points:
+        r = rm.R(x, jacobian=True)
+        dets.append(mpmath.det(r.jacobian))
+        norms.append(mpmath.mnorm(r.jacobian, 1))
+    worst = max(abs(d) for d in dets)
+    return worst, max(norms), dets
+
+
+_X_POINTS = [(mpmath.mpf(a), mpmath.mpf(b)) for a, b in (("0.9", "-0.3"), ("0.95", "-0.5"), ("0.97", "-0.2"))]
+
+
+@claim("eq40.pde", "eq. (40), Sec. 3.2.3",
+       "det D_xF2 ≡ 0 ⟺ ∂_tφ + ∂_{ż0}φ − ż0∂_{z0}φ − θ̇0∂_{θ0}φ = 0 (printed ∂_{z0}: lost overdot)", "symbolic")
+def _eq40(ctx):
+    return from_derivation("singular_pde")
+
+
+@claim("eq41-42.invariants", "eqs. (41)–(42)",
+       "the characteristics give the apex coordinates t − t_A, z_A = z0 + ż0²/2, θ_A = θ0 + θ̇0ż0, θ̇_A (t_A = ż0)", "symbolic")
+def _eq41(ctx):
+    return from_derivation("characteristics")
+
+
+@claim("eq43.touchdown-time", "eq. (43)", "a globally singular policy has t_TD = t_A + τ(z_A, θ_A, θ̇_A)", "symbolic")
+def _eq43(ctx):
+    return from_derivation("singular_touchdown")
+
+
+_EXPECTED = {"(44)": True, "(45)": True, "(46)": True, "(47)": True, "(49) k=1/6": False, "(49) k=1": False,
+             "(49) k=33/10": False, "(52)": True, "(53) k=1/2": False}
+
+
+def _catalogue():
+    m2, m3 = model2(), model3()
+    items = [(lab, m2, pol) for lab, pol in deadbeat_policies()]
+    items[3] = ("(47)", m2, apex_clock())  # undefined alpha: the claim is for every profile
+    for k in ("1/6", "1", "33/10"):
+        items.append((f"(49) k={k}", m2, rhex(14, sp.Rational(k), sp.pi)))
+    items.append(("(52)", m3, body_constant(sp.Rational(10562, 10000))))
+    items.append(("(53) k=1/2", m3, rhex_family(sp.Rational(1, 2))))
+    return items
+
+
+@claim("sec3.3.1.classification", "Sec. 3.3.1–3.4; eqs. (44)–(47), (49), (52), (53)",
+       "(44)–(47) and (52) are globally singular (det D_xF2 ≡ 0); (49) and (53) are not", "symbolic")
+def _classification(ctx):
+    lines, ok = [], True
+    for lab, m, pol in _catalogue():
+        r = classify(m, pol)
+        good = r.globally_singular == _EXPECTED[lab]
+        ok &= good
+        detail = "residual Lφ ≡ 0" if r.globally_singular else f"Lφ = {sp.sstr(r.residual)[:80]}; counterexample {r.counterexample}"
+        lines.append(f"{lab}: {'singular' if r.globally_singular else 'not singular'} ({detail})")
+    return ClaimResult("proved" if ok else "refuted", "(44)–(47), (52) singular; (49), (53) not",
+                       "as stated" if ok else "differs (see note)", None, None,
+                       "classify_singular (PDE (40) applied to φ, simplified; counterexample point when non-zero): "
+                       + "; ".join(lines) + ".")
+
+
+@claim("sec3.3.1.velocity-sensing", "Sec. 3.3.1; Sec. 1.3 contribution 2(a)",
+       "every globally singular 2DoF policy needs vertical-velocity sensing (through t_A = ż0 or z_A), unless φ is constant", "symbolic")
+def _velocity(ctx):
+    lines, ok = [], True
+    for lab, m, pol in _catalogue()[:4]:
+        r = classify(m, pol)
+        s = r.sensing
+        ok &= bool(s.get("velocity_sensing"))
+        lines.append(f"{lab}: uses {s.get('uses')}, explicit velocity {s.get('explicit_velocity')}, apex detection "
+                     f"{s.get('apex_detection')}")
+    # the general statement: Phi(t - t_A, z_A) depends on zd0 unless constant
+    Phi = sp.Function("Phi")
+    gen = Phi(t - zd0, z0 + zd0**2 / 2)
+    dz = sp.simplify(sp.diff(gen, zd0))
+    note = ("General form (41) in 2DoF: φ = Φ(t − ż0, z0 + ż0²/2); ∂φ/∂ż0 = " + sp.sstr(dz) +
+            ", which vanishes identically only if Φ is constant in both arguments. Catalogue: " + "; ".join(lines) +
+            ". (44) is constant but active only after apex: its enforcement needs t_A = ż0 (S1(ii)), as the paper says.")
+    return ClaimResult("proved" if ok else "refuted", "velocity sensing needed", "yes for all four", None, None, note)
+
+
+@claim("sec3.2.2.deadbeat-det0", "Sec. 3.2.2, eq. (39)",
+       "deadbeat (and the singular policies of Sec. 3.3.1) have det D_xR ≡ 0 on the section, not only at x̄", "numeric")
+def _deadbeat(ctx):
+    lines, worst = [], mpmath.mpf(0)
+    for lab, pol in deadbeat_policies():
+        w, nrm, dets = check_det_identically_zero(model2(), pol, ctx.dps, _X_POINTS)
+        worst = max(worst, w / nrm)
+        lines.append(f"{lab}: max |det D_xR| = {mpmath.nstr(w, 3)} at 3 points of X (‖D_xR‖₁ up to {mpmath.nstr(nrm, 4)})")
+    extra = " (The two-step deadbeat profile of Fig. 2(d) is checked in the Fig. 2(d) claim.)"
+    t_ = tol(ctx, 8)
+    note = "Relative |det D_xR|/‖D_xR‖ at dps " + str(ctx.dps) + ": " + "; ".join(lines) + "." + extra
+    return ClaimResult("confirmed" if worst < t_ else "refuted", "det D_xR ≡ 0", f"max relative |det| {mpmath.nstr(worst, 3)}",
+                       mpmath.nstr(worst, 3), nstr(t_), note)
+
+
+@claim("eq44.touchdown-height", "eq. (44) with (19); Sec. 3.3.1 interval; Fig. 5 caption",
+       "with φ = 2π − β the COM is above the touchdown height sin β on (ż0 ∓ √(ż0² + 2(z0 − sin β)))", "symbolic")
+def _eq44(ctx):
+    beta, c, tt = sp.symbols("beta c tt", real=True)
+    flow_z = z0 + zd0 * tt - tt**2 / 2
+    h = flow_z - sp.cos(2 * sp.pi - beta)  # (19) with (44)
+    roots = sp.solve(sp.Eq(flow_z, c), tt)
+    c_touch = sp.simplify(sp.cos(2 * sp.pi - beta))
+    derived = [sp.simplify(r.subs(c, c_touch)) for r in roots]
+    printed = [zd0 - sp.sqrt(zd0**2 + 2 * (z0 - sp.sin(beta))), zd0 + sp.sqrt(zd0**2 + 2 * (z0 - sp.sin(beta)))]
+    same = all(any(sp.simplify(p - d) == 0 for d in derived) for p in printed)
+    # the horizontal reading: phi = 2 pi - (pi/2 - beta) gives touchdown height sin(beta)
+    c_h = sp.simplify(sp.cos(2 * sp.pi - (sp.pi / 2 - beta)))
+    hor = [sp.simplify(r.subs(c, c_h)) for r in roots]
+    same_h = all(any(sp.simplify(p - d) == 0 for d in hor) for p in printed)
+    b = mpmath.mpf("1.0562")
+    note = ("Solving z0 + ż0 t − t²/2 = cos φ with (44) φ = 2π − β (β from the vertical, as (19) measures φ) gives the "
+            f"touchdown height cos β and the interval {sp.sstr(derived)}; the printed interval uses sin β "
+            f"(equal to the derived one: {same}). Reading β from the horizontal (φ = 2π − (π/2 − β) = 3π/2 + β) gives touchdown "
+            f"height {sp.sstr(c_h)} and reproduces the printed interval ({same_h}). The Fig. 5 caption z0 = cos(θ0 + π/2 − β) "
+            "also measures β from the horizontal, and with the caption's β = 1.0562 only that reading is a plausible runner: "
+            f"touchdown height sin β = {mpmath.nstr(mpmath.sin(b), 6)} vs cos β = {mpmath.nstr(mpmath.cos(b), 6)} (see the Fig. 5 "
+            "claim). So the paper means β from the horizontal in the text and the caption, while (44)/(52) written with (19) "
+            "are from the vertical: an internal inconsistency of conventions.")
+    verdict = "discrepancy" if (not same and same_h) else ("proved" if same else "refuted")
+    return ClaimResult(verdict, "(ż0 ∓ √(ż0² + 2(z0 − sin β))) [height sin β]",
+                       f"(ż0 ∓ √(ż0² + 2(z0 − cos β))) [height cos β, by (19)]", None, None, note)
+
+
+@claim("eq45.raibert-ydot", "eq. (45), Sec. 3.3.1",
+       "ẏ0 = √(2(E − z_A)) on the liftoff section, so Raibert's policy (45) is of the form (41)", "symbolic")
+def _eq45(ctx):
+    m = model2()
+    yd2 = m.ydot_squared([z0, zd0])  # 2 (E0 - z0) - zd0^2 on zeta = 1 (V = 0, P3)
+    zA = z0 + zd0**2 / 2
+    ok = sp.simplify(yd2 - 2 * (m.E0 - zA)) == 0
+    r = classify(m, raibert(sp.Rational(3, 4), sp.Rational(1, 20), sp.Rational(5, 4)))
+    note = (f"On ζ = 1 (V = 0 by P3) energy gives ẏ0² = {sp.sstr(yd2)} = 2(E0 − z_A) with z_A = z0 + ż0²/2: {ok}. "
+            f"Hence (45) depends on x0 only through z_A and is globally singular: {r.globally_singular}.")
+    return ClaimResult("proved" if ok and r.globally_singular else "refuted", "ẏ0 = √(2(E − z_A))", "identity holds",
+                       None, None, note)
+
+
+@claim("eq48.apex-threshold", "eq. (48)", "h2 = z(t) − cos Φ(t − t_A, z_A) = z_A − (t − t_A)²/2 − cos Φ(t − t_A, z_A)", "symbolic")
+def _eq48(ctx):
+    lhs = z0 + zd0 * t - t**2 / 2
+    rhs = (z0 + zd0**2 / 2) - (t - zd0) ** 2 / 2
+    ok = sp.expand(lhs - rhs) == 0
+    return ClaimResult("proved" if ok else "refuted", "z(t) = z_A − (t − t_A)²/2", "identity holds" if ok else "fails",
+                       None, None, "Flight flow (17): z0 + ż0 t − t²/2 − (z_A − (t − ż0)²/2) expands to 0 with t_A = ż0.")
+
+
+@claim("eq51.body-frame", "eqs. (37), (51), Sec. 3.4",
+       "in body coordinates (t, φ_B0, φ̇_B0) the PDE (40) has the coefficient (z0² − 1 + ż0²z0)/(1 − z0)^{3/2}; singular ⇒ φ_CB const", "symbolic")
+def _eq51(ctx):
+    return from_derivation("body_frame")
