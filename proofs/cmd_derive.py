@@ -1,0 +1,107 @@
+"""``symfactor derive``: symbolic results for any model and policy, and the LaTeX document.
+
+Sub-subcommands (issue 2, command-line contract):
+
+* ``derive det --model ... --policy EXPR [--param NAME=VALUE ...] [--json]`` --
+  :math:`\\det D_xF_2` (eq. (31)/(33)) as a function of ``t, z0, zd0[, theta0, thetad0]`` (to be
+  evaluated at ``t = t_TD``), its value at a symmetric fixed point, and LaTeX;
+  JSON keys ``det``, ``det_at_symmetric_fixed_point``, ``latex``.
+* ``derive singular ...`` -- is the flight map globally singular (PDE (40))?
+  JSON keys ``globally_singular``, ``residual``, ``counterexample``.
+* ``derive involution ...`` -- Lemma 2 for the flight factor :math:`R_2 = F_2\\circ G`;
+  JSON keys ``involution``, ``condition``, ``counterexample``.
+* ``derive latex --out DIR [--pdf]`` -- the standalone document of all derivations.
+
+Policy expressions are parsed by the whitelist parser; a malformed or unsafe expression is a
+:class:`~symfactor.symbolic.errors.InvalidExpression` (exit status 2, one line).
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from symfactor.proofs.cli_common import (add_model_options, add_policy_options, emit_json, model_from_args,
+                                         policy_from_args)
+
+__all__ = ["add_parser", "run_det", "run_singular", "run_involution", "run_latex", "det_json", "singular_json",
+           "involution_json"]
+
+
+def det_json(model, policy) -> dict:
+    """The ``derive det`` JSON object for ``model`` and ``policy``."""
+    from symfactor.symbolic.flight_map import det_at_symmetric_fixed_point, det_flight_map
+    from symfactor.symbolic.latex import latex_of
+
+    det = det_flight_map(model, policy)
+    at_fp = sp.factor(sp.together(det_at_symmetric_fixed_point(model, policy)))
+    return {"det": sp.sstr(det), "det_at_symmetric_fixed_point": sp.sstr(at_fp),
+            "latex": r"\det D_xF_2 = " + latex_of(det) + r"\Big|_{t = t_{TD}}"}
+
+
+def singular_json(model, policy) -> dict:
+    """The ``derive singular`` JSON object."""
+    from symfactor.symbolic.characteristics import classify_singular
+
+    res = classify_singular(model, policy)
+    out = res.to_json()
+    out["proof"] = res.proof
+    out["sensing"] = res.sensing
+    out["apex_form"] = None if res.apex_form is None else sp.sstr(res.apex_form)
+    return out
+
+
+def involution_json(model, policy) -> dict:
+    """The ``derive involution`` JSON object (helper S1's Lemma-2 checker)."""
+    from symfactor.symbolic.involution import check_flight_involution
+
+    res = check_flight_involution(model, policy)
+    return {"involution": bool(res.involution), "condition": sp.sstr(res.condition),
+            "counterexample": res.counterexample, "proof": getattr(res, "proof", "")}
+
+
+def _print(obj: dict, args) -> int:
+    if args.json:
+        emit_json(obj)
+    else:
+        for key, value in obj.items():
+            print(f"{key}: {value}")
+    return 0
+
+
+def run_det(args) -> int:
+    return _print(det_json(model_from_args(args), policy_from_args(args)), args)
+
+
+def run_singular(args) -> int:
+    return _print(singular_json(model_from_args(args), policy_from_args(args)), args)
+
+
+def run_involution(args) -> int:
+    return _print(involution_json(model_from_args(args), policy_from_args(args)), args)
+
+
+def run_latex(args) -> int:
+    from symfactor.symbolic.latex import write
+
+    paths = write(args.out, pdf=args.pdf)
+    for kind, path in paths.items():
+        print(f"{kind}: {path}")
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    """Add ``derive`` with its sub-subcommands ``det``, ``singular``, ``involution``, ``latex``."""
+    p = subparsers.add_parser("derive", help="symbolic results (det D_xF_2, singularity, involution, LaTeX)")
+    sub = p.add_subparsers(dest="derive_command", required=True, parser_class=type(p))
+    for name, fn, text in (("det", run_det, "det D_xF_2 for a policy (eqs. (31), (33)) and at a symmetric fixed point"),
+                           ("singular", run_singular, "is the flight map globally singular (PDE (40))?"),
+                           ("involution", run_involution, "Lemma 2 for R2 = F2 o G (Appendix A)")):
+        q = sub.add_parser(name, help=text)
+        add_model_options(q)
+        add_policy_options(q)
+        q.add_argument("--json", action="store_true", help="print JSON")
+        q.set_defaults(run=fn)
+    q = sub.add_parser("latex", help="write the standalone LaTeX document of all derivations")
+    q.add_argument("--out", required=True, help="output directory")
+    q.add_argument("--pdf", action="store_true", help="also compile it with pdflatex")
+    q.set_defaults(run=run_latex)

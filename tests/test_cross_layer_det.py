@@ -1,0 +1,115 @@
+"""Cross-layer property: the symbolic det D_xF_2 equals a finite-difference determinant.
+
+For random smooth policies from a small grammar and random liftoff states, the touchdown
+equation (19) is solved here with ``mpmath.findroot`` at 40 digits (independent of
+``symfactor.numeric``), the flight map x0 -> f2^{t_TD(x0)}(x0) (closed form (17)) is
+differentiated by a 6th-order central finite difference, and its determinant is compared with
+:func:`symfactor.symbolic.flight_map.det_flight_map` evaluated at the computed touchdown time,
+to 25 digits.
+"""
+
+import mpmath
+import sympy as sp
+from hypothesis import assume, given, strategies as st
+
+from symfactor.symbolic.flight_map import det_flight_map
+from symfactor.symbolic.models import slip2d, slip3d, t, theta0, thetad0, z0, zd0
+from symfactor.symbolic.policy import Policy
+
+DPS = 40
+H = mpmath.mpf("1e-8")  # 6th-order stencil: truncation ~ h^6, rounding ~ 1e-40 / h
+STENCIL = ((-3, -1), (-2, 9), (-1, -45), (1, 45), (2, -9), (3, 1))  # weights / (60 h)
+
+rat = st.integers(-20, 20).map(lambda n: sp.Rational(n, 10))
+
+
+@st.composite
+def grammar(draw, dof):
+    """Sums/products of a*t, b*z0, c*zd0 (d*theta0, e*thetad0), sin, cos, acos(z0)."""
+    vars_ = [t, z0, zd0] + ([theta0, thetad0] if dof == 3 else [])
+    def linear():
+        return sum(draw(rat) * v for v in vars_)
+    atoms = [linear, lambda: sp.sin(linear()), lambda: sp.cos(linear()), lambda: draw(rat) * sp.acos(z0),
+             lambda: linear() * linear()]
+    n = draw(st.integers(1, 3))
+    expr = sp.Integer(0)
+    for _ in range(n):
+        expr += atoms[draw(st.integers(0, len(atoms) - 1))]()
+    return expr
+
+
+def _flow(x0, T, dof):
+    if dof == 2:
+        zz, vv = x0
+        return [zz + vv * T - T**2 / 2, vv - T]
+    zz, th, vv, thd = x0
+    return [zz + vv * T - T**2 / 2, th + thd * T, vv - T, thd]
+
+
+def _check(dof, g, state, tstar, branch, filt=assume):
+    model = slip3d() if dof == 3 else slip2d()
+    X = (z0, theta0, zd0, thetad0) if dof == 3 else (z0, zd0)
+    subs = dict(zip(X, state))
+    z_star = subs[z0] + subs[zd0] * tstar - tstar**2 / 2
+    filt(abs(z_star) < sp.Rational(19, 20))
+    # shift the policy so that the toe touches the ground at t* for the base state (exact)
+    c = branch * sp.acos(z_star) - g.subs({**subs, t: tstar})
+    policy = Policy(g + c, name="random")
+    phi_f = sp.lambdify((t, *X), g + c, modules="mpmath")
+    dphi_t = sp.lambdify((t, *X), sp.diff(g, t), modules="mpmath")
+    with mpmath.mp.workdps(DPS):
+        x_base = [mpmath.mpf(sp.Rational(v).p) / sp.Rational(v).q for v in state]
+        def h(T, x):
+            zz, vv = x[0], x[2 if dof == 3 else 1]
+            return zz + vv * T - T**2 / 2 - mpmath.cos(phi_f(T, *x))
+        def ht(T, x):
+            vv = x[2 if dof == 3 else 1]
+            return vv - T + mpmath.sin(phi_f(T, *x)) * dphi_t(T, *x)
+        t0 = mpmath.mpf(sp.Rational(tstar).p) / sp.Rational(tstar).q
+        filt(abs(ht(t0, x_base)) > mpmath.mpf("0.1"))  # transversal touchdown
+        def touchdown(x):
+            T = mpmath.findroot(lambda s: h(s, x), t0, tol=mpmath.mpf(10) ** (-2 * DPS + 6))
+            for _ in range(2):  # Newton polish
+                T -= h(T, x) / ht(T, x)
+            assert abs(h(T, x)) < mpmath.mpf(10) ** (-DPS + 3)
+            return T
+        T_base = touchdown(x_base)
+        n = len(x_base)
+        J = mpmath.matrix(n, n)
+        for j in range(n):
+            col = [mpmath.mpf(0)] * n
+            for k, w in STENCIL:
+                x = list(x_base)
+                x[j] += k * H
+                F = _flow(x, touchdown(x), dof)
+                for i in range(n):
+                    col[i] += w * F[i]
+            for i in range(n):
+                J[i, j] = col[i] / (60 * H)
+        fd = mpmath.det(J)
+        det_fn = sp.lambdify((t, *X), det_flight_map(model, policy), modules="mpmath")
+        sym = det_fn(T_base, *x_base)
+        assert abs(sym - fd) <= mpmath.mpf(10) ** -25 * max(1, abs(sym)), (policy, state, sym, fd)
+    return True
+
+
+@given(g=grammar(2), zz=st.integers(60, 95), vv=st.integers(-50, 100), ts=st.integers(2, 15),
+       branch=st.sampled_from([-1, 1]))
+def test_symbolic_det_equals_finite_difference_det_2dof(g, zz, vv, ts, branch):
+    assert _check(2, g, (sp.Rational(zz, 100), sp.Rational(vv, 100)), sp.Rational(ts, 10), branch)
+
+
+@given(g=grammar(3), zz=st.integers(60, 95), th=st.integers(-20, 20), vv=st.integers(-50, 100),
+       thd=st.integers(-50, 50), ts=st.integers(2, 15), branch=st.sampled_from([-1, 1]))
+def test_symbolic_det_equals_finite_difference_det_3dof(g, zz, th, vv, thd, ts, branch):
+    state = (sp.Rational(zz, 100), sp.Rational(th, 100), sp.Rational(vv, 100), sp.Rational(thd, 100))
+    assert _check(3, g, state, sp.Rational(ts, 10), branch)
+
+
+def test_rhex_policy_pinned_case():
+    """Policy (49), k = 1/6, omega = 14, at a hand-picked state (pinned example)."""
+    from symfactor.symbolic.policy import rhex
+    g = rhex(14, sp.Rational(1, 6), 0).bound(slip2d())
+    def require(cond):
+        assert cond, "pinned example must be a valid transversal touchdown"
+    assert _check(2, g, (sp.Rational(9, 10), sp.Rational(3, 10)), sp.Rational(1, 2), -1, filt=require)
