@@ -1,0 +1,70 @@
+"""Tests of ``symfactor derive`` (det, singular, involution) through the CLI entry point."""
+
+import json
+
+import pytest
+
+from symfactor.proofs import cli
+
+
+@pytest.fixture
+def run(monkeypatch, capsys):
+    # only the derive command: the parser must not depend on other helpers' modules here
+    monkeypatch.setattr(cli, "COMMANDS", {"derive": "cmd_derive"})
+
+    def _run(*argv):
+        code = cli.main(list(argv))
+        out = capsys.readouterr()
+        return code, out.out, out.err
+    return _run
+
+
+RHEX = ["--policy", "omega*t + k*acos(z0) + alpha_A", "--param", "omega=14", "--param", "alpha_A=pi"]
+
+
+def test_det_json_keys(run):
+    code, out, _ = run("derive", "det", *RHEX, "--param", "k=1/6", "--json")
+    assert code == 0
+    obj = json.loads(out)
+    assert set(obj) == {"det", "det_at_symmetric_fixed_point", "latex"}
+    assert "zd0" in obj["det"] and "sqrt(1 - z**2)" in obj["det_at_symmetric_fixed_point"]
+
+
+def test_det_k_one_at_fixed_point_is_one(run):
+    code, out, _ = run("derive", "det", *RHEX, "--param", "k=1", "--json")
+    assert code == 0 and json.loads(out)["det_at_symmetric_fixed_point"] == "1"
+
+
+def test_singular_json(run):
+    code, out, _ = run("derive", "singular", "--policy", "2*pi - beta", "--param", "beta=6/5",
+                       "--active-after", "apex", "--json")
+    obj = json.loads(out)
+    assert code == 0 and obj["globally_singular"] is True and obj["counterexample"] is None
+    code, out, _ = run("derive", "singular", *RHEX, "--param", "k=2", "--json")
+    obj = json.loads(out)
+    assert obj["globally_singular"] is False and obj["counterexample"]["t_is_touchdown"] is True
+    assert {"globally_singular", "residual", "counterexample"} <= set(obj)
+
+
+def test_singular_3dof(run):
+    code, out, _ = run("derive", "singular", "--model", "slip3d", "--policy", "2*pi - 1 - theta0 - thetad0*t", "--json")
+    assert code == 0 and json.loads(out)["globally_singular"] is True
+
+
+def test_involution_json(run):
+    code, out, _ = run("derive", "involution", *RHEX, "--param", "k=1", "--json")
+    obj = json.loads(out)
+    assert code == 0 and {"involution", "condition", "counterexample"} <= set(obj)
+    assert obj["involution"] is True
+
+
+@pytest.mark.parametrize("expr", ["__import__('os').system('true')", "z0.real", "lambda: 1", "foo*t", "t +", "[t]"])
+def test_unsafe_or_malformed_expression_exits_2(run, expr):
+    code, out, err = run("derive", "det", "--policy", expr, "--json")
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith("symfactor: error:")
+
+
+def test_missing_parameter_exits_2(run):
+    code, _, err = run("derive", "det", "--policy", "omega*t", "--json")
+    assert code == 2 and "omega" in err

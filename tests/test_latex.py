@@ -1,0 +1,27 @@
+"""``symfactor derive latex``: the standalone document compiles with pdflatex.
+
+CI installs texlive-latex-base; a missing pdflatex is a FAILURE here, not a skip.
+"""
+
+import re
+import shutil
+
+from symfactor.proofs import cli
+from symfactor.symbolic.derivation import Equation, all_derivations
+
+
+def test_latex_document_compiles_and_contains_every_label(tmp_path, monkeypatch, capsys):
+    assert shutil.which("pdflatex"), "pdflatex is required (apt-get install texlive-latex-base)"
+    monkeypatch.setattr(cli, "COMMANDS", {"derive": "cmd_derive"})
+    code = cli.main(["derive", "latex", "--out", str(tmp_path), "--pdf"])
+    assert code == 0, capsys.readouterr().err
+    tex = next(tmp_path.glob("*.tex")).read_text()
+    pdf = next(tmp_path.glob("*.pdf"))
+    assert pdf.stat().st_size > 1000
+    labels = {s.label.strip("()") for d in all_derivations() for s in d.steps if isinstance(s, Equation) and s.label}
+    assert {"30", "31", "33", "40", "42", "43", "50"} <= labels
+    tags = set(re.findall(r"\\tag\{([^}]*)\}", tex))
+    assert labels <= tags, sorted(labels - tags)
+    for d in all_derivations():
+        for f in d.findings:
+            assert f.printed in tex
