@@ -113,3 +113,22 @@ def test_rhex_policy_pinned_case():
     def require(cond):
         assert cond, "pinned example must be a valid transversal touchdown"
     assert _check(2, g, (sp.Rational(9, 10), sp.Rational(3, 10)), sp.Rational(1, 2), -1, filt=require)
+
+
+def test_eq50_equals_numeric_return_map_determinant_at_fixed_points():
+    """Eqs. (34), (35), (50) across layers: |det D_xR(xbar)| of the FULL return map (variational
+    equations through stance and flight, symfactor.numeric) equals |eq. (50)| at its fixed point."""
+    from symfactor.numeric.fixed_point import find_fixed_point
+    from symfactor.symbolic.flight_map import eq50, k_intervals
+    from symfactor.symbolic.models import z, zd
+    from symfactor.symbolic.policy import rhex
+
+    for k, stable in ((sp.Rational(1, 6), True), (sp.Rational(33, 10), False)):
+        fp = find_fixed_point(slip2d(), rhex(14, k, sp.pi), dps=30)
+        with mpmath.mp.workdps(30):
+            d50 = eq50(fp.x[0], fp.x[1], k, 14, dps=30)
+            assert abs(abs(fp.det) - abs(d50)) < mpmath.mpf(10) ** -20
+        k_star = k_intervals()["k_star"].subs({z: sp.Float(fp.x[0], 30), zd: sp.Float(fp.x[1], 30),
+                                               sp.Symbol("omega", real=True): 14})
+        assert bool(k_star < k) and bool(k < 1) if stable else not (bool(k_star < k) and bool(k < 1))
+        assert bool(abs(d50) < 1) is stable
