@@ -94,8 +94,16 @@ def _fig2_policy(panel: str, model):
         return raibert(t_s, k_y, yd_star), {"t_s": "3/4", "k_y": "1/20", "yd_star": "5/4",
                                              "ydot0": "sqrt(2 (E0 - z_A))"}
     if panel == "c":
-        alpha_A, omega = 2 * sp.pi - sp.Rational(3, 5), sp.Rational(3, 10)
-        return leg_retraction(alpha_A, omega), {"alpha_A": "2 pi - 3/5", "omega": "3/10"}
+        beta_s, delta_s = _target_touchdown(model, FIG2_TARGET_APEX)
+        omega = sp.Rational(3, 10)
+        aA = 2 * math.pi - beta_s - float(omega) * delta_s
+        alpha_A = sp.Rational(repr(aA))
+        return leg_retraction(alpha_A, omega), {
+            "alpha_A": repr(aA), "omega": "3/10",
+            "alpha_A_from": (f"2 pi - beta* - omega Delta* with the touchdown angle beta* = {beta_s!r} (from vertical) and "
+                             f"time from apex Delta* = {delta_s!r} that reach apex height {FIG2_TARGET_APEX} again, so that "
+                             "(c) and (d) share their fixed point, as the text says ('both return maps converge to the "
+                             "same point')")}
     if panel == "d":
         prof = _deadbeat_cached(repr(model), model, FIG2_TARGET_APEX)
         return prof["policy"], {"target_apex_height": FIG2_TARGET_APEX,
@@ -113,6 +121,30 @@ def _apex_after_touchdown(fm: FastReturnMap, zA, beta):
     lo = r.x @ fm._G
     za = lo[:, 0] + 0.5 * lo[:, 1] ** 2
     return np.where(r.forward, za, np.nan)
+
+
+def _target_touchdown(model, target):
+    """Touchdown angle beta* (from vertical, rising branch) and time from apex Delta* of the
+    symmetric gait with apex height ``target``: bisection on the apex-to-apex map."""
+    fm = FastReturnMap(model, constant_angle(sp.Rational(1, 2)))  # only its stance is used
+    za = np.array([float(target)])
+    betas = np.linspace(0.02, 1.3, 129)
+    vals = np.array([_apex_after_touchdown(fm, za, np.array([b]))[0] for b in betas]) - target
+    for i in range(len(betas) - 1):
+        if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] < 0 <= vals[i + 1]:
+            lo, hi = betas[i], betas[i + 1]
+            break
+    else:
+        raise NoConvergence("touchdown angle for the target apex height", "no bracket", 0,
+                            hint=f"apex height {target} not reachable at E0 = {model.E0}")
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if _apex_after_touchdown(fm, za, np.array([mid]))[0] - target >= 0:
+            hi = mid
+        else:
+            lo = mid
+    beta = 0.5 * (lo + hi)
+    return float(beta), float(math.sqrt(2.0 * (target - math.cos(beta))))
 
 
 _DEADBEAT: dict = {}
@@ -353,6 +385,13 @@ def fig2_data(panel: str, *, grid: int = 61, levels: int = 12, model=None) -> di
     )
     if panel == "d":
         caption += " The deadbeat profile alpha is obtained by numerical inversion of the apex-to-apex map (footnote 13)."
+    parts = []
+    for f in fps:
+        if "x" in f and "eigenvalues" in f:
+            lam = max(f["eigenvalues"], key=lambda e: math.hypot(*e))
+            parts.append(f"({f['x'][0]:.4f}, {f['x'][1]:.4f}) with non-zero eigenvalue {lam[0]:.4g}")
+    if parts:
+        caption += " Symmetric fixed points (stars; det D_xR = 0): " + "; ".join(parts) + "."
     return {
         "figure": f"fig2{panel}",
         "panel": panel,

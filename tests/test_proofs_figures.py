@@ -152,3 +152,14 @@ def test_figures_command_writes_png_pdf_and_data(tmp_path):
     args = p.parse_args(["figures", "--out", str(tmp_path), "--only", "fig9", "--no-progress"])
     with pytest.raises(InvalidParameter, match="fig9"):
         args.run(args)
+
+
+def test_fig2c_and_fig2d_converge_to_the_same_point():
+    """Section 3.3.1: 'Both return maps converge to the same point' (our parameters are chosen so)."""
+    c = F.fig2_data("c", grid=9, levels=3)
+    d = F.fig2_data("d", grid=9, levels=3)
+    xd = np.array(d["two_step"]["target_point"])
+    near = [f for f in c["fixed_points"] if np.max(np.abs(np.array(f["x"]) - xd)) < 1e-6]
+    assert near, (c["fixed_points"], xd)
+    lam = max(abs(complex(*e)) for e in near[0]["eigenvalues"])
+    assert lam < 1  # (c) converges to it; (d) reaches it in two strides
