@@ -123,9 +123,19 @@ def _apex_after_touchdown(fm: FastReturnMap, zA, beta):
     return np.where(r.forward, za, np.nan)
 
 
+_TARGET: dict = {}
+
+
 def _target_touchdown(model, target):
     """Touchdown angle beta* (from vertical, rising branch) and time from apex Delta* of the
-    symmetric gait with apex height ``target``: bisection on the apex-to-apex map."""
+    symmetric gait with apex height ``target``: bisection on the apex-to-apex map (cached)."""
+    key = (repr(model), float(target))
+    if key not in _TARGET:
+        _TARGET[key] = _target_touchdown_uncached(model, target)
+    return _TARGET[key]
+
+
+def _target_touchdown_uncached(model, target):
     fm = FastReturnMap(model, constant_angle(sp.Rational(1, 2)))  # only its stance is used
     za = np.array([float(target)])
     betas = np.linspace(0.02, 1.3, 129)
