@@ -29,7 +29,7 @@ from sympy.core.function import AppliedUndef
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
 from .errors import InvalidParameter
-from .flight_map import general_determinant, liftoff_symbols, policy_expression, reduced_flow
+from .flight_map import display, general_determinant, liftoff_symbols, policy_expression, reduced_flow
 from .latex import latex_of
 from .models import SlipModel, slip2d, slip3d, t, theta0, thetad0, z0, zd0
 from .policy import (Policy, apex_clock, body_constant, constant_angle, leg_retraction, raibert, rhex,
@@ -429,7 +429,7 @@ def derive_pde() -> Derivation:
         ok = ok and identity_holds((gd.combined_num - sp.sin(gd.phi) * Lphi).subs(gd.placeholders()), 0,
                                    [t, *gd.variables, *gd.placeholders().values()])
         steps += [f"{dof}DoF: $\\det D_xF_2 = (\\Delta^{{num}} + \\Delta^{{den}})/\\Delta^{{den}}$ with numerator",
-                  Equation(r"\Delta^{num} + \Delta^{den}", gd.combined_num),
+                  Equation(r"\Delta^{num} + \Delta^{den}", display(gd.combined_num)),
                   Equation(r"\sin\phi\cdot L\phi,\quad L", op.latex(), "(40)" if dof == 3 else "")]
     op3 = pde_operator(3).as_dict()
     steps.append("Hence $\\det D_xF_2 = 0$ with $\\sin\\phi \\neq 0$ at touchdown iff $L\\phi = 0$ at $t = t_{TD}$; "

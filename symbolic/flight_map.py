@@ -38,7 +38,7 @@ __all__ = [
     "phi", "t_TD", "liftoff_symbols", "reduced_flow", "general_determinant", "GeneralDeterminant",
     "det_flight_map", "det_flight_map_direct", "det_at_symmetric_fixed_point", "policy_expression",
     "to_touchdown_coordinates", "eq50", "eq50_expression", "k_intervals", "k_intervals_at",
-    "eigenvalues_at_fixed_point",
+    "eigenvalues_at_fixed_point", "display",
 ]
 
 #: An arbitrary leg-angle policy phi(t, z0, theta0, zd0, thetad0) (undefined SymPy function).
@@ -422,6 +422,26 @@ def k_intervals_at(z_bar, zd_bar, omega) -> dict:
 
 
 # ------------------------------------------------------------------------------ derivations
+_TEX_NAMES = {"t": "t", "z0": r"z_0", "zd0": r"\dot z_0", "theta0": r"\theta_0", "thetad0": r"\dot\theta_0"}
+
+
+def display(expr):
+    """Compact form for LaTeX: ``phi(t, x0) -> \\phi``, its partials -> ``\\partial_v\\phi``, same for ``t_TD``."""
+    expr = sp.sympify(expr)
+    if isinstance(expr, sp.MatrixBase):
+        return expr.applyfunc(display)
+    reps = {}
+    for d in expr.atoms(sp.Derivative):
+        f = d.expr
+        if isinstance(f, sp.core.function.AppliedUndef) and f.func in (phi, t_TD) and len(d.variables) == 1:
+            name = r"\phi" if f.func == phi else "t_{TD}"
+            reps[d] = sp.Symbol(r"\partial_{" + _TEX_NAMES.get(d.variables[0].name, d.variables[0].name) + "}" + name)
+    out = expr.subs(reps)
+    reps2 = {f: sp.Symbol(r"\phi" if f.func == phi else "t_{TD}") for f in out.atoms(sp.core.function.AppliedUndef)
+             if f.func in (phi, t_TD)}
+    return out.subs(reps2)
+
+
 def _placeholder_symbols(gd: GeneralDeterminant):
     ph = gd.placeholders()
     return ph, [t, *gd.variables, *ph.values()]
@@ -504,29 +524,29 @@ def _general_derivation(dof: int, key: str) -> Derivation:
     steps = [
         "The flight map on reduced liftoff coordinates is $F_2(x_0) = f_2^{t_{TD}(x_0)}(x_0)$ with the "
         "closed-form flow (17). Its Jacobian by the chain rule, with $t_{TD}$ an undefined function:",
-        Equation(r"D_xF_2(x_0)", gd.jacobian),
+        Equation(r"D_xF_2(x_0)", display(gd.jacobian)),
         "Its determinant (derived, eq. (30)):",
-        Equation(r"\det D_xF_2(x_0)", gd.det_in_t, "(30)"),
+        Equation(r"\det D_xF_2(x_0)", display(gd.det_in_t), "(30)"),
         "Implicit differentiation of $h_2(t_{TD}(x_0), x_0) = z(t_{TD}) - \\cos\\phi(t_{TD}, x_0) \\equiv 0$ "
         "(eq. (19)) gives $\\partial_v t_{TD} = -\\partial_v h_2/\\partial_t h_2$:",
     ]
     for v in X:
-        steps.append(Equation(latex_of(sp.Derivative(t_TD(*X), v)), gd.grad_t[v]))
+        steps.append(Equation(latex_of(display(sp.Derivative(t_TD(*X), v))), display(gd.grad_t[v])))
     steps += [
         "Substituting and writing the result as $1 + \\Delta^{num}/\\Delta^{den}$ with "
         "$\\Delta^{den} = \\partial_t h_2$ (eq. (31)), evaluated at $t = t_{TD}$:",
-        Equation(r"\Delta_2^{1\,\mathrm{num}}", gd.num, "(31)"),
-        Equation(r"\Delta_2^{1\,\mathrm{den}}", gd.den),
+        Equation(r"\Delta_2^{1\,\mathrm{num}}", display(gd.num), "(31)"),
+        Equation(r"\Delta_2^{1\,\mathrm{den}}", display(gd.den)),
         "Over a common denominator the determinant is $\\sin\\phi\\,L\\phi/\\Delta^{den}$ with",
-        Equation(r"L\phi", L_phi, note="the operator of the PDE (40), see the characteristics section"),
+        Equation(r"L\phi", display(L_phi), note="the operator of the PDE (40), see the characteristics section"),
     ]
     findings = [
-        Finding("eq. (30)", _TEX_30_PRINTED, latex_of(_corrected_30(dof)), "typo",
+        Finding("eq. (30)", _TEX_30_PRINTED, latex_of(display(_corrected_30(dof))), "typo",
                 "The derived determinant has $-\\partial_{\\dot z_0} t_{TD}$ as its first term; the printed "
                 "$-\\partial_{z_0} t_{TD}$ lost the overdot. Printed form reproduces the derivation: "
                 f"{printed_30_equal}; corrected form: {ok_30}."),
-        Finding("eq. (31)", _TEX_31_PRINTED, r"\Delta_2^{1\,\mathrm{num}} = " + latex_of(num_c) +
-                r",\quad \Delta_2^{1\,\mathrm{den}} = " + latex_of(den_c), "typo",
+        Finding("eq. (31)", _TEX_31_PRINTED, r"\Delta_2^{1\,\mathrm{num}} = " + latex_of(display(num_c)) +
+                r",\quad \Delta_2^{1\,\mathrm{den}} = " + latex_of(display(den_c)), "typo",
                 "First term of the bracket in $\\Delta^{num}$ is $\\partial_{\\dot z_0}\\phi$ (lost overdot). "
                 f"Printed numerator reproduces the derivation: {printed_31_equal}; corrected: {ok_31}."),
     ]
@@ -538,13 +558,13 @@ def _general_derivation(dof: int, key: str) -> Derivation:
         refs = ("(30)", "(33)")
         findings = [
             Finding("eq. (30), 2DoF", _TEX_30_PRINTED.replace(r" + \dot\theta_0\,\partial_{\theta_0} t_{TD}(x_0)", ""),
-                    latex_of(_corrected_30(dof)), "typo",
+                    latex_of(display(_corrected_30(dof))), "typo",
                     f"2DoF restriction; printed form reproduces the derivation: {printed_30_equal}; corrected: {ok_30}."),
-            Finding("eq. (33)", _TEX_33_PRINTED, r"\det D_xF_2 = " + latex_of(1 + num_c / den_c), "typo",
+            Finding("eq. (33)", _TEX_33_PRINTED, r"\det D_xF_2 = " + latex_of(display(1 + num_c / den_c)), "typo",
                     "Same lost overdot as in (31): the first partial in the numerator is "
                     f"$\\partial_{{\\dot z_0}}\\phi$. Printed reproduces the derivation: {printed_31_equal}; corrected: {ok_31}."),
         ]
-        steps[7] = Equation(r"\Delta_2^{1\,\mathrm{num}}", gd.num, "(33)")
+        steps[7] = Equation(r"\Delta_2^{1\,\mathrm{num}}", display(gd.num), "(33)")
     proved = ok_30 and ok_31 and ok_comb and not printed_30_equal and not printed_31_equal
     return Derivation(key, title, refs, tuple(steps), gd.det, proved, tuple(findings))
 
