@@ -706,8 +706,8 @@ def plot_fig2(d, ax=None):
 
     fig = None
     if ax is None:
-        fig, ax = plt.subplots(figsize=(7.2, 6.4))
-        fig.subplots_adjust(bottom=0.25)
+        fig, ax = plt.subplots(figsize=(7.2, 7.2))
+        fig.subplots_adjust(bottom=0.31, top=0.95)
     cmap = mpl.colormaps["jet"]
     norm = mpl.colors.Normalize(*ZA_RANGE)
     za = _arr(d["z_A"])
