@@ -64,6 +64,9 @@ class MapResult:
     section (20) (``y_LO > 0``: COM ahead of the toe at liftoff).  Only then is
     ``Sigma o Pi = id`` on it, the condition of Section 2.4.3 under which R1 inherits the
     involution property of S1_hat; a very short stance ("bounce") can end with ``y_LO < 0``.
+    Such an R1 is still an involution when also ``ydot_LO < 0``: the reset state is then the
+    image of the liftoff state under the mechanical reversor ``(q, qdot) -> (q, -qdot)``, another
+    time-reversal symmetry of (13); with ``ydot_LO > 0`` it is not.
     """
 
     x: tuple

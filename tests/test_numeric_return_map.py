@@ -45,7 +45,15 @@ def test_R1_is_an_involution_2dof(z, zd):
         if once.lifts_back:
             assert _close(back, x, 27)
         else:
-            assert once.stance.x[0] < 0 and not _close(back, x, 6)
+            # y_LO < 0, so Sigma o Pi o G_hat(x_LO) = (y_LO, z_LO, |yd_LO|, -zd_LO).  When yd_LO < 0
+            # this is the image of x_LO under the mechanical reversor (q, qd) -> (q, -qd), which is
+            # also a time-reversal symmetry of (13): R1 o R1 = id still holds.  When yd_LO > 0 it is
+            # the image under no symmetry of the flow and the involution fails.
+            assert once.stance.x[0] < 0
+            if once.stance.x[2] < 0:
+                assert _close(back, x, 27)
+            else:
+                assert not _close(back, x, 6)
 
 
 def test_R1_is_an_involution_3dof():
