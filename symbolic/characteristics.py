@@ -528,6 +528,16 @@ def derive_catalogue() -> Derivation:
         steps.append(Equation(r"L\phi", res.residual))
         if res.apex_form is not None:
             steps.append(Equation(r"\Phi(u = t - t_A, z_A, \ldots)", res.apex_form, "(41)"))
+    # (49) with symbolic k, omega: L phi = 0 identically only for k = omega = 0
+    r49 = sp.expand(apply_operator(slip2d(), policy_expression(slip2d(), rhex(), keep_symbolic=True)))
+    kk, om = sp.Symbol("k", real=True), sp.Symbol("omega", real=True)
+    coeffs = sp.Poly(r49, zd0).all_coeffs()
+    sol49 = sp.solve(coeffs, [kk, om], dict=True)
+    ok = ok and sol49 == [{kk: 0, om: 0}]
+    steps.append("Policy (49) with symbolic gains: $L\\phi$ is a polynomial in $\\dot z_0$ whose coefficients all vanish only for")
+    steps.append(Equation(r"L\phi", r49))
+    steps.append(Equation(r"\{k, \omega\}", sp.FiniteSet(*[sp.Tuple(d[kk], d[om]) for d in sol49]),
+                          note="(49) is globally singular only in the trivial case phi = alpha_A"))
     # the "sufficient, not necessary" example: same touchdown time as (44)
     beta = sp.Rational(6, 5)
     zA = z0 + zd0**2 / 2

@@ -729,3 +729,38 @@ def derive_rhex_det() -> Derivation:
     result = {"det": closed, "k_star": k_star, "sets_at_paper_point": sets}
     return Derivation("rhex_det", "RHex-like policy (49): eq. (50) and its k-intervals", ("(49)", "(50)"),
                       tuple(steps), result, proved, findings)
+
+
+@register("rhex_family_det")
+def derive_rhex_family_det() -> Derivation:
+    """Family (53) (3DoF): :math:`\\det D_xF_2(G\\bar x)` at a symmetric fixed point, any :math:`\\alpha(t)`.
+
+    Appendix A concludes :math:`|\\det D_xF_2| = 1` at a fixed point for ``k = 1`` (via Lemma 2,
+    Lemma 3 and Theorem 3); here it is computed directly from (31), with :math:`\\alpha` an
+    undefined function, for symbolic ``k``.
+    """
+    from .policy import rhex_family
+
+    model, pol = slip3d(), rhex_family()
+    value = sp.factor(sp.together(det_at_symmetric_fixed_point(model, pol, keep_symbolic=True).doit()))
+    at_one = sp.simplify(value.subs(_K, 1))
+    a1 = sp.Symbol("a_1", real=True)  # generic value of alpha'(t_TD)
+    generic = value.replace(lambda e: isinstance(e, (sp.Subs, sp.Derivative)), lambda e: a1)
+    minus_one = sp.factor(sp.together(generic - 1))
+    k_two_is_not_one = identity_holds(generic.subs(_K, 2), 1, [z, zd, thetad, a1],
+                                      [(0.5, 0.95), (-1, -0.1), (-0.5, 0.5), (-3, 3)], simplify=False)
+    steps = [
+        "Policy (53) with $\\alpha$ undefined, at a symmetric fixed point $\\bar x = (\\bar z, \\bar\\theta, "
+        "\\dot{\\bar z}, \\dot{\\bar\\theta})$ (liftoff state $G\\bar x$, $t_{TD} = -2\\dot{\\bar z}$); $a_1 = \\alpha'(t_{TD})$:",
+        Equation(r"\det D_xF_2(G\bar x)", generic, "(53)"),
+        Equation(r"\det D_xF_2(G\bar x) - 1", minus_one, note="proportional to k - 1"),
+        Equation(r"\det D_xF_2(G\bar x)|_{k=1}", at_one),
+    ]
+    f = Finding("Appendix A, k = 1", r"|\det(D_xF_2(\bar x))| = 1 \text{ at a fixed point}",
+                r"\det D_xF_2(G\bar x)|_{k=1} = " + latex_of(at_one), "agrees",
+                "Derived directly from (31) for an arbitrary $\\alpha$ (the paper argues via involutions); the "
+                "determinant is evaluated at the liftoff state $G\\bar x$ (by (32) equal to $\\det D_xR_2(\\bar x)$). "
+                f"For k = 2 it is not identically 1 (negative control: identity holds = {k_two_is_not_one}).")
+    proved = at_one == 1 and not k_two_is_not_one
+    return Derivation("rhex_family_det", "Family (53): determinant at a symmetric fixed point", ("(53)",),
+                      tuple(steps), {"det": generic, "k=1": at_one}, proved, (f,))

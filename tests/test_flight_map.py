@@ -15,7 +15,22 @@ R2 = [(0.2, 1.5), (0.5, 0.95), (0.1, 0.9)]
 R3 = [(0.2, 1.5), (0.5, 0.95), (-0.2, 0.2), (0.1, 0.9), (-0.5, 0.5)]
 
 
-@pytest.mark.parametrize("key", ["flight_det", "flight_det_2d", "flight_det_relations", "det_factorisation", "rhex_det"])
+def _agree(a, b, syms, ranges, points=6, seed=7):
+    """a == b at random rational points, evaluated with mpmath at 30 digits (lambdify)."""
+    import random
+    fa, fb = (sp.lambdify(syms, e, modules="mpmath") for e in (a, b))
+    rng = random.Random(seed)
+    with mpmath.mp.workdps(30):
+        for _ in range(points):
+            pt = [mpmath.mpf(rng.randint(int(lo * 1000), int(hi * 1000))) / 1000 for lo, hi in ranges]
+            va, vb = fa(*pt), fb(*pt)
+            if abs(va - vb) > mpmath.mpf(10) ** -24 * max(1, abs(va)):
+                return False
+    return True
+
+
+@pytest.mark.parametrize("key", ["flight_det", "flight_det_2d", "flight_det_relations", "det_factorisation", "rhex_det",
+                                 "rhex_family_det"])
 def test_derivations_are_proved(key):
     assert get(key).proved
 
@@ -36,16 +51,15 @@ def test_printed_30_and_31_lost_overdot_findings():
                                     Policy(t * zd0 + sp.acos(z0) / 3)])
 def test_general_formula_equals_direct_jacobian_2dof(policy):
     m = slip2d()
-    assert identity_holds(fm.det_flight_map(m, policy), fm.det_flight_map_direct(m, policy), X2, R2, simplify=False)
-    assert identity_holds(fm.det_flight_map(m, policy, form="paper"), fm.det_flight_map(m, policy), X2, R2,
-                          simplify=False)
+    assert _agree(fm.det_flight_map(m, policy), fm.det_flight_map_direct(m, policy), X2, R2)
+    assert _agree(fm.det_flight_map(m, policy, form="paper"), fm.det_flight_map(m, policy), X2, R2)
 
 
 @pytest.mark.parametrize("policy", [body_constant(sp.Rational(21, 20)), Policy(2 * sp.acos(z0) + theta0 - thetad0 * t),
                                     Policy(theta0 * t + thetad0 * z0 + sp.cos(zd0 * t))])
 def test_general_formula_equals_direct_jacobian_3dof(policy):
     m = slip3d()
-    assert identity_holds(fm.det_flight_map(m, policy), fm.det_flight_map_direct(m, policy), X3, R3, simplify=False)
+    assert _agree(fm.det_flight_map(m, policy), fm.det_flight_map_direct(m, policy), X3, R3)
 
 
 def test_det_is_one_when_touchdown_time_does_not_depend_on_state():
@@ -60,6 +74,15 @@ def test_det_is_one_when_touchdown_time_does_not_depend_on_state():
 def test_body_constant_policy_is_globally_singular():
     d = fm.det_flight_map(slip3d(), body_constant(sp.Rational(21, 20)))
     assert sp.simplify(d) == 0
+
+
+def test_negative_control_wrong_formula_is_detected():
+    """The comparison can fail: the printed (z0 instead of zd0) numerator gives another value."""
+    m, pol = slip2d(), Policy(t * zd0 + sp.acos(z0) / 3)
+    gd = fm.general_determinant(2)
+    num_p, den_p = fm._printed_31(gd)
+    printed = 1 + fm._insert_policy(gd, pol.bound(m), num_p) / fm._insert_policy(gd, pol.bound(m), den_p)
+    assert not _agree(printed, fm.det_flight_map_direct(m, pol), X2, R2)
 
 
 def test_eigenvalues_at_fixed_point():
