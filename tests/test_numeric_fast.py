@@ -172,3 +172,23 @@ def test_symmetric_fixed_points_lie_on_both_factors(fm2):
 def test_precision_is_not_touched(fm2):
     fm2.R((0.88, -0.2))
     assert mpmath.mp.dps == 15
+
+
+@settings(max_examples=6, deadline=None)
+@given(k=st.sampled_from(["1/6", "1/2", "1", "2", "33/10"]), dz=st.floats(-0.02, 0.02), dzd=st.floats(-0.1, 0.1))
+def test_fast_equals_high_precision_at_random_states(k, dz, dzd):
+    """Property: the double-precision R and D_xR agree with the dps-30 path to ~1e-12."""
+    from symfactor.numeric.return_map import ReturnMap
+
+    pol = rhex(14, sp.Rational(k), sp.pi)
+    x = (0.877 + dz, -0.08 + dzd)
+    fm = FastReturnMap(slip2d(), pol)
+    try:
+        a = fm.R(x, jacobian=True)
+    except SymfactorError as exc:
+        with pytest.raises(type(exc)):
+            ReturnMap(slip2d(), pol, dps=30).R(x)
+        return
+    b = ReturnMap(slip2d(), pol, dps=30).R(x, jacobian=True)
+    assert np.max(np.abs(a.x - _f(b.x))) < 1e-12
+    assert np.max(np.abs(a.jacobian - _fm(b.jacobian))) < 1e-11 * max(1.0, np.max(np.abs(a.jacobian)))
