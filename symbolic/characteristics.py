@@ -306,7 +306,9 @@ def classify_singular(model: SlipModel, policy: Policy, *, dps: int = 30) -> Sin
     The residual :math:`L\\phi` of the PDE (40) is simplified; if it is identically zero the
     answer is *yes* with a proof.  (Strictly, :math:`\\det = 0` needs :math:`\\sin\\phi\\,L\\phi = 0`
     only on the touchdown set :math:`t = t_{TD}(x_0)`, eq. (43); :math:`L\\phi \\equiv 0` is the
-    sufficient condition of (40).)  Otherwise a counterexample is sought: for rational liftoff
+    sufficient condition of (40).  A vanishing factor :math:`\\sin\\phi` is not accepted: it would put
+    the touchdown at :math:`z = \\cos\\phi = \\pm 1`, the leg vertical, outside the section ``y < 0``.)
+    Otherwise a counterexample is sought: for rational liftoff
     states the touchdown time is computed (toe-ground equation (19), after apex for
     ``active_after="apex"``) and :math:`\\det D_xF_2` evaluated there; a nonzero value proves the
     policy is *not* globally singular.  If no touchdown is found, a point where the residual is
@@ -362,6 +364,7 @@ def _counterexample(model, policy, expr, residual, dps):
                 d = sp.N(det.subs(vals), dps)
                 if r.is_real and abs(r) > 1e-12 and d.is_real and abs(d) > 1e-12:
                     return {**{v.name: str(state[v]) for v in X}, "t": mpmath.nstr(T, 20), "t_is_touchdown": True,
+                            "touchdown_residual": mpmath.nstr(abs(h_fn(T)), 3),
                             "residual": sp.sstr(sp.N(r, 15)), "det": sp.sstr(sp.N(d, 15))}
         # no touchdown found (or undefined functions): a point where the residual is nonzero
         reps = _undefined_placeholders(residual)

@@ -54,6 +54,11 @@ def liftoff_symbols(dof: int) -> tuple[sp.Symbol, ...]:
     return (z0, theta0, zd0, thetad0) if dof == 3 else (z0, zd0)
 
 
+@lru_cache(maxsize=None)
+def _default_model(dof: int) -> SlipModel:
+    return slip3d() if dof == 3 else slip2d()
+
+
 def reduced_flow(dof: int, time) -> sp.Matrix:
     """Flight flow (17) restricted to the reduced coordinates, started at the liftoff symbols.
 
@@ -62,7 +67,7 @@ def reduced_flow(dof: int, time) -> sp.Matrix:
 
     obtained from :meth:`SlipModel.flight_flow` by dropping ``y, yd`` (they decouple, eq. (24)).
     """
-    model = slip3d() if dof == 3 else slip2d()
+    model = _default_model(dof)
     start = {v: v for v in model.state}
     start.update({z: z0, zd: zd0, theta: theta0, thetad: thetad0})
     full = model.flight_flow(time, [start[v] for v in model.state])
@@ -304,7 +309,7 @@ def eigenvalues_at_fixed_point(dof: int):
     flow = reduced_flow(dof, T)
     grad = sp.Matrix([list(g)])
     DF = flow.jacobian(sp.Matrix(X)) + sp.diff(flow, T) * grad
-    G = slip3d().G if dof == 3 else slip2d().G
+    G = _default_model(dof).G
     DR = (DF * G).subs(T, 2 * zd0)
     lam = sp.Symbol("lambda")
     cp = sp.factor((DR - lam * sp.eye(dof * 2 - 2)).det(method="berkowitz"))
