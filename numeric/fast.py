@@ -45,8 +45,8 @@ they return ``NaN`` rows and a per-member ``status`` message instead.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
@@ -187,7 +187,7 @@ class FastBatch:
     jacobian : numpy.ndarray, shape (B, n, n), or None
     t : numpy.ndarray, shape (B,)
     status : tuple of str
-        ``"ok"`` or the error message for that row.
+        ``"ok"`` or the :class:`~symfactor.symbolic.errors.SymfactorError` instance for that row (re-raisable).
     """
 
     x: np.ndarray

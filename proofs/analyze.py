@@ -24,7 +24,6 @@ JSON outputs, grouped as ``{"symbolic": {...}, "fixed_points": [{...}], "sensing
 from __future__ import annotations
 
 import json
-import math
 import time
 from pathlib import Path
 
@@ -33,7 +32,7 @@ import numpy as np
 import sympy as sp
 
 from symfactor.symbolic.errors import InvalidParameter, NoConvergence, SymfactorError
-from symfactor.symbolic.models import SlipModel, z, zd
+from symfactor.symbolic.models import SlipModel
 from symfactor.symbolic.policy import Policy
 
 __all__ = ["analyze", "write_analysis", "markdown", "phase_portrait", "print_summary"]
