@@ -68,3 +68,16 @@ def test_unsafe_or_malformed_expression_exits_2(run, expr):
 def test_missing_parameter_exits_2(run):
     code, _, err = run("derive", "det", "--policy", "omega*t", "--json")
     assert code == 2 and "omega" in err
+
+
+def test_console_entry_point_with_all_commands(capsys):
+    """The real parser (every subcommand module present) dispatches ``derive``."""
+    code = cli.main(["derive", "singular", "--policy", "omega*(t - zd0) + 3", "--param", "omega=2", "--json"])
+    obj = json.loads(capsys.readouterr().out)
+    assert code == 0 and obj["globally_singular"] is True
+
+
+def test_latex_without_pdf_writes_tex(run, tmp_path):
+    code, out, _ = run("derive", "latex", "--out", str(tmp_path))
+    assert code == 0 and "tex:" in out
+    assert (tmp_path / "symfactor-derivations.tex").read_text().startswith(r"\documentclass")
