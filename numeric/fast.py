@@ -249,7 +249,25 @@ class _CompiledStance:
         self.n = len(state)
         self._f = sp.lambdify(state, list(f), "numpy", cse=True)
         self.f_math = sp.lambdify(state, list(f), "math", cse=True)
+        self.Df_math = sp.lambdify(state, [Df[i, j] for i in range(self.n) for j in range(self.n)], "math", cse=True)
         self._Df = sp.lambdify(state, [Df[i, j] for i in range(self.n) for j in range(self.n)], "numpy", cse=True)
+
+    def augmented_math(self):
+        """Pure-Python right-hand side of the stance field with its variational equations."""
+        n, f, Df = self.n, self.f_math, self.Df_math
+        rn = range(n)
+
+        def rhs(*y):
+            x = y[:n]
+            D = Df(*x)
+            out = list(f(*x))
+            for i in rn:
+                Di = D[i * n:(i + 1) * n]
+                for k in rn:
+                    out.append(sum(Di[j] * y[n + j * n + k] for j in rn))
+            return out
+
+        return rhs
 
     def f(self, X):
         """``X`` shape (n, B) -> (n, B)."""
@@ -1008,8 +1026,8 @@ def _integrate_stance(sys: _CompiledStance, X0, jac, t_max):
     """Batch stance integration to liftoff; see the module docstring for the event rule."""
     X0 = np.atleast_2d(X0)
     B, n = X0.shape
-    if B == 1 and not jac:
-        return _integrate_stance_scalar(sys, X0[0], t_max)
+    if B == 1:
+        return _integrate_stance_scalar(sys, X0[0], t_max, jac)
     status: list = ["ok"] * B
     # sign rule at t = 0: g = 0 there (touchdown) and must decrease
     g0 = X0[:, 0] ** 2 + X0[:, 1] ** 2 - 1.0
@@ -1114,8 +1132,8 @@ def _integrate_stance(sys: _CompiledStance, X0, jac, t_max):
     return t_out, xs, DF, status
 
 
-# Pure-Python version of the same scheme for one trajectory without variational equations
-# (orbits): same tableau, error norm, step control and event rule, on Python floats.
+# Pure-Python version of the same scheme for one trajectory (orbits, Newton), optionally with the
+# variational equations: same tableau, error norm, step control and event rule, on Python floats.
 _A_ROWS = [[(j, float(_A[s, j])) for j in range(s) if _A[s, j] != 0.0] for s in range(_NS)]
 _B_L = [(j, float(_B[j])) for j in range(_NS) if _B[j] != 0.0]
 _E5_L = [(j, float(_E5[j])) for j in range(_NS + 1) if _E5[j] != 0.0]
@@ -1148,10 +1166,11 @@ def _err_scalar(y, ynew, K, h):
     return abs(h) * max(abs(v) for v in e5) * math.sqrt(s5 / den)
 
 
-def _integrate_stance_scalar(sys: _CompiledStance, x0, t_max):
+def _integrate_stance_scalar(sys: _CompiledStance, x0, t_max, jac=False):
     n = len(x0)
     y = [float(v) for v in x0]
-    fail = lambda err: (np.array([np.nan]), np.full((1, n), np.nan), None, [err])  # noqa: E731
+    fail = lambda err: (np.array([np.nan]), np.full((1, n), np.nan),  # noqa: E731
+                        np.full((1, n, n), np.nan) if jac else None, [err])
     g0 = y[0] ** 2 + y[1] ** 2 - 1.0
     dg0 = 2.0 * (y[0] * y[n // 2] + y[1] * y[n // 2 + 1])
     if g0 > 1e-12:
@@ -1160,7 +1179,9 @@ def _integrate_stance_scalar(sys: _CompiledStance, x0, t_max):
         return fail(InvalidState(
             f"touchdown state {y}: the leg is not compressed at touchdown "
             f"(d(zeta^2)/dt = 2(y ydot + z zdot) = {dg0!r} >= 0); expected y < 0, ydot > 0 and zdot <= 0"))
-    f = sys.f_math
+    f = sys.augmented_math() if jac else sys.f_math
+    if jac:
+        y = y + [1.0 if i == k else 0.0 for i in range(n) for k in range(n)]
     t, h = 0.0, 1e-2
     for _ in range(_MAX_STEPS):
         ha = min(h, t_max - t + 1e-3)
@@ -1192,8 +1213,15 @@ def _integrate_stance_scalar(sys: _CompiledStance, x0, t_max):
                     tau = min(max(tau - step, 0.0), ha)
                     if abs(step) <= 4e-16 * max(1.0, t + tau):
                         break
-                yt, _ = _rk_step_scalar(f, y, tau)
-                return np.array([t + tau]), np.array([yt]), None, ["ok"]
+                yt, Kt = _rk_step_scalar(f, y, tau)
+                DF = None
+                if jac:
+                    Phi = np.array(yt[n:]).reshape(n, n)
+                    fe = np.array(Kt[_NS][:n])
+                    gg = np.zeros(n)
+                    gg[0], gg[1] = 2.0 * yt[0], 2.0 * yt[1]
+                    DF = (Phi - np.outer(fe, gg @ Phi) / float(gg @ fe))[None]
+                return np.array([t + tau]), np.array([yt[:n]]), DF, ["ok"]
             y, t = yn, t + ha
         if h < 1e-14 * max(1.0, t):
             return fail(NoLiftoff(t, y, "step size underflow (singular field, e.g. zeta -> 0)"))
