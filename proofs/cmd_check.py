@@ -33,8 +33,6 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
-    from rich.console import Console
-
     from . import report as rep
     from .registry import run_claims, select
 
@@ -47,7 +45,7 @@ def run(args) -> int:
         for c in claims:
             print(f"{c.id:32s} {c.method:15s} {c.ref}: {c.statement}")
         return 0
-    console = Console(stderr=True) if args.json else Console()
+    console = rep.make_console(stderr=bool(args.json))
     progress = rep.progress_runner(console)
     with progress(len(claims)) as cb:
         report = run_claims(args.dps, claims=claims, progress=cb)

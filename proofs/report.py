@@ -16,7 +16,7 @@ from pathlib import Path
 
 from .registry import VERDICTS, Report
 
-__all__ = ["print_table", "to_json", "to_markdown", "to_latex", "write_reports", "progress_runner",
+__all__ = ["make_console", "print_table", "to_json", "to_markdown", "to_latex", "write_reports", "progress_runner",
            "VERDICT_STYLE"]
 
 VERDICT_STYLE = {"proved": "bold green", "confirmed": "green", "discrepancy": "yellow",
@@ -37,12 +37,20 @@ def _verdict_label(o) -> str:
     return v
 
 
+def make_console(stderr: bool = False):
+    """A rich console; 180 columns wide when the output is not a terminal (files, pipes, CI logs)."""
+    from rich.console import Console
+
+    c = Console(stderr=stderr)
+    return c if c.is_terminal else Console(stderr=stderr, width=180)
+
+
 def print_table(report: Report, console=None, *, width: int = 40) -> None:
     """Print the claim table and the summary with rich."""
-    from rich.console import Console
+    from rich.markup import escape
     from rich.table import Table
 
-    console = console or Console()
+    console = console or make_console()
     table = Table(title=f"symfactor check — {len(report.outcomes)} claims at dps {report.dps}",
                   show_lines=False, expand=False)
     for col, kw in (("ref", {"max_width": 26}), ("statement", {"max_width": width}), ("verdict", {}),
@@ -50,16 +58,18 @@ def print_table(report: Report, console=None, *, width: int = 40) -> None:
         table.add_column(col, overflow="fold", **kw)
     for o in report.outcomes:
         r = o.result
-        table.add_row(o.claim.ref, _short(o.claim.statement, 120),
+        table.add_row(escape(o.claim.ref), escape(_short(o.claim.statement, 120)),
                       f"[{VERDICT_STYLE[r.verdict]}]{_verdict_label(o)}[/]",
-                      _short(r.paper_value, 60), _short(r.computed_value, 80), _short(r.abs_difference, 14))
+                      escape(_short(r.paper_value, 60)), escape(_short(r.computed_value, 80)),
+                      escape(_short(r.abs_difference, 14)))
     console.print(table)
     s = report.summary
     parts = [f"[{VERDICT_STYLE[v]}]{v} {s[v]}[/]" for v in VERDICTS]
     console.print("  ".join(parts) + f"   elapsed {report.elapsed_s:.1f} s")
     bad = [o for o in report.outcomes if o.unexpected]
     for o in bad:
-        console.print(f"[bold red]unexpected:[/] {o.claim.id} ({o.claim.ref}): {o.result.verdict} — {o.result.note}")
+        console.print(f"[bold red]unexpected:[/] {escape(o.claim.id)} ({escape(o.claim.ref)}): {o.result.verdict} — "
+                      f"{escape(o.result.note)}")
 
 
 def progress_runner(console=None):
@@ -169,7 +179,9 @@ def tex_escape(text: str | None) -> str:
 def _tex_break(text: str | None) -> str:
     """Escape and allow line breaks inside long numbers."""
     s = tex_escape(text)
-    return s.replace(",", r",\allowbreak{}").replace("e-", r"e-\allowbreak{}")
+    for a in (",", ".", "-", "="):
+        s = s.replace(a, a + r"\allowbreak{}")
+    return s
 
 
 def to_latex(report: Report) -> str:
@@ -199,7 +211,8 @@ def to_latex(report: Report) -> str:
         r"Locomotion Models by Symmetry-Factored Return Maps}, IJRR 23:979--999, checked one by one. "
         + f"Working precision {report.dps} digits; elapsed {report.elapsed_s:.1f} s. Summary: {summary}.",
         r"\small",
-        r"\begin{longtable}{|p{2.6cm}|p{2.8cm}|p{5.2cm}|p{1.7cm}|p{3.0cm}|p{5.4cm}|p{1.8cm}|}",
+        r"\newcolumntype{P}[1]{>{\raggedright\arraybackslash}p{#1}}",
+        r"\begin{longtable}{|P{2.6cm}|P{2.8cm}|P{5.2cm}|P{1.7cm}|P{3.0cm}|P{5.4cm}|P{1.8cm}|}",
         r"\hline \textbf{id} & \textbf{ref} & \textbf{statement} & \textbf{verdict} & \textbf{paper} & "
         r"\textbf{ours} & \textbf{$|$diff$|$} \\ \hline \endhead",
         *rows,
