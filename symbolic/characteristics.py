@@ -28,7 +28,6 @@ import sympy as sp
 from sympy.core.function import AppliedUndef
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
-from .errors import InvalidParameter
 from .flight_map import display, general_determinant, liftoff_symbols, policy_expression, reduced_flow
 from .latex import latex_of
 from .models import SlipModel, slip2d, slip3d, t, theta0, thetad0, z0, zd0

@@ -32,7 +32,7 @@ from .derivation import Derivation, Equation, Finding, identity_holds, register
 from .errors import InvalidParameter, InvalidPolicy
 from .latex import latex_of
 from .models import SlipModel, slip2d, slip3d, t, theta, theta0, thetad, thetad0, z, z0, zd, zd0
-from .policy import POLICY_VARIABLES, Policy, rhex
+from .policy import Policy, rhex
 
 __all__ = [
     "phi", "t_TD", "liftoff_symbols", "reduced_flow", "general_determinant", "GeneralDeterminant",
@@ -427,6 +427,14 @@ def k_intervals_at(z_bar, zd_bar, omega) -> dict:
 
 
 # ------------------------------------------------------------------------------ derivations
+def _checked(printed_equal: bool, corrected_equal: bool) -> str:
+    """Sentence stating the outcome of the printed-vs-corrected identity checks."""
+    p = "reproduces" if printed_equal else "does not reproduce"
+    c = "reproduces" if corrected_equal else "does NOT reproduce"
+    return (f"The printed form {p} the derivation (random rational points); the corrected form {c} it "
+            "(simplify and random rational points).")
+
+
 _TEX_NAMES = {"t": "t", "z0": r"z_0", "zd0": r"\dot z_0", "theta0": r"\theta_0", "thetad0": r"\dot\theta_0"}
 
 
@@ -548,12 +556,11 @@ def _general_derivation(dof: int, key: str) -> Derivation:
     findings = [
         Finding("eq. (30)", _TEX_30_PRINTED, latex_of(display(_corrected_30(dof))), "typo",
                 "The derived determinant has $-\\partial_{\\dot z_0} t_{TD}$ as its first term; the printed "
-                "$-\\partial_{z_0} t_{TD}$ lost the overdot. Printed form reproduces the derivation: "
-                f"{printed_30_equal}; corrected form: {ok_30}."),
+                "$-\\partial_{z_0} t_{TD}$ lost the overdot. " + _checked(printed_30_equal, ok_30)),
         Finding("eq. (31)", _TEX_31_PRINTED, r"\Delta_2^{1\,\mathrm{num}} = " + latex_of(display(num_c)) +
                 r",\quad \Delta_2^{1\,\mathrm{den}} = " + latex_of(display(den_c)), "typo",
                 "First term of the bracket in $\\Delta^{num}$ is $\\partial_{\\dot z_0}\\phi$ (lost overdot). "
-                f"Printed numerator reproduces the derivation: {printed_31_equal}; corrected: {ok_31}."),
+                + _checked(printed_31_equal, ok_31)),
     ]
     if dof == 3:
         title = "Flight-map Jacobian determinant for an arbitrary policy (3DoF)"
@@ -564,10 +571,10 @@ def _general_derivation(dof: int, key: str) -> Derivation:
         findings = [
             Finding("eq. (30), 2DoF", _TEX_30_PRINTED.replace(r" + \dot\theta_0\,\partial_{\theta_0} t_{TD}(x_0)", ""),
                     latex_of(display(_corrected_30(dof))), "typo",
-                    f"2DoF restriction; printed form reproduces the derivation: {printed_30_equal}; corrected: {ok_30}."),
+                    "2DoF restriction. " + _checked(printed_30_equal, ok_30)),
             Finding("eq. (33)", _TEX_33_PRINTED, r"\det D_xF_2 = " + latex_of(display(1 + num_c / den_c)), "typo",
                     "Same lost overdot as in (31): the first partial in the numerator is "
-                    f"$\\partial_{{\\dot z_0}}\\phi$. Printed reproduces the derivation: {printed_31_equal}; corrected: {ok_31}."),
+                    "$\\partial_{\\dot z_0}\\phi$. " + _checked(printed_31_equal, ok_31)),
         ]
         steps[7] = Equation(r"\Delta_2^{1\,\mathrm{num}}", display(gd.num), "(33)")
     proved = ok_30 and ok_31 and ok_comb and not printed_30_equal and not printed_31_equal
@@ -616,13 +623,13 @@ def derive_relations() -> Derivation:
             findings.append(Finding(
                 "Section 3.1.2, eigenvalues (3DoF)", r"\{1, 1, -1, -\det(D_x(F_2\circ G(\bar x)))\}",
                 r"\{1, 1, -1, -\det D_xF_2(G\bar x)\} = \{1, 1, -1, -\det D_xR_2(\bar x)\}", "agrees",
-                f"Derived from the factored characteristic polynomial (match: {match}); only "
+                "Derived from the factored characteristic polynomial" + ("" if match else " (MISMATCH)") + "; only "
                 "$t_{TD} = 2\\dot z_0$ is used. By (32) both readings of the printed notation coincide."))
         else:
             findings.append(Finding(
                 "Section 3.1.2, eigenvalues (2DoF)", r"\{1, -\det(D_x(F_2\circ G(\bar x)))\}",
                 r"\{1, -\det D_xF_2(G\bar x)\} = \{1, \det D_xR_2(\bar x)\}", "agrees",
-                f"Derived (match: {match}). Agrees when the printed $D_x(F_2\\circ G(\\bar x))$ is read as "
+                "Derived" + ("" if match else " (MISMATCH)") + f". Agrees when the printed $D_x(F_2\\circ G(\\bar x))$ is read as "
                 "$D_xF_2$ at $G(\\bar x)$, the notation of (50); read as $D_x(F_2\\circ G)(\\bar x) = D_xR_2(\\bar x)$ "
                 "the sign would be wrong, since by (34) $\\det D_xR_2 = -\\det D_xF_2(G\\bar x)$ in 2DoF and the "
                 "eigenvalues must multiply to $\\det D_xR_2(\\bar x)$."))
@@ -718,13 +725,16 @@ def derive_rhex_det() -> Derivation:
     findings = (
         Finding("eq. (50)", _TEX_50_PRINTED, r"\det D_xF_2(G\bar x) = " + latex_of(closed), "agrees",
                 "Derived value agrees with the printed one when $\\dot z$ is read as the touchdown velocity "
-                f"$\\dot{{\\bar z}}$ of the fixed point (the bar is lost in the transcript): {agrees}."),
+                "$\\dot{\\bar z}$ of the fixed point (the bar is lost in the transcript); "
+                + ("identity established (simplify and random rational points)." if agrees else
+                   "the identity check FAILED.")),
         Finding("eq. (50), k-intervals", _TEX_50_K_PRINTED,
                 r"\begin{cases} <1: & k \text{ strictly between } k^* \text{ and } 1\\ =1: & k \in \{1, k^*\}\\"
                 r" >1: & \text{otherwise}\end{cases},\quad k^* = " + latex_of(k_star), "discrepancy",
                 "The lower bound of the stable interval is $k^* = 2\\omega\\sqrt{1-\\bar z^2}/\\dot{\\bar z} - 1$, not "
-                "$\\omega\\sqrt{1-\\bar z^2}/\\dot{\\bar z}$ (factor 2 and the $-1$ missing; equal only by coincidence: "
-                f"{lower_agrees}); at $k = k^*$ the determinant is $-1$ ({at_kstar}), so the '$=1$' set also contains "
+                "$\\omega\\sqrt{1-\\bar z^2}/\\dot{\\bar z}$ (factor 2 and the $-1$ missing; the printed bound "
+                + ("is not" if not lower_agrees else "IS") + " a root of $N^2 - D^2$); at $k = k^*$ the determinant is "
+                + ("$-1$" if at_kstar else "NOT $-1$ (check failed)") + ", so the '$=1$' set also contains "
                 "$k^*$, and the '$>1$' set also contains $k < k^*$. At the paper's numbers "
                 f"($\\bar z = 0.8772$, $\\dot{{\\bar z}} = -0.0764$, $\\omega = 14$) $k^* \\approx {kstar_num}$ vs printed "
                 f"{printed_num}; all $k \\in \\{{1/6, 0.5, 1, 2, 3.3\\}}$ fall on the same side of either bound, so the "
@@ -765,7 +775,7 @@ def derive_rhex_family_det() -> Derivation:
                 r"\det D_xF_2(G\bar x)|_{k=1} = " + latex_of(at_one), "agrees",
                 "Derived directly from (31) for an arbitrary $\\alpha$ (the paper argues via involutions); the "
                 "determinant is evaluated at the liftoff state $G\\bar x$ (by (32) equal to $\\det D_xR_2(\\bar x)$). "
-                f"For k = 2 it is not identically 1 (negative control: identity holds = {k_two_is_not_one}).")
+                "For k = 2 it is " + ("not identically 1 (negative control)." if not k_two_is_not_one else "identically 1 (?)."))
     proved = at_one == 1 and not k_two_is_not_one
     return Derivation("rhex_family_det", "Family (53): determinant at a symmetric fixed point", ("(53)",),
                       tuple(steps), {"det": generic, "k=1": at_one}, proved, (f,))

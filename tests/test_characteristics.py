@@ -8,7 +8,7 @@ from hypothesis import given, strategies as st
 from symfactor.symbolic import characteristics as ch
 from symfactor.symbolic.derivation import get
 from symfactor.symbolic.flight_map import det_flight_map_direct, reduced_flow
-from symfactor.symbolic.models import slip2d, slip3d, t, theta0, thetad0, z0, zd0
+from symfactor.symbolic.models import slip2d, t, theta0, thetad0, z0, zd0
 from symfactor.symbolic.policy import Policy, rhex
 
 

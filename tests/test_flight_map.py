@@ -8,7 +8,7 @@ from symfactor.symbolic import flight_map as fm
 from symfactor.symbolic.derivation import get, identity_holds
 from symfactor.symbolic.errors import InvalidParameter, InvalidPolicy
 from symfactor.symbolic.models import slip2d, slip3d, t, theta0, thetad0, z, z0, zd, zd0
-from symfactor.symbolic.policy import Policy, body_constant, rhex, rhex_family
+from symfactor.symbolic.policy import Policy, body_constant, rhex
 
 X2, X3 = [t, z0, zd0], [t, z0, theta0, zd0, thetad0]
 R2 = [(0.2, 1.5), (0.5, 0.95), (0.1, 0.9)]
