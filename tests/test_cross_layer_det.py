@@ -132,3 +132,23 @@ def test_eq50_equals_numeric_return_map_determinant_at_fixed_points():
                                                sp.Symbol("omega", real=True): 14})
         assert bool(k_star < k) and bool(k < 1) if stable else not (bool(k_star < k) and bool(k < 1))
         assert bool(abs(d50) < 1) is stable
+
+
+def test_R2_eigenvalues_at_symmetric_fixed_point_are_one_and_minus_eq50():
+    """Section 3.1.2 (2DoF): eig D_xR2(xbar) = {1, det D_xR2(xbar)} = {1, -det D_xF2(G xbar)} (eq. (34)),
+    with D_xR2 from the numeric layer and det D_xF2(G xbar) from the derived eq. (50)."""
+    from symfactor.numeric.fixed_point import find_fixed_point
+    from symfactor.numeric.return_map import ReturnMap
+    from symfactor.symbolic.flight_map import eq50
+    from symfactor.symbolic.policy import rhex
+
+    m, k = slip2d(), sp.Rational(1, 2)
+    pol = rhex(14, k, sp.pi)
+    fp = find_fixed_point(m, pol, dps=30)
+    with mpmath.mp.workdps(30):
+        J = ReturnMap(m, pol, dps=30).R2(fp.x, jacobian=True).jacobian
+        ev = sorted(mpmath.eig(J)[0], key=lambda v: mpmath.re(v))
+        d = eq50(fp.x[0], fp.x[1], k, 14, dps=30)
+        tol = mpmath.mpf(10) ** -20
+        assert abs(ev[1] - 1) < tol and abs(ev[0] + d) < tol
+        assert abs(mpmath.det(J) + d) < tol
