@@ -152,3 +152,42 @@ def test_R2_eigenvalues_at_symmetric_fixed_point_are_one_and_minus_eq50():
         tol = mpmath.mpf(10) ** -20
         assert abs(ev[1] - 1) < tol and abs(ev[0] + d) < tol
         assert abs(mpmath.det(J) + d) < tol
+
+
+def test_R2_eigenvalues_3dof_at_a_fixed_point_of_R2():
+    """Section 3.1.2 (3DoF): at a fixed point of R2 = F2 o G, eig D_xR2 = {1, 1, -1, -det D_xF2(G xbar)}.
+
+    A fixed point is built by hand: liftoff x0 = (z0, theta0, zd0, thetad0) with theta0 = -thetad0 zd0 and a
+    policy whose toe lands at t = 2 zd0 (sin phi < 0); then xbar = G x0.  D_xR2 is a 6th-order finite
+    difference of x -> F2(G x) (touchdown by findroot at 40 digits), det D_xF2 the symbolic formula."""
+    z_0, zd_0, thd_0 = sp.Rational(9, 10), sp.Rational(2, 5), sp.Rational(1, 5)
+    th_0, T = -thd_0 * zd_0, 2 * zd_0
+    g = sp.Rational(3, 2) * t + sp.Rational(1, 3) * theta0 + sp.Rational(1, 4) * zd0 * z0
+    X = (z0, theta0, zd0, thetad0)
+    base = {z0: z_0, theta0: th_0, zd0: zd_0, thetad0: thd_0}
+    c = 2 * sp.pi - sp.acos(z_0) - g.subs({**base, t: T})
+    pol = Policy(g + c)
+    phi_f = sp.lambdify((t, *X), g + c, modules="mpmath")
+    with mpmath.mp.workdps(DPS):
+        def F2G(x):  # x = touchdown state (z, theta, zd, thetad); liftoff G x
+            x0 = [x[0], -x[1], -x[2], x[3]]
+            h = lambda s: x0[0] + x0[2] * s - s**2 / 2 - mpmath.cos(phi_f(s, *x0))  # noqa: E731
+            Ts = mpmath.findroot(h, mpmath.mpf(4) / 5, tol=mpmath.mpf(10) ** (-2 * DPS + 6))
+            return _flow(x0, Ts, 3)
+        xbar = [mpmath.mpf(9) / 10, -mpmath.mpf(th_0.p) / th_0.q, -mpmath.mpf(2) / 5, mpmath.mpf(1) / 5]
+        assert max(abs(a - b) for a, b in zip(F2G(xbar), xbar)) < mpmath.mpf(10) ** -35  # a fixed point
+        J = mpmath.matrix(4, 4)
+        for j in range(4):
+            for k, w in STENCIL:
+                x = list(xbar)
+                x[j] += k * H
+                F = F2G(x)
+                for i in range(4):
+                    J[i, j] += w * F[i] / (60 * H)
+        ev = sorted(mpmath.eig(J)[0], key=lambda v: mpmath.re(v))
+        det = sp.lambdify((t, *X), det_flight_map(slip3d(), pol), modules="mpmath")(
+            mpmath.mpf(4) / 5, *[mpmath.mpf(v.p) / v.q for v in (z_0, th_0, zd_0, thd_0)])
+        expected = sorted([mpmath.mpf(1), mpmath.mpf(1), mpmath.mpf(-1), -det], key=lambda v: mpmath.re(v))
+        assert abs(det) > mpmath.mpf("0.01")  # non-degenerate example
+        for a, b in zip(ev, expected):
+            assert abs(a - b) < mpmath.mpf(10) ** -12  # double eigenvalue 1: eig error ~ sqrt(FD error)
