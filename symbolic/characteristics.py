@@ -393,7 +393,10 @@ def _sensing(model: SlipModel, policy: Policy, expr) -> dict:
         "explicit_velocity": velocity,
         "apex_detection": apex,
         "velocity_sensing": bool(velocity) or apex,
-        "note": ("apex detection needs t_A = zd0 (S1(ii))" if apex else "feedback taken at liftoff (S1(i))"),
+        "note": ("apex detection needs t_A = zd0 (S1(ii))" if apex else "feedback taken at liftoff (S1(i))")
+        + ("; zd0 is sensed explicitly (S3(ii): a velocity)" if velocity else "")
+        + ("; a globally singular 2DoF policy is Phi(t - t_A, z_A), and both arguments need zd0 unless "
+           "Phi is constant (Section 3.3.1)" if model.dof == 2 else ""),
     }
 
 
