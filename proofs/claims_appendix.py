@@ -8,7 +8,7 @@ from __future__ import annotations
 import mpmath
 import sympy as sp
 
-from symfactor.symbolic.models import t, theta0, thetad0, z0, zd0
+from symfactor.symbolic.models import t
 from symfactor.symbolic.policy import rhex_family
 
 from .claims_shared import fixed_point, from_derivation, maxabs, model2, model3, points_near, return_map, rhex_policy, tol

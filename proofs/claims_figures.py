@@ -15,7 +15,7 @@ import sympy as sp
 from symfactor.symbolic.errors import SymfactorError
 from symfactor.symbolic.policy import body_constant
 
-from .claims_shared import K_PRINTED, K_VALUES, fixed_point, model2, model3, points_near, return_map, tol
+from .claims_shared import K_PRINTED, K_VALUES, fixed_point, model2, model3, return_map, rhex_policy, tol
 from .registry import ClaimResult, claim, nstr
 
 __all__ = ["rank_on_region", "fig5_fixed_point", "FIG5_BETA", "orbit_summary"]
@@ -219,12 +219,33 @@ def _fig3d(ctx):
     lam = complex(*d["eigenvalues"][0])
     ok = all(s["env_max"] < 1.05 * s["env_min"] for s in ss) and all(o == "ok" for o in d["status"])
     rots = [abs(s["rotation_per_stride"]) for s in ss]
+    # Theorem 5(a): the curves are invariant under R1 too (R1 conjugates R to R^-1)
+    inv_txt, inv_ok = "", True
+    try:
+        from symfactor.numeric.fast import FastReturnMap
+
+        fm = FastReturnMap(model2(), rhex_policy("1"))
+        scale = np.array([0.01, 0.1])
+        for pts in d["orbits"]:
+            P = np.array(pts)
+            img = fm.R1_batch(P).x
+            dist_img = np.min(np.linalg.norm((img[:, None, :] - P[None, :, :]) / scale, axis=2), axis=1)
+            nn = np.linalg.norm((P[:, None, :] - P[None, :, :]) / scale, axis=2)
+            np.fill_diagonal(nn, np.inf)
+            spacing = np.max(np.min(nn, axis=1))
+            inv_ok &= bool(np.max(dist_img) < 3 * spacing)
+            inv_txt += (f" R1 maps the orbit onto its own curve: max (scaled) distance of R1(points) to the orbit "
+                        f"{np.max(dist_img):.2e} vs the orbit's own point spacing {spacing:.2e}.")
+    except Exception as exc:  # report, do not hide
+        inv_ok, inv_txt = False, f" R1-invariance not checked: {type(exc).__name__}: {exc}"
+    ok = ok and inv_ok
     note = ("double-precision orbits from x̄ + (0.01, 0) and x̄ + (0.025, 0): " +
             "; ".join(f"{s['n']} strides, envelope of the scaled distance to x̄ (max per 30-stride window) within "
                       f"[{s['env_min']:.5f}, {s['env_max']:.5f}]" for s in ss) +
             f". Rotation numbers {', '.join(f'{r:.6f}' for r in rots)} turns/stride (linear prediction arg λ/2π = "
             f"{abs(math.atan2(lam.imag, lam.real)) / (2 * math.pi):.6f}); they differ between the two curves (amplitude "
-            "dependence, as for KAM curves) and are not rational with small denominators, consistent with quasi-periodic motion.")
+            "dependence, as for KAM curves) and are not rational with small denominators, consistent with quasi-periodic motion." +
+            inv_txt)
     return ClaimResult("confirmed" if ok else "refuted", "closed invariant curves", f"rotation numbers {', '.join(f'{r:.5f}' for r in rots)}",
                        None, None, note)
 

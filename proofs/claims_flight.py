@@ -14,7 +14,7 @@ import sympy as sp
 from symfactor.symbolic.models import t, theta0, thetad0, z0, zd0
 from symfactor.symbolic.policy import Policy, rhex_family
 
-from .claims_shared import (K_PRINTED, K_VALUES, OMEGA, fixed_point, from_derivation, maxabs, model2, model3,
+from .claims_shared import (K_PRINTED, K_VALUES, OMEGA, fixed_point, from_derivation, model2, model3,
                             points_near, return_map, rhex_policy, tol)
 from .registry import ClaimResult, claim, nstr
 

@@ -12,7 +12,7 @@ from symfactor.symbolic.models import t, z0, zd0
 from symfactor.symbolic.policy import (apex_clock, body_constant, constant_angle, leg_retraction, raibert, rhex,
                                        rhex_family)
 
-from .claims_shared import from_derivation, model2, model3, points_near, tol
+from .claims_shared import from_derivation, model2, model3, tol
 from .registry import ClaimResult, claim, nstr
 
 __all__ = ["classify", "deadbeat_policies", "check_det_identically_zero"]
@@ -202,3 +202,9 @@ def _eq48(ctx):
        "in body coordinates (t, φ_B0, φ̇_B0) the PDE (40) has the coefficient (z0² − 1 + ż0²z0)/(1 − z0)^{3/2}; singular ⇒ φ_CB const", "symbolic")
 def _eq51(ctx):
     return from_derivation("body_frame")
+
+
+@claim("eq37.body-frame-output", "eqs. (36)–(38), Sec. 3.2.1",
+       "the body-frame output map C_B(x0) = (arccos z0 + θ0, −ż0/√(1 − z0²) + θ̇0): leg angle and angular rate at liftoff", "symbolic")
+def _eq37(ctx):
+    return from_derivation("body_frame", refs=("(37)",))

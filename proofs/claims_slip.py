@@ -281,3 +281,58 @@ def _r1_other(ctx):
        "for V = γ/2(ζ−1)²(1 + ψ/2), violating P2, R1 is not an involution", "counterexample", expected_refuted=True)
 def _r1_bad(ctx):
     return check_R1_involution(p2_broken_model(), ctx.dps, points=2)
+
+
+@claim("thm2.symmetric-orbit.slip", "Theorem 2; Definition 3 (SLIP stance); footnote 12",
+       "the stance orbit through the k = 1 fixed point is symmetric: Ĝ f̂1^s(x̂) = f̂1^(t1−s)(x̂), through Fix Ĝ at t1/2", "numeric")
+def _thm2_slip(ctx):
+    from symfactor.numeric.stance import integrate_stance, stance_flow
+
+    fp = fixed_point(ctx, "1")
+    m = model2()
+    with mpmath.mp.workdps(ctx.dps + 5):
+        zb, zdb = fp.x
+        xh = (-mpmath.sqrt(1 - zb**2), zb, mpmath.sqrt(2 * (mpmath.mpf(21) / 10 - zb) - zdb**2), zdb)
+        t1 = integrate_stance(m, xh, dps=ctx.dps + 5).t
+        G = [int(v) for v in m.G_hat.diagonal()]
+        worst = mpmath.mpf(0)
+        for i in (1, 3, 5):
+            s = t1 * i / 6
+            a = [g * v for g, v in zip(G, stance_flow(m, xh, s, dps=ctx.dps + 5))]
+            b = stance_flow(m, xh, t1 - s, dps=ctx.dps + 5)
+            worst = max(worst, maxabs(a, b))
+        mid = stance_flow(m, xh, t1 / 2, dps=ctx.dps + 5)
+    t_ = tol(ctx)
+    note = (f"touchdown state Σ(x̄) = {nstr(xh, 10)}, stance time t1 = {nstr(t1, 15)}; max |Ĝ f^s(x̂) − f^(t1−s)(x̂)| at "
+            f"s = t1/6, t1/2, 5t1/6: {mpmath.nstr(worst, 3)}; at mid-stance y = {mpmath.nstr(mid[0], 3)}, ż = {mpmath.nstr(mid[3], 3)} "
+            "(a point of Fix Ĝ = {y = 0, ż = 0}).")
+    ok = worst < t_ and abs(mid[0]) < t_ and abs(mid[3]) < t_
+    return ClaimResult("confirmed" if ok else "refuted", "symmetric orbit", f"max defect {mpmath.nstr(worst, 3)}",
+                       mpmath.nstr(worst, 3), nstr(t_), note)
+
+
+@claim("lemma1.slip-stance", "Lemma 1, eq. (11) (SLIP stance); Sec. 3.1.1",
+       "the stance time is Ŝ1-invariant, t1∘Ŝ1 = t1, hence Ŝ1∘Ŝ1 = id (random touchdown states)", "numeric")
+def _lemma1_slip(ctx):
+    from symfactor.numeric.stance import integrate_stance
+
+    m = model2()
+    fp = fixed_point(ctx, "1")
+    dt = dss = mpmath.mpf(0)
+    with mpmath.mp.workdps(ctx.dps + 5):
+        for x in points_near(fp.x, (0.02, 0.1), 3, seed=77):
+            z_, zd_ = x
+            xh = (-mpmath.sqrt(1 - z_**2), z_, mpmath.sqrt(2 * (mpmath.mpf(21) / 10 - z_) - zd_**2), zd_)
+            s1 = integrate_stance(m, xh, dps=ctx.dps + 5)
+            G = [int(v) for v in m.G_hat.diagonal()]
+            y1 = [g * v for g, v in zip(G, s1.x)]
+            s2 = integrate_stance(m, y1, dps=ctx.dps + 5)
+            back = [g * v for g, v in zip(G, s2.x)]
+            dt = max(dt, abs(s2.t - s1.t))
+            dss = max(dss, maxabs(back, xh))
+    t_ = tol(ctx)
+    note = (f"Ŝ1 = Ĝ∘F̂1 on the full state: max |t1(Ŝ1(x̂)) − t1(x̂)| = {mpmath.nstr(dt, 3)}, max |Ŝ1(Ŝ1(x̂)) − x̂| = "
+            f"{mpmath.nstr(dss, 3)} over 3 touchdown states near the k = 1 fixed point.")
+    ok = dt < t_ and dss < t_
+    return ClaimResult("confirmed" if ok else "refuted", "t1∘Ŝ1 = t1 ⇒ Ŝ1∘Ŝ1 = id", f"|Δt| ≤ {mpmath.nstr(dt, 3)}",
+                       mpmath.nstr(dss, 3), nstr(t_), note)
