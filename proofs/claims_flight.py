@@ -196,7 +196,7 @@ def _eq35(ctx):
 @claim("eq50.closed-form", "eq. (50)",
        "for policy (49): |det D_xR(x̄)| = |1 + (−ż̄(k−1))/(−ż̄ + ω√(1−z̄²))|", "symbolic")
 def _eq50(ctx):
-    return from_derivation("rhex_det", refs=("(50)",))
+    return from_derivation("rhex_det", refs=("eq. (50)",), exact=True)
 
 
 @claim("eq50.k-intervals", "eq. (50), case distinction",

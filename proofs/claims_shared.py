@@ -67,18 +67,20 @@ def return_map(ctx, k: str):
 
 
 def from_derivation(key: str, statement_value: str | None = None, *, extra_note: str = "",
-                    refs: tuple[str, ...] | None = None) -> ClaimResult:
+                    refs: tuple[str, ...] | None = None, exact: bool = False) -> ClaimResult:
     """A claim result from a registered symbolic derivation and its findings.
 
     ``proved`` when the derivation established its identities and every finding ``agrees``;
     ``discrepancy`` when a finding is a typo or a discrepancy (the printed form differs; both
     forms are in the note); ``refuted`` if the derivation could not establish its identity.
-    ``refs`` restricts the findings to those whose ref mentions one of the given labels.
+    ``refs`` restricts the findings to those whose ref mentions one of the given labels (with
+    ``exact=True``: whose ref equals one of them).
     """
     from symfactor.symbolic.derivation import get
 
     d = get(key)
-    findings = [f for f in d.findings if refs is None or any(r in f.ref for r in refs)]
+    findings = [f for f in d.findings
+                if refs is None or any((r == f.ref) if exact else (r in f.ref) for r in refs)]
     bad = [f for f in findings if f.verdict != "agrees"]
     parts = [f"symbolic derivation '{d.key}' ({d.title}; {', '.join(d.refs)}): "
              f"{'identities established' if d.proved else 'identities NOT established'} in {d.seconds:.2f} s."]
