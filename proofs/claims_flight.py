@@ -237,3 +237,22 @@ def _classes(ctx):
                      f"{by_det}; eigenvalue class {fp.stability}")
     return ClaimResult("confirmed" if ok else "refuted", "stable/neutral/unstable as printed",
                        "; ".join(f"{K_PRINTED[k]}: {expected[k]}" for k in K_VALUES), None, None, "; ".join(lines) + ".")
+
+
+@claim("fn7.eigenvalues-do-not-factor", "Footnote 7; Sec. 3.1.3",
+       "eigenvalues of R = R2∘R1 do not factor into those of R1 and R2, so |det| alone is only necessary (2DoF complex pair: sufficient)", "numeric")
+def _fn7(ctx):
+    lines, ok = [], True
+    for k in ("1/6", "33/10"):
+        fp = fixed_point(ctx, k)
+        e = fp.eigenvalues
+        e1 = fp.R1_eigenvalues
+        e2 = mpmath.eig(fp.R2_jacobian)[0]
+        prods = sorted({mpmath.nstr(mpmath.re(a * b), 8) for a in e1 for b in e2})
+        ok &= all(abs(mpmath.im(v)) > mpmath.mpf("0.1") for v in e)  # complex pair; all products are real
+        ok &= abs(abs(e[0]) ** 2 - abs(fp.det)) < tol(ctx)  # for a complex pair |lambda|^2 = |det|
+        lines.append(f"k = {K_PRINTED[k]}: eig DR = {nstr(e[0], 10)}, {nstr(e[1], 10)}; eig DR1 = ±1, eig DR2 = "
+                     f"{', '.join(nstr(v, 10) for v in e2)}; products λ1λ2 ∈ {{{', '.join(prods)}}} (real) ≠ eig DR; "
+                     f"|λ|² = {nstr(abs(e[0]) ** 2, 15)} = |det DR| = {nstr(abs(fp.det), 15)}")
+    return ClaimResult("confirmed" if ok else "refuted", "eigenvalues do not factorize", "complex pair, |λ|² = |det|", None, None,
+                       "; ".join(lines) + ". Hence in 2DoF with complex eigenvalues |det| decides stability (Sec. 3.3.2).")
