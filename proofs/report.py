@@ -184,6 +184,22 @@ def _tex_break(text: str | None) -> str:
     return s
 
 
+def _is_latex(text: str | None) -> bool:
+    """Derivation findings carry LaTeX (``\\frac``...); plain values do not."""
+    if not text or "\\" not in text or len(text) > 400:
+        return False
+    if any(ord(ch) > 127 for ch in text) or "$" in text or "%" in text or "#" in text:
+        return False
+    return text.count("{") == text.count("}") and text.count("\\left") == text.count("\\right")
+
+
+def _cell(text: str | None) -> str:
+    """A table cell: LaTeX from the derivations as inline math, anything else escaped."""
+    if _is_latex(text):
+        return r"\(" + text + r"\)"
+    return _tex_break(text)
+
+
 def to_latex(report: Report) -> str:
     s = report.summary
     rows = []
@@ -191,8 +207,8 @@ def to_latex(report: Report) -> str:
         r = o.result
         rows.append(" & ".join([
             r"\texttt{" + _tex_break(o.claim.id) + "}", tex_escape(o.claim.ref), tex_escape(o.claim.statement),
-            r"\textbf{" + tex_escape(_verdict_label(o)) + "}", _tex_break(r.paper_value),
-            _tex_break(r.computed_value),
+            r"\textbf{" + tex_escape(_verdict_label(o)) + "}", _cell(r.paper_value),
+            _cell(r.computed_value),
             _tex_break(r.abs_difference)]) + r" \\ \hline")
     notes = []
     for o in report.outcomes:
