@@ -208,3 +208,66 @@ def _eq51(ctx):
        "the body-frame output map C_B(x0) = (arccos z0 + θ0, −ż0/√(1 − z0²) + θ̇0): leg angle and angular rate at liftoff", "symbolic")
 def _eq37(ctx):
     return from_derivation("body_frame", refs=("(37)",))
+
+
+def reparametrised_apex_clock(model, policy):
+    """Sec. 3.3.1, 'Sensory requirements of globally singular control': for a singular policy
+    phi = Phi(z_A) (Raibert (45): no explicit time dependence), the touchdown condition (48)
+    z_A - Delta^2/2 = cos Phi(z_A) defines Delta t_A(z_A); the apex clock
+    Phi_hat(s) = Phi(Delta t_A^{-1}(s)) enforces the same flight for every liftoff state while
+    sensing only t_A.  Returns a CallablePolicy (exact derivatives by the chain rule)."""
+    from symfactor.numeric.flight import CallablePolicy
+
+    zA = sp.Symbol("z_A", real=True)
+    Phi = policy.bound(model).subs({zd0: 0, z0: zA})  # (45) depends on x0 only through z_A
+    g = 2 * (zA - sp.cos(Phi))  # Delta^2
+    f_Phi = sp.lambdify(zA, Phi, "mpmath")
+    f_dPhi = sp.lambdify(zA, sp.diff(Phi, zA), "mpmath")
+    f_g = sp.lambdify(zA, g, "mpmath")
+    f_dg = sp.lambdify(zA, sp.diff(g, zA), "mpmath")
+    E0 = mpmath.mpf(sp.N(model.E0, 50))
+
+    z_lo = mpmath.mpf("0.5")  # Delta^2 = g is increasing on [z_lo, E0); below Delta(z_lo) no touchdown occurs
+
+    def z_of(s):
+        s = mpmath.mpf(s)
+        if s * s <= f_g(z_lo):
+            return None
+        return mpmath.findroot(lambda zz: f_g(zz) - s * s, (z_lo, E0 - mpmath.mpf("1e-12")), solver="illinois")
+
+    def phi_hat(s):
+        zz = z_of(s)
+        return f_Phi(z_lo if zz is None else zz)  # before Delta(z_lo) the toe is held at Phi(z_lo), clear of the ground
+
+    def dphi_hat(s):  # d Phi(z(s))/ds with z'(s) = 2 s / g'(z)
+        zz = z_of(s)
+        return mpmath.mpf(0) if zz is None else f_dPhi(zz) * 2 * mpmath.mpf(s) / f_dg(zz)
+
+    return CallablePolicy(phi=lambda tt, x0: phi_hat(mpmath.mpf(tt) - mpmath.mpf(x0[1])),
+                          dphi_dt=lambda tt, x0: dphi_hat(mpmath.mpf(tt) - mpmath.mpf(x0[1])),
+                          dphi_dx0=lambda tt, x0: (mpmath.mpf(0), -dphi_hat(mpmath.mpf(tt) - mpmath.mpf(x0[1]))),
+                          active_after="apex", max_rate=5.0, name="apex clock Phi_hat(t - t_A) from (45)")
+
+
+@claim("sec3.3.1.apex-clock", "Sec. 3.3.1 (sensory requirements of globally singular control; eqs. (29), (48))",
+       "a singular policy Φ(t − t_A, z_A) can be replaced by an apex clock Φ̂(t − t_A) giving the same flights (sensing t_A only)", "numeric")
+def _apex_clock(ctx):
+    from symfactor.numeric.flight import touchdown
+
+    m = model2()
+    pol = raibert(sp.Integer(1), sp.Rational(1, 20), sp.Rational(5, 4))
+    clock = reparametrised_apex_clock(m, pol)
+    worst, lines = mpmath.mpf(0), []
+    for x0 in ((mpmath.mpf("0.9"), mpmath.mpf("0.3")), (mpmath.mpf("0.85"), mpmath.mpf("0.6")),
+               (mpmath.mpf("0.95"), mpmath.mpf("0.15"))):
+        a = touchdown(m, pol, x0, dps=ctx.dps)
+        b = touchdown(m, clock, x0, dps=ctx.dps)
+        d = max(abs(a.t - b.t), max(abs(u - v) for u, v in zip(a.x, b.x)))
+        worst = max(worst, d)
+        lines.append(f"x0 = ({nstr(x0[0], 3)}, {nstr(x0[1], 3)}): t_TD = {nstr(a.t, 15)} (45) vs {nstr(b.t, 15)} (apex clock)")
+    t_ = tol(ctx, 8)
+    note = ("Raibert (45) with t_s = 1, k_y = 1/20, ẏ* = 5/4 (our choice) needs z_A (position and velocity at liftoff); "
+            "Δt_A(z_A) from (48) and the clock Φ̂(s) = Φ(Δt_A⁻¹(s)) (inverse by root finding, exact chain-rule derivatives) "
+            "need only t_A and a clock: " + "; ".join(lines) + f"; max difference of flight time and touchdown state {mpmath.nstr(worst, 3)}.")
+    return ClaimResult("confirmed" if worst < t_ else "refuted", "same flight time, sensing t_A only",
+                       f"max difference {mpmath.nstr(worst, 3)}", mpmath.nstr(worst, 3), nstr(t_), note)
