@@ -152,13 +152,13 @@ def _fig3a(ctx):
         digits.append(dig)
         lines.append(f"k = {K_PRINTED[k]}: x̄ = {nstr(fp.x, 12)}, |det D_xR| = {nstr(num)}, (50) = {nstr(closed)}, "
                      f"|diff| = {mpmath.nstr(d, 3)}")
-    need = mpmath.mpf(10) ** (-25)
+    need = mpmath.mpf(10) ** (-(ctx.dps - 5))  # >= dps - 5 digits: 25 at dps 30
     ok = worst < need
     note = (f"At dps {ctx.dps}: " + "; ".join(lines) + f". Agreement ≥ {mpmath.nstr(min(digits), 4)} significant digits for every k "
             "(required ≥ 25 at dps 30); the paper reports < 1e−7, which is merely its integration accuracy.")
     return ClaimResult("confirmed" if ok else "refuted", "< 1e-7",
                        "; ".join(f"{K_PRINTED[k]}: {nstr(abs(fixed_point(ctx, k).det), 16)}" for k in K_VALUES),
-                       mpmath.nstr(worst, 3), "1e-25 (≥ 25 digits)", note)
+                       mpmath.nstr(worst, 3), f"1e-{ctx.dps - 5} (≥ {ctx.dps - 5} digits)", note)
 
 
 def orbit_summary(d, window: int = 30):
