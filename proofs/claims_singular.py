@@ -271,3 +271,23 @@ def _apex_clock(ctx):
             "need only t_A and a clock: " + "; ".join(lines) + f"; max difference of flight time and touchdown state {mpmath.nstr(worst, 3)}.")
     return ClaimResult("confirmed" if worst < t_ else "refuted", "same flight time, sensing t_A only",
                        f"max difference {mpmath.nstr(worst, 3)}", mpmath.nstr(worst, 3), nstr(t_), note)
+
+
+@claim("sec3.4.no-deadbeat", "Sec. 3.4 (eq. (52); contribution 2(b))",
+       "with body-frame sensing the only singular policy (52) has one design parameter β, fewer than the 3 free section coordinates: no deadbeat to a chosen target", "symbolic")
+def _no_deadbeat(ctx):
+    from symfactor.symbolic.policy import POLICY_VARIABLES
+
+    pol = body_constant()
+    params = sorted(s.name for s in pol.expr.free_symbols if s not in set(POLICY_VARIABLES.values()))
+    r = classify(model3(), body_constant(sp.Rational(10562, 10000)))
+    # on the image of R, z0 = cos(theta0 + beta') is fixed by theta0 (Fig. 5 caption), leaving (theta, zd, thetad)
+    free_coords = 3
+    ok = r.globally_singular and len(params) == 1 and len(params) < free_coords
+    note = (f"(52) φ = {sp.sstr(pol.expr)}: design parameters {params}; globally singular: {r.globally_singular} "
+            "(φ_CB constant, the only body-frame singular choice by (51)); the image of R lies in z0 = cos(θ0 + π/2 − β), "
+            f"leaving {free_coords} coordinates (θ, ż, θ̇) of a target fixed point, which one parameter cannot place: the "
+            "fixed points form a one-parameter family in β, so deadbeat control to a prescribed target is excluded, as "
+            "the paper argues by counting.")
+    return ClaimResult("confirmed" if ok else "refuted", "1 parameter < 3 target coordinates", f"{len(params)} parameter(s): {params}",
+                       None, None, note)
