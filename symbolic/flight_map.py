@@ -604,8 +604,8 @@ def derive_relations() -> Derivation:
     for dof, label, model in ((3, "(32)", slip3d()), (2, "(34)", slip2d())):
         detG = model.G.det()
         steps.append(Equation(rf"\det G_{{{dof}\mathrm{{DoF}}}}", detG))
-        steps.append(Equation(r"\det D_xR_2(x)", sp.Mul(detG, sp.Symbol(r"\det D_xF_2(G x)"), evaluate=False)
-                              if detG != 1 else sp.Symbol(r"\det D_xF_2(G x)"), label))
+        sign = "" if detG == 1 else "-"
+        steps.append(Equation(r"\det D_xR_2(x)", sign + r"\det D_xF_2(G x)", label))
         lam, cp, detF, DR = eigenvalues_at_fixed_point(dof)
         roots = sp.roots(sp.Poly(sp.expand(cp), lam))
         # eigenvalues expressed through det DF2(G xbar) = detF
@@ -661,7 +661,7 @@ def derive_factorisation() -> Derivation:
         "$R = R_2\\circ R_1 \\Rightarrow D_xR(\\bar x) = D_xR_2(R_1(\\bar x))\\,D_xR_1(\\bar x)$; "
         "$R_1\\circ R_1 = \\mathrm{id}$ and $R_1(\\bar x) = \\bar x$ give $D_xR_1(\\bar x)^2 = I$, so",
         Equation(r"\det D_xR_1(\bar x)", sp.FiniteSet(*sp.solve(J**2 - 1, J))),
-        Equation(r"|\det D_xR(\bar x)|", sp.Symbol(r"|\det D_xR_2(\bar x)|"), "(35)"),
+        Equation(r"|\det D_xR(\bar x)|", r"|\det D_xR_2(\bar x)|", "(35)"),
     ]
     f = Finding("eq. (35)", r"|\det(D_xR(\bar x))| = |\det(D_xR_2(R_1(\bar x)))|\,|\det(D_xR_1(\bar x))| = |\det(D_xR_2(\bar x))|",
                 r"|\det D_xR(\bar x)| = |\det D_xR_2(\bar x)|", "agrees",
