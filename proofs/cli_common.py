@@ -3,21 +3,34 @@
 The same expression language and ``--param`` rules serve every command: policies use
 ``t, z0, zd0, theta0, thetad0`` (liftoff state), named parameters and the whitelisted functions;
 ``--param NAME=VALUE`` takes a number or a constant expression (``1/6``, ``pi``, ``3*pi/2``),
-kept exact.
+kept exact.  Every ``--param`` must be used: by the policy, by the potential given with
+``--potential``, or (slip3d) by the default pitch potential (``c_tt``, ``c_tp``, ``c_pp``).  The
+model's own constants have their own options (``--E0``, ``--gamma``, ``--I``); a policy that uses
+``E0`` (e.g. Raibert's (45)) takes the model's value.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import re
 import sys
+from pathlib import Path
 
 from symfactor.symbolic.errors import InvalidParameter
-from symfactor.symbolic.expressions import parse_params
-from symfactor.symbolic.models import SlipModel, model_from_cli
-from symfactor.symbolic.policy import Policy
+from symfactor.symbolic.expressions import FUNCTIONS, CONSTANTS, parse_params
+from symfactor.symbolic.models import DEFAULT_3D, SlipModel, model_from_cli
+from symfactor.symbolic.policy import POLICY_VARIABLES, Policy
 
-__all__ = ["add_model_options", "add_policy_options", "model_from_args", "policy_from_args", "emit_json", "parse_vector"]
+__all__ = ["add_model_options", "add_policy_options", "model_from_args", "policy_from_args", "emit_json",
+           "parse_vector", "check_dps", "check_count", "output_dir", "DPS_RANGE"]
+
+#: Working precisions accepted on the command line (decimal digits).
+DPS_RANGE = (15, 1000)
+#: Names with options of their own; ``--param`` may not set them.
+_MODEL_OPTIONS = {"E0": "--E0", "gamma": "--gamma", "I": "--I"}
+_PITCH_PARAMS = frozenset(k for k in DEFAULT_3D if k.startswith("c_"))
 
 
 def add_model_options(p: argparse.ArgumentParser, *, potential: bool = True) -> None:
@@ -38,21 +51,95 @@ def add_policy_options(p: argparse.ArgumentParser, *, required: bool = True) -> 
                    help="instant from which the policy holds (apex: toe held clear before t_A = zd0)")
 
 
+def _names_in(text: str | None) -> set[str]:
+    reserved = set(FUNCTIONS) | set(CONSTANTS) | {"y", "z", "theta", "zeta", "psi"}
+    return set(re.findall(r"[A-Za-z_][A-Za-z_0-9]*", text or "")) - reserved
+
+
+def _all_params(args) -> dict:
+    """``--param`` items parsed once, with repeated names and model constants refused."""
+    cached = getattr(args, "_parsed_params", None)
+    if cached is not None:
+        return cached
+    items = getattr(args, "param", None) or []
+    seen: set[str] = set()
+    for item in items:
+        name = item.split("=", 1)[0].strip()
+        if name in seen:
+            raise InvalidParameter(name, item, "each --param NAME given once")
+        seen.add(name)
+        if name in _MODEL_OPTIONS:
+            raise InvalidParameter("--param", item, f"{_MODEL_OPTIONS[name]} VALUE to set the model's {name}")
+    params = parse_params(items)
+    setattr(args, "_parsed_params", params)
+    return params
+
+
+def _model_param_names(args) -> set[str]:
+    names = _names_in(getattr(args, "potential", None))
+    if getattr(args, "potential", None) is None and args.model == "slip3d":
+        names |= _PITCH_PARAMS
+    return names
+
+
 def model_from_args(args) -> SlipModel:
-    params = parse_params(getattr(args, "param", []) or [])
-    model_params = {k: v for k, v in params.items() if k in {"c_tt", "c_tp", "c_pp"} or
-                    (getattr(args, "potential", None) and k in _names_in(args.potential))}
+    """The model of ``--model --E0 --gamma --I --potential`` and its ``--param`` constants."""
+    params = _all_params(args)
+    names = _model_param_names(args)
+    model_params = {k: v for k, v in params.items() if k in names}
+    _check_all_used(args, params)
     return model_from_cli(args.model, args.E0, args.gamma, args.I, getattr(args, "potential", None), model_params)
 
 
-def _names_in(text: str) -> set[str]:
-    import re
-    return set(re.findall(r"[A-Za-z_][A-Za-z_0-9]*", text or ""))
-
-
 def policy_from_args(args) -> Policy:
-    params = parse_params(args.param)
-    return Policy.from_string(args.policy, params, args.active_after)
+    """The policy of ``--policy --param --active-after``; unused ``--param`` names are refused."""
+    params = _all_params(args)
+    policy = Policy.from_string(args.policy, params, args.active_after)
+    used = {s.name for s in policy.parameter_symbols}
+    _check_all_used(args, params, policy_names=used)
+    return Policy(policy.expr, {k: v for k, v in params.items() if k in used}, policy.active_after, policy.name)
+
+
+def _check_all_used(args, params, policy_names: set[str] | None = None) -> None:
+    if policy_names is None:
+        if getattr(args, "policy", None) is None:
+            policy_names = set()
+        else:
+            policy_names = _names_in(args.policy) - set(POLICY_VARIABLES)
+    model_names = _model_param_names(args) if hasattr(args, "model") else set()
+    for name, value in params.items():
+        if name not in policy_names and name not in model_names:
+            raise InvalidParameter(
+                name, str(value),
+                f"a parameter of the policy {sorted(policy_names) or '(none)'} or of the model "
+                f"{sorted(model_names) or '(none)'}; check the spelling")
+
+
+def check_dps(dps, name: str = "--dps") -> int:
+    """Validate a working precision from the command line (``DPS_RANGE`` digits)."""
+    lo, hi = DPS_RANGE
+    if isinstance(dps, bool) or not isinstance(dps, int) or not lo <= dps <= hi:
+        raise InvalidParameter(name, dps, f"an integer number of decimal digits between {lo} and {hi}")
+    return dps
+
+
+def check_count(value, name: str, lo: int, hi: int) -> int:
+    """Validate an integer count (strides, grid points...) in ``[lo, hi]``."""
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise InvalidParameter(name, value, f"an integer between {lo} and {hi}")
+    return value
+
+
+def output_dir(path, name: str = "--out") -> Path:
+    """Create (if needed) and return a writable output directory, or raise naming ``name``."""
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidParameter(name, str(path), f"a directory that can be created ({exc.strerror or exc})") from None
+    if not out.is_dir() or not os.access(out, os.W_OK):
+        raise InvalidParameter(name, str(path), "a writable directory")
+    return out
 
 
 def parse_vector(text: str, name: str, n: int) -> list[str]:

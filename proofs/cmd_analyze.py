@@ -7,9 +7,9 @@ stability, and a phase portrait -- as a terminal summary, ``analysis.json`` and 
 
 from __future__ import annotations
 
-from symfactor.symbolic.errors import InvalidParameter
 
-from .cli_common import add_model_options, add_policy_options, emit_json, model_from_args, parse_vector, policy_from_args
+from .cli_common import (add_model_options, add_policy_options, check_count, check_dps, emit_json, model_from_args,
+                         output_dir, parse_vector, policy_from_args)
 
 
 def add_parser(subparsers) -> None:
@@ -31,10 +31,9 @@ def run(args) -> int:
 
     model = model_from_args(args)
     policy = policy_from_args(args)
-    if not 15 <= args.dps <= 1000:
-        raise InvalidParameter("--dps", args.dps, "an integer between 15 and 1000")
-    if args.strides < 1:
-        raise InvalidParameter("--strides", args.strides, "a positive number of strides")
+    check_dps(args.dps)
+    check_count(args.strides, "--strides", 1, 100_000)
+    output_dir(args.out)
     guess = parse_vector(args.guess, "--guess", len(model.reduced)) if args.guess else None
     result = write_analysis(args.out, model, policy, guess=guess, dps=args.dps, portrait=not args.no_portrait,
                             strides=args.strides)

@@ -15,6 +15,8 @@ import sys
 
 from symfactor.symbolic.errors import InvalidParameter
 
+from .cli_common import check_dps, output_dir
+
 __all__ = ["add_parser", "run"]
 
 
@@ -36,8 +38,8 @@ def run(args) -> int:
     from . import report as rep
     from .registry import run_claims, select
 
-    if args.dps < 15 or args.dps > 1000:
-        raise InvalidParameter("--dps", args.dps, "an integer between 15 and 1000")
+    check_dps(args.dps)
+    output_dir(args.out)
     claims = select(args.only)
     if not claims:
         raise InvalidParameter("--only", args.only, "a pattern matching at least one claim id or ref (see --list)")

@@ -8,9 +8,8 @@ from __future__ import annotations
 
 import time
 
-from symfactor.symbolic.errors import InvalidParameter
 
-from .cli_common import emit_json
+from .cli_common import check_dps, emit_json, output_dir
 
 
 def add_parser(subparsers) -> None:
@@ -28,8 +27,8 @@ def add_parser(subparsers) -> None:
 def run(args) -> int:
     from .figures import write_figures
 
-    if not 15 <= args.dps <= 1000:
-        raise InvalidParameter("--dps", args.dps, "an integer between 15 and 1000")
+    check_dps(args.dps)
+    output_dir(args.out)
     only = [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
     t0 = time.perf_counter()
     recs = write_figures(args.out, only, dps=args.dps, progress=not (args.no_progress or args.json))

@@ -21,9 +21,12 @@ import mpmath
 
 from symfactor.numeric.fixed_point import find_fixed_point
 from symfactor.numeric.orbit import orbit
-from symfactor.symbolic.errors import InvalidParameter
 
-from .cli_common import add_model_options, add_policy_options, emit_json, model_from_args, parse_vector, policy_from_args
+from .cli_common import (add_model_options, add_policy_options, check_count, check_dps, emit_json, model_from_args,
+                         parse_vector, policy_from_args)
+
+#: Upper bound of ``orbit --strides`` (each stride is a stance integration at working precision).
+MAX_STRIDES = 100_000
 
 __all__ = ["add_parser", "run_fixed_point", "run_orbit", "fixed_point_json", "orbit_json"]
 
@@ -58,9 +61,7 @@ def orbit_json(orb) -> dict:
 
 
 def _dps(args) -> int:
-    if not (10 <= args.dps <= 2000):
-        raise InvalidParameter("--dps", args.dps, "an integer number of digits between 10 and 2000")
-    return args.dps
+    return check_dps(args.dps)
 
 
 def run_fixed_point(args) -> int:
@@ -92,8 +93,7 @@ def run_orbit(args) -> int:
     policy = policy_from_args(args)
     dps = _dps(args)
     n = len(model.reduced)
-    if args.strides < 0:
-        raise InvalidParameter("--strides", args.strides, "a non-negative integer")
+    check_count(args.strides, "--strides", 0, MAX_STRIDES)
     x0 = parse_vector(args.x0, "--x0", n)
     orb = orbit(model, policy, x0, args.strides, dps=dps)
     obj = orbit_json(orb)

@@ -36,6 +36,7 @@ import sympy as sp
 
 from symfactor.numeric.fast import FastReturnMap, NumericPolicy
 from symfactor.symbolic.errors import InvalidParameter, NoConvergence, SymfactorError
+from symfactor.symbolic.expressions import parse_constant
 from symfactor.symbolic.models import slip2d, slip3d
 from symfactor.symbolic.policy import body_constant, constant_angle, leg_retraction, raibert, rhex
 
@@ -473,7 +474,8 @@ FIG3_ORBITS = {
 
 
 def _k_panel(k) -> str:
-    k = sp.nsimplify(k)
+    # strings through the whitelist parser; a float such as 1/6 is recognised by nsimplify
+    k = parse_constant(k, "k") if isinstance(k, str) else sp.nsimplify(k)
     for p, kk in FIG3_PANELS.items():
         if kk == k:
             return p
@@ -605,7 +607,6 @@ def fig5_data(*, strides: int = 60, reading: str = "horizontal", start=None) -> 
     # start on the touchdown manifold of (52): z0 = cos(phi) at touchdown, via one stride
     orb = fm.orbit(x0, strides)
     pts = orb.points
-    zfun = [float(np.cos(float(fm._pol.phi(0.0, (0.0, -p[1], 0.0, 0.0))))) for p in pts]
     dist = np.linalg.norm(pts - xbar, axis=1)
     beta = float(FIG5_BETA)
     return {

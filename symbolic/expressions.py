@@ -19,7 +19,8 @@ import sympy as sp
 
 from .errors import InvalidExpression, InvalidParameter
 
-__all__ = ["FUNCTIONS", "CONSTANTS", "parse_expression", "parse_constant", "parse_params"]
+__all__ = ["FUNCTIONS", "CONSTANTS", "parse_expression", "parse_constant", "parse_params", "exact_number",
+           "safe_sympify"]
 
 #: Functions a user expression may call, by name.
 FUNCTIONS: dict[str, sp.Function] = {
@@ -183,3 +184,46 @@ def parse_params(items, allowed: set[str] | None = None) -> dict[str, sp.Expr]:
             raise InvalidParameter(name, value, f"one of the known parameters {sorted(allowed)}")
         out[name] = parse_constant(value, name)
     return out
+
+
+def exact_number(value, name: str = "value") -> sp.Expr:
+    """An exact real SymPy number from a user value, never through ``sympify`` of a string.
+
+    ``str`` goes through :func:`parse_constant` (``"2.1"`` -> ``21/10``, ``"pi"``); ``int`` stays an
+    integer; ``float`` becomes its exact decimal (``2.1`` -> ``21/10``); SymPy numbers pass; an
+    ``mpf`` is converted through its decimal string.
+
+    Raises
+    ------
+    InvalidParameter
+        For booleans, non-finite or non-real values, or other types.
+    """
+    if isinstance(value, str):
+        return parse_constant(value, name)
+    if isinstance(value, bool):
+        raise InvalidParameter(name, value, "a real number")
+    if isinstance(value, int):
+        return sp.Integer(value)
+    if isinstance(value, float):
+        if value != value or value in (float("inf"), float("-inf")):
+            raise InvalidParameter(name, value, "a finite real number")
+        return sp.Rational(repr(value))
+    if isinstance(value, sp.Basic):
+        if not (value.is_number and value.is_real) or not value.is_finite:
+            raise InvalidParameter(name, value, "a finite real number")
+        return value
+    try:
+        import mpmath
+
+        if isinstance(value, mpmath.mpf):
+            return parse_constant(mpmath.nstr(value, mpmath.mp.dps + 5, min_fixed=-10**9, max_fixed=10**9), name)
+    except ImportError:  # pragma: no cover - mpmath is a dependency
+        pass
+    raise InvalidParameter(name, repr(value), "a real number (int, float, exact SymPy number or a string such as '1/6')")
+
+
+def safe_sympify(value, name: str = "value"):
+    """``sympify`` for non-string values only; a string is refused (use :func:`parse_expression`)."""
+    if isinstance(value, str):
+        raise InvalidExpression(value, f"{name}: strings must be parsed with the whitelist parser, not sympified")
+    return sp.sympify(value)

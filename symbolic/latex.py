@@ -14,7 +14,7 @@ from pathlib import Path
 import sympy as sp
 
 from .derivation import Derivation, Equation, all_derivations
-from .errors import SymfactorError
+from .errors import InvalidParameter, SymfactorError
 
 __all__ = ["derivation_latex", "document", "write", "compile_pdf"]
 
@@ -111,9 +111,12 @@ def compile_pdf(tex_path: Path) -> Path:
 def write(out_dir, *, pdf: bool = False, name: str = "symfactor-derivations") -> dict[str, Path]:
     """Write ``name.tex`` (and with ``pdf=True`` the compiled ``name.pdf``) into ``out_dir``."""
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     tex = out / f"{name}.tex"
-    tex.write_text(document(), encoding="utf-8")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        tex.write_text(document(), encoding="utf-8")
+    except OSError as exc:
+        raise InvalidParameter("--out", str(out_dir), f"a writable directory ({exc.strerror or exc})") from None
     paths = {"tex": tex}
     if pdf:
         paths["pdf"] = compile_pdf(tex)

@@ -24,7 +24,7 @@ from types import MappingProxyType
 import sympy as sp
 
 from .errors import InvalidModel, InvalidParameter
-from .expressions import parse_constant, parse_expression
+from .expressions import exact_number, parse_expression, safe_sympify
 
 __all__ = [
     "t", "y", "z", "theta", "yd", "zd", "thetad",
@@ -113,16 +113,17 @@ class SlipModel:
     def __post_init__(self):
         if self.dof not in (2, 3):
             raise InvalidParameter("dof", self.dof, "2 (slip2d) or 3 (slip3d)")
-        object.__setattr__(self, "params", MappingProxyType(dict(self.params)))
+        object.__setattr__(self, "params", MappingProxyType({k: exact_number(v, k) for k, v in self.params.items()}))
         if "E0" not in self.params:
             raise InvalidParameter("E0", None, "the total energy E0 among the model parameters")
         if self.dof == 3 and "I" not in self.params:
             raise InvalidParameter("I", None, "the moment of inertia I for the 3DoF model")
-        for key, value in self.params.items():
-            if not (sp.sympify(value).is_number and sp.sympify(value).is_real):
-                raise InvalidParameter(key, value, "a real number")
-        if self.dof == 3 and not sp.sympify(self.params["I"]) > 0:
+        if self.dof == 3 and not self.params["I"] > 0:
             raise InvalidParameter("I", self.params["I"], "a positive moment of inertia")
+        if not self.params["E0"] > 0:
+            raise InvalidParameter("E0", self.params["E0"], "a positive total energy (gravity potential z > 0 at touchdown)")
+        if "gamma" in self.params and not self.params["gamma"] > 0:
+            raise InvalidParameter("gamma", self.params["gamma"], "a positive leg stiffness")
         if self.check:
             self.validate()
 
@@ -290,9 +291,9 @@ def slip2d(E0=None, gamma=None, potential: sp.Expr | str | None = None, params=N
     p = dict(DEFAULT_2D)
     p.update(params or {})
     if E0 is not None:
-        p["E0"] = sp.nsimplify(E0) if not isinstance(E0, sp.Basic) else E0
+        p["E0"] = exact_number(E0, "E0")
     if gamma is not None:
-        p["gamma"] = sp.nsimplify(gamma) if not isinstance(gamma, sp.Basic) else gamma
+        p["gamma"] = exact_number(gamma, "gamma")
     if potential is None:
         g = sp.Symbol("gamma", real=True)
         return SlipModel(2, V_r=g / 2 * (zeta - 1) ** 2, V_p=sp.Integer(1), params=p, name=name)
@@ -306,7 +307,7 @@ def slip3d(E0=None, gamma=None, I=None, potential: sp.Expr | str | None = None, 
     p.update(params or {})
     for key, val in (("E0", E0), ("gamma", gamma), ("I", I)):
         if val is not None:
-            p[key] = sp.nsimplify(val) if not isinstance(val, sp.Basic) else val
+            p[key] = exact_number(val, key)
     if potential is None:
         g, ctt, ctp, cpp = (sp.Symbol(n, real=True) for n in ("gamma", "c_tt", "c_tp", "c_pp"))
         V_p = 1 + ctt * theta**2 + ctp * theta * psi + cpp * psi**2
@@ -320,12 +321,12 @@ def _potential_expr(potential, params) -> sp.Expr:
         names = {"y": y, "z": z, "theta": theta, "zeta": zeta, "psi": psi}
         names.update({k: sp.Symbol(k, real=True) for k in params})
         return parse_expression(potential, names, what="potential")
-    return sp.sympify(potential)
+    return safe_sympify(potential, "potential")
 
 
 def model_from_cli(model: str, E0=None, gamma=None, I=None, potential=None, params=None) -> SlipModel:
     """Build a model from CLI strings (``--model``, ``--E0``, ``--gamma``, ``--I``, ``--potential``)."""
-    conv = {k: (parse_constant(v, k) if isinstance(v, str) else v) for k, v in (("E0", E0), ("gamma", gamma), ("I", I))}
+    conv = {k: (None if v is None else exact_number(v, f"--{k}")) for k, v in (("E0", E0), ("gamma", gamma), ("I", I))}
     if model == "slip2d":
         if I is not None:
             raise InvalidParameter("--I", I, "no moment of inertia for slip2d (it has no pitch)")

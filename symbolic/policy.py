@@ -17,7 +17,7 @@ from types import MappingProxyType
 import sympy as sp
 
 from .errors import InvalidParameter, InvalidPolicy
-from .expressions import parse_expression
+from .expressions import exact_number, parse_expression, safe_sympify
 from .models import t, theta0, thetad0, z0, zd0
 
 __all__ = [
@@ -69,8 +69,8 @@ class Policy:
     def __post_init__(self):
         if self.active_after not in _ACTIVE:
             raise InvalidParameter("active_after", self.active_after, "'liftoff' or 'apex'")
-        object.__setattr__(self, "expr", sp.sympify(self.expr))
-        object.__setattr__(self, "params", MappingProxyType(dict(self.params)))
+        object.__setattr__(self, "expr", safe_sympify(self.expr, "Policy.expr"))
+        object.__setattr__(self, "params", MappingProxyType({k: exact_number(v, k) for k, v in self.params.items()}))
 
     @classmethod
     def from_string(cls, text: str, params: Mapping[str, sp.Expr] | None = None,
@@ -123,7 +123,7 @@ class Policy:
     def with_params(self, **values) -> "Policy":
         """A copy with some parameter values replaced or added."""
         p = dict(self.params)
-        p.update({k: sp.sympify(v) for k, v in values.items()})
+        p.update({k: exact_number(v, k) for k, v in values.items()})
         return Policy(self.expr, p, self.active_after, self.name)
 
     def __repr__(self) -> str:
@@ -136,7 +136,7 @@ def _sym(name: str) -> sp.Symbol:
 
 
 def _params(**kw) -> dict:
-    return {k: sp.sympify(v) for k, v in kw.items() if v is not None}
+    return {k: exact_number(v, k) for k, v in kw.items() if v is not None}
 
 
 # ---------------------------------------------------------------------------- catalogue

@@ -54,3 +54,19 @@ def test_params_restricted_to_allowed_names():
 @given(st.integers(-10**6, 10**6), st.integers(1, 10**6))
 def test_rationals_round_trip(p, q):
     assert parse_constant(f"{p}/{q}") == sp.Rational(p, q)
+
+
+@pytest.mark.parametrize("value, expected", [("2.1", sp.Rational(21, 10)), (2.1, sp.Rational(21, 10)), (13, 13),
+                                             (sp.pi, sp.pi)])
+def test_exact_number_never_sympifies_strings(value, expected):
+    from symfactor.symbolic.expressions import exact_number
+
+    assert exact_number(value, "E0") == expected
+
+
+@pytest.mark.parametrize("value", ["__import__('os').getpid()", True, float("nan"), sp.I, object()])
+def test_exact_number_refuses(value):
+    from symfactor.symbolic.expressions import exact_number
+
+    with pytest.raises(InvalidParameter):
+        exact_number(value, "E0")
