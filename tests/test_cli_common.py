@@ -14,7 +14,7 @@ POLICY = ["--policy", "omega*t + k*acos(z0) + alpha_A", "--param", "omega=14", "
     (["--param", "k=2"], "given once"),
     (["--gamma", "0"], "positive leg stiffness"),
     (["--E0", "-1"], "positive total energy"),
-    (["--E0", "__import__('os')"], "parameter 'E0'"),
+    (["--E0", "__import__('os')"], "parameter '--E0'"),
     (["--dps", "5"], "--dps"),
     (["--dps", "2000"], "--dps"),
 ])
