@@ -9,7 +9,9 @@ Sub-subcommands (issue 2, command-line contract):
 * ``derive singular ...`` -- is the flight map globally singular (PDE (40))?
   JSON keys ``globally_singular``, ``residual``, ``counterexample``.
 * ``derive involution ...`` -- Lemma 2 for the flight factor :math:`R_2 = F_2\\circ G`;
-  JSON keys ``involution``, ``condition``, ``counterexample``.
+  JSON keys ``involution``, ``condition``, ``counterexample`` (contract), plus ``proved`` and
+  ``status`` (``proved`` | ``refuted`` | ``numerical evidence`` | ``undecided``; an undecided check
+  has ``involution: false``), ``proof`` and ``evidence``.
 * ``derive latex --out DIR [--pdf]`` -- the standalone document of all derivations.
 
 Policy expressions are parsed by the whitelist parser; a malformed or unsafe expression is a
@@ -51,12 +53,15 @@ def singular_json(model, policy) -> dict:
 
 
 def involution_json(model, policy) -> dict:
-    """The ``derive involution`` JSON object (helper S1's Lemma-2 checker)."""
+    """The ``derive involution`` JSON object (:meth:`InvolutionResult.to_json`).
+
+    Keys ``involution`` (true only for a proof or numerical evidence), ``condition``,
+    ``counterexample`` (the contract), plus ``proved``, ``status`` (``proved``, ``refuted``,
+    ``numerical evidence`` or ``undecided``), ``proof`` and ``evidence``.
+    """
     from symfactor.symbolic.involution import check_flight_involution
 
-    res = check_flight_involution(model, policy)
-    return {"involution": bool(res.involution), "condition": sp.sstr(res.condition),
-            "counterexample": res.counterexample, "proof": getattr(res, "proof", "")}
+    return check_flight_involution(model, policy).to_json()
 
 
 def _print(obj: dict, args) -> int:

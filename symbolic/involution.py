@@ -36,6 +36,8 @@ from .policy import Policy, alpha, rhex, rhex_family
 
 __all__ = [
     "InvolutionResult",
+    "STATUSES",
+    "REJECTIONS",
     "lemma2_condition",
     "check_lemma2",
     "stance_lemma2_proof",
@@ -214,6 +216,10 @@ def _phi_at(phi: sp.Expr, model: SlipModel, x, time) -> sp.Expr:
     return phi.subs(subs, simultaneous=True)
 
 
+#: Statuses of an :class:`InvolutionResult`, derived from its fields (see ``status``).
+STATUSES = ("proved", "refuted", "numerical evidence", "undecided")
+
+
 @dataclass(frozen=True)
 class InvolutionResult:
     """Lemma 2 for the flight factor :math:`S_2 = G\\circ F_2` (and so :math:`R_2 = F_2\\circ G`).
@@ -221,21 +227,33 @@ class InvolutionResult:
     Attributes
     ----------
     involution : bool
-        Whether :math:`t_{TD}` solves the threshold equation at :math:`S_2(x_0)` for all
-        :math:`x_0` (so that, with the minimality assumption of Lemma 2, :math:`S_2` and by
-        Lemma 3 :math:`R_2` are involutions).
+        True when the computation supports that :math:`t_{TD}` solves the threshold equation at
+        :math:`S_2(x_0)` for all :math:`x_0` (so that, with the minimality assumption of Lemma 2,
+        :math:`S_2` and by Lemma 3 :math:`R_2` are involutions): a symbolic proof, or numerical
+        evidence only (then ``proved`` is False).  False when refuted *or undecided*.
     condition : sympy.Expr
         The Lemma-2 residual :math:`h_2(G f^{t_{TD}} x_0, t_{TD})` after using the threshold
         equation (in the remaining liftoff variables, ``t_TD`` and the branch integer ``n``);
         zero when ``involution`` is proved.
     counterexample : dict or None
         Liftoff state (``z0``, ...), ``t_TD``, ``residual`` (decimal strings at ``dps``), the
-        touchdown residual and the concrete ``alpha`` used, if any; None for an involution.
+        touchdown residual and the concrete ``alpha`` used, if any; None unless refuted.
     proof : str
-        How the verdict was reached.
+        How the verdict was reached (or why no verdict was reached).
     proved : bool
-        True when the verdict rests on a symbolic identity (or a symbolic non-identity confirmed
-        by the numerical counterexample); False for numerical evidence only.
+        True when the verdict is established: a symbolic identity (involution) or a numerical
+        counterexample (refutation, residual far above the tolerance).  False for numerical
+        evidence only and for an undecided check.
+    evidence : dict or None
+        The numerical search behind a non-symbolic verdict: ``tried`` and ``valid`` candidate
+        counts, ``rejected`` (reason -> count), ``tolerance`` and ``max_abs_residual`` over the
+        valid candidates (decimal strings); None for a symbolic proof.
+
+    Notes
+    -----
+    ``status`` is computed from the fields, never stored: ``"proved"`` (involution, proved),
+    ``"numerical evidence"`` (involution, not proved), ``"refuted"`` (a counterexample) and
+    ``"undecided"`` (neither).  Inconsistent combinations are refused when the result is built.
     """
 
     involution: bool
@@ -243,6 +261,29 @@ class InvolutionResult:
     counterexample: dict | None
     proof: str
     proved: bool = True
+    evidence: dict | None = None
+
+    def __post_init__(self):
+        if self.involution and self.counterexample is not None:
+            raise ValueError("InvolutionResult: involution=True with a counterexample is inconsistent")
+        if not self.involution and self.proved and self.counterexample is None:
+            raise ValueError("InvolutionResult: a proved refutation needs a counterexample")
+        if self.counterexample is not None and not self.proved:
+            raise ValueError("InvolutionResult: a counterexample establishes the refutation (proved=True expected)")
+
+    @property
+    def status(self) -> str:
+        """One of :data:`STATUSES`, derived from ``involution``, ``proved`` and ``counterexample``."""
+        if self.involution:
+            return "proved" if self.proved else "numerical evidence"
+        return "refuted" if self.counterexample is not None else "undecided"
+
+    def to_json(self) -> dict:
+        """The ``derive involution`` JSON object: ``involution``, ``condition``, ``counterexample``,
+        ``proved``, ``status``, ``proof``, ``evidence``."""
+        return {"involution": bool(self.involution), "condition": sp.sstr(self.condition),
+                "counterexample": self.counterexample, "proved": bool(self.proved), "status": self.status,
+                "proof": self.proof, "evidence": self.evidence}
 
 
 def _concrete(phi: sp.Expr, alpha_profile) -> tuple[sp.Expr, str | None]:
@@ -255,6 +296,46 @@ def _concrete(phi: sp.Expr, alpha_profile) -> tuple[sp.Expr, str | None]:
     prof = sp.sympify(alpha_profile if alpha_profile is not None else DEFAULT_ALPHA)
     lam = sp.Lambda(t, prof)
     return phi.replace(alpha, lam), sp.sstr(prof)
+
+
+#: Why a candidate liftoff state gives no usable touchdown (keys of ``evidence["rejected"]``).
+REJECTIONS = {
+    "energy": "energy too low for the liftoff state (ydot0^2 <= 0)",
+    "toe_below_ground": "toe at or below the ground when the policy takes over (z0 - cos phi <= 0 at liftoff)",
+    "toe_below_ground_apex": "toe at or below the ground at apex, where the policy takes over",
+    "no_touchdown": "the toe never reaches the ground before the body falls to z = -1",
+    "toe_behind_hip": "touchdown with the toe behind the hip (sin phi >= 0), off the section (20)",
+    "height": "touchdown height outside 0 < z < 1",
+}
+
+
+def _touchdown_search(model: SlipModel, policy_expr: sp.Expr, x0, *, active_after: str, dps: int, grid: int):
+    """:func:`solve_touchdown` with the reason (a key of :data:`REJECTIONS`) when there is none."""
+    f = sp.lambdify((t,) + tuple(model.liftoff), policy_expr, modules="mpmath")
+    with mpmath.mp.workdps(dps + 10):
+        xs = [mpmath.mpf(v) for v in x0]
+        zz, zzd = xs[0], xs[model.liftoff.index(zd0)]
+
+        def h(tt):
+            return zz + zzd * tt - tt**2 / 2 - mpmath.cos(f(tt, *xs))
+
+        start = mpmath.mpf(0)
+        at_apex = active_after == "apex" and zzd > 0
+        if at_apex:
+            start = zzd
+        t_end = zzd + mpmath.sqrt(zzd**2 + 2 * (zz + 1))
+        prev_t = start + (t_end - start) / (10 * grid)
+        prev = h(prev_t)
+        if prev <= 0:
+            return None, ("toe_below_ground_apex" if at_apex else "toe_below_ground")
+        for i in range(1, grid + 1):
+            ti = start + (t_end - start) * i / grid
+            hi = h(ti)
+            if hi <= 0:
+                root = mpmath.findroot(h, (prev_t, ti), solver="anderson")
+                return (+root, mpmath.sin(f(root, *xs))), None
+            prev_t = ti
+        return None, "no_touchdown"
 
 
 def solve_touchdown(model: SlipModel, policy_expr: sp.Expr, x0, *, active_after: str = "liftoff",
@@ -271,30 +352,8 @@ def solve_touchdown(model: SlipModel, policy_expr: sp.Expr, x0, *, active_after:
         ``(t_TD, sin(phi(t_TD)))``, or None when no touchdown exists (toe starts below ground
         or never reaches it).
     """
-    f = sp.lambdify((t,) + tuple(model.liftoff), policy_expr, modules="mpmath")
-    with mpmath.mp.workdps(dps + 10):
-        xs = [mpmath.mpf(v) for v in x0]
-        zz, zzd = xs[0], xs[model.liftoff.index(zd0)]
-
-        def h(tt):
-            return zz + zzd * tt - tt**2 / 2 - mpmath.cos(f(tt, *xs))
-
-        start = mpmath.mpf(0)
-        if active_after == "apex" and zzd > 0:
-            start = zzd
-        t_end = zzd + mpmath.sqrt(zzd**2 + 2 * (zz + 1))
-        prev_t = start + (t_end - start) / (10 * grid)
-        prev = h(prev_t)
-        if prev <= 0:
-            return None
-        for i in range(1, grid + 1):
-            ti = start + (t_end - start) * i / grid
-            hi = h(ti)
-            if hi <= 0:
-                root = mpmath.findroot(h, (prev_t, ti), solver="anderson")
-                return +root, mpmath.sin(f(root, *xs))
-            prev_t = ti
-        return None
+    found, _ = _touchdown_search(model, policy_expr, x0, active_after=active_after, dps=dps, grid=grid)
+    return found
 
 
 def _candidates(model: SlipModel):
@@ -321,11 +380,26 @@ def check_flight_involution(model: SlipModel, policy: Policy, *, dps: int = 30, 
     alpha_profile : sympy.Expr, optional
         Concrete :math:`\\alpha(t)` for the counterexample (default :data:`DEFAULT_ALPHA`).
     candidates : list of tuples, optional
-        Liftoff states tried for a counterexample (default: a small grid).
+        Liftoff states (in ``model.liftoff`` order) tried for a counterexample (default: a
+        small grid with ``z0`` in [0.8, 0.95] and ``zd0`` in [0.1, 1]).
 
     Returns
     -------
     InvolutionResult
+        ``status`` (computed from the outcome): ``"proved"`` when the condition vanishes
+        identically (simplify and random rational points); ``"refuted"`` with a counterexample
+        whose residual exceeds :math:`10^{-dps/2}`; ``"numerical evidence"`` when
+        :math:`\\phi` depends on both :math:`z_0` and :math:`\\dot z_0` (no closed-form
+        elimination) and the residual vanishes at every candidate with a touchdown on the section;
+        ``"undecided"`` (``involution`` False, ``proved`` False) when no counterexample is found
+        although the condition is not shown to vanish, or when no candidate has a touchdown on the
+        section (``proof`` and ``evidence["rejected"]`` say why, e.g. the toe is below the ground
+        at liftoff).
+
+    Raises
+    ------
+    InvalidParameter
+        For a non-:class:`~symfactor.symbolic.policy.Policy` or malformed ``candidates``.
 
     Notes
     -----
@@ -359,12 +433,13 @@ def check_flight_involution(model: SlipModel, policy: Policy, *, dps: int = 30, 
 
     free = phi.free_symbols
     condition, symbolic_zero, method = None, False, ""
-    if zd0 not in free or z0 not in free:
+    symbolic_checked = zd0 not in free or z0 not in free  # the condition was reduced in closed form
+    if symbolic_checked:
         elim = {}
         if zd0 not in free:
-            method = "the threshold equation solved for zd0 (phi does not depend on zd0)"
+            method = "threshold equation solved for zd0, as phi does not depend on zd0"
         else:
-            method = "the threshold equation solved for z0 (phi does not depend on z0)"
+            method = "threshold equation solved for z0, as phi does not depend on z0"
             elim = {z0: sp.cos(phi0) - zd0 * T + T**2 / 2}
         cond = raw.replace(sp.acos, lambda arg: (2 * sp.pi * n - phi0) if sp.simplify(arg - ZT) == 0 else sp.acos(arg))
         cond = cond.subs(ZT, sp.cos(phi0)).subs(elim)
@@ -376,36 +451,48 @@ def check_flight_involution(model: SlipModel, policy: Policy, *, dps: int = 30, 
             conc, _ = _concrete(cond.subs(n, 1), alpha_profile)
             syms = sorted(conc.free_symbols, key=str)
             symbolic_zero = identity_holds(conc, 0, syms, [(0.1, 0.9)] * len(syms), simplify=False)
+            if not symbolic_zero:
+                method += ("; simplify gave 0 but the unsimplified condition is nonzero at random rational "
+                           "points, so the simplification is not trusted")
     else:
         condition = raw.subs(ZT, sp.cos(phi0))
-        method = "phi depends on both z0 and zd0: no variable is eliminated in closed form; decided numerically"
+        method = "phi depends on both z0 and zd0, so no variable is eliminated in closed form"
     if symbolic_zero:
-        proof = (f"Lemma 2 condition h2(G f^T x0, T) vanishes identically on the touchdown manifold "
+        proof = (f"proved: the Lemma 2 condition h2(G f^T x0, T) vanishes identically on the touchdown manifold "
                  f"({method}; branch arccos z(T) = 2 pi n - phi(T, x0), sin phi < 0). "
                  "With the minimality assumption of Lemma 2, S2 = G o F2 is an involution and by "
                  "Lemma 3 so is R2 = F2 o G.")
         return InvolutionResult(True, condition, None, proof, True)
 
-    # Numerical counterexample.
+    # Numerical counterexample (or evidence) at candidate liftoff states.
     phi_num, alpha_text = _concrete(phi, alpha_profile)
     f_phi = sp.lambdify((t,) + tuple(model.liftoff), phi_num, modules="mpmath")
     tol = mpmath.mpf(10) ** (-(dps // 2))
-    best, valid = None, 0
-    for cand in (candidates or _candidates(model)):
+    cands = list(candidates) if candidates is not None else _candidates(model)
+    if not cands:
+        raise InvalidParameter("candidates", candidates, "a non-empty list of liftoff states")
+    best, valid, rejected, worst = None, 0, {}, mpmath.mpf(0)
+    for cand in cands:
+        if len(cand) != len(x0):
+            raise InvalidParameter("candidates", cand, f"liftoff states of {len(x0)} values {tuple(map(str, x0))}")
         with mpmath.mp.workdps(dps):
             xs = [mpmath.mpf(c) for c in cand]
-        ydot2 = model.ydot_squared([sp.Rational(c) for c in _reorder_to_reduced(model, cand)])
+        ydot2 = model.ydot_squared([sp.Rational(str(c)) for c in _reorder_to_reduced(model, cand)])
         if ydot2 <= 0:
+            rejected["energy"] = rejected.get("energy", 0) + 1
             continue
-        td = solve_touchdown(model, phi_num, cand, active_after=policy.active_after, dps=dps)
+        td, why = _touchdown_search(model, phi_num, cand, active_after=policy.active_after, dps=dps, grid=400)
         if td is None:
+            rejected[why] = rejected.get(why, 0) + 1
             continue
         with mpmath.mp.workdps(dps + 10):
             T_num, s = td
             if s >= 0:
-                continue  # touchdown with the toe behind the hip: off the section (20)
+                rejected["toe_behind_hip"] = rejected.get("toe_behind_hip", 0) + 1
+                continue
             zT = xs[0] + xs[x0.index(zd0)] * T_num - T_num**2 / 2
             if not (0 < zT < 1):
+                rejected["height"] = rejected.get("height", 0) + 1
                 continue
             valid += 1
             flowT = [v for v in _flow_numeric(model, xs, T_num)]
@@ -413,6 +500,7 @@ def check_flight_involution(model: SlipModel, policy: Policy, *, dps: int = 30, 
             z1T = x1n[0] + x1n[x0.index(zd0)] * T_num - T_num**2 / 2
             residual = z1T - mpmath.cos(f_phi(T_num, *x1n))
             td_res = zT - mpmath.cos(f_phi(T_num, *xs))
+            worst = max(worst, abs(residual))
             if abs(residual) > tol:
                 ce = {str(name): mpmath.nstr(v, dps) for name, v in zip(x0, xs)}
                 ce.update({"t_TD": mpmath.nstr(T_num, dps), "residual": mpmath.nstr(residual, dps),
@@ -425,24 +513,50 @@ def check_flight_involution(model: SlipModel, policy: Policy, *, dps: int = 30, 
                     ce["alpha"] = alpha_text
                 best = ce
                 break
+    evidence = {"tried": len(cands), "valid": valid,
+                "rejected": {REJECTIONS[k]: v for k, v in rejected.items()},
+                "tolerance": mpmath.nstr(tol, 3), "max_abs_residual": mpmath.nstr(worst, 5) if valid else None}
+    if alpha_text:
+        evidence["alpha"] = alpha_text
     if best is not None:
-        proof = (f"Lemma 2 condition does not vanish ({method}); counterexample: at the liftoff "
+        proof = (f"refuted: the Lemma 2 condition does not vanish ({method}); counterexample: at the liftoff "
                  f"state {best} the touchdown time t_TD(x0) (solved numerically, dps={dps}) does not "
                  "solve the threshold equation at S2(x0).")
-        return InvolutionResult(False, condition, best, proof, True)
+        return InvolutionResult(False, condition, best, proof, True, evidence)
     if valid == 0:
-        raise NoTouchdown(
-            f"policy {policy.name or policy.expr}: none of the candidate liftoff states "
-            f"{list(candidates or _candidates(model))} has a touchdown with the toe ahead of the hip "
-            "(sin phi < 0, 0 < z < 1); Lemma 2 cannot be decided numerically - pass candidates=[...] "
-            "(or --active-after apex if the policy holds only after apex)")
-    if zd0 in free and z0 in free:
-        return InvolutionResult(True, condition, None,
-                                "numerical evidence only: the Lemma 2 residual vanished at every valid "
-                                "candidate liftoff state; not proved", False)
-    return InvolutionResult(False, condition, None,
-                            "the Lemma 2 condition is not identically zero, but no candidate liftoff "
-                            "state gave a valid touchdown to exhibit a counterexample", False)
+        why = "; ".join(f"{REJECTIONS[k]}: {v} of {len(cands)}" for k, v in rejected.items())
+        hint = ""
+        if policy.active_after == "liftoff" and set(rejected) == {"toe_below_ground"}:
+            n_apex = sum(1 for c in cands
+                         if _touchdown_search(model, phi_num, c, active_after="apex", dps=dps, grid=400)[0] is not None)
+            if n_apex:
+                hint = (f" Acting only after apex (active_after='apex', command line --active-after apex) the toe "
+                        f"would reach the ground at {n_apex} of them.")
+        proof = (f"undecided: {'the Lemma 2 condition is not shown to vanish (' + method + ')' if symbolic_checked else method}, "
+                 f"but none of the {len(cands)} candidate liftoff states {_span(model, cands)} has a touchdown "
+                 f"on the section (toe ahead of the hip, 0 < z < 1) to test it at ({why}); "
+                 f"no counterexample exhibited, nothing proved.{hint}")
+        return InvolutionResult(False, condition, None, proof, False, evidence)
+    if not symbolic_checked:
+        proof = (f"numerical evidence only: {method}; the Lemma 2 residual h2(G f^T x0, T) is below {mpmath.nstr(tol, 3)} "
+                 f"(max {mpmath.nstr(worst, 3)}) at all {valid} of {len(cands)} candidate liftoff states with a "
+                 "touchdown on the section; not proved.")
+        return InvolutionResult(True, condition, None, proof, False, evidence)
+    proof = (f"undecided: the Lemma 2 condition does not simplify to zero on the touchdown manifold ({method}), "
+             f"yet the residual is below {mpmath.nstr(tol, 3)} (max {mpmath.nstr(worst, 3)}) at all {valid} of "
+             f"{len(cands)} candidate liftoff states with a touchdown on the section: no counterexample found, "
+             "nothing proved.")
+    return InvolutionResult(False, condition, None, proof, False, evidence)
+
+
+def _span(model: SlipModel, cands) -> str:
+    """Ranges of the candidate liftoff values, for messages: ``z0 in [0.8, 0.95], zd0 in [0.1, 1.0]``."""
+    cols = list(zip(*cands))
+    parts = []
+    for name, col in zip(model.liftoff, cols):
+        vals = sorted(mpmath.mpf(str(v)) for v in col)
+        parts.append(f"{name} in [{mpmath.nstr(vals[0], 6)}, {mpmath.nstr(vals[-1], 6)}]")
+    return "(" + ", ".join(parts) + ")"
 
 
 def _reorder_to_reduced(model, cand):

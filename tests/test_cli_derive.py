@@ -54,8 +54,23 @@ def test_singular_3dof(run):
 def test_involution_json(run):
     code, out, _ = run("derive", "involution", *RHEX, "--param", "k=1", "--json")
     obj = json.loads(out)
-    assert code == 0 and {"involution", "condition", "counterexample"} <= set(obj)
-    assert obj["involution"] is True
+    assert code == 0 and {"involution", "condition", "counterexample", "proved", "status"} <= set(obj)
+    assert obj["involution"] is True and obj["proved"] is True and obj["status"] == "proved"
+    code, out, _ = run("derive", "involution", *RHEX, "--param", "k=2", "--json")
+    obj = json.loads(out)
+    assert (obj["involution"], obj["proved"], obj["status"]) == (False, True, "refuted")
+    assert float(obj["counterexample"]["residual"]) != 0
+
+
+def test_involution_undecided_when_the_toe_starts_below_ground(run):
+    """The review's case: without alpha_A = pi the toe is below ground at every candidate liftoff state."""
+    code, out, err = run("derive", "involution", "--model", "slip2d", "--policy", "omega*t + k*acos(z0)",
+                         "--param", "omega=14", "--param", "k=1/6", "--json")
+    obj = json.loads(out)
+    assert code == 0 and err == ""
+    assert (obj["involution"], obj["proved"], obj["status"], obj["counterexample"]) == (False, False, "undecided", None)
+    assert "toe at or below the ground" in obj["proof"] and "candidates=" not in obj["proof"]
+    assert obj["evidence"]["valid"] == 0
 
 
 @pytest.mark.parametrize("expr", ["__import__('os').system('true')", "z0.real", "lambda: 1", "foo*t", "t +", "[t]"])

@@ -6,9 +6,9 @@ import sympy as sp
 
 from symfactor.numeric.flight import touchdown
 from symfactor.symbolic.derivation import get
-from symfactor.symbolic.errors import NoTouchdown
-from symfactor.symbolic.involution import (DEFAULT_ALPHA, check_flight_involution, check_lemma2,
-                                           flight_flow_reduced, lemma3_check, solve_touchdown,
+from symfactor.symbolic.errors import InvalidParameter, NoTouchdown
+from symfactor.symbolic.involution import (DEFAULT_ALPHA, STATUSES, InvolutionResult, check_flight_involution,
+                                           check_lemma2, flight_flow_reduced, lemma3_check, solve_touchdown,
                                            stance_lemma2_proof)
 from symfactor.symbolic.models import slip2d, slip3d, t, z0, zd0
 from symfactor.symbolic.policy import (Policy, alpha, body_constant, constant_angle, raibert, rhex,
@@ -101,9 +101,92 @@ def test_other_policies_are_not_involutions(model, policy):
     assert abs(float(r.counterexample["residual"])) > 1e-4
 
 
-def test_policy_without_valid_touchdown_raises():
-    with pytest.raises(NoTouchdown, match="candidate"):
-        check_flight_involution(M2, raibert(sp.Rational(1, 3), sp.Rational(1, 10), 1))
+def _R2_twice_defect(model, pol, x):
+    """|R2(R2(x)) - x| with the numeric layer's flight map, R2 = F2 o G (independent route)."""
+    G = (1, -1, -1, 1) if model.dof == 3 else (1, -1)
+    with mpmath.workdps(30):
+        x = [mpmath.mpf(v) for v in x]
+        x1 = touchdown(model, pol, [g * v for g, v in zip(G, x)], dps=30).x
+        x2 = touchdown(model, pol, [g * v for g, v in zip(G, x1)], dps=30).x
+        return max(abs(a - b) for a, b in zip(x2, x))
+
+
+def test_statuses_proved_and_refuted_carry_proved_flag():
+    r1 = check_flight_involution(M2, rhex(14, 1, sp.pi))
+    r2 = check_flight_involution(M2, rhex(14, 2, sp.pi))
+    assert (r1.status, r1.proved, r1.evidence) == ("proved", True, None)
+    assert (r2.status, r2.proved, r2.involution) == ("refuted", True, False)
+    assert r2.evidence["valid"] >= 1 and float(r2.evidence["max_abs_residual"]) > 1e-4
+    j = r2.to_json()
+    assert {"involution", "condition", "counterexample", "proved", "status"} <= set(j) and j["status"] == "refuted"
+
+
+def test_toe_below_ground_at_every_candidate_is_undecided_with_the_reason():
+    """No candidate has a usable touchdown: undecided (not a false 'not an involution'), reason stated."""
+    pol = rhex(14, sp.Rational(1, 6), 0)  # no alpha_A = pi: the leg points down at liftoff
+    r = check_flight_involution(M2, pol)
+    assert (r.status, r.involution, r.proved, r.counterexample) == ("undecided", False, False, None)
+    assert r.condition != 0
+    assert "toe at or below the ground" in r.proof and "candidates=[" not in r.proof
+    assert r.evidence["valid"] == 0 and sum(r.evidence["rejected"].values()) == r.evidence["tried"] == 16
+    # independent route: the numeric layer's touchdown refuses every candidate for the same reason
+    for z_, zd_ in ((a, b) for a in ("0.9", "0.85", "0.95", "0.8") for b in ("0.3", "0.6", "0.1", "1.0")):
+        with pytest.raises(NoTouchdown, match="below ground at liftoff"):
+            touchdown(M2, pol, [z_, zd_], dps=20)
+
+
+def test_raibert_without_apex_activation_is_undecided():
+    r = check_flight_involution(M2, raibert(sp.Rational(1, 3), sp.Rational(1, 10), 1))
+    assert r.status == "undecided" and not r.involution and r.evidence["valid"] == 0
+    assert "--active-after apex" in r.proof  # the CLI option exists (proofs/cli_common.add_policy_options)
+
+
+def test_no_counterexample_but_no_symbolic_zero_is_undecided():
+    """asin(sqrt(1 - z0^2)) = acos(z0) only for z0 >= 0: simplify cannot show the condition vanishes."""
+    pol = Policy(14 * t + sp.pi + sp.asin(sp.sqrt(1 - z0**2)), {}, "liftoff", "asin form of (49), k = 1")
+    r = check_flight_involution(M2, pol)
+    assert (r.status, r.involution, r.proved, r.counterexample) == ("undecided", False, False, None)
+    assert r.condition != 0 and r.evidence["valid"] == r.evidence["tried"]
+    assert float(r.evidence["max_abs_residual"]) < 1e-25
+    assert "no counterexample found" in r.proof
+    # independent route: R2 o R2 = id numerically (consistent with "no counterexample")
+    assert _R2_twice_defect(M2, pol, ["0.88", "-0.2"]) < mpmath.mpf(10) ** -25
+
+
+def test_policy_on_both_z0_and_zd0_gives_numerical_evidence_only():
+    """phi = (49), k = 1, plus c z_A (apex height, invariant under flight and G): an involution,
+    but phi depends on z0 and zd0, so the checker can only report numerical evidence."""
+    zA = z0 + zd0**2 / 2
+    pol = Policy(14 * t + sp.acos(z0) + sp.pi + zA / 10, {}, "liftoff", "(49) k=1 + z_A/10")
+    r = check_flight_involution(M2, pol)
+    assert (r.status, r.involution, r.proved) == ("numerical evidence", True, False)
+    assert r.evidence["valid"] >= 1 and "not proved" in r.proof
+    assert _R2_twice_defect(M2, pol, ["0.88", "-0.2"]) < mpmath.mpf(10) ** -25
+    # negative control in the same branch: zd0**2 instead of zd0**2/2 is not flight-invariant
+    bad = Policy(14 * t + sp.acos(z0) + sp.pi + (z0 + zd0**2) / 10, {}, "liftoff", "not invariant")
+    rb = check_flight_involution(M2, bad)
+    assert rb.status == "refuted" and rb.counterexample is not None
+    assert _R2_twice_defect(M2, bad, ["0.88", "-0.2"]) > mpmath.mpf(10) ** -6
+
+
+def test_inconsistent_results_are_refused():
+    with pytest.raises(ValueError):
+        InvolutionResult(True, sp.Integer(1), {"z0": "0.9"}, "x", True)
+    with pytest.raises(ValueError):
+        InvolutionResult(False, sp.Integer(1), None, "x", True)
+    with pytest.raises(ValueError):
+        InvolutionResult(False, sp.Integer(1), {"z0": "0.9"}, "x", False)
+    assert {InvolutionResult(True, sp.Integer(0), None, "", True).status,
+            InvolutionResult(True, sp.Integer(0), None, "", False).status,
+            InvolutionResult(False, sp.Integer(1), {"z0": "1"}, "", True).status,
+            InvolutionResult(False, sp.Integer(1), None, "", False).status} == set(STATUSES)
+
+
+def test_malformed_candidates_are_refused():
+    with pytest.raises(InvalidParameter, match="candidates"):
+        check_flight_involution(M2, rhex(14, 2, sp.pi), candidates=[("0.9",)])
+    with pytest.raises(InvalidParameter, match="candidates"):
+        check_flight_involution(M2, rhex(14, 2, sp.pi), candidates=[])
 
 
 def test_check_lemma2_general_with_negative_control():
