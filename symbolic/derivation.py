@@ -35,6 +35,7 @@ VERDICTS = ("agrees", "typo", "discrepancy")
 
 #: Modules whose import registers derivations (in document order).
 DERIVATION_MODULES = (
+    "symfactor.symbolic.model_derivation",
     "symfactor.symbolic.symmetry",
     "symfactor.symbolic.flight_map",
     "symfactor.symbolic.characteristics",

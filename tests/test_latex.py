@@ -25,3 +25,22 @@ def test_latex_document_compiles_and_contains_every_label(tmp_path, monkeypatch,
     for d in all_derivations():
         for f in d.findings:
             assert f.printed in tex
+
+
+def test_pdf_text_contains_every_equation_label_and_section(tmp_path):
+    """Issue 5: the compiled PDF (not only the .tex) shows every equation label it claims."""
+    import subprocess
+
+    from symfactor.symbolic.latex import write
+
+    assert shutil.which("pdftotext"), "pdftotext is required (apt-get install poppler-utils)"
+    paths = write(tmp_path, pdf=True)
+    text = subprocess.run(["pdftotext", "-layout", str(paths["pdf"]), "-"], capture_output=True, text=True,
+                          check=True).stdout
+    flat = re.sub(r"\s+", "", text)
+    labels = {s.label for d in all_derivations() for s in d.steps if isinstance(s, Equation) and s.label}
+    missing = sorted(lab for lab in labels if re.sub(r"\s+", "", lab if lab.startswith("(") else f"({lab})") not in flat)
+    assert not missing, missing
+    for title in ("The SLIP model", "Time-reversal symmetry", "Flight-map Jacobian determinant", "eq. (50)",
+                  "PDE of globally singular", "characteristics", "Lemma 2", "Body-frame", "Appendix B"):
+        assert title.replace(" ", "") in flat, title
