@@ -210,6 +210,12 @@ def _eq17(ctx):
                        "Checked symbolically for the 2DoF and 3DoF flight fields.")
 
 
+@claim("sec2.4.model-derivation", "Sec. 2.4.1–2.4.3; eqs. (13), (16), (17), (23)",
+       "the dimensionless SLIP fields follow from the energy (P1) and the section lift Σ from E = E0", "symbolic")
+def _model_derivation(ctx):
+    return from_derivation("slip_model")
+
+
 @claim("eq18.flight-symmetries", "eq. (18); eq. (7)",
        "the diagonal involutive time reversals of the flight field are Ĝ2∓ = diag(∓1, 1, ∓1, ±1, −1, ±1)", "symbolic")
 def _eq18(ctx):
