@@ -28,7 +28,8 @@ import sympy as sp
 from sympy.core.function import AppliedUndef
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
-from .flight_map import display, general_determinant, liftoff_symbols, policy_expression, reduced_flow
+from .flight_map import (display, finding_verdict, general_determinant, liftoff_symbols, policy_expression,
+                         reduced_flow)
 from .latex import latex_of
 from .models import SlipModel, slip2d, slip3d, t, theta0, thetad0, z0, zd0
 from .policy import (Policy, apex_clock, body_constant, constant_angle, leg_retraction, raibert, rhex,
@@ -423,6 +424,39 @@ _TEX_40_PRINTED = (r"\partial_t\phi + \partial_{z_0}\phi - \dot z_0\partial_{z_0
                    r" - \dot\theta_0\partial_{\theta_0}\phi = 0")
 
 
+# Eq. (40) as printed (second term with respect to z0: lost overdot) and as corrected.
+def _printed_40() -> dict:
+    return {t: sp.Integer(1), z0: 1 - zd0, zd0: sp.Integer(0), theta0: -thetad0, thetad0: sp.Integer(0)}
+
+
+def _corrected_40() -> dict:
+    return {t: sp.Integer(1), z0: -zd0, zd0: sp.Integer(1), theta0: -thetad0, thetad0: sp.Integer(0)}
+
+
+def _same_operator(op: dict, other: dict) -> bool:
+    keys = set(op) | set(other)
+    return all(sp.expand(op.get(v, 0) - other.get(v, 0)) == 0 for v in keys)
+
+
+@lru_cache(maxsize=None)
+def _singular_but_not_pde_example(beta=sp.Rational(6, 5)):
+    """A 2DoF policy with :math:`L\\phi \\ne 0` but :math:`L\\phi = 0` on :math:`t = t_{TD}(x_0)`.
+
+    :math:`\\phi = 2\\pi - \\beta + (t - t_{TD}^{(44)}(x_0))\\,z_0` has the touchdown time of the
+    constant angle (44), :math:`t_{TD} = \\dot z_0 + \\sqrt{2(z_A - \\cos\\beta)}`, so it is globally
+    singular although it does not solve (40) off the touchdown set.
+
+    Returns
+    -------
+    (phi, L phi, L phi at t = t_TD, t_TD)
+    """
+    zA = z0 + zd0**2 / 2
+    TD = zd0 + sp.sqrt(2 * (zA - sp.cos(beta)))
+    odd = 2 * sp.pi - beta + (t - TD) * z0
+    res = sp.expand(apply_operator(slip2d(), odd))
+    return odd, res, sp.simplify(res.subs(t, TD)), TD
+
+
 @register("singular_pde")
 def derive_pde() -> Derivation:
     """Eq. (40) from :math:`\\det D_xF_2 = 0`."""
@@ -437,19 +471,30 @@ def derive_pde() -> Derivation:
                   Equation(r"\Delta^{num} + \Delta^{den}", display(gd.combined_num)),
                   Equation(r"\sin\phi\cdot L\phi,\quad L", op.latex(), "(40)" if dof == 3 else "")]
     op3 = pde_operator(3).as_dict()
+    printed_ok, corrected_ok = _same_operator(op3, _printed_40()), _same_operator(op3, _corrected_40())
+    odd, res_odd, on_td, _ = _singular_but_not_pde_example()
+    not_necessary = res_odd != 0 and on_td == 0  # singular, yet (40) fails off the touchdown set
     steps.append("Hence $\\det D_xF_2 = 0$ with $\\sin\\phi \\neq 0$ at touchdown iff $L\\phi = 0$ at $t = t_{TD}$; "
                  "requiring it for all $(t, x_0)$ gives the PDE (40).")
+    steps += ["(40) is sufficient, not necessary: a globally singular policy with $L\\phi \\ne 0$ ($\\beta = 6/5$):",
+              Equation(r"\phi", odd), Equation(r"L\phi", res_odd), Equation(r"L\phi|_{t = t_{TD}}", on_td)]
     findings = (
         Finding("eq. (40)", _TEX_40_PRINTED, latex_of(sp.Symbol(r"L\phi")) + " = " + pde_operator(3).latex() + r"\,\phi = 0",
-                "typo", "The second term is $\\partial_{\\dot z_0}\\phi$ (coefficient "
-                f"{op3[zd0]}); the printed $\\partial_{{z_0}}\\phi$ lost the overdot (same slip as (30), (31))."),
+                finding_verdict(printed_ok, corrected_ok),
+                "The second term is $\\partial_{\\dot z_0}\\phi$ (coefficient "
+                f"{op3[zd0]}); the printed $\\partial_{{z_0}}\\phi$ "
+                + ("lost the overdot (same slip as (30), (31))." if corrected_ok and not printed_ok else
+                   "reproduces the derived operator." if printed_ok else
+                   "differs, and the overdot reading does NOT reproduce the derived operator either.")),
         Finding("eq. (40), necessity", r"\det(DF_2(x_0)) = 0 \;\Rightarrow\; \text{PDE (40) for all } (t, x_0)",
                 r"\det D_xF_2(x_0) = 0\ \forall x_0 \iff \sin\phi\,L\phi = 0 \text{ on } t = t_{TD}(x_0)",
-                "discrepancy",
+                finding_verdict(not not_necessary),
                 "The determinant only sees $\\phi$ at $t = t_{TD}(x_0)$, so (40) is sufficient, not necessary: "
-                "e.g. $\\phi = 2\\pi - \\beta + (t - t_A - \\sqrt{2(z_A - \\cos\\beta)})\\,z_0$ has the same touchdown "
-                "time as (44) and is globally singular while $L\\phi \\ne 0$ off the touchdown set (checked in "
-                "the singular\\_catalogue derivation). The necessary and sufficient condition is (43) on $t_{TD}$; "
+                "$\\phi = 2\\pi - \\beta + (t - t_A - \\sqrt{2(z_A - \\cos\\beta)})\\,z_0$ has the same touchdown "
+                "time as (44) and "
+                + ("is globally singular ($L\\phi = 0$ at $t = t_{TD}$) while $L\\phi \\ne 0$ off the touchdown set "
+                   "(computed above)." if not_necessary else "the computation did NOT confirm this example.")
+                + " The necessary and sufficient condition is (43) on $t_{TD}$; "
                 "(41) is the general solution of the PDE, not of global singularity (cf. the redundancy (29))."),
     )
     return Derivation("singular_pde", "PDE of globally singular policies", ("(40)",), tuple(steps),
@@ -486,7 +531,7 @@ def derive_characteristics() -> Derivation:
     ok = ok and sp.simplify(inv2["z_A"] - printed["z_A"]) == 0 and sp.simplify(inv2["t - t_A"] - printed["t - t_A"]) == 0
     f = Finding("eqs. (41), (42)", r"t_A = \dot z_0,\ \dot\theta_A = \dot\theta_0,\ z_A = z_0 + \dot z_0^2/2,\ "
                 r"\theta_A = \theta_0 + \dot\theta_0\dot z_0",
-                ", ".join(f"{names[k]} = {latex_of(inv3[k])}" for k in names), "agrees",
+                ", ".join(f"{names[k]} = {latex_of(inv3[k])}" for k in names), finding_verdict(agree),
                 f"Derived invariants equal the printed apex coordinates: {agree}.")
     return Derivation("characteristics", "Method of characteristics for (40)", ("(41)", "(42)"), tuple(steps),
                       {k: inv3[k] for k in names}, ok, (f,))
@@ -502,8 +547,10 @@ def derive_touchdown() -> Derivation:
              Equation("M t_A", sol["M_of_particular"], note="particular solution t_A"),
              Equation(r"M(z_A, \theta_A, \dot\theta_A)", sp.Matrix(sol["M_of_invariants"]).T),
              Equation(r"t_{TD}(x_0)", sol["general"], "(43)")]
-    f = Finding("eq. (43)", r"t_{TD} = t_A + \tau(z_A, \theta_A, \dot\theta_A)", latex_of(sol["general"]), "agrees",
-                "Derived from (30) = 0; this condition on $t_{TD}$ (not (40)) is necessary and sufficient.")
+    f = Finding("eq. (43)", r"t_{TD} = t_A + \tau(z_A, \theta_A, \dot\theta_A)", latex_of(sol["general"]), finding_verdict(ok),
+                "Derived from (30) = 0 (M t_A = 1 and M annihilates the invariants: "
+                + ("established" if ok else "NOT established") + "); this condition on $t_{TD}$ (not (40)) is "
+                "necessary and sufficient.")
     return Derivation("singular_touchdown", "Touchdown time of globally singular policies", ("(43)",), tuple(steps),
                       sol["general"], ok, (f,))
 
@@ -544,20 +591,18 @@ def derive_catalogue() -> Derivation:
     steps.append(Equation(r"\{k, \omega\}", sp.FiniteSet(*[sp.Tuple(d[kk], d[om]) for d in sol49]),
                           note="(49) is globally singular only in the trivial case phi = alpha_A"))
     # the "sufficient, not necessary" example: same touchdown time as (44)
-    beta = sp.Rational(6, 5)
-    zA = z0 + zd0**2 / 2
-    TD = zd0 + sp.sqrt(2 * (zA - sp.cos(beta)))
-    odd = 2 * sp.pi - beta + (t - TD) * z0
-    res_odd = sp.expand(apply_operator(slip2d(), odd))
-    on_td = sp.simplify(res_odd.subs(t, TD))
+    odd, res_odd, on_td, _ = _singular_but_not_pde_example()
     ok = ok and res_odd != 0 and on_td == 0
     steps.append("A policy with $L\\phi \\ne 0$ that is still globally singular (same $t_{TD}$ as (44), $\\beta = 6/5$):")
     steps.append(Equation(r"\phi", odd))
     steps.append(Equation(r"L\phi", res_odd))
     steps.append(Equation(r"L\phi|_{t = t_{TD}}", on_td))
+    # the printed claim: every globally singular 2DoF policy senses zd0 (explicitly or via apex detection)
+    sing_2d = [lab for lab, m, _ in catalogue() if m.dof == 2 and rows[lab].globally_singular]
+    needs_zd0 = bool(sing_2d) and all(rows[lab].sensing["velocity_sensing"] for lab in sing_2d)
     findings = (Finding("Section 3.3.1", r"\phi = \Phi(t - t_A, z_A)\ \text{requires}\ \dot z_0\ \text{unless}\ \phi = \text{const}",
                         r"\text{(44)-(47): singular; (49): not for any } k \text{ with } \omega \ne 0;\ (52)\ \text{singular};\ (53)\ \text{not}",
-                        "agrees",
+                        finding_verdict(needs_zd0 and ok),
                         "All globally singular catalogue policies either use zd0 explicitly ((45), via z_A) or need apex "
                         "detection ((44), (46), (47): active after t_A = zd0); (52) uses thetad0."),)
     return Derivation("singular_catalogue", "Which of the paper's policies are globally singular",

@@ -30,6 +30,7 @@ import sympy as sp
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
 from .errors import InvalidParameter, InvalidPolicy
+from .expressions import exact_number
 from .latex import latex_of
 from .models import SlipModel, slip2d, slip3d, t, theta, theta0, thetad, thetad0, z, z0, zd, zd0
 from .policy import Policy, rhex
@@ -38,7 +39,7 @@ __all__ = [
     "phi", "t_TD", "liftoff_symbols", "reduced_flow", "general_determinant", "GeneralDeterminant",
     "det_flight_map", "det_flight_map_direct", "det_at_symmetric_fixed_point", "policy_expression",
     "to_touchdown_coordinates", "eq50", "eq50_expression", "k_intervals", "k_intervals_at",
-    "eigenvalues_at_fixed_point", "display",
+    "eigenvalues_at_fixed_point", "display", "finding_verdict",
 ]
 
 #: An arbitrary leg-angle policy phi(t, z0, theta0, zd0, thetad0) (undefined SymPy function).
@@ -407,14 +408,23 @@ def k_intervals_at(z_bar, zd_bar, omega) -> dict:
     Solves ``|det| < 1``, ``= 1`` and ``> 1`` with ``sympy.solve_univariate_inequality`` on the
     derived eq. (50) (independent of :func:`k_intervals`, which it is tested against).
 
+    Parameters
+    ----------
+    z_bar, zd_bar, omega : int, float, str or exact SymPy number
+        Kept exact: a string is parsed by the whitelist parser (``"0.8772"`` -> ``2193/2500``,
+        ``"pi"``), a float becomes its exact decimal, never ``sympify``.
+
     Returns
     -------
     dict of sympy.Set
         keys ``"<1"``, ``"=1"``, ``">1"``.
+
+    Raises
+    ------
+    InvalidParameter
+        For a value that is not a real constant, or unless ``-1 < z_bar < 1`` and ``zd_bar < 0``.
     """
-    vals = {z: sp.nsimplify(z_bar) if not isinstance(z_bar, sp.Basic) else z_bar,
-            zd: sp.nsimplify(zd_bar) if not isinstance(zd_bar, sp.Basic) else zd_bar,
-            _OMEGA: sp.nsimplify(omega) if not isinstance(omega, sp.Basic) else omega}
+    vals = {z: exact_number(z_bar, "z_bar"), zd: exact_number(zd_bar, "zd_bar"), _OMEGA: exact_number(omega, "omega")}
     if not (abs(vals[z]) < 1) or not (vals[zd] < 0):
         raise InvalidParameter("fixed point", (z_bar, zd_bar), "-1 < z_bar < 1 and zd_bar < 0")
     N, D = sp.fraction(sp.together(eq50_expression().subs(vals)))
@@ -427,6 +437,28 @@ def k_intervals_at(z_bar, zd_bar, omega) -> dict:
 
 
 # ------------------------------------------------------------------------------ derivations
+def finding_verdict(printed_holds: bool, corrected_holds: bool | None = None) -> str:
+    """The :class:`~symfactor.symbolic.derivation.Finding` verdict, from the checks that were made.
+
+    Parameters
+    ----------
+    printed_holds : bool
+        Whether the printed statement reproduces the derivation (identity check).
+    corrected_holds : bool, optional
+        Whether the corrected reading (the printed form with a typesetting slip undone, e.g. a
+        lost overdot) reproduces it; ``None`` when there is no such reading.
+
+    Returns
+    -------
+    str
+        ``"agrees"`` if the printed form holds, ``"typo"`` if only the corrected reading does,
+        ``"discrepancy"`` otherwise.
+    """
+    if printed_holds:
+        return "agrees"
+    return "typo" if corrected_holds else "discrepancy"
+
+
 def _checked(printed_equal: bool, corrected_equal: bool) -> str:
     """Sentence stating the outcome of the printed-vs-corrected identity checks."""
     p = "reproduces" if printed_equal else "does not reproduce"
@@ -523,14 +555,15 @@ def _general_derivation(dof: int, key: str) -> Derivation:
     # (30): the derived det in dt, compared with the printed and the corrected reading.
     d30 = gd.det_in_t.subs(gp)
     ok_30 = identity_holds(d30, _corrected_30(dof).subs(gp), gsyms + list(X))
-    printed_30_equal = identity_holds(d30, _printed_30(dof).subs(gp), gsyms + list(X), simplify=False)
+    printed_30_equal = identity_holds(d30, _printed_30(dof).subs(gp), gsyms + list(X))
     # (31)
     ph, syms = _placeholder_symbols(gd)
     num_c, den_c = _corrected_31(gd)
     num_p, den_p = _printed_31(gd)
     ok_31 = (identity_holds(gd.num.subs(ph), num_c.subs(ph), syms)
              and identity_holds(gd.den.subs(ph), den_c.subs(ph), syms))
-    printed_31_equal = identity_holds(gd.num.subs(ph), num_p.subs(ph), syms, simplify=False)
+    printed_31_equal = (identity_holds(gd.num.subs(ph), num_p.subs(ph), syms)
+                        and identity_holds(gd.den.subs(ph), den_p.subs(ph), syms))
     # combined numerator = sin(phi) * L phi
     L_phi = sp.expand(gd.combined_num / sp.sin(gd.phi))
     ok_comb = identity_holds((gd.combined_num - sp.sin(gd.phi) * L_phi).subs(ph), 0, syms)
@@ -554,11 +587,13 @@ def _general_derivation(dof: int, key: str) -> Derivation:
         Equation(r"L\phi", display(L_phi), note="the operator of the PDE (40), see the characteristics section"),
     ]
     findings = [
-        Finding("eq. (30)", _TEX_30_PRINTED, latex_of(display(_corrected_30(dof))), "typo",
+        Finding("eq. (30)", _TEX_30_PRINTED, latex_of(display(_corrected_30(dof))),
+                finding_verdict(printed_30_equal, ok_30),
                 "The derived determinant has $-\\partial_{\\dot z_0} t_{TD}$ as its first term; the printed "
                 "$-\\partial_{z_0} t_{TD}$ lost the overdot. " + _checked(printed_30_equal, ok_30)),
         Finding("eq. (31)", _TEX_31_PRINTED, r"\Delta_2^{1\,\mathrm{num}} = " + latex_of(display(num_c)) +
-                r",\quad \Delta_2^{1\,\mathrm{den}} = " + latex_of(display(den_c)), "typo",
+                r",\quad \Delta_2^{1\,\mathrm{den}} = " + latex_of(display(den_c)),
+                finding_verdict(printed_31_equal, ok_31),
                 "First term of the bracket in $\\Delta^{num}$ is $\\partial_{\\dot z_0}\\phi$ (lost overdot). "
                 + _checked(printed_31_equal, ok_31)),
     ]
@@ -570,14 +605,16 @@ def _general_derivation(dof: int, key: str) -> Derivation:
         refs = ("(30)", "(33)")
         findings = [
             Finding("eq. (30), 2DoF", _TEX_30_PRINTED.replace(r" + \dot\theta_0\,\partial_{\theta_0} t_{TD}(x_0)", ""),
-                    latex_of(display(_corrected_30(dof))), "typo",
+                    latex_of(display(_corrected_30(dof))), finding_verdict(printed_30_equal, ok_30),
                     "2DoF restriction. " + _checked(printed_30_equal, ok_30)),
-            Finding("eq. (33)", _TEX_33_PRINTED, r"\det D_xF_2 = " + latex_of(display(1 + num_c / den_c)), "typo",
+            Finding("eq. (33)", _TEX_33_PRINTED, r"\det D_xF_2 = " + latex_of(display(1 + num_c / den_c)),
+                    finding_verdict(printed_31_equal, ok_31),
                     "Same lost overdot as in (31): the first partial in the numerator is "
                     "$\\partial_{\\dot z_0}\\phi$. " + _checked(printed_31_equal, ok_31)),
         ]
         steps[7] = Equation(r"\Delta_2^{1\,\mathrm{num}}", display(gd.num), "(33)")
-    proved = ok_30 and ok_31 and ok_comb and not printed_30_equal and not printed_31_equal
+    # proved: the derived identities; how the printed forms compare is in the findings' verdicts
+    proved = ok_30 and ok_31 and ok_comb
     return Derivation(key, title, refs, tuple(steps), gd.det, proved, tuple(findings))
 
 
@@ -598,45 +635,67 @@ def derive_relations() -> Derivation:
     """Eqs. (32), (34) from :math:`\\det G`, and the eigenvalues of :math:`D_xR_2(\\bar x)`.
 
     :math:`R_2 = F_2\\circ G` so :math:`D R_2(x) = DF_2(Gx)\\,G` and
-    :math:`\\det DR_2(x) = \\det G \\cdot \\det DF_2(Gx)`; :math:`\\det G = 1` (3DoF), ``-1`` (2DoF).
+    :math:`\\det DR_2(x) = \\det G \\cdot \\det DF_2(Gx)`; :math:`\\det G` is computed from the
+    models' reduced :math:`G` and the printed relations are checked against a generic
+    :math:`DF_2(Gx)` (a matrix of independent symbols).  The eigenvalues are the roots of the
+    factored characteristic polynomial at a fixed point.
     """
-    steps, findings, ok = [], [], True
+    steps, findings, ok, det_G = [], [], True, {}
+    printed_sign = {3: 1, 2: -1}  # (32): det DR2 = det DF2(Gx); (34): det DR2 = -det DF2(Gx)
     for dof, label, model in ((3, "(32)", slip3d()), (2, "(34)", slip2d())):
+        n = 2 * dof - 2
         detG = model.G.det()
+        det_G[dof] = detG
+        A = sp.Matrix(n, n, lambda i, j: sp.Symbol(f"a_{i}{j}"))  # generic D_xF_2(Gx)
+        det_R2 = (A * model.G).det(method="berkowitz")
+        rel_ok = sp.expand(det_R2 - detG * A.det(method="berkowitz")) == 0  # det(A G) = det G det A
+        printed_ok = sp.expand(det_R2 - printed_sign[dof] * A.det(method="berkowitz")) == 0
+        ok = ok and rel_ok
         steps.append(Equation(rf"\det G_{{{dof}\mathrm{{DoF}}}}", detG))
-        sign = "" if detG == 1 else "-"
-        steps.append(Equation(r"\det D_xR_2(x)", sign + r"\det D_xF_2(G x)", label))
+        sign = "" if detG == 1 else ("-" if detG == -1 else latex_of(detG) + r"\,")
+        steps.append(Equation(r"\det D_xR_2(x)", sign + r"\det D_xF_2(G x)", label,
+                              note=f"det(A G) - det(G) det(A) expands to zero for a generic {n}x{n} A: {rel_ok}"))
+        findings.append(Finding(f"eq. {label}", r"\det(D_xR_2(x)) = " + ("" if printed_sign[dof] == 1 else "-")
+                                + r"\det(D_xF_2(G(x)))", r"\det D_xR_2(x) = " + sign + r"\det D_xF_2(Gx),\ \det G = "
+                                + latex_of(detG), finding_verdict(printed_ok),
+                                f"{dof}DoF, G = diag{tuple(model.G.diagonal())}; the printed sign "
+                                + ("is" if printed_ok else "is NOT") + " reproduced by det(D_xF_2(Gx) G)."))
         lam, cp, detF, DR = eigenvalues_at_fixed_point(dof)
         roots = sp.roots(sp.Poly(sp.expand(cp), lam))
-        # eigenvalues expressed through det DF2(G xbar) = detF
-        expected = ([1, 1, -1, -detF] if dof == 3 else [1, -detF])
         got = []
         for r, m in roots.items():
             got += [r] * m
-        match = sorted(map(sp.expand, got), key=sp.default_sort_key) == sorted(map(sp.expand, expected), key=sp.default_sort_key)
-        ok = ok and match
+        # the eigenvalues must multiply to det D_xR2 = det G det DF2(G xbar) (consistency of the factorisation)
+        ok = ok and len(got) == n and sp.expand(sp.Mul(*got) - detG * detF) == 0
+        # the printed eigenvalues, with det(D_x(F_2 o G(xbar))) read as det DF2(G xbar) = detF
+        printed = ([1, 1, -1, -detF] if dof == 3 else [1, -detF])
+        match = sorted(map(sp.expand, got), key=sp.default_sort_key) == sorted(map(sp.expand, printed), key=sp.default_sort_key)
         steps.append(f"At a fixed point ($t_{{TD}} = 2\\dot z_0$) the characteristic polynomial of $D_xR_2(\\bar x)$ "
                      f"({dof}DoF, generic gradient $g$ of $t_{{TD}}$) factors as")
         steps.append(Equation(r"\chi(\lambda)", cp))
         steps.append(Equation(r"\det D_xF_2(G\bar x)", detF))
+        steps.append(Equation(r"\operatorname{spec} D_xR_2(\bar x)", sp.Tuple(*got)))
         if dof == 3:
             findings.append(Finding(
                 "Section 3.1.2, eigenvalues (3DoF)", r"\{1, 1, -1, -\det(D_x(F_2\circ G(\bar x)))\}",
-                r"\{1, 1, -1, -\det D_xF_2(G\bar x)\} = \{1, 1, -1, -\det D_xR_2(\bar x)\}", "agrees",
-                "Derived from the factored characteristic polynomial" + ("" if match else " (MISMATCH)") + "; only "
-                "$t_{TD} = 2\\dot z_0$ is used. By (32) both readings of the printed notation coincide."))
+                r"\{" + ", ".join(latex_of(g) for g in got) + r"\}"
+                + (r" = \{1, 1, -1, -\det D_xF_2(G\bar x)\} = \{1, 1, -1, -\det D_xR_2(\bar x)\}" if match else ""),
+                finding_verdict(match),
+                "Derived from the factored characteristic polynomial" + ("" if match else " (MISMATCH with the printed set)")
+                + "; only $t_{TD} = 2\\dot z_0$ is used. By (32) both readings of the printed notation coincide."))
         else:
             findings.append(Finding(
                 "Section 3.1.2, eigenvalues (2DoF)", r"\{1, -\det(D_x(F_2\circ G(\bar x)))\}",
-                r"\{1, -\det D_xF_2(G\bar x)\} = \{1, \det D_xR_2(\bar x)\}", "agrees",
-                "Derived" + ("" if match else " (MISMATCH)") + f". Agrees when the printed $D_x(F_2\\circ G(\\bar x))$ is read as "
-                "$D_xF_2$ at $G(\\bar x)$, the notation of (50); read as $D_x(F_2\\circ G)(\\bar x) = D_xR_2(\\bar x)$ "
-                "the sign would be wrong, since by (34) $\\det D_xR_2 = -\\det D_xF_2(G\\bar x)$ in 2DoF and the "
-                "eigenvalues must multiply to $\\det D_xR_2(\\bar x)$."))
-    findings += [Finding("eq. (32)", r"\det(D_xR_2(x)) = \det(D_xF_2(G(x)))", r"\det G = 1", "agrees", "3DoF, G = diag(1,-1,-1,1)."),
-                 Finding("eq. (34)", r"\det(D_xR_2(x)) = -\det(D_xF_2(G(x)))", r"\det G = -1", "agrees", "2DoF, G = diag(1,-1).")]
+                r"\{" + ", ".join(latex_of(g) for g in got) + r"\}"
+                + (r" = \{1, -\det D_xF_2(G\bar x)\} = \{1, \det D_xR_2(\bar x)\}" if match else ""),
+                finding_verdict(match),
+                "Derived" + ("" if match else " (MISMATCH with the printed set)") + ". Agrees when the printed "
+                "$D_x(F_2\\circ G(\\bar x))$ is read as $D_xF_2$ at $G(\\bar x)$, the notation of (50); read as "
+                "$D_x(F_2\\circ G)(\\bar x) = D_xR_2(\\bar x)$ the sign would be wrong, since by (34) "
+                "$\\det D_xR_2 = -\\det D_xF_2(G\\bar x)$ in 2DoF and the eigenvalues must multiply to "
+                "$\\det D_xR_2(\\bar x)$."))
     return Derivation("flight_det_relations", "Determinants of R2 and F2; eigenvalues at a fixed point",
-                      ("(32)", "(34)"), tuple(steps), {"det_G_3d": sp.Integer(1), "det_G_2d": sp.Integer(-1)},
+                      ("(32)", "(34)"), tuple(steps), {"det_G_3d": det_G[3], "det_G_2d": det_G[2]},
                       ok, tuple(findings))
 
 
@@ -657,15 +716,18 @@ def derive_factorisation() -> Derivation:
         ok = ok and holds
         steps.append(f"Generic {n}x{n} matrices: $\\det(AB) - \\det A\\det B$ expands to zero: {holds}.")
     J = sp.Symbol("J1")
+    det_R1 = sp.FiniteSet(*sp.solve(J**2 - 1, J))
+    ok = ok and all(abs(v) == 1 for v in det_R1)
     steps += [
         "$R = R_2\\circ R_1 \\Rightarrow D_xR(\\bar x) = D_xR_2(R_1(\\bar x))\\,D_xR_1(\\bar x)$; "
         "$R_1\\circ R_1 = \\mathrm{id}$ and $R_1(\\bar x) = \\bar x$ give $D_xR_1(\\bar x)^2 = I$, so",
-        Equation(r"\det D_xR_1(\bar x)", sp.FiniteSet(*sp.solve(J**2 - 1, J))),
+        Equation(r"\det D_xR_1(\bar x)", det_R1),
         Equation(r"|\det D_xR(\bar x)|", r"|\det D_xR_2(\bar x)|", "(35)"),
     ]
     f = Finding("eq. (35)", r"|\det(D_xR(\bar x))| = |\det(D_xR_2(R_1(\bar x)))|\,|\det(D_xR_1(\bar x))| = |\det(D_xR_2(\bar x))|",
-                r"|\det D_xR(\bar x)| = |\det D_xR_2(\bar x)|", "agrees",
-                "Holds at a fixed point common to $R_1$ and $R_2$, with $R_1$ an involution.")
+                r"|\det D_xR(\bar x)| = |\det D_xR_2(\bar x)|", finding_verdict(ok),
+                "Holds at a fixed point common to $R_1$ and $R_2$, with $R_1$ an involution"
+                + ("." if ok else " -- but a step above was NOT established."))
     return Derivation("det_factorisation", "Factorisation of the return-map determinant", ("(35)",),
                       tuple(steps), sp.Symbol(r"|\det D_xR_2(\bar x)|"), ok, (f,))
 
@@ -723,14 +785,14 @@ def derive_rhex_det() -> Derivation:
         Equation(r"\{k : |\det| > 1\}", sets[">1"]),
     ]
     findings = (
-        Finding("eq. (50)", _TEX_50_PRINTED, r"\det D_xF_2(G\bar x) = " + latex_of(closed), "agrees",
+        Finding("eq. (50)", _TEX_50_PRINTED, r"\det D_xF_2(G\bar x) = " + latex_of(closed), finding_verdict(agrees),
                 "Derived value agrees with the printed one when $\\dot z$ is read as the touchdown velocity "
                 "$\\dot{\\bar z}$ of the fixed point (the bar is lost in the transcript); "
                 + ("identity established (simplify and random rational points)." if agrees else
                    "the identity check FAILED.")),
         Finding("eq. (50), k-intervals", _TEX_50_K_PRINTED,
                 r"\begin{cases} <1: & k \text{ strictly between } k^* \text{ and } 1\\ =1: & k \in \{1, k^*\}\\"
-                r" >1: & \text{otherwise}\end{cases},\quad k^* = " + latex_of(k_star), "discrepancy",
+                r" >1: & \text{otherwise}\end{cases},\quad k^* = " + latex_of(k_star), finding_verdict(lower_agrees),
                 "The lower bound of the stable interval is $k^* = 2\\omega\\sqrt{1-\\bar z^2}/\\dot{\\bar z} - 1$, not "
                 "$\\omega\\sqrt{1-\\bar z^2}/\\dot{\\bar z}$ (factor 2 and the $-1$ missing; the printed bound "
                 + ("is not" if not lower_agrees else "IS") + " a root of $N^2 - D^2$); at $k = k^*$ the determinant is "
@@ -740,7 +802,8 @@ def derive_rhex_det() -> Derivation:
                 f"{printed_num}; all $k \\in \\{{1/6, 0.5, 1, 2, 3.3\\}}$ fall on the same side of either bound, so the "
                 "figures are unaffected. Note the fixed point itself depends on $k$."),
     )
-    proved = agrees and closed_ok and kstar_ok and at_kstar and at_one and not lower_agrees
+    # proved: the derived identities; the printed forms are compared in the findings' verdicts
+    proved = closed_ok and kstar_ok and at_kstar and at_one
     result = {"det": closed, "k_star": k_star, "sets_at_paper_point": sets}
     return Derivation("rhex_det", "RHex-like policy (49): eq. (50) and its k-intervals", ("(49)", "(50)"),
                       tuple(steps), result, proved, findings)
@@ -762,7 +825,7 @@ def derive_rhex_family_det() -> Derivation:
     a1 = sp.Symbol("a_1", real=True)  # generic value of alpha'(t_TD)
     generic = value.replace(lambda e: isinstance(e, (sp.Subs, sp.Derivative)), lambda e: a1)
     minus_one = sp.factor(sp.together(generic - 1))
-    k_two_is_not_one = identity_holds(generic.subs(_K, 2), 1, [z, zd, thetad, a1],
+    k_two_is_one = identity_holds(generic.subs(_K, 2), 1, [z, zd, thetad, a1],
                                       [(0.5, 0.95), (-1, -0.1), (-0.5, 0.5), (-3, 3)], simplify=False)
     steps = [
         "Policy (53) with $\\alpha$ undefined, at a symmetric fixed point $\\bar x = (\\bar z, \\bar\\theta, "
@@ -772,10 +835,11 @@ def derive_rhex_family_det() -> Derivation:
         Equation(r"\det D_xF_2(G\bar x)|_{k=1}", at_one),
     ]
     f = Finding("Appendix A, k = 1", r"|\det(D_xF_2(\bar x))| = 1 \text{ at a fixed point}",
-                r"\det D_xF_2(G\bar x)|_{k=1} = " + latex_of(at_one), "agrees",
+                r"\det D_xF_2(G\bar x)|_{k=1} = " + latex_of(at_one), finding_verdict(at_one == 1),
                 "Derived directly from (31) for an arbitrary $\\alpha$ (the paper argues via involutions); the "
                 "determinant is evaluated at the liftoff state $G\\bar x$ (by (32) equal to $\\det D_xR_2(\\bar x)$). "
-                "For k = 2 it is " + ("not identically 1 (negative control)." if not k_two_is_not_one else "identically 1 (?)."))
-    proved = at_one == 1 and not k_two_is_not_one
+                "For k = 2 it is " + ("not identically 1 (negative control)." if not k_two_is_one else
+                                      "identically 1: the negative control FAILED."))
+    proved = at_one == 1 and not k_two_is_one
     return Derivation("rhex_family_det", "Family (53): determinant at a symmetric fixed point", ("(53)",),
                       tuple(steps), {"det": generic, "k=1": at_one}, proved, (f,))

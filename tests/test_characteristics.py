@@ -101,3 +101,16 @@ def test_negative_control_position_feedback_is_not_singular(a, b):
 def test_precision_is_restored():
     ch.classify_singular(slip2d(), rhex(14, 2, sp.pi), dps=50)
     assert mpmath.mp.dps == 15
+
+
+def test_verdicts_follow_the_computation(monkeypatch):
+    """Negative controls: a changed printed/derived form changes the verdict (nothing typed in)."""
+    monkeypatch.setattr(ch, "_printed_40", ch._corrected_40)
+    assert {f.ref: f.verdict for f in ch.derive_pde().findings}["eq. (40)"] == "agrees"
+    monkeypatch.setattr(ch, "_printed_40", lambda: {t: 1, z0: 1, zd0: 0, theta0: 0, thetad0: 0})
+    monkeypatch.setattr(ch, "_corrected_40", lambda: {t: 1, z0: 2, zd0: 0, theta0: 0, thetad0: 0})
+    assert {f.ref: f.verdict for f in ch.derive_pde().findings}["eq. (40)"] == "discrepancy"
+    real = ch.characteristic_invariants
+    monkeypatch.setattr(ch, "characteristic_invariants", lambda dof: {**real(dof), "z_A": z0 + zd0**2})
+    d = ch.derive_characteristics()
+    assert d.findings[0].verdict == "discrepancy" and not d.proved

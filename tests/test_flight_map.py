@@ -167,3 +167,34 @@ def test_unbound_parameter_is_refused():
         fm.det_flight_map(slip2d(), rhex())
     with pytest.raises(InvalidParameter):
         fm.det_flight_map(slip2d(), "t")
+
+
+def test_finding_verdict_follows_the_checks():
+    assert fm.finding_verdict(True) == fm.finding_verdict(True, False) == "agrees"
+    assert fm.finding_verdict(False, True) == "typo"
+    assert fm.finding_verdict(False) == fm.finding_verdict(False, False) == "discrepancy"
+
+
+def test_relations_verdicts_and_result_are_computed(monkeypatch):
+    d = fm.derive_relations()
+    assert d.result == {"det_G_3d": slip3d().G.det(), "det_G_2d": slip2d().G.det()}
+    assert {f.ref: f.verdict for f in d.findings}["eq. (34)"] == "agrees"
+    # negative control: a wrong det DF2(G xbar) makes the eigenvalue comparison fail -> not "agrees"
+    real = fm.eigenvalues_at_fixed_point
+    monkeypatch.setattr(fm, "eigenvalues_at_fixed_point", lambda dof: (lambda r: (r[0], r[1], r[2] + 1, r[3]))(real(dof)))
+    bad = fm.derive_relations()
+    verdicts = {f.ref: f.verdict for f in bad.findings}
+    assert verdicts["Section 3.1.2, eigenvalues (2DoF)"] == verdicts["Section 3.1.2, eigenvalues (3DoF)"] == "discrepancy"
+    assert verdicts["eq. (32)"] == verdicts["eq. (34)"] == "agrees" and not bad.proved
+
+
+def test_k_intervals_at_takes_exact_strings_and_floats_without_sympify():
+    ref = fm.k_intervals_at(sp.Rational(8772, 10000), sp.Rational(-764, 10000), 14)
+    assert fm.k_intervals_at("0.8772", "-0.0764", "14") == ref
+    assert fm.k_intervals_at(0.8772, -0.0764, 14.0) == ref
+    for bad in ("__import__('os').system('true')", "z0", "0.8.7"):
+        with pytest.raises(InvalidParameter) as exc:
+            fm.k_intervals_at(bad, "-0.0764", 14)
+        assert exc.value.name == "z_bar"
+    with pytest.raises(InvalidParameter):
+        fm.k_intervals_at("0.8772", "-0.0764", True)
