@@ -683,25 +683,19 @@ class FastReturnMap:
         return np.linalg.det(np.where(np.isfinite(r.jacobian), r.jacobian, 0.0)) * np.where(r.ok, 1.0, np.nan)
 
     # ------------------------------------------------------------------ apex (Appendix B)
-    def apex_batch(self, X) -> np.ndarray:
-        """Apex height :math:`z_A = z_{LO} + \\dot z_{LO}^2/2` of the flight after the stance.
-
-        ``(z_LO, zd_LO) = G(R_1(x))`` is the liftoff state (Appendix B).  NaN where R1 fails.
-        """
-        r = self.R1_batch(X)
-        lo = r.x @ self._G
-        return lo[:, 0] + 0.5 * lo[:, self._izd] ** 2
-
     def apex(self, x) -> np.ndarray:
-        """Apex coordinates :math:`T_A(x)` of Appendix B: ``(y_A, z_A)`` (2DoF).
+        """Apex coordinates :math:`T_A(x)` of Appendix B: ``(y_A, z_A)``.
 
-        ``y_A = sqrt(1 - z_LO^2) + ydot zd_LO``, ``z_A = z_LO + zd_LO^2/2``.
+        ``y_A = y_LO + ydot_LO zd_LO``, ``z_A = z_LO + zd_LO^2/2`` from the integrated liftoff
+        state of the stance that starts at ``x`` (``y_LO < 0`` after a bounce), as
+        :meth:`symfactor.numeric.return_map.ReturnMap.apex`.
         """
         x = self._as_state(x)
-        lo = self.G(self.R1(x).x)
-        zl, zdl = lo[0], lo[self._izd]
-        yd = math.sqrt(self.ydot_squared(x)[0])
-        return np.array([math.sqrt(1.0 - zl * zl) + yd * zdl, zl + 0.5 * zdl * zdl])
+        r = self.R1_batch(x[None, :])
+        _raise(r.status[0])
+        lo = r.liftoff[0]  # full liftoff state (y, z, [theta,] yd, zd, [thetad])
+        iyd, izd = (2, 3) if self.dof == 2 else (3, 4)
+        return np.array([lo[0] + lo[iyd] * lo[izd], lo[1] + 0.5 * lo[izd] ** 2])
 
     # ------------------------------------------------------------------ orbits
     def orbit(self, x0, n: int) -> FastOrbit:

@@ -30,12 +30,15 @@ from symfactor.symbolic.errors import InvalidParameter, NoConvergence, Symfactor
 from symfactor.symbolic.models import SlipModel, theta as TH_SYM, y as Y_SYM, z as Z_SYM
 from symfactor.symbolic.policy import Policy
 
-from .flight import _check_dps, compile_policy, h2, to_mpf_vector, touchdown
-from .return_map import ReturnMap, mp_const
+from ._util import check_dps, exact_constant, mp_const
+from .flight import compile_policy, h2, to_mpf_vector, touchdown
+from .return_map import ReturnMap
 
-__all__ = ["FixedPoint", "find_fixed_point", "symmetric_candidates", "continuation", "classify"]
+__all__ = ["FixedPoint", "NoSymmetricFixedPoint", "find_fixed_point", "symmetric_candidates", "continuation",
+           "classify", "SCAN_DPS"]
 
-_SCAN_DPS = 20
+SCAN_DPS = 20
+"""Default precision of the scan of :func:`symmetric_candidates` (the polish uses the full ``dps``)."""
 _CLASSES = ("asymptotically stable", "neutral", "unstable", "singular")
 
 
@@ -102,6 +105,55 @@ class FixedPoint:
     @property
     def spectral_radius(self):
         return max(abs(v) for v in self.eigenvalues)
+
+
+class NoSymmetricFixedPoint(NoConvergence):
+    """The scan of the symmetric stance orbits (footnote 12) found no (or too few) candidates.
+
+    Not a failed iteration: there is no residual to report, so the message states what was
+    scanned instead.
+
+    Attributes
+    ----------
+    scanned : int
+        Mid-stance heights on the scan grid.
+    evaluated : int
+        Orbits on the grid whose liftoff state and symmetric-flight condition could be evaluated.
+    sign_changes : int
+        Sign changes of ``h2(x0, 2 zd0)`` between neighbouring grid orbits.
+    found : int
+        Valid candidates (first touchdown at ``t = 2 zd0``, on the section).
+    candidate : int
+        The requested candidate index.
+    min_abs_h2 : mpf or None
+        Smallest ``|h2(x0, 2 zd0)|`` on the grid.
+    """
+
+    def __init__(self, policy, report: dict, found: int, candidate: int = 0):
+        self.what = "symmetric fixed-point search along the symmetric stance orbits (footnote 12)"
+        self.residual = None
+        self.tol = None
+        self.iterations = None
+        self.scanned = report.get("scanned", 0)
+        self.evaluated = report.get("evaluated", 0)
+        self.sign_changes = report.get("brackets", 0)
+        self.found = found
+        self.candidate = candidate
+        self.min_abs_h2 = report.get("min_abs_h2")
+        name = policy.name if getattr(policy, "name", None) else policy
+        low = "n/a" if self.min_abs_h2 is None else mpmath.nstr(self.min_abs_h2, 6)
+        head = ("no symmetric fixed point found" if found == 0 else
+                f"only {found} symmetric fixed-point candidate{'s' if found != 1 else ''} found, candidate index "
+                f"{candidate} requested")
+        msg = (f"{head} for policy {name} ({_count(self.scanned, 'mid-stance orbit')} scanned, {self.evaluated} with "
+               f"a liftoff and a flight, {_count(self.sign_changes, 'sign change')} of h2(x0, 2 zd0), {found} with the "
+               f"first touchdown at t = 2 zd0 on the section; min |h2(x0, 2 zd0)| on the grid = {low}); give a guess "
+               "for a non-symmetric fixed point or change the parameters")
+        SymfactorError.__init__(self, msg)
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" + ("" if n == 1 else "s")
 
 
 # ----------------------------------------------------------------------------- classification
@@ -187,11 +239,41 @@ class _Family:
 
     def z_range(self, thdm=0):
         """Interval of mid-stance heights with ydot^2 > 0 (scanned on a grid)."""
-        grid = [mpmath.mpf(i) / 400 for i in range(1, 400)]
-        ok = [zm for zm in grid if self.midstance_state(zm, thdm) is not None]
+        ok = [zm for zm in self._z_grid() if self.midstance_state(zm, thdm) is not None]
         if not ok:
             return None
         return ok[0], mpmath.mpf(399) / 400
+
+    @staticmethod
+    def _z_grid():
+        return [mpmath.mpf(i) / 400 for i in range(1, 400)]
+
+    def min_midstance_energy(self):
+        """``min z_m + V(0, z_m, 0)`` over ``0 < z_m < 1``: ``E0`` must exceed it.
+
+        Grid minimum of :meth:`z_range`, refined by golden-section search on the neighbouring
+        grid cells (the potential is smooth in ``z_m``; a minimum at the grid's end stays there).
+        """
+        zero = mpmath.mpf(0)
+
+        def e(zm):
+            return zm + self._V(zero, zm, zero)
+
+        grid = self._z_grid()
+        i = min(range(len(grid)), key=lambda j: e(grid[j]))
+        a, b = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+        r = (mpmath.sqrt(5) - 1) / 2
+        c, d = b - r * (b - a), a + r * (b - a)
+        for _ in range(100):
+            if b - a <= mpmath.mpf(10) ** (-(mp.dps // 2)):
+                break
+            if e(c) < e(d):
+                b, d = d, c
+                c = b - r * (b - a)
+            else:
+                a, c = c, d
+                d = a + r * (b - a)
+        return min(e(grid[i]), e((a + b) / 2))
 
 
 def _secant_bisect(f, a, b, fa, fb, tol, max_iter=80):
@@ -222,7 +304,7 @@ def _secant_bisect(f, a, b, fa, fb, tol, max_iter=80):
     return (a + b) / 2
 
 
-def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int = _SCAN_DPS, limit: int | None = None,
+def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int = SCAN_DPS, limit: int | None = None,
                          report: dict | None = None):
     """Candidate symmetric fixed points from the family of symmetric stance orbits.
 
@@ -233,11 +315,17 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
 
     The grid is walked from the highest mid-stance height down; with ``limit`` the scan stops
     after that many valid candidates.  ``report`` (a dict), if given, receives ``min_abs_h2``
-    (smallest ``|h2(x0, 2 zd0)|`` seen on the grid), ``evaluated`` and ``brackets``.
+    (smallest ``|h2(x0, 2 zd0)|`` seen on the grid), ``scanned`` (grid size), ``evaluated`` (grid
+    orbits with a liftoff and a flight) and ``brackets`` (sign changes).
 
     Returns
     -------
     list of (x_touchdown, midstance_parameters), sorted by decreasing mid-stance height.
+
+    Raises
+    ------
+    InvalidParameter
+        ``E0`` too low for any symmetric stance orbit (``ydot^2 < 0`` at every mid-stance height).
     """
     fam = _Family(model, policy, dps)
     out = []
@@ -245,8 +333,20 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
         tol = mpmath.mpf(10) ** (-(dps - 6))
         rng = fam.z_range()
         if rng is None:
-            return []
+            e_min = fam.min_midstance_energy()
+            if mp_const(model.E0) > e_min:  # a sliver of orbits between the grid points only
+                if report is not None:
+                    report.update(scanned=0, evaluated=0, brackets=0, min_abs_h2=None)
+                return []
+            raise InvalidParameter(
+                "E0", model.E0,
+                f"E0 > {mpmath.nstr(e_min, 8)}, the least potential energy z_m + V at mid-stance (y = 0, zd = 0) "
+                "over 0 < z_m < 1: with less energy the fore-aft speed ydot^2 = 2 (E0 - z_m - V) is negative at "
+                "every mid-stance height, so there is no symmetric stance orbit (footnote 12) and no symmetric "
+                "fixed point")
         lo_z, hi_z = rng
+        if report is not None:
+            report["scanned"] = points
 
         if fam.n == 2:
             def g(zm):
@@ -462,16 +562,21 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
 
     Raises
     ------
+    NoSymmetricFixedPoint
+        (a NoConvergence) The scan found no candidate (or fewer than ``candidate + 1``); the
+        message says how many orbits were scanned and how many sign changes were seen.
     NoConvergence
-        No candidate found, or Newton did not reach ``tol`` (residual and tol in the message).
-    InvalidParameter, InvalidState, EnergyTooLow
-        Bad input.
+        Newton did not reach ``tol`` (residual and tol in the message).
+    InvalidParameter
+        Bad input, or (without ``guess``) ``E0`` too low for any symmetric stance orbit.
+    InvalidState, EnergyTooLow
+        A guess off the section or with too little energy.
 
     References
     ----------
     Footnote 12, eqs. (24), (35), (50) and Appendix C of Altendorfer, Koditschek, Holmes (2004).
     """
-    _check_dps(dps)
+    check_dps(dps)
     if isinstance(candidate, bool) or not isinstance(candidate, int) or candidate < 0:
         raise InvalidParameter("candidate", candidate, "a non-negative integer index")
     if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
@@ -485,19 +590,10 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
             raise InvalidParameter("tol", tol, "a positive tolerance")
         if guess is None:
             info: dict = {}
-            cands = symmetric_candidates(model, policy, points=points, dps=min(_SCAN_DPS, dps), limit=candidate + 1,
+            cands = symmetric_candidates(model, policy, points=points, dps=min(SCAN_DPS, dps), limit=candidate + 1,
                                          report=info)
             if len(cands) <= candidate:
-                low = info.get("min_abs_h2")
-                raise NoConvergence(
-                    "symmetric fixed-point search along the symmetric stance orbits (footnote 12)",
-                    f"min |h2(x0, 2 zd0)| = {mpmath.nstr(low, 6) if low is not None else 'undefined'} "
-                    f"({info.get('evaluated', 0)} orbits, {info.get('brackets', 0)} sign changes, "
-                    f"{len(cands)} valid candidates)",
-                    "0 (a sign change with the first touchdown at t = 2 zd0)", None,
-                    f"no symmetric fixed point of {policy.name if hasattr(policy, 'name') else policy} "
-                    f"(candidate {candidate}); give a --guess for a non-symmetric one or change the parameters",
-                )
+                raise NoSymmetricFixedPoint(policy, info, len(cands), candidate)
             x, midstance = cands[candidate]
         else:
             x = to_mpf_vector(guess, n, "guess")
@@ -526,7 +622,7 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
 
 # ----------------------------------------------------------------------------- continuation
 def _with_param(model: SlipModel, policy, param: str, value):
-    value = sp.nsimplify(value) if not isinstance(value, sp.Basic) else value
+    value = exact_constant(value, param)
     if isinstance(policy, Policy) and (param in policy.params or param in {s.name for s in policy.parameter_symbols}):
         return model, policy.with_params(**{param: value})
     if param in model.params:
@@ -543,9 +639,20 @@ def continuation(model: SlipModel, policy, param: str, values, *, guess=None, dp
     The first point uses ``guess`` (or the structural scan); each later Newton starts at the
     previous fixed point, falling back to the scan if that fails.
 
+    Parameters
+    ----------
+    values : iterable
+        Parameter values, each kept exact: strings through the whitelist parser
+        (``"3.3"`` -> ``33/10``, ``"pi/2"``), ints, floats (their decimal repr), SymPy numbers.
+
     Returns
     -------
     list of (value, FixedPoint)
+
+    Raises
+    ------
+    InvalidParameter
+        ``param`` names no parameter of the policy or model, or a value is not a real constant.
     """
     out = []
     prev = guess

@@ -51,6 +51,8 @@ from symfactor.symbolic.errors import InvalidParameter, InvalidPolicy, InvalidSt
 from symfactor.symbolic.models import SlipModel, t as T_SYM
 from symfactor.symbolic.policy import Policy
 
+from ._util import check_dps, fmt_vector
+
 __all__ = [
     "FlightResult",
     "CompiledPolicy",
@@ -568,14 +570,14 @@ def touchdown(model: SlipModel, policy, x0, *, dps: int = 30, jacobian: bool = F
     ----------
     Eqs. (17), (19), (26), (30)-(31) of Altendorfer, Koditschek, Holmes (2004).
     """
-    _check_dps(dps)
+    check_dps(dps)
     cp = compile_policy(model, policy)
     n = len(model.reduced)
     with mp.workdps(dps + _GUARD):
         x0 = to_mpf_vector(x0, n, "x0")
         z0, zd0 = _split(x0)
         if z0 <= 0:
-            raise InvalidState(f"liftoff state x0={_fmt(x0)}: z0={mpmath.nstr(z0, 8)} <= 0, expected the COM above ground")
+            raise InvalidState(f"liftoff state x0={fmt_vector(x0)}: z0={mpmath.nstr(z0, 8)} <= 0, expected the COM above ground")
         t_fall = zd0 + mpmath.sqrt(zd0 * zd0 + 2 * z0)
         t_start = mpmath.mpf(0)
         if cp.active_after == "apex" and zd0 > 0:
@@ -586,13 +588,13 @@ def touchdown(model: SlipModel, policy, x0, *, dps: int = 30, jacobian: bool = F
             where = "at liftoff" if t_start == 0 else f"at activation t_A={mpmath.nstr(t_start, 8)}"
             raise NoTouchdown(
                 f"policy {cp.name}: toe below ground {where} (h2 = z - cos(phi) = {mpmath.nstr(h_start, 8)} < 0) "
-                f"for liftoff state x0={_fmt(x0)}; expected the toe above ground (h2 > 0)",
+                f"for liftoff state x0={fmt_vector(x0)}; expected the toe above ground (h2 > 0)",
                 t_max=t_fall, state=x0,
             )
         if t_start > 0 and h_start <= scale_tol:
             raise NoTouchdown(
                 f"policy {cp.name}: toe on or below ground at activation t_A={mpmath.nstr(t_start, 8)} "
-                f"(h2 = z - cos(phi) = {mpmath.nstr(h_start, 8)} <= 0) for liftoff state x0={_fmt(x0)}; "
+                f"(h2 = z - cos(phi) = {mpmath.nstr(h_start, 8)} <= 0) for liftoff state x0={fmt_vector(x0)}; "
                 "an apex-activated policy must start with the toe above ground",
                 t_max=t_fall, state=x0,
             )
@@ -601,7 +603,7 @@ def touchdown(model: SlipModel, policy, x0, *, dps: int = 30, jacobian: bool = F
             if slope <= 0:
                 raise NoTouchdown(
                     f"policy {cp.name}: toe on the ground and moving down at t={mpmath.nstr(t_start, 8)} "
-                    f"(h2 = 0, dh2/dt = {mpmath.nstr(slope, 8)} <= 0) for x0={_fmt(x0)}",
+                    f"(h2 = 0, dh2/dt = {mpmath.nstr(slope, 8)} <= 0) for x0={fmt_vector(x0)}",
                     t_max=t_fall, state=x0,
                 )
         br = "undecided"
@@ -616,7 +618,7 @@ def touchdown(model: SlipModel, policy, x0, *, dps: int = 30, jacobian: bool = F
         if br is None:
             raise NoTouchdown(
                 f"policy {cp.name}: the toe never reaches the ground before the COM would hit it "
-                f"(t in ({mpmath.nstr(t_start, 8)}, {mpmath.nstr(t_fall, 8)}]) for liftoff state x0={_fmt(x0)}",
+                f"(t in ({mpmath.nstr(t_start, 8)}, {mpmath.nstr(t_fall, 8)}]) for liftoff state x0={fmt_vector(x0)}",
                 t_max=t_fall, state=x0,
             )
         a, b = (mpmath.mpf(v) for v in br)
@@ -686,12 +688,3 @@ def _refine(cp, x0, a, b, dps):
         if b - a <= eps * max(1, abs(tt)):
             return (a + b) / 2
     raise NoConvergence("touchdown time refinement", mpmath.nstr(h2(cp, x0, tt), 5), mpmath.nstr(eps, 5), 200)
-
-
-def _check_dps(dps):
-    if isinstance(dps, bool) or not isinstance(dps, int) or dps < 10 or dps > 2000:
-        raise InvalidParameter("dps", dps, "an integer number of decimal digits between 10 and 2000")
-
-
-def _fmt(x):
-    return "(" + ", ".join(mpmath.nstr(v, 10) for v in x) + ")"

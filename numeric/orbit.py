@@ -17,7 +17,8 @@ from mpmath import mp
 from symfactor.symbolic.errors import EnergyTooLow, InvalidParameter, InvalidState, NoLiftoff, NoTouchdown
 from symfactor.symbolic.models import SlipModel
 
-from .flight import _check_dps, to_mpf_vector
+from ._util import check_dps, fmt_vector
+from .flight import to_mpf_vector
 from .return_map import ReturnMap
 
 __all__ = ["Orbit", "orbit"]
@@ -75,7 +76,7 @@ def orbit(model: SlipModel, policy, x0, strides: int, *, dps: int = 30) -> Orbit
     InvalidParameter
         Malformed ``x0``, ``strides`` or ``dps``.
     """
-    _check_dps(dps)
+    check_dps(dps)
     if isinstance(strides, bool) or not isinstance(strides, int) or strides < 0:
         raise InvalidParameter("strides", strides, "a non-negative integer number of strides")
     rm = ReturnMap(model, policy, dps=dps)
@@ -95,12 +96,8 @@ def orbit(model: SlipModel, policy, x0, strides: int, *, dps: int = 30) -> Orbit
                 if not r.x[0] > 0:
                     raise InvalidState(f"COM at or below the ground at touchdown (z = {mpmath.nstr(r.x[0], 8)})")
             except _FALLS as exc:
-                msg = f"fell in stride {k} from x={_fmt(x)}: {exc}"
+                msg = f"fell in stride {k} from x={fmt_vector(x)}: {exc}"
                 return Orbit(points=tuple(points), status="fell", message=msg, dps=dps, fell_at=k)
             x = r.x
             points.append(x)
         return Orbit(points=tuple(points), status="ok", message="", dps=dps)
-
-
-def _fmt(x) -> str:
-    return "(" + ", ".join(mpmath.nstr(v, 10) for v in x) + ")"

@@ -16,29 +16,20 @@ energy, ``V = 0`` on the section by P3), the projection :math:`\\Pi`, and the in
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mpmath
-import sympy as sp
 from mpmath import mp
 
 from symfactor.symbolic.errors import EnergyTooLow, InvalidParameter, InvalidState
 from symfactor.symbolic.models import SlipModel
 
-from .flight import FlightResult, _check_dps, compile_policy, to_mpf_vector, touchdown
+from ._util import check_dps, fmt_vector, mp_const
+from .flight import FlightResult, compile_policy, to_mpf_vector, touchdown
 
 __all__ = ["MapResult", "StrideResult", "ApexResult", "ReturnMap", "mp_const"]
 
 _GUARD = 8
-
-
-def mp_const(value) -> mpmath.mpf:
-    """An exact SymPy constant (e.g. ``21/10``) as an mpf at the current precision."""
-    v = sp.sympify(value)
-    if v.is_Rational:
-        return mpmath.mpf(int(v.p)) / int(v.q)
-    return mpmath.mpf(str(sp.N(v, mp.dps + 10)))
 
 
 @dataclass(frozen=True)
@@ -122,12 +113,16 @@ class ApexResult:
     ``(z_LO, zd_LO) = G o R1(x)`` is the liftoff state of the stance that starts at ``x``; the
     next apex is reached ``t_apex = zd_LO`` after liftoff, so
 
-    .. math:: y_A = \\sqrt{1 - z_{LO}^2} + \\dot y_{LO}\\, \\dot z_{LO}, \\qquad
+    .. math:: y_A = y_{LO} + \\dot y_{LO}\\, \\dot z_{LO}, \\qquad
               z_A = z_{LO} + \\dot z_{LO}^2 / 2,
 
-    with the fore-aft speed at LIFTOFF from energy, ``ydot_LO = sqrt(2 (E0 - z_LO) - zd_LO^2
-    [- I thetad_LO^2])``.  The paper prints ``sqrt(2 (E0 - z) - zd^2)`` with the TOUCHDOWN
-    ``(z, zd)``; ``y_A_printed`` evaluates that reading (they agree at symmetric fixed points).
+    with the fore-aft position and speed of the integrated liftoff state (relative to the stance
+    toe).  By energy conservation ``ydot_LO = sqrt(2 (E0 - z_LO) - zd_LO^2 [- I thetad_LO^2])``
+    when ``ydot_LO > 0``, and ``y_LO = sqrt(1 - z_LO^2)`` when the COM lifts off ahead of the toe
+    (the paper's form); after a short stance ("bounce") ``y_LO = -sqrt(1 - z_LO^2) < 0``.  The
+    paper prints ``sqrt(1 - z_LO^2) + sqrt(2 (E0 - z) - zd^2) zd_LO`` with the TOUCHDOWN ``(z, zd)``;
+    ``y_A_printed`` evaluates that formula literally (it agrees with ``y_A`` at symmetric fixed
+    points).
 
     Attributes
     ----------
@@ -136,7 +131,9 @@ class ApexResult:
     t_apex : mpf
         Apex time after liftoff, ``zd_LO``.
     yd_liftoff, yd_touchdown : mpf
-        The two fore-aft speeds (liftoff: correct; touchdown: the printed formula's).
+        The two fore-aft speeds (liftoff, integrated: correct; touchdown: the printed formula's).
+    y_liftoff : mpf
+        Fore-aft COM position relative to the stance toe at liftoff (``< 0`` after a bounce).
     y_A_printed : mpf
         ``y_A`` with the printed formula.
     u_A : mpf or None
@@ -157,6 +154,7 @@ class ApexResult:
     u_A: mpmath.mpf | None
     liftoff: tuple
     dps: int
+    y_liftoff: mpmath.mpf | None = None
 
 
 def _stance_module():
@@ -190,7 +188,7 @@ class ReturnMap:
     def __init__(self, model: SlipModel, policy, dps: int = 30):
         if not isinstance(model, SlipModel):
             raise InvalidParameter("model", model, "a SlipModel (slip2d() or slip3d())")
-        _check_dps(dps)
+        check_dps(dps)
         self.model = model
         self.policy = policy
         self.dps = dps
@@ -236,12 +234,12 @@ class ReturnMap:
             z = x[0]
             if not (0 < z < 1):
                 raise InvalidState(
-                    f"touchdown state x={_fmt(x)}: z={mpmath.nstr(z, 10)} is off the Poincare section (20); "
+                    f"touchdown state x={fmt_vector(x)}: z={mpmath.nstr(z, 10)} is off the Poincare section (20); "
                     "expected 0 < z < 1 (leg length 1, COM behind the toe and above ground)"
                 )
             yd2 = self.ydot_squared(x)
             if yd2 < 0:
-                raise EnergyTooLow(str(self._E0), _fmt(x), mpmath.nstr(yd2, 10))
+                raise EnergyTooLow(str(self._E0), fmt_vector(x), mpmath.nstr(yd2, 10))
             Y = -mpmath.sqrt(1 - z * z)
             YD = mpmath.sqrt(yd2)
             if self.n == 2:
@@ -393,22 +391,24 @@ class ReturnMap:
                                 t_flight=tt, step=td[0] - y_new, dps=self.dps)
 
     def apex(self, x, flight: bool = True) -> ApexResult:
-        """Apex coordinates ``T_A(x)`` of the apex following the stance from ``x`` (Appendix B)."""
+        """Apex coordinates ``T_A(x)`` of the apex following the stance from ``x`` (Appendix B).
+
+        ``y_LO`` and ``ydot_LO`` are the integrated liftoff state's (COM relative to the stance
+        toe): after a short stance ("bounce") the COM can lift off behind the toe, ``y_LO < 0``,
+        where the paper's ``sqrt(1 - z_LO^2)`` has the wrong sign.
+        """
         with mp.workdps(self.dps + _GUARD):
             x = self._vec(x)
-            E0, I = self._consts()
             r1 = self.R1(x)
+            full_lo = r1.stance.x  # full liftoff state (y, z, [theta,] yd, zd, [thetad])
             lo = self.G(r1.x)  # reduced liftoff state G o R1(x)
             zl = lo[0]
             zdl = lo[1] if self.n == 2 else lo[2]
-            yd2_lo = 2 * (E0 - zl) - zdl**2 - (I * lo[3] ** 2 if self.n == 4 else 0)
-            if yd2_lo < 0:
-                raise EnergyTooLow(str(self._E0), _fmt(lo), mpmath.nstr(yd2_lo, 10))
-            yd_lo = mpmath.sqrt(yd2_lo)
+            y_lo = full_lo[0]
+            yd_lo = full_lo[2] if self.n == 2 else full_lo[3]
             yd_td = mpmath.sqrt(self.ydot_squared(x))
-            y_lo = mpmath.sqrt(1 - zl * zl)
             y_A = y_lo + yd_lo * zdl
-            y_A_printed = y_lo + yd_td * zdl
+            y_A_printed = mpmath.sqrt(1 - zl * zl) + yd_td * zdl  # the printed formula, literally
             z_A = zl + zdl**2 / 2
             th_A = thd_A = None
             if self.n == 4:
@@ -420,8 +420,4 @@ class ReturnMap:
                 u_A = fl.t - zdl
             return ApexResult(y_A=y_A, z_A=z_A, theta_A=th_A, thetad_A=thd_A, t_apex=zdl, yd_liftoff=yd_lo,
                               yd_touchdown=yd_td, y_A_printed=y_A_printed, u_A=u_A, liftoff=tuple(lo),
-                              dps=self.dps)
-
-
-def _fmt(x: Sequence) -> str:
-    return "(" + ", ".join(mpmath.nstr(v, 10) for v in x) + ")"
+                              y_liftoff=y_lo, dps=self.dps)

@@ -48,6 +48,7 @@ import sympy as sp
 from symfactor.symbolic.errors import InvalidParameter, InvalidState, NoConvergence, NoLiftoff
 from symfactor.symbolic.models import SlipModel, y, z
 
+from ._util import check_dps
 from .taylor import cached_tape, compile_tape, horner, mpfr_context, prec_bits, to_mpf, to_mpfr
 
 __all__ = ["Event", "LIFTOFF", "StanceResult", "integrate_stance", "stance_flow", "taylor_order", "default_t_max"]
@@ -233,11 +234,6 @@ def default_t_max(model: SlipModel) -> float:
 
 
 # ------------------------------------------------------------------------------ input checks
-def _check_dps(dps):
-    if isinstance(dps, bool) or not isinstance(dps, int) or dps < 10 or dps > 2000:
-        raise InvalidParameter("dps", dps, "an integer number of decimal digits between 10 and 2000")
-
-
 def _state_in(model: SlipModel, xhat0, name="xhat0"):
     names = [str(s) for s in model.state]
     try:
@@ -415,13 +411,7 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
     t = gmpy2.mpfr(0)
     steps = 0
     tol_section = gmpy2.mpfr(10) ** (-(dps - 3))
-    if t_end is not None:
-        remaining_fn = lambda: abs(t_end - t)  # noqa: E731
-        sign = 1 if t_end >= 0 else -1
-        hcap = float(abs(t_end)) if t_end != 0 else 0.0
-    else:
-        sign = 1
-        hcap = float(t_max)
+    sign = -1 if t_end is not None and t_end < 0 else 1
     first = True
     on_section = False
     if t_end is None:
@@ -549,7 +539,7 @@ def integrate_stance(model: SlipModel, xhat0, *, dps: int = 30, jacobian: bool =
     """
     if not isinstance(model, SlipModel):
         raise InvalidParameter("model", model, "a SlipModel (symfactor.symbolic.models.slip2d / slip3d)")
-    _check_dps(dps)
+    check_dps(dps)
     n = len(model.state)
     tmax = _compiled(model).t_max if t_max is None else t_max
     try:
@@ -601,7 +591,7 @@ def stance_flow(model: SlipModel, xhat0, time, *, dps: int = 30):
     """
     if not isinstance(model, SlipModel):
         raise InvalidParameter("model", model, "a SlipModel")
-    _check_dps(dps)
+    check_dps(dps)
     prec = prec_bits(dps, GUARD_BITS)
     with mpfr_context(prec):
         x0 = _state_in(model, xhat0)

@@ -31,7 +31,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from symfactor.symbolic.errors import InvalidParameter, NoConvergence, SymfactorError
+from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 from symfactor.symbolic.models import SlipModel
 from symfactor.symbolic.policy import Policy
 
@@ -59,7 +59,9 @@ def _closed_form_at(model: SlipModel, expr, x, dps: int):
 
 
 def _fixed_points(model, policy, guess, dps, max_fixed_points):
-    from symfactor.numeric.fixed_point import find_fixed_point
+    """Polish a guess, or the first ``max_fixed_points`` candidates of ONE scan of the symmetric
+    stance orbits (footnote 12); failures are recorded in the returned error list."""
+    from symfactor.numeric.fixed_point import SCAN_DPS, NoSymmetricFixedPoint, find_fixed_point, symmetric_candidates
 
     out, errors = [], []
     if guess is not None:
@@ -68,17 +70,21 @@ def _fixed_points(model, policy, guess, dps, max_fixed_points):
         except SymfactorError as exc:
             errors.append(f"from guess {list(guess)}: {type(exc).__name__}: {exc}")
         return out, errors
-    for i in range(max_fixed_points):
+    info: dict = {}
+    try:
+        cands = symmetric_candidates(model, policy, dps=min(SCAN_DPS, dps), limit=max_fixed_points, report=info)
+    except SymfactorError as exc:
+        errors.append(f"scan of the symmetric stance orbits: {type(exc).__name__}: {exc}")
+        return out, errors
+    if not cands:
+        exc = NoSymmetricFixedPoint(policy, info, 0)
+        errors.append(f"{type(exc).__name__}: {exc}")
+    for i, (x, _) in enumerate(cands):
         try:
-            out.append(find_fixed_point(model, policy, dps=dps, candidate=i))
-        except InvalidParameter:
-            break  # no more candidates
+            out.append(find_fixed_point(model, policy, guess=x, dps=dps))
         except SymfactorError as exc:
-            if out:  # later candidates that do not converge: the scan has no more fixed points
-                break
-            errors.append(f"candidate {i}: {type(exc).__name__}: {exc}")
-            if isinstance(exc, NoConvergence):
-                break
+            start = ", ".join(mpmath.nstr(v, 10) for v in x)
+            errors.append(f"candidate {i} (scan point ({start})): {type(exc).__name__}: {exc}")
     return out, errors
 
 

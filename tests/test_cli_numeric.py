@@ -10,6 +10,7 @@ import mpmath
 import pytest
 
 from symfactor.proofs import cli
+from test_numeric_fixed_point import independent_symmetric_fixed_point  # tests/ is on sys.path (rootdir conftest)
 
 RHEX = ["--policy", "omega*t + k*acos(z0) + alpha_A", "--param", "omega=14", "--param", "alpha_A=pi"]
 
@@ -35,8 +36,10 @@ def test_fixed_point_json_contract(capsys):
     assert obj["stability"] == "neutral" and isinstance(obj["iterations"], int)
     assert all(isinstance(v, str) for v in obj["x"]) and len(obj["x"][0]) >= 30
     assert all(len(p) == 2 and all(isinstance(v, str) for v in p) for p in obj["eigenvalues"])
+    (zb, zdb), _ = independent_symmetric_fixed_point("1")  # odefun + findroot, no symfactor.numeric code
     with mpmath.workdps(30):
-        assert abs(mpmath.mpf(obj["x"][0]) - mpmath.mpf("0.877159505266438780579298683747")) < mpmath.mpf("1e-28")
+        assert abs(mpmath.mpf(obj["x"][0]) - zb) < mpmath.mpf("1e-15")
+        assert abs(mpmath.mpf(obj["x"][1]) - zdb) < mpmath.mpf("1e-15")
         assert mpmath.mpf(obj["residual"]) <= mpmath.mpf("1e-30")
 
 
@@ -73,6 +76,8 @@ def test_orbit_fall_is_reported_not_raised(capsys):
     (["orbit", *RHEX, "--param", "k=1", "--x0", "1.2,-0.1", "--strides", "2"], "off the Poincare section"),
     (["orbit", "--policy", "0*t", "--x0", "0.9,-0.2", "--strides", "2"], None),             # toe below ground -> fell
     (["fixed-point", *RHEX, "--param", "k=1", "--guess", "0.8772,-0.0764", "--E0", "0.5"], "too low"),
+    (["fixed-point", *RHEX, "--param", "k=1", "--E0", "0.5"], "parameter 'E0': received 1/2, expected E0 > 0.96153846"),
+    (["fixed-point", *RHEX, "--param", "k=1", "--E0", "1", "--dps", "15"], "no symmetric fixed point found"),
 ])
 def test_bad_input_exits_2_with_one_line(capsys, argv, needle):
     code, out, err = _run(capsys, argv)
@@ -92,10 +97,12 @@ def test_human_readable_output(capsys):
 
 def test_console_script_end_to_end():
     """The installed ``symfactor`` entry point: JSON on success, exit 2 + one line on bad input."""
+    import shutil
     import subprocess
-    import sys
 
-    base = [sys.executable, "-m", "symfactor.proofs.cli"]
+    exe = shutil.which("symfactor")
+    assert exe is not None, "the console script 'symfactor' is not installed (pip install -e .)"
+    base = [exe]
     ok = subprocess.run(base + ["fixed-point", *RHEX, "--param", "k=1", "--guess", "0.8772,-0.0764", "--dps", "15",
                                 "--json"], capture_output=True, text=True, timeout=300)
     assert ok.returncode == 0, ok.stderr

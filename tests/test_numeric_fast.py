@@ -192,3 +192,11 @@ def test_fast_equals_high_precision_at_random_states(k, dz, dzd):
     b = ReturnMap(slip2d(), pol, dps=30).R(x, jacobian=True)
     assert np.max(np.abs(a.x - _f(b.x))) < 1e-12
     assert np.max(np.abs(a.jacobian - _fm(b.jacobian))) < 1e-11 * max(1.0, np.max(np.abs(a.jacobian)))
+
+
+@pytest.mark.parametrize("x", [(0.88, -0.1), (0.6, -0.6)])  # the second: a bounce, y_LO < 0
+def test_apex_equals_high_precision_apex(fm2, x):
+    from symfactor.numeric.return_map import ReturnMap
+
+    a = ReturnMap(slip2d(), K1, dps=20).apex([str(v) for v in x], flight=False)
+    assert np.allclose(fm2.apex(x), [float(a.y_A), float(a.z_A)], rtol=0, atol=1e-9)

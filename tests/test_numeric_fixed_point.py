@@ -5,11 +5,14 @@ differentiation of (19) in SymPy from the policy's partial derivatives, with t_T
 sin(phi_TD) = -sqrt(1 - z0^2) at a symmetric fixed point (this is eq. (50) for policy (49)).
 """
 
+import functools
+
 import mpmath
 import pytest
 import sympy as sp
 
-from symfactor.numeric.fixed_point import classify, continuation, find_fixed_point, symmetric_candidates
+from symfactor.numeric.fixed_point import (NoSymmetricFixedPoint, _with_param, classify, continuation, find_fixed_point,
+                                          symmetric_candidates)
 from symfactor.numeric.return_map import ReturnMap
 from symfactor.symbolic.errors import InvalidParameter, NoConvergence
 from symfactor.symbolic.models import slip2d, slip3d, t, z0, zd0
@@ -61,12 +64,63 @@ def test_stability_classes_follow_eq50(fixed_points_30):
     assert cls[2] == cls[KS[4]] == "unstable"
 
 
-def test_appendix_C_values_to_printed_digits(fixed_points_30):
-    """x_bar ~ (0.8772, -0.0764), lambda ~ -0.6956 + 0.7185 i (Appendix C, k = 1)."""
-    fp = fixed_points_30[1]
-    assert mpmath.nstr(fp.x[0], 4) == "0.8772" and mpmath.nstr(fp.x[1], 3) == "-0.0764"
-    lam = [v for v in fp.eigenvalues if mpmath.im(v) > 0][0]
-    assert mpmath.nstr(mpmath.re(lam), 4) == "-0.6956" and mpmath.nstr(mpmath.im(lam), 4) == "0.7185"
+@functools.lru_cache(maxsize=None)
+def independent_symmetric_fixed_point(k: str, zm_start: str = "0.85", dps: int = 20):
+    """Symmetric fixed point of slip2d() under (49) with omega = 14, alpha_A = pi, by a route that
+    shares no code with symfactor.numeric.
+
+    The stance field is written here by hand from L = (yd^2 + zd^2)/2 - z - gamma/2 (zeta - 1)^2
+    (E0 = 21/10, gamma = 13); mpmath.odefun integrates it from the mid-stance state
+    (0, z_m, sqrt(2 (E0 - z_m - V)), 0) to the first zeta = 1 (bracketed on a 0.05 grid, then
+    mpmath.findroot); the flight is symmetric when the toe lands at t = 2 zd0, where the COM is back
+    at z0: h2(x0, 2 zd0) = z0 - cos(2 omega zd0 + k acos(z0) + pi) = 0, solved for z_m by
+    mpmath.findroot (secant from ``zm_start``).  The touchdown fixed point is G x0 = (z0, -zd0).
+
+    Returns ((z_bar, zd_bar), z_m) as mpf at ``dps`` digits.
+    """
+    with mpmath.workdps(dps):
+        E0, g, w = mpmath.mpf(21) / 10, mpmath.mpf(13), mpmath.mpf(14)
+        kk = mpmath.mpf(sp.Rational(k).p) / sp.Rational(k).q
+
+        def rhs(_t, u):
+            y, z, yd, zd = u
+            r = mpmath.sqrt(y * y + z * z)
+            f = -g * (r - 1) / r  # -V'(r)/r
+            return [yd, zd, f * y, -1 + f * z]
+
+        def liftoff(zm):
+            yd = mpmath.sqrt(2 * (E0 - zm - g / 2 * (zm - 1) ** 2))
+            sol = mpmath.odefun(rhs, 0, [mpmath.mpf(0), zm, yd, mpmath.mpf(0)])
+
+            def ev(t):
+                u = sol(t)
+                return u[0] ** 2 + u[1] ** 2 - 1
+
+            a, h = mpmath.mpf(0), mpmath.mpf("0.05")
+            while ev(a + h) < 0:
+                a += h
+            T = mpmath.findroot(ev, (a, a + h), solver="anderson")
+            u = sol(T)
+            return u[1], u[3]
+
+        def h2_symmetric(zm):
+            z0, zd0 = liftoff(zm)
+            return z0 - mpmath.cos(2 * w * zd0 + kk * mpmath.acos(z0) + mpmath.pi)
+
+        zs = mpmath.mpf(zm_start)
+        zm = mpmath.findroot(h2_symmetric, (zs, zs + mpmath.mpf("0.001")), solver="secant")
+        z0, zd0 = liftoff(zm)
+        return (+z0, -zd0), +zm
+
+
+@pytest.mark.parametrize("k", ["1", "2"])
+def test_fixed_point_agrees_with_independent_odefun_findroot_route(fixed_points_30, k):
+    """find_fixed_point (Taylor stance, scan + Newton at dps 30) vs odefun + findroot at dps 20."""
+    (zb, zdb), zm = independent_symmetric_fixed_point(k)
+    fp = fixed_points_30[sp.Integer(k)]
+    with mpmath.workdps(30):
+        assert abs(fp.x[0] - zb) < mpmath.mpf(10) ** -15 and abs(fp.x[1] - zdb) < mpmath.mpf(10) ** -15
+        assert abs(fp.midstance[0] - zm) < mpmath.mpf(10) ** -12  # the scan found the same orbit
 
 
 def test_newton_converges_quadratically_from_a_rough_guess():
@@ -172,3 +226,38 @@ def test_det_agrees_with_symbolic_layers_eq50(fixed_points_30, k):
     with mpmath.workdps(30):
         e = eq50(fp.x[0], fp.x[1], mpmath.mpf(k.p) / k.q, 14, dps=40)
         assert abs(abs(fp.det) - abs(e)) <= mpmath.mpf(10) ** -25 * abs(e)
+
+
+def test_energy_too_low_for_any_symmetric_orbit_names_E0():
+    """E0 below min_z (z + gamma/2 (z - 1)^2) = 25/26 (at z = 12/13, by hand): InvalidParameter('E0')."""
+    with pytest.raises(InvalidParameter, match="'E0'") as info:
+        find_fixed_point(slip2d(E0="1/2"), rhex(14, 1, sp.pi), dps=20)
+    assert info.value.received == sp.Rational(1, 2)
+    assert mpmath.nstr(mpmath.mpf(25) / 26, 8) in str(info.value) and "residual" not in str(info.value)
+    with pytest.raises(InvalidParameter, match="'E0'"):
+        symmetric_candidates(slip2d(E0="0.96"), rhex(14, 1, sp.pi), points=8)
+
+
+def test_no_candidate_message_counts_the_scan_instead_of_a_fake_residual():
+    with pytest.raises(NoSymmetricFixedPoint) as info:  # family exists, but no stride completes
+        find_fixed_point(slip2d(E0="1"), rhex(14, 1, sp.pi), dps=20)
+    e = info.value
+    msg = str(e)
+    assert isinstance(e, NoConvergence) and msg.startswith("no symmetric fixed point found")
+    assert "40 mid-stance orbits scanned" in msg and "0 sign changes" in msg
+    assert "residual" not in msg and "tolerance" not in msg
+    assert (e.scanned, e.sign_changes, e.found) == (40, 0, 0)
+    with pytest.raises(NoSymmetricFixedPoint, match=r"only \d+ symmetric fixed-point candidates? found, candidate index 9"):
+        find_fixed_point(M2, rhex(14, 1, sp.pi), dps=20, candidate=9)
+
+
+def test_with_param_parses_values_exactly_and_never_sympifies_strings():
+    pol = rhex(14, 1, sp.pi)
+    assert _with_param(M2, pol, "k", "3.3")[1].params["k"] == sp.Rational(33, 10)
+    assert _with_param(M2, pol, "k", 0.1)[1].params["k"] == sp.Rational(1, 10)
+    assert _with_param(M2, pol, "k", 2)[1].params["k"] == sp.Integer(2)
+    assert _with_param(M2, pol, "k", sp.Rational(1, 6))[1].params["k"] == sp.Rational(1, 6)
+    assert _with_param(M2, pol, "E0", "pi/2")[0].E0 == sp.pi / 2
+    for bad in ("__import__('os').system('true')", "k + 1", True, float("nan"), 1j, None):
+        with pytest.raises(InvalidParameter, match="'k'"):
+            _with_param(M2, pol, "k", bad)

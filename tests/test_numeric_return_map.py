@@ -202,7 +202,8 @@ def test_apex_map_uses_liftoff_speed_and_differs_from_printed_formula():
         a = RM2.apex(x)
         s = RM2.stride(x)
         y_lo, z_lo, yd_lo, zd_lo = s.liftoff
-        assert abs(a.yd_liftoff - yd_lo) < mpmath.mpf(10) ** -28  # energy vs integration
+        assert abs(a.yd_liftoff - mpmath.sqrt(2 * (mpmath.mpf(21) / 10 - z_lo) - zd_lo**2)) < mpmath.mpf(10) ** -28  # energy
+        assert abs(a.y_liftoff - mpmath.sqrt(1 - z_lo**2)) < mpmath.mpf(10) ** -28  # ahead of the toe here
         assert abs(a.y_A - (y_lo + yd_lo * zd_lo)) < mpmath.mpf(10) ** -28
         assert abs(a.z_A - (z_lo + zd_lo * zd_lo - zd_lo**2 / 2)) < mpmath.mpf(10) ** -28
         assert abs(a.u_A - (s.t_flight - zd_lo)) < mpmath.mpf(10) ** -28  # eq. (56)
@@ -215,3 +216,35 @@ def test_apex_printed_and_correct_agree_at_symmetric_fixed_point():
     fp = find_fixed_point(M2, rhex(14, 1, sp.pi), guess=XBAR_APPROX, dps=30)
     a = RM2.apex(fp.x)
     assert abs(a.y_A_printed - a.y_A) < mpmath.mpf(10) ** -27
+
+
+def test_apex_after_a_bounce_uses_the_liftoff_position_behind_the_toe():
+    """A short stance from x = (0.6, -0.6) lifts off BEHIND the toe moving backwards (y_LO < 0,
+    ydot_LO < 0).  Independent route: scipy's DOP853 on the stance field written here by hand
+    (V = 13/2 (zeta - 1)^2), event zeta = 1, then y_A = y_LO + ydot_LO t_A with t_A = zd_LO."""
+    import numpy as np
+    from scipy.integrate import solve_ivp
+
+    x = ("0.6", "-0.6")
+    a = RM2.apex(x, flight=False)
+
+    def rhs(_t, u):
+        y, z, yd, zd = u
+        r = np.hypot(y, z)
+        f = -13.0 * (r - 1) / r
+        return [yd, zd, f * y, -1 + f * z]
+
+    def leave(_t, u):
+        return np.hypot(u[0], u[1]) - 1
+
+    leave.terminal, leave.direction = True, 1
+    z0, zd0 = 0.6, -0.6
+    u0 = [-np.sqrt(1 - z0**2), z0, np.sqrt(2 * (2.1 - z0) - zd0**2), zd0]
+    sol = solve_ivp(rhs, (0, 10), u0, method="DOP853", events=leave, rtol=1e-13, atol=1e-13)
+    y_lo, z_lo, yd_lo, zd_lo = sol.y_events[0][0]
+    assert y_lo < -0.2 and yd_lo < 0 and zd_lo > 0
+    assert abs(float(a.y_liftoff) - y_lo) < 1e-9 and abs(float(a.yd_liftoff) - yd_lo) < 1e-9
+    assert abs(float(a.y_A) - (y_lo + yd_lo * zd_lo)) < 1e-9
+    assert abs(float(a.z_A) - (z_lo + zd_lo**2 / 2)) < 1e-9
+    # the paper's sqrt(1 - z_LO^2) would put the apex ahead of the toe instead
+    assert float(a.y_A) < 0 < np.sqrt(1 - z_lo**2) + abs(yd_lo) * zd_lo

@@ -94,3 +94,37 @@ def test_cli_analyze_exit_codes(tmp_path, capsys):
     assert rc == 0
     data = json.loads(capsys.readouterr().out)
     assert data["symbolic"]["globally_singular"] is True
+
+
+def test_fixed_points_polish_the_candidates_of_one_scan(monkeypatch):
+    """All candidates come from ONE scan (not one scan per candidate); each is a fixed point of R."""
+    import symfactor.numeric.fixed_point as fpm
+    from symfactor.numeric.return_map import ReturnMap
+    from symfactor.proofs.analyze import _fixed_points
+
+    calls = []
+    real = fpm.symmetric_candidates
+
+    def counting(*args, **kw):
+        calls.append(kw.get("limit"))
+        return real(*args, **kw)
+
+    monkeypatch.setattr(fpm, "symmetric_candidates", counting)
+    pol = rhex(14, 1, sp.pi)
+    fps, errors = _fixed_points(slip2d(), pol, None, 16, 3)
+    assert calls == [3] and not errors and len(fps) >= 2
+    rm = ReturnMap(slip2d(), pol, dps=16)
+    with mpmath.workdps(16):
+        for fp in fps:  # independent of the scan: R(x) = x evaluated afresh
+            assert max(abs(a - b) for a, b in zip(rm.R(fp.x).x, fp.x)) < mpmath.mpf(10) ** -14
+    assert len({mpmath.nstr(fp.x[0], 8) for fp in fps}) == len(fps)  # distinct fixed points
+
+
+def test_fixed_points_report_energy_too_low_and_an_empty_scan():
+    from symfactor.proofs.analyze import _fixed_points
+
+    fps, errors = _fixed_points(slip2d(E0="1/2"), rhex(14, 1, sp.pi), None, 16, 3)
+    assert fps == [] and len(errors) == 1 and "InvalidParameter" in errors[0] and "'E0'" in errors[0]
+    fps, errors = _fixed_points(slip2d(E0="1"), rhex(14, 1, sp.pi), None, 16, 3)
+    assert fps == [] and len(errors) == 1 and "no symmetric fixed point found" in errors[0]
+    assert "residual" not in errors[0]
