@@ -741,7 +741,6 @@ _TEX_50_K_PRINTED = (r"\begin{cases} <1: & \frac{\omega\sqrt{1-\bar z^2}}{\dot z
 def derive_rhex_det() -> Derivation:
     """Eq. (50) for policy (49) and the exact k-sets with :math:`|\\det| <, =, > 1`."""
     model, pol = slip2d(), rhex()
-    gd = general_determinant(2)
     expr = policy_expression(model, pol, keep_symbolic=True)
     raw = det_at_symmetric_fixed_point(model, pol, keep_symbolic=True)
     closed = eq50_expression()

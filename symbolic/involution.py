@@ -18,6 +18,10 @@ only be an involution if
   is the case ``n = 1``).  When the condition does not vanish, a concrete liftoff state is found
   at which the touchdown time, solved numerically with mpmath, does not solve the threshold
   equation at :math:`S_2(x_0)`.
+  The outcome is one of four computed statuses (:data:`STATUSES`): ``proved``, ``refuted``,
+  ``numerical evidence`` (no closed-form elimination; residual zero at every usable candidate) or
+  ``undecided`` (no counterexample, no proof -- e.g. the toe is below the ground at liftoff for
+  every candidate; the reasons are counted in ``evidence``).
 * :func:`lemma3_check`: :math:`S'=F\\circ G` is an involution when :math:`S=G\\circ F` is.
 """
 
@@ -30,9 +34,10 @@ import mpmath
 import sympy as sp
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
-from .errors import InvalidParameter, InvalidPolicy, NoTouchdown
+from .errors import InvalidParameter, InvalidPolicy
+from .expressions import exact_number
 from .models import SlipModel, slip2d, slip3d, t, theta0, thetad0, z0, zd0
-from .policy import Policy, alpha, rhex, rhex_family
+from .policy import Policy, alpha, rhex_family
 
 __all__ = [
     "InvolutionResult",
@@ -189,8 +194,9 @@ def linear_spring_stance_flow(gamma: sp.Expr = sp.Integer(13)):
     (SlipModel, sympy.Matrix)
         The model and its flow :math:`f_1^t(\\hat x_0)` in the model's state symbols.
     """
-    m = slip2d(potential=f"gamma/2*(zeta**2 - 1)", gamma=gamma)
-    w = sp.sqrt(sp.sympify(gamma))
+    gamma = exact_number(gamma, "gamma")
+    m = slip2d(potential="gamma/2*(zeta**2 - 1)", gamma=gamma)
+    w = sp.sqrt(gamma)
     Y, Z, YD, ZD = m.state
     yt = Y * sp.cos(w * t) + YD / w * sp.sin(w * t)
     zt = -1 / w**2 + (Z + 1 / w**2) * sp.cos(w * t) + ZD / w * sp.sin(w * t)
@@ -662,7 +668,6 @@ def derive_stance_case() -> Derivation:
 def derive_family53() -> Derivation:
     """Appendix A: Lemma 2 for the family (53) -- k = 1 with alpha arbitrary; k != 1 fails."""
     m3, m2 = slip3d(), slip2d()
-    k = sp.Symbol("k", real=True)
     r1 = check_flight_involution(m3, rhex_family(k=1))
     r1_2d = check_flight_involution(m2, Policy(alpha(t) + sp.acos(z0), {}, "liftoff", "(53) 2DoF, k=1"))
     rk = check_flight_involution(m3, rhex_family(k=sp.Rational(1, 2)))
@@ -677,7 +682,7 @@ def derive_family53() -> Derivation:
     phi0 = _phi_at(phi, m3, x0, T)
     phi1 = _phi_at(phi, m3, x1, T)
     gen = (z0 - sp.cos(phi1)).replace(sp.acos, lambda a: (2 * sp.pi * n - phi0) if a == ZT else sp.acos(a))
-    ok = r1.involution and r1.proved and r1_2d.involution and (not rk.involution) and rk.counterexample is not None
+    ok = r1.status == "proved" and r1_2d.status == "proved" and rk.status == "refuted"
     steps = [
         Equation(r"\phi(t, x_0)", phi, "(53)"),
         Equation(r"G\circ f_2^{t_{TD}}(x_0)", sp.Matrix(x1).subs(ZT, flight_flow_reduced(m3, x0, T)[0]), "(55)"),
