@@ -151,6 +151,30 @@ def horner(coeffs, tau):
     return acc
 
 
+_INTS: dict = {}
+
+
+def _mpfr_ints(n: int):
+    """``(N, NN)`` with ``N[k] = k`` and ``NN[k] = -k`` as exact 64-bit ``mpfr`` (``k < n``).
+
+    Dividing by an ``mpfr`` holding the integer exactly rounds like dividing by the Python int
+    (one correctly rounded operation at the context precision) but avoids the int conversion.
+    """
+    hit = _INTS.get(("mpfr", n))
+    if hit is None:
+        hit = (tuple(gmpy2.mpfr(k, 64) for k in range(n)), tuple(gmpy2.mpfr(-k, 64) for k in range(n)))
+        _INTS[("mpfr", n)] = hit
+    return hit
+
+
+def _float_ints(n: int):
+    hit = _INTS.get(("float", n))
+    if hit is None:
+        hit = (tuple(float(k) for k in range(n)), tuple(float(-k) for k in range(n)))
+        _INTS[("float", n)] = hit
+    return hit
+
+
 # ----------------------------------------------------------------------------------- the tape
 @dataclass(frozen=True)
 class Op:
@@ -217,10 +241,11 @@ class Tape:
     def _namespace(self, kind: str):
         if kind == "mpfr":
             return {"sqrt": gmpy2.sqrt, "exp": gmpy2.exp, "log": gmpy2.log, "sin_cos": gmpy2.sin_cos,
-                    "atan": gmpy2.atan, "asin": gmpy2.asin, "fsum": gmpy2.fsum, "zero": gmpy2.mpfr(0)}
+                    "atan": gmpy2.atan, "asin": gmpy2.asin, "fsum": gmpy2.fsum, "zero": gmpy2.mpfr(0),
+                    "ints": _mpfr_ints}
         return {"sqrt": math.sqrt, "exp": math.exp, "log": math.log,
                 "sin_cos": lambda a: (math.sin(a), math.cos(a)), "atan": math.atan, "asin": math.asin,
-                "fsum": math.fsum, "zero": 0.0}
+                "fsum": math.fsum, "zero": 0.0, "ints": _float_ints}
 
     def series(self, x, order: int, kind: str = "mpfr"):
         """Taylor coefficients.
@@ -445,14 +470,113 @@ class _Builder:
         return self.node(sp.exp(ex * sp.log(base)))
 
 
+def _use_counts(b: _Builder, outputs, mode: str, aux):
+    """Per node: (elementwise uses, list uses).
+
+    An *elementwise* use reads only coefficient ``k`` of the operand at order ``k`` (the operands
+    of add/sub/neg/cadd/cmul, the numerator of div, the radicand of sqrt, an ODE right-hand
+    side); a *list* use reads earlier coefficients too (convolutions, the inputs of the
+    transcendental recurrences) or returns the list, so the node's coefficient list must exist.
+    """
+    elem = [0] * b.n
+    lst = [0] * b.n
+    for op in b.ops:
+        k = op.kind
+        if k in ("add", "sub"):
+            elem[op.args[0]] += 1
+            elem[op.args[1]] += 1
+        elif k in ("neg", "cadd", "cmul", "sqrt"):
+            elem[op.args[0]] += 1
+        elif k == "div":
+            elem[op.args[0]] += 1
+            lst[op.args[1]] += 1
+        else:
+            for a in op.args:
+                lst[a] += 1
+    if mode == "ode":
+        for oi in outputs:
+            elem[oi] += 1
+    else:
+        for oi in outputs:
+            lst[oi] += 1
+    for oi in aux:
+        lst[oi] += 1
+    for i in range(len(b.inputs)):
+        lst[i] += 1
+    return elem, lst
+
+
+class _Forms:
+    """Order-``k`` coefficient of a node as a signed sum of terms, for fused code generation.
+
+    A term is ``(sign, kind, text)``: kind ``"val"`` is a scalar expression, ``"gen"`` an
+    iterable of products (a convolution, summed by one ``fsum`` with the other terms), ``"gen2"``
+    an iterable of products counted twice (half of a symmetric convolution).
+    """
+
+    def __init__(self):
+        self.pre = []  # statements to emit before the current line
+        self.tmp = 0
+
+    def value(self, terms):
+        """``(text, negated)``: an expression whose value is the sum (``-`` of it if negated)."""
+        terms = list(terms)
+        if not terms:
+            return "zero", False
+        g2 = [t for t in terms if t[1] == "gen2"]
+        if g2:
+            terms = [t for t in terms if t[1] != "gen2"]
+            for s in (1, -1):
+                part = [t[2] for t in g2 if t[0] == s]
+                if part:
+                    name = f"t{self.tmp}_"
+                    self.tmp += 1
+                    self.pre.append(f"{name} = fsum([" + ", ".join("*" + p for p in part) + "])")
+                    terms.append((s, "val", f"({name} + {name})"))
+        gens = [t for t in terms if t[1] == "gen"]
+        vals = [t for t in terms if t[1] == "val"]
+        if not gens:
+            if all(t[0] < 0 for t in vals):
+                return self._chain([(1, v[1], v[2]) for v in vals]), True
+            vals.sort(key=lambda t: -t[0])  # a positive term first
+            return self._chain(vals), False
+        signs = {t[0] for t in gens}
+        if len(signs) == 1:
+            s = signs.pop()
+            items = ["*" + t[2] for t in gens] + [(v[2] if v[0] == s else f"-{v[2]}") for v in vals]
+            return "fsum([" + ", ".join(items) + "])", s < 0
+        pos = ["*" + t[2] for t in gens if t[0] > 0] + [v[2] for v in vals if v[0] > 0]
+        neg = ["*" + t[2] for t in gens if t[0] < 0] + [v[2] for v in vals if v[0] < 0]
+        return "(fsum([" + ", ".join(pos) + "]) - fsum([" + ", ".join(neg) + "]))", False
+
+    @staticmethod
+    def _chain(vals):
+        text = vals[0][2] if vals[0][0] > 0 else f"-{vals[0][2]}"
+        for s, _k, t in vals[1:]:
+            text += (" + " if s > 0 else " - ") + t
+        return text if len(vals) == 1 else f"({text})"
+
+
 def _emit_source(b: _Builder, outputs, mode: str, aux=()) -> str:
-    """Straight-line Python source for the tape (see module docstring for the recurrences)."""
+    """Straight-line Python source for the tape (see module docstring for the recurrences).
+
+    Order 0 evaluates every node.  For orders ``k >= 1`` each node's coefficient is built as a
+    signed sum of terms (:class:`_Forms`): a node whose coefficient list is never needed as a
+    whole (used once, elementwise: sums, negations, constant shifts, products feeding a sum) is
+    not stored but inlined into its consumer, so that e.g. a row ``-(a b + c d)`` of the
+    variational equations is one ``fsum`` over both convolutions.  The loop body is emitted twice
+    (odd and even ``k``) so that symmetric convolutions (squares, ``sqrt``) need no runtime test.
+    Division by the integer ``k`` uses precomputed exact numbers ``N[k]`` (``NN[k] = -k``).
+    """
     V = lambda i: f"v{i}"  # noqa: E731
     n_in = len(b.inputs)
-    head = ["def run(x, order, K):"]
+    elem, lst = _use_counts(b, outputs, mode, aux)
+    head = ["def run(x, order, K):", "    N, NN = ints(order + 2)"]
     for ci in range(len(b.constants)):
         head.append(f"    K{ci} = K[{ci}]")
-    body0, bodyk = [], []
+    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
+        head.append("    K_halfpi = K[-1]")
+    body0 = []
     if mode == "ode":
         for i in range(n_in):
             head.append(f"    v{i} = [x[{i}]]")
@@ -460,7 +584,7 @@ def _emit_source(b: _Builder, outputs, mode: str, aux=()) -> str:
         for i in range(n_in):
             head.append(f"    x{i} = x[{i}]")
             head.append(f"    v{i} = [x{i}[0]]")
-            bodyk.append(f"v{i}.append(x{i}[k])")
+    # ---------------------------------------------------------------- order 0 (unchanged recurrences)
     for op in b.ops:
         o = V(op.out)
         a = V(op.args[0]) if op.args else None
@@ -468,109 +592,221 @@ def _emit_source(b: _Builder, outputs, mode: str, aux=()) -> str:
         k = op.kind
         if k == "const":
             body0.append(f"{o} = [K{op.const}]")
-            bodyk.append(f"{o}.append(zero)")
         elif k == "add":
             body0.append(f"{o} = [{a}[0] + {bb}[0]]")
-            bodyk.append(f"{o}.append({a}[k] + {bb}[k])")
         elif k == "sub":
             body0.append(f"{o} = [{a}[0] - {bb}[0]]")
-            bodyk.append(f"{o}.append({a}[k] - {bb}[k])")
         elif k == "neg":
             body0.append(f"{o} = [-{a}[0]]")
-            bodyk.append(f"{o}.append(-{a}[k])")
         elif k == "cadd":
             body0.append(f"{o} = [{a}[0] + K{op.const}]")
-            bodyk.append(f"{o}.append({a}[k])")
         elif k == "cmul":
             body0.append(f"{o} = [{a}[0] * K{op.const}]")
-            bodyk.append(f"{o}.append({a}[k] * K{op.const})")
-        elif k == "mul" and op.args[0] == op.args[1]:
-            # square: (a^2)_k = 2 sum_{j < k/2} a_j a_{k-j} + [k even] a_{k/2}^2
-            body0.append(f"{o} = [{a}[0] * {a}[0]]")
-            bodyk.append(f"h_ = (k + 1) >> 1")
-            bodyk.append(f"s_ = fsum(map(mul, {a}[:h_], reversed({a}[k - h_ + 1:])))")
-            bodyk.append(f"{o}.append(s_ + s_ if k & 1 else s_ + s_ + {a}[h_] * {a}[h_])")
+            body0.append(f"c{op.out} = K{op.const}; nc{op.out} = -K{op.const}")
         elif k == "mul":
             body0.append(f"{o} = [{a}[0] * {bb}[0]]")
-            bodyk.append(f"{o}.append(fsum(map(mul, {a}, reversed({bb}))))")
         elif k == "recip":
             body0.append(f"{o} = [1 / {a}[0]]")
-            bodyk.append(f"{o}.append(-fsum(map(mul, {a}[1:], reversed({o}))) * {o}[0])")
+            body0.append(f"r{op.out} = {o}[0]; nr{op.out} = -r{op.out}")
         elif k == "div":
             body0.append(f"{o} = [{a}[0] / {bb}[0]]")
-            body0.append(f"r{op.out} = 1 / {bb}[0]")
-            bodyk.append(f"{o}.append(({a}[k] - fsum(map(mul, {bb}[1:], reversed({o})))) * r{op.out})")
+            body0.append(f"r{op.out} = 1 / {bb}[0]; nr{op.out} = -r{op.out}")
         elif k == "sqrt":
             body0.append(f"{o} = [sqrt({a}[0])]")
-            body0.append(f"r{op.out} = 1 / (2 * {o}[0])")
-            # sum_{j=1}^{k-1} v_j v_{k-j} = 2 sum_{j=1}^{(k-1)//2} v_j v_{k-j} + [k even] v_{k/2}^2
-            bodyk.append(f"h_ = (k + 1) >> 1")
-            bodyk.append(f"s_ = fsum(map(mul, {o}[1:h_], reversed({o}[k - h_ + 1:k])))")
-            bodyk.append(f"s_ = s_ + s_ if k & 1 else s_ + s_ + {o}[h_] * {o}[h_]")
-            bodyk.append(f"{o}.append(({a}[k] - s_) * r{op.out})")
+            body0.append(f"r{op.out} = 1 / (2 * {o}[0]); nr{op.out} = -r{op.out}")
         elif k == "pow":
             body0.append(f"{o} = [{a}[0] ** K{op.const}]")
-            bodyk.append(f"{o}.append(fsum((K{op.const} * j - k + j) * {a}[j] * {o}[k - j] for j in range(1, k + 1)) / (k * {a}[0]))")
         elif k == "dlist":
             body0.append(f"{o} = [zero]")
-            bodyk.append(f"{o}.append(k * {a}[k])")
         elif k == "exp":
-            d = V(op.args[1])
             body0.append(f"{o} = [exp({a}[0])]")
-            bodyk.append(f"{o}.append(fsum(map(mul, {d}[1:], reversed({o}))) / k)")
         elif k == "sincos":
-            d = V(op.args[1])
             c = V(op.out + 1)
             body0.append(f"{o}, {c} = sin_cos({a}[0])")
             body0.append(f"{o} = [{o}]; {c} = [{c}]")
-            bodyk.append(f"t_ = {d}[1:]")
-            bodyk.append(f"s_ = fsum(map(mul, t_, reversed({c}))) / k")
-            bodyk.append(f"{c}.append(-fsum(map(mul, t_, reversed({o}))) / k)")
-            bodyk.append(f"{o}.append(s_)")
         elif k == "log":
             body0.append(f"{o} = [log({a}[0])]")
             body0.append(f"w{op.out} = [zero]")
-            bodyk.append(f"u_ = ({a}[k] - fsum(map(mul, w{op.out}[1:], reversed({a}[1:k]))) / k) / {a}[0]")
-            bodyk.append(f"{o}.append(u_)")
-            bodyk.append(f"w{op.out}.append(k * u_)")
         elif k in ("atan", "asin"):
-            d = V(op.args[1])
             fn = "atan" if k == "atan" else "asin"
-            sign = "" if op.param == 1 else "-"
             if k == "asin" and op.param == -1:
                 body0.append(f"{o} = [K_halfpi - asin({a}[0])]")
             else:
                 body0.append(f"{o} = [{fn}({a}[0])]")
-            # D_j = j u_j of the output kept alongside, so the sum is one C-level fsum
             body0.append(f"w{op.out} = [zero]")
-            bodyk.append(f"u_ = ({sign}k * {a}[k] - fsum(map(mul, w{op.out}[1:], reversed({d}[1:k])))) / (k * {d}[0])")
-            bodyk.append(f"{o}.append(u_)")
-            bodyk.append(f"w{op.out}.append(k * u_)")
         else:  # pragma: no cover - builder emits only the kinds above
             raise AssertionError(k)
-    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
-        head.append("    K_halfpi = K[-1]")
+
+    # ---------------------------------------------------------------- orders k >= 1
+    def body_k(odd: bool, with_outputs: bool):
+        F = _Forms()
+        forms = {i: [(1, "val", f"v{i}[k]")] for i in range(n_in)}
+        lines = []
+        if mode == "map":
+            for i in range(n_in):
+                lines.append(f"v{i}.append(x{i}[k])")
+
+        def store(op, terms, scale=None):
+            """Materialise ``terms`` (times ``scale``, a name with a negated twin ``n<scale>``)."""
+            text, neg = F.value(terms)
+            if scale is None:
+                expr = f"-{text}" if neg else text
+            else:
+                expr = f"{text} * {'n' + scale if neg else scale}"
+            lines.extend(F.pre)
+            F.pre.clear()
+            lines.append(f"{V(op.out)}.append({expr})")
+            forms[op.out] = [(1, "val", f"{V(op.out)}[k]")]
+
+        def neg_terms(terms):
+            return [(-s, kd, t) for s, kd, t in terms]
+
+        for op in b.ops:
+            i = op.out
+            k = op.kind
+            a = op.args[0] if op.args else None
+            A = V(a) if a is not None else None
+            inline = lst[i] == 0 and elem[i] == 1
+            if k == "const":
+                lines.append(f"{V(i)}.append(zero)")
+                forms[i] = [(1, "val", "zero")]
+                if lst[i] == 0:
+                    forms[i] = []
+                    lines.pop()
+            elif k in ("add", "sub"):
+                t = forms[a] + (forms[op.args[1]] if k == "add" else neg_terms(forms[op.args[1]]))
+                if inline:
+                    forms[i] = t
+                else:
+                    store(op, t)
+            elif k == "neg":
+                t = neg_terms(forms[a])
+                if inline:
+                    forms[i] = t
+                else:
+                    store(op, t)
+            elif k == "cadd":  # the constant only shifts coefficient 0
+                t = list(forms[a])
+                if lst[i] == 0 and (elem[i] == 1 or all(kd == "val" for _s, kd, _t in t) and len(t) == 1):
+                    forms[i] = t
+                else:
+                    store(op, t)
+            elif k == "cmul":
+                t = forms[a]
+                if inline and len(t) == 1 and t[0][1] == "val":
+                    forms[i] = [(t[0][0], "val", f"{t[0][2]} * K{op.const}")]
+                else:
+                    store(op, t, scale=f"c{i}")
+            elif k == "mul" and op.args[0] == op.args[1]:
+                # (a^2)_k = 2 sum_{j < k/2} a_j a_{k-j} + [k even] a_{k/2}^2
+                t = [(1, "gen2", f"map(mul, {A}, {A}[k:k - h_:-1])")]
+                if not odd:
+                    t.append((1, "val", f"{A}[h_] * {A}[h_]"))
+                if inline:
+                    forms[i] = t
+                else:
+                    store(op, t)
+            elif k == "mul":
+                t = [(1, "gen", f"map(mul, {A}, reversed({V(op.args[1])}))")]
+                if inline:
+                    forms[i] = t
+                else:
+                    store(op, t)
+            elif k == "recip":
+                store(op, [(-1, "gen", f"map(mul, {A}[1:], reversed({V(i)}))")], scale=f"r{i}")
+            elif k == "div":
+                t = forms[a] + [(-1, "gen", f"map(mul, {V(op.args[1])}[1:], reversed({V(i)}))")]
+                store(op, t, scale=f"r{i}")
+            elif k == "sqrt":
+                # sum_{j=1}^{k-1} v_j v_{k-j} = 2 sum_{j=1}^{h-1} v_j v_{k-j} + [k even] v_h^2, h = (k+1)>>1
+                o = V(i)
+                t = list(forms[a]) + [(-1, "gen2", f"map(mul, {o}[1:h_], {o}[k - 1:k - h_:-1])")]
+                if not odd:
+                    t.append((-1, "val", f"{o}[h_] * {o}[h_]"))
+                store(op, t, scale=f"r{i}")
+            elif k == "pow":
+                o = V(i)
+                lines.append(f"{o}.append(fsum([(K{op.const} * j - k + j) * {A}[j] * {o}[k - j] for j in range(1, k + 1)]) / (N[k] * {A}[0]))")
+                forms[i] = [(1, "val", f"{o}[k]")]
+            elif k == "dlist":
+                lines.append(f"{V(i)}.append(N[k] * {A}[k])")
+                forms[i] = [(1, "val", f"{V(i)}[k]")]
+            elif k == "exp":
+                o, d = V(i), V(op.args[1])
+                lines.append(f"{o}.append(fsum([*map(mul, {d}[1:], reversed({o}))]) / N[k])")
+                forms[i] = [(1, "val", f"{o}[k]")]
+            elif k == "sincos":
+                o, c, d = V(i), V(i + 1), V(op.args[1])
+                lines.append(f"t_ = {d}[1:]")
+                lines.append(f"s_ = fsum([*map(mul, t_, reversed({c}))]) / N[k]")
+                lines.append(f"{c}.append(fsum([*map(mul, t_, reversed({o}))]) / NN[k])")
+                lines.append(f"{o}.append(s_)")
+                forms[i] = [(1, "val", f"{o}[k]")]
+                forms[i + 1] = [(1, "val", f"{c}[k]")]
+            elif k == "log":
+                o = V(i)
+                lines.append(f"u_ = ({A}[k] - fsum([*map(mul, w{i}[1:], reversed({A}[1:k]))]) / N[k]) / {A}[0]")
+                lines.append(f"{o}.append(u_)")
+                lines.append(f"w{i}.append(N[k] * u_)")
+                forms[i] = [(1, "val", f"{o}[k]")]
+            elif k in ("atan", "asin"):
+                o, d = V(i), V(op.args[1])
+                sign = "" if op.param == 1 else "-"
+                # D_j = j u_j of the output kept alongside, so the sum is one C-level fsum
+                lines.append(f"u_ = ({sign}N[k] * {A}[k] - fsum([*map(mul, w{i}[1:], reversed({d}[1:k]))])) / (N[k] * {d}[0])")
+                lines.append(f"{o}.append(u_)")
+                lines.append(f"w{i}.append(N[k] * u_)")
+                forms[i] = [(1, "val", f"{o}[k]")]
+            else:  # pragma: no cover
+                raise AssertionError(k)
+        if with_outputs:
+            # all right-hand sides first (they may read the state lists), then x_{k+1} = f_k/(k+1)
+            for j, oi in enumerate(outputs):
+                text, neg = F.value(forms[oi])
+                lines.extend(F.pre)
+                F.pre.clear()
+                lines.append(f"o{j}_ = {text} / {'NN' if neg else 'N'}[k + 1]")
+            for j in range(len(outputs)):
+                lines.append(f"v{j}.append(o{j}_)")
+        return lines
+
+    def parity_block(indent, with_outputs):
+        pad = " " * indent
+        out = [pad + "h_ = (k + 1) >> 1", pad + "if k & 1:"]
+        out += [pad + "    " + s for s in body_k(True, with_outputs)] or [pad + "    pass"]
+        out.append(pad + "else:")
+        out += [pad + "    " + s for s in body_k(False, with_outputs)] or [pad + "    pass"]
+        return out
+
     lines = list(head)
     lines += ["    " + s for s in body0]
     if mode == "ode":
         for i, oi in enumerate(outputs):
             lines.append(f"    v{i}.append(v{oi}[0])")
         lines.append("    for k in range(1, order):")
-        lines += ["        " + s for s in bodyk]
-        for i, oi in enumerate(outputs):
-            lines.append(f"        v{i}.append(v{oi}[k] / (k + 1))")
+        lines += parity_block(8, True)
         states = "(" + ", ".join(f"v{i}" for i in range(n_in)) + ",)"
         if aux:
             lines.append("    k = order")
-            lines += ["    " + s for s in bodyk]
+            lines += parity_block(4, False)
             lines.append(f"    return {states}, (" + ", ".join(f"v{oi}" for oi in aux) + ",)")
         else:
             lines.append(f"    return {states}")
     else:
         lines.append("    for k in range(1, order + 1):")
-        lines += ["        " + s for s in bodyk]
+        lines += parity_block(8, False)
         lines.append("    return (" + ", ".join(f"v{oi}" for oi in outputs) + ",)")
     return "\n".join(lines) + "\n"
+
+
+def _as_expr(e, name: str):
+    """A SymPy expression (or a plain number); text is refused, never sympified (no ``eval``)."""
+    if isinstance(e, sp.Basic):
+        return e
+    if isinstance(e, (int, float)) and not isinstance(e, bool):
+        return sp.nsimplify(e) if isinstance(e, float) else sp.Integer(e)
+    raise InvalidParameter(name, e, "a SymPy expression (parse user text with "
+                           "symfactor.symbolic.expressions.parse_expression first)")
 
 
 def compile_tape(exprs, inputs, mode: str = "ode", aux=()) -> Tape:
@@ -596,8 +832,8 @@ def compile_tape(exprs, inputs, mode: str = "ode", aux=()) -> Tape:
     if mode not in ("ode", "map"):
         raise InvalidParameter("mode", mode, "'ode' or 'map'")
     inputs = tuple(inputs)
-    exprs = [sp.sympify(e) for e in exprs]
-    aux = [sp.sympify(e) for e in aux]
+    exprs = [_as_expr(e, "exprs") for e in exprs]
+    aux = [_as_expr(e, "aux") for e in aux]
     if aux and mode != "ode":
         raise InvalidParameter("aux", aux, "auxiliary outputs only in 'ode' mode")
     n_main = len(exprs)
