@@ -204,7 +204,7 @@ def _eq50(ctx):
 def _eq50_k(ctx):
     from symfactor.symbolic.flight_map import k_intervals
 
-    r = from_derivation("rhex_det")
+    r = from_derivation("rhex_det", refs=("eq. (50), k-intervals",), exact=True)
     ki = k_intervals()
     fp = fixed_point(ctx, "1")
     zb, zdb = fp.x
@@ -215,8 +215,8 @@ def _eq50_k(ctx):
             f"At the k = 1 fixed point x̄ = ({nstr(zb, 12)}, {nstr(zdb, 12)}), ω = 14: printed lower bound "
             f"ω√(1−z̄²)/ż̄ = {nstr(printed_lb, 12)}, derived k* = 2ω√(1−z̄²)/ż̄ − 1 = {nstr(derived_lb, 12)}; "
             "|det| > 1 also for k < k* (not only k > 1). Both readings agree on the five k of Fig. 3 (all above both bounds).")
-    verdict = "discrepancy" if r.verdict in ("proved", "discrepancy") else r.verdict
-    return ClaimResult(verdict, "ω√(1−z̄²)/ż̄ < k < 1", f"k* < k < 1 with k* = {sp.sstr(ki['k_star'])}",
+    # the verdict is the derivation's: its k-interval finding compares the printed and derived sets
+    return ClaimResult(r.verdict, "ω√(1−z̄²)/ż̄ < k < 1", f"k* < k < 1 with k* = {sp.sstr(ki['k_star'])}",
                        nstr(abs(printed_lb - derived_lb), 12), None, note)
 
 
