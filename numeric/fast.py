@@ -695,6 +695,9 @@ class FastReturnMap:
         _raise(r.status[0])
         lo = r.liftoff[0]  # full liftoff state (y, z, [theta,] yd, zd, [thetad])
         iyd, izd = (2, 3) if self.dof == 2 else (3, 4)
+        if not lo[izd] > 0:
+            raise InvalidState(f"liftoff state {lo.tolist()} has zd_LO = {float(lo[izd])!r} <= 0: the COM is not "
+                               "rising at liftoff, so no apex follows it; expected zd_LO > 0 (t_apex = zd_LO)")
         return np.array([lo[0] + lo[iyd] * lo[izd], lo[1] + 0.5 * lo[izd] ** 2])
 
     # ------------------------------------------------------------------ orbits

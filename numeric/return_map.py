@@ -396,6 +396,11 @@ class ReturnMap:
         ``y_LO`` and ``ydot_LO`` are the integrated liftoff state's (COM relative to the stance
         toe): after a short stance ("bounce") the COM can lift off behind the toe, ``y_LO < 0``,
         where the paper's ``sqrt(1 - z_LO^2)`` has the wrong sign.
+
+        Raises
+        ------
+        InvalidState
+            ``zd_LO <= 0``: the COM is not rising at liftoff and no apex follows (``t_apex = zd_LO``).
         """
         with mp.workdps(self.dps + _GUARD):
             x = self._vec(x)
@@ -404,6 +409,11 @@ class ReturnMap:
             lo = self.G(r1.x)  # reduced liftoff state G o R1(x)
             zl = lo[0]
             zdl = lo[1] if self.n == 2 else lo[2]
+            if not zdl > 0:
+                raise InvalidState(
+                    f"liftoff state {fmt_vector(full_lo)} of the stance from x={fmt_vector(x)} has zd_LO = "
+                    f"{mpmath.nstr(zdl, 10)} <= 0: the COM is not rising at liftoff, so no apex follows it; "
+                    "expected zd_LO > 0 (Appendix B: t_apex = zd_LO)")
             y_lo = full_lo[0]
             yd_lo = full_lo[2] if self.n == 2 else full_lo[3]
             yd_td = mpmath.sqrt(self.ydot_squared(x))

@@ -73,6 +73,9 @@ class Event:
     def __post_init__(self):
         if self.direction != +1:
             raise InvalidParameter("direction", self.direction, "+1 (upward crossing; the only rule used in stance)")
+        if isinstance(self.function, str):
+            raise InvalidParameter("function", self.function, "a SymPy expression in the model's state (parse user "
+                                   "text with symfactor.symbolic.expressions.parse_expression first)")
         object.__setattr__(self, "function", sp.sympify(self.function))
 
 

@@ -248,3 +248,14 @@ def test_apex_after_a_bounce_uses_the_liftoff_position_behind_the_toe():
     assert abs(float(a.z_A) - (z_lo + zd_lo**2 / 2)) < 1e-9
     # the paper's sqrt(1 - z_LO^2) would put the apex ahead of the toe instead
     assert float(a.y_A) < 0 < np.sqrt(1 - z_lo**2) + abs(yd_lo) * zd_lo
+
+
+def test_apex_refused_when_the_com_falls_at_liftoff():
+    """x = (0.9, -1.5): deep compression, liftoff with zd_LO < 0 (checked with the stance itself)."""
+    from symfactor.numeric.fast import FastReturnMap
+
+    assert RM2.R1(("0.9", "-1.5")).stance.x[3] < 0
+    with pytest.raises(InvalidState, match="zd_LO = .* <= 0"):
+        RM2.apex(("0.9", "-1.5"), flight=False)
+    with pytest.raises(InvalidState, match="zd_LO = .* <= 0"):
+        FastReturnMap(M2, rhex(14, 1, sp.pi)).apex((0.9, -1.5))

@@ -329,3 +329,8 @@ def test_docstring_examples_run():
 
     import symfactor.numeric.stance as stance
     assert doctest.testmod(stance).failed == 0
+
+
+def test_event_refuses_text():
+    with pytest.raises(InvalidParameter, match="'function'.*SymPy expression"):
+        Event("__import__('os').getcwd()")

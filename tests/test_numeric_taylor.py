@@ -107,6 +107,10 @@ def test_unsupported_function_and_unknown_symbol_raise():
         compile_tape([x, x], [x])
     with pytest.raises(InvalidParameter, match="mode"):
         compile_tape([x], [x], mode="pde")
+    with pytest.raises(InvalidParameter, match="'exprs'.*SymPy expression"):  # text is never sympified (eval)
+        compile_tape(["__import__('os').getcwd()"], [x], mode="map")
+    with pytest.raises(InvalidParameter, match="'aux'.*SymPy expression"):
+        compile_tape([x], [x], mode="ode", aux=["x"])
 
 
 def test_conversions_roundtrip_and_errors():
