@@ -270,13 +270,7 @@ class Tape:
             raise InvalidParameter("kind", kind, "'mpfr' or 'float'")
         if len(x) != len(self.inputs):
             raise InvalidParameter("x", len(x), f"{len(self.inputs)} inputs {self.inputs}")
-        fn = self._fn.get(kind) if self._fn else None
-        if fn is None:
-            ns = dict(self._namespace(kind))
-            ns["mul"] = mul
-            exec(compile(self.source, f"<taylor tape {kind}>", "exec"), ns)  # noqa: S102 - our own generated code
-            fn = ns["run"]
-            self._fn[kind] = fn
+        fn = self._function(kind, order)
         out = fn(x, order, self._constants(kind))
         return out if self.mode == "map" or not self.aux else out[0]
 
@@ -290,11 +284,36 @@ class Tape:
             raise InvalidParameter("tape", self.mode, "an 'ode' tape compiled with aux expressions")
         if len(x) != len(self.inputs):
             raise InvalidParameter("x", len(x), f"{len(self.inputs)} inputs {self.inputs}")
-        fn = self._fn.get(kind)
-        if fn is None:
-            self.series(x, 1, kind)  # builds (and caches) the function
-            fn = self._fn[kind]
-        return fn(x, order, self._constants(kind))
+        return self._function(kind, order)(x, order, self._constants(kind))
+
+    def _function(self, kind: str, order: int):
+        """The compiled evaluator: unrolled for this ``order`` if small enough, else the loop code."""
+        fn = self._fn.get((kind, order))
+        if fn is not None:
+            return fn
+        if kind not in _KINDS:
+            raise InvalidParameter("kind", kind, "'mpfr' or 'float'")
+        ns = dict(self._namespace(kind))
+        ns["mul"] = mul
+        if order >= 1 and _estimate_products(self.ops, order) <= UNROLL_MAX_PRODUCTS:
+            src = _emit_unrolled(self._builder_view(), self.outputs, self.mode, self.aux, order)
+            exec(compile(src, f"<taylor tape {kind} order {order}>", "exec"), ns)  # noqa: S102 - our own generated code
+            fn = ns["run"]
+        else:
+            fn = self._fn.get(kind)
+            if fn is None:
+                exec(compile(self.source, f"<taylor tape {kind}>", "exec"), ns)  # noqa: S102 - our own generated code
+                fn = ns["run"]
+                self._fn[kind] = fn
+        if len(self._fn) > 64:
+            self._fn.clear()
+        self._fn[(kind, order)] = fn
+        return fn
+
+    def _builder_view(self):
+        from types import SimpleNamespace
+
+        return SimpleNamespace(ops=self.ops, n=self.n_nodes, inputs=self.inputs, constants=self.constants)
 
     def __call__(self, x, kind: str = "mpfr"):
         """Evaluate the expressions at a point (order 0)."""
@@ -796,6 +815,278 @@ def _emit_source(b: _Builder, outputs, mode: str, aux=()) -> str:
         lines.append("    for k in range(1, order + 1):")
         lines += parity_block(8, False)
         lines.append("    return (" + ", ".join(f"v{oi}" for oi in outputs) + ",)")
+    return "\n".join(lines) + "\n"
+
+
+#: Largest estimated number of products for which a tape is unrolled at a fixed order (beyond
+#: that the generic loop code is used: compiling the unrolled source would cost more than it saves).
+UNROLL_MAX_PRODUCTS = 70000
+
+
+def _estimate_products(ops, order: int) -> int:
+    conv = {"mul": 1.0, "recip": 1.0, "div": 1.0, "sqrt": 0.5, "pow": 1.0, "exp": 1.0, "sincos": 2.0,
+            "log": 1.0, "atan": 1.0, "asin": 1.0}
+    per = sum(conv.get(op.kind, 0.0) * (0.5 if op.kind == "mul" and op.args[0] == op.args[1] else 1.0) for op in ops)
+    return int(per * order * (order + 1) / 2)
+
+
+def _emit_unrolled(b, outputs, mode: str, aux, order: int) -> str:
+    """Straight-line source specialised to one ``order``: every coefficient is a local variable.
+
+    Same recurrences and the same fusion as :func:`_emit_source`, but the convolutions are
+    written out (``fsum([a0*b3, a1*b2, ...])`` on locals), which removes the list appends,
+    slices and iterator set-up of the loop code; products with coefficients known to vanish
+    (those of constants for ``k >= 1``, ``D_0 = 0``) are left out.
+    """
+    n_in = len(b.inputs)
+    elem, lst = _use_counts(b, outputs, mode, aux)
+    kinds = {op.out: op.kind for op in b.ops}
+    C = lambda i, j: f"v{i}_{j}"  # noqa: E731
+
+    def zero(i, j):
+        kd = kinds.get(i)
+        return (kd == "const" and j >= 1) or (kd == "dlist" and j == 0)
+
+    def conv(a, c, lo, hi, k):
+        return [f"{C(a, j)} * {C(c, k - j)}" for j in range(lo, hi + 1) if not (zero(a, j) or zero(c, k - j))]
+
+    def S(items):
+        if not items:
+            return "zero"
+        if len(items) == 1:
+            return items[0]
+        return "fsum([" + ", ".join(items) + "])"
+
+    lines = ["def run(x, order, K):", "    N, NN = ints(order + 2)"]
+    for ci in range(len(b.constants)):
+        lines.append(f"    K{ci} = K[{ci}]")
+    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
+        lines.append("    K_halfpi = K[-1]")
+    if mode == "ode":
+        for i in range(n_in):
+            lines.append(f"    {C(i, 0)} = x[{i}]")
+    else:
+        for i in range(n_in):
+            lines.append(f"    x{i} = x[{i}]")
+    tmp = [0]
+
+    def value(terms, pre):
+        """``(text, negated)`` for a signed sum of terms (see :class:`_Forms`)."""
+        items = []
+        for s, kd, t in terms:
+            if kd == "gen2":
+                continue
+            if kd == "gen":
+                items += [(s, p) for p in t]
+            else:
+                items.append((s, t))
+        for s in (1, -1):
+            part = [p for sg, kd, t in terms if kd == "gen2" and sg == s for p in t]
+            if part:
+                pre.append(f"t{tmp[0]}_ = {S(part)}")
+                items.append((s, f"t{tmp[0]}_ + t{tmp[0]}_"))
+                tmp[0] += 1
+        if not items:
+            return "zero", False
+        neg = sum(1 for s, _ in items if s < 0) > len(items) / 2
+        if neg:
+            items = [(-s, t) for s, t in items]
+        pos = [t for s, t in items if s > 0]
+        ngs = [t for s, t in items if s < 0]
+        if len(items) <= 3:
+            order_items = [(1, t) for t in pos] + [(-1, t) for t in ngs]
+            text = order_items[0][1] if order_items[0][0] > 0 else f"-({order_items[0][1]})"
+            for s, t in order_items[1:]:
+                text += (" + " if s > 0 else " - ") + (f"({t})" if s < 0 and ("+" in t or "-" in t) else t)
+            return f"({text})", neg
+        if len(ngs) <= 2:
+            return "fsum([" + ", ".join(pos + [f"-({t})" for t in ngs]) + "])", neg
+        return f"({S(pos)} - {S(ngs)})", neg
+
+    def body(k, with_outputs):
+        out = []
+        forms = {i: [(1, "val", C(i, k))] for i in range(n_in)}
+        if mode == "map":
+            for i in range(n_in):
+                out.append(f"{C(i, k)} = x{i}[{k}]")
+        h = (k + 1) >> 1
+        odd = bool(k & 1)
+
+        def store(i, terms, scale=None):
+            pre = []
+            text, neg = value(terms, pre)
+            if scale is None:
+                expr = f"-{text}" if neg else text
+            else:
+                expr = f"{text} * {'n' + scale if neg else scale}"
+            out.extend(pre)
+            out.append(f"{C(i, k)} = {expr}")
+            forms[i] = [(1, "val", C(i, k))]
+
+        def negt(terms):
+            return [(-s, kd, t) for s, kd, t in terms]
+
+        for op in b.ops:
+            i, kd = op.out, op.kind
+            a = op.args[0] if op.args else None
+            inline = lst[i] == 0 and elem[i] == 1
+            if kd == "const":
+                forms[i] = []
+                if lst[i]:
+                    out.append(f"{C(i, k)} = zero")
+            elif kd in ("add", "sub"):
+                t = forms[a] + (forms[op.args[1]] if kd == "add" else negt(forms[op.args[1]]))
+                if inline:
+                    forms[i] = t
+                else:
+                    store(i, t)
+            elif kd == "neg":
+                t = negt(forms[a])
+                if inline:
+                    forms[i] = t
+                else:
+                    store(i, t)
+            elif kd == "cadd":
+                t = list(forms[a])
+                if lst[i] == 0 and (elem[i] == 1 or len(t) == 1 and t[0][1] == "val"):
+                    forms[i] = t
+                else:
+                    store(i, t)
+            elif kd == "cmul":
+                t = forms[a]
+                if inline and len(t) == 1 and t[0][1] == "val":
+                    forms[i] = [(t[0][0], "val", f"{t[0][2]} * K{op.const}")]
+                elif not t:
+                    forms[i] = []
+                    if lst[i] or not inline:
+                        out.append(f"{C(i, k)} = zero")
+                        forms[i] = [(1, "val", C(i, k))]
+                else:
+                    store(i, t, scale=f"c{i}")
+            elif kd == "mul" and op.args[0] == op.args[1]:
+                t = [(1, "gen2", conv(a, a, 0, h - 1, k))]
+                if not odd and not zero(a, h):
+                    t.append((1, "val", f"{C(a, h)} * {C(a, h)}"))
+                if inline:
+                    forms[i] = t
+                else:
+                    store(i, t)
+            elif kd == "mul":
+                t = [(1, "gen", conv(a, op.args[1], 0, k, k))]
+                if inline:
+                    forms[i] = t
+                else:
+                    store(i, t)
+            elif kd == "recip":
+                store(i, [(-1, "gen", conv(a, i, 1, k, k))], scale=f"r{i}")
+            elif kd == "div":
+                store(i, forms[a] + [(-1, "gen", conv(op.args[1], i, 1, k, k))], scale=f"r{i}")
+            elif kd == "sqrt":
+                t = list(forms[a]) + [(-1, "gen2", conv(i, i, 1, h - 1, k))]
+                if not odd:
+                    t.append((-1, "val", f"{C(i, h)} * {C(i, h)}"))
+                store(i, t, scale=f"r{i}")
+            elif kd == "pow":
+                terms = [f"(K{op.const} * {j} - {k - j}) * {C(a, j)} * {C(i, k - j)}" for j in range(1, k + 1)]
+                out.append(f"{C(i, k)} = {S(terms)} / (N[{k}] * {C(a, 0)})")
+                forms[i] = [(1, "val", C(i, k))]
+            elif kd == "dlist":
+                out.append(f"{C(i, k)} = N[{k}] * {C(a, k)}")
+                forms[i] = [(1, "val", C(i, k))]
+            elif kd == "exp":
+                d = op.args[1]
+                out.append(f"{C(i, k)} = {S(conv(d, i, 1, k, k))} / N[{k}]")
+                forms[i] = [(1, "val", C(i, k))]
+            elif kd == "sincos":
+                d = op.args[1]
+                out.append(f"{C(i, k)}, {C(i + 1, k)} = {S(conv(d, i + 1, 1, k, k))} / N[{k}], {S(conv(d, i, 1, k, k))} / NN[{k}]")
+                forms[i] = [(1, "val", C(i, k))]
+                forms[i + 1] = [(1, "val", C(i + 1, k))]
+            elif kd == "log":
+                w = [f"w{i}_{j} * {C(a, k - j)}" for j in range(1, k)]
+                out.append(f"{C(i, k)} = ({C(a, k)} - {S(w)} / N[{k}]) / {C(a, 0)}")
+                out.append(f"w{i}_{k} = N[{k}] * {C(i, k)}")
+                forms[i] = [(1, "val", C(i, k))]
+            elif kd in ("atan", "asin"):
+                d = op.args[1]
+                sign = "" if op.param == 1 else "-"
+                w = [f"w{i}_{j} * {C(d, k - j)}" for j in range(1, k)]
+                out.append(f"{C(i, k)} = ({sign}N[{k}] * {C(a, k)} - {S(w)}) / (N[{k}] * {C(d, 0)})")
+                out.append(f"w{i}_{k} = N[{k}] * {C(i, k)}")
+                forms[i] = [(1, "val", C(i, k))]
+            else:  # pragma: no cover
+                raise AssertionError(kd)
+        if with_outputs:
+            for j, oi in enumerate(outputs):
+                pre = []
+                text, neg = value(forms[oi], pre)
+                out.extend(pre)
+                out.append(f"{C(j, k + 1)} = {text} / {'NN' if neg else 'N'}[{k + 1}]")
+        return out
+
+    # order 0
+    for op in b.ops:
+        i, kd = op.out, op.kind
+        o = C(i, 0)
+        a = C(op.args[0], 0) if op.args else None
+        bb = C(op.args[1], 0) if len(op.args) > 1 else None
+        if kd == "const":
+            s = f"{o} = K{op.const}"
+        elif kd == "add":
+            s = f"{o} = {a} + {bb}"
+        elif kd == "sub":
+            s = f"{o} = {a} - {bb}"
+        elif kd == "neg":
+            s = f"{o} = -{a}"
+        elif kd == "cadd":
+            s = f"{o} = {a} + K{op.const}"
+        elif kd == "cmul":
+            s = f"{o} = {a} * K{op.const}; c{i} = K{op.const}; nc{i} = -K{op.const}"
+        elif kd == "mul":
+            s = f"{o} = {a} * {bb}"
+        elif kd == "recip":
+            s = f"{o} = 1 / {a}; r{i} = {o}; nr{i} = -{o}"
+        elif kd == "div":
+            s = f"{o} = {a} / {bb}; r{i} = 1 / {bb}; nr{i} = -r{i}"
+        elif kd == "sqrt":
+            s = f"{o} = sqrt({a}); r{i} = 1 / (2 * {o}); nr{i} = -r{i}"
+        elif kd == "pow":
+            s = f"{o} = {a} ** K{op.const}"
+        elif kd == "dlist":
+            s = f"{o} = zero"
+        elif kd == "exp":
+            s = f"{o} = exp({a})"
+        elif kd == "sincos":
+            s = f"{o}, {C(i + 1, 0)} = sin_cos({a})"
+        elif kd == "log":
+            s = f"{o} = log({a})"
+        elif kd in ("atan", "asin"):
+            if kd == "asin" and op.param == -1:
+                s = f"{o} = K_halfpi - asin({a})"
+            else:
+                s = f"{o} = {'atan' if kd == 'atan' else 'asin'}({a})"
+        else:  # pragma: no cover
+            raise AssertionError(kd)
+        lines.append("    " + s)
+    if mode == "map":
+        # inputs' coefficient 0 must exist before the ops: insert after the x-unpacking lines
+        idx = next(j for j, ln in enumerate(lines) if ln.startswith(f"    x{n_in - 1} = ")) + 1
+        lines[idx:idx] = [f"    {C(i, 0)} = x{i}[0]" for i in range(n_in)]
+    if mode == "ode":
+        for j, oi in enumerate(outputs):
+            lines.append(f"    {C(j, 1)} = {C(oi, 0)}")
+        for k in range(1, order):
+            lines += ["    " + s for s in body(k, True)]
+        states = "(" + ", ".join("[" + ", ".join(C(i, j) for j in range(order + 1)) + "]" for i in range(n_in)) + ",)"
+        if aux:
+            lines += ["    " + s for s in body(order, False)]
+            lines.append(f"    return {states}, (" + ", ".join("[" + ", ".join(C(a, j) for j in range(order + 1)) + "]" for a in aux) + ",)")
+        else:
+            lines.append(f"    return {states}")
+    else:
+        for k in range(1, order + 1):
+            lines += ["    " + s for s in body(k, False)]
+        lines.append("    return (" + ", ".join("[" + ", ".join(C(o, j) for j in range(order + 1)) + "]" for o in outputs) + ",)")
     return "\n".join(lines) + "\n"
 
 
