@@ -7,14 +7,13 @@ their messages and limits cannot drift apart.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from fractions import Fraction
 
 import mpmath
 import sympy as sp
 from mpmath import mp
 
 from symfactor.symbolic.errors import InvalidParameter
-from symfactor.symbolic.expressions import parse_constant
+from symfactor.symbolic.expressions import exact_number
 
 __all__ = ["DPS_MIN", "DPS_MAX", "check_dps", "exact_constant", "mp_const", "fmt_vector"]
 
@@ -29,41 +28,8 @@ def check_dps(dps, name: str = "dps") -> int:
     return dps
 
 
-def exact_constant(value, name: str = "value") -> sp.Expr:
-    """A user-supplied real constant as an exact SymPy number, never via ``sympify`` of a string.
-
-    ``str`` is parsed by the whitelist parser (:func:`symfactor.symbolic.expressions.parse_constant`,
-    ``"3.3"`` -> ``33/10``, ``"pi"``, ``"1/6"``); ``int`` -> ``Integer``; ``float`` -> the Rational
-    of its shortest decimal repr (``0.1`` -> ``1/10``); ``Fraction`` -> ``Rational``; ``mpf`` ->
-    its exact binary value; real SymPy numbers pass unchanged.
-
-    Raises
-    ------
-    InvalidParameter
-        Anything else (``bool``, NaN/inf, complex or symbolic values, other types).
-    """
-    if isinstance(value, bool):
-        raise InvalidParameter(name, value, "a real number (int, float, exact string such as '1/6' or 'pi')")
-    if isinstance(value, str):
-        return parse_constant(value, name)
-    if isinstance(value, int):
-        return sp.Integer(value)
-    if isinstance(value, float):
-        if value != value or value in (float("inf"), float("-inf")):
-            raise InvalidParameter(name, value, "a finite real number")
-        return sp.Rational(repr(value))
-    if isinstance(value, Fraction):
-        return sp.Rational(value.numerator, value.denominator)
-    if isinstance(value, mpmath.mpf):
-        if not mpmath.isfinite(value):
-            raise InvalidParameter(name, value, "a finite real number")
-        man, exp = mpmath.mpf(value).man_exp
-        return sp.Integer(man) * sp.Integer(2) ** exp
-    if isinstance(value, sp.Basic):
-        if value.is_number and value.is_real and value.is_finite:
-            return value
-        raise InvalidParameter(name, value, "a finite real SymPy number (no free symbols)")
-    raise InvalidParameter(name, value, "a real number (int, float, exact string such as '1/6' or 'pi', SymPy number)")
+#: Exact real constants from user values (one implementation, in the expression layer).
+exact_constant = exact_number
 
 
 def mp_const(value, name: str = "value") -> mpmath.mpf:

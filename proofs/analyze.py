@@ -143,6 +143,7 @@ def analyze(model: SlipModel, policy: Policy, *, guess=None, dps: int = 30, max_
         "singular_proof": sing.get("proof") if sing else None,
         "apex_form": sing.get("apex_form") if sing else None,
         "involution": inv["involution"] if inv else None,
+        "involution_status": inv.get("status") if inv else None,
         "condition": inv["condition"] if inv else None,
         "involution_counterexample": inv["counterexample"] if inv else None,
         "involution_proof": inv.get("proof") if inv else None,
@@ -256,7 +257,7 @@ def markdown(result: dict) -> str:
                   f"explicit velocity sensing: {se.get('explicit_velocity') or 'none'}; apex detection: "
                   f"{se.get('apex_detection')}; velocity sensing needed: **{se.get('velocity_sensing')}** ({se.get('note')})"]
     lines += ["", "## Is R2 = F2 o G an involution? (Lemma 2, Appendix A)", "",
-              f"- involution: **{s['involution']}** -- {s.get('involution_proof')}",
+              f"- involution: **{s['involution']}** ({s.get('involution_status')}) -- {s.get('involution_proof')}",
               f"- condition: `{s['condition']}`"]
     if s.get("involution_counterexample"):
         lines.append(f"- counterexample: `{s['involution_counterexample']}`")
@@ -296,7 +297,7 @@ def print_summary(result: dict, console=None) -> None:
     tab.add_row("globally singular (40)", str(s["globally_singular"]))
     se = result["sensing"]
     tab.add_row("sensing", f"uses {se.get('uses')}, velocity sensing: {se.get('velocity_sensing')}" if se else "?")
-    tab.add_row("R2 involution (Lemma 2)", str(s["involution"]))
+    tab.add_row("R2 involution (Lemma 2)", f"{s['involution']} ({s.get('involution_status')})")
     for i, f in enumerate(result["fixed_points"]):
         ev = ", ".join(f"{float(a):.6g}{float(b):+.6g}i" for a, b in f["eigenvalues"])
         tab.add_row(f"fixed point {i + 1}", f"({', '.join(v[:12] for v in f['x'])})  symmetric={f['symmetric']}")

@@ -540,7 +540,8 @@ def _near_paper_guess(fm: FastReturnMap):
     """The symmetric fixed point with the smallest |zd| (the branch of Appendix C's x_bar)."""
     roots = fm.symmetric_fixed_points(np.linspace(0.5, 0.9999, 120))
     if not roots:
-        raise NoConvergence("symmetric fixed point scan", "none found", "a sign change", hint="check the policy")
+        raise SymfactorError("no symmetric fixed point found: none of 120 symmetric stance orbits (mid-stance "
+                             "z_m in [0.5, 0.9999], footnote 12) has a symmetric first touchdown; check the policy")
     return min(roots, key=lambda x: abs(x[1]))
 
 

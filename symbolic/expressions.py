@@ -187,39 +187,44 @@ def parse_params(items, allowed: set[str] | None = None) -> dict[str, sp.Expr]:
 
 
 def exact_number(value, name: str = "value") -> sp.Expr:
-    """An exact real SymPy number from a user value, never through ``sympify`` of a string.
+    """A user-supplied real constant as an exact SymPy number, never via ``sympify`` of a string.
 
-    ``str`` goes through :func:`parse_constant` (``"2.1"`` -> ``21/10``, ``"pi"``); ``int`` stays an
-    integer; ``float`` becomes its exact decimal (``2.1`` -> ``21/10``); SymPy numbers pass; an
-    ``mpf`` is converted through its decimal string.
+    ``str`` goes through :func:`parse_constant` (``"3.3"`` -> ``33/10``, ``"pi"``, ``"1/6"``);
+    ``int`` -> ``Integer``; ``float`` -> the Rational of its shortest decimal repr (``0.1`` ->
+    ``1/10``); ``Fraction`` -> ``Rational``; ``mpf`` -> its exact binary value; real SymPy numbers
+    pass unchanged.
 
     Raises
     ------
     InvalidParameter
-        For booleans, non-finite or non-real values, or other types.
+        Anything else (``bool``, NaN/inf, complex or symbolic values, other types).
     """
+    from fractions import Fraction
+
+    import mpmath
+
+    if isinstance(value, bool):
+        raise InvalidParameter(name, value, "a real number (int, float, exact string such as '1/6' or 'pi')")
     if isinstance(value, str):
         return parse_constant(value, name)
-    if isinstance(value, bool):
-        raise InvalidParameter(name, value, "a real number")
     if isinstance(value, int):
         return sp.Integer(value)
     if isinstance(value, float):
         if value != value or value in (float("inf"), float("-inf")):
             raise InvalidParameter(name, value, "a finite real number")
         return sp.Rational(repr(value))
-    if isinstance(value, sp.Basic):
-        if not (value.is_number and value.is_real) or not value.is_finite:
+    if isinstance(value, Fraction):
+        return sp.Rational(value.numerator, value.denominator)
+    if isinstance(value, mpmath.mpf):
+        if not mpmath.isfinite(value):
             raise InvalidParameter(name, value, "a finite real number")
-        return value
-    try:
-        import mpmath
-
-        if isinstance(value, mpmath.mpf):
-            return parse_constant(mpmath.nstr(value, mpmath.mp.dps + 5, min_fixed=-10**9, max_fixed=10**9), name)
-    except ImportError:  # pragma: no cover - mpmath is a dependency
-        pass
-    raise InvalidParameter(name, repr(value), "a real number (int, float, exact SymPy number or a string such as '1/6')")
+        man, exp = value.man_exp
+        return sp.Integer(man) * sp.Integer(2) ** exp
+    if isinstance(value, sp.Basic):
+        if value.is_number and value.is_real and value.is_finite:
+            return value
+        raise InvalidParameter(name, value, "a finite real SymPy number (no free symbols)")
+    raise InvalidParameter(name, repr(value), "a real number (int, float, exact string such as '1/6' or 'pi', SymPy number)")
 
 
 def safe_sympify(value, name: str = "value"):

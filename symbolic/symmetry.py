@@ -300,10 +300,6 @@ _RANGES3 = [(-0.7, 0.7), (0.5, 1.2), (-0.5, 0.5), (-1, 1), (-1, 1), (-1, 1)]
 _RANGES2 = [(-0.7, 0.7), (0.5, 1.2), (-1, 1), (-1, 1)]
 
 
-def _ranges(dof):
-    return _RANGES3 if dof == 3 else _RANGES2
-
-
 def _diag_latex(signs) -> str:
     return r"\mathrm{diag}(" + ", ".join("1" if s > 0 else "-1" for s in signs) + ")"
 
