@@ -525,6 +525,27 @@ def _use_counts(b: _Builder, outputs, mode: str, aux):
     return elem, lst
 
 
+def _needed(b, roots):
+    """Nodes the ``roots`` depend on (through the ops' arguments; a sin/cos pair is one op)."""
+    by_out = {}
+    for op in b.ops:
+        by_out[op.out] = op
+        if op.kind == "sincos":
+            by_out[op.out + 1] = op
+    seen, stack = set(), list(roots)
+    while stack:
+        i = stack.pop()
+        if i in seen:
+            continue
+        seen.add(i)
+        op = by_out.get(i)
+        if op is not None:
+            stack.extend(op.args)
+            if op.kind == "sincos":
+                stack.extend((op.out, op.out + 1))
+    return seen
+
+
 class _Forms:
     """Order-``k`` coefficient of a node as a signed sum of terms, for fused code generation.
 
@@ -657,7 +678,10 @@ def _emit_source(b: _Builder, outputs, mode: str, aux=()) -> str:
             raise AssertionError(k)
 
     # ---------------------------------------------------------------- orders k >= 1
+    aux_keep = _needed(b, aux) if mode == "ode" else None
+
     def body_k(odd: bool, with_outputs: bool):
+        keep = None if with_outputs or mode != "ode" else aux_keep
         F = _Forms()
         forms = {i: [(1, "val", f"v{i}[k]")] for i in range(n_in)}
         lines = []
@@ -681,6 +705,8 @@ def _emit_source(b: _Builder, outputs, mode: str, aux=()) -> str:
             return [(-s, kd, t) for s, kd, t in terms]
 
         for op in b.ops:
+            if keep is not None and op.out not in keep:
+                continue  # the last order of an ODE tape only feeds the auxiliary outputs
             i = op.out
             k = op.kind
             a = op.args[0] if op.args else None
@@ -903,7 +929,10 @@ def _emit_unrolled(b, outputs, mode: str, aux, order: int) -> str:
             return "fsum([" + ", ".join(pos + [f"-({t})" for t in ngs]) + "])", neg
         return f"({S(pos)} - {S(ngs)})", neg
 
+    aux_keep = _needed(b, aux) if mode == "ode" else None
+
     def body(k, with_outputs):
+        keep = None if with_outputs or mode != "ode" else aux_keep
         out = []
         forms = {i: [(1, "val", C(i, k))] for i in range(n_in)}
         if mode == "map":
@@ -927,6 +956,8 @@ def _emit_unrolled(b, outputs, mode: str, aux, order: int) -> str:
             return [(-s, kd, t) for s, kd, t in terms]
 
         for op in b.ops:
+            if keep is not None and op.out not in keep:
+                continue  # the last order of an ODE tape only feeds the auxiliary outputs
             i, kd = op.out, op.kind
             a = op.args[0] if op.args else None
             inline = lst[i] == 0 and elem[i] == 1
