@@ -477,8 +477,14 @@ class _Builder:
                 if p < 0:
                     out = self.emit("recip", (out,), key=("recip", out))
             elif q == 2:
+                # a^(p/2) = a^((p-1)/2) sqrt(a): one product on top of a's integer power (which the
+                # tape usually has already), instead of powering the square root
                 s = self.emit("sqrt", (a,), key=("sqrt", a))
-                out = self._ipow(s, abs(p))
+                if abs(p) == 1:
+                    out = s
+                else:
+                    w = self._ipow(a, abs(p) // 2)
+                    out = self.emit("mul", (w, s), key=("mul", w, s))
                 if p < 0:
                     out = self.emit("recip", (out,), key=("recip", out))
             else:
