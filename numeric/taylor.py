@@ -3,8 +3,15 @@
 A list of SymPy expressions in some input symbols is compiled (after :func:`sympy.cse`) into a
 flat *tape* of elementary operations, each carrying the recurrence for its Taylor coefficients
 (Moore 1966; Jorba & Zou 2005, Section 2).  The tape is then turned into straight-line Python
-source (one line per operation and order) and ``exec``-compiled once, so that evaluating a
-series costs no per-step SymPy and no interpretive dispatch.
+source and ``exec``-compiled once, so that evaluating a series costs no per-step SymPy and no
+interpretive dispatch.  Two code shapes are generated (same recurrences, same results up to
+rounding in the last bits): for a given order, if the tape is small enough
+(:data:`UNROLL_MAX_PRODUCTS`), fully unrolled code with every coefficient a local variable and
+every convolution written out; otherwise a loop over the orders on coefficient lists.  In both,
+nodes used once elementwise (sums, negations, constant shifts, products feeding a sum) are not
+stored but fused into their consumer, so that each stored coefficient is one correctly rounded
+``fsum`` of all its products (e.g. a variational row ``-(a b + c d)``); the last order of an ODE
+tape computes only what the auxiliary outputs need.
 
 Two modes:
 
@@ -203,7 +210,8 @@ class Tape:
         Exact constants (converted per precision when run).
     mode : {"ode", "map"}
     source : str
-        The generated Python source (for inspection).
+        The generated Python source of the loop form (for inspection; the unrolled form for an
+        order is generated on first use, see :meth:`_function`).
     """
 
     inputs: tuple
@@ -288,6 +296,8 @@ class Tape:
 
     def _function(self, kind: str, order: int):
         """The compiled evaluator: unrolled for this ``order`` if small enough, else the loop code."""
+        if self._fn is None:
+            object.__setattr__(self, "_fn", {})
         fn = self._fn.get((kind, order))
         if fn is not None:
             return fn
