@@ -156,3 +156,24 @@ def test_aux_outputs_share_the_tape():
         assert abs(aux[1][1] - gmpy2.mpfr("0.28")) < gmpy2.mpfr(2) ** -140
     with pytest.raises(InvalidParameter, match="aux"):
         compile_tape([x], [x], mode="map", aux=[x])
+
+
+def test_unrolled_and_loop_code_give_the_same_coefficients(monkeypatch):
+    """Both code paths of the tape (unrolled for small orders, loop otherwise) agree to rounding."""
+    import symfactor.numeric.taylor as taylor
+    from symfactor.symbolic.models import slip3d
+
+    model = slip3d()
+    f = list(model.stance_field())
+    x0 = ["-0.48", "0.877", "0.01", "1.56", "-0.076", "0.02"]
+    results = {}
+    for limit in (10**9, 0):
+        monkeypatch.setattr(taylor, "UNROLL_MAX_PRODUCTS", limit)
+        tape = taylor.compile_tape(f, list(model.state), aux=[model.state[0] ** 2 + model.state[1] ** 2 - 1])
+        with taylor.mpfr_context(taylor.prec_bits(40)):
+            x = [taylor.to_mpfr(v) for v in x0]
+            state, aux = tape.series_aux(x, 18)
+            results[limit] = [[taylor.to_mpf(c) for c in row] for row in (*state, *aux)]
+    with mpmath.workdps(40):
+        worst = max(abs(a - b) / max(1, abs(a)) for ra, rb in zip(results[10**9], results[0]) for a, b in zip(ra, rb))
+    assert worst < mpmath.mpf(10) ** -38
