@@ -81,16 +81,24 @@ def from_derivation(key: str, statement_value: str | None = None, *, extra_note:
     d = get(key)
     findings = [f for f in d.findings
                 if refs is None or any((r == f.ref) if exact else (r in f.ref) for r in refs)]
-    bad = [f for f in findings if f.verdict != "agrees"]
+    # "typo" findings are transcription slips of the OCR transcript (lost overdots, squares,
+    # garbled scalings) whose intended form is unambiguous: reported in the note, not counted as
+    # discrepancies of the paper.  "discrepancy" findings are substantive.
+    bad = [f for f in findings if f.verdict == "discrepancy"]
+    slips = [f for f in findings if f.verdict == "typo"]
     parts = [f"symbolic derivation '{d.key}' ({d.title}; {', '.join(d.refs)}): "
              f"{'identities established' if d.proved else 'identities NOT established'} in {d.seconds:.2f} s."]
+    if slips:
+        parts.append("Transcription slips in the printed form (the derived form is proved; the slip is the "
+                     "transcript's, not an error of the paper): " + "; ".join(f.ref for f in slips) + ".")
     for f in findings:
         parts.append(f"[{f.ref}: {f.verdict}] printed {f.printed} — derived {f.derived}. {f.note}")
     if extra_note:
         parts.append(extra_note)
     note = " ".join(parts)
-    printed = "; ".join(f.printed for f in bad) if bad else (statement_value or (findings[0].printed if findings else None))
-    derived = "; ".join(f.derived for f in bad) if bad else (findings[0].derived if findings else "identity proved")
+    shown = bad or slips
+    printed = "; ".join(f.printed for f in shown) if shown else (statement_value or (findings[0].printed if findings else None))
+    derived = "; ".join(f.derived for f in shown) if shown else (findings[0].derived if findings else "identity proved")
     if not d.proved:
         return ClaimResult("refuted", printed, derived, None, None, note)
     if bad:

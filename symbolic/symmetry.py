@@ -334,7 +334,8 @@ def derive_stance_symmetry() -> Derivation:
                  + r",\ ".join(_diag_latex(s) for s in sols3) + "$.")
     # P3 is not needed: a P2 potential that does not vanish on zeta = 1.
     p2_only = generic_stance_model(3, V=(y**2 + z**2) * (1 + theta**2) + z)
-    proved &= bool(check_time_reversal(p2_only.stance_field(), p2_only.state, G3, ranges=_RANGES3))
+    p2_suffices = bool(check_time_reversal(p2_only.stance_field(), p2_only.state, G3, ranges=_RANGES3))
+    proved &= p2_suffices
     p3_only = generic_stance_model(3, V=(sp.sqrt(y**2 + z**2) - 1) * (1 + y))
     p3_fails = not check_time_reversal(p3_only.stance_field(), p3_only.state, G3, ranges=_RANGES3).holds
     proved &= p3_fails
@@ -344,7 +345,9 @@ def derive_stance_symmetry() -> Derivation:
                 r"\hat G_1 = \mathrm{diag}(-1, 1, -1, 1, -1, 1)", "agrees",
                 "Proved for a generic P2 potential (U undefined); fails for V + y z."),
         Finding("Section 2.4.2, text before (14)", r"\text{``Using P3, } \hat f_1 \text{ admits (14)''}",
-                r"\text{(14) follows from P2 alone}", "typo",
+                r"\text{(14) follows from P2 alone}",
+                # the text cites the wrong hypothesis when P2 alone suffices and P3 alone does not
+                "discrepancy" if (p2_suffices and p3_fails) else "agrees",
                 "The symmetry (14) uses only P2: it holds for the P2 potential (y^2+z^2)(1+theta^2)+z, "
                 "which violates P3, and fails for the P3 potential (zeta-1)(1+y), which violates P2. "
                 "The text should cite P2."),

@@ -117,7 +117,8 @@ def test_registered_derivations_are_proved_with_findings():
         assert get(key).proved, key
     verdicts = [f.verdict for f in get("time_reversal_flight").findings]
     assert verdicts == ["discrepancy"]
-    assert {f.verdict for f in get("time_reversal_stance").findings} == {"agrees", "typo"}
+    # the text before (14) cites P3 where P2 alone is needed: a substantive slip, computed
+    assert {f.verdict for f in get("time_reversal_stance").findings} == {"agrees", "discrepancy"}
 
 _coef = st.integers(-5, 5).map(lambda n: sp.Rational(n, 3))
 
