@@ -151,17 +151,43 @@ def _eq56(ctx):
 
 @claim("appB.decoupling", "Appendix B (A_z, A_y)", "z_A(k+1) does not depend on y_A(k): the apex map decouples", "numeric")
 def _appB_dec(ctx):
+    from symfactor.symbolic.apex import apex_decoupling
+
+    m = model2()
+    dec = apex_decoupling()
+    yA = [v for v in dec["touchdown_y"].free_symbols if v.name == "y_A"][0]
+    x_td = dec["touchdown"]
+    dx_dy = [sp.simplify(sp.diff(e, yA)) for e in (*x_td, dec["A_z"], dec["A_y"])]
+    sym_ok = bool(dec["independent"]) and all(e == 0 for e in dx_dy)
+    y_dep = sp.simplify(sp.diff(dec["touchdown_y"], yA)) != 0
+    # numerically: two apex states differing only in y_A, the same control u_A, the same z_A
     rm = return_map(ctx, "1")
-    # two touchdown states with the same apex height before touchdown but different phase give
-    # the same next apex height only through z; y_A never enters the stride (the y reset at touchdown)
-    x = (mpmath.mpf("0.9"), mpmath.mpf("-0.4"))
-    a = rm.apex(x, flight=False)
-    z_prev = x[0] + x[1] ** 2 / 2
-    note = ("The stride from a touchdown state x = (z, ż) uses only (z, ż) (y is reset to −√(1 − z²) at touchdown by Σ, "
-            f"eq. (23)); the next apex height z_A = {nstr(a.z_A, 15)} follows from x alone, and the apex section's "
-            f"previous apex height z + ż²/2 = {nstr(z_prev, 15)} together with t_A fixes x. Hence y_A(k) can enter only "
-            "through the feedback u_A(k) — structural, as the paper argues.")
-    return ClaimResult("confirmed", "A_z, A_y independent of y_A(k)", "structural (Σ resets y)", None, None, note)
+    z_a, u_a = mpmath.mpf("0.88"), mpmath.mpf("0.08")
+    yd_a = mpmath.sqrt(2 * (mpmath.mpf(m.E0.p) / m.E0.q - z_a))
+    nxt, tds = [], []
+    y_as = (mpmath.mpf("0.1"), mpmath.mpf("0.37"))
+    for y_a in y_as:
+        full_td = (y_a + yd_a * u_a, z_a - u_a**2 / 2, yd_a, -u_a)   # flight flow (17), evaluated numerically
+        x = rm.Pi(full_td)                                         # reset Σ at touchdown: y is forgotten
+        tds.append((full_td[0], x))
+        a = rm.apex(x, flight=False)
+        nxt.append((a.z_A, a.y_A))
+    dev = max(abs(nxt[0][0] - nxt[1][0]), abs(nxt[0][1] - nxt[1][1]))
+    y_gap = abs(tds[0][0] - tds[1][0])
+    t_ = tol(ctx)
+    ok = sym_ok and y_dep and dev < t_ and y_gap > t_
+    note = (f"symbolic (symbolic.apex.apex_decoupling): flight flow (17) from the apex (y_A, z_A, √(2(E0 − z_A)), 0) for the "
+            f"time u_A gives the touchdown state (z, ż) = {sp.sstr(list(x_td))}; with the stance map G∘R1 as undefined "
+            f"functions ρ_z, ρ_ż, A_z = {sp.sstr(dec['A_z'])}, A_y = {sp.sstr(dec['A_y'])}; ∂/∂y_A of (z, ż, A_z, A_y) = "
+            f"{sp.sstr(dx_dy)} (all zero: {sym_ok}); the y at touchdown relative to the old toe, "
+            f"{sp.sstr(dec['touchdown_y'])}, does depend on y_A ({y_dep}) and is removed by the reset Σ of (23). Numerically at "
+            f"z_A = {nstr(z_a, 6)}, u_A = {nstr(u_a, 6)} with y_A = {nstr(y_as[0], 6)} and {nstr(y_as[1], 6)}: touchdown y differs by {mpmath.nstr(y_gap, 6)}, "
+            f"touchdown x = {nstr(tds[0][1], 12)} for both; next apex (z_A, y_A) = {nstr(nxt[0], 15)} vs {nstr(nxt[1], 15)}, "
+            f"max |Δ| = {mpmath.nstr(dev, 3)}. So A_z and A_y depend on (z_A(k), u_A(k)) only; y_A(k) can enter only "
+            "through the feedback u_A(k).")
+    return ClaimResult("confirmed" if ok else "refuted", "A_z, A_y independent of y_A(k)",
+                       f"∂(z, ż, A_z, A_y)/∂y_A = {sp.sstr(dx_dy)}; numeric max |Δ(z_A, y_A)(k+1)| = {mpmath.nstr(dev, 3)}",
+                       mpmath.nstr(dev, 3), nstr(t_), note)
 
 
 # ------------------------------------------------------------------------------ Appendix C
@@ -171,7 +197,6 @@ def _def4(ctx):
     fp = fixed_point(ctx, "1")
     ev = sorted((mpmath.re(e) for e in fp.R1_eigenvalues), reverse=True)
     J = fp.R1_jacobian
-    lam = mpmath.mpf(0)
     cp = [1, -(J[0, 0] + J[1, 1]), mpmath.det(J)]  # lambda^2 - tr lambda + det = (lambda - 1)(lambda + 1)
     dev = max(abs(ev[0] - 1), abs(ev[1] + 1), abs(cp[1]), abs(cp[2] + 1))
     note = (f"D_xR1(x̄) at the k = 1 fixed point: eigenvalues {nstr(ev[0])}, {nstr(ev[1])}; characteristic polynomial "

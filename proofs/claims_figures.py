@@ -89,9 +89,12 @@ def _fig2a(ctx):
             zs.append(rm.R((mpmath.mpf(a), mpmath.mpf(b))).x[0])
         except SymfactorError:
             pass
-    zt = mpmath.cos(mpmath.mpf(1) / 2)
+    beta = pol.params["beta"]   # the touchdown angle (44) of the panel, from the vertical: z = cos β
+    zt = mpmath.mpf(sp.N(sp.cos(beta), ctx.dps + 10))
     spread = max(abs(v - zt) for v in zs) if zs else mpmath.mpf("inf")
-    note = r.note + f" Image heights z = {', '.join(nstr(v, 12) for v in zs)}: all equal cos β = {nstr(zt, 12)} (vertical line)."
+    note = r.note + (f" Image heights z = {', '.join(nstr(v, 12) for v in zs)}; cos β for the panel's β = {beta}: "
+                     f"{nstr(zt, 12)}; max |z − cos β| = {mpmath.nstr(spread, 3)} "
+                     f"({'a vertical line z = cos β' if spread < tol(ctx) else 'NOT a vertical line at z = cos β'}).")
     verdict = r.verdict if spread < tol(ctx) else "refuted"
     return ClaimResult(verdict, r.paper_value, r.computed_value, r.abs_difference, r.tolerance, note)
 
@@ -211,6 +214,22 @@ def _fig3c(ctx):
                        None, None, note)
 
 
+def _small_denominators(rots, summaries, q_max=12):
+    """How far each rotation number is from the nearest fraction ``p/q`` with ``q <= q_max``,
+    against the resolution ``1/n`` of a rotation number averaged over ``n`` strides."""
+    from fractions import Fraction
+
+    parts, far = [], True
+    for r, s in zip(rots, summaries):
+        fr = min((Fraction(round(r * q), q) for q in range(1, q_max + 1)), key=lambda f: abs(r - f))
+        dist, res = abs(r - float(fr)), 1.0 / s["n"]
+        far &= dist > 2 * res
+        parts.append(f"{r:.6f}: nearest p/q with q ≤ {q_max} is {fr} at distance {dist:.2e} (resolution {res:.1e})")
+    verdict = ("not rational with small denominators" if far else
+               "not distinguishable from a rational with a small denominator at this resolution")
+    return "Rotation numbers vs small-denominator fractions: " + "; ".join(parts) + f" — {verdict}."
+
+
 @claim("fig3d.invariant-curves", "Fig. 3(d); Sec. 3.3.2; Theorem 5(a)",
        "k = 1: iterates stay on closed invariant curves around x̄ (neutral stability), rotating quasi-periodically", "numeric")
 def _fig3d(ctx):
@@ -243,8 +262,8 @@ def _fig3d(ctx):
             "; ".join(f"{s['n']} strides, envelope of the scaled distance to x̄ (max per 30-stride window) within "
                       f"[{s['env_min']:.5f}, {s['env_max']:.5f}]" for s in ss) +
             f". Rotation numbers {', '.join(f'{r:.6f}' for r in rots)} turns/stride (linear prediction arg λ/2π = "
-            f"{abs(math.atan2(lam.imag, lam.real)) / (2 * math.pi):.6f}); they differ between the two curves (amplitude "
-            "dependence, as for KAM curves) and are not rational with small denominators, consistent with quasi-periodic motion." +
+            f"{abs(math.atan2(lam.imag, lam.real)) / (2 * math.pi):.6f}); they differ between the two curves by "
+            f"{abs(rots[0] - rots[1]):.2e} (amplitude dependence, as for KAM curves). " + _small_denominators(rots, ss) +
             inv_txt)
     return ClaimResult("confirmed" if ok else "refuted", "closed invariant curves", f"rotation numbers {', '.join(f'{r:.5f}' for r in rots)}",
                        None, None, note)
@@ -261,9 +280,13 @@ def _fig4(ctx):
         devs.append((off, abs(mpmath.det(rm.R(x, jacobian=True).jacobian)) - 1))
     at = abs(abs(fp.det) - 1)
     ok = at < tol(ctx) and min(abs(v) for _, v in devs) > mpmath.mpf("1e-6")
+    # opposite offsets (devs[0], devs[1]) along z and (devs[2], devs[3]) along ż
+    flips = [axis for axis, (a, b) in (("z", (devs[0][1], devs[1][1])), ("ż", (devs[2][1], devs[3][1]))) if a * b < 0]
+    cross = (f"|det| − 1 changes sign across x̄ along {' and '.join(flips)}: the |det| = 1 contour passes through x̄" if flips
+             else "|det| − 1 has the same sign on both sides of x̄ along z and along ż: x̄ is not crossed by the contour "
+                  "along these axes")
     note = (f"At x̄ = {nstr(fp.x, 12)}: ||det D_xR| − 1| = {mpmath.nstr(at, 3)}. Away from x̄: " +
-            "; ".join(f"x̄ + {o}: |det| − 1 = {mpmath.nstr(v, 6)}" for o, v in devs) +
-            " (sign changes across x̄: the |det| = 1 contour passes through x̄).")
+            "; ".join(f"x̄ + {o}: |det| − 1 = {mpmath.nstr(v, 6)}" for o, v in devs) + f" ({cross}).")
     return ClaimResult("confirmed" if ok else "refuted", "|det| = 1 only on a contour through x̄",
                        f"||det|−1| at x̄ {mpmath.nstr(at, 3)}; off x̄ up to {mpmath.nstr(max(abs(v) for _, v in devs), 4)}",
                        mpmath.nstr(at, 3), nstr(tol(ctx)), note)

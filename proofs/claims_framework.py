@@ -14,9 +14,11 @@ with the threshold function (a clock-and-position threshold, structurally like (
 and the time-reversed flow map :math:`S = G\\circ F`, :math:`F(x_0) = f^{t(x_0)}(x_0)`,
 :math:`t(x_0) = \\min_{t>0}\\{h_k(x_0,t)=0\\}`.  For ``c = 0`` the field is reversible, and for
 ``k = 1`` the threshold satisfies Lemma 2 (derived symbolically below), so Theorem 4 predicts
-``|det DS| = 1`` at fixed points.  Negative controls break one hypothesis each: ``k != 1``
-(Lemma 2 fails) and ``c != 0`` (eq. (7) fails); there the conclusion is *refuted*
-(the claims declare ``expected_refuted=True``).
+``|det DS| = 1`` at fixed points.  Negative controls break one hypothesis each, and there the
+conclusion is *refuted* (the claims declare ``expected_refuted=True``): ``k != 1`` (Lemma 2 fails;
+controls of Lemmas 1-2 and Theorems 3-4), a shear ``a != 0`` (``qdot = p + a q, pdot = -q - a p``:
+still Hamiltonian, but eq. (7) fails; controls of Definition 2 and Lemma 1) and a damping ``c != 0``
+(not Hamiltonian, ``det Phi(t) = exp(-c t) != 1``; control of Theorem 1).
 
 Everything about the toy is computed here: closed-form/expm flow, first root of the threshold
 by bracketing and refinement to working precision, exact Jacobian by the implicit-function
@@ -390,15 +392,27 @@ def check_lemma3(system: ThresholdOscillator) -> ClaimResult:
 def check_liouville_flow(system: ThresholdOscillator) -> ClaimResult:
     """Theorem 1 / Definition 1 / Sec. 2.2: the fixed-time flow preserves volume
     (``det Phi(t) = 1``), the degenerate system ``h = t - tbar`` too, but a state-dependent
-    threshold makes ``det D F != 1`` in general."""
-    worst_phi = max(abs(mpmath.det(system.stm(mpmath.mpf(tt))) - 1) for tt in ("0.3", "1.7", "4.1"))
+    threshold makes ``det D F != 1`` in general.  ``det Phi(t)`` (matrix exponential) is compared
+    with Liouville's formula ``exp(t tr A)`` as an independent route."""
+    times = ("0.3", "1.7", "4.1")
+    dets = [mpmath.det(system.stm(mpmath.mpf(tt))) for tt in times]
+    trA = system.A[0, 0] + system.A[1, 1]
+    route = max(abs(d - mpmath.exp(trA * mpmath.mpf(tt))) for d, tt in zip(dets, times))
+    worst_phi = max(abs(d - 1) for d in dets)
     x = _points(1, (0.45, 0.3), 0.0)[0]
     J = system.jacobian_S(x)
     dF = -mpmath.det(J)  # det G = -1
-    note = (f"threshold oscillator (Hamiltonian for c = 0, H = (q² + p²)/2): max |det Φ(t) − 1| = {mpmath.nstr(worst_phi, 3)} "
-            f"at t = 0.3, 1.7, 4.1 (degenerate threshold h = t − t̄ gives F = f^t̄, det 1 everywhere); "
-            f"with the state-dependent threshold h_k, det DF(x0) at x0 = {nstr(x, 6)} is {nstr(dF, 15)} ≠ 1, as Sec. 2.2 says.")
-    ok = worst_phi < _tol() and abs(dF - 1) > mpmath.mpf("1e-3")
+    flow_ok = worst_phi < _tol()
+    thr_ok = abs(dF - 1) > mpmath.mpf("1e-3")
+    note = (f"threshold oscillator (shear a = {system.shear}, damping c = {system.damping}; tr A = {nstr(trA, 6)}, Hamiltonian "
+            f"iff c = 0): det Φ(t) at t = {', '.join(times)} is {', '.join(nstr(d, 12) for d in dets)} (Liouville's "
+            f"exp(t tr A) agrees to {mpmath.nstr(route, 3)}), max |det Φ(t) − 1| = {mpmath.nstr(worst_phi, 3)}: volume "
+            f"{'preserved' if flow_ok else 'NOT preserved'} (the degenerate threshold h = t − t̄ gives F = f^t̄ with this det); "
+            f"with the state-dependent threshold h_k, det DF(x0) at x0 = {nstr(x, 6)} is {nstr(dF, 15)} "
+            f"({'≠ 1, as Sec. 2.2 says' if thr_ok else '= 1 to 1e-3'}).")
+    if route > _tol():
+        raise NoConvergence("det Φ(t) vs exp(t tr A)", route, _tol(), 1, "the matrix exponential is inaccurate")
+    ok = flow_ok and thr_ok
     return ClaimResult("confirmed" if ok else "refuted", "det D f^t = 1; det DF ≠ 1 for state-dependent thresholds",
                        f"|det Φ − 1| ≤ {mpmath.nstr(worst_phi, 3)}; det DF = {nstr(dF, 12)}",
                        mpmath.nstr(worst_phi, 3), nstr(_tol()), note)
@@ -408,6 +422,7 @@ def check_liouville_flow(system: ThresholdOscillator) -> ClaimResult:
 _GOOD = dict(k="1", damping="0")
 _BAD_K = dict(k="1.3", damping="0")
 _BAD_FIELD = dict(k="1", shear="0.1")
+_DAMPED = dict(k="1", damping="0.2")
 
 
 @claim("def2.eq7-8.toy", "Definition 2, eqs. (7)-(8)",
@@ -427,6 +442,12 @@ def _def2_toy_bad(ctx):  # noqa: D401 - the sheared (Hamiltonian, non-reversible
        "Hamiltonian flows preserve volume at fixed time; a state-dependent threshold breaks it", "numeric")
 def _thm1(ctx):
     return check_liouville_flow(toy(**_GOOD))
+
+
+@claim("thm1.liouville.toy-damped", "Theorem 1, eqs. (5)-(6) — negative control (Hamiltonian structure broken)",
+       "a damped (non-Hamiltonian) flow does not preserve volume: det Φ(t) ≠ 1", "counterexample", expected_refuted=True)
+def _thm1_bad(ctx):
+    return check_liouville_flow(toy(**_DAMPED))
 
 
 @claim("thm2.symmetric-orbit.toy", "Theorem 2; Definition 3",
@@ -487,16 +508,11 @@ def _thm4_bad_k(ctx):
     return check_theorem4(toy(**_BAD_K))
 
 
-@claim("thm4.point-liouville.toy-sheared", "Theorem 4 / Lemma 1 — negative control (eq. (7) broken)",
-       "non-reversible (sheared, still Hamiltonian) field: S = G∘F is no involution and has no symmetric fixed point",
-       "counterexample", expected_refuted=True)
-def _thm4_bad_field(ctx):
-    system = toy(**_BAD_FIELD)
-    r = check_lemma1(system)
-    extra = (" No fixed point of S exists near the family: S(x) = x needs F(x) = Gx, but the field conserves "
-             "H = (q² + p²)/2 + a q p and H(Gx) − H(x) = −2 a q p ≠ 0 unless q p = 0, so the symmetric fixed points "
-             "that Theorem 4 is about disappear with the reversibility.")
-    return ClaimResult(r.verdict, r.paper_value, r.computed_value, r.abs_difference, r.tolerance, r.note + extra)
+@claim("lemma1.toy-sheared", "Lemma 1, eq. (11) — negative control (eq. (7) broken)",
+       "non-reversible (sheared, still Hamiltonian) field: t∘S ≠ t and S = G∘F is no involution", "counterexample",
+       expected_refuted=True)
+def _lemma1_bad_field(ctx):
+    return check_lemma1(toy(**_BAD_FIELD))
 
 
 @claim("thm3.involution-det.toy-k", "Theorem 3, eq. (10) — negative control",

@@ -17,6 +17,10 @@ from .registry import ClaimResult, claim, compare_printed, nstr
 __all__ = ["dzeta_readings", "dh2_readings", "apex_height_range"]
 
 _XBAR_PRINTED = ("0.8772", "-0.0764")
+_EXACT, _ROUNDED = "exact x̄", f"rounded x̄ = ({_XBAR_PRINTED[0]}, {_XBAR_PRINTED[1]})"
+_LO, _TD, _MIX = ("dζ/dt at liftoff (y = +√(1−z²), ż = −ż̄)", "dζ/dt at touchdown (y = −√(1−z²), ż = ż̄)",
+                  "mixed: |ȳ|ẏ̄ + z̄ż̄ with the touchdown ż̄")
+_PRINTED_F, _TRUE_F = "printed formula (first term −ż̄)", "true derivative at t_TD (first term +ż̄ = −ż0)"
 
 
 def _xbar_claim(ctx, where):
@@ -58,9 +62,9 @@ def dzeta_readings(z, zd, E0=mpmath.mpf("2.1")):
     y_abs = mpmath.sqrt(1 - z * z)
     yd = mpmath.sqrt(2 * (E0 - z) - zd * zd)
     return {
-        "dζ/dt at liftoff (y = +√(1−z²), ż = −ż̄)": y_abs * yd - z * zd,
-        "dζ/dt at touchdown (y = −√(1−z²), ż = ż̄)": -y_abs * yd + z * zd,
-        "mixed: |ȳ|ẏ̄ + z̄ż̄ with the touchdown ż̄": y_abs * yd + z * zd,
+        _LO: y_abs * yd - z * zd,
+        _TD: -y_abs * yd + z * zd,
+        _MIX: y_abs * yd + z * zd,
     }
 
 
@@ -69,8 +73,8 @@ def dh2_readings(z, zd, omega=14):
     w = mpmath.mpf(omega)
     s = mpmath.sin(w * (-2 * zd) + mpmath.acos(z) + mpmath.pi)
     return {
-        "printed formula (first term −ż̄)": -zd + w * s,
-        "true derivative at t_TD (first term +ż̄ = −ż0)": zd + w * s,
+        _PRINTED_F: -zd + w * s,
+        _TRUE_F: zd + w * s,
     }
 
 
@@ -78,7 +82,7 @@ def _readings_claim(ctx, printed, readings_fn, what, fp_note):
     fp = fixed_point(ctx, "1")
     rounded = tuple(mpmath.mpf(v) for v in _XBAR_PRINTED)
     rows = []
-    for label, pt in (("exact x̄", fp.x), ("rounded x̄ = (0.8772, −0.0764)", rounded)):
+    for label, pt in ((_EXACT, fp.x), (_ROUNDED, rounded)):
         for name, val in readings_fn(*pt).items():
             rows.append((f"{name} at {label}", val))
     p = mpmath.mpf(printed)
@@ -91,17 +95,34 @@ def _readings_claim(ctx, printed, readings_fn, what, fp_note):
     else:
         verdict = "discrepancy"
         expl = (" The printed digits are reproduced only by: " + (", ".join(hits) if hits else "none of the readings") + ". ")
-    note = fp_note + " Readings: " + listing + "." + expl
+    note = (fp_note(dict(rows)) if callable(fp_note) else fp_note) + " Readings: " + listing + "." + expl
     return ClaimResult(verdict, printed, nstr(true_val), mpmath.nstr(abs(true_val - p), 6),
                        "half a unit of the 4th decimal", note)
+
+
+def _dec(v, d=4):
+    """``v`` with ``d`` decimals (trailing zeros kept), e.g. ``0.68304 -> "0.6830"``."""
+    v = mpmath.mpf(v)
+    if v == 0:
+        return "0." + "0" * d
+    n = max(1, d + int(mpmath.floor(mpmath.log10(abs(v)))) + 1)
+    return mpmath.nstr(v, n, strip_zeros=False)
+
+
+def _at(rows, name, label):
+    return rows[f"{name} at {label}"]
 
 
 @claim("num.dzeta-0.6829", "Appendix C2 (dζ/dt = ȳẏ̄ + z̄ż̄ ≈ 0.6829)",
        "the liftoff event is transversal: d/dt ζ(f̂1^t(x̄)) at t1 = ȳẏ̄ + z̄ż̄ ≈ 0.6829 ≠ 0", "numeric")
 def _dzeta(ctx):
-    note = ("dζ/dt = (yẏ + zż)/ζ with ζ = 1. The true value at liftoff is +0.8171 (at touchdown −0.8171); "
-            "0.6829 comes from mixing the liftoff |ȳ|ẏ̄ with the touchdown ż̄ < 0, evaluated at the rounded fixed point "
-            "(at the exact x̄ that mixture is 0.68304, which rounds to 0.6830). The conclusion (≠ 0) holds in every reading.")
+    def note(rows):
+        lo, td = _at(rows, _LO, _EXACT), _at(rows, _TD, _EXACT)
+        mix_r, mix_e = _at(rows, _MIX, _ROUNDED), _at(rows, _MIX, _EXACT)
+        nonzero = all(v != 0 for v in rows.values())
+        return (f"dζ/dt = (yẏ + zż)/ζ with ζ = 1. The true value at liftoff is {_dec(lo)} (at touchdown "
+                f"{_dec(td)}); the mixture of the liftoff |ȳ|ẏ̄ with the touchdown ż̄ < 0 is {_dec(mix_r)} "
+                f"at the rounded fixed point and {_dec(mix_e, 5)} at the exact x̄ (to 4 decimals {_dec(mix_e)}). The conclusion (≠ 0) holds in every reading: {nonzero}.")
     return _readings_claim(ctx, "0.6829", dzeta_readings, "dzeta", note)
 
 
@@ -110,10 +131,17 @@ def _dzeta(ctx):
 def _dh2(ctx):
     rm = return_map(ctx, "1")
     fl = rm.R2(fixed_point(ctx, "1").x).flight
-    note = (f"From the flight map at the exact x̄: dh2/dt at touchdown = {nstr(fl.dh2_dt, 15)} (= ż0 − t_TD + ω sin φ with liftoff "
-            "ż0 = −ż̄, t_TD = 2ż0, i.e. first term +ż̄ for the touchdown ż̄ < 0). The printed expression has −ż̄ (a sign slip) "
-            "and its printed value −6.6551 is that expression at the ROUNDED x̄ (0.8772, −0.0764); at the exact x̄ it is −6.6464. "
-            "The conclusion (≠ 0, t_TD analytic) holds in every reading.")
+
+    def note(rows):
+        true_e = _at(rows, _TRUE_F, _EXACT)
+        pr_e, pr_r = _at(rows, _PRINTED_F, _EXACT), _at(rows, _PRINTED_F, _ROUNDED)
+        agree = abs(true_e - fl.dh2_dt)
+        nonzero = all(v != 0 for v in rows.values()) and fl.dh2_dt != 0
+        return (f"From the flight map at the exact x̄: dh2/dt at touchdown = {nstr(fl.dh2_dt, 15)} (= ż0 − t_TD + ω sin φ with "
+                f"liftoff ż0 = −ż̄, t_TD = 2ż0, i.e. first term +ż̄ for the touchdown ż̄ < 0; the closed-form reading gives "
+                f"{nstr(true_e, 15)}, |Δ| = {mpmath.nstr(agree, 3)}). The printed expression has −ż̄ (a sign slip); "
+                f"evaluated at the ROUNDED x̄ ({_XBAR_PRINTED[0]}, {_XBAR_PRINTED[1]}) it is {_dec(pr_r)}, at the exact x̄ "
+                f"{_dec(pr_e)}. The conclusion (≠ 0, t_TD analytic) holds in every reading: {nonzero}.")
     return _readings_claim(ctx, "-6.6551", dh2_readings, "dh2", note)
 
 
@@ -171,17 +199,21 @@ def _fig5_params(ctx):
 
 
 def apex_height_range(n=41):
-    """Apex heights over X = [0.8, 0.99] x [-1.5, -0.1] at E0 = 2.1: before touchdown (z + zd^2/2)
+    """Apex heights over the Fig. 2 box X at the model's E0 (2.1): before touchdown (z + zd^2/2)
     and after the stance (z_LO + zd_LO^2/2, double-precision stance), and the energy-infeasible part."""
     from symfactor.numeric.fast import FastReturnMap
 
-    zs = np.linspace(0.8, 0.99, n)
-    zds = np.linspace(-1.5, -0.1, n)
+    from .figures import X_BOX
+
+    m = model2()
+    E0 = float(m.E0)
+    zs = np.linspace(*X_BOX[0], n)
+    zds = np.linspace(*X_BOX[1], n)
     Z, D = np.meshgrid(zs, zds)
     X = np.column_stack([Z.ravel(), D.ravel()])
-    yd2 = 2 * (2.1 - X[:, 0]) - X[:, 1] ** 2
+    yd2 = 2 * (E0 - X[:, 0]) - X[:, 1] ** 2
     feas = yd2 > 0
-    fm = FastReturnMap(model2(), rhex_policy("1"))
+    fm = FastReturnMap(m, rhex_policy("1"))
     r = fm.R1_batch(X[feas])
     lo = r.x @ fm._G
     za = lo[:, 0] + 0.5 * lo[:, 1] ** 2
@@ -191,20 +223,39 @@ def apex_height_range(n=41):
             "infeasible": int((~feas).sum()), "total": len(X), "not_forward": int((~fwd).sum())}
 
 
+def min_feasible_energy():
+    """The least E0 for which every (z, zd) of the Fig. 2 box X lies on the energy surface:
+    ydot^2 = 2 (E0 - z) - zd^2 >= 0 on X  <=>  E0 >= max_X (z + zd^2/2), exact (the maximum of the
+    separable, coordinatewise convex function is at a corner of the box)."""
+    from .figures import X_BOX
+
+    corners = [(sp.Rational(repr(a)), sp.Rational(repr(b))) for a in X_BOX[0] for b in X_BOX[1]]
+    vals = [(a + b**2 / 2, (a, b)) for a, b in corners]
+    return max(vals, key=lambda v: v[0])
+
+
 @claim("num.fig2-region", "Sec. 3.3.1 / Fig. 2 (X = [0.8, 0.99] × [−1.5, −0.1], z_A ∈ [0.92, 1.8])",
        "the region X and the apex-height range z_A ∈ [0.92, 1.8] of Fig. 2", "numeric")
 def _fig2_region(ctx):
+    from .figures import ZA_RANGE
+
     r = apex_height_range()
-    corner = 2 * (mpmath.mpf("2.1") - mpmath.mpf("0.99")) - mpmath.mpf("1.5") ** 2
-    note = (f"At E0 = 2.1 (Sec. 3.3.2; Fig. 2 does not state its energy): ẏ² = 2(E0 − z) − ż² is negative on a corner of X "
-            f"({r['infeasible']} of {r['total']} grid points; ẏ² = {mpmath.nstr(corner, 4)} at (0.99, −1.5)); X lies on the energy "
-            f"surface only for E0 ≥ 0.99 + 1.5²/2 = 2.115. Over the feasible part of X the apex height before touchdown, "
-            f"z + ż²/2, ranges over [{r['prev'][0]:.4f}, {r['prev'][1]:.4f}] and the next apex height after the stance over "
-            f"[{r['next'][0]:.4f}, {r['next'][1]:.4f}] ({r['not_forward']} points do not run forward). The caption's "
-            "[0.92, 1.8] is a sub-range of these (the levels shown), consistent with the figure but not derived from X.")
+    m = model2()
+    e_min, corner = min_feasible_energy()
+    yd2_corner = 2 * (m.E0 - corner[0]) - corner[1] ** 2
     lo, hi = r["next"]
-    contained = lo <= 0.92 and hi >= 1.8 or (r["prev"][0] <= 0.92 and r["prev"][1] >= 1.8)
-    return ClaimResult("discrepancy" if r["infeasible"] else ("confirmed" if contained else "discrepancy"),
+    contained = lo <= ZA_RANGE[0] and hi >= ZA_RANGE[1]
+    feasible_all = m.E0 >= e_min
+    cond = ("X lies entirely on the energy surface at this E0" if feasible_all else
+            f"X lies entirely on the energy surface only for E0 ≥ max_X(z + ż²/2) = {e_min} = {sp.N(e_min, 6)} "
+            f"(attained at the corner {tuple(float(c) for c in corner)}); at E0 = {sp.N(m.E0, 3)} of Sec. 3.3.2 "
+            f"ẏ² = {sp.N(yd2_corner, 4)} there and {r['infeasible']} of {r['total']} grid points are infeasible")
+    note = (f"Fig. 2 does not state its energy. Condition found: {cond}. Over the feasible part of X, at E0 = {sp.N(m.E0, 3)}, the "
+            f"apex height before touchdown z + ż²/2 ranges over [{r['prev'][0]:.4f}, {r['prev'][1]:.4f}] and the resulting "
+            f"apex height after the stance over [{lo:.4f}, {hi:.4f}] ({r['not_forward']} points do not run forward). The "
+            f"caption's range of resulting apex heights [{ZA_RANGE[0]}, {ZA_RANGE[1]}] "
+            f"{'lies inside' if contained else 'is NOT contained in'} the computed range (it is the set of levels shown).")
+    return ClaimResult("confirmed" if contained else "discrepancy",
                        "X = [0.8, 0.99] × [−1.5, −0.1]; z_A ∈ [0.92, 1.8]",
-                       f"next apex z_A ∈ [{lo:.4f}, {hi:.4f}]; {r['infeasible']}/{r['total']} grid points of X infeasible at E0 = 2.1",
+                       f"resulting apex z_A ∈ [{lo:.4f}, {hi:.4f}] over the feasible part of X; X fully feasible for E0 ≥ {sp.N(e_min, 6)}",
                        None, None, note)

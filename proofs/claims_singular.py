@@ -274,20 +274,33 @@ def _apex_clock(ctx):
 
 
 @claim("sec3.4.no-deadbeat", "Sec. 3.4 (eq. (52); contribution 2(b))",
-       "with body-frame sensing the only singular policy (52) has one design parameter β, fewer than the 3 free section coordinates: no deadbeat to a chosen target", "symbolic")
+       "with body-frame sensing the only singular policy (52) has one design parameter β, fewer than the free coordinates of R's image: no deadbeat to a chosen target", "symbolic")
 def _no_deadbeat(ctx):
     from symfactor.symbolic.policy import POLICY_VARIABLES
+
+    from .claims_figures import fig5_fixed_point
 
     pol = body_constant()
     params = sorted(s.name for s in pol.expr.free_symbols if s not in set(POLICY_VARIABLES.values()))
     r = classify(model3(), body_constant(sp.Rational(10562, 10000)))
-    # on the image of R, z0 = cos(theta0 + beta') is fixed by theta0 (Fig. 5 caption), leaving (theta, zd, thetad)
-    free_coords = 3
-    ok = r.globally_singular and len(params) == 1 and len(params) < free_coords
+    section_dim = len(model3().reduced)
+    fp = fig5_fixed_point(ctx, "horizontal")
+    if isinstance(fp, Exception):
+        raise fp
+    J = fp.jacobian
+    sv = sorted((abs(v) for v in mpmath.svd_r(J, compute_uv=False)), reverse=True)
+    rank_tol = sv[0] * mpmath.mpf(10) ** (-(ctx.dps // 2))
+    rank = sum(1 for v in sv if v > rank_tol)
+    image_coords = rank   # the image of R near x̄ is a manifold of dimension rank D_xR(x̄)
+    ok = r.globally_singular and len(params) == 1 and rank < section_dim and len(params) < image_coords
     note = (f"(52) φ = {sp.sstr(pol.expr)}: design parameters {params}; globally singular: {r.globally_singular} "
-            "(φ_CB constant, the only body-frame singular choice by (51)); the image of R lies in z0 = cos(θ0 + π/2 − β), "
-            f"leaving {free_coords} coordinates (θ, ż, θ̇) of a target fixed point, which one parameter cannot place: the "
-            "fixed points form a one-parameter family in β, so deadbeat control to a prescribed target is excluded, as "
-            "the paper argues by counting.")
-    return ClaimResult("confirmed" if ok else "refuted", "1 parameter < 3 target coordinates", f"{len(params)} parameter(s): {params}",
-                       None, None, note)
+            "(φ_CB constant, the only body-frame singular choice by (51)). The touchdown section has "
+            f"{section_dim} reduced coordinates {[v.name for v in model3().reduced]}; at the Fig. 5 fixed point "
+            f"x̄ = {nstr(fp.x, 10)} the singular values of D_xR(x̄) are {', '.join(nstr(v, 6) for v in sv)} "
+            f"(rank threshold {mpmath.nstr(rank_tol, 3)}), so rank D_xR(x̄) = {rank}: the image of R is "
+            f"{image_coords}-dimensional (z0 tied to θ0 by the touchdown condition). A target fixed point has "
+            f"{image_coords} coordinates on it, which {len(params)} parameter(s) cannot place: the fixed points form a "
+            f"{len(params)}-parameter family, so deadbeat control to a prescribed target is excluded, as the paper argues by counting.")
+    return ClaimResult("confirmed" if ok else "refuted", "1 parameter < 3 target coordinates",
+                       f"{len(params)} parameter(s) {params}; rank D_xR(x̄) = {rank} of {section_dim}", None,
+                       nstr(rank_tol, 6), note)

@@ -237,13 +237,24 @@ class CheckContext:
 _CLAIMS: dict[str, Claim] = {}
 
 
+def _where(func) -> tuple:
+    code = getattr(func, "__code__", None)
+    return (func.__module__, func.__qualname__, getattr(code, "co_firstlineno", None))
+
+
 def claim(id: str, ref: str, statement: str, method: str, *, expected_refuted: bool = False):
     """Decorator registering ``func(ctx) -> ClaimResult`` as a claim."""
 
     def deco(func):
-        if id in _CLAIMS and _CLAIMS[id].func.__qualname__ != func.__qualname__:
-            raise ValueError(f"claim id {id!r} registered twice")
         section = func.__module__.rsplit(".", 1)[-1].replace("claims_", "")
+        if id in _CLAIMS:
+            prev = _CLAIMS[id].func
+            # the same function of the same module registering again (a module re-import) is harmless;
+            # any other function claiming an existing id is a duplicate
+            if _where(prev) != _where(func):
+                raise ValueError(f"claim id {id!r}: received a second registration by "
+                                 f"{func.__module__}.{func.__qualname__}, expected a unique id "
+                                 f"(already registered by {prev.__module__}.{prev.__qualname__})")
         _CLAIMS[id] = Claim(id, ref, statement, method, func, expected_refuted, section)
         return func
 
@@ -340,10 +351,12 @@ def nstr(x, digits: int | None = None) -> str:
 
 
 def _decimals(printed: str) -> int:
-    s = printed.strip().lstrip("+-")
-    if "e" in s.lower():
-        return 0
-    return len(s.split(".")[1]) if "." in s else 0
+    """Decimal places of the last printed digit: ``"0.8772"`` -> 4, ``"1e-7"`` -> 7,
+    ``"2.5e-3"`` -> 4, ``"12"`` -> 0, ``"1.5e2"`` -> -1 (the last digit is the tens)."""
+    s = printed.strip().lstrip("+-").lower()
+    mant, _, exp = s.partition("e")
+    frac = len(mant.split(".")[1]) if "." in mant else 0
+    return frac - (int(exp) if exp else 0)
 
 
 def compare_printed(printed: str, computed, *, note: str = "", explain: str = "") -> ClaimResult:

@@ -37,6 +37,8 @@ def test_claim_runs_and_is_not_unexpected(cid):
     ("thm4.point-liouville.toy", "confirmed"), ("thm4.point-liouville.toy-k", "refuted"),
     ("sec3.1.1.R1-involution", "confirmed"), ("sec3.1.1.R1-involution.P2-broken", "refuted"),
     ("fig5.stable-3dof", "confirmed"), ("sec3.3.2.stability-classes", "confirmed"),
+    ("num.fig2-region", "confirmed"), ("appB.decoupling", "confirmed"), ("sec3.4.no-deadbeat", "confirmed"),
+    ("thm1.liouville.toy-damped", "refuted"), ("lemma1.toy-sheared", "refuted"),
 ])
 def test_key_verdicts(cid, verdict):
     assert outcome(cid).result.verdict == verdict, outcome(cid).result.note
@@ -119,3 +121,40 @@ def test_flight_involution_check_turns_refuted_for_k_ne_1():
 def test_stance_symmetry_check_fails_for_p2_broken_potential():
     assert cs.stance_symmetry_check(model2()).holds
     assert not cs.stance_symmetry_check(cs.p2_broken_model()).holds
+
+
+def test_relabelled_and_new_controls_are_registered_as_negative_controls():
+    assert get_claim("lemma1.toy-sheared").expected_refuted and "Lemma 1" in get_claim("lemma1.toy-sheared").ref
+    assert get_claim("thm1.liouville.toy-damped").expected_refuted
+    assert "Theorem 1" in get_claim("thm1.liouville.toy-damped").ref
+    with pytest.raises(KeyError):
+        get_claim("thm4.point-liouville.toy-sheared")
+
+
+def test_liouville_check_agrees_with_the_closed_form_determinant():
+    """det Φ(t) = exp(-c t) for the damped toy: the refuted note's first determinant is that value."""
+    with mpmath.mp.workdps(30):
+        r = cf.check_liouville_flow(cf.toy(damping="0.2"))
+        assert r.verdict == "refuted"
+        assert mpmath.nstr(mpmath.exp(mpmath.mpf("-0.06")), 12) in r.note
+
+
+def test_minimal_feasible_energy_of_the_fig2_box_matches_a_grid_search():
+    import numpy as np
+
+    from symfactor.proofs.claims_numbers import min_feasible_energy
+    from symfactor.proofs.figures import X_BOX
+
+    e_min, corner = min_feasible_energy()
+    Z, D = np.meshgrid(np.linspace(*X_BOX[0], 201), np.linspace(*X_BOX[1], 201))
+    assert abs(float(e_min) - float(np.max(Z + D**2 / 2))) < 1e-12
+    assert e_min == sp.Rational(423, 200) and corner == (sp.Rational(99, 100), sp.Rational(-3, 2))
+
+
+def test_apex_decoupling_compares_apex_states_whose_touchdown_y_really_differs():
+    """The numeric route of appB.decoupling is not vacuous: the two apex states reach touchdown at
+    different y (relative to the old toe), and only the reset Σ makes the next apex coincide."""
+    r = outcome("appB.decoupling").result
+    assert "touchdown y differs by 0.27" in r.note
+    assert mpmath.mpf(r.abs_difference) < mpmath.mpf("1e-25")
+    assert "[0, 0, 0, 0]" in r.computed_value

@@ -124,3 +124,25 @@ def test_compare_printed_rounds_to_printed_digits():
     assert compare_printed("0.8772", "0.87726").verdict == "discrepancy"
     r = compare_printed("-0.0764", "-0.07642247")
     assert r.verdict == "confirmed" and r.paper_value == "-0.0764"
+
+
+@pytest.mark.parametrize("printed, decimals", [("0.8772", 4), ("-0.0764", 4), ("12", 0), ("1e-7", 7), ("1E-7", 7),
+                                               ("2.5e-3", 4), ("1.5e2", -1), ("+3.3", 1)])
+def test_decimals_of_printed_numbers_including_exponent_notation(printed, decimals):
+    assert reg._decimals(printed) == decimals
+
+
+def test_compare_printed_in_exponent_notation_uses_the_last_printed_digit():
+    assert compare_printed("1e-7", "1.4e-7").verdict == "confirmed"
+    assert compare_printed("1e-7", "1.6e-7").verdict == "discrepancy"
+
+
+def test_duplicate_claim_id_is_refused_explicitly():
+    existing = all_claims()[0]
+
+    def other(ctx):
+        return ClaimResult("proved")
+
+    with pytest.raises(ValueError, match="unique id"):
+        reg.claim(existing.id, "ref", "statement", "numeric")(other)
+    assert reg.get_claim(existing.id).func is existing.func
