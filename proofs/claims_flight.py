@@ -199,6 +199,33 @@ def _eq50(ctx):
     return from_derivation("rhex_det", refs=("eq. (50)",), exact=True)
 
 
+def _five_k_readings(ctx) -> str:
+    """Classify the five k of Fig. 3 by the printed and by the derived k-sets, each at its own fixed point."""
+
+    from symfactor.symbolic.flight_map import eq50
+
+    def printed_set(k, lb):  # the printed case distinction; it says nothing for k <= lb
+        return "= 1" if k == 1 else ("< 1" if lb < k < 1 else ("> 1" if k > 1 else "unspecified"))
+
+    def derived_set(k, k_star):
+        return "= 1" if k in (1, k_star) else ("< 1" if k_star < k < 1 else "> 1")
+
+    rows, agree = [], True
+    for k in K_VALUES:
+        zb, zdb = fixed_point(ctx, k).x
+        kk = mpmath.mpf(sp.Rational(k).p) / sp.Rational(k).q
+        with mpmath.mp.workdps(ctx.dps):
+            s = mpmath.sqrt(1 - zb**2)
+            printed = printed_set(kk, OMEGA * s / zdb)
+            derived = derived_set(kk, 2 * OMEGA * s / zdb - 1)
+        det = abs(eq50(zb, zdb, kk, OMEGA, dps=ctx.dps))  # the derived closed form at this fixed point
+        actual = "= 1" if abs(det - 1) < tol(ctx) else ("< 1" if det < 1 else "> 1")
+        agree &= printed == derived == actual
+        rows.append(f"k = {k}: printed set {printed}, derived set {derived}, |det| = {nstr(det, 10)}")
+    return (("On the five k of Fig. 3 both readings agree with the computed |det| (all k above both bounds): "
+             if agree else "On the five k of Fig. 3 the readings DIFFER: ") + "; ".join(rows) + ".")
+
+
 @claim("eq50.k-intervals", "eq. (50), case distinction",
        "|det| < 1 for ω√(1−z̄²)/ż̄ < k < 1, = 1 for k = 1, > 1 for k > 1", "symbolic")
 def _eq50_k(ctx):
@@ -214,7 +241,7 @@ def _eq50_k(ctx):
     note = (r.note + f" Derived quadratic N² − D² = {sp.sstr(ki['quadratic'])}, roots {sp.sstr(ki['roots'])}. "
             f"At the k = 1 fixed point x̄ = ({nstr(zb, 12)}, {nstr(zdb, 12)}), ω = 14: printed lower bound "
             f"ω√(1−z̄²)/ż̄ = {nstr(printed_lb, 12)}, derived k* = 2ω√(1−z̄²)/ż̄ − 1 = {nstr(derived_lb, 12)}; "
-            "|det| > 1 also for k < k* (not only k > 1). Both readings agree on the five k of Fig. 3 (all above both bounds).")
+            "|det| > 1 also for k < k* (not only k > 1). " + _five_k_readings(ctx))
     # the verdict is the derivation's: its k-interval finding compares the printed and derived sets
     return ClaimResult(r.verdict, "ω√(1−z̄²)/ż̄ < k < 1", f"k* < k < 1 with k* = {sp.sstr(ki['k_star'])}",
                        nstr(abs(printed_lb - derived_lb), 12), None, note)

@@ -151,8 +151,7 @@ def _deadbeat(ctx):
 def _eq44(ctx):
     beta, c, tt = sp.symbols("beta c tt", real=True)
     flow_z = z0 + zd0 * tt - tt**2 / 2
-    h = flow_z - sp.cos(2 * sp.pi - beta)  # (19) with (44)
-    roots = sp.solve(sp.Eq(flow_z, c), tt)
+    roots = sp.solve(sp.Eq(flow_z, c), tt)  # touchdown z(t) = c, with c = cos(phi) by (19)
     c_touch = sp.simplify(sp.cos(2 * sp.pi - beta))
     derived = [sp.simplify(r.subs(c, c_touch)) for r in roots]
     printed = [zd0 - sp.sqrt(zd0**2 + 2 * (z0 - sp.sin(beta))), zd0 + sp.sqrt(zd0**2 + 2 * (z0 - sp.sin(beta)))]
@@ -172,7 +171,7 @@ def _eq44(ctx):
             "are from the vertical: an internal inconsistency of conventions.")
     verdict = "discrepancy" if (not same and same_h) else ("proved" if same else "refuted")
     return ClaimResult(verdict, "(ż0 ∓ √(ż0² + 2(z0 − sin β))) [height sin β]",
-                       f"(ż0 ∓ √(ż0² + 2(z0 − cos β))) [height cos β, by (19)]", None, None, note)
+                       "(ż0 ∓ √(ż0² + 2(z0 − cos β))) [height cos β, by (19)]", None, None, note)
 
 
 @claim("eq45.raibert-ydot", "eq. (45), Sec. 3.3.1",
@@ -201,7 +200,8 @@ def _eq48(ctx):
 @claim("eq51.body-frame", "eqs. (37), (51), Sec. 3.4",
        "in body coordinates (t, φ_B0, φ̇_B0) the PDE (40) has the coefficient (z0² − 1 + ż0²z0)/(1 − z0)^{3/2}; singular ⇒ φ_CB const", "symbolic")
 def _eq51(ctx):
-    return from_derivation("body_frame")
+    # (37)'s second component has its own claim (eq37.body-frame-output)
+    return from_derivation("body_frame", refs=("eq. (51)", "Section 3.4"))
 
 
 @claim("eq37.body-frame-output", "eqs. (36)–(38), Sec. 3.2.1",
