@@ -492,25 +492,24 @@ def _placeholder_symbols(gd: GeneralDeterminant):
     return ph, [t, *gd.variables, *ph.values()]
 
 
-def _printed_30(dof: int) -> sp.Expr:
-    """Eq. (30) exactly as printed (first partial w.r.t. z0, lost overdot), with symbols."""
+def _form_30(dof: int, first) -> sp.Expr:
+    """Eq. (30) with the partial of its first term taken w.r.t. ``first`` (``zd0``: derived form)."""
     X = liftoff_symbols(dof)
-    T = t_TD(*X)
-    d = {v: sp.Derivative(T, v) for v in X}
-    printed = 1 - d[z0] + zd0 * d[z0]
-    if dof == 3:
-        printed += thetad0 * d[theta0]
-    return printed
-
-
-def _corrected_30(dof: int) -> sp.Expr:
-    X = liftoff_symbols(dof)
-    T = t_TD(*X)
-    d = {v: sp.Derivative(T, v) for v in X}
-    out = 1 - d[zd0] + zd0 * d[z0]
+    d = {v: sp.Derivative(t_TD(*X), v) for v in X}
+    out = 1 - d[first] + zd0 * d[z0]
     if dof == 3:
         out += thetad0 * d[theta0]
     return out
+
+
+def _printed_30(dof: int) -> sp.Expr:
+    """Eq. (30) exactly as printed (first partial w.r.t. z0, lost overdot), with symbols."""
+    return _form_30(dof, z0)
+
+
+def _corrected_30(dof: int) -> sp.Expr:
+    """Eq. (30) with the overdot restored (first partial w.r.t. zd0)."""
+    return _form_30(dof, zd0)
 
 
 def _grad_placeholders(dof: int):
