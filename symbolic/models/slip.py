@@ -23,8 +23,8 @@ from types import MappingProxyType
 
 import sympy as sp
 
-from .errors import InvalidModel, InvalidParameter
-from .expressions import exact_number, parse_expression, safe_sympify
+from ..errors import InvalidModel, InvalidParameter
+from ..expressions import exact_number, parse_expression, safe_sympify
 
 __all__ = [
     "t", "y", "z", "theta", "yd", "zd", "thetad",
