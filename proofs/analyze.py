@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import json
 import time
-from pathlib import Path
 
 import mpmath
 import numpy as np
@@ -314,22 +313,30 @@ def print_summary(result: dict, console=None) -> None:
 
 def write_analysis(out_dir, model: SlipModel, policy: Policy, *, guess=None, dps: int = 30,
                    portrait: bool = True, strides: int = 150) -> dict:
-    """Run :func:`analyze` and write ``analysis.json``, ``analysis.md`` and the phase portrait."""
+    """Run :func:`analyze` and write ``analysis.json``, ``analysis.md`` and the phase portrait.
+
+    ``out_dir`` is an entered :class:`~symfactor.proofs.output.OutputDir` or a path (committed
+    here); the files appear together, atomically, when the analysis is done, or not at all.
+    """
     import matplotlib.pyplot as plt
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    from .output import OutputDir
+
+    if not isinstance(out_dir, OutputDir):
+        with OutputDir(out_dir, command="analyze") as od:
+            return write_analysis(od, model, policy, guess=guess, dps=dps, portrait=portrait, strides=strides)
+    out = out_dir
     result = analyze(model, policy, guess=guess, dps=dps)
     result["phase_portrait"] = None
     if portrait:
         fig, data = phase_portrait(model, policy, result, strides=strides)
         if fig is not None:
             for ext in ("png", "pdf"):
-                fig.savefig(out / f"phase_portrait.{ext}", dpi=140)
+                fig.savefig(out.path_for(f"phase_portrait.{ext}"), dpi=140)
             plt.close(fig)
             result["phase_portrait"] = {"files": ["phase_portrait.png", "phase_portrait.pdf"], **data}
         else:
             result["errors"].append(data)
-    (out / "analysis.json").write_text(json.dumps(result, indent=1, default=str))
-    (out / "analysis.md").write_text(markdown(result))
+    out.write_text("analysis.json", json.dumps(result, indent=1, default=str))
+    out.write_text("analysis.md", markdown(result))
     return result

@@ -57,13 +57,13 @@ def composition_of_involutions():
 
 # ------------------------------------------------------------------------------ Appendix A
 @claim("appA.family53-lemma2", "Appendix A; eqs. (53)–(55); Lemma 2",
-       "for (53) with k = 1 and α(t) arbitrary, t_TD(x0) solves the threshold equation at S2(x0) (R2 an involution)", "symbolic")
+       "for (53) with k = 1 and α(t) arbitrary, t_TD(x0) solves the threshold equation at S2(x0) (R2 an involution)", "symbolic", expect="proved")
 def _appA(ctx):
     return from_derivation("lemma2_flight_family53")
 
 
 @claim("appA.rhex49-involution", "Appendix A; Sec. 3.1.2; policy (49)",
-       "R2 is an involution for (49) with k = 1 (Lemma 2 symbolically, R2∘R2 = id numerically)", "symbolic")
+       "R2 is an involution for (49) with k = 1 (Lemma 2 symbolically, R2∘R2 = id numerically)", "symbolic", expect="proved")
 def _appA_49(ctx):
     from symfactor.symbolic.involution import check_flight_involution
 
@@ -77,7 +77,7 @@ def _appA_49(ctx):
 
 
 @claim("appA.family53-3dof-numeric", "Appendix A; Lemma 3 (R2 = F2∘G)",
-       "3DoF, (53) with k = 1 and α(t) = 14t + π: R2∘R2 = id at random touchdown states", "numeric")
+       "3DoF, (53) with k = 1 and α(t) = 14t + π: R2∘R2 = id at random touchdown states", "numeric", expect="confirmed")
 def _appA_3d(ctx):
     pol = rhex_family(1, profile=14 * t + sp.pi)
     return check_R2_involution(model3(), pol, ctx.dps, (0.877, -0.01, -0.08, -0.05), (0.005, 0.005, 0.02, 0.05),
@@ -86,7 +86,7 @@ def _appA_3d(ctx):
 
 @claim("appA.k-ne-1", "Appendix A — negative control (k ≠ 1)",
        "for k = 2 the Lemma-2 condition fails (counterexample) and R2∘R2 ≠ id; |det D_xR2(x̄)| ≠ 1", "counterexample",
-       expected_refuted=True)
+       expect="refuted")
 def _appA_bad(ctx):
     from symfactor.symbolic.involution import check_flight_involution
 
@@ -103,7 +103,7 @@ def _appA_bad(ctx):
 
 
 @claim("appA.touchdown-angle", "Appendix A (inversion of the cosine)",
-       "the leg recirculates once: φ(t_TD, x0) ∈ (3π/2, 2π) at the fixed points", "numeric")
+       "the leg recirculates once: φ(t_TD, x0) ∈ (3π/2, 2π) at the fixed points", "numeric", expect="confirmed")
 def _appA_angle(ctx):
     lines, ok = [], True
     for k in ("1/6", "1", "33/10"):
@@ -118,7 +118,7 @@ def _appA_angle(ctx):
 
 # ------------------------------------------------------------------------------ Appendix B
 @claim("appB.T_A", "Appendix B, definition of T_A",
-       "y_A = √(1 − z_LO²) + √(2(E0 − z) − ż²)·ż_LO (printed with the touchdown ẏ)", "symbolic")
+       "y_A = √(1 − z_LO²) + √(2(E0 − z) − ż²)·ż_LO (printed with the touchdown ẏ)", "symbolic", expect="discrepancy")
 def _appB(ctx):
     r = from_derivation("apex_sections", refs=("T_A",))
     rm = return_map(ctx, "1")
@@ -133,7 +133,7 @@ def _appB(ctx):
     return ClaimResult(verdict, r.paper_value, r.computed_value, nstr(abs(a.y_A - a.y_A_printed), 12), None, note)
 
 
-@claim("appB.eq56", "eq. (56), Appendix B", "u_A = u − ż_LO: apex-to-touchdown time = flight time − liftoff vertical speed", "symbolic")
+@claim("appB.eq56", "eq. (56), Appendix B", "u_A = u − ż_LO: apex-to-touchdown time = flight time − liftoff vertical speed", "symbolic", expect="proved")
 def _eq56(ctx):
     r = from_derivation("apex_sections", refs=("(56)",))
     rm = return_map(ctx, "1")
@@ -149,7 +149,7 @@ def _eq56(ctx):
                        nstr(tol(ctx)), note)
 
 
-@claim("appB.decoupling", "Appendix B (A_z, A_y)", "z_A(k+1) does not depend on y_A(k): the apex map decouples", "numeric")
+@claim("appB.decoupling", "Appendix B (A_z, A_y)", "z_A(k+1) does not depend on y_A(k): the apex map decouples", "numeric", expect="confirmed")
 def _appB_dec(ctx):
     from symfactor.symbolic.apex import apex_decoupling
 
@@ -192,7 +192,7 @@ def _appB_dec(ctx):
 
 # ------------------------------------------------------------------------------ Appendix C
 @claim("appC.def4-type11", "Definition 4; Theorem 5(c); Appendix C2",
-       "R1 is an involution of type (1, 1) at x̄: eigenvalues of D_xR1(x̄) are +1 and −1 (printed ≈ 1, −1)", "numeric")
+       "R1 is an involution of type (1, 1) at x̄: eigenvalues of D_xR1(x̄) are +1 and −1 (printed ≈ 1, −1)", "numeric", expect="confirmed")
 def _def4(ctx):
     fp = fixed_point(ctx, "1")
     ev = sorted((mpmath.re(e) for e in fp.R1_eigenvalues), reverse=True)
@@ -206,7 +206,7 @@ def _def4(ctx):
 
 
 @claim("appC.lemma4-symbolic", "Lemma 4; Definition 5",
-       "the composition R = R2∘R1 of two involutions is reversible w.r.t. each: R1∘R∘R1∘R = id = R2∘R∘R2∘R", "symbolic")
+       "the composition R = R2∘R1 of two involutions is reversible w.r.t. each: R1∘R∘R1∘R = id = R2∘R∘R2∘R", "symbolic", expect="proved")
 def _lemma4_sym(ctx):
     ok, R = composition_of_involutions()
     return ClaimResult("proved" if ok else "refuted", "R1 R R1 R = id = R2 R R2 R", f"R = {sp.sstr(list(R))}", None, None,
@@ -215,7 +215,7 @@ def _lemma4_sym(ctx):
 
 
 @claim("appC.lemma4-slip", "Lemma 4; Definitions 5–6; Appendix C2",
-       "for (49) with k = 1 the SLIP return map is reversible w.r.t. R1 and R2 near x̄", "numeric")
+       "for (49) with k = 1 the SLIP return map is reversible w.r.t. R1 and R2 near x̄", "numeric", expect="confirmed")
 def _lemma4(ctx):
     fp = fixed_point(ctx, "1")
     w1, w2 = check_reversible(return_map(ctx, "1"), fp.x, ctx.dps)
@@ -228,7 +228,7 @@ def _lemma4(ctx):
 
 
 @claim("appC.lemma4-slip.k2", "Lemma 4 — negative control (k = 2: R2 no involution)",
-       "for k = 2, R is not reversible w.r.t. R2", "counterexample", expected_refuted=True)
+       "for k = 2, R is not reversible w.r.t. R2", "counterexample", expect="refuted")
 def _lemma4_bad(ctx):
     fp = fixed_point(ctx, "2")
     w1, w2 = check_reversible(return_map(ctx, "2"), fp.x, ctx.dps)
@@ -239,7 +239,7 @@ def _lemma4_bad(ctx):
                        mpmath.nstr(w2, 3), nstr(t_), note)
 
 
-@claim("appC.def6-symmetric", "Definition 6; Sec. 2.3", "x̄ is a symmetric fixed point: fixed by R, R1 and R2", "numeric")
+@claim("appC.def6-symmetric", "Definition 6; Sec. 2.3", "x̄ is a symmetric fixed point: fixed by R, R1 and R2", "numeric", expect="confirmed")
 def _def6(ctx):
     fp = fixed_point(ctx, "1")
     return ClaimResult("confirmed" if fp.symmetric else "refuted", "R(x̄) = R1(x̄) = R2(x̄) = x̄",
@@ -250,7 +250,7 @@ def _def6(ctx):
 
 
 @claim("thm5.eigenvalues", "Theorem 5 hypotheses; Appendix C2",
-       "at the k = 1 fixed point λ1, λ̄1 ∈ S¹ \\ {−1, 1} (distinct), R, R1 analytic there (transversal events)", "numeric")
+       "at the k = 1 fixed point λ1, λ̄1 ∈ S¹ \\ {−1, 1} (distinct), R, R1 analytic there (transversal events)", "numeric", expect="confirmed")
 def _thm5(ctx):
     fp = fixed_point(ctx, "1")
     lam = fp.eigenvalues[0]

@@ -75,7 +75,7 @@ def _fig2(panel, ctx):
                        else None, f"{spread:.2e}" if spread is not None else None, "1e-5 (double precision)", note)
 
 
-@claim("fig2a.rank", "Fig. 2(a); eq. (44)", "constant touchdown angle: D_xR has rank 1 on X, the image is a vertical line", "numeric")
+@claim("fig2a.rank", "Fig. 2(a); eq. (44)", "constant touchdown angle: D_xR has rank 1 on X, the image is a vertical line", "numeric", expect="confirmed")
 def _fig2a(ctx):
     r = _fig2("a", ctx)
     from symfactor.proofs.figures import _fig2_policy
@@ -99,24 +99,24 @@ def _fig2a(ctx):
     return ClaimResult(verdict, r.paper_value, r.computed_value, r.abs_difference, r.tolerance, note)
 
 
-@claim("fig2b.rank", "Fig. 2(b); eq. (45)", "Raibert controller: D_xR has rank 1 on X (one-dimensional image)", "numeric")
+@claim("fig2b.rank", "Fig. 2(b); eq. (45)", "Raibert controller: D_xR has rank 1 on X (one-dimensional image)", "numeric", expect="confirmed")
 def _fig2b(ctx):
     return _fig2("b", ctx)
 
 
-@claim("fig2c.rank", "Fig. 2(c); eq. (46)", "leg retraction: D_xR has rank 1 on X (one-dimensional image)", "numeric")
+@claim("fig2c.rank", "Fig. 2(c); eq. (46)", "leg retraction: D_xR has rank 1 on X (one-dimensional image)", "numeric", expect="confirmed")
 def _fig2c(ctx):
     return _fig2("c", ctx)
 
 
 @claim("fig2d.two-step-deadbeat", "Fig. 2(d); eq. (47); footnote 13",
-       "optimized self-stabilization: rank 1 and two-step deadbeat — R(X) is a curve, R∘R(X) one point", "numeric")
+       "optimized self-stabilization: rank 1 and two-step deadbeat — R(X) is a curve, R∘R(X) one point", "numeric", expect="confirmed")
 def _fig2d(ctx):
     return _fig2("d", ctx)
 
 
 @claim("fig2.fixed-point-curve", "Fig. 2 caption; footnote 12; Definition 6",
-       "the symmetric fixed points of R lie on the curve of R1 fixed points (mid-stance on Fix Ĝ)", "numeric")
+       "the symmetric fixed points of R lie on the curve of R1 fixed points (mid-stance on Fix Ĝ)", "numeric", expect="confirmed")
 def _fig2_curve(ctx):
     from .claims_slip import r1_fixed_point_from_midstance
 
@@ -140,7 +140,7 @@ def _fig2_curve(ctx):
 
 
 @claim("fig3a.det-vs-eq50", "Fig. 3(a); eq. (50); Sec. 3.3.2 (agreement < 1e−7)",
-       "numerical |det D_xR(x̄)| equals the closed form (50) at the numerical x̄ for k ∈ {1/6, 0.5, 1, 2, 3.3}", "numeric")
+       "numerical |det D_xR(x̄)| equals the closed form (50) at the numerical x̄ for k ∈ {1/6, 0.5, 1, 2, 3.3}", "numeric", expect="confirmed")
 def _fig3a(ctx):
     from symfactor.symbolic.flight_map import eq50
 
@@ -187,7 +187,7 @@ def _orbit(ctx, k, strides, starts=None):
     return ctx.cached("fig3-orbit", lambda kk, n, s: fig3_orbit_data(sp.Rational(kk), strides=n, starts=s), k, strides, starts)
 
 
-@claim("fig3b.spiral-out", "Fig. 3(b); Sec. 3.3.2", "k = 3.3: iterates spiral away from the fixed point (unstable)", "numeric")
+@claim("fig3b.spiral-out", "Fig. 3(b); Sec. 3.3.2", "k = 3.3: iterates spiral away from the fixed point (unstable)", "numeric", expect="confirmed")
 def _fig3b(ctx):
     d = _orbit(ctx, "33/10", 200)
     s = orbit_summary(d)[0]
@@ -200,7 +200,7 @@ def _fig3b(ctx):
                        None, None, note)
 
 
-@claim("fig3c.spiral-in", "Fig. 3(c); Sec. 3.3.2", "k = 1/6: iterates spiral towards the fixed point (asymptotically stable)", "numeric")
+@claim("fig3c.spiral-in", "Fig. 3(c); Sec. 3.3.2", "k = 1/6: iterates spiral towards the fixed point (asymptotically stable)", "numeric", expect="confirmed")
 def _fig3c(ctx):
     d = _orbit(ctx, "1/6", 300)
     s = orbit_summary(d)[0]
@@ -231,7 +231,7 @@ def _small_denominators(rots, summaries, q_max=12):
 
 
 @claim("fig3d.invariant-curves", "Fig. 3(d); Sec. 3.3.2; Theorem 5(a)",
-       "k = 1: iterates stay on closed invariant curves around x̄ (neutral stability), rotating quasi-periodically", "numeric")
+       "k = 1: iterates stay on closed invariant curves around x̄ (neutral stability), rotating quasi-periodically", "numeric", expect="confirmed")
 def _fig3d(ctx):
     d = _orbit(ctx, "1", 600, ((0.01, 0.0), (0.025, 0.0)))
     ss = orbit_summary(d)
@@ -270,7 +270,7 @@ def _fig3d(ctx):
 
 
 @claim("fig4.det-contour", "Fig. 4 caption; Sec. 3.3.2",
-       "k = 1: |det D_xR| = 1 at x̄ but ≠ 1 away from it (area not preserved)", "numeric")
+       "k = 1: |det D_xR| = 1 at x̄ but ≠ 1 away from it (area not preserved)", "numeric", expect="confirmed")
 def _fig4(ctx):
     fp = fixed_point(ctx, "1")
     rm = return_map(ctx, "1")
@@ -307,7 +307,7 @@ def fig5_fixed_point(ctx, reading):
 
 
 @claim("fig5.stable-3dof", "Fig. 5 caption; eq. (52); Sec. 3.4",
-       "3DoF SLIP with c_θθ = 400, c_θψ = −12, c_ψψ = 0, E0 = 2.1, γ = 13.25, I = 0.489, β = 1.0562: asymptotically stable fixed point", "numeric")
+       "3DoF SLIP with c_θθ = 400, c_θψ = −12, c_ψψ = 0, E0 = 2.1, γ = 13.25, I = 0.489, β = 1.0562: asymptotically stable fixed point", "numeric", expect="confirmed")
 def _fig5(ctx):
     hor = fig5_fixed_point(ctx, "horizontal")
     ver = fig5_fixed_point(ctx, "vertical")
@@ -350,7 +350,7 @@ def _fig5(ctx):
 
 
 @claim("fig5.z0-function", "Fig. 5 caption",
-       "because of the rank-deficient leg placement, z0 = cos(θ0 + π/2 − β) on the section", "symbolic")
+       "because of the rank-deficient leg placement, z0 = cos(θ0 + π/2 − β) on the section", "symbolic", expect="proved")
 def _fig5_z0(ctx):
     th, b = sp.symbols("theta_TD beta", real=True)
     phi_td = 2 * sp.pi - (sp.pi / 2 - b) - th  # (52), beta from the horizontal, at touchdown

@@ -66,7 +66,7 @@ def flight_det_cross_check(model, policy, dps, n=3, seed=21):
 
 
 @claim("eq29.flight-time-invariance", "eq. (29), Sec. 3.1.2",
-       "only the touchdown time matters: a state-dependent constant angle φ(x0) = φ(t2(x0), x0) gives the same flight", "numeric")
+       "only the touchdown time matters: a state-dependent constant angle φ(x0) = φ(t2(x0), x0) gives the same flight", "numeric", expect="confirmed")
 def _eq29(ctx):
     from symfactor.numeric.flight import touchdown
 
@@ -85,7 +85,7 @@ def _eq29(ctx):
 
 
 @claim("eq30.det-tTD", "eq. (30)",
-       "det D_xF2 = 1 − ∂_{ż0}t_TD + ż0∂_{z0}t_TD + θ̇0∂_{θ0}t_TD (printed first term ∂_{z0}: lost overdot)", "symbolic")
+       "det D_xF2 = 1 − ∂_{ż0}t_TD + ż0∂_{z0}t_TD + θ̇0∂_{θ0}t_TD (printed first term ∂_{z0}: lost overdot)", "symbolic", expect="proved")
 def _eq30(ctx):
     r = from_derivation("flight_det", refs=("(30)",))
     lines = []
@@ -104,7 +104,7 @@ def _eq30(ctx):
 
 
 @claim("eq31-33.det-formula", "eqs. (31), (33)",
-       "det D_xF2 = 1 + Δnum/Δden at t = t_TD in terms of the partials of φ (3DoF (31), 2DoF (33))", "symbolic")
+       "det D_xF2 = 1 + Δnum/Δden at t = t_TD in terms of the partials of φ (3DoF (31), 2DoF (33))", "symbolic", expect="proved")
 def _eq31(ctx):
     r2 = from_derivation("flight_det_2d", refs=("(33)",))
     r3 = from_derivation("flight_det", refs=("(31)",))
@@ -125,7 +125,7 @@ def _eq31(ctx):
 
 
 @claim("eq32-34.det-R2-F2", "eqs. (32), (34)",
-       "det D_xR2(x) = det D_xF2(Gx) (3DoF, det G = 1) and = −det D_xF2(Gx) (2DoF, det G = −1)", "symbolic")
+       "det D_xR2(x) = det D_xF2(Gx) (3DoF, det G = 1) and = −det D_xF2(Gx) (2DoF, det G = −1)", "symbolic", expect="proved")
 def _eq32(ctx):
     from symfactor.numeric.return_map import ReturnMap
 
@@ -143,7 +143,7 @@ def _eq32(ctx):
 
 
 @claim("sec3.1.2.R2-eigenvalues", "Sec. 3.1.2 (text after (31) and (33))",
-       "at a fixed point of F2∘G the eigenvalues of D R2 are {1, −det D_xF2(Gx̄)} (2DoF) / {1, 1, −1, −det} (3DoF)", "numeric")
+       "at a fixed point of F2∘G the eigenvalues of D R2 are {1, −det D_xF2(Gx̄)} (2DoF) / {1, 1, −1, −det} (3DoF)", "numeric", expect="confirmed")
 def _r2_eig(ctx):
     r = from_derivation("flight_det_relations", refs=("eigenvalues",))
     lines, worst = [], mpmath.mpf(0)
@@ -161,7 +161,7 @@ def _r2_eig(ctx):
 
 
 @claim("sec3.1.2.symmetric-flight", "Sec. 3.1.2 (text after (31))",
-       "at a symmetric fixed point t_TD = 2ż0 and sin φ(t_TD) = −√(1 − z̄0²) (and θ(t_TD) = −θ̄0 in 3DoF)", "numeric")
+       "at a symmetric fixed point t_TD = 2ż0 and sin φ(t_TD) = −√(1 − z̄0²) (and θ(t_TD) = −θ̄0 in 3DoF)", "numeric", expect="confirmed")
 def _sym_flight(ctx):
     lines, worst = [], mpmath.mpf(0)
     for k in K_VALUES:
@@ -177,7 +177,7 @@ def _sym_flight(ctx):
 
 
 @claim("eq35.det-factorisation", "eq. (35)",
-       "|det D_xR(x̄)| = |det D_xR2(x̄)|·|det D_xR1(x̄)| with |det D_xR1(x̄)| = 1 at a symmetric fixed point", "numeric")
+       "|det D_xR(x̄)| = |det D_xR2(x̄)|·|det D_xR1(x̄)| with |det D_xR1(x̄)| = 1 at a symmetric fixed point", "numeric", expect="confirmed")
 def _eq35(ctx):
     r = from_derivation("det_factorisation")
     lines, worst = [], mpmath.mpf(0)
@@ -194,7 +194,7 @@ def _eq35(ctx):
 
 
 @claim("eq50.closed-form", "eq. (50)",
-       "for policy (49): |det D_xR(x̄)| = |1 + (−ż̄(k−1))/(−ż̄ + ω√(1−z̄²))|", "symbolic")
+       "for policy (49): |det D_xR(x̄)| = |1 + (−ż̄(k−1))/(−ż̄ + ω√(1−z̄²))|", "symbolic", expect="proved")
 def _eq50(ctx):
     return from_derivation("rhex_det", refs=("eq. (50)",), exact=True)
 
@@ -227,7 +227,7 @@ def _five_k_readings(ctx) -> str:
 
 
 @claim("eq50.k-intervals", "eq. (50), case distinction",
-       "|det| < 1 for ω√(1−z̄²)/ż̄ < k < 1, = 1 for k = 1, > 1 for k > 1", "symbolic")
+       "|det| < 1 for ω√(1−z̄²)/ż̄ < k < 1, = 1 for k = 1, > 1 for k > 1", "symbolic", expect="discrepancy")
 def _eq50_k(ctx):
     from symfactor.symbolic.flight_map import k_intervals
 
@@ -248,7 +248,7 @@ def _eq50_k(ctx):
 
 
 @claim("sec3.3.2.stability-classes", "Sec. 3.3.2; Sec. 3.1.3",
-       "complex-conjugate eigenvalues at the five k, so |det| decides: k = 1/6, 0.5 stable, k = 1 neutral, k = 2, 3.3 unstable", "numeric")
+       "complex-conjugate eigenvalues at the five k, so |det| decides: k = 1/6, 0.5 stable, k = 1 neutral, k = 2, 3.3 unstable", "numeric", expect="confirmed")
 def _classes(ctx):
     expected = {"1/6": "asymptotically stable", "1/2": "asymptotically stable", "1": "neutral", "2": "unstable",
                 "33/10": "unstable"}
@@ -267,7 +267,7 @@ def _classes(ctx):
 
 
 @claim("fn7.eigenvalues-do-not-factor", "Footnote 7; Sec. 3.1.3",
-       "eigenvalues of R = R2∘R1 do not factor into those of R1 and R2, so |det| alone is only necessary (2DoF complex pair: sufficient)", "numeric")
+       "eigenvalues of R = R2∘R1 do not factor into those of R1 and R2, so |det| alone is only necessary (2DoF complex pair: sufficient)", "numeric", expect="confirmed")
 def _fn7(ctx):
     lines, ok = [], True
     for k in ("1/6", "33/10"):

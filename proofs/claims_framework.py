@@ -426,38 +426,38 @@ _DAMPED = dict(k="1", damping="0.2")
 
 
 @claim("def2.eq7-8.toy", "Definition 2, eqs. (7)-(8)",
-       "G is a time-reversal symmetry: D_xG·f = −f∘G, equivalently G∘f^t = f^−t∘G (own hybrid system)", "symbolic")
+       "G is a time-reversal symmetry: D_xG·f = −f∘G, equivalently G∘f^t = f^−t∘G (own hybrid system)", "symbolic", expect="proved")
 def _def2_toy(ctx):
     return check_reversibility(toy(**_GOOD))
 
 
 @claim("def2.eq7-8.toy-sheared", "Definition 2, eqs. (7)-(8) — negative control",
        "a sheared Hamiltonian field is not reversible under G = diag(1,−1): (7) and (8) both fail", "counterexample",
-       expected_refuted=True)
+       expect="refuted")
 def _def2_toy_bad(ctx):  # noqa: D401 - the sheared (Hamiltonian, non-reversible) field
     return check_reversibility(toy(**_BAD_FIELD))
 
 
 @claim("thm1.liouville", "Theorem 1, eqs. (5)-(6); Definition 1; Sec. 2.2",
-       "Hamiltonian flows preserve volume at fixed time; a state-dependent threshold breaks it", "numeric")
+       "Hamiltonian flows preserve volume at fixed time; a state-dependent threshold breaks it", "numeric", expect="confirmed")
 def _thm1(ctx):
     return check_liouville_flow(toy(**_GOOD))
 
 
 @claim("thm1.liouville.toy-damped", "Theorem 1, eqs. (5)-(6) — negative control (Hamiltonian structure broken)",
-       "a damped (non-Hamiltonian) flow does not preserve volume: det Φ(t) ≠ 1", "counterexample", expected_refuted=True)
+       "a damped (non-Hamiltonian) flow does not preserve volume: det Φ(t) ≠ 1", "counterexample", expect="refuted")
 def _thm1_bad(ctx):
     return check_liouville_flow(toy(**_DAMPED))
 
 
 @claim("thm2.symmetric-orbit.toy", "Theorem 2; Definition 3",
-       "a fixed point of S = G∘F lies on a symmetric (G-invariant) orbit (own hybrid system)", "numeric")
+       "a fixed point of S = G∘F lies on a symmetric (G-invariant) orbit (own hybrid system)", "numeric", expect="confirmed")
 def _thm2(ctx):
     return check_theorem2(toy(**_GOOD))
 
 
 @claim("thm3.involution-det.symbolic", "Theorem 3, eqs. (9)-(10)",
-       "an involution has det D_xG = ±1 at its fixed points (nonlinear involution (x, x² − y))", "symbolic")
+       "an involution has det D_xG = ±1 at its fixed points (nonlinear involution (x, x² − y))", "symbolic", expect="proved")
 def _thm3_sym(ctx):
     ok, det_fix, sq = nonlinear_involution_det()
     note = ("G(x, y) = (x, x² − y): G∘G = id and eq. (9) DG(G(x))·DG(x) = 1 proved (simplify + rational points); "
@@ -467,60 +467,60 @@ def _thm3_sym(ctx):
 
 
 @claim("thm3.involution-det.toy", "Theorem 3, eqs. (9)-(10)",
-       "det² D_xS(x̄) = 1 at a fixed point of the involution S = G∘F (own hybrid system)", "numeric")
+       "det² D_xS(x̄) = 1 at a fixed point of the involution S = G∘F (own hybrid system)", "numeric", expect="confirmed")
 def _thm3_toy(ctx):
     return check_involution_det(toy(**_GOOD))
 
 
-@claim("lemma1.toy", "Lemma 1, eq. (11)", "if t∘S = t then S = G∘F is an involution (own hybrid system)", "numeric")
+@claim("lemma1.toy", "Lemma 1, eq. (11)", "if t∘S = t then S = G∘F is an involution (own hybrid system)", "numeric", expect="confirmed")
 def _lemma1(ctx):
     return check_lemma1(toy(**_GOOD))
 
 
 @claim("lemma2.toy", "Lemma 2, eq. (12)",
-       "h(G∘f^t(x0), t(x0)) = 0 for the threshold h_1 = q(t) + q0 − c(t) (own hybrid system)", "symbolic")
+       "h(G∘f^t(x0), t(x0)) = 0 for the threshold h_1 = q(t) + q0 − c(t) (own hybrid system)", "symbolic", expect="proved")
 def _lemma2(ctx):
     return check_lemma2(toy(**_GOOD))
 
 
 @claim("lemma2.toy-k", "Lemma 2, eq. (12) — negative control",
        "a threshold gain k ≠ 1 breaks the Lemma-2 condition (counterexample point)", "counterexample",
-       expected_refuted=True)
+       expect="refuted")
 def _lemma2_bad(ctx):
     return check_lemma2(toy(**_BAD_K))
 
 
 @claim("lemma1.toy-k", "Lemma 1, eq. (11) — negative control",
-       "with k ≠ 1, t∘S ≠ t and S is not an involution", "counterexample", expected_refuted=True)
+       "with k ≠ 1, t∘S ≠ t and S is not an involution", "counterexample", expect="refuted")
 def _lemma1_bad(ctx):
     return check_lemma1(toy(**_BAD_K))
 
 
 @claim("thm4.point-liouville.toy", "Theorem 4",
-       "|det D_xS(x̄)| = 1 at a fixed point of S = G∘F when t is S-invariant (own hybrid system)", "numeric")
+       "|det D_xS(x̄)| = 1 at a fixed point of S = G∘F when t is S-invariant (own hybrid system)", "numeric", expect="confirmed")
 def _thm4(ctx):
     return check_theorem4(toy(**_GOOD))
 
 
 @claim("thm4.point-liouville.toy-k", "Theorem 4 — negative control (Lemma 2 broken)",
-       "threshold gain k ≠ 1: |det D_xS(x̄)| ≠ 1 at the fixed point", "counterexample", expected_refuted=True)
+       "threshold gain k ≠ 1: |det D_xS(x̄)| ≠ 1 at the fixed point", "counterexample", expect="refuted")
 def _thm4_bad_k(ctx):
     return check_theorem4(toy(**_BAD_K))
 
 
 @claim("lemma1.toy-sheared", "Lemma 1, eq. (11) — negative control (eq. (7) broken)",
        "non-reversible (sheared, still Hamiltonian) field: t∘S ≠ t and S = G∘F is no involution", "counterexample",
-       expected_refuted=True)
+       expect="refuted")
 def _lemma1_bad_field(ctx):
     return check_lemma1(toy(**_BAD_FIELD))
 
 
 @claim("thm3.involution-det.toy-k", "Theorem 3, eq. (10) — negative control",
-       "S = G∘F with k ≠ 1 is not an involution: det² D_xS(x̄) ≠ 1", "counterexample", expected_refuted=True)
+       "S = G∘F with k ≠ 1 is not an involution: det² D_xS(x̄) ≠ 1", "counterexample", expect="refuted")
 def _thm3_bad(ctx):
     return check_involution_det(toy(**_BAD_K))
 
 
-@claim("lemma3.toy", "Lemma 3", "S = G∘F an involution ⇒ S' = F∘G an involution (own hybrid system)", "numeric")
+@claim("lemma3.toy", "Lemma 3", "S = G∘F an involution ⇒ S' = F∘G an involution (own hybrid system)", "numeric", expect="confirmed")
 def _lemma3(ctx):
     return check_lemma3(toy(**_GOOD))

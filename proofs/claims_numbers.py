@@ -34,17 +34,17 @@ def _xbar_claim(ctx, where):
                        f"dps {ctx.dps} (residual {mpmath.nstr(fp.residual, 3)}); rounds to the printed digits: {ok}.")
 
 
-@claim("num.xbar.appC", "Appendix C2 (x̄ ≈ (0.8772, −0.0764))", "the k = 1 fixed point is x̄ ≈ (0.8772, −0.0764)", "numeric")
+@claim("num.xbar.appC", "Appendix C2 (x̄ ≈ (0.8772, −0.0764))", "the k = 1 fixed point is x̄ ≈ (0.8772, −0.0764)", "numeric", expect="confirmed")
 def _xbar_c(ctx):
     return _xbar_claim(ctx, "Appendix C2")
 
 
-@claim("num.xbar.fig4", "Fig. 4 caption (x̄ ≈ (0.8772, −0.0764))", "the fixed point of Fig. 4 is x̄ ≈ (0.8772, −0.0764)", "numeric")
+@claim("num.xbar.fig4", "Fig. 4 caption (x̄ ≈ (0.8772, −0.0764))", "the fixed point of Fig. 4 is x̄ ≈ (0.8772, −0.0764)", "numeric", expect="confirmed")
 def _xbar_4(ctx):
     return _xbar_claim(ctx, "Fig. 4 caption")
 
 
-@claim("num.lambda1", "Appendix C2 (λ1 = −0.6956 + i0.7185)", "the eigenvalue of D_xR(x̄) for k = 1 is λ1 = −0.6956 + i0.7185", "numeric")
+@claim("num.lambda1", "Appendix C2 (λ1 = −0.6956 + i0.7185)", "the eigenvalue of D_xR(x̄) for k = 1 is λ1 = −0.6956 + i0.7185", "numeric", expect="confirmed")
 def _lambda(ctx):
     fp = fixed_point(ctx, "1")
     lam = max(fp.eigenvalues, key=lambda e: mpmath.im(e))
@@ -114,7 +114,7 @@ def _at(rows, name, label):
 
 
 @claim("num.dzeta-0.6829", "Appendix C2 (dζ/dt = ȳẏ̄ + z̄ż̄ ≈ 0.6829)",
-       "the liftoff event is transversal: d/dt ζ(f̂1^t(x̄)) at t1 = ȳẏ̄ + z̄ż̄ ≈ 0.6829 ≠ 0", "numeric")
+       "the liftoff event is transversal: d/dt ζ(f̂1^t(x̄)) at t1 = ȳẏ̄ + z̄ż̄ ≈ 0.6829 ≠ 0", "numeric", expect="discrepancy")
 def _dzeta(ctx):
     def note(rows):
         lo, td = _at(rows, _LO, _EXACT), _at(rows, _TD, _EXACT)
@@ -127,7 +127,7 @@ def _dzeta(ctx):
 
 
 @claim("num.dh2-6.6551", "Appendix C2 (d/dt h2(G(x̄), t) ≈ −6.6551)",
-       "the touchdown event is transversal: d/dt h2(G(x̄), t) at t_TD = −ż̄ + ω sin(ω(−2ż̄) + arccos z̄ + π) ≈ −6.6551 ≠ 0", "numeric")
+       "the touchdown event is transversal: d/dt h2(G(x̄), t) at t_TD = −ż̄ + ω sin(ω(−2ż̄) + arccos z̄ + π) ≈ −6.6551 ≠ 0", "numeric", expect="discrepancy")
 def _dh2(ctx):
     rm = return_map(ctx, "1")
     fl = rm.R2(fixed_point(ctx, "1").x).flight
@@ -146,7 +146,7 @@ def _dh2(ctx):
 
 
 @claim("num.fig3a-1e-7", "Sec. 3.3.2 (|det D_xR(x̄)| − |det D_xF2(G(x̄))| < 1e−7)",
-       "the numerically computed and the closed-form determinants agree to better than 1e−7", "numeric")
+       "the numerically computed and the closed-form determinants agree to better than 1e−7", "numeric", expect="confirmed")
 def _tol7(ctx):
     from symfactor.symbolic.flight_map import eq50
 
@@ -162,7 +162,7 @@ def _tol7(ctx):
 
 
 @claim("num.sec3.3.2-inputs", "Sec. 3.3.2 (E0 = 2.1, γ = 13, ω = 14, α_A = π, k ∈ {1/6, 0.5, 1, 2, 3.3})",
-       "the 2DoF example's inputs give a symmetric fixed point for each of the five k", "numeric")
+       "the 2DoF example's inputs give a symmetric fixed point for each of the five k", "numeric", expect="confirmed")
 def _inputs(ctx):
     m = model2()
     ok = m.E0 == sp.Rational(21, 10) and m.params["gamma"] == 13
@@ -178,7 +178,7 @@ def _inputs(ctx):
 
 
 @claim("num.fig5-parameters", "Fig. 5 caption (c_θθ = 400, c_θψ = −12, c_ψψ = 0, E0 = 2.1, γ = 13.25, I = 0.489, β = 1.0562)",
-       "the caption's parameters define the 3DoF model and policy (52) whose fixed point is asymptotically stable", "numeric")
+       "the caption's parameters define the 3DoF model and policy (52) whose fixed point is asymptotically stable", "numeric", expect="confirmed")
 def _fig5_params(ctx):
     from .claims_figures import fig5_fixed_point
 
@@ -235,7 +235,7 @@ def min_feasible_energy():
 
 
 @claim("num.fig2-region", "Sec. 3.3.1 / Fig. 2 (X = [0.8, 0.99] × [−1.5, −0.1], z_A ∈ [0.92, 1.8])",
-       "the region X and the apex-height range z_A ∈ [0.92, 1.8] of Fig. 2", "numeric")
+       "the region X and the apex-height range z_A ∈ [0.92, 1.8] of Fig. 2", "numeric", expect="confirmed")
 def _fig2_region(ctx):
     from .figures import ZA_RANGE
 

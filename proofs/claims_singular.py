@@ -64,18 +64,18 @@ _X_POINTS = [(mpmath.mpf(a), mpmath.mpf(b)) for a, b in (("0.9", "-0.3"), ("0.95
 
 
 @claim("eq40.pde", "eq. (40), Sec. 3.2.3",
-       "det D_xF2 ≡ 0 ⟺ ∂_tφ + ∂_{ż0}φ − ż0∂_{z0}φ − θ̇0∂_{θ0}φ = 0 (printed ∂_{z0}: lost overdot)", "symbolic")
+       "det D_xF2 ≡ 0 ⟺ ∂_tφ + ∂_{ż0}φ − ż0∂_{z0}φ − θ̇0∂_{θ0}φ = 0 (printed ∂_{z0}: lost overdot)", "symbolic", expect="discrepancy")
 def _eq40(ctx):
     return from_derivation("singular_pde")
 
 
 @claim("eq41-42.invariants", "eqs. (41)–(42)",
-       "the characteristics give the apex coordinates t − t_A, z_A = z0 + ż0²/2, θ_A = θ0 + θ̇0ż0, θ̇_A (t_A = ż0)", "symbolic")
+       "the characteristics give the apex coordinates t − t_A, z_A = z0 + ż0²/2, θ_A = θ0 + θ̇0ż0, θ̇_A (t_A = ż0)", "symbolic", expect="proved")
 def _eq41(ctx):
     return from_derivation("characteristics")
 
 
-@claim("eq43.touchdown-time", "eq. (43)", "a globally singular policy has t_TD = t_A + τ(z_A, θ_A, θ̇_A)", "symbolic")
+@claim("eq43.touchdown-time", "eq. (43)", "a globally singular policy has t_TD = t_A + τ(z_A, θ_A, θ̇_A)", "symbolic", expect="proved")
 def _eq43(ctx):
     return from_derivation("singular_touchdown")
 
@@ -96,7 +96,7 @@ def _catalogue():
 
 
 @claim("sec3.3.1.classification", "Sec. 3.3.1–3.4; eqs. (44)–(47), (49), (52), (53)",
-       "(44)–(47) and (52) are globally singular (det D_xF2 ≡ 0); (49) and (53) are not", "symbolic")
+       "(44)–(47) and (52) are globally singular (det D_xF2 ≡ 0); (49) and (53) are not", "symbolic", expect="proved")
 def _classification(ctx):
     lines, ok = [], True
     for lab, m, pol in _catalogue():
@@ -112,7 +112,7 @@ def _classification(ctx):
 
 
 @claim("sec3.3.1.velocity-sensing", "Sec. 3.3.1; Sec. 1.3 contribution 2(a)",
-       "every globally singular 2DoF policy needs vertical-velocity sensing (through t_A = ż0 or z_A), unless φ is constant", "symbolic")
+       "every globally singular 2DoF policy needs vertical-velocity sensing (through t_A = ż0 or z_A), unless φ is constant", "symbolic", expect="proved")
 def _velocity(ctx):
     lines, ok = [], True
     for lab, m, pol in _catalogue()[:4]:
@@ -132,7 +132,7 @@ def _velocity(ctx):
 
 
 @claim("sec3.2.2.deadbeat-det0", "Sec. 3.2.2, eq. (39)",
-       "deadbeat (and the singular policies of Sec. 3.3.1) have det D_xR ≡ 0 on the section, not only at x̄", "numeric")
+       "deadbeat (and the singular policies of Sec. 3.3.1) have det D_xR ≡ 0 on the section, not only at x̄", "numeric", expect="confirmed")
 def _deadbeat(ctx):
     lines, worst = [], mpmath.mpf(0)
     for lab, pol in deadbeat_policies():
@@ -147,7 +147,7 @@ def _deadbeat(ctx):
 
 
 @claim("eq44.touchdown-height", "eq. (44) with (19); Sec. 3.3.1 interval; Fig. 5 caption",
-       "with φ = 2π − β the COM is above the touchdown height sin β on (ż0 ∓ √(ż0² + 2(z0 − sin β)))", "symbolic")
+       "with φ = 2π − β the COM is above the touchdown height sin β on (ż0 ∓ √(ż0² + 2(z0 − sin β)))", "symbolic", expect="discrepancy")
 def _eq44(ctx):
     beta, c, tt = sp.symbols("beta c tt", real=True)
     flow_z = z0 + zd0 * tt - tt**2 / 2
@@ -175,7 +175,7 @@ def _eq44(ctx):
 
 
 @claim("eq45.raibert-ydot", "eq. (45), Sec. 3.3.1",
-       "ẏ0 = √(2(E − z_A)) on the liftoff section, so Raibert's policy (45) is of the form (41)", "symbolic")
+       "ẏ0 = √(2(E − z_A)) on the liftoff section, so Raibert's policy (45) is of the form (41)", "symbolic", expect="proved")
 def _eq45(ctx):
     m = model2()
     yd2 = m.ydot_squared([z0, zd0])  # 2 (E0 - z0) - zd0^2 on zeta = 1 (V = 0, P3)
@@ -188,7 +188,7 @@ def _eq45(ctx):
                        None, None, note)
 
 
-@claim("eq48.apex-threshold", "eq. (48)", "h2 = z(t) − cos Φ(t − t_A, z_A) = z_A − (t − t_A)²/2 − cos Φ(t − t_A, z_A)", "symbolic")
+@claim("eq48.apex-threshold", "eq. (48)", "h2 = z(t) − cos Φ(t − t_A, z_A) = z_A − (t − t_A)²/2 − cos Φ(t − t_A, z_A)", "symbolic", expect="proved")
 def _eq48(ctx):
     lhs = z0 + zd0 * t - t**2 / 2
     rhs = (z0 + zd0**2 / 2) - (t - zd0) ** 2 / 2
@@ -198,14 +198,14 @@ def _eq48(ctx):
 
 
 @claim("eq51.body-frame", "eqs. (37), (51), Sec. 3.4",
-       "in body coordinates (t, φ_B0, φ̇_B0) the PDE (40) has the coefficient (z0² − 1 + ż0²z0)/(1 − z0)^{3/2}; singular ⇒ φ_CB const", "symbolic")
+       "in body coordinates (t, φ_B0, φ̇_B0) the PDE (40) has the coefficient (z0² − 1 + ż0²z0)/(1 − z0)^{3/2}; singular ⇒ φ_CB const", "symbolic", expect="proved")
 def _eq51(ctx):
     # (37)'s second component has its own claim (eq37.body-frame-output)
     return from_derivation("body_frame", refs=("eq. (51)", "Section 3.4"))
 
 
 @claim("eq37.body-frame-output", "eqs. (36)–(38), Sec. 3.2.1",
-       "the body-frame output map C_B(x0) = (arccos z0 + θ0, −ż0/√(1 − z0²) + θ̇0): leg angle and angular rate at liftoff", "symbolic")
+       "the body-frame output map C_B(x0) = (arccos z0 + θ0, −ż0/√(1 − z0²) + θ̇0): leg angle and angular rate at liftoff", "symbolic", expect="discrepancy")
 def _eq37(ctx):
     return from_derivation("body_frame", refs=("(37)",))
 
@@ -250,7 +250,7 @@ def reparametrised_apex_clock(model, policy):
 
 
 @claim("sec3.3.1.apex-clock", "Sec. 3.3.1 (sensory requirements of globally singular control; eqs. (29), (48))",
-       "a singular policy Φ(t − t_A, z_A) can be replaced by an apex clock Φ̂(t − t_A) giving the same flights (sensing t_A only)", "numeric")
+       "a singular policy Φ(t − t_A, z_A) can be replaced by an apex clock Φ̂(t − t_A) giving the same flights (sensing t_A only)", "numeric", expect="confirmed")
 def _apex_clock(ctx):
     from symfactor.numeric.flight import touchdown
 
@@ -274,7 +274,7 @@ def _apex_clock(ctx):
 
 
 @claim("sec3.4.no-deadbeat", "Sec. 3.4 (eq. (52); contribution 2(b))",
-       "with body-frame sensing the only singular policy (52) has one design parameter β, fewer than the free coordinates of R's image: no deadbeat to a chosen target", "symbolic")
+       "with body-frame sensing the only singular policy (52) has one design parameter β, fewer than the free coordinates of R's image: no deadbeat to a chosen target", "symbolic", expect="confirmed")
 def _no_deadbeat(ctx):
     from symfactor.symbolic.policy import POLICY_VARIABLES
 

@@ -89,7 +89,7 @@ def check_R1_involution(model, dps, *, points=4, z_mid="0.82", label="") -> Clai
 
 # ------------------------------------------------------------------------------ claims
 @claim("p1-p3.models", "Sec. 2.4.1, P1–P3",
-       "the example potentials satisfy P1–P3; a potential violating P2 or P3 is refused", "symbolic")
+       "the example potentials satisfy P1–P3; a potential violating P2 or P3 is refused", "symbolic", expect="proved")
 def _p123(ctx):
     ok_models = [slip2d(), slip3d(), other_p2_model()]
     refused = {}
@@ -108,7 +108,7 @@ def _p123(ctx):
 
 
 @claim("eq13.hamiltonian", "eq. (13); Theorem 1",
-       "the stance field is Hamiltonian (energy form), so its fixed-time flow preserves volume", "symbolic")
+       "the stance field is Hamiltonian (energy form), so its fixed-time flow preserves volume", "symbolic", expect="proved")
 def _eq13(ctx):
     from symfactor.numeric.stance import integrate_stance
 
@@ -144,7 +144,7 @@ def _eq13(ctx):
 
 
 @claim("eq14.stance-symmetry", "eq. (14); Definition 2, eq. (7)",
-       "Ĝ1 = diag(−1,1,−1,1,−1,1) is a time-reversal symmetry of the stance field for every P2 potential", "symbolic")
+       "Ĝ1 = diag(−1,1,−1,1,−1,1) is a time-reversal symmetry of the stance field for every P2 potential", "symbolic", expect="discrepancy")
 def _eq14(ctx):
     r = from_derivation("time_reversal_stance", refs=("(14)",))
     extra = []
@@ -158,7 +158,7 @@ def _eq14(ctx):
 
 @claim("eq14.stance-symmetry.P2-broken", "eq. (14) — negative control (P2 broken)",
        "for V = γ/2(ζ−1)²(1 + ψ/2), which violates P2, Ĝ1 is not a time-reversal symmetry", "counterexample",
-       expected_refuted=True)
+       expect="refuted")
 def _eq14_bad(ctx):
     c = stance_symmetry_check(p2_broken_model())
     note = (f"residual of (7): {sp.sstr([sp.simplify(e) for e in c.residual])[:300]}; counterexample "
@@ -168,7 +168,7 @@ def _eq14_bad(ctx):
 
 
 @claim("eq8.stance-flow", "eq. (8) for the stance flow; eq. (14)",
-       "Ĝ∘f̂1^t = f̂1^−t∘Ĝ for the integrated stance flow (2DoF and 3DoF, random states and times)", "numeric")
+       "Ĝ∘f̂1^t = f̂1^−t∘Ĝ for the integrated stance flow (2DoF and 3DoF, random states and times)", "numeric", expect="confirmed")
 def _eq8_stance(ctx):
     from symfactor.numeric.stance import stance_flow
 
@@ -188,7 +188,7 @@ def _eq8_stance(ctx):
                        mpmath.nstr(worst, 3), nstr(t_), note)
 
 
-@claim("eq15.zeta-invariant", "eq. (15)", "ζ∘Ĝ1 = ζ, so h1(x̂0, t) = ζ(f̂1^t x̂0) − ζ(x̂0) is Ĝ-compatible", "symbolic")
+@claim("eq15.zeta-invariant", "eq. (15)", "ζ∘Ĝ1 = ζ, so h1(x̂0, t) = ζ(f̂1^t x̂0) − ζ(x̂0) is Ĝ-compatible", "symbolic", expect="proved")
 def _eq15(ctx):
     ok = True
     for m in (model2(), model3()):
@@ -199,7 +199,7 @@ def _eq15(ctx):
                        "ζ = √(y² + z²) and Ĝ flips the sign of y only among (y, z) (2DoF and 3DoF).")
 
 
-@claim("eq16-17.flight-flow", "eqs. (16)–(17)", "the closed-form flight flow (17) solves the flight field (16)", "symbolic")
+@claim("eq16-17.flight-flow", "eqs. (16)–(17)", "the closed-form flight flow (17) solves the flight field (16)", "symbolic", expect="proved")
 def _eq17(ctx):
     ok = True
     for m in (model2(), model3()):
@@ -211,24 +211,24 @@ def _eq17(ctx):
 
 
 @claim("sec2.4.model-derivation", "Sec. 2.4.1–2.4.3; eqs. (13), (16), (17), (23)",
-       "the dimensionless SLIP fields follow from the energy (P1) and the section lift Σ from E = E0", "symbolic")
+       "the dimensionless SLIP fields follow from the energy (P1) and the section lift Σ from E = E0", "symbolic", expect="proved")
 def _model_derivation(ctx):
     return from_derivation("slip_model")
 
 
 @claim("eq18.flight-symmetries", "eq. (18); eq. (7)",
-       "the diagonal involutive time reversals of the flight field are Ĝ2∓ = diag(∓1, 1, ∓1, ±1, −1, ±1)", "symbolic")
+       "the diagonal involutive time reversals of the flight field are Ĝ2∓ = diag(∓1, 1, ∓1, ±1, −1, ±1)", "symbolic", expect="discrepancy")
 def _eq18(ctx):
     return from_derivation("time_reversal_flight")
 
 
-@claim("eq8.flight-flow", "eq. (8) for the flight flow (17)", "Ĝ∘f̂2^t = f̂2^−t∘Ĝ in closed form", "symbolic")
+@claim("eq8.flight-flow", "eq. (8) for the flight flow (17)", "Ĝ∘f̂2^t = f̂2^−t∘Ĝ in closed form", "symbolic", expect="proved")
 def _eq8_flight(ctx):
     return from_derivation("flight_flow_symmetry")
 
 
 @claim("eq20-24.sigma-pi", "eqs. (20)–(24), Sec. 2.4.3",
-       "Σ∘Π = id on the range of Ĝ∘F̂1∘Σ: the reflected liftoff has y1 = −√(1 − z1²) and ẏ1 from energy", "numeric")
+       "Σ∘Π = id on the range of Ĝ∘F̂1∘Σ: the reflected liftoff has y1 = −√(1 − z1²) and ẏ1 from energy", "numeric", expect="confirmed")
 def _sigma_pi(ctx):
     from symfactor.numeric.return_map import ReturnMap
     from symfactor.numeric.stance import integrate_stance
@@ -249,7 +249,7 @@ def _sigma_pi(ctx):
 
 
 @claim("eq21-24.factorisation", "eqs. (21)–(24)",
-       "R = Π∘F̂2∘Ĝ∘Ĝ∘F̂1∘Σ factors as R2∘R1 with R2 = F2∘G, R1 = Π∘Ĝ∘F̂1∘Σ", "numeric")
+       "R = Π∘F̂2∘Ĝ∘Ĝ∘F̂1∘Σ factors as R2∘R1 with R2 = F2∘G, R1 = Π∘Ĝ∘F̂1∘Σ", "numeric", expect="confirmed")
 def _factor(ctx):
     from .claims_shared import return_map
 
@@ -266,31 +266,31 @@ def _factor(ctx):
 
 
 @claim("eq28.stance-lemma2", "eq. (28); Lemma 2; eq. (15)",
-       "the stance threshold satisfies Lemma 2: h1(Ĝ f̂1^t1 x̂0, t1) = −h1(x̂0, t1)", "symbolic")
+       "the stance threshold satisfies Lemma 2: h1(Ĝ f̂1^t1 x̂0, t1) = −h1(x̂0, t1)", "symbolic", expect="proved")
 def _eq28(ctx):
     return from_derivation("lemma2_stance")
 
 
 @claim("sec3.1.1.R1-involution", "Sec. 3.1.1; Theorem 4 (stance)",
-       "R1 is an involution and |det D_xR1(x̄)| = 1 at its fixed point (radial spring of Sec. 3.3.2)", "numeric")
+       "R1 is an involution and |det D_xR1(x̄)| = 1 at its fixed point (radial spring of Sec. 3.3.2)", "numeric", expect="confirmed")
 def _r1(ctx):
     return check_R1_involution(model2(), ctx.dps)
 
 
 @claim("sec3.1.1.R1-involution.other-potential", "Sec. 3.1.1; Theorem 4 (stance), another P2 potential",
-       "R1 is an involution with |det D_xR1(x̄)| = 1 for V = γ/2(ζ−1)²(1 + 3ψ²) too (P1–P3 only)", "numeric")
+       "R1 is an involution with |det D_xR1(x̄)| = 1 for V = γ/2(ζ−1)²(1 + 3ψ²) too (P1–P3 only)", "numeric", expect="confirmed")
 def _r1_other(ctx):
     return check_R1_involution(other_p2_model(), ctx.dps, z_mid="0.84")
 
 
 @claim("sec3.1.1.R1-involution.P2-broken", "Sec. 3.1.1 — negative control (P2 broken)",
-       "for V = γ/2(ζ−1)²(1 + ψ/2), violating P2, R1 is not an involution", "counterexample", expected_refuted=True)
+       "for V = γ/2(ζ−1)²(1 + ψ/2), violating P2, R1 is not an involution", "counterexample", expect="refuted")
 def _r1_bad(ctx):
     return check_R1_involution(p2_broken_model(), ctx.dps, points=2)
 
 
 @claim("thm2.symmetric-orbit.slip", "Theorem 2; Definition 3 (SLIP stance); footnote 12",
-       "the stance orbit through the k = 1 fixed point is symmetric: Ĝ f̂1^s(x̂) = f̂1^(t1−s)(x̂), through Fix Ĝ at t1/2", "numeric")
+       "the stance orbit through the k = 1 fixed point is symmetric: Ĝ f̂1^s(x̂) = f̂1^(t1−s)(x̂), through Fix Ĝ at t1/2", "numeric", expect="confirmed")
 def _thm2_slip(ctx):
     from symfactor.numeric.stance import integrate_stance, stance_flow
 
@@ -318,7 +318,7 @@ def _thm2_slip(ctx):
 
 
 @claim("lemma1.slip-stance", "Lemma 1, eq. (11) (SLIP stance); Sec. 3.1.1",
-       "the stance time is Ŝ1-invariant, t1∘Ŝ1 = t1, hence Ŝ1∘Ŝ1 = id (random touchdown states)", "numeric")
+       "the stance time is Ŝ1-invariant, t1∘Ŝ1 = t1, hence Ŝ1∘Ŝ1 = id (random touchdown states)", "numeric", expect="confirmed")
 def _lemma1_slip(ctx):
     from symfactor.numeric.stance import integrate_stance
 

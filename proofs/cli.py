@@ -45,14 +45,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    """Run one subcommand; returns the exit status.
+
+    0 success, 1 a result the command flags (``check``: a verdict other than the declared one),
+    2 bad input (one line on stderr), 130 interrupted (Ctrl-C: one line ``symfactor: interrupted``;
+    outputs are committed only by a run that finished, see :mod:`symfactor.proofs.output`).
+    """
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
         return int(args.run(args) or 0)
     except SymfactorError as exc:
         sys.stderr.write(f"symfactor: error: {exc}\n")
         return 2
     except KeyboardInterrupt:
+        sys.stderr.write("symfactor: interrupted\n")
+        sys.stderr.flush()
         return 130
 
 

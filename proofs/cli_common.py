@@ -13,10 +13,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import re
 import sys
-from pathlib import Path
 
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.expressions import FUNCTIONS, CONSTANTS, parse_params
@@ -24,7 +22,7 @@ from symfactor.symbolic.models import DEFAULT_3D, SlipModel, model_from_cli
 from symfactor.symbolic.policy import POLICY_VARIABLES, Policy
 
 __all__ = ["add_model_options", "add_policy_options", "model_from_args", "policy_from_args", "emit_json",
-           "parse_vector", "check_dps", "check_count", "output_dir", "DPS_RANGE"]
+           "parse_vector", "check_dps", "check_count", "output_dir", "add_output_options", "split_list", "DPS_RANGE"]
 
 #: Working precisions accepted on the command line (decimal digits).
 DPS_RANGE = (15, 1000)
@@ -130,16 +128,41 @@ def check_count(value, name: str, lo: int, hi: int) -> int:
     return value
 
 
-def output_dir(path, name: str = "--out") -> Path:
-    """Create (if needed) and return a writable output directory, or raise naming ``name``."""
-    out = Path(path)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InvalidParameter(name, str(path), f"a directory that can be created ({exc.strerror or exc})") from None
-    if not out.is_dir() or not os.access(out, os.W_OK):
-        raise InvalidParameter(name, str(path), "a writable directory")
-    return out
+def add_output_options(p: argparse.ArgumentParser, default: str | None, *, what: str = "output directory") -> None:
+    """``--out DIR`` and ``--force`` (write into a directory holding files symfactor did not write)."""
+    if default is None:
+        p.add_argument("--out", required=True, metavar="DIR", help=f"{what}")
+    else:
+        p.add_argument("--out", default=default, metavar="DIR", help=f"{what} (default ./{default})")
+    p.add_argument("--force", action="store_true",
+                   help="write even if --out holds files symfactor did not write (they are kept unless a "
+                        "file of the same name is written); without it such a directory is refused")
+
+
+def output_dir(path, name: str = "--out", *, force: bool = False, command: str = "symfactor"):
+    """The checked :class:`~symfactor.proofs.output.OutputDir` for ``--out`` (refused at once,
+    exit 2 naming ``name``, when it is a file, not writable, or holds files not written by
+    symfactor and ``force`` is off).  Nothing is created until it is entered as a context."""
+    from .output import OutputDir
+
+    return OutputDir(path, force=force, command=command, name=name).check()
+
+
+def split_list(text, name: str, choices=None) -> list[str] | None:
+    """``"a,b"`` -> ``["a", "b"]``; ``None`` (option not given) -> ``None``.  A value with no
+    names (``""``, ``","``) or, with ``choices``, an unknown name is refused naming ``name``."""
+    if text is None:
+        return None
+    items = [s.strip() for s in str(text).split(",")]
+    names = [s for s in items if s]
+    allowed = f"comma-separated names among {', '.join(choices)}" if choices else "comma-separated names or patterns"
+    if not names or len(names) != len(items):
+        raise InvalidParameter(name, text, allowed + " (no empty items)")
+    if choices is not None:
+        bad = [s for s in names if s not in choices]
+        if bad:
+            raise InvalidParameter(name, ",".join(bad), allowed)
+    return names
 
 
 def parse_vector(text: str, name: str, n: int) -> list[str]:

@@ -2,14 +2,16 @@
 
 Symbolic ``det D_xF_2`` and its value at a symmetric fixed point, global singularity and the
 sensing it needs, the involution test for ``R2``, the symmetric fixed points with eigenvalues and
-stability, and a phase portrait -- as a terminal summary, ``analysis.json`` and ``analysis.md``.
+stability, and a phase portrait -- as a terminal summary, ``analysis.json`` and ``analysis.md``
+(written together and atomically; a ``--out`` holding files symfactor did not write is refused
+unless ``--force``).
 """
 
 from __future__ import annotations
 
 
-from .cli_common import (add_model_options, add_policy_options, check_count, check_dps, emit_json, model_from_args,
-                         output_dir, parse_vector, policy_from_args)
+from .cli_common import (add_model_options, add_output_options, add_policy_options, check_count, check_dps, emit_json,
+                         model_from_args, output_dir, parse_vector, policy_from_args)
 
 
 def add_parser(subparsers) -> None:
@@ -19,7 +21,7 @@ def add_parser(subparsers) -> None:
     add_policy_options(p)
     p.add_argument("--guess", default=None, help="start for Newton: z,zd (slip2d) or z,theta,zd,thetad (slip3d)")
     p.add_argument("--dps", type=int, default=30, help="working precision of the fixed points (default 30)")
-    p.add_argument("--out", default="analysis", help="output directory (default ./analysis)")
+    add_output_options(p, "analysis")
     p.add_argument("--strides", type=int, default=150, help="strides per orbit in the phase portrait (default 150)")
     p.add_argument("--no-portrait", action="store_true", help="skip the phase portrait")
     p.add_argument("--json", action="store_true", help="print analysis.json to stdout instead of the summary")
@@ -33,10 +35,11 @@ def run(args) -> int:
     policy = policy_from_args(args)
     check_dps(args.dps)
     check_count(args.strides, "--strides", 1, 100_000)
-    output_dir(args.out)
     guess = parse_vector(args.guess, "--guess", len(model.reduced)) if args.guess else None
-    result = write_analysis(args.out, model, policy, guess=guess, dps=args.dps, portrait=not args.no_portrait,
-                            strides=args.strides)
+    out = output_dir(args.out, force=args.force, command="analyze")  # every option validated first
+    with out:
+        result = write_analysis(out, model, policy, guess=guess, dps=args.dps, portrait=not args.no_portrait,
+                                strides=args.strides)
     if args.json:
         emit_json(result)
     else:

@@ -6,7 +6,10 @@ Runs the selected checks with a progress bar, prints the table (ref, statement, 
 value, our value, |difference|) and writes ``report.json`` and ``report.md`` (and with
 ``--latex`` ``report.tex``; ``--pdf`` also compiles it) into DIR (default
 ``./symfactor-report``).  ``--json`` prints the JSON report on stdout instead of the table.
-Exit status 0 when no check failed or was refuted unexpectedly, 1 otherwise.
+Every claim declares the verdict it expects (:mod:`symfactor.proofs.registry`); exit status 0
+when every verdict is the declared one, 1 otherwise (a failed check, or any verdict that moved,
+e.g. a printed number no longer reproduced).  ``--out`` is refused (exit 2) when it holds files
+symfactor did not write, unless ``--force``; the reports are written together, atomically.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import sys
 
 from symfactor.symbolic.errors import InvalidParameter
 
-from .cli_common import check_dps, output_dir
+from .cli_common import add_output_options, check_dps, output_dir, split_list
 
 __all__ = ["add_parser", "run"]
 
@@ -27,7 +30,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--only", default=None, metavar="PATTERN",
                    help="comma-separated globs/substrings matched against claim ids and refs, e.g. 'fig3*,Theorem 4'")
     p.add_argument("--json", action="store_true", help="print the JSON report on stdout")
-    p.add_argument("--out", default="symfactor-report", metavar="DIR", help="report directory (default ./symfactor-report)")
+    add_output_options(p, "symfactor-report", what="report directory")
     p.add_argument("--latex", action="store_true", help="also write report.tex")
     p.add_argument("--pdf", action="store_true", help="with --latex: compile report.tex with pdflatex")
     p.add_argument("--list", action="store_true", help="list the selected claims without running them")
@@ -39,23 +42,29 @@ def run(args) -> int:
     from .registry import run_claims, select
 
     check_dps(args.dps)
-    output_dir(args.out)
+    split_list(args.only, "--only")
     claims = select(args.only)
     if not claims:
         raise InvalidParameter("--only", args.only, "a pattern matching at least one claim id or ref (see --list)")
     if args.list:
         for c in claims:
-            print(f"{c.id:32s} {c.method:15s} {c.ref}: {c.statement}")
+            print(f"{c.id:32s} {c.method:15s} {c.expect:12s} {c.ref}: {c.statement}")
         return 0
+    if args.pdf:
+        import shutil
+
+        if shutil.which("pdflatex") is None:
+            raise InvalidParameter("--pdf", "pdflatex not found", "pdflatex on PATH (apt-get install texlive-latex-base)")
+    out = output_dir(args.out, force=args.force, command="check")  # refused now, before the run
     console = rep.make_console(stderr=bool(args.json))
     progress = rep.progress_runner(console)
     with progress(len(claims)) as cb:
         report = run_claims(args.dps, claims=claims, progress=cb)
-    rep.write_reports(report, args.out, latex=args.latex or args.pdf, pdf=args.pdf)
+    with out:
+        paths = rep.write_reports(report, out, latex=args.latex or args.pdf, pdf=args.pdf)
     if args.json:
         sys.stdout.write(rep.to_json(report) + "\n")
     else:
         rep.print_table(report, console)
-        console.print(f"reports written to {args.out}/report.json, report.md"
-                      + (", report.tex" if (args.latex or args.pdf) else ""))
+        console.print("reports written to " + ", ".join(str(p) for p in paths.values()))
     return report.exit_status

@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from symfactor.proofs.cli_common import (add_model_options, add_policy_options, emit_json, model_from_args,
-                                         policy_from_args)
+from symfactor.proofs.cli_common import (add_model_options, add_output_options, add_policy_options, emit_json,
+                                         model_from_args, policy_from_args)
 
 __all__ = ["add_parser", "run_det", "run_singular", "run_involution", "run_latex", "det_json", "singular_json",
            "involution_json"]
@@ -88,7 +88,7 @@ def run_involution(args) -> int:
 def run_latex(args) -> int:
     from symfactor.symbolic.latex import write
 
-    paths = write(args.out, pdf=args.pdf)
+    paths = write(args.out, pdf=args.pdf, force=args.force)
     for kind, path in paths.items():
         print(f"{kind}: {path}")
     return 0
@@ -107,6 +107,6 @@ def add_parser(subparsers) -> None:
         q.add_argument("--json", action="store_true", help="print JSON")
         q.set_defaults(run=fn)
     q = sub.add_parser("latex", help="write the standalone LaTeX document of all derivations")
-    q.add_argument("--out", required=True, help="output directory")
+    add_output_options(q, None)
     q.add_argument("--pdf", action="store_true", help="also compile it with pdflatex")
     q.set_defaults(run=run_latex)

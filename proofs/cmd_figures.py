@@ -1,7 +1,9 @@
 """``symfactor figures``: the paper's Figs 2(a)-(d), 3(a)-(d), 4 and 5, recomputed.
 
 Writes ``<name>.png``, ``<name>.pdf``, ``<name>.json`` (the data plotted, parameters and
-caption) and ``<name>.txt`` (caption) per figure into ``--out``.
+caption) and ``<name>.txt`` (caption) per figure into ``--out``, all together and atomically
+(:mod:`symfactor.proofs.output`); a ``--out`` holding files symfactor did not write is refused
+unless ``--force``.
 """
 
 from __future__ import annotations
@@ -9,13 +11,13 @@ from __future__ import annotations
 import time
 
 
-from .cli_common import check_dps, emit_json, output_dir
+from .cli_common import add_output_options, check_dps, emit_json, output_dir, split_list
 
 
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("figures", help="recompute the paper's figures (PNG, PDF, data)",
                               description=__doc__.splitlines()[0])
-    p.add_argument("--out", default="figures", help="output directory (default ./figures)")
+    add_output_options(p, "figures")
     p.add_argument("--only", default=None, metavar="fig3b,...",
                    help="comma-separated subset of fig2a fig2b fig2c fig2d fig3a fig3b fig3c fig3d fig4 fig5")
     p.add_argument("--dps", type=int, default=30, help="precision of the high-precision parts (Fig. 3(a)); default 30")
@@ -25,13 +27,14 @@ def add_parser(subparsers) -> None:
 
 
 def run(args) -> int:
-    from .figures import write_figures
+    from .figures import FIGURES, write_figures
 
     check_dps(args.dps)
-    output_dir(args.out)
-    only = [s.strip() for s in args.only.split(",") if s.strip()] if args.only else None
+    only = split_list(args.only, "--only", choices=list(FIGURES))
+    out = output_dir(args.out, force=args.force, command="figures")
     t0 = time.perf_counter()
-    recs = write_figures(args.out, only, dps=args.dps, progress=not (args.no_progress or args.json))
+    with out:
+        recs = write_figures(out, only, dps=args.dps, progress=not (args.no_progress or args.json))
     elapsed = round(time.perf_counter() - t0, 2)
     if args.json:
         emit_json({"out": args.out, "figures": recs, "elapsed_s": elapsed})

@@ -821,20 +821,27 @@ _PLOTTERS = {"fig2a": plot_fig2, "fig2b": plot_fig2, "fig2c": plot_fig2, "fig2d"
 
 def write_figures(out_dir, only=None, *, dps: int = 30, progress: bool = True) -> list[dict]:
     """Compute and write the figures: ``<name>.png``, ``<name>.pdf``, ``<name>.json`` (data and
-    caption) and ``<name>.txt`` (caption) for each name in ``only`` (default all).
+    caption) and ``<name>.txt`` (caption) for each name in ``only`` (default all).  ``out_dir``
+    is an entered :class:`~symfactor.proofs.output.OutputDir` or a path (committed here); the
+    files appear together when the figures are done, or not at all.
 
     Returns a list of ``{"figure", "files", "seconds"}`` records.
     """
     import json
     import time
-    from pathlib import Path
 
-    names = list(FIGURES) if not only else list(only)
+    from .output import OutputDir
+
+    if only is not None and not list(only):
+        raise InvalidParameter("--only", "(empty)", f"names among {', '.join(FIGURES)}")
+    names = list(FIGURES) if only is None else list(only)
     bad = [n for n in names if n not in FIGURES]
     if bad:
         raise InvalidParameter("--only", ",".join(bad), f"names among {', '.join(FIGURES)}")
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    if not isinstance(out_dir, OutputDir):  # a path: write and commit here, atomically
+        with OutputDir(out_dir, command="figures") as od:
+            return write_figures(od, names, dps=dps, progress=progress)
+    out = out_dir
     plt = _plt()
     records = []
 
@@ -844,13 +851,11 @@ def write_figures(out_dir, only=None, *, dps: int = 30, progress: bool = True) -
         fig = _PLOTTERS[name](data)
         files = []
         for ext in ("png", "pdf"):
-            path = out / f"{name}.{ext}"
-            fig.savefig(path, dpi=150)
-            files.append(str(path))
+            fig.savefig(out.path_for(f"{name}.{ext}"), dpi=150)
+            files.append(str(out.final(f"{name}.{ext}")))
         plt.close(fig)
-        (out / f"{name}.json").write_text(json.dumps(data, indent=1, default=str))
-        (out / f"{name}.txt").write_text(data["caption"] + "\n")
-        files += [str(out / f"{name}.json"), str(out / f"{name}.txt")]
+        files.append(str(out.write_text(f"{name}.json", json.dumps(data, indent=1, default=str))))
+        files.append(str(out.write_text(f"{name}.txt", data["caption"] + "\n")))
         records.append({"figure": name, "files": files, "seconds": round(time.perf_counter() - t0, 2)})
 
     if progress:

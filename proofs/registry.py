@@ -17,10 +17,17 @@ Verdicts (:data:`VERDICTS`):
     the paper's printed statement, formula or number differs from what is derived or computed --
     a *result*, whose note says how and why, with both values;
 ``refuted``
-    the statement is false for the system checked (negative controls declare
-    ``expected_refuted=True``: there the theorem's hypothesis is broken on purpose);
+    the statement is false for the system checked (negative controls: there the theorem's
+    hypothesis is broken on purpose);
 ``failed``
     the check itself could not run (an exception): a bug.
+
+Every claim declares the verdict it expects (``expect=`` in :func:`claim`; never ``failed``):
+the pinned verdict is our statement of what the paper says against what we compute -- ``proved``
+or ``confirmed`` where the paper is right, ``discrepancy`` where we found it differs,
+``refuted`` for negative controls.  An outcome whose verdict differs from the declared one is
+*unexpected* and makes ``symfactor check`` exit 1: a printed number that stops being reproduced
+fails the run instead of appearing as one more ``discrepancy``.
 
 Claims register themselves with :func:`claim` when their module (listed in
 :data:`CLAIM_MODULES`) is imported; :func:`run_claims` runs a selection and returns a
@@ -41,12 +48,14 @@ from typing import Any
 import mpmath
 
 __all__ = [
-    "VERDICTS", "METHODS", "CLAIM_MODULES", "ClaimResult", "Claim", "Outcome", "Report",
+    "VERDICTS", "EXPECTABLE", "METHODS", "CLAIM_MODULES", "ClaimResult", "Claim", "Outcome", "Report",
     "CheckContext", "claim", "all_claims", "get_claim", "select", "run_claim", "run_claims",
     "nstr", "compare_printed", "clear_cache",
 ]
 
 VERDICTS = ("proved", "confirmed", "discrepancy", "refuted", "failed")
+#: Verdicts a claim may declare (``failed`` is never expected).
+EXPECTABLE = VERDICTS[:-1]
 METHODS = ("symbolic", "numeric", "counterexample")
 
 #: Modules whose import registers claims, in paper order.
@@ -121,8 +130,8 @@ class Claim:
     method : {"symbolic", "numeric", "counterexample"}
     func : callable
         ``func(ctx: CheckContext) -> ClaimResult``.
-    expected_refuted : bool
-        True for negative controls: the hypothesis is broken on purpose, ``refuted`` is expected.
+    expect : {"proved", "confirmed", "discrepancy", "refuted"}
+        The verdict this claim is pinned to (``refuted`` for negative controls).
     section : str
         Module/section label for grouping in reports.
     """
@@ -132,10 +141,17 @@ class Claim:
     statement: str
     method: str
     func: Callable[["CheckContext"], ClaimResult] = field(repr=False, compare=False)
-    expected_refuted: bool = False
+    expect: str = ""
     section: str = ""
 
+    @property
+    def expected_refuted(self) -> bool:
+        """True for negative controls (``expect == "refuted"``)."""
+        return self.expect == "refuted"
+
     def __post_init__(self):
+        if self.expect not in EXPECTABLE:
+            raise ValueError(f"Claim {self.id!r}: expect {self.expect!r}, expected one of {EXPECTABLE}")
         if self.method not in METHODS:
             raise ValueError(f"Claim {self.id!r}: method {self.method!r}, expected one of {METHODS}")
         if not self.id or not self.ref or not self.statement:
@@ -152,19 +168,15 @@ class Outcome:
 
     @property
     def unexpected(self) -> bool:
-        """True when this outcome makes ``symfactor check`` exit 1."""
-        v = self.result.verdict
-        if v == "failed":
-            return True
-        if v == "refuted":
-            return not self.claim.expected_refuted
-        return self.claim.expected_refuted and v != "refuted"
+        """True when the verdict is not the declared one (this makes ``symfactor check`` exit 1)."""
+        return self.result.verdict != self.claim.expect
 
     def as_dict(self) -> dict[str, Any]:
         r = self.result
         return {
             "id": self.claim.id, "ref": self.claim.ref, "statement": self.claim.statement,
-            "method": self.claim.method, "verdict": r.verdict, "paper_value": r.paper_value,
+            "method": self.claim.method, "verdict": r.verdict, "expected": self.claim.expect,
+            "as_expected": not self.unexpected, "paper_value": r.paper_value,
             "computed_value": r.computed_value, "abs_difference": r.abs_difference,
             "tolerance": r.tolerance, "note": r.note,
         }
@@ -186,14 +198,20 @@ class Report:
         return counts
 
     @property
+    def unexpected(self) -> tuple[Outcome, ...]:
+        """Outcomes whose verdict differs from the declared one."""
+        return tuple(o for o in self.outcomes if o.unexpected)
+
+    @property
     def exit_status(self) -> int:
-        """0 when no check failed or was refuted unexpectedly, 1 otherwise."""
+        """0 when every verdict is the declared one, 1 otherwise."""
         return 1 if any(o.unexpected for o in self.outcomes) else 0
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON report (schema of issue 4)."""
         return {"dps": self.dps, "claims": [o.as_dict() for o in self.outcomes],
-                "summary": self.summary, "elapsed_s": round(self.elapsed_s, 3)}
+                "summary": self.summary, "unexpected": [o.claim.id for o in self.unexpected],
+                "elapsed_s": round(self.elapsed_s, 3)}
 
 
 # ------------------------------------------------------------------------------ context
@@ -242,8 +260,8 @@ def _where(func) -> tuple:
     return (func.__module__, func.__qualname__, getattr(code, "co_firstlineno", None))
 
 
-def claim(id: str, ref: str, statement: str, method: str, *, expected_refuted: bool = False):
-    """Decorator registering ``func(ctx) -> ClaimResult`` as a claim."""
+def claim(id: str, ref: str, statement: str, method: str, *, expect: str):
+    """Decorator registering ``func(ctx) -> ClaimResult`` as a claim pinned to verdict ``expect``."""
 
     def deco(func):
         section = func.__module__.rsplit(".", 1)[-1].replace("claims_", "")
@@ -255,7 +273,7 @@ def claim(id: str, ref: str, statement: str, method: str, *, expected_refuted: b
                 raise ValueError(f"claim id {id!r}: received a second registration by "
                                  f"{func.__module__}.{func.__qualname__}, expected a unique id "
                                  f"(already registered by {prev.__module__}.{prev.__qualname__})")
-        _CLAIMS[id] = Claim(id, ref, statement, method, func, expected_refuted, section)
+        _CLAIMS[id] = Claim(id, ref, statement, method, func, expect, section)
         return func
 
     return deco

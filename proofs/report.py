@@ -31,8 +31,12 @@ def _short(text: str | None, n: int) -> str:
 
 
 def _verdict_label(o) -> str:
+    """The verdict, with the declared one beside it when they differ: ``"confirmed (expected
+    discrepancy)"``; negative controls read ``"refuted (expected)"``."""
     v = o.result.verdict
-    if v == "refuted" and o.claim.expected_refuted:
+    if o.unexpected:
+        return f"{v} (expected {o.claim.expect})"
+    if v == "refuted":
         return "refuted (expected)"
     return v
 
@@ -66,10 +70,11 @@ def print_table(report: Report, console=None, *, width: int = 40) -> None:
     s = report.summary
     parts = [f"[{VERDICT_STYLE[v]}]{v} {s[v]}[/]" for v in VERDICTS]
     console.print("  ".join(parts) + f"   elapsed {report.elapsed_s:.1f} s")
-    bad = [o for o in report.outcomes if o.unexpected]
-    for o in bad:
-        console.print(f"[bold red]unexpected:[/] {escape(o.claim.id)} ({escape(o.claim.ref)}): {o.result.verdict} — "
-                      f"{escape(o.result.note)}")
+    for o in report.unexpected:
+        console.print(f"[bold red]unexpected:[/] {escape(o.claim.id)} ({escape(o.claim.ref)}): got {o.result.verdict}, "
+                      f"expected {o.claim.expect} — {escape(o.result.note)}")
+    if not report.unexpected:
+        console.print(f"every verdict as declared ({len(report.outcomes)} claims)")
 
 
 def progress_runner(console=None):
@@ -118,13 +123,17 @@ def to_markdown(report: Report) -> str:
         "",
         "Summary: " + ", ".join(f"{v} **{s[v]}**" for v in VERDICTS),
         "",
-        "| id | ref | statement | method | verdict | paper value | our value | abs difference | tolerance |",
-        "|---|---|---|---|---|---|---|---|---|",
+        ("Every verdict as declared." if not report.unexpected else
+         "**Verdicts differing from the declared ones:** " + ", ".join(
+             f"`{o.claim.id}` (got {o.result.verdict}, expected {o.claim.expect})" for o in report.unexpected) + "."),
+        "",
+        "| id | ref | statement | method | expected | verdict | paper value | our value | abs difference | tolerance |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for o in report.outcomes:
         r = o.result
         lines.append("| " + " | ".join(_md_cell(v) for v in (
-            o.claim.id, o.claim.ref, o.claim.statement, o.claim.method, _verdict_label(o), r.paper_value,
+            o.claim.id, o.claim.ref, o.claim.statement, o.claim.method, o.claim.expect, _verdict_label(o), r.paper_value,
             r.computed_value, r.abs_difference, r.tolerance)) + " |")
     lines += ["", "## Notes", ""]
     for o in report.outcomes:
@@ -215,6 +224,9 @@ def to_latex(report: Report) -> str:
         notes.append(r"\item[\texttt{" + tex_escape(o.claim.id) + "}] (" + tex_escape(o.claim.ref) + ", "
                      + tex_escape(_verdict_label(o)) + ") " + tex_escape(o.result.note or "(no note)"))
     summary = ", ".join(f"{v} {s[v]}" for v in VERDICTS)
+    summary += "; " + ("every verdict as declared" if not report.unexpected else "verdicts differing from the declared ones: "
+                       + ", ".join(f"{o.claim.id} (got {o.result.verdict}, expected {o.claim.expect})"
+                                   for o in report.unexpected))
     return "\n".join([
         r"\documentclass[9pt]{article}",
         r"\usepackage[a4paper,landscape,margin=1.2cm]{geometry}",
@@ -225,7 +237,7 @@ def to_latex(report: Report) -> str:
         r"\section*{symfactor check report}",
         r"Claims of Altendorfer, Koditschek and Holmes (2004), \emph{Stability Analysis of Legged "
         r"Locomotion Models by Symmetry-Factored Return Maps}, IJRR 23:979--999, checked one by one. "
-        + f"Working precision {report.dps} digits; elapsed {report.elapsed_s:.1f} s. Summary: {summary}.",
+        + f"Working precision {report.dps} digits; elapsed {report.elapsed_s:.1f} s. Summary: {tex_escape(summary)}.",
         r"\small",
         r"\newcolumntype{P}[1]{>{\raggedright\arraybackslash}p{#1}}",
         r"\begin{longtable}{|P{2.6cm}|P{2.8cm}|P{5.2cm}|P{1.7cm}|P{3.0cm}|P{5.4cm}|P{1.8cm}|}",
@@ -242,18 +254,26 @@ def to_latex(report: Report) -> str:
     ])
 
 
-def write_reports(report: Report, out_dir, *, latex: bool = False, pdf: bool = False) -> dict[str, Path]:
-    """Write ``report.json`` and ``report.md`` (and ``report.tex``, compiled when ``pdf``)."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = {"json": out / "report.json", "md": out / "report.md"}
-    paths["json"].write_text(to_json(report) + "\n", encoding="utf-8")
-    paths["md"].write_text(to_markdown(report), encoding="utf-8")
+def write_reports(report: Report, out, *, latex: bool = False, pdf: bool = False) -> dict[str, Path]:
+    """Write ``report.json`` and ``report.md`` (and ``report.tex``, compiled when ``pdf``) together.
+
+    ``out`` is an :class:`~symfactor.proofs.output.OutputDir` already entered (the caller commits
+    it with the rest of its files) or a path (a fresh ``OutputDir`` is committed here).  Either way
+    the files appear together, atomically, or not at all (see :mod:`symfactor.proofs.output`).
+    """
+    from .output import OutputDir
+
+    if not isinstance(out, OutputDir):
+        with OutputDir(out, command="check") as od:
+            return write_reports(report, od, latex=latex, pdf=pdf)
+    paths = {"json": out.write_text("report.json", to_json(report) + "\n"),
+             "md": out.write_text("report.md", to_markdown(report))}
     if latex:
-        paths["tex"] = out / "report.tex"
-        paths["tex"].write_text(to_latex(report), encoding="utf-8")
+        paths["tex"] = out.write_text("report.tex", to_latex(report))
         if pdf:
             from symfactor.symbolic.latex import compile_pdf
 
-            paths["pdf"] = compile_pdf(paths["tex"])
+            compile_pdf(out.path_for("report.tex"))
+            out.path_for("report.pdf")
+            paths["pdf"] = out.final("report.pdf")
     return paths

@@ -14,7 +14,7 @@ from pathlib import Path
 import sympy as sp
 
 from .derivation import Derivation, Equation, all_derivations
-from .errors import InvalidParameter, SymfactorError
+from .errors import SymfactorError
 
 __all__ = ["derivation_latex", "document", "write", "compile_pdf"]
 
@@ -108,18 +108,25 @@ def compile_pdf(tex_path: Path) -> Path:
     return tex_path.with_suffix(".pdf")
 
 
-def write(out_dir, *, pdf: bool = False, name: str = "symfactor-derivations") -> dict[str, Path]:
-    """Write ``name.tex`` (and with ``pdf=True`` the compiled ``name.pdf``) into ``out_dir``."""
-    out = Path(out_dir)
-    tex = out / f"{name}.tex"
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        tex.write_text(document(), encoding="utf-8")
-    except OSError as exc:
-        raise InvalidParameter("--out", str(out_dir), f"a writable directory ({exc.strerror or exc})") from None
-    paths = {"tex": tex}
-    if pdf:
-        paths["pdf"] = compile_pdf(tex)
+def write(out_dir, *, pdf: bool = False, name: str = "symfactor-derivations", force: bool = False) -> dict[str, Path]:
+    """Write ``name.tex`` (and with ``pdf=True`` the compiled ``name.pdf``) into ``out_dir``.
+
+    Through :class:`symfactor.proofs.output.OutputDir`: refused (``InvalidParameter('--out')``)
+    when ``out_dir`` holds files symfactor did not write, unless ``force``; the document (and PDF)
+    appear atomically once complete.  The document is built before the directory is touched.
+    """
+    from symfactor.proofs.output import OutputDir
+
+    if pdf and shutil.which("pdflatex") is None:
+        raise SymfactorError("pdflatex not found: install texlive-latex-base (apt-get install texlive-latex-base)")
+    od = OutputDir(out_dir, force=force, command="derive latex").check()
+    text = document()
+    with od:
+        paths = {"tex": od.write_text(f"{name}.tex", text)}
+        if pdf:
+            compile_pdf(od.path_for(f"{name}.tex"))
+            od.path_for(f"{name}.pdf")
+            paths["pdf"] = od.final(f"{name}.pdf")
     return paths
 
 

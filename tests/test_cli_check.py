@@ -51,7 +51,8 @@ def test_list_runs_nothing(capsys):
 def unexpected_claim():
     registry.all_claims()
 
-    @registry.claim("zz.test.unexpected", "Test (0)", "a claim refuted although nobody expected it", "numeric")
+    @registry.claim("zz.test.unexpected", "Test (0)", "a claim refuted although nobody expected it", "numeric",
+                    expect="confirmed")
     def _f(ctx):
         return ClaimResult("refuted", note="deliberately refuted")
 

@@ -8,8 +8,8 @@ from symfactor.proofs.registry import (CheckContext, Claim, ClaimResult, Outcome
                                        run_claim, run_claims, select)
 
 
-def _claim(func, expected_refuted=False, id="test.claim"):
-    return Claim(id, "Test ref (1)", "a test statement", "numeric", func, expected_refuted)
+def _claim(func, expect="confirmed", id="test.claim"):
+    return Claim(id, "Test ref (1)", "a test statement", "numeric", func, expect)
 
 
 def test_claim_result_refuses_unknown_verdict():
@@ -19,7 +19,24 @@ def test_claim_result_refuses_unknown_verdict():
 
 def test_claim_refuses_unknown_method():
     with pytest.raises(ValueError, match="method"):
-        Claim("x", "ref", "st", "guess", lambda ctx: None)
+        Claim("x", "ref", "st", "guess", lambda ctx: None, "proved")
+
+
+@pytest.mark.parametrize("expect", ["failed", "", "maybe", None])
+def test_claim_refuses_an_undeclared_or_unexpectable_verdict(expect):
+    with pytest.raises(ValueError, match="expect"):
+        Claim("x", "ref", "st", "numeric", lambda ctx: None, expect)
+
+
+def test_registration_requires_a_declared_verdict():
+    with pytest.raises(TypeError, match="expect"):
+        reg.claim("zz.no-expect", "ref", "st", "numeric")
+
+
+def test_every_registered_claim_declares_its_verdict():
+    claims = all_claims()
+    assert claims and all(c.expect in reg.EXPECTABLE for c in claims)
+    assert {c.expect for c in claims} == {"proved", "confirmed", "discrepancy", "refuted"}
 
 
 def test_claim_result_stringifies_numbers_at_full_precision():
@@ -42,14 +59,23 @@ def test_a_check_returning_the_wrong_type_fails():
     assert o.result.verdict == "failed" and "ClaimResult" in o.result.note
 
 
-@pytest.mark.parametrize("verdict, expected_refuted, unexpected", [
-    ("proved", False, False), ("confirmed", False, False), ("discrepancy", False, False),
-    ("refuted", False, True), ("refuted", True, False), ("confirmed", True, True), ("failed", True, True),
+@pytest.mark.parametrize("verdict, expect, unexpected", [
+    ("proved", "proved", False), ("confirmed", "confirmed", False), ("discrepancy", "discrepancy", False),
+    ("refuted", "refuted", False),
+    # a printed number no longer reproduced (confirmed -> discrepancy) and a discrepancy that vanished both fail
+    ("discrepancy", "confirmed", True), ("confirmed", "discrepancy", True),
+    ("refuted", "confirmed", True), ("confirmed", "refuted", True), ("proved", "confirmed", True),
+    ("failed", "refuted", True), ("failed", "confirmed", True),
 ])
-def test_unexpected_outcomes_decide_the_exit_status(verdict, expected_refuted, unexpected):
-    o = Outcome(_claim(lambda ctx: None, expected_refuted), ClaimResult(verdict), 0.0)
+def test_unexpected_outcomes_decide_the_exit_status(verdict, expect, unexpected):
+    o = Outcome(_claim(lambda ctx: None, expect), ClaimResult(verdict), 0.0)
     assert o.unexpected is unexpected
-    assert Report(30, (o,), 0.1).exit_status == (1 if unexpected else 0)
+    rep = Report(30, (o,), 0.1)
+    assert rep.exit_status == (1 if unexpected else 0)
+    d = rep.as_dict()
+    assert d["claims"][0]["expected"] == expect and d["claims"][0]["verdict"] == verdict
+    assert d["claims"][0]["as_expected"] is (not unexpected)
+    assert d["unexpected"] == (["test.claim"] if unexpected else [])
 
 
 def test_context_runs_checks_at_the_requested_precision_and_restores_it():
@@ -112,10 +138,10 @@ def test_select_matches_ids_refs_globs_and_lists():
 def test_run_claims_report_and_json_schema():
     rep = run_claims(30, only="lemma2.toy,lemma3.toy")
     d = rep.as_dict()
-    assert set(d) == {"dps", "claims", "summary", "elapsed_s"} and d["dps"] == 30
+    assert set(d) == {"dps", "claims", "summary", "unexpected", "elapsed_s"} and d["dps"] == 30
     assert set(d["summary"]) == set(reg.VERDICTS) and sum(d["summary"].values()) == len(d["claims"]) >= 2
     for c in d["claims"]:
-        assert set(c) == {"id", "ref", "statement", "method", "verdict", "paper_value", "computed_value",
+        assert set(c) == {"id", "ref", "statement", "method", "verdict", "expected", "as_expected", "paper_value", "computed_value",
                           "abs_difference", "tolerance", "note"}
 
 
@@ -144,5 +170,5 @@ def test_duplicate_claim_id_is_refused_explicitly():
         return ClaimResult("proved")
 
     with pytest.raises(ValueError, match="unique id"):
-        reg.claim(existing.id, "ref", "statement", "numeric")(other)
+        reg.claim(existing.id, "ref", "statement", "numeric", expect="proved")(other)
     assert reg.get_claim(existing.id).func is existing.func

@@ -14,8 +14,9 @@ TRICKY = "x̄ ≈ (0.8772, −0.0764); 100% & $5 #_{^} ~ \\hat G ∘ f^t, θ̇0 
 
 
 def _report():
-    c1 = Claim("num.test.one", "Appendix C2 (0.6829)", TRICKY, "numeric", lambda ctx: None)
-    c2 = Claim("thm.test-two", "Theorem 4 — negative control", "a broken system", "counterexample", lambda ctx: None, True)
+    c1 = Claim("num.test.one", "Appendix C2 (0.6829)", TRICKY, "numeric", lambda ctx: None, "discrepancy")
+    c2 = Claim("thm.test-two", "Theorem 4 — negative control", "a broken system", "counterexample", lambda ctx: None,
+               "refuted")
     o1 = Outcome(c1, ClaimResult("discrepancy", "0.6829", "0.817105212343173062780029103178", "0.134205",
                                  "half a unit", TRICKY), 0.1)
     o2 = Outcome(c2, ClaimResult("refuted", None, "1.10269", "0.10269", "1e-22", "det != 1"), 0.2)
@@ -24,10 +25,11 @@ def _report():
 
 def test_json_schema_is_exact():
     d = json.loads(to_json(_report()))
-    assert list(d) == ["dps", "claims", "summary", "elapsed_s"]
+    assert list(d) == ["dps", "claims", "summary", "unexpected", "elapsed_s"]
     assert d["summary"] == {"proved": 0, "confirmed": 0, "discrepancy": 1, "refuted": 1, "failed": 0}
-    assert list(d["claims"][0]) == ["id", "ref", "statement", "method", "verdict", "paper_value", "computed_value",
-                                    "abs_difference", "tolerance", "note"]
+    assert list(d["claims"][0]) == ["id", "ref", "statement", "method", "verdict", "expected", "as_expected",
+                                    "paper_value", "computed_value", "abs_difference", "tolerance", "note"]
+    assert d["unexpected"] == [] and d["claims"][0]["expected"] == "discrepancy" and d["claims"][0]["as_expected"]
     assert d["claims"][1]["paper_value"] is None
 
 
@@ -37,7 +39,23 @@ def test_markdown_has_the_table_and_notes():
     assert "num.test.one" in md and "refuted (expected)" in md
     assert md.count("\n| ") >= 3
     rows = [ln for ln in md.splitlines() if ln.startswith("| num.test.one")]
-    assert len(rows) == 1 and rows[0].count(" | ") == 8  # nine cells: '|' in text is escaped
+    assert len(rows) == 1 and rows[0].count(" | ") == 9  # ten cells: '|' in text is escaped
+    assert "Every verdict as declared." in md
+
+
+def test_reports_show_expected_against_got_when_a_verdict_moved():
+    c = Claim("num.test.moved", "Appendix C2 (0.8772)", "a printed number", "numeric", lambda ctx: None, "confirmed")
+    rep = Report(30, (Outcome(c, ClaimResult("discrepancy", "0.8772", "0.8790"), 0.1),), 0.1)
+    assert rep.exit_status == 1
+    md = to_markdown(rep)
+    assert "discrepancy (expected confirmed)" in md and "`num.test.moved` (got discrepancy, expected confirmed)" in md
+    assert json.loads(to_json(rep))["unexpected"] == ["num.test.moved"]
+    from rich.console import Console
+
+    buf = io.StringIO()
+    print_table(rep, Console(file=buf, width=200))
+    assert "got discrepancy, expected confirmed" in buf.getvalue()
+    assert "(expected confirmed)" in to_latex(rep)
 
 
 def test_tex_escape_handles_specials_and_unicode():
