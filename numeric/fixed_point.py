@@ -10,12 +10,22 @@ Strategy
    symmetric too when the toe lands exactly at ``t = 2 zd0`` (``h2(x0, 2 zd0) = 0``) and, for
    3DoF, when the apex pitch vanishes, ``theta0 + thetad0 zd0 = 0``.  These 1 (2DoF) or 2 (3DoF)
    scalar conditions are scanned along the family, bracketed and solved at low precision; each
-   candidate is checked against the first-root touchdown rule.
+   candidate is checked against the first-root touchdown rule.  The scan is ADAPTIVE: a uniform
+   grid of ``points`` mid-stance heights, then every cell whose end values have the same sign
+   but could hide a pair of roots -- ``|g_a| + |g_b| <= L h`` with ``L`` twice the largest
+   secant slope of the cell and its neighbours (a Lipschitz estimate) -- is bisected, up to
+   ``refine`` levels and a budget of evaluations; so is every cell at the edge of the family's
+   domain (one end without a liftoff or a flight).
 2. **Polish.**  Full Newton on ``R(x) - x`` with the exact Jacobian ``D R = D R2 D R1`` at the
    working precision (quadratic convergence; the residual history is returned).
 3. **Quality.**  Residual ``|R(x) - x|_inf`` refused if above ``tol``; eigenvalues and determinant
-   of ``D R``; ``symmetric`` when ``R1(x) = x`` and ``R2(x) = x``; eigenvalues of ``D R1``
-   (Appendix C: ``+-1``).
+   of ``D R``; ``stability`` is the eigenvalue class and ``singular`` (``det D R = 0``) a separate
+   flag; ``symmetric`` is computed from ``|R1(x) - x|`` and ``|R2(x) - x|`` and never aborts the
+   solve (an ``R2(x)`` that cannot be evaluated, e.g. the toe below ground, makes it ``False``
+   with the reason); eigenvalues of ``D R1`` (Appendix C: ``+-1``); the gait's apex.
+
+Limits (API and CLI): ``points`` in ``[POINTS_MIN, POINTS_MAX]``, ``refine`` in
+``[0, REFINE_MAX]``, ``max_iter`` in ``[1, MAX_ITER_MAX]``, ``tol`` a real number in ``(0, 1)``.
 """
 
 from __future__ import annotations
@@ -30,16 +40,26 @@ from symfactor.symbolic.errors import InvalidParameter, NoConvergence, Symfactor
 from symfactor.symbolic.models import SlipModel, theta as TH_SYM, y as Y_SYM, z as Z_SYM
 from symfactor.symbolic.policy import Policy
 
-from ._util import check_dps, exact_constant, mp_const
+from ._util import check_dps, exact_constant, fmt_vector, mp_const
 from .flight import compile_policy, h2, to_mpf_vector, touchdown
 from .return_map import ReturnMap
 
-__all__ = ["FixedPoint", "NoSymmetricFixedPoint", "find_fixed_point", "symmetric_candidates", "continuation",
-           "classify", "SCAN_DPS"]
+__all__ = ["FixedPoint", "NoSymmetricFixedPoint", "find_fixed_point", "find_fixed_points", "symmetric_candidates",
+           "continuation", "classify", "SCAN_DPS", "POINTS_MIN", "POINTS_MAX", "REFINE_MAX", "MAX_ITER_MAX",
+           "CONTINUATION_MAX"]
 
 SCAN_DPS = 20
 """Default precision of the scan of :func:`symmetric_candidates` (the polish uses the full ``dps``)."""
-_CLASSES = ("asymptotically stable", "neutral", "unstable", "singular")
+_CLASSES = ("asymptotically stable", "neutral", "unstable")
+
+#: Scan grid sizes accepted (each grid point is one stance integration; 2000 take ~25 s in 2DoF).
+POINTS_MIN, POINTS_MAX = 3, 2000
+#: Deepest adaptive bisection of a scan cell (a cell is split into at most ``2**REFINE_MAX``).
+REFINE_MAX = 12
+#: Newton iteration limit accepted (quadratic convergence needs < 10 from a scan candidate).
+MAX_ITER_MAX = 200
+#: Parameter values accepted by one :func:`continuation` call.
+CONTINUATION_MAX = 10_000
 
 
 @dataclass(frozen=True)
@@ -58,23 +78,31 @@ class FixedPoint:
         ``D R(x_bar) = D R2(R1(x_bar)) D R1(x_bar)``.
     eigenvalues : tuple of mpc
     det : mpf
-    stability : {"asymptotically stable", "neutral", "unstable", "singular"}
+    stability : {"asymptotically stable", "neutral", "unstable"}
+        Eigenvalue class: spectral radius below, at or above 1 (to ``10**-(dps-5)``).
     symmetric : bool
-        ``R1(x_bar) = x_bar`` and ``R2(x_bar) = x_bar`` to ``tol_symmetric``.
+        ``R1(x_bar) = x_bar`` and ``R2(x_bar) = x_bar`` to ``tol_symmetric`` (False when ``R2(x_bar)``
+        cannot be evaluated; :attr:`symmetry_note` says why).
     dps : int
     coordinates : list of str
     R1_eigenvalues : tuple of mpc
         Eigenvalues of ``D R1(x_bar)`` (an involution's: ``+-1`` at a symmetric fixed point).
-    R1_jacobian, R2_jacobian : mpmath.matrix
-    eigen_stability : str or None
-        Eigenvalue class when ``stability == "singular"``.
+    R1_jacobian, R2_jacobian : mpmath.matrix (``R2_jacobian`` None when ``R2(x_bar)`` is undefined)
+    singular : bool
+        ``|det D R| <= 10**-(dps-5)`` (e.g. every globally singular policy, Sec. 3.2.1).
     symmetry_residual : mpf
-        ``max(|R1(x) - x|, |R2(x) - x|)``.
+        ``max(|R1(x) - x|, |R2(x) - x|)`` (only ``|R1(x) - x|`` when ``R2(x)`` is undefined).
+    R1_residual, R2_residual : mpf or None
+    symmetry_note : str
+        Empty, or why ``R2(x_bar)`` could not be evaluated.
     history : tuple of mpf
         Residual before each Newton step (shows the quadratic convergence).
     tol : mpf
     midstance : tuple or None
         Mid-stance parameters of the symmetric orbit used for the initial guess.
+    apex : tuple of mpf or None
+        ``(height, forward_speed)`` at the apex of the flight after liftoff,
+        ``z_LO + zd_LO^2 / 2`` and ``ydot_LO`` (model units); None when ``zd_LO <= 0`` (no apex).
     """
 
     x: tuple
@@ -90,11 +118,15 @@ class FixedPoint:
     R1_eigenvalues: tuple = ()
     R1_jacobian: object = None
     R2_jacobian: object = None
-    eigen_stability: str | None = None
+    singular: bool = False
     symmetry_residual: mpmath.mpf | None = None
+    R1_residual: mpmath.mpf | None = None
+    R2_residual: mpmath.mpf | None = None
+    symmetry_note: str = ""
     history: tuple = ()
     tol: mpmath.mpf | None = None
     midstance: tuple | None = None
+    apex: tuple | None = None
 
     def __post_init__(self):
         if self.stability not in _CLASSES:
@@ -106,6 +138,38 @@ class FixedPoint:
     def spectral_radius(self):
         return max(abs(v) for v in self.eigenvalues)
 
+    @property
+    def eigen_stability(self) -> str:
+        """The eigenvalue class (same as :attr:`stability`; kept for callers of the earlier API)."""
+        return self.stability
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict of the ``fixed-point`` contract; numbers as decimal strings at ``dps``.
+
+        Keys: ``x``, ``coordinates``, ``residual``, ``iterations``, ``eigenvalues`` (``[re, im]``
+        pairs), ``det``, ``stability`` (eigenvalue class), ``singular``, ``symmetric``,
+        ``symmetry_residual``, ``dps``, ``apex`` (``{"height", "forward_speed"}`` or None).
+        """
+        d = self.dps
+
+        def num(v):
+            return mpmath.nstr(v, d)
+
+        return {
+            "x": [num(v) for v in self.x],
+            "coordinates": list(self.coordinates),
+            "residual": num(self.residual),
+            "iterations": int(self.iterations),
+            "eigenvalues": [[num(mpmath.re(v)), num(mpmath.im(v))] for v in self.eigenvalues],
+            "det": num(self.det),
+            "stability": self.stability,
+            "singular": bool(self.singular),
+            "symmetric": bool(self.symmetric),
+            "symmetry_residual": None if self.symmetry_residual is None else mpmath.nstr(self.symmetry_residual, 5),
+            "dps": d,
+            "apex": None if self.apex is None else {"height": num(self.apex[0]), "forward_speed": num(self.apex[1])},
+        }
+
 
 class NoSymmetricFixedPoint(NoConvergence):
     """The scan of the symmetric stance orbits (footnote 12) found no (or too few) candidates.
@@ -116,7 +180,9 @@ class NoSymmetricFixedPoint(NoConvergence):
     Attributes
     ----------
     scanned : int
-        Mid-stance heights on the scan grid.
+        Mid-stance heights evaluated (uniform grid plus adaptive refinement).
+    refined : int
+        Of these, the points added by the adaptive refinement.
     evaluated : int
         Orbits on the grid whose liftoff state and symmetric-flight condition could be evaluated.
     sign_changes : int
@@ -135,6 +201,7 @@ class NoSymmetricFixedPoint(NoConvergence):
         self.tol = None
         self.iterations = None
         self.scanned = report.get("scanned", 0)
+        self.refined = report.get("refined", 0)
         self.evaluated = report.get("evaluated", 0)
         self.sign_changes = report.get("brackets", 0)
         self.found = found
@@ -145,7 +212,8 @@ class NoSymmetricFixedPoint(NoConvergence):
         head = ("no symmetric fixed point found" if found == 0 else
                 f"only {found} symmetric fixed-point candidate{'s' if found != 1 else ''} found, candidate index "
                 f"{candidate} requested")
-        msg = (f"{head} for policy {name} ({_count(self.scanned, 'mid-stance orbit')} scanned, {self.evaluated} with "
+        msg = (f"{head} for policy {name} ({_count(self.scanned, 'mid-stance orbit')} scanned ({self.refined} added "
+               f"by the adaptive refinement), {self.evaluated} with "
                f"a liftoff and a flight, {_count(self.sign_changes, 'sign change')} of h2(x0, 2 zd0), {found} with the "
                f"first touchdown at t = 2 zd0 on the section; min |h2(x0, 2 zd0)| on the grid = {low}); give a guess "
                "for a non-symmetric fixed point or change the parameters")
@@ -157,12 +225,13 @@ def _count(n: int, noun: str) -> str:
 
 
 # ----------------------------------------------------------------------------- classification
-def classify(eigenvalues, det, tol) -> tuple[str, str | None]:
-    """Stability class from eigenvalues and determinant.
+def classify(eigenvalues, det, tol) -> tuple[str, bool]:
+    """Eigenvalue class and singularity of a fixed point.
 
-    ``"singular"`` when ``|det| <= tol`` (then the eigenvalue class is returned second);
-    otherwise ``"asymptotically stable"`` (all ``|lambda| < 1 - tol``), ``"unstable"`` (some
-    ``|lambda| > 1 + tol``) or ``"neutral"`` (max ``|lambda| = 1`` within ``tol``).
+    Returns ``(stability, singular)``: ``stability`` is ``"asymptotically stable"`` (all
+    ``|lambda| < 1 - tol``), ``"unstable"`` (some ``|lambda| > 1 + tol``) or ``"neutral"``
+    (max ``|lambda| = 1`` within ``tol``); ``singular`` is ``|det| <= tol``, a property of its own
+    (a singular fixed point has an eigenvalue 0 and can be of any class).
     """
     rho = max(abs(v) for v in eigenvalues)
     if rho > 1 + tol:
@@ -171,9 +240,7 @@ def classify(eigenvalues, det, tol) -> tuple[str, str | None]:
         eig = "asymptotically stable"
     else:
         eig = "neutral"
-    if abs(det) <= tol:
-        return "singular", eig
-    return eig, None
+    return eig, bool(abs(det) <= tol)
 
 
 # ----------------------------------------------------------------------------- family of symmetric orbits
@@ -304,19 +371,96 @@ def _secant_bisect(f, a, b, fa, fb, tol, max_iter=80):
     return (a + b) / 2
 
 
+def check_points(points, name: str = "points") -> int:
+    """Refuse a scan grid size outside ``[POINTS_MIN, POINTS_MAX]``."""
+    if isinstance(points, bool) or not isinstance(points, int) or not POINTS_MIN <= points <= POINTS_MAX:
+        raise InvalidParameter(name, points, f"an integer number of scan points between {POINTS_MIN} and {POINTS_MAX}")
+    return points
+
+
+def check_refine(refine, name: str = "refine") -> int:
+    """Refuse an adaptive refinement depth outside ``[0, REFINE_MAX]``."""
+    if isinstance(refine, bool) or not isinstance(refine, int) or not 0 <= refine <= REFINE_MAX:
+        raise InvalidParameter(name, refine, f"an integer refinement depth between 0 and {REFINE_MAX}")
+    return refine
+
+
+def _adaptive_brackets(g, grid, values, depth_max: int, budget: int, stats: dict):
+    """Sign-change brackets of ``g`` on ``grid`` (decreasing), refined where roots may hide.
+
+    A cell ``[a, b]`` (width ``h``) whose end values have the same sign is bisected when
+    ``|g(a)| + |g(b)| <= L h``: a Lipschitz-``L`` function must come at least that close to zero
+    between its ends to cross it twice.  ``L`` is twice the largest secant slope of the cell
+    and its two neighbours on the uniform grid, updated with the slopes of the halves.  A cell
+    with exactly one end undefined (the edge of the family's domain) is bisected too.  Depth is
+    at most ``depth_max``; at most ``budget`` extra evaluations are spent (cells are visited from
+    the highest mid-stance height down).  Yields ``(a, g(a), b, g(b))`` in that order.
+    """
+    def slope(i):
+        if 0 <= i < len(grid) - 1 and values[i] is not None and values[i + 1] is not None:
+            return abs(values[i + 1] - values[i]) / abs(grid[i + 1] - grid[i])
+        return None
+
+    slopes = [slope(i) for i in range(len(grid) - 1)]
+    known = [v for v in slopes if v is not None]
+    global_L = 2 * max(known) if known else mpmath.mpf(0)
+
+    def walk(a, fa, b, fb, L, depth):
+        if fa is None and fb is None:
+            return
+        if fa is not None and fb is not None:
+            if (fa > 0) != (fb > 0):
+                yield a, fa, b, fb
+                return
+            if not abs(fa) + abs(fb) <= L * abs(b - a):
+                return
+        if depth >= depth_max or stats["refined"] >= budget:
+            return
+        m = (a + b) / 2
+        fm = g(m)
+        stats["refined"] += 1
+        if fm is not None:
+            half = abs(b - a) / 2
+            for f in (fa, fb):
+                if f is not None:
+                    L = max(L, 2 * abs(fm - f) / half)
+        yield from walk(a, fa, m, fm, L, depth + 1)
+        yield from walk(m, fm, b, fb, L, depth + 1)
+
+    for i in range(len(grid) - 1):
+        near = [v for v in slopes[max(i - 1, 0):i + 2] if v is not None]
+        L = 2 * max(near) if near else global_L
+        yield from walk(grid[i], values[i], grid[i + 1], values[i + 1], L, 0)
+
+
 def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int = SCAN_DPS, limit: int | None = None,
-                         report: dict | None = None):
+                         report: dict | None = None, refine: int = 6, budget: int | None = None):
     """Candidate symmetric fixed points from the family of symmetric stance orbits.
 
     Scans the mid-stance height ``z_m`` (for 3DoF solving the apex-pitch condition for
-    ``thetad_m`` at each ``z_m``), brackets the sign changes of ``h2(x0, 2 zd0)`` and solves them at
-    ``dps`` digits.  Each candidate is kept only if the FIRST touchdown of its liftoff state is at
-    ``t = 2 zd0`` (the policy might hit the ground earlier) on the section (COM behind the toe).
+    ``thetad_m`` at each ``z_m``), brackets the sign changes of ``g(z_m) = h2(x0, 2 zd0)`` and
+    solves them at ``dps`` digits.  Each candidate is kept only if the FIRST touchdown of its
+    liftoff state is at ``t = 2 zd0`` (the policy might hit the ground earlier) on the section
+    (COM behind the toe).
 
-    The grid is walked from the highest mid-stance height down; with ``limit`` the scan stops
-    after that many valid candidates.  ``report`` (a dict), if given, receives ``min_abs_h2``
-    (smallest ``|h2(x0, 2 zd0)|`` seen on the grid), ``scanned`` (grid size), ``evaluated`` (grid
-    orbits with a liftoff and a flight) and ``brackets`` (sign changes).
+    The scan is adaptive (see :func:`_adaptive_brackets`): a uniform grid of ``points`` heights,
+    then cells where ``g`` could cross zero twice unseen (``|g_a| + |g_b| <= L h``, ``L`` a local
+    Lipschitz estimate) are bisected up to ``refine`` levels, with at most ``budget`` extra
+    evaluations (default ``4 * points``).  ``refine=0`` is the plain uniform grid.  Brackets are
+    walked from the highest mid-stance height down; with ``limit`` the walk stops after that many
+    valid candidates.  ``report`` (a dict), if given, receives ``min_abs_h2`` (smallest
+    ``|g|`` seen), ``scanned`` (heights evaluated), ``refined`` (of these, added by the
+    refinement), ``evaluated`` (heights with a liftoff and a flight) and ``brackets`` (sign
+    changes).
+
+    Parameters
+    ----------
+    points : int
+        Uniform grid size, ``POINTS_MIN <= points <= POINTS_MAX``.
+    refine : int
+        Deepest bisection, ``0 <= refine <= REFINE_MAX``.
+    budget : int, optional
+        Extra evaluations allowed by the refinement (``0 <= budget <= 64 * POINTS_MAX``).
 
     Returns
     -------
@@ -325,8 +469,18 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
     Raises
     ------
     InvalidParameter
-        ``E0`` too low for any symmetric stance orbit (``ydot^2 < 0`` at every mid-stance height).
+        Bad ``points``, ``refine``, ``budget``, ``limit`` or ``dps``, or ``E0`` too low for any
+        symmetric stance orbit (``ydot^2 < 0`` at every mid-stance height).
     """
+    check_points(points)
+    check_refine(refine)
+    check_dps(dps)
+    if budget is None:
+        budget = 4 * points
+    if isinstance(budget, bool) or not isinstance(budget, int) or not 0 <= budget <= 64 * POINTS_MAX:
+        raise InvalidParameter("budget", budget, f"an integer number of evaluations between 0 and {64 * POINTS_MAX}")
+    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 1):
+        raise InvalidParameter("limit", limit, "None or a positive integer number of candidates")
     fam = _Family(model, policy, dps)
     out = []
     with mp.workdps(dps):
@@ -336,7 +490,7 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             e_min = fam.min_midstance_energy()
             if mp_const(model.E0) > e_min:  # a sliver of orbits between the grid points only
                 if report is not None:
-                    report.update(scanned=0, evaluated=0, brackets=0, min_abs_h2=None)
+                    report.update(scanned=0, refined=0, evaluated=0, brackets=0, min_abs_h2=None)
                 return []
             raise InvalidParameter(
                 "E0", model.E0,
@@ -345,8 +499,6 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
                 "every mid-stance height, so there is no symmetric stance orbit (footnote 12) and no symmetric "
                 "fixed point")
         lo_z, hi_z = rng
-        if report is not None:
-            report["scanned"] = points
 
         if fam.n == 2:
             def g(zm):
@@ -419,23 +571,18 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             return v
 
         grid = [hi_z - (hi_z - lo_z) * mpmath.mpf(i) / (points - 1) for i in range(points)]
-        fb = g_grid(grid[0])
-        for i in range(points - 1):
+        values = [g_grid(v) for v in grid]
+        stats = {"refined": 0}
+        brackets = 0
+        for a, fa, b, fb in _adaptive_brackets(g_grid, grid, values, refine, budget, stats):
             if limit is not None and len(out) >= limit:
                 break
-            fa = fb
-            fb = g_grid(grid[i + 1])
-            if fa is None or fb is None or (fa > 0) == (fb > 0):
-                continue
-            if report is not None:
-                report["brackets"] = report.get("brackets", 0) + 1
+            brackets += 1
             if fam.n == 4:
-                fa, fb_full = g(grid[i]), g(grid[i + 1])
-                if fa is None or fb_full is None or (fa > 0) == (fb_full > 0):
+                fa, fb = g(a), g(b)
+                if fa is None or fb is None or (fa > 0) == (fb > 0):
                     continue
-                zm = _secant_bisect(g, grid[i], grid[i + 1], fa, fb_full, tol)
-            else:
-                zm = _secant_bisect(g, grid[i], grid[i + 1], fa, fb, tol)
+            zm = _secant_bisect(g, a, b, fa, fb, tol)
             if zm is None:
                 continue
             prm = params_of(zm)
@@ -452,8 +599,8 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             x = (lo[0], -lo[1]) if fam.n == 2 else (lo[0], -lo[1], -lo[2], lo[3])
             out.append((x, prm))
         if report is not None:
-            report["min_abs_h2"] = min(seen) if seen else None
-            report["evaluated"] = len(seen)
+            report.update(min_abs_h2=min(seen) if seen else None, evaluated=len(seen), brackets=brackets,
+                          scanned=points + stats["refined"], refined=stats["refined"])
     out.sort(key=lambda c: -c[1][0])
     return out
 
@@ -534,8 +681,86 @@ def _newton(rm: ReturnMap, x, tol, max_iter):
     return x, res, it, tuple(history), r
 
 
+def _check_tol(tol):
+    """``tol`` as a positive mpf below 1 (None: default), or InvalidParameter('tol')."""
+    if tol is None:
+        return None
+    if isinstance(tol, bool):
+        raise InvalidParameter("tol", tol, "a real number 0 < tol < 1 (e.g. '1e-25')")
+    try:
+        v = mpmath.mpf(tol) if isinstance(tol, (str, int, float, mpmath.mpf)) else mpmath.mpf(exact_constant(tol, "tol"))
+    except (TypeError, ValueError, SymfactorError):
+        raise InvalidParameter("tol", tol, "a real number 0 < tol < 1 (e.g. '1e-25')") from None
+    if not (mpmath.isfinite(v) and 0 < v < 1):
+        raise InvalidParameter("tol", tol, "a real number 0 < tol < 1 (e.g. '1e-25')")
+    return v
+
+
+def _check_int(value, name: str, lo: int, hi: int, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+        raise InvalidParameter(name, value, f"an integer {what} between {lo} and {hi}")
+    return value
+
+
+def _gait_apex(rm: ReturnMap, r1):
+    """``(z_LO + zd_LO^2 / 2, ydot_LO)`` from the liftoff state of ``R1`` (None if ``zd_LO <= 0``)."""
+    full = r1.stance.x  # (y, z, [theta,] yd, zd, [thetad]) at liftoff
+    zl = full[1]
+    yd, zd = (full[2], full[3]) if rm.n == 2 else (full[3], full[4])
+    if not zd > 0:
+        return None
+    return (zl + zd * zd / 2, yd)
+
+
+def _quality(rm: ReturnMap, x, res, it, hist, r, dps, tol, tol_v, midstance, coordinates) -> FixedPoint:
+    """The :class:`FixedPoint` of a converged Newton run: eigenvalues, class, symmetry, apex."""
+    n = rm.n
+    J = r.jacobian
+    E, _ = mpmath.eig(J)
+    det = mpmath.det(J)
+    r1 = r.factors[0]  # R1(x_bar) with its Jacobian, from the last Newton evaluation
+    res1 = max(abs(r1.x[i] - x[i]) for i in range(n))
+    res2, J2, note = None, None, ""
+    try:  # R2(x_bar) may be undefined (toe below ground at G x_bar): then x_bar is not symmetric
+        r2 = rm.R2(x, jacobian=True)
+        res2 = max(abs(r2.x[i] - x[i]) for i in range(n))
+        J2 = r2.jacobian
+    except SymfactorError as exc:
+        note = f"R2(x) is undefined: {exc}"
+    sym_res = res1 if res2 is None else max(res1, res2)
+    tol_sym = mpmath.mpf(10) ** (-(dps - 5)) if tol is None else max(tol_v * 10**5, mpmath.mpf(10) ** (-(dps - 5)))
+    E1, _ = mpmath.eig(r1.jacobian)
+    tol_class = mpmath.mpf(10) ** (-max(dps - 5, 5))
+    stability, singular = classify(E, det, tol_class)
+    return FixedPoint(
+        x=tuple(x), residual=res, iterations=it, jacobian=J, eigenvalues=tuple(E), det=det,
+        stability=stability, symmetric=bool(res2 is not None and sym_res <= tol_sym), dps=dps,
+        coordinates=list(coordinates), R1_eigenvalues=tuple(E1), R1_jacobian=r1.jacobian,
+        R2_jacobian=J2, singular=singular, symmetry_residual=sym_res, R1_residual=res1, R2_residual=res2,
+        symmetry_note=note, history=hist, tol=tol_v, midstance=midstance, apex=_gait_apex(rm, r1),
+    )
+
+
+def _check_common(dps, tol, max_iter, points, refine):
+    check_dps(dps)
+    _check_int(max_iter, "max_iter", 1, MAX_ITER_MAX, "Newton iteration limit")
+    check_points(points)
+    check_refine(refine)
+    return _check_tol(tol)
+
+
+def _polish(rm, model, x, dps, tol, tol_v, max_iter, midstance) -> FixedPoint:
+    with mp.workdps(dps + 8):
+        tv = mpmath.mpf(10) ** (-dps) if tol_v is None else tol_v
+        x, res, it, hist, r = _newton(rm, x, tv, max_iter)
+        if not res <= tv:
+            raise NoConvergence("fixed-point Newton on R(x) - x", mpmath.nstr(res, 5), mpmath.nstr(tv, 5), it,
+                                "try another --guess or a higher --dps")
+        return _quality(rm, x, res, it, hist, r, dps, tol, tv, midstance, model.coordinate_names)
+
+
 def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol=None, max_iter: int = 30,
-                     candidate: int = 0, points: int = 40) -> FixedPoint:
+                     candidate: int = 0, points: int = 40, refine: int = 6) -> FixedPoint:
     """Symmetric fixed point of ``R = R2 o R1`` by structure-based guess and full Newton.
 
     Parameters
@@ -544,17 +769,20 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
     policy : Policy or CallablePolicy
     guess : sequence, optional
         Reduced touchdown state to start Newton from; without it the family of symmetric stance
-        orbits (footnote 12) is scanned for candidates.
+        orbits (footnote 12) is scanned for candidates.  A guess may converge to a non-symmetric
+        fixed point: ``symmetric`` is then False (never an error).
     dps : int
-        Working precision.
-    tol : mpf or str, optional
-        Accepted residual ``|R(x) - x|_inf``; default ``10**(-dps)``.
+        Working precision (``DPS_MIN``..``DPS_MAX`` of :mod:`symfactor.numeric._util`).
+    tol : mpf, str, int or float, optional
+        Accepted residual ``|R(x) - x|_inf``, a real number in ``(0, 1)``; default ``10**(-dps)``.
     max_iter : int
-        Newton iteration limit.
+        Newton iteration limit, ``1..MAX_ITER_MAX`` (200).
     candidate : int
-        Which scan candidate to polish (sorted by decreasing mid-stance height).
+        Which scan candidate to polish (sorted by decreasing mid-stance height), ``0..points``.
     points : int
-        Scan grid size.
+        Uniform scan grid size, ``POINTS_MIN..POINTS_MAX`` (3..2000).
+    refine : int
+        Depth of the adaptive scan refinement, ``0..REFINE_MAX`` (0: uniform grid only).
 
     Returns
     -------
@@ -576,48 +804,62 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
     ----------
     Footnote 12, eqs. (24), (35), (50) and Appendix C of Altendorfer, Koditschek, Holmes (2004).
     """
-    check_dps(dps)
-    if isinstance(candidate, bool) or not isinstance(candidate, int) or candidate < 0:
-        raise InvalidParameter("candidate", candidate, "a non-negative integer index")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, int) or max_iter < 1:
-        raise InvalidParameter("max_iter", max_iter, "a positive integer")
+    tol_v = _check_common(dps, tol, max_iter, points, refine)
+    _check_int(candidate, "candidate", 0, points, "candidate index")
     rm = ReturnMap(model, policy, dps=dps)
-    n = rm.n
     midstance = None
     with mp.workdps(dps + 8):
-        tol_v = mpmath.mpf(10) ** (-dps) if tol is None else mpmath.mpf(tol)
-        if not tol_v > 0:
-            raise InvalidParameter("tol", tol, "a positive tolerance")
         if guess is None:
             info: dict = {}
             cands = symmetric_candidates(model, policy, points=points, dps=min(SCAN_DPS, dps), limit=candidate + 1,
-                                         report=info)
+                                         report=info, refine=refine)
             if len(cands) <= candidate:
                 raise NoSymmetricFixedPoint(policy, info, len(cands), candidate)
             x, midstance = cands[candidate]
         else:
-            x = to_mpf_vector(guess, n, "guess")
-        x, res, it, hist, r = _newton(rm, x, tol_v, max_iter)
-        if not res <= tol_v:
-            raise NoConvergence("fixed-point Newton on R(x) - x", mpmath.nstr(res, 5), mpmath.nstr(tol_v, 5), it,
-                                "try another --guess or a higher --dps")
-        J = r.jacobian
-        E, _ = mpmath.eig(J)
-        det = mpmath.det(J)
-        r1 = r.factors[0]  # R1(x_bar) with its Jacobian, from the last Newton evaluation
-        r2 = rm.R2(x, jacobian=True)
-        sym_res = max(max(abs(r1.x[i] - x[i]) for i in range(n)), max(abs(r2.x[i] - x[i]) for i in range(n)))
-        tol_sym = mpmath.mpf(10) ** (-(dps - 5)) if tol is None else max(tol_v * 10**5, mpmath.mpf(10) ** (-(dps - 5)))
-        E1, _ = mpmath.eig(r1.jacobian)
-        tol_class = mpmath.mpf(10) ** (-max(dps - 5, 5))
-        stability, eig_cls = classify(E, det, tol_class)
-        return FixedPoint(
-            x=tuple(x), residual=res, iterations=it, jacobian=J, eigenvalues=tuple(E), det=det,
-            stability=stability, symmetric=bool(sym_res <= tol_sym), dps=dps,
-            coordinates=list(model.coordinate_names), R1_eigenvalues=tuple(E1), R1_jacobian=r1.jacobian,
-            R2_jacobian=r2.jacobian, eigen_stability=eig_cls, symmetry_residual=sym_res, history=hist,
-            tol=tol_v, midstance=midstance,
-        )
+            x = to_mpf_vector(guess, rm.n, "guess")
+        return _polish(rm, model, x, dps, tol, tol_v, max_iter, midstance)
+
+
+def find_fixed_points(model: SlipModel, policy, *, dps: int = 30, tol=None, max_iter: int = 30, points: int = 40,
+                      refine: int = 6, report: dict | None = None) -> tuple[list, list]:
+    """Every symmetric fixed point the (adaptive) scan of the symmetric stance orbits finds.
+
+    Each candidate of :func:`symmetric_candidates` is polished by Newton; fixed points that agree
+    to ``10**-(dps//2)`` are kept once.  Parameters as :func:`find_fixed_point`.
+
+    Returns
+    -------
+    (fixed_points, failures)
+        ``fixed_points``: list of FixedPoint by decreasing mid-stance height; ``failures``: one
+        string per candidate whose polish failed (its scan point and the error).
+
+    Raises
+    ------
+    NoSymmetricFixedPoint
+        The scan found no candidate.
+    InvalidParameter
+        Bad input, or ``E0`` too low for any symmetric stance orbit.
+    """
+    tol_v = _check_common(dps, tol, max_iter, points, refine)
+    rm = ReturnMap(model, policy, dps=dps)
+    info = {} if report is None else report
+    with mp.workdps(dps + 8):
+        cands = symmetric_candidates(model, policy, points=points, dps=min(SCAN_DPS, dps), report=info, refine=refine)
+        if not cands:
+            raise NoSymmetricFixedPoint(policy, info, 0, 0)
+        out, failures = [], []
+        same = mpmath.mpf(10) ** (-(dps // 2))
+        for i, (x, mid) in enumerate(cands):
+            try:
+                fp = _polish(rm, model, x, dps, tol, tol_v, max_iter, mid)
+            except SymfactorError as exc:
+                failures.append(f"candidate {i} (scan point {fmt_vector(x)}): {type(exc).__name__}: {exc}")
+                continue
+            if any(max(abs(a - b) for a, b in zip(fp.x, q.x)) <= same for q in out):
+                continue
+            out.append(fp)
+        return out, failures
 
 
 # ----------------------------------------------------------------------------- continuation
@@ -633,7 +875,8 @@ def _with_param(model: SlipModel, policy, param: str, value):
                            f"(policy: {sorted(getattr(policy, 'params', {}))}, model: {sorted(model.params)})")
 
 
-def continuation(model: SlipModel, policy, param: str, values, *, guess=None, dps: int = 30, **kw) -> list:
+def continuation(model: SlipModel, policy, param: str, values, *, guess=None, dps: int = 30, tol=None,
+                 max_iter: int = 30, points: int = 40, refine: int = 6) -> list:
     """Fixed points along a parameter (e.g. ``k`` of (49) or ``E0``), each from the previous one.
 
     The first point uses ``guess`` (or the structural scan); each later Newton starts at the
@@ -642,8 +885,11 @@ def continuation(model: SlipModel, policy, param: str, values, *, guess=None, dp
     Parameters
     ----------
     values : iterable
-        Parameter values, each kept exact: strings through the whitelist parser
-        (``"3.3"`` -> ``33/10``, ``"pi/2"``), ints, floats (their decimal repr), SymPy numbers.
+        At most ``CONTINUATION_MAX`` parameter values, each kept exact: strings through the
+        whitelist parser (``"3.3"`` -> ``33/10``, ``"pi/2"``), ints, floats (their decimal repr),
+        SymPy numbers.
+    guess, dps, tol, max_iter, points, refine
+        As :func:`find_fixed_point`.
 
     Returns
     -------
@@ -652,18 +898,35 @@ def continuation(model: SlipModel, policy, param: str, values, *, guess=None, dp
     Raises
     ------
     InvalidParameter
-        ``param`` names no parameter of the policy or model, or a value is not a real constant.
+        ``param`` names no parameter of the policy or model, a value is not a real constant, or
+        ``values`` is not an iterable of at most ``CONTINUATION_MAX`` values.
     """
+    if not isinstance(param, str):
+        raise InvalidParameter("param", param, "the name (a string) of a parameter of the policy or of the model")
+    if isinstance(values, (str, bytes)):
+        raise InvalidParameter("values", values, "an iterable of parameter values (e.g. a list), not one string")
+    try:
+        it = iter(values)
+    except TypeError:
+        raise InvalidParameter("values", values, "an iterable of parameter values") from None
+    vals = []
+    for v in it:
+        if len(vals) >= CONTINUATION_MAX:
+            raise InvalidParameter("values", f"more than {CONTINUATION_MAX} values",
+                                   f"at most {CONTINUATION_MAX} parameter values per continuation")
+        vals.append(v)
+    _check_common(dps, tol, max_iter, points, refine)
+    kw = dict(dps=dps, tol=tol, max_iter=max_iter, points=points, refine=refine)
     out = []
     prev = guess
-    for v in values:
+    for v in vals:
         m, p = _with_param(model, policy, param, v)
         try:
-            fp = find_fixed_point(m, p, guess=prev, dps=dps, **kw)
+            fp = find_fixed_point(m, p, guess=prev, **kw)
         except NoConvergence:
             if prev is None:
                 raise
-            fp = find_fixed_point(m, p, guess=None, dps=dps, **kw)
+            fp = find_fixed_point(m, p, guess=None, **kw)
         out.append((v, fp))
         prev = fp.x
     return out

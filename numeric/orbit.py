@@ -5,6 +5,11 @@ ground, a touchdown off the Poincare section (20)) ends the orbit with ``status=
 message naming the stride and the reason; it is never raised.  Invalid input (wrong length,
 non-numeric entries, bad ``strides`` or ``dps``) is raised as a
 :class:`~symfactor.symbolic.errors.SymfactorError`.
+
+:func:`iter_orbit` yields the points one by one (for streaming and progress displays);
+:func:`orbit` collects them.  At most ``MAX_STRIDES`` strides per call: each stride is a Taylor
+stance integration at working precision (roughly 5-50 ms at 20-30 digits), so the cap bounds a
+call to about an hour; longer studies belong to the double-precision path.
 """
 
 from __future__ import annotations
@@ -21,7 +26,10 @@ from ._util import check_dps, fmt_vector
 from .flight import to_mpf_vector
 from .return_map import ReturnMap
 
-__all__ = ["Orbit", "orbit"]
+__all__ = ["Orbit", "orbit", "iter_orbit", "MAX_STRIDES"]
+
+#: Upper bound of ``strides`` (API and ``orbit --strides``).
+MAX_STRIDES = 100_000
 
 _FALLS = (EnergyTooLow, InvalidState, NoLiftoff, NoTouchdown)
 
@@ -54,38 +62,37 @@ class Orbit:
         return len(self.points) - 1
 
 
-def orbit(model: SlipModel, policy, x0, strides: int, *, dps: int = 30) -> Orbit:
-    """Iterate the return map ``strides`` times from the touchdown state ``x0``.
+def _check_strides(strides) -> int:
+    if isinstance(strides, bool) or not isinstance(strides, int) or not 0 <= strides <= MAX_STRIDES:
+        raise InvalidParameter("strides", strides, f"an integer number of strides between 0 and {MAX_STRIDES}")
+    return strides
 
-    Parameters
-    ----------
-    model : SlipModel
-    policy : Policy or CallablePolicy
-    x0 : sequence
-        Reduced touchdown state ``(z, zd)`` or ``(z, theta, zd, thetad)``.
-    strides : int
-        Number of strides (>= 0).
-    dps : int
 
-    Returns
-    -------
-    Orbit
+def iter_orbit(model: SlipModel, policy, x0, strides: int, *, dps: int = 30):
+    """Yield ``(k, x_k)`` for ``k = 0, 1, ...`` (``x_0`` the start), then a final :class:`Orbit`.
+
+    The generator validates its input before the first item (so bad input raises at the first
+    ``next``), yields each point as soon as its stride is computed, and ends with the complete
+    :class:`Orbit` (status ``"ok"`` or ``"fell"``) as its last item.
 
     Raises
     ------
     InvalidParameter
-        Malformed ``x0``, ``strides`` or ``dps``.
+        Malformed ``x0``, ``strides`` (0..``MAX_STRIDES``) or ``dps``.
+    InvalidState, EnergyTooLow
+        ``x0`` is not a valid touchdown state.
     """
     check_dps(dps)
-    if isinstance(strides, bool) or not isinstance(strides, int) or strides < 0:
-        raise InvalidParameter("strides", strides, "a non-negative integer number of strides")
+    _check_strides(strides)
     rm = ReturnMap(model, policy, dps=dps)
     with mp.workdps(dps + 8):
         x = to_mpf_vector(x0, rm.n, "x0")
         # the start must be a valid touchdown state: raise for invalid input, not a "fall"
         rm.Sigma(x)
-        points = [x]
-        for k in range(1, strides + 1):
+    points = [x]
+    yield 0, x
+    for k in range(1, strides + 1):
+        with mp.workdps(dps + 8):
             try:
                 r = rm.R(x)
                 if not r.flight.on_section:
@@ -97,7 +104,37 @@ def orbit(model: SlipModel, policy, x0, strides: int, *, dps: int = 30) -> Orbit
                     raise InvalidState(f"COM at or below the ground at touchdown (z = {mpmath.nstr(r.x[0], 8)})")
             except _FALLS as exc:
                 msg = f"fell in stride {k} from x={fmt_vector(x)}: {exc}"
-                return Orbit(points=tuple(points), status="fell", message=msg, dps=dps, fell_at=k)
-            x = r.x
-            points.append(x)
-        return Orbit(points=tuple(points), status="ok", message="", dps=dps)
+                yield Orbit(points=tuple(points), status="fell", message=msg, dps=dps, fell_at=k)
+                return
+        x = r.x
+        points.append(x)
+        yield k, x
+    yield Orbit(points=tuple(points), status="ok", message="", dps=dps)
+
+
+def orbit(model: SlipModel, policy, x0, strides: int, *, dps: int = 30) -> Orbit:
+    """Iterate the return map ``strides`` times from the touchdown state ``x0``.
+
+    Parameters
+    ----------
+    model : SlipModel
+    policy : Policy or CallablePolicy
+    x0 : sequence
+        Reduced touchdown state ``(z, zd)`` or ``(z, theta, zd, thetad)``.
+    strides : int
+        Number of strides, ``0 <= strides <= MAX_STRIDES`` (100000).
+    dps : int
+
+    Returns
+    -------
+    Orbit
+
+    Raises
+    ------
+    InvalidParameter
+        Malformed ``x0``, ``strides`` or ``dps``.
+    """
+    last = None
+    for last in iter_orbit(model, policy, x0, strides, dps=dps):
+        pass
+    return last

@@ -112,7 +112,6 @@ def analyze(model: SlipModel, policy: Policy, *, guess=None, dps: int = 30, max_
         "sensing": {...}, "errors": [...], "elapsed_s"}``.
     """
     from symfactor.proofs.cmd_derive import det_json, involution_json, singular_json
-    from symfactor.proofs.cmd_numeric import fixed_point_json
 
     if not isinstance(model, SlipModel):
         raise InvalidParameter("model", type(model).__name__, "a SlipModel")
@@ -156,8 +155,7 @@ def analyze(model: SlipModel, policy: Policy, *, guess=None, dps: int = 30, max_
     errors += errs
     fixed = []
     for fp in fps:
-        d = fixed_point_json(fp)
-        d["eigen_stability"] = fp.eigen_stability
+        d = fp.to_dict()
         d["spectral_radius"] = mpmath.nstr(fp.spectral_radius, dps)
         d["R1_eigenvalues"] = [[mpmath.nstr(mpmath.re(v), 12), mpmath.nstr(mpmath.im(v), 12)] for v in fp.R1_eigenvalues]
         d["det_closed_form"] = None
@@ -271,7 +269,7 @@ def markdown(result: dict) -> str:
                   f"- eigenvalues: {ev}",
                   f"- det D_xR(x_bar) = {f['det']}; closed form |det D_xF_2(G x_bar)| = {f['det_closed_form']} "
                   f"(|difference| {f['abs_difference']})",
-                  f"- stability: **{f['stability']}**" + (f" (eigenvalues: {f['eigen_stability']})" if f.get('eigen_stability') else ""),
+                  f"- stability (eigenvalue class): **{f['stability']}**; singular (det = 0): {f['singular']}",
                   ""]
     if result["errors"]:
         lines += ["## Notes", ""] + [f"- {e}" for e in result["errors"]]
@@ -303,7 +301,7 @@ def print_summary(result: dict, console=None) -> None:
         tab.add_row("  eigenvalues", ev)
         cf = f"{float(f['det_closed_form']):.12g}" if f["det_closed_form"] else "-"
         tab.add_row("  |det DR(x_bar)| / closed form", f"{abs(float(f['det'])):.12g} / {cf}")
-        tab.add_row("  stability", f["stability"] + (f" ({f['eigen_stability']})" if f.get("eigen_stability") else ""))
+        tab.add_row("  stability", f["stability"] + (" (singular: det = 0)" if f.get("singular") else ""))
     if not result["fixed_points"]:
         tab.add_row("fixed points", "none found")
     console.print(tab)

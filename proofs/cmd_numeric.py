@@ -1,54 +1,76 @@
 """``symfactor fixed-point`` and ``symfactor orbit``: the numeric engine from the command line.
 
-Contract (issue 3)::
+Contract (issue 3, extended by issue 8)::
 
-    symfactor fixed-point --model {slip2d,slip3d} --policy EXPR [--param NAME=VALUE ...]
-        [--active-after liftoff|apex] [--E0 X] [--gamma X] [--I X] [--potential EXPR]
-        [--guess a,b[,c,d]] [--dps N] --json
+    symfactor fixed-point --model {slip2d,slip3d} (--policy EXPR | --angle-of-attack A --from vertical|horizontal)
+        [--param NAME=VALUE ...] [--active-after liftoff|apex] [--E0 X] [--gamma X] [--I X]
+        [--potential EXPR] [--guess a,b[,c,d]] [--all] [--scan-points N] [--refine D] [--dps N]
+        [--units si --mass M --stiffness K --leg-length L [--gravity G] (--energy J | --apex-height H --speed V)]
+        --json
     -> {"x", "coordinates", "residual", "iterations", "eigenvalues": [["re","im"],...], "det",
-        "stability", "symmetric", "dps"}
+        "stability", "singular", "symmetric", "symmetry_residual", "dps", "apex": {"height", "forward_speed"}
+        [, "si": {"apex_height_m", "forward_speed_m_s", "gamma", "E0", ...}]}
+       (with --all: a JSON array of such objects, one per symmetric fixed point the scan finds)
 
-    symfactor orbit ... --x0 a,b[,c,d] --strides N [--dps N] --json
+    symfactor orbit ... --x0 a,b[,c,d] --strides N [--dps N] (--json | --jsonl)
     -> {"points": [[...], ...], "status": "ok"|"fell", "message": "..."}
+       (--jsonl: one line {"stride": k, "x": [...]} per point as it is computed, then
+        {"status", "message", "strides"})
 
-Numbers are decimal strings at the working precision (``mpmath.nstr(v, dps)``).  Every failure
-is a :class:`~symfactor.symbolic.errors.SymfactorError` (exit status 2, one line).
+``stability`` is the eigenvalue class (``asymptotically stable`` / ``neutral`` / ``unstable``);
+``singular`` (``det D R = 0``) is its own key.  Numbers are decimal strings at the working precision
+(``mpmath.nstr(v, dps)``).  Every failure is a :class:`~symfactor.symbolic.errors.SymfactorError`
+(exit status 2, one line).  The SI conversion itself lives in :mod:`symfactor.symbolic.units`.
 """
 
 from __future__ import annotations
 
-import mpmath
+import json
+import sys
 
-from symfactor.numeric.fixed_point import find_fixed_point
-from symfactor.numeric.orbit import orbit
+import mpmath
+import sympy as sp
+
+from symfactor.numeric.fixed_point import (MAX_ITER_MAX, POINTS_MAX, POINTS_MIN, REFINE_MAX, find_fixed_point,
+                                           find_fixed_points)
+from symfactor.numeric.orbit import MAX_STRIDES, iter_orbit
+from symfactor.symbolic.errors import InvalidParameter
+from symfactor.symbolic.units import STANDARD_GRAVITY, SlipUnits, attack_angle_policy_angle
 
 from .cli_common import (add_model_options, add_policy_options, check_count, check_dps, emit_json, model_from_args,
                          parse_vector, policy_from_args)
 
-#: Upper bound of ``orbit --strides`` (each stride is a stance integration at working precision).
-MAX_STRIDES = 100_000
+__all__ = ["add_parser", "run_fixed_point", "run_orbit", "fixed_point_json", "orbit_json", "MAX_STRIDES"]
 
-__all__ = ["add_parser", "run_fixed_point", "run_orbit", "fixed_point_json", "orbit_json"]
+_SI_OPTIONS = ("mass", "stiffness", "leg_length", "gravity", "energy", "apex_height", "speed")
 
 
 def _num(v, dps: int) -> str:
     return mpmath.nstr(v, dps)
 
 
-def fixed_point_json(fp) -> dict:
-    """The JSON object of the ``fixed-point`` contract for a :class:`FixedPoint`."""
+def fixed_point_json(fp, units: SlipUnits | None = None, E0=None) -> dict:
+    """The JSON object of the ``fixed-point`` contract (:meth:`FixedPoint.to_dict`, plus ``si``)."""
+    obj = fp.to_dict()
+    if units is not None:
+        obj["si"] = si_json(fp, units, E0)
+    return obj
+
+
+def si_json(fp, units: SlipUnits, E0) -> dict:
+    """The ``si`` object: the gait's apex in SI units and the dimensionless constants used."""
     d = fp.dps
-    return {
-        "x": [_num(v, d) for v in fp.x],
-        "coordinates": list(fp.coordinates),
-        "residual": _num(fp.residual, d),
-        "iterations": int(fp.iterations),
-        "eigenvalues": [[_num(mpmath.re(v), d), _num(mpmath.im(v), d)] for v in fp.eigenvalues],
-        "det": _num(fp.det, d),
-        "stability": fp.stability,
-        "symmetric": bool(fp.symmetric),
-        "dps": d,
-    }
+    with mpmath.workdps(d + 5):
+        apex = {"apex_height_m": None, "forward_speed_m_s": None} if fp.apex is None else {
+            "apex_height_m": _num(units.length_si(fp.apex[0]), d), "forward_speed_m_s": _num(units.speed_si(fp.apex[1]), d)}
+        z = fp.x[0]
+        zd = fp.x[1] if len(fp.x) == 2 else fp.x[2]
+        touchdown = {"height_m": _num(units.length_si(z), d), "vertical_speed_m_s": _num(units.speed_si(zd), d)}
+        return {**apex, "gamma": sp.sstr(units.gamma), "E0": sp.sstr(E0),
+                "gamma_decimal": _num(mpmath.mpf(str(sp.N(units.gamma, d + 5))), d),
+                "E0_decimal": _num(mpmath.mpf(str(sp.N(E0, d + 5))), d),
+                "touchdown": touchdown, "energy_J": _num(units.energy_si(mpmath.mpf(str(sp.N(E0, d + 5)))), d),
+                "units": units.to_dict()}
 
 
 def orbit_json(orb) -> dict:
@@ -64,27 +86,110 @@ def _dps(args) -> int:
     return check_dps(args.dps)
 
 
+# ----------------------------------------------------------------------------- SI and angle-of-attack plumbing
+def _si_setup(args):
+    """Apply ``--units si`` (sets ``args.E0``/``args.gamma``) and ``--angle-of-attack`` (sets the policy).
+
+    Returns ``(units or None, E0 or None)``.
+    """
+    given = [o for o in _SI_OPTIONS if getattr(args, o, None) is not None]
+    units = E0 = None
+    if args.units == "si":
+        if args.model != "slip2d":
+            raise InvalidParameter("--units", "si", "--model slip2d with --units si (the SLIP; slip3d's pitch "
+                                   "constants are given in model units)")
+        for opt in ("E0", "gamma"):
+            if getattr(args, opt) is not None:
+                raise InvalidParameter(f"--{opt}", getattr(args, opt),
+                                       "no --E0/--gamma with --units si (they are computed from the SI inputs)")
+        missing = [o for o in ("mass", "stiffness", "leg_length") if getattr(args, o) is None]
+        if missing:
+            raise InvalidParameter("--" + missing[0].replace("_", "-"), None, "a value with --units si (SI units)")
+        units = SlipUnits.from_user(args.mass, args.stiffness, args.leg_length, args.gravity)
+        apex = (args.apex_height, args.speed)
+        if args.energy is not None and any(v is not None for v in apex):
+            raise InvalidParameter("--energy", args.energy, "either --energy or --apex-height with --speed, not both")
+        if args.energy is not None:
+            E0 = units.E0_from_energy(args.energy)
+        elif all(v is not None for v in apex):
+            E0 = units.E0_from_apex(*apex)
+        else:
+            which = "--apex-height" if args.apex_height is None else "--speed"
+            raise InvalidParameter(which, None, "the gait's energy as --energy J or as --apex-height H with --speed V")
+        args.E0, args.gamma = E0, units.gamma
+    elif given:
+        o = given[0]
+        raise InvalidParameter("--" + o.replace("_", "-"), getattr(args, o), "--units si to give SI quantities")
+    aoa = getattr(args, "angle_of_attack", None)
+    if aoa is not None:
+        if args.policy is not None:
+            raise InvalidParameter("--angle-of-attack", aoa, "either --policy or --angle-of-attack, not both")
+        phi = attack_angle_policy_angle(aoa, args.aoa_from)
+        args.policy = sp.sstr(phi)
+        args.active_after = "apex"
+    elif args.policy is None:
+        raise InvalidParameter("--policy", None, "a leg-angle policy (or --angle-of-attack A for the constant angle (44))")
+    return units, E0
+
+
+def _print_si(units: SlipUnits, E0, dps: int) -> None:
+    def n(v):
+        return mpmath.nstr(mpmath.mpf(str(sp.N(v, dps + 5))), 10)
+
+    print("SI -> model (lengths / l0, time / sqrt(l0/g), energy / (m g l0), potential zero at the ground)")
+    print(f"  gamma = k l0 / (m g)   = {sp.sstr(units.gamma)} = {n(units.gamma)}")
+    print(f"  E0    = E / (m g l0)   = {sp.sstr(E0)} = {n(E0)}  (E = {n(E0 * units.energy_unit)} J)")
+    print(f"  time unit sqrt(l0/g) = {n(units.time_unit)} s, speed unit sqrt(g l0) = {n(units.speed_unit)} m/s")
+
+
 def run_fixed_point(args) -> int:
+    units, E0 = _si_setup(args)
     model = model_from_args(args)
     policy = policy_from_args(args)
     dps = _dps(args)
     n = len(model.reduced)
+    check_count(args.scan_points, "--scan-points", POINTS_MIN, POINTS_MAX)
+    check_count(args.refine, "--refine", 0, REFINE_MAX)
+    check_count(args.max_iter, "--max-iter", 1, MAX_ITER_MAX)
     guess = parse_vector(args.guess, "--guess", n) if args.guess is not None else None
-    fp = find_fixed_point(model, policy, guess=guess, dps=dps)
-    obj = fixed_point_json(fp)
+    if args.all and guess is not None:
+        raise InvalidParameter("--all", "with --guess", "--all (scan for every symmetric fixed point) or --guess, not both")
+    E0v = E0 if E0 is not None else model.E0
+    kw = dict(dps=dps, points=args.scan_points, refine=args.refine, max_iter=args.max_iter)
+    if args.all:
+        fps, failures = find_fixed_points(model, policy, **kw)
+        for f in failures:
+            sys.stderr.write(f"symfactor: note: {f}\n")
+    else:
+        fps = [find_fixed_point(model, policy, guess=guess, **kw)]
+    objs = [fixed_point_json(fp, units, E0v) for fp in fps]
     if args.json:
-        emit_json(obj)
+        emit_json(objs if args.all else objs[0])
         return 0
-    print(f"fixed point of R = R2 o R1 for {model!r}")
+    print(f"fixed point{'s' if args.all else ''} of R = R2 o R1 for {model!r}")
     print(f"  policy      {policy!r}")
-    for name, v in zip(obj["coordinates"], obj["x"]):
-        print(f"  {name:<10}  {v}")
-    print(f"  residual    {obj['residual']}  after {obj['iterations']} Newton iterations (dps {dps})")
-    for re, im in obj["eigenvalues"]:
-        print(f"  eigenvalue  {re} {'+' if not im.startswith('-') else '-'} {im.lstrip('-')} i")
-    print(f"  det DR      {obj['det']}")
-    print(f"  stability   {obj['stability']}" + (f" (eigenvalues: {fp.eigen_stability})" if fp.eigen_stability else ""))
-    print(f"  symmetric   {obj['symmetric']}")
+    if units is not None:
+        _print_si(units, E0v, dps)
+    for i, (fp, obj) in enumerate(zip(fps, objs)):
+        if args.all:
+            print(f"fixed point {i + 1} of {len(fps)}")
+        for name, v in zip(obj["coordinates"], obj["x"]):
+            print(f"  {name:<10}  {v}")
+        print(f"  residual    {obj['residual']}  after {obj['iterations']} Newton iterations (dps {dps})")
+        for re, im in obj["eigenvalues"]:
+            print(f"  eigenvalue  {re} {'+' if not im.startswith('-') else '-'} {im.lstrip('-')} i")
+        print(f"  det DR      {obj['det']}")
+        print(f"  stability   {obj['stability']}")
+        print(f"  singular    {obj['singular']}  (whether det DR = 0)")
+        print(f"  symmetric   {obj['symmetric']}  (|R1(x) - x|, |R2(x) - x| <= {obj['symmetry_residual']})"
+              + (f"; {fp.symmetry_note}" if fp.symmetry_note else ""))
+        if obj["apex"] is not None:
+            a = obj["apex"]
+            line = f"  apex        height {a['height']}, forward speed {a['forward_speed']} (model units)"
+            print(line)
+            if units is not None:
+                s = obj["si"]
+                print(f"  apex (SI)   height {s['apex_height_m']} m, forward speed {s['forward_speed_m_s']} m/s")
     return 0
 
 
@@ -94,34 +199,117 @@ def run_orbit(args) -> int:
     dps = _dps(args)
     n = len(model.reduced)
     check_count(args.strides, "--strides", 0, MAX_STRIDES)
+    if args.json and args.jsonl:
+        raise InvalidParameter("--jsonl", True, "either --json (one object at the end) or --jsonl (streamed lines)")
     x0 = parse_vector(args.x0, "--x0", n)
-    orb = orbit(model, policy, x0, args.strides, dps=dps)
-    obj = orbit_json(orb)
-    if args.json:
-        emit_json(obj)
+    gen = iter_orbit(model, policy, x0, args.strides, dps=dps)
+    if args.jsonl:
+        for item in gen:
+            if isinstance(item, tuple):
+                k, x = item
+                sys.stdout.write(json.dumps({"stride": k, "x": [_num(v, dps) for v in x]}) + "\n")
+            else:
+                sys.stdout.write(json.dumps({"status": item.status, "message": item.message,
+                                             "strides": item.strides}) + "\n")
+            sys.stdout.flush()
         return 0
-    print("  ".join(f"{c:>{dps + 4}}" for c in model.coordinate_names))
-    for p in obj["points"]:
-        print("  ".join(f"{v:>{dps + 4}}" for v in p))
+    if args.json:
+        orb = _with_progress(gen, args.strides)
+        emit_json(orbit_json(orb))
+        return 0
+    print("  ".join(f"{c:>{dps + 4}}" for c in model.coordinate_names), flush=True)
+    orb = None
+    for item in gen:  # rows appear as the strides are computed
+        if isinstance(item, tuple):
+            print("  ".join(f"{_num(v, dps):>{dps + 4}}" for v in item[1]), flush=True)
+        else:
+            orb = item
     print(f"status: {orb.status}" + (f" ({orb.message})" if orb.message else ""))
     return 0
 
 
+def _with_progress(gen, strides: int):
+    """Drain ``iter_orbit``; a progress bar on stderr when it is a terminal. Returns the Orbit."""
+    if not sys.stderr.isatty() or strides < 2:
+        for item in gen:
+            last = item
+        return last
+    from rich.console import Console  # noqa: PLC0415
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn  # noqa: PLC0415
+
+    with Progress(TextColumn("orbit"), BarColumn(), TextColumn("{task.completed}/{task.total} strides"),
+                  TimeRemainingColumn(), console=Console(stderr=True), transient=True) as prog:
+        task = prog.add_task("orbit", total=strides)
+        for item in gen:
+            if isinstance(item, tuple):
+                prog.update(task, completed=item[0])
+            last = item
+    return last
+
+
+def _add_si_options(p) -> None:
+    g = p.add_argument_group(
+        "SI units (slip2d)",
+        "With --units si the model constants are computed: gamma = k l0/(m g), E0 = E/(m g l0) (potential zero at "
+        "the ground), time unit sqrt(l0/g); outputs in both unit systems. Limits: 1e-6 < mass < 1e6 kg, "
+        "1e-3 < stiffness < 1e9 N/m, 1e-4 < leg length < 1e3 m, 1e-3 < gravity < 1e3 m/s^2, energy < 1e12 J, "
+        "apex height < 1e4 m, 0 <= speed < 1e4 m/s; the resulting E0 and gamma must also pass the model's bounds.")
+    g.add_argument("--units", choices=["model", "si"], default="model",
+                   help="unit system of the inputs (default: the dimensionless model)")
+    g.add_argument("--mass", default=None, metavar="M", help="body mass [kg]")
+    g.add_argument("--stiffness", default=None, metavar="K", help="leg stiffness [N/m]")
+    g.add_argument("--leg-length", dest="leg_length", default=None, metavar="L", help="leg rest length [m]")
+    g.add_argument("--gravity", default=None, metavar="G",
+                   help=f"gravity [m/s^2] (default {float(STANDARD_GRAVITY)})")
+    g.add_argument("--energy", default=None, metavar="J", help="total energy of the gait [J], zero at the ground")
+    g.add_argument("--apex-height", dest="apex_height", default=None, metavar="H",
+                   help="apex height [m] of a state of the gait's energy (with --speed)")
+    g.add_argument("--speed", default=None, metavar="V", help="forward speed [m/s] at that apex")
+
+
 def add_parser(subparsers) -> None:
     """Add the ``fixed-point`` and ``orbit`` subcommands."""
-    fp = subparsers.add_parser("fixed-point", help="symmetric fixed point of R = R2 o R1, eigenvalues, stability")
+    fp = subparsers.add_parser(
+        "fixed-point", help="symmetric fixed point of R = R2 o R1, eigenvalues, stability",
+        description="Fixed point of the return map by a scan of the symmetric stance orbits (footnote 12) and "
+                    "Newton. JSON 'stability' is the eigenvalue class, 'singular' says det DR = 0, 'symmetric' is "
+                    f"computed (never an error). Limits: --dps 15..1000, --scan-points {POINTS_MIN}..{POINTS_MAX} "
+                    f"(about 10 ms per point in slip2d, 100 ms in slip3d), --refine 0..{REFINE_MAX}, "
+                    f"--max-iter 1..{MAX_ITER_MAX}.")
     add_model_options(fp)
-    add_policy_options(fp)
+    add_policy_options(fp, required=False)
+    fp.add_argument("--angle-of-attack", dest="angle_of_attack", default=None, metavar="A",
+                    help="constant touchdown angle (44) in radians (a constant expression such as pi/5) instead of "
+                         "--policy; implies --active-after apex and puts the toe ahead of the body "
+                         "(0 < A < pi/2, else exit 2)")
+    fp.add_argument("--from", dest="aoa_from", choices=["vertical", "horizontal"], default="vertical",
+                    help="reference of --angle-of-attack (default vertical)")
     fp.add_argument("--guess", default=None, metavar="a,b[,c,d]", help="starting touchdown state for Newton")
+    fp.add_argument("--all", action="store_true",
+                    help="every symmetric fixed point the scan finds (JSON: an array of results)")
+    fp.add_argument("--scan-points", dest="scan_points", type=int, default=40, metavar="N",
+                    help=f"uniform scan grid of mid-stance heights, {POINTS_MIN}..{POINTS_MAX} (default 40)")
+    fp.add_argument("--refine", type=int, default=6, metavar="D",
+                    help=f"adaptive scan: bisect cells where the symmetry residual h2(x0, 2 zd0) changes fast "
+                         f"enough to hide two roots, up to D levels, 0..{REFINE_MAX} (default 6; 0 = uniform grid)")
+    fp.add_argument("--max-iter", dest="max_iter", type=int, default=30, metavar="N",
+                    help=f"Newton iteration limit, 1..{MAX_ITER_MAX} (default 30)")
     fp.add_argument("--dps", type=int, default=30, help="working precision in decimal digits (default 30)")
     fp.add_argument("--json", action="store_true", help="print JSON")
+    _add_si_options(fp)
     fp.set_defaults(run=run_fixed_point)
 
-    ob = subparsers.add_parser("orbit", help="iterate the return map R for N strides")
+    ob = subparsers.add_parser(
+        "orbit", help="iterate the return map R for N strides",
+        description=f"Iterate R. At most {MAX_STRIDES} strides (each is a stance integration at working precision, "
+                    "about 5-50 ms at 20-30 digits); rows are printed as they are computed, --jsonl streams JSON "
+                    "lines, --json shows a progress bar on a terminal's stderr.")
     add_model_options(ob)
     add_policy_options(ob)
     ob.add_argument("--x0", required=True, metavar="a,b[,c,d]", help="starting touchdown state")
-    ob.add_argument("--strides", type=int, required=True, help="number of strides")
+    ob.add_argument("--strides", type=int, required=True, help=f"number of strides, 0..{MAX_STRIDES}")
     ob.add_argument("--dps", type=int, default=30, help="working precision in decimal digits (default 30)")
-    ob.add_argument("--json", action="store_true", help="print JSON")
+    ob.add_argument("--json", action="store_true", help="print one JSON object at the end")
+    ob.add_argument("--jsonl", action="store_true",
+                    help="stream one JSON line per point as it is computed, then a status line")
     ob.set_defaults(run=run_orbit)

@@ -177,11 +177,12 @@ def test_newton_failure_reports_residual_and_tolerance():
 
 
 def test_classify():
-    assert classify([mpmath.mpc(0.5, 0.1)], mpmath.mpf("0.26"), mpmath.mpf("1e-20")) == ("asymptotically stable", None)
-    assert classify([mpmath.mpc(1.2, 0)], mpmath.mpf("1.2"), mpmath.mpf("1e-20")) == ("unstable", None)
-    assert classify([mpmath.mpc(0, 1)], mpmath.mpf(1), mpmath.mpf("1e-20")) == ("neutral", None)
+    assert classify([mpmath.mpc(0.5, 0.1)], mpmath.mpf("0.26"), mpmath.mpf("1e-20")) == ("asymptotically stable", False)
+    assert classify([mpmath.mpc(1.2, 0)], mpmath.mpf("1.2"), mpmath.mpf("1e-20")) == ("unstable", False)
+    assert classify([mpmath.mpc(0, 1)], mpmath.mpf(1), mpmath.mpf("1e-20")) == ("neutral", False)
     assert classify([mpmath.mpc(0.5, 0), mpmath.mpc(0, 0)], mpmath.mpf(0), mpmath.mpf("1e-20")) == (
-        "singular", "asymptotically stable")
+        "asymptotically stable", True)
+    assert classify([mpmath.mpc(1.5, 0), mpmath.mpc(0, 0)], mpmath.mpf(0), mpmath.mpf("1e-20")) == ("unstable", True)
 
 
 def test_3dof_body_frame_policy_fixed_point_is_singular_and_stable():
@@ -195,7 +196,8 @@ def test_3dof_body_frame_policy_fixed_point_is_singular_and_stable():
     pol = body_constant(sp.pi / 2 - sp.Rational(10562, 10000))
     guess = ("0.8717363", "-0.0025350", "-0.1327134", "-0.0191010")
     fp = find_fixed_point(m, pol, guess=guess, dps=20)
-    assert fp.symmetric and fp.stability == "singular" and fp.eigen_stability == "asymptotically stable"
+    assert fp.symmetric and fp.singular and fp.stability == fp.eigen_stability == "asymptotically stable"
+    assert fp.to_dict()["stability"] == "asymptotically stable" and fp.to_dict()["singular"] is True
     with mpmath.workdps(20):
         # touchdown height from (19): z = cos(phi_TD) with phi_TD = 2 pi - beta - theta_TD
         beta = mpmath.pi / 2 - mpmath.mpf("1.0562")
@@ -244,9 +246,9 @@ def test_no_candidate_message_counts_the_scan_instead_of_a_fake_residual():
     e = info.value
     msg = str(e)
     assert isinstance(e, NoConvergence) and msg.startswith("no symmetric fixed point found")
-    assert "40 mid-stance orbits scanned" in msg and "0 sign changes" in msg
-    assert "residual" not in msg and "tolerance" not in msg
-    assert (e.scanned, e.sign_changes, e.found) == (40, 0, 0)
+    assert f"{e.scanned} mid-stance orbits scanned ({e.refined} added by the adaptive refinement)" in msg
+    assert "0 sign changes" in msg and "residual" not in msg and "tolerance" not in msg
+    assert (e.scanned - e.refined, e.sign_changes, e.found) == (40, 0, 0)
     with pytest.raises(NoSymmetricFixedPoint, match=r"only \d+ symmetric fixed-point candidates? found, candidate index 9"):
         find_fixed_point(M2, rhex(14, 1, sp.pi), dps=20, candidate=9)
 

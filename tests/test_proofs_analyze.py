@@ -64,7 +64,10 @@ def test_singular_policy_is_reported_singular():
     res = analyze(slip2d(), constant_angle(sp.Rational(1, 2)), dps=16, max_fixed_points=1)
     assert res["symbolic"]["globally_singular"] is True
     assert res["sensing"]["velocity_sensing"] is True  # apex detection (Section 3.3.1)
-    assert res["fixed_points"] and res["fixed_points"][0]["stability"] == "singular"
+    f = res["fixed_points"][0] if res["fixed_points"] else None
+    assert f is not None and f["singular"] is True  # det = 0; stability is the eigenvalue class (issue 8)
+    rho = max(abs(complex(float(re), float(im))) for re, im in f["eigenvalues"])
+    assert f["stability"] == ("asymptotically stable" if rho < 1 else "unstable")
 
 
 def test_paper_policy_k1_is_an_involution():
