@@ -1,0 +1,111 @@
+"""Guard events of any phase: Taylor integration to the first crossing, with the root at t = 0 skipped.
+
+One function, :func:`flow_to_guard`, integrates an ODE tape (compiled by
+:func:`symfactor.numeric.taylor.compile_tape` with the guard as auxiliary output) from ``x0``
+until the guard ``g`` crosses zero in ``direction`` (+1: from below; -1: from above).  It uses
+the machinery of :mod:`symfactor.numeric.stance` (Jorba-Zou order and step, Descartes bound on
+the roots of the step polynomial, bisection isolation and safeguarded Newton polish), applied to
+``direction * g`` so that every event becomes an upward crossing.
+
+Sign rule and the root at ``t = 0``: ``direction * g(x0)`` must be negative, or zero to working
+precision (``|g(x0)| <= 10^-(dps-3)``: the start lies on the guard surface, e.g. a touchdown state
+on the liftoff surface); then the first step uses ``P(tau)/tau`` (the factor ``tau`` divided out
+exactly; once more for a grazing start) whose value at 0 must be negative.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gmpy2
+
+from symfactor.symbolic.errors import InvalidState, NoLiftoff
+
+from .stance import (MAX_STEPS, _advance, _descartes, _finite, _first_upward_root_bracket, _negative_on,
+                     _newton_root, _step_size, taylor_order)
+from .taylor import horner
+
+__all__ = ["flow_to_guard"]
+
+
+def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, what: str = "guard"):
+    """Integrate to the first ``direction``-crossing of the tape's auxiliary guard.
+
+    Parameters
+    ----------
+    tape : Tape
+        ``"ode"`` tape; inputs are the state (first ``n``) and possibly variational entries;
+        ``aux[0]`` is the guard.
+    n : int
+        Size of the state whose series control the step (variational entries follow it).
+    x0 : list of mpfr
+        Initial values of all tape inputs (inside an :func:`~symfactor.numeric.taylor.mpfr_context`).
+    direction : {+1, -1}
+    dps : int
+    t_max : float
+        Largest time; :class:`NoLiftoff` beyond it.
+
+    Returns
+    -------
+    (t, state, steps)
+        Event time, all tape inputs at the event, number of Taylor steps.
+
+    Raises
+    ------
+    InvalidState
+        ``direction * g(x0) > 0`` (already past the guard), a non-finite field, or a start on the
+        surface moving the wrong way.
+    NoLiftoff
+        No crossing before ``t_max`` (or the step size collapsed).
+    """
+    order = taylor_order(dps)
+    state = list(x0)
+    t = gmpy2.mpfr(0)
+    tol_surface = gmpy2.mpfr(10) ** (-(dps - 3))
+    g0 = direction * tape.series_aux(state, 1)[1][0][0]
+    if g0 > tol_surface:
+        raise InvalidState(f"{what}: the start {[float(v) for v in x0[:n]]} is already past the guard "
+                           f"(direction*g = {float(g0):.3e} > 0); expected a state before the event surface")
+    on_surface = abs(g0) <= tol_surface
+    first = True
+    steps = 0
+    while True:
+        if steps >= MAX_STEPS:
+            raise NoLiftoff(t_max, [float(v) for v in state[:n]], f"{what}: step size collapsed after {steps} steps")
+        series, (gser,) = tape.series_aux(state, order)
+        if not _finite(series):
+            raise InvalidState(f"{what}: the field is not finite at state {[float(v) for v in state[:n]]}")
+        h = gmpy2.mpfr(_step_size(series[:n], order, max(t_max - float(t), 1e-300)))
+        steps += 1
+        poly = [direction * c for c in gser]
+        if first and on_surface:
+            poly = poly[1:]
+            divided = 1
+            while abs(poly[0]) <= tol_surface and divided < 3:
+                poly = poly[1:]
+                divided += 1
+            if not poly[0] < 0:
+                raise InvalidState(
+                    f"{what}: the start is on the guard surface but moves away from it the wrong way "
+                    f"(first non-vanishing derivative of direction*g, order {divided}: "
+                    f"{float(poly[0]) * math.factorial(divided):.3e} >= 0)")
+        elif not poly[0] < 0:
+            raise InvalidState(f"{what}: guard crossed without detection at t = {float(t)}")
+        first = False
+        if _negative_on(poly, h):
+            br = None
+        elif not horner(poly, h) > 0 and _descartes(poly, h * 0, h / 2) == 0:
+            h = h / 2
+            br = None
+        else:
+            br = _first_upward_root_bracket(poly, h)
+            if br is None and horner(poly, h) > 0:
+                br = (h * 0, h)
+        if br is not None:
+            tol = gmpy2.mpfr(2) ** (-(gmpy2.get_context().precision - 2)) * max(1, abs(t) + abs(h))
+            tau, _ = _newton_root(poly, br[0], br[1], tol)
+            return t + tau, _advance(series, tau), steps
+        state = _advance(series, h)
+        t = t + h
+        if t >= t_max:
+            raise NoLiftoff(t_max, [float(v) for v in state[:n]], f"{what}: no crossing")

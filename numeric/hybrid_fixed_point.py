@@ -1,0 +1,303 @@
+"""Fixed points of the return map of any HybridModel: scan, Newton with rising precision, stability.
+
+1. **Scan.**  The residual ``|P(x) - x|`` is evaluated on a grid over the section's ``box``
+   (at ``SCAN_DPS``); every grid point whose residual is a local minimum of its neighbours
+   starts a Newton iteration at low precision; converged points are merged when they agree to
+   ``1e-8`` (relative to the box).
+2. **Polish.**  Newton on ``P(x) - x`` with the variational Jacobian, the precision rising
+   with the digits gained (``min(dps, 2 digits + 8)``), the last steps at the full ``dps``.
+3. **Quality.**  Residual, eigenvalues (:func:`mpmath.eig`), ``det DP``, stability class from
+   :func:`symfactor.numeric.fixed_point.classify`, and ``symmetric`` from the section's
+   symmetry test (the orbit is invariant under a reversor that holds).
+
+Results are :class:`HybridFixedPoint` objects whose :meth:`~HybridFixedPoint.to_dict` is the
+contract of ``symfactor fixed-point``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import mpmath
+import sympy as sp
+from mpmath import mp
+
+from symfactor.symbolic.errors import InvalidParameter, NoConvergence, SymfactorError
+from symfactor.symbolic.models.hybrid import HybridModel
+
+from ._util import check_dps
+from .fixed_point import classify
+from .hybrid_map import HybridMap
+from .taylor import cached_tape, compile_tape, mpfr_context, prec_bits, to_mpf, to_mpfr
+
+__all__ = ["HybridFixedPoint", "newton", "scan", "fixed_points", "fixed_point_at", "symmetry_defect", "SCAN_DPS"]
+
+SCAN_DPS = 15
+
+
+@dataclass(frozen=True)
+class HybridFixedPoint:
+    """A fixed point of a HybridModel's return map with its quality and linear stability.
+
+    Attributes
+    ----------
+    x : tuple of mpf
+        Section coordinates (``coordinates`` order).
+    residual : mpf
+        ``|P(x) - x|_inf`` at ``dps``.
+    iterations : int
+    jacobian : mpmath.matrix
+        ``DP(x)`` from the variational equations.
+    eigenvalues : tuple of mpc
+    det : mpf
+    stability : str
+        :func:`~symfactor.numeric.fixed_point.classify` of the eigenvalues.
+    singular : bool
+        ``|det DP| <= 10^-(dps-5)``.
+    symmetric : bool
+        The section's symmetry test vanishes and its reversor holds (False when the model
+        declares none).
+    symmetry_defect : mpf or None
+    times : tuple of mpf
+        Phase durations of the periodic orbit.
+    history : tuple of mpf
+        Residual before each Newton step.
+    dps : int
+    coordinates : list of str
+    model : str
+    section : str
+    """
+
+    x: tuple
+    residual: object
+    iterations: int
+    jacobian: object
+    eigenvalues: tuple
+    det: object
+    stability: str
+    singular: bool
+    symmetric: bool
+    symmetry_defect: object
+    times: tuple
+    history: tuple
+    dps: int
+    coordinates: list
+    model: str = ""
+    section: str = ""
+
+    @property
+    def spectral_radius(self):
+        return max(abs(v) for v in self.eigenvalues)
+
+    def to_dict(self) -> dict:
+        """The ``fixed-point`` JSON contract (decimal strings at ``dps`` digits) plus extras."""
+        d = self.dps
+        s = lambda v: mpmath.nstr(v, d)  # noqa: E731
+        with mp.workdps(d):
+            return self._dict(s, d)
+
+    def _dict(self, s, d) -> dict:
+        return {
+            "x": [s(v) for v in self.x], "coordinates": list(self.coordinates), "residual": mpmath.nstr(self.residual, 5),
+            "iterations": int(self.iterations),
+            "eigenvalues": [[s(mpmath.re(v)), s(mpmath.im(v))] for v in self.eigenvalues],
+            "det": s(self.det), "stability": self.stability, "symmetric": bool(self.symmetric), "dps": d,
+            "singular": bool(self.singular), "moduli": [s(abs(v)) for v in self.eigenvalues],
+            "times": [s(v) for v in self.times], "model": self.model, "section": self.section,
+        }
+
+
+def _eval(hmap: HybridMap, x, jacobian=True):
+    r = hmap(x, jacobian=jacobian)
+    with mp.workdps(hmap.dps + 8):
+        F = [r.x[i] - mpmath.mpf(x[i]) for i in range(hmap.n)]
+        return r, F, max(abs(v) for v in F)
+
+
+def newton(hmap: HybridMap, x, *, tol=None, max_iter: int = 40):
+    """Damped Newton on ``P(x) - x`` with rising precision; returns ``(x, residual, iterations, history, eval)``.
+
+    Raises
+    ------
+    NoConvergence
+        The residual did not reach ``tol`` (default ``10^-dps``) or ``DP - I`` is singular.
+    """
+    full = hmap.dps
+    tol = mpmath.mpf(10) ** (-full) if tol is None else mpmath.mpf(tol)
+    maps = {full: hmap}
+
+    def at(p):
+        if p not in maps:
+            maps[p] = hmap.at(p)
+        return maps[p]
+
+    p = min(full, 15)
+    with mp.workdps(full + 8):
+        x = [mpmath.mpf(v) for v in x]
+        r, F, res = _eval(at(p), x)
+        history, it = [], 0
+        while True:
+            history.append(res)
+            if p == full and res <= tol:
+                break
+            if it >= max_iter:
+                break
+            if p < full and res <= mpmath.mpf(10) ** (-(p - 3)):
+                p = min(full, 2 * p + 8)
+                r, F, res = _eval(at(p), x)
+                history.pop()
+                continue
+            A = r.jacobian - mpmath.eye(hmap.n)
+            try:
+                step = mpmath.lu_solve(A, mpmath.matrix(F))
+            except ZeroDivisionError:
+                raise NoConvergence("fixed-point Newton", mpmath.nstr(res, 5), mpmath.nstr(tol, 5), it,
+                                    "DP - I is singular (an eigenvalue 1: use a section that removes the "
+                                    "conserved quantity)") from None
+            digits = int(-mpmath.log10(res)) if res > 0 else full
+            pn = min(full, max(p, 2 * digits + 8))
+            lam, accepted = mpmath.mpf(1), False
+            for _ in range(12):
+                xn = [x[i] - lam * step[i] for i in range(hmap.n)]
+                try:
+                    rn, Fn, resn = _eval(at(pn), xn)
+                except SymfactorError:
+                    lam /= 2
+                    continue
+                if resn < res or resn <= tol:
+                    accepted = True
+                    break
+                lam /= 2
+            it += 1
+            if not accepted:
+                break
+            x, r, F, res, p = xn, rn, Fn, resn, pn
+        if p != full:
+            r, F, res = _eval(at(full), x)
+            history.append(res)
+        if not res <= tol:
+            raise NoConvergence("fixed-point Newton on P(x) - x", mpmath.nstr(res, 5), mpmath.nstr(tol, 5), it,
+                                "try another --guess or a higher --dps")
+        return tuple(x), res, it, tuple(history), r
+
+
+def _box(hmap: HybridMap):
+    box = hmap.section.box
+    if box is None:
+        raise InvalidParameter("--guess", None, f"a starting point: section {hmap.section.name!r} of model "
+                               f"{hmap.model.name!r} declares no scan box")
+    out = []
+    for lo, hi in box:
+        a, b = (float(sp.N(hmap.model.bind(e), 20)) for e in (lo, hi))
+        if not a < b:
+            raise InvalidParameter("box", (a, b), "lo < hi")
+        out.append((a, b))
+    return out
+
+
+def scan(hmap: HybridMap, *, points: int = 9, report: dict | None = None) -> list:
+    """Fixed points found from a ``points^n`` grid over the section's box (low precision).
+
+    Returns
+    -------
+    list of tuple of mpf
+        Distinct converged points at ``SCAN_DPS`` (sorted by the first coordinate).
+    """
+    low = hmap.at(min(SCAN_DPS, hmap.dps))
+    box = _box(hmap)
+    axes = [[a + (b - a) * (i + 0.5) / points for i in range(points)] for a, b in box]
+    res = {}
+    for idx in itertools.product(range(points), repeat=hmap.n):
+        x = [axes[k][i] for k, i in enumerate(idx)]
+        try:
+            _, _, r = _eval(low, [mpmath.mpf(v) for v in x], jacobian=False)
+            res[idx] = float(r)
+        except SymfactorError:
+            continue
+    starts = []
+    for idx, r in res.items():
+        nb = [tuple(i + d for i, d in zip(idx, dd)) for dd in itertools.product((-1, 0, 1), repeat=hmap.n)]
+        if all(res.get(j, float("inf")) >= r for j in nb):
+            starts.append((r, [axes[k][i] for k, i in enumerate(idx)]))
+    starts.sort(key=lambda t: t[0])
+    found: list = []
+    scale = [b - a for a, b in box]
+    for _, x in starts:
+        try:
+            xf, *_ = newton(low, x, tol=mpmath.mpf(10) ** (-(low.dps - 3)), max_iter=25)
+        except SymfactorError:
+            continue
+        if not all(a - 0.5 * s <= float(v) <= b + 0.5 * s for v, (a, b), s in zip(xf, box, scale)):
+            continue
+        if any(max(abs(float(a - b)) / s for a, b, s in zip(xf, y, scale)) < 1e-8 for y in found):
+            continue
+        found.append(xf)
+    if report is not None:
+        report.update(grid=points**hmap.n, evaluated=len(res), starts=len(starts), found=len(found))
+    return sorted(found, key=lambda v: [float(c) for c in v])
+
+
+def symmetry_defect(hmap: HybridMap, x, ev):
+    """``(holds, defect)``: the section's symmetry test at ``x`` with the state after the first
+    transition of the evaluation ``ev``; ``holds`` is False when the named reversor does not hold."""
+    sec = hmap.section
+    if sec.symmetry is None:
+        return None, None
+    model = hmap.model
+    rev = {r.name: r for r in model.verified_reversors()}
+    if sec.symmetry_reversor not in rev:
+        raise InvalidParameter("symmetry_reversor", sec.symmetry_reversor, f"one of {sorted(rev)}")
+    ph = model.phase(model.cycle[0].phase)
+    inputs = list(sec.coordinates) + list(ph.state)
+    exprs = [model.bind(e) for e in sec.symmetry]
+    tape = cached_tape((model.key, "symmetry", sec.name), lambda: compile_tape(exprs, inputs, mode="map"))
+    with mpfr_context(prec_bits(hmap.dps)):
+        vals = tape([to_mpfr(v) for v in list(x) + list(ev.states[0])])
+    with mp.workdps(hmap.dps):
+        defect = max(abs(to_mpf(v)) for v in vals)
+    return bool(rev[sec.symmetry_reversor].holds), defect
+
+
+def fixed_point_at(hmap: HybridMap, guess, *, tol=None, max_iter: int = 40) -> FixedPoint:
+    """Polish ``guess`` to a fixed point of ``hmap`` and classify it."""
+    dps = hmap.dps
+    x, res, it, hist, r = newton(hmap, guess, tol=tol, max_iter=max_iter)
+    with mp.workdps(dps + 8):
+        J = r.jacobian
+        E, _ = mpmath.eig(J)
+        det = mpmath.det(J)
+        tol_c = mpmath.mpf(10) ** (-max(dps - 5, 5))
+        stability, _ = classify(E, det, tol_c)
+        holds, defect = symmetry_defect(hmap, x, r)
+        symmetric = bool(holds and defect <= mpmath.mpf(10) ** (-(dps - 5)))
+    with mp.workdps(dps):
+        return HybridFixedPoint(x=tuple(+v for v in x), residual=+res, iterations=it, jacobian=J * 1,
+                                eigenvalues=tuple(+v for v in E), det=+det, stability=stability,
+                                singular=bool(abs(det) <= tol_c), symmetric=symmetric, symmetry_defect=defect,
+                                times=r.times, history=hist, dps=dps, coordinates=list(hmap.coordinates),
+                                model=hmap.model.name, section=hmap.section.name)
+
+
+def fixed_points(model: HybridModel, *, section: str | None = None, dps: int = 30, guess=None, points: int = 9,
+                 report: dict | None = None) -> list:
+    """Every fixed point the scan finds (or the one from ``guess``), polished at ``dps``.
+
+    Raises
+    ------
+    NoSymmetricFixedPoint
+        The scan found none.
+    """
+    check_dps(dps)
+    hmap = HybridMap(model, section, dps)
+    if guess is not None:
+        return [fixed_point_at(hmap, guess)]
+    info: dict = {} if report is None else report
+    cands = scan(hmap, points=points, report=info)
+    if not cands:
+        raise NoConvergence(f"fixed-point scan of {model.name} on section {hmap.section.name!r}", "none found",
+                            "a fixed point", None, f"{info.get('evaluated', 0)} of {info.get('grid', 0)} grid points "
+                            f"evaluated, {info.get('starts', 0)} Newton starts; give --guess")
+    return [fixed_point_at(hmap, c) for c in cands]
+
+

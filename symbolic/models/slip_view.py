@@ -1,0 +1,42 @@
+"""A :class:`~symfactor.symbolic.models.hybrid.HybridModel` view of a :class:`SlipModel`.
+
+slip2d and slip3d keep their own engine (:mod:`symfactor.numeric.return_map`); this view lists
+them next to the other models (``symfactor models``): stance (13) and flight (16) phases,
+liftoff ``zeta = 1`` upwards and touchdown ``z - cos(phi) = 0`` downwards with the leg angle
+``phi`` a policy variable (so the view is described, not run), the touchdown section (20)-(24)
+and the reversor ``G_hat`` of (14), (18) on both phases.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from .hybrid import Guard, HybridModel, Parameter, Phase, Reversor, Section, Transition
+from .slip import SlipModel, y, z
+
+__all__ = ["slip_hybrid_view"]
+
+_UNITS = {"E0": "m g l0", "gamma": "m g / l0", "I": "m l0^2"}
+_DOCS = {"E0": "total energy", "gamma": "leg stiffness", "I": "moment of inertia"}
+
+
+def slip_hybrid_view(model: SlipModel) -> HybridModel:
+    """The SLIP as a HybridModel description (parameters, phases, guards, section, reversors)."""
+    phi = sp.Symbol("phi", real=True)
+    X = tuple(model.state)
+    stance = Phase("stance", X, tuple(model.stance_field()), energy=model.energy())
+    flight = Phase("flight", X, tuple(model.flight_field()))
+    G = tuple(model.G_hat * sp.Matrix(X))
+    params = tuple(Parameter(k, v, lo=0 if k in ("E0", "gamma", "I") else None, unit=_UNITS.get(k, ""),
+                             doc=_DOCS.get(k, "pitch potential constant"), positive=k in ("E0", "gamma", "I"))
+                   for k, v in model.params.items())
+    section = Section("touchdown", tuple(model.reduced), tuple(model.Sigma()), tuple(model.Pi()),
+                      doc="touchdown (20), Sigma (23), Pi (24); leg angle phi from the policy")
+    return HybridModel(
+        name=model.name or f"slip{model.dof}d", parameters=params, phases=(stance, flight),
+        cycle=(Transition("stance", Guard("liftoff zeta = 1", y**2 + z**2 - 1, +1), target="flight"),
+               Transition("flight", Guard("touchdown z = cos(phi)", z - sp.cos(phi), -1))),
+        sections=(section,),
+        reversors=(Reversor("G_hat (14)", "stance", G), Reversor("G_hat (18)", "flight", G)),
+        policy=("phi",), doc=f"{model.dof}DoF SLIP (Section 2.4); run through its own engine",
+    )
