@@ -263,3 +263,52 @@ def test_with_param_parses_values_exactly_and_never_sympifies_strings():
     for bad in ("__import__('os').system('true')", "k + 1", True, float("nan"), 1j, None):
         with pytest.raises(InvalidParameter, match="'k'"):
             _with_param(M2, pol, "k", bad)
+
+
+@pytest.mark.parametrize("kw,name", [
+    ({"tol": "abc"}, "tol"), ({"tol": "-1e-5"}, "tol"), ({"tol": 0}, "tol"), ({"tol": float("nan")}, "tol"),
+    ({"tol": "2"}, "tol"), ({"tol": True}, "tol"), ({"tol": [1]}, "tol"),
+    ({"points": 0}, "points"), ({"points": 1}, "points"), ({"points": -3}, "points"), ({"points": 10**9}, "points"),
+    ({"points": 2.5}, "points"), ({"refine": -1}, "refine"), ({"refine": 99}, "refine"),
+    ({"max_iter": 0}, "max_iter"), ({"max_iter": 10**9}, "max_iter"), ({"candidate": -1}, "candidate"),
+    ({"candidate": 41}, "candidate"), ({"dps": 10**6}, "dps"),
+])
+def test_api_refuses_bad_arguments_with_the_projects_own_error(kw, name):
+    """Issue 8, item 1: every bad keyword gives InvalidParameter(name, received, expected), before any work."""
+    from symfactor.symbolic.errors import SymfactorError
+
+    with pytest.raises(InvalidParameter) as info:
+        find_fixed_point(M2, rhex(14, 1, sp.pi), **{"dps": 20, **kw})
+    e = info.value
+    assert isinstance(e, SymfactorError) and e.name == name and e.expected and str(e).startswith(f"parameter {name!r}")
+
+
+def test_api_limits_of_the_scan_and_continuation():
+    from symfactor.numeric.fixed_point import find_fixed_points
+
+    for bad in (0, 1, -3, 10**6):
+        with pytest.raises(InvalidParameter, match="'points'"):
+            symmetric_candidates(M2, rhex(14, 1, sp.pi), points=bad)
+    with pytest.raises(InvalidParameter, match="'budget'"):
+        symmetric_candidates(M2, rhex(14, 1, sp.pi), points=8, budget=-1)
+    with pytest.raises(InvalidParameter, match="'limit'"):
+        symmetric_candidates(M2, rhex(14, 1, sp.pi), points=8, limit=0)
+    with pytest.raises(InvalidParameter, match="'tol'"):
+        find_fixed_points(M2, rhex(14, 1, sp.pi), tol="x")
+    with pytest.raises(InvalidParameter, match="'values'"):
+        continuation(M2, rhex(14, 1, sp.pi), "k", "1")
+    with pytest.raises(InvalidParameter, match="'values'"):
+        continuation(M2, rhex(14, 1, sp.pi), "k", 5)
+    with pytest.raises(InvalidParameter, match="'values'"):
+        continuation(M2, rhex(14, 1, sp.pi), "k", iter(range(10**9)))  # unbounded: refused, not consumed
+    with pytest.raises(InvalidParameter, match="'param'"):
+        continuation(M2, rhex(14, 1, sp.pi), 3, [1])
+    with pytest.raises(InvalidParameter, match="'max_iter'"):
+        continuation(M2, rhex(14, 1, sp.pi), "k", [1], max_iter=-2)
+
+
+def test_tol_accepts_numbers_and_strings_and_is_honoured():
+    fp = find_fixed_point(M2, rhex(14, 1, sp.pi), guess=("0.8772", "-0.0764"), dps=20, tol="1e-12")
+    assert fp.residual <= mpmath.mpf("1e-12") and fp.tol == mpmath.mpf("1e-12")
+    fp = find_fixed_point(M2, rhex(14, 1, sp.pi), guess=("0.8772", "-0.0764"), dps=20, tol=1e-12)
+    assert fp.residual <= mpmath.mpf("1e-12")

@@ -51,3 +51,18 @@ def test_invalid_input_raises():
         orbit(M2, pol, ("0.88",), 3)
     with pytest.raises(InvalidState):
         orbit(M2, pol, ("1.3", "-0.1"), 3)
+
+
+def test_strides_are_capped_and_the_stream_matches_the_orbit():
+    from symfactor.numeric.orbit import MAX_STRIDES, iter_orbit
+
+    pol = rhex(14, 1, sp.pi)
+    for bad in (MAX_STRIDES + 1, 10**12, 2.0, True):
+        with pytest.raises(InvalidParameter, match="strides"):
+            orbit(M2, pol, ("0.88", "-0.1"), bad)
+        with pytest.raises(InvalidParameter, match="strides"):
+            next(iter_orbit(M2, pol, ("0.88", "-0.1"), bad))
+    items = list(iter_orbit(M2, pol, ("0.88", "-0.1"), 2, dps=20))
+    o = orbit(M2, pol, ("0.88", "-0.1"), 2, dps=20)
+    assert [k for k, _ in items[:-1]] == [0, 1, 2] and items[-1] == o
+    assert tuple(x for _, x in items[:-1]) == o.points
