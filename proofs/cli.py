@@ -23,6 +23,7 @@ COMMANDS = {
     "orbit": "cmd_numeric",
     "analyze": "cmd_analyze",
     "figures": "cmd_figures",
+    "sweep": "cmd_sweep", "atlas": "cmd_sweep",
 }
 
 

@@ -1,0 +1,771 @@
+"""Stability atlases: all symmetric fixed points over a parameter grid, in a Zarr store (issue 11).
+
+:func:`sweep` evaluates, at every point of a rectangular grid of model and policy parameters, all
+symmetric fixed points of ``R = R2 o R1`` the structural scan finds, plus every branch continued
+from the neighbouring grid point by warm-started Newton, with eigenvalues, ``|det|``, the stability
+class, the residual and a converged flag.  The result is an :class:`xarray.Dataset` written to
+``DIR/atlas.zarr``.
+
+Execution
+---------
+The grid is cut into chunks; one dask task computes one chunk (:func:`compute_chunk`), writes it
+into the store with a region write and then writes the chunk's done-marker
+``DIR/chunks/<id>.json`` (atomically, last).  A chunk counts as finished only when its marker
+exists, so an interrupted chunk is recomputed; a rerun with the same ``DIR`` skips finished
+chunks.  Scheduling is dask.distributed's: an in-process :class:`~dask.distributed.LocalCluster`
+(``workers`` processes) or an existing scheduler (``scheduler="tcp://HOST:PORT"``).  At most a
+few tasks per worker are in flight and tasks return only counts, so the client's memory does not
+grow with the grid.
+
+Branches
+--------
+At every grid point the fixed points are ordered by decreasing touchdown height ``z`` and stored
+in that order along ``branch`` (ties in ``z`` to 1e-9, e.g. a fixed touchdown angle, by decreasing
+last coordinate; a canonical order, independent of the chunking); ``n_fixed_points`` holds
+how many were found (more than ``max_branches`` are reported by ``n_fixed_points > max_branches``, never
+silently dropped from the count).  Continuation between grid points matches fixed points by
+distance (:mod:`symfactor.numeric.bifurcation`).
+
+Arithmetic
+----------
+``float64``: :class:`symfactor.numeric.fast.FastReturnMap` (public API only: the scan
+``symmetric_fixed_points`` / ``symmetric_fixed_points_3d`` and Newton ``fixed_point``).
+``mpfr``: :func:`symfactor.numeric.fixed_point.symmetric_candidates` and
+:func:`~symfactor.numeric.fixed_point.find_fixed_point` at ``dps`` digits (values stored as
+float64).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import sympy as sp
+
+from symfactor.symbolic.errors import InvalidParameter, SymfactorError
+from symfactor.symbolic.expressions import exact_number, parse_constant
+from symfactor.symbolic.models import SlipModel
+from symfactor.symbolic.policy import Policy
+
+from ._util import check_dps
+
+__all__ = ["GridAxis", "SweepSpec", "parse_grid", "sweep", "compute_chunk", "chunk_ids", "open_atlas",
+           "run_sweep", "SweepFailed", "STABILITY_CLASSES", "ATLAS", "MARKERS"]
+
+ATLAS = "atlas.zarr"
+MARKERS = "chunks"
+SPEC = "sweep.json"
+STABILITY_CLASSES = ("asymptotically stable", "neutral", "unstable", "singular")
+_STR = "<U21"
+#: Classification tolerance of float64 fixed points (eigenvalue modulus vs 1, |det| vs 0).
+FLOAT_CLASS_TOL = 1e-9
+#: Accepted float64 fixed-point residual |R(x) - x|_inf.
+FLOAT_TOL = 1e-10
+#: Two fixed points at one grid point are the same if their states differ by less than this.
+SAME_POINT = 1e-7
+#: Mid-stance heights of the float64 scan (2DoF): FastReturnMap's default grid (200 points on
+#: [0.5, 0.999]) misses close root pairs near the low end (e.g. z_m ~ 0.509 for (49) at k = 3/4,
+#: omega = 14, found by the MPFR scan); this one is 4x finer and starts near 0.
+SCAN_Z = np.linspace(0.005, 0.9995, 800)
+#: A warm start (a neighbour's fixed point) closer than this to a fixed point already found at the
+#: grid point is taken to continue that branch and is not iterated again.
+WARM_SKIP = 0.02
+
+
+# ============================================================================ the grid
+@dataclass(frozen=True)
+class GridAxis:
+    """One grid parameter: ``n`` equally spaced exact values from ``start`` to ``stop``.
+
+    Attributes
+    ----------
+    name : str
+        Parameter of the policy (e.g. ``k``) or of the model (``E0``, ``gamma``, ...).
+    start, stop : sympy.Expr
+        Exact end points (``stop`` included).
+    n : int
+        Number of values (``>= 1``; with 1 the axis is the single value ``start``).
+    """
+
+    name: str
+    start: sp.Expr
+    stop: sp.Expr
+    n: int
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name.isidentifier():
+            raise InvalidParameter("grid name", self.name, "a parameter name (identifier)")
+        object.__setattr__(self, "start", exact_number(self.start, f"{self.name} start"))
+        object.__setattr__(self, "stop", exact_number(self.stop, f"{self.name} stop"))
+        if isinstance(self.n, bool) or not isinstance(self.n, int) or not 1 <= self.n <= 100_000:
+            raise InvalidParameter(f"grid {self.name} N", self.n, "an integer number of points between 1 and 100000")
+        if self.n > 1 and not self.stop > self.start:
+            raise InvalidParameter(f"grid {self.name}", f"{self.start}:{self.stop}", "START < STOP")
+
+    def exact(self, i: int) -> sp.Expr:
+        """The ``i``-th value, exact."""
+        if self.n == 1:
+            return self.start
+        return self.start + (self.stop - self.start) * sp.Rational(i, self.n - 1)
+
+    @property
+    def values(self) -> np.ndarray:
+        """The values as float64."""
+        return np.array([float(self.exact(i)) for i in range(self.n)])
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "start": str(self.start), "stop": str(self.stop), "n": self.n}
+
+
+def parse_grid(text: str) -> GridAxis:
+    """``"NAME=START:STOP:N"`` (START, STOP constant expressions such as ``0``, ``3.5``, ``pi/2``)."""
+    if not isinstance(text, str) or "=" not in text:
+        raise InvalidParameter("--grid", text, "NAME=START:STOP:N")
+    name, _, rng = text.partition("=")
+    parts = rng.split(":")
+    if len(parts) != 3 or not name.strip().isidentifier():
+        raise InvalidParameter("--grid", text, "NAME=START:STOP:N")
+    try:
+        n = int(parts[2])
+    except ValueError:
+        raise InvalidParameter("--grid", text, "NAME=START:STOP:N with N an integer") from None
+    return GridAxis(name.strip(), parse_constant(parts[0], f"--grid {name} START"),
+                    parse_constant(parts[1], f"--grid {name} STOP"), n)
+
+
+# ============================================================================ the specification
+@dataclass(frozen=True)
+class SweepSpec:
+    """Everything a worker needs to compute a chunk (picklable: plain SymPy objects and dicts).
+
+    The model and policy are rebuilt on the worker from their parts (a
+    :class:`~symfactor.symbolic.models.SlipModel` holds mapping proxies, which do not pickle).
+    """
+
+    dof: int
+    V_r: sp.Expr
+    V_p: sp.Expr
+    model_params: dict
+    model_name: str
+    policy_expr: sp.Expr
+    policy_params: dict
+    active_after: str
+    policy_name: str
+    axes: tuple
+    chunks: tuple
+    arith: str = "float64"
+    dps: int = 30
+    max_branches: int = 6
+    out: str = ""
+    coordinates: tuple = ()
+    extra: dict = field(default_factory=dict)
+
+    # -------------------------------------------------------------- construction
+    @classmethod
+    def build(cls, model: SlipModel, policy: Policy, grid, *, arith="float64", dps=30, chunks=None,
+              max_branches=6, out="") -> "SweepSpec":
+        if not isinstance(model, SlipModel):
+            raise InvalidParameter("model", type(model).__name__, "a SlipModel (slip2d(), slip3d(), ...)")
+        if not isinstance(policy, Policy):
+            raise InvalidParameter("policy", type(policy).__name__, "a Policy (symbolic.policy)")
+        axes = tuple(_as_axes(grid))
+        names = [a.name for a in axes]
+        if len(set(names)) != len(names):
+            raise InvalidParameter("grid", names, "each grid parameter once")
+        pol_names = {s.name for s in policy.parameter_symbols}
+        for a in axes:
+            if a.name not in pol_names and a.name not in model.params:
+                raise InvalidParameter("grid", a.name, f"a parameter of the policy {sorted(pol_names)} or of the "
+                                       f"model {sorted(model.params)}")
+        if arith not in ("float64", "mpfr"):
+            raise InvalidParameter("arith", arith, "'float64' or 'mpfr'")
+        check_dps(dps, "dps")
+        if isinstance(max_branches, bool) or not isinstance(max_branches, int) or not 1 <= max_branches <= 64:
+            raise InvalidParameter("max_branches", max_branches, "an integer between 1 and 64")
+        if chunks is None:
+            chunks = tuple(max(1, min(a.n, 8 if len(axes) > 1 else 32)) for a in axes)
+        else:
+            chunks = tuple(int(c) for c in (chunks if np.iterable(chunks) else [chunks] * len(axes)))
+            if len(chunks) != len(axes) or any(c < 1 for c in chunks):
+                raise InvalidParameter("chunks", chunks, f"{len(axes)} positive chunk lengths")
+        missing = sorted(s.name for s in policy.parameter_symbols
+                         if s.name not in policy.params and s.name not in names and s.name != "E0")
+        if missing:
+            raise InvalidParameter("policy", policy.name or str(policy.expr), f"values for its parameters {missing} "
+                                   "(--param NAME=VALUE or --grid)")
+        return cls(model.dof, model.V_r, model.V_p, dict(model.params), model.name, policy.expr,
+                   {k: v for k, v in policy.params.items() if k not in names}, policy.active_after,
+                   policy.name or str(policy.expr), axes, chunks, arith, dps, max_branches, str(out),
+                   tuple(model.coordinate_names))
+
+    # -------------------------------------------------------------- views
+    @property
+    def shape(self) -> tuple:
+        return tuple(a.n for a in self.axes)
+
+    @property
+    def n(self) -> int:
+        return 2 if self.dof == 2 else 4
+
+    def model_at(self, values: dict) -> SlipModel:
+        p = dict(self.model_params)
+        p.update({k: v for k, v in values.items() if k in self.model_params})
+        return SlipModel(self.dof, self.V_r, self.V_p, p, self.model_name, check=False)
+
+    def policy_at(self, values: dict) -> Policy:
+        p = dict(self.policy_params)
+        p.update({k: v for k, v in values.items() if k not in self.model_params})
+        return Policy(self.policy_expr, p, self.active_after, self.policy_name)
+
+    def fixed_params(self) -> dict:
+        """Parameters held fixed over the grid (model and policy), as exact strings."""
+        grid = {a.name for a in self.axes}
+        out = {k: str(v) for k, v in self.model_params.items() if k not in grid}
+        out.update({k: str(v) for k, v in self.policy_params.items() if k not in grid})
+        return out
+
+    def to_dict(self) -> dict:
+        return {"model": self.model_name, "dof": self.dof, "potential": str(self.V_r * self.V_p),
+                "policy": self.policy_name, "policy_expr": sp.sstr(self.policy_expr),
+                "active_after": self.active_after, "fixed_params": self.fixed_params(),
+                "grid": [a.to_dict() for a in self.axes], "chunks": list(self.chunks), "arith": self.arith,
+                "dps": self.dps, "max_branches": self.max_branches}
+
+
+def _as_axes(grid):
+    if isinstance(grid, GridAxis):
+        return [grid]
+    if isinstance(grid, str):
+        return [parse_grid(grid)]
+    if isinstance(grid, dict):
+        out = []
+        for k, v in grid.items():
+            if isinstance(v, GridAxis):
+                out.append(v)
+            elif isinstance(v, str):
+                out.append(parse_grid(f"{k}={v}"))
+            else:
+                try:
+                    a, b, n = v
+                except (TypeError, ValueError):
+                    raise InvalidParameter("grid", {k: v}, "NAME: (START, STOP, N) or 'START:STOP:N'") from None
+                out.append(GridAxis(k, a, b, n))
+        if not out:
+            raise InvalidParameter("grid", grid, "at least one grid parameter")
+        return out
+    try:
+        items = list(grid)
+    except TypeError:
+        raise InvalidParameter("grid", grid, "GridAxis objects, 'NAME=START:STOP:N' strings or a dict") from None
+    if not items:
+        raise InvalidParameter("grid", grid, "at least one grid parameter")
+    return [x if isinstance(x, GridAxis) else parse_grid(x) for x in items]
+
+
+# ============================================================================ chunks
+def chunk_ids(spec: SweepSpec) -> list[tuple]:
+    """Block indices of all chunks, in C order."""
+    counts = [-(-a.n // c) for a, c in zip(spec.axes, spec.chunks)]
+    return [tuple(int(v) for v in idx) for idx in np.ndindex(*counts)]
+
+
+def _chunk_slices(spec: SweepSpec, cid) -> tuple:
+    return tuple(slice(i * c, min((i + 1) * c, a.n)) for i, c, a in zip(cid, spec.chunks, spec.axes))
+
+
+def _chunk_name(cid) -> str:
+    return "_".join(str(i) for i in cid)
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _marker(out: Path, cid) -> Path:
+    return out / MARKERS / f"{_chunk_name(cid)}.json"
+
+
+# ============================================================================ solving one grid point
+class _Float64Point:
+    """float64 fixed points at grid points, through FastReturnMap's public API.
+
+    The policy is lambdified once with its parameters as arguments and handed to
+    :class:`~symfactor.numeric.fast.FastReturnMap` as a
+    :class:`~symfactor.numeric.fast.NumericPolicy` bound to each grid point's values (no SymPy
+    work per grid point); the model is rebuilt only when a model parameter changes.
+    """
+
+    def __init__(self, spec: SweepSpec):
+        from symfactor.symbolic.models import t as t_sym  # noqa: PLC0415
+
+        self.spec = spec
+        self._maps: dict = {}
+        model = spec.model_at({})
+        expr = spec.policy_expr
+        self._psyms = sorted((s for s in expr.free_symbols if s.name in set(spec.policy_params) | {a.name for a in spec.axes}
+                              | {"E0"}), key=lambda s: s.name)
+        lift = tuple(model.liftoff)
+        args = (t_sym, *lift, *self._psyms)
+        self._f = sp.lambdify(args, expr, "numpy")
+        self._ft = sp.lambdify(args, sp.diff(expr, t_sym), "numpy")
+        self._fx = sp.lambdify(args, [sp.diff(expr, v) for v in lift], "numpy")
+
+    def _policy(self, values):
+        from .fast import NumericPolicy  # noqa: PLC0415
+
+        allv = {**self.spec.model_params, **self.spec.policy_params, **values}
+        pv = tuple(float(allv[s.name]) for s in self._psyms)
+        f, ft, fx = self._f, self._ft, self._fx
+
+        def phi(tt, x0):
+            tt = np.asarray(tt, dtype=float)
+            return np.broadcast_to(np.asarray(f(tt, *x0, *pv), dtype=float), tt.shape)
+
+        def dphi_dt(tt, x0):
+            tt = np.asarray(tt, dtype=float)
+            return np.broadcast_to(np.asarray(ft(tt, *x0, *pv), dtype=float), tt.shape)
+
+        def dphi_dx0(tt, x0):
+            return np.array([float(v) for v in fx(float(tt), *x0, *pv)], dtype=float)
+
+        return NumericPolicy(phi, dphi_dt, dphi_dx0, self.spec.active_after, self.spec.policy_name)
+
+    def _map(self, values):
+        from .fast import FastReturnMap  # noqa: PLC0415
+
+        mkey = tuple(sorted((k, str(v)) for k, v in values.items() if k in self.spec.model_params))
+        if mkey not in self._maps:
+            if len(self._maps) > 16:
+                self._maps.clear()
+            self._maps[mkey] = self.spec.model_at(values)
+        return FastReturnMap(self._maps[mkey], self._policy(values))
+
+    def solve(self, values, warm) -> list:
+        fm = self._map(values)
+        try:
+            roots = fm.symmetric_fixed_points(z_mid=SCAN_Z) if self.spec.dof == 2 else fm.symmetric_fixed_points_3d()
+        except SymfactorError:
+            roots = []
+        found = []
+        for k, guess in enumerate(list(roots) + list(warm)):
+            near = WARM_SKIP if k >= len(roots) else SAME_POINT
+            if any(np.max(np.abs(np.asarray(guess) - f["x"])) < near for f in found):
+                continue
+            try:
+                fp = fm.fixed_point(np.asarray(guess, dtype=float), tol=1e-13)
+            except SymfactorError:
+                continue
+            x = np.asarray(fp.x, dtype=float)
+            if not np.all(np.isfinite(x)) or any(np.max(np.abs(x - f["x"])) < SAME_POINT for f in found):
+                continue
+            ev = np.asarray(fp.eigenvalues, dtype=complex)
+            from .fixed_point import classify  # noqa: PLC0415
+
+            stab, eig = classify(list(ev), float(fp.det), FLOAT_CLASS_TOL)
+            found.append({"x": x, "eigenvalues": ev, "abs_det": abs(float(fp.det)), "stability": stab,
+                          "eigen_stability": eig or stab, "symmetric": bool(fp.symmetric),
+                          "residual": float(fp.residual), "converged": bool(fp.residual <= FLOAT_TOL)})
+        return found
+
+
+class _MpfrPoint:
+    """MPFR fixed points at grid points (symmetric_candidates + find_fixed_point at ``dps``)."""
+
+    def __init__(self, spec: SweepSpec):
+        self.spec = spec
+
+    def solve(self, values, warm) -> list:
+        from .fixed_point import SCAN_DPS, find_fixed_point, symmetric_candidates  # noqa: PLC0415
+
+        model, policy = self.spec.model_at(values), self.spec.policy_at(values)
+        dps = self.spec.dps
+        try:
+            cands = [c[0] for c in symmetric_candidates(model, policy, dps=min(SCAN_DPS, dps))]
+        except SymfactorError:
+            cands = []
+        found = []
+        for guess in cands + [tuple(str(float(v)) for v in w) for w in warm]:
+            g = np.array([float(v) for v in guess])
+            if any(np.max(np.abs(g - f["x"])) < SAME_POINT for f in found):
+                continue
+            try:
+                fp = find_fixed_point(model, policy, guess=guess, dps=dps)
+            except SymfactorError:
+                continue
+            x = np.array([float(v) for v in fp.x])
+            if any(np.max(np.abs(x - f["x"])) < SAME_POINT for f in found):
+                continue
+            ev = np.array([complex(v) for v in fp.eigenvalues])
+            found.append({"x": x, "eigenvalues": ev, "abs_det": float(abs(fp.det)), "stability": fp.stability,
+                          "eigen_stability": fp.eigen_stability or fp.stability, "symmetric": bool(fp.symmetric),
+                          "residual": float(fp.residual), "converged": bool(fp.residual <= fp.tol)})
+        return found
+
+
+_SOLVERS: dict = {}
+
+
+def _solver(spec: SweepSpec):
+    key = (repr(spec.to_dict()), spec.arith)
+    if key not in _SOLVERS:
+        _SOLVERS.clear()
+        _SOLVERS[key] = _Float64Point(spec) if spec.arith == "float64" else _MpfrPoint(spec)
+    return _SOLVERS[key]
+
+
+def _empty_block(spec: SweepSpec, shape) -> dict:
+    B, n = spec.max_branches, spec.n
+    return {
+        "x": np.full(shape + (B, n), np.nan),
+        "eigenvalues": np.full(shape + (B, n), np.nan + 0j, dtype=complex),
+        "abs_det": np.full(shape + (B,), np.nan),
+        "stability": np.full(shape + (B,), "", dtype=_STR),
+        "eigen_stability": np.full(shape + (B,), "", dtype=_STR),
+        "symmetric": np.zeros(shape + (B,), dtype=bool),
+        "residual": np.full(shape + (B,), np.nan),
+        "converged": np.zeros(shape + (B,), dtype=bool),
+        "n_fixed_points": np.zeros(shape, dtype=np.int16),
+    }
+
+
+def _solve_block(spec: SweepSpec, slices) -> tuple[dict, int]:
+    """All fixed points on the grid points of one chunk, walked in C order with warm starts."""
+    shape = tuple(s.stop - s.start for s in slices)
+    blk = _empty_block(spec, shape)
+    solver = _solver(spec)
+    done: dict = {}
+    total = 0
+    for local in np.ndindex(*shape):
+        values = {a.name: a.exact(s.start + i) for a, s, i in zip(spec.axes, slices, local)}
+        warm = []  # fixed points of the neighbours already computed (one step back along each axis)
+        for ax in reversed(range(len(shape))):
+            if local[ax] > 0:
+                warm.extend(done.get(local[:ax] + (local[ax] - 1,) + local[ax + 1:], []))
+        pts = solver.solve(values, warm)
+        pts.sort(key=lambda f: (-round(float(f["x"][0]), 9), -float(f["x"][-1])))
+        blk["n_fixed_points"][local] = len(pts)
+        total += len(pts)
+        for b, f in enumerate(pts[: spec.max_branches]):
+            for key in ("x", "eigenvalues", "abs_det", "stability", "eigen_stability", "symmetric", "residual",
+                        "converged"):
+                blk[key][local + (b,)] = f[key]
+        done[local] = [f["x"] for f in pts]
+    return blk, total
+
+
+# ============================================================================ the store
+def _dataset(spec: SweepSpec, blk: dict, slices=None):
+    import xarray as xr  # noqa: PLC0415
+
+    gdims = [a.name for a in spec.axes]
+    var = {
+        "x": (gdims + ["branch", "coordinate"], blk["x"]),
+        "eigenvalues": (gdims + ["branch", "eigen"], blk["eigenvalues"]),
+        "abs_det": (gdims + ["branch"], blk["abs_det"]),
+        "stability": (gdims + ["branch"], blk["stability"]),
+        "eigen_stability": (gdims + ["branch"], blk["eigen_stability"]),
+        "symmetric": (gdims + ["branch"], blk["symmetric"]),
+        "residual": (gdims + ["branch"], blk["residual"]),
+        "converged": (gdims + ["branch"], blk["converged"]),
+        "n_fixed_points": (gdims, blk["n_fixed_points"]),
+    }
+    return xr.Dataset(var)
+
+
+def _attrs(spec: SweepSpec) -> dict:
+    from importlib.metadata import PackageNotFoundError, version  # noqa: PLC0415
+
+    try:
+        ver = version("symfactor")
+    except PackageNotFoundError:
+        ver = "unknown"
+    return {"model": spec.model_name, "dof": spec.dof, "potential": str(spec.V_r * spec.V_p),
+            "policy": spec.policy_name, "policy_expr": sp.sstr(spec.policy_expr),
+            "active_after": spec.active_after, "fixed_params": json.dumps(spec.fixed_params()),
+            "grid": json.dumps([a.to_dict() for a in spec.axes]), "dps": spec.dps, "arith": spec.arith,
+            "max_branches": spec.max_branches, "version": ver,
+            "stability_tolerance": FLOAT_CLASS_TOL if spec.arith == "float64" else f"1e-{max(spec.dps - 5, 5)}",
+            "branch_order": "decreasing touchdown height z (x[..., 0], to 1e-9), then decreasing last coordinate"}
+
+
+def _init_store(spec: SweepSpec, out: Path) -> None:
+    """Create ``DIR/atlas.zarr`` (metadata and coordinates only; data chunks written by tasks)."""
+    import dask.array as da  # noqa: PLC0415
+    import xarray as xr  # noqa: PLC0415
+
+    shape = spec.shape
+    B, n = spec.max_branches, spec.n
+    ch = spec.chunks
+    gdims = [a.name for a in spec.axes]
+
+    def lazy(extra, dtype, fill):
+        return da.full(shape + extra, fill, dtype=dtype, chunks=ch + extra)
+
+    ds = xr.Dataset({
+        "x": (gdims + ["branch", "coordinate"], lazy((B, n), float, np.nan)),
+        "eigenvalues": (gdims + ["branch", "eigen"], lazy((B, n), complex, np.nan)),
+        "abs_det": (gdims + ["branch"], lazy((B,), float, np.nan)),
+        "stability": (gdims + ["branch"], lazy((B,), _STR, "")),
+        "eigen_stability": (gdims + ["branch"], lazy((B,), _STR, "")),
+        "symmetric": (gdims + ["branch"], lazy((B,), bool, False)),
+        "residual": (gdims + ["branch"], lazy((B,), float, np.nan)),
+        "converged": (gdims + ["branch"], lazy((B,), bool, False)),
+        "n_fixed_points": (gdims, lazy((), np.int16, 0)),
+    }, coords={**{a.name: a.values for a in spec.axes}, "branch": np.arange(B),
+               "coordinate": list(spec.coordinates), "eigen": np.arange(n)}, attrs=_attrs(spec))
+    tmp = out / (ATLAS + ".init")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    ds.to_zarr(tmp, mode="w", compute=False, zarr_format=2, consolidated=True)
+    os.replace(tmp, out / ATLAS)
+
+
+def compute_chunk(spec: SweepSpec, cid) -> dict:
+    """Compute one chunk and write it into ``spec.out``: region write, then the done-marker.
+
+    Returns ``{"chunk", "points", "fixed_points", "skipped", "seconds"}`` (small: the data go to
+    the store, not back to the client).  A chunk whose marker exists is skipped.
+    """
+    out = Path(spec.out)
+    mk = _marker(out, cid)
+    if mk.exists():
+        info = json.loads(mk.read_text())
+        info["skipped"] = True
+        return info
+    t0 = time.perf_counter()
+    log = out / MARKERS / f"{_chunk_name(cid)}.started.{os.getpid()}"
+    _write_atomic(log, b"")
+    slices = _chunk_slices(spec, cid)
+    blk, total = _solve_block(spec, slices)
+    ds = _dataset(spec, blk)
+    region = {a.name: s for a, s in zip(spec.axes, slices)}
+    ds.to_zarr(out / ATLAS, region=region, zarr_format=2, consolidated=False)
+    info = {"chunk": list(cid), "points": int(np.prod([s.stop - s.start for s in slices])),
+            "fixed_points": int(total), "seconds": time.perf_counter() - t0, "pid": os.getpid()}
+    _write_atomic(mk, json.dumps(info).encode())
+    info["skipped"] = False
+    return info
+
+
+# ============================================================================ driver
+def _prepare(spec: SweepSpec, out: Path) -> None:
+    """Create or validate ``DIR`` for this spec (never reuse a directory of another sweep)."""
+    out.mkdir(parents=True, exist_ok=True)
+    spec_file = out / SPEC
+    want = spec.to_dict()
+    if spec_file.exists():
+        try:
+            have = json.loads(spec_file.read_text())
+        except (OSError, ValueError):
+            have = None
+        if have != want:
+            raise InvalidParameter("--out", str(out), "a new directory, or the directory of this same sweep to "
+                                   "resume (it holds a different sweep; sweep.json differs)")
+        if (out / ATLAS).exists():
+            return
+    elif (out / ATLAS).exists() or (out / MARKERS).exists():
+        raise InvalidParameter("--out", str(out), "a new directory, or one made by symfactor sweep (it has an "
+                               "atlas.zarr but no sweep.json)")
+    _init_store(spec, out)
+    _write_atomic(spec_file, json.dumps(want, indent=2).encode())
+
+
+def run_sweep(spec: SweepSpec, *, client=None, workers=None, scheduler=None, progress=False, max_in_flight=None,
+              processes=True) -> dict:
+    """Compute all unfinished chunks of ``spec`` into ``spec.out`` on a dask.distributed cluster.
+
+    Parameters
+    ----------
+    client : dask.distributed.Client, optional
+        Use this client.  Otherwise ``scheduler`` (address of an existing cluster) or a
+        LocalCluster with ``workers`` single-threaded workers (default: the number of cores).
+    progress : bool
+        Show a rich progress bar on stderr (chunks done, fixed points found, ETA).
+
+    Returns
+    -------
+    dict  ``{"chunks", "computed", "skipped", "fixed_points", "seconds"}``
+    """
+    from dask.distributed import Client, LocalCluster, as_completed  # noqa: PLC0415
+
+    out = Path(spec.out)
+    _prepare(spec, out)
+    todo = [c for c in chunk_ids(spec) if not _marker(out, c).exists()]
+    n_all = len(chunk_ids(spec))
+    stats = {"chunks": n_all, "computed": 0, "skipped": n_all - len(todo), "fixed_points": 0, "seconds": 0.0}
+    for c in chunk_ids(spec):
+        mk = _marker(out, c)
+        if mk.exists():
+            stats["fixed_points"] += json.loads(mk.read_text())["fixed_points"]
+    if not todo:
+        return stats
+    own = []
+    t0 = time.perf_counter()
+    try:
+        if client is None:
+            if scheduler is not None:
+                try:
+                    client = Client(scheduler, timeout="10s")
+                except (OSError, TimeoutError) as exc:
+                    raise InvalidParameter("--scheduler", scheduler, f"the address of a running dask scheduler "
+                                           f"(tcp://HOST:PORT); could not connect: {exc}") from None
+                own.append(client)
+            else:
+                nw = (os.cpu_count() or 1) if workers is None else workers
+                cluster = LocalCluster(n_workers=nw, threads_per_worker=1, processes=processes,
+                                       dashboard_address=None, silence_logs=40)
+                own.append(cluster)
+                client = Client(cluster)
+                own.insert(0, client)
+        nthreads = max(1, sum(client.nthreads().values()) or 1)
+        window = max_in_flight or 2 * nthreads + 2
+        pending = list(todo)
+        ac = as_completed()
+
+        def submit_next():
+            if pending:
+                c = pending.pop(0)
+                ac.add(client.submit(compute_chunk, spec, c, key=f"symfactor-chunk-{_chunk_name(c)}-{id(spec)}",
+                                     pure=False, retries=2))
+
+        for _ in range(min(window, len(pending))):
+            submit_next()
+        bar = _Progress(n_all, stats["skipped"], stats["fixed_points"]) if progress else None
+        try:
+            for fut in ac:
+                try:
+                    info = fut.result()
+                except SymfactorError:
+                    raise
+                except Exception as exc:  # a task failed on every retry: one line, with the chunk
+                    raise SweepFailed(str(fut.key), exc) from exc
+                fut.release()
+                stats["computed" if not info.get("skipped") else "skipped"] += 1
+                if not info.get("skipped"):
+                    stats["fixed_points"] += info["fixed_points"]
+                if bar:
+                    bar.advance(info["fixed_points"] if not info.get("skipped") else 0)
+                submit_next()
+        finally:
+            if bar:
+                bar.close()
+    finally:
+        for obj in own:
+            obj.close()
+    stats["seconds"] = time.perf_counter() - t0
+    return stats
+
+
+class SweepFailed(SymfactorError, RuntimeError):
+    """A chunk task failed on every retry (the message names the task and the error)."""
+
+    def __init__(self, key: str, exc: BaseException):
+        self.key = key
+        self.error = exc
+        super().__init__(f"sweep task {key} failed: {type(exc).__name__}: {exc}")
+
+
+class _Progress:
+    """rich progress bar on stderr: chunks done / total, fixed points found, ETA."""
+
+    def __init__(self, total, done, found):
+        from rich.console import Console  # noqa: PLC0415
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn  # noqa: PLC0415
+
+        self.found = found
+        self.p = Progress(TextColumn("chunks"), BarColumn(), MofNCompleteColumn(),
+                          TextColumn("{task.fields[found]} fixed points"), TextColumn("ETA"), TimeRemainingColumn(),
+                          console=Console(stderr=True), transient=False)
+        self.p.start()
+        self.task = self.p.add_task("sweep", total=total, completed=done, found=found)
+
+    def advance(self, found):
+        self.found += found
+        self.p.update(self.task, advance=1, found=self.found)
+
+    def close(self):
+        self.p.stop()
+
+
+def open_atlas(out):
+    """Open ``DIR/atlas.zarr`` (lazily) as an :class:`xarray.Dataset`."""
+    import xarray as xr  # noqa: PLC0415
+
+    path = Path(out) / ATLAS
+    if not path.exists():
+        raise InvalidParameter("atlas", str(out), f"a directory holding {ATLAS} (made by symfactor sweep)")
+    return xr.open_zarr(path, consolidated=True)
+
+
+def sweep(model: SlipModel, policy: Policy, grid, *, arith: str = "float64", dps: int = 30, chunks=None,
+          max_branches: int = 6, out=None, workers=None, scheduler=None, client=None, progress: bool = False,
+          processes: bool = True):
+    """Stability atlas of ``model`` and ``policy`` over ``grid`` (issue 11).
+
+    Parameters
+    ----------
+    model : SlipModel
+    policy : Policy
+        Parameters not on the grid must have values (``policy.params``).
+    grid : list of GridAxis or ``"NAME=START:STOP:N"`` strings, or dict ``NAME -> (START, STOP, N)``
+    arith : {"float64", "mpfr"}
+    dps : int
+        MPFR working precision (``arith="mpfr"``); recorded in the attrs.
+    chunks : int or tuple, optional
+        Chunk lengths along the grid axes.
+    max_branches : int
+        Length of the ``branch`` dimension.
+    out : path, optional
+        Directory for ``atlas.zarr`` (resumable); without it a temporary directory is used and
+        the dataset is loaded into memory.
+    workers, scheduler, client, processes
+        Engine; see :func:`run_sweep`.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dims ``(*grid, branch, coordinate, eigen)``; variables ``x``, ``eigenvalues``,
+        ``abs_det``, ``stability``, ``eigen_stability``, ``symmetric``, ``residual``,
+        ``converged``, ``n_fixed_points``; attrs ``model``, ``policy``, ``fixed_params``, ``dps``,
+        ``arith``, ``version``.  Lazy (dask) when ``out`` is given.
+
+    Examples
+    --------
+    >>> from symfactor.symbolic.models import slip2d
+    >>> from symfactor.symbolic.policy import rhex
+    >>> import sympy as sp
+    >>> ds = sweep(slip2d(), rhex(14, None, sp.pi), ["k=0.5:1.5:3"], workers=1)  # doctest: +SKIP
+    """
+    tmp = None
+    if out is None:
+        tmp = tempfile.mkdtemp(prefix="symfactor-atlas-")
+        out = tmp
+    spec = SweepSpec.build(model, policy, grid, arith=arith, dps=dps, chunks=chunks, max_branches=max_branches,
+                           out=str(Path(out).resolve()))
+    try:
+        run_sweep(spec, client=client, workers=workers, scheduler=scheduler, progress=progress, processes=processes)
+        ds = open_atlas(out)
+        if tmp is not None:
+            ds = ds.load()
+        return ds
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)

@@ -1,0 +1,121 @@
+"""The stability diagram of an atlas: ``DIR/stability.png`` and ``DIR/stability.pdf`` (issue 11).
+
+Each grid point is coloured by the most stable class among its fixed points (eigenvalue class:
+asymptotically stable, neutral, unstable; grey where none was found).  The refined bifurcations
+of ``DIR/bifurcations.json`` are drawn as markers per type (fold, period doubling,
+Neimark-Sacker); the ``|det| = 1`` curves are dashed (zero contours of ``abs_det - 1`` per
+branch, with the refined ``abs-det-one`` points as open markers).  Two grid parameters are
+needed (a one-parameter atlas is drawn as a strip).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from symfactor.numeric.bifurcation import BIFURCATIONS
+from symfactor.numeric.sweep import open_atlas
+from symfactor.symbolic.errors import InvalidParameter
+
+__all__ = ["plot_atlas", "class_map", "FIGURE"]
+
+FIGURE = "stability"
+_ORDER = ("asymptotically stable", "neutral", "unstable")
+_COLOURS = ("#d9d9d9", "#e34a33", "#fdd49e", "#31a354")  # none, unstable, neutral, stable
+_MARKERS = {"fold": ("s", "#08519c"), "period-doubling": ("^", "#54278f"), "neimark-sacker": ("D", "#a50f15"),
+            "abs-det-one": ("o", "black")}
+
+
+def class_map(ds) -> np.ndarray:
+    """Per grid point: 3 stable, 2 neutral, 1 unstable, 0 no converged fixed point."""
+    eig = ds["eigen_stability"].values
+    conv = ds["converged"].values
+    score = np.zeros(eig.shape[:-1], dtype=int)
+    for val, name in ((1, "unstable"), (2, "neutral"), (3, "asymptotically stable")):
+        hit = np.any((eig == name) & conv, axis=-1)
+        score = np.where(hit, np.maximum(score, val), score)
+    return score
+
+
+def _save(fig, path: Path, fmt: str) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fig.savefig(fh, format=fmt, dpi=150, bbox_inches="tight")
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def plot_atlas(out) -> list[Path]:
+    """Draw the stability diagram of the atlas in ``out``; returns the PNG and PDF paths."""
+    import matplotlib  # noqa: PLC0415
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+    from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: PLC0415
+    from matplotlib.lines import Line2D  # noqa: PLC0415
+    from matplotlib.patches import Patch  # noqa: PLC0415
+
+    out = Path(out)
+    ds = open_atlas(out)
+    dims = list(ds["n_fixed_points"].dims)
+    if len(dims) > 2:
+        raise InvalidParameter("atlas", str(out), f"a one- or two-parameter atlas to plot (it has {dims})")
+    ds = ds[["eigen_stability", "converged", "abs_det"]].load()
+    cls = class_map(ds)
+    if len(dims) == 1:
+        xname, yname = dims[0], None
+        xv, yv = ds[xname].values, np.array([0.0, 1.0])
+        C = np.vstack([cls, cls])
+        A = np.stack([ds["abs_det"].values] * 2)
+    else:
+        yname, xname = dims  # first grid parameter on the vertical axis
+        xv, yv = ds[xname].values, ds[yname].values
+        C, A = cls, ds["abs_det"].values
+    fig, ax = plt.subplots(figsize=(7, 5))
+    cmap = ListedColormap(_COLOURS)
+    ax.pcolormesh(xv, yv, C, cmap=cmap, norm=BoundaryNorm([-0.5, 0.5, 1.5, 2.5, 3.5], 4), shading="nearest")
+    handles = [Patch(color=_COLOURS[3], label="stable"), Patch(color=_COLOURS[2], label="neutral"),
+               Patch(color=_COLOURS[1], label="unstable"), Patch(color=_COLOURS[0], label="no fixed point")]
+    if len(xv) > 1 and len(yv) > 1:
+        drew = False
+        for b in range(A.shape[-1]):
+            field = np.ma.masked_invalid(A[..., b] - 1.0)
+            if field.count() > 3 and field.min() < 0 < field.max():
+                ax.contour(xv, yv, field, levels=[0.0], colors="black", linestyles="--", linewidths=1.0)
+                drew = True
+        if drew:
+            handles.append(Line2D([], [], color="black", linestyle="--", label="|det| = 1"))
+    bif = out / BIFURCATIONS
+    if bif.exists():
+        recs = json.loads(bif.read_text()).get("bifurcations", [])
+        for kind, (mk, col) in _MARKERS.items():
+            pts = [r for r in recs if r["type"] == kind]
+            if not pts:
+                continue
+            px = [float(r["params"][xname]) for r in pts]
+            py = [float(r["params"][yname]) if yname else 0.5 for r in pts]
+            face = "none" if kind == "abs-det-one" else col
+            ax.scatter(px, py, marker=mk, s=18, facecolors=face, edgecolors=col, linewidths=0.8, zorder=3)
+            handles.append(Line2D([], [], marker=mk, linestyle="", markerfacecolor=face, markeredgecolor=col,
+                                  label=kind))
+    ax.set_xlabel(xname)
+    if yname:
+        ax.set_ylabel(yname)
+    else:
+        ax.set_yticks([])
+    attrs = ds.attrs
+    ax.set_title(f"{attrs.get('model')}, policy {attrs.get('policy')}  ({attrs.get('arith')})", fontsize=9)
+    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    paths = [out / f"{FIGURE}.png", out / f"{FIGURE}.pdf"]
+    _save(fig, paths[0], "png")
+    _save(fig, paths[1], "pdf")
+    plt.close(fig)
+    return paths

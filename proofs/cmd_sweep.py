@@ -1,0 +1,150 @@
+"""``symfactor sweep`` and ``symfactor atlas plot``: stability atlases from the command line (issue 11).
+
+::
+
+    symfactor sweep --model M --policy P --grid NAME=START:STOP:N [--grid ...] [--param ...]
+        [--arith float64|mpfr] [--dps N] [--workers N | --scheduler tcp://HOST:PORT]
+        [--chunks N[,N...]] [--max-branches N] [--no-refine] [--no-plot] [--progress/--no-progress] --out DIR
+    -> DIR/atlas.zarr, DIR/bifurcations.json, DIR/stability.png, DIR/stability.pdf
+
+    symfactor atlas plot DIR
+
+Rerunning ``sweep`` with the same options and ``--out`` resumes (finished chunks are skipped); a
+directory of another sweep is refused (exit 2).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+from symfactor.numeric.bifurcation import bifurcations, write_bifurcations
+from symfactor.numeric.sweep import SweepSpec, parse_grid, run_sweep
+from symfactor.symbolic.errors import InvalidParameter
+from symfactor.symbolic.expressions import parse_params
+from symfactor.symbolic.policy import Policy
+
+from .atlas_plot import plot_atlas
+from .cli_common import add_model_options, add_policy_options, check_count, check_dps, model_from_args
+
+__all__ = ["add_parser", "run_sweep_command", "run_atlas_plot"]
+
+
+def _policy(args, grid_names) -> Policy:
+    """The policy with grid parameters left free (placeholder values dropped by SweepSpec)."""
+    params = parse_params(args.param or [])
+    free = {g: 0 for g in grid_names if g not in params}
+    pol = Policy.from_string(args.policy, {**params, **free}, args.active_after)
+    used = {s.name for s in pol.parameter_symbols}
+    return Policy(pol.expr, {k: v for k, v in pol.params.items() if k in used}, pol.active_after, pol.name)
+
+
+def _out_dir(path) -> Path:
+    """``--out``: created if missing; resuming and refusing foreign content is SweepSpec's job."""
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InvalidParameter("--out", str(path), f"a directory that can be created ({exc.strerror or exc})") from None
+    if not out.is_dir() or not os.access(out, os.W_OK):
+        raise InvalidParameter("--out", str(path), "a writable directory")
+    return out
+
+
+def _chunks(text, n_axes):
+    if text is None:
+        return None
+    try:
+        vals = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise InvalidParameter("--chunks", text, "N or N,N,... positive integers") from None
+    if len(vals) == 1:
+        vals = vals * n_axes
+    if len(vals) != n_axes or any(v < 1 for v in vals):
+        raise InvalidParameter("--chunks", text, f"one positive length, or {n_axes} comma-separated")
+    return tuple(vals)
+
+
+def run_sweep_command(args) -> int:
+    grid = [parse_grid(g) for g in args.grid]
+    names = [g.name for g in grid]
+    model = model_from_args(args)
+    policy = _policy(args, names)
+    dps = check_dps(args.dps)
+    if args.workers is not None:
+        check_count(args.workers, "--workers", 1, 1024)
+    check_count(args.max_branches, "--max-branches", 1, 64)
+    out = _out_dir(args.out)
+    spec = SweepSpec.build(model, policy, grid, arith=args.arith, dps=dps, chunks=_chunks(args.chunks, len(grid)),
+                           max_branches=args.max_branches, out=str(out.resolve()))
+    from dask.distributed import Client, LocalCluster  # noqa: PLC0415
+
+    if args.scheduler:
+        try:
+            client = Client(args.scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise InvalidParameter("--scheduler", args.scheduler,
+                                   f"the address of a running dask scheduler (tcp://HOST:PORT): {exc}") from None
+        cluster = None
+    else:
+        cluster = LocalCluster(n_workers=args.workers or os.cpu_count() or 1, threads_per_worker=1,
+                               dashboard_address=None, silence_logs=40)
+        client = Client(cluster)
+    try:
+        progress = sys.stderr.isatty() if args.progress is None else args.progress
+        stats = run_sweep(spec, client=client, progress=progress)
+        obj = bifurcations(spec, client=client, refine_all=not args.no_refine)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    path = write_bifurcations(out, obj)
+    figs = [] if args.no_plot else plot_atlas(out)
+    print(f"atlas      {out / 'atlas.zarr'}  ({stats['chunks']} chunks: {stats['computed']} computed, "
+          f"{stats['skipped']} already done; {stats['fixed_points']} fixed points; {stats['seconds']:.1f} s)")
+    counts = ", ".join(f"{k} {v}" for k, v in obj["summary"]["counts"].items())
+    print(f"bifurcations {path}  ({counts}; {obj['summary']['refined']} refined to {obj['dps']} digits)")
+    s = obj["summary"]
+    if s["counts"]["abs-det-one"]:
+        print(f"  |det| = 1 crossings: {s['abs_det_one_with_eigenvalue_boundary']} on the eigenvalue boundary, "
+              f"{s['abs_det_one_without_eigenvalue_boundary']} off it (|det| < 1 does not imply stability there)")
+    for f in figs:
+        print(f"figure     {f}")
+    return 0
+
+
+def run_atlas_plot(args) -> int:
+    for f in plot_atlas(args.dir):
+        print(f"figure     {f}")
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    """Add the ``sweep`` and ``atlas`` subcommands."""
+    sw = subparsers.add_parser("sweep", help="stability atlas over a parameter grid (Zarr, bifurcations, figure)")
+    add_model_options(sw)
+    add_policy_options(sw)
+    sw.add_argument("--grid", action="append", required=True, metavar="NAME=START:STOP:N",
+                    help="grid parameter (policy or model parameter); repeatable")
+    sw.add_argument("--arith", choices=["float64", "mpfr"], default="float64", help="fixed-point arithmetic")
+    sw.add_argument("--dps", type=int, default=30, help="MPFR digits (mpfr sweep, bifurcation refinement)")
+    eng = sw.add_mutually_exclusive_group()
+    eng.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: the cores)")
+    eng.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="existing dask scheduler")
+    sw.add_argument("--chunks", default=None, metavar="N[,N...]", help="chunk lengths along the grid axes")
+    sw.add_argument("--max-branches", type=int, default=6, help="fixed points stored per grid point (default 6)")
+    sw.add_argument("--no-refine", action="store_true", help="detect bifurcations but do not refine them in MPFR")
+    sw.add_argument("--no-plot", action="store_true", help="do not draw the stability diagram")
+    sw.add_argument("--progress", action="store_true", default=None,
+                    help="progress bar on stderr (default: when stderr is a terminal)")
+    sw.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
+    sw.add_argument("--out", required=True, help="output directory (resumable)")
+    sw.set_defaults(run=run_sweep_command)
+
+    at = subparsers.add_parser("atlas", help="atlas tools: 'atlas plot DIR' redraws the stability diagram")
+    sub = at.add_subparsers(dest="atlas_command", required=True, parser_class=type(at))
+    pl = sub.add_parser("plot", help="redraw DIR/stability.png and .pdf from DIR/atlas.zarr")
+    pl.add_argument("dir", help="directory made by symfactor sweep")
+    pl.set_defaults(run=run_atlas_plot)
+

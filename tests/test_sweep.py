@@ -1,0 +1,156 @@
+"""Stability atlases (issue 11): grid input, the Zarr store, resume, and atlas points against
+single high-precision fixed-point runs (MPFR Taylor route, independent of the float64 DOP853 path).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import mpmath
+import numpy as np
+import pytest
+import sympy as sp
+
+from symfactor.numeric.fixed_point import find_fixed_point, symmetric_candidates
+from symfactor.numeric.sweep import (ATLAS, MARKERS, GridAxis, SweepSpec, _prepare, _solve_block, _chunk_slices,
+                                     chunk_ids, open_atlas, parse_grid, run_sweep, sweep)
+from symfactor.proofs.cli import main
+from symfactor.symbolic.errors import InvalidParameter
+from symfactor.symbolic.models import slip2d
+from symfactor.symbolic.policy import rhex
+
+
+@pytest.fixture(scope="module")
+def client():
+    from dask.distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None,
+                           silence_logs=40)
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def test_parse_grid_exact_values_and_bad_input():
+    g = parse_grid("k=0:7/2:8")
+    assert g.exact(7) == sp.Rational(7, 2) and g.exact(2) == 1
+    assert np.allclose(g.values, np.linspace(0, 3.5, 8))
+    for bad in ("k", "k=1:2", "k=2:1:3", "k=0:1:x", "k=0:1:0", "1k=0:1:3", "k=0:foo(1):3"):
+        with pytest.raises(InvalidParameter):
+            parse_grid(bad)
+
+
+def test_cli_bad_grid_exits_2_with_one_line(tmp_path, capsys):
+    rc = main(["sweep", "--policy", "omega*t + k*acos(z0) + alpha_A", "--param", "alpha_A=pi", "--param",
+               "omega=14", "--grid", "k=2:1:3", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "grid k" in err and "START < STOP" in err
+    rc = main(["sweep", "--policy", "omega*t + k*acos(z0) + alpha_A", "--param", "alpha_A=pi", "--grid",
+               "k=0:1:3", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "omega" in err
+
+
+def test_grid_name_must_be_a_parameter(tmp_path):
+    with pytest.raises(InvalidParameter, match="grid"):
+        SweepSpec.build(slip2d(), rhex(14, None, sp.pi), ["kk=0:1:2", "k=0:1:2"], out=str(tmp_path))
+
+
+def test_other_sweep_in_out_dir_is_refused(tmp_path):
+    a = SweepSpec.build(slip2d(), rhex(14, None, sp.pi), ["k=0.5:1.5:2"], out=str(tmp_path))
+    b = SweepSpec.build(slip2d(), rhex(14, None, sp.pi), ["k=0.5:1.5:3"], out=str(tmp_path))
+    _prepare(a, tmp_path)
+    _prepare(a, tmp_path)  # same sweep: resumable
+    with pytest.raises(InvalidParameter, match="--out"):
+        _prepare(b, tmp_path)
+
+
+def test_atlas_points_agree_with_single_mpfr_fixed_point_runs(tmp_path, client):
+    """Every MPFR fixed point (scan + Newton at 30 digits) is in the atlas, and every atlas fixed
+    point is confirmed by an MPFR Newton run started from it."""
+    ds = sweep(slip2d(), rhex(14, None, sp.pi), ["k=0.75:1.25:2"], out=tmp_path, client=client).load()
+    assert set(ds.dims) >= {"k", "branch", "coordinate", "eigen"}
+    assert ds.attrs["arith"] == "float64" and ds.attrs["policy"] == "(49) RHex-like"
+    assert json.loads(ds.attrs["fixed_params"]) == {"E0": "21/10", "gamma": "13", "omega": "14", "alpha_A": "pi"}
+    assert ds["eigenvalues"].dtype == np.complex128 and ds["symmetric"].dtype == bool
+    for i, k in enumerate([sp.Rational(3, 4), sp.Rational(5, 4)]):
+        pol = rhex(14, k, sp.pi)
+        conv = ds["converged"].values[i]
+        X = ds["x"].values[i][conv]
+        EV = ds["eigenvalues"].values[i][conv]
+        assert len(X) >= 3 and ds["n_fixed_points"].values[i] == len(X)
+        cands = symmetric_candidates(slip2d(), pol, dps=20)
+        assert len(cands) >= 3
+        for cx, _ in cands:
+            fp = find_fixed_point(slip2d(), pol, guess=cx, dps=30)
+            x = np.array([float(v) for v in fp.x])
+            j = int(np.argmin(np.max(np.abs(X - x), axis=1)))
+            assert np.max(np.abs(X[j] - x)) < 1e-9
+        for j in range(len(X)):
+            fp = find_fixed_point(slip2d(), pol, guess=[repr(float(v)) for v in X[j]], dps=30)
+            assert np.max(np.abs(np.array([float(v) for v in fp.x]) - X[j])) < 1e-9
+            mp_ev = sorted((complex(v) for v in fp.eigenvalues), key=lambda c: (c.real, c.imag))
+            at_ev = sorted(EV[j], key=lambda c: (c.real, c.imag))
+            assert np.allclose(mp_ev, at_ev, rtol=1e-7, atol=1e-9)
+            assert abs(abs(float(fp.det)) - float(ds["abs_det"].values[i][conv][j])) < 1e-8
+            assert str(ds["eigen_stability"].values[i][conv][j]) == (fp.eigen_stability or fp.stability)
+            assert bool(ds["symmetric"].values[i][conv][j]) == fp.symmetric
+            assert float(ds["residual"].values[i][conv][j]) < 1e-10
+
+
+_INTERRUPTED = """
+import sys, sympy as sp
+from symfactor.numeric.sweep import SweepSpec, run_sweep
+from symfactor.symbolic.models import slip2d
+from symfactor.symbolic.policy import rhex
+spec = SweepSpec.build(slip2d(), rhex(None, None, sp.pi), ["k=0.75:1.25:2", "omega=13:15:2"], chunks=(1, 1),
+                       out=sys.argv[1])
+run_sweep(spec, workers=1, processes=False)
+"""
+
+
+def _spec(out):
+    return SweepSpec.build(slip2d(), rhex(None, None, sp.pi), ["k=0.75:1.25:2", "omega=13:15:2"], chunks=(1, 1),
+                           out=str(out))
+
+
+def test_resume_after_interruption_skips_finished_chunks(tmp_path, client):
+    out = tmp_path / "atlas"
+    proc = subprocess.Popen([sys.executable, "-c", _INTERRUPTED, str(out)], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    markers = out / MARKERS
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and proc.poll() is None:
+            if markers.exists() and any(p.suffix == ".json" for p in markers.iterdir()):
+                break
+            time.sleep(0.05)
+    finally:
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    done = {p.name: p.read_bytes() for p in markers.glob("*.json")}
+    assert 1 <= len(done) < 4, "the interruption must leave some chunks finished and some not"
+    spec = _spec(out)
+    stats = run_sweep(spec, client=client)
+    assert stats["skipped"] == len(done) and stats["computed"] == 4 - len(done)
+    assert {p.name: p.read_bytes() for p in markers.glob("*.json") if p.name in done} == done  # untouched
+    ds = open_atlas(out).load()
+    assert np.all(ds["n_fixed_points"].values >= 3)
+    # a finished chunk of the interrupted run holds what a fresh computation of it gives
+    cid = tuple(int(v) for v in sorted(done)[0].removesuffix(".json").split("_"))
+    blk, _ = _solve_block(spec, _chunk_slices(spec, cid))
+    sl = _chunk_slices(spec, cid)
+    np.testing.assert_allclose(ds["x"].values[sl], blk["x"], rtol=0, atol=1e-12)
+    assert (ds["stability"].values[sl] == blk["stability"]).all()
+    # a third run has nothing left to do
+    again = run_sweep(spec, client=client)
+    assert again["computed"] == 0 and again["skipped"] == 4
+    assert len(chunk_ids(spec)) == 4 and (out / ATLAS).is_dir()
