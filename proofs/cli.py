@@ -23,6 +23,8 @@ COMMANDS = {
     "orbit": "cmd_numeric",
     "analyze": "cmd_analyze",
     "figures": "cmd_figures",
+    "prove": "cmd_prove",
+    "models": "cmd_models",
     "sweep": "cmd_sweep", "atlas": "cmd_sweep",
 }
 

@@ -1,0 +1,16 @@
+"""symfactor.numeric.ball: rigorous enclosures of the return map in ball arithmetic (issue 12).
+
+python-flint's ``arb`` balls carry every number with its error: the stance flow is enclosed
+by a validated Taylor method (a priori Picard box, Lagrange remainder over it), the liftoff and
+touchdown times by interval Newton with first-root certificates, and the fixed point of
+``R = R2 o R1`` is proved to exist and be unique in a box by the Krawczyk operator
+(:mod:`.krawczyk`), its stability class from rigorous eigenvalue enclosures (:mod:`.proof`).
+"""
+
+from .arith import BallError, to_ball, workprec
+try:  # noqa: SIM105 - filled in below
+    from .proof import FixedPointProof, prove_fixed_point
+except ImportError:  # pragma: no cover
+    pass
+
+__all__ = ["BallError", "to_ball", "workprec", "FixedPointProof", "prove_fixed_point"]

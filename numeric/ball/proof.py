@@ -1,0 +1,406 @@
+"""Computer-assisted proof of a fixed point of ``R = R2 o R1`` and of its stability class.
+
+Theorem proved (when ``verdict == "proved"``)
+--------------------------------------------
+For the model and policy given, the return map ``R`` of eq. (24) is defined and C^1 on the box
+``X = x_c + [-r, r]^n`` and has **exactly one fixed point** ``x*`` in ``X``; its linearisation
+``DR(x*)`` has the stated stability class.
+
+Formulation: the FULL fixed-point problem ``F(x) = R(x) - x = 0`` on the reduced touchdown
+section, by the Krawczyk operator (:mod:`.krawczyk`).  ``K(X)`` inside ``X`` gives existence
+and uniqueness in ``X`` directly; no symmetry is assumed for this part.
+
+Stability from rigorous enclosures of the eigenvalues of ``DR`` over ``X`` (which contains
+``DR(x*)``), by ``acb_mat.eig`` (and, for n = 2, also from the trace and determinant):
+
+* all ``|lambda| < 1`` proved: **asymptotically stable**;
+* some ``|lambda| > 1`` proved: **unstable**;
+* otherwise, for n = 2, **linearly neutral (elliptic)** is proved from the factorisation when
+
+  1. ``R2`` is an involution (symbolic Lemma 2 certificate of
+     :func:`symfactor.symbolic.involution.check_flight_involution`, e.g. policy (49) with
+     k = 1), and ``R1`` is one (time reversal of the stance flow, eqs. (8), (28), with
+     ``y_LO > 0`` proved on the box so that Sigma o Pi = id on the reset state);
+  2. ``x*`` is symmetric: ``R1 R R1 = R1 R2 = R^{-1}``, so ``R1(x*)`` is a fixed point of
+     ``R``; ``R1(X)`` lies in a larger box ``X'`` on which Krawczyk proves uniqueness too,
+     hence ``R1(x*) = x*`` and ``R2(x*) = x*``;
+  3. then ``DR1(x*)^2 = I`` and ``DR2(x*)^2 = I``, so both determinants are ``+-1``; their
+     enclosures exclude ``+1``, so both equal ``-1`` and ``det DR(x*) = 1`` EXACTLY;
+  4. the enclosure of ``tr DR`` gives ``tr^2 - 4 < 0``: a non-real pair ``lambda, conj(lambda)``
+     with ``|lambda|^2 = det = 1``.
+
+  Nothing beyond linear neutrality is claimed (no KAM statement).
+
+A singular map (``det DR`` enclosure containing 0, e.g. Fig. 5 where (52) makes ``DR``
+globally singular) needs nothing special: the eigenvalue enclosures decide the class.
+
+Assumptions that remain: the model equations (13), (17), (19), (23), (24) as implemented in
+SymPy; python-flint / Arb's ball arithmetic being correct; the project's Taylor tape computing
+the recurrences of the SymPy field it is compiled from.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import mpmath
+import sympy as sp
+from flint import acb, acb_mat, arb
+
+from symfactor.symbolic.errors import InvalidParameter, SymfactorError
+from symfactor.symbolic.models import SlipModel
+
+from .arith import BallError, to_ball, workprec
+from .krawczyk import KrawczykResult, krawczyk
+from .return_map import BallReturnMap
+
+__all__ = ["FixedPointProof", "prove_fixed_point", "STABILITY_CLASSES", "dyadic_radius"]
+
+STABILITY_CLASSES = ("asymptotically stable", "unstable", "linearly neutral (elliptic)", "undecided")
+
+
+def dyadic_radius(r) -> arb:
+    """The largest power of two ``<= r`` (an exact radius not above the requested one)."""
+    with mpmath.mp.workdps(40):
+        v = mpmath.mpf(sp.N(sp.sympify(r) if not isinstance(r, str) else sp.Rational(r), 40)) if not isinstance(r, mpmath.mpf) else r
+        if not v > 0:
+            raise InvalidParameter("radius", r, "a positive box radius")
+        k = int(mpmath.floor(mpmath.log(v, 2)))
+        while mpmath.mpf(2) ** k > v:
+            k -= 1
+    return arb(2) ** k
+
+
+def _s(b: arb, digits: int) -> str:
+    return b.mid().str(digits, radius=False)
+
+
+@dataclass(frozen=True)
+class FixedPointProof:
+    """Outcome of :func:`prove_fixed_point` (a theorem when ``verdict == "proved"``).
+
+    Attributes
+    ----------
+    verdict : {"proved", "not proved"}
+    statement : str
+        The theorem, in words, with the box.
+    existence : bool
+        Krawczyk proved a unique fixed point in the box.
+    stability : str
+        One of :data:`STABILITY_CLASSES` (``"undecided"`` when the enclosures do not decide).
+    claim : str or None
+        The stability class that was to be proved (the verdict requires it to match).
+    center : tuple of str
+        Box centre (exact dyadic numbers, printed to ``dps + 10`` digits).
+    radius : arb
+        Exact box radius.
+    eigenvalues : list of acb
+        Enclosures of the eigenvalues of ``DR`` over the box.
+    det : arb
+        Enclosure of ``det DR`` over the box.
+    reason : str
+        Why the verdict is what it is (the certificates used, or the one that failed).
+    seconds : float
+        Wall time of the proof (ball arithmetic only; ``center_seconds`` for the MPFR centre).
+    details : dict
+        Krawczyk contraction/offset, step counts, the neutral-case certificates, precision.
+    jacobian : list of lists of arb or None
+        Enclosure of ``DR`` over the box (kept with ``keep_jacobian=True``; not serialised).
+    """
+
+    model: str
+    policy: str
+    params: dict
+    statement: str
+    verdict: str
+    existence: bool
+    stability: str
+    claim: str | None
+    center: tuple
+    radius: arb
+    eigenvalues: list
+    det: arb | None
+    reason: str
+    seconds: float
+    center_seconds: float
+    dps: int
+    prec: int
+    details: dict = field(default_factory=dict)
+    jacobian: list | None = field(default=None, repr=False, compare=False)
+
+    def to_dict(self, id: str = "") -> dict:
+        """The JSON object of the ``prove`` contract."""
+        d = self.dps
+        eig = [[_s(e.real, d), _s(e.imag, d), f"{float(max(e.real.rad(), e.imag.rad())):.3e}"] for e in self.eigenvalues]
+        return {
+            "id": id,
+            "model": self.model,
+            "policy": self.policy,
+            "params": dict(self.params),
+            "statement": self.statement,
+            "verdict": self.verdict,
+            "box": {"center": list(self.center), "radius": f"{float(self.radius):.6e}"},
+            "eigenvalue_enclosures": eig,
+            "det": None if self.det is None else [_s(self.det, d), f"{float(self.det.rad()):.3e}"],
+            "stability": self.stability,
+            "claim": self.claim,
+            "existence": self.existence,
+            "reason": self.reason,
+            "seconds": round(self.seconds, 3),
+            "center_seconds": round(self.center_seconds, 3),
+            "dps": d,
+            "prec": self.prec,
+            "details": self.details,
+        }
+
+
+def _eigen_enclosures(J):
+    """Rigorous eigenvalue enclosures of the ball matrix ``J`` (Arb; ``None`` if not isolated)."""
+    A = acb_mat([[acb(v) for v in row] for row in J])
+    for kw in ({}, {"algorithm": "rump"}, {"multiple": True}):
+        try:
+            E = A.eig(**kw)
+        except ValueError:
+            continue
+        if all(e.is_finite() for e in E):
+            return list(E)
+    return None
+
+
+def _classify(eigs):
+    mags = [abs(e) for e in eigs]
+    if all(m < 1 for m in mags):
+        return "asymptotically stable"
+    if any(m > 1 for m in mags):
+        return "unstable"
+    return "undecided"
+
+
+def _det(J):
+    if len(J) == 2:
+        return J[0][0] * J[1][1] - J[0][1] * J[1][0]
+    from flint import arb_mat
+
+    return arb_mat(J).det()
+
+
+def _trace(J):
+    return sum((J[i][i] for i in range(len(J))), arb(0))
+
+
+def _params(model, policy):
+    out = {k: str(v) for k, v in model.params.items()}
+    out.update({k: str(v) for k, v in getattr(policy, "params", {}).items()})
+    return out
+
+
+def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, radius=None, center=None,
+                      claim: str | None = None, prec: int | None = None, order: int | None = None,
+                      remainder_factor=None, neutral_radius=None, keep_jacobian: bool = False) -> FixedPointProof:
+    """Prove existence, uniqueness and the stability class of a fixed point of ``R`` in a box.
+
+    Parameters
+    ----------
+    model : SlipModel
+    policy : Policy
+        A SymPy policy (callables cannot be enclosed).
+    guess : sequence, optional
+        Starting point of the MPFR fixed-point search (default: the symmetric-orbit scan).
+    dps : int
+        Digits of the MPFR centre; the Arb precision is ``ceil(dps log2 10) + 40`` bits.
+    radius : number, optional
+        Box radius; the largest power of two not above it is used.  Default ``10^-(dps-10)``
+        (so ``<= 1e-20`` at dps 30).
+    center : sequence, optional
+        Box centre (exact numbers); default the MPFR fixed point.  (A shifted centre is an
+        honesty test: the proof must then fail.)
+    claim : str, optional
+        Stability class to prove; the verdict is "proved" only if it is the one proved.
+    prec, order : int, optional
+        Arb bits and Taylor order (defaults from ``dps``).
+    remainder_factor : number, optional
+        Honesty tests: inflate the Taylor remainder balls by this factor.
+    neutral_radius : number, optional
+        Radius of the larger uniqueness box ``X'`` of the neutral-case argument (default
+        ``10^-(dps/3)``).
+    keep_jacobian : bool
+        Keep the ``DR`` enclosure on the result (for further certificates on it).
+
+    Returns
+    -------
+    FixedPointProof
+    """
+    if not isinstance(model, SlipModel):
+        raise InvalidParameter("model", model, "a SlipModel (slip2d / slip3d)")
+    if claim is not None and claim not in STABILITY_CLASSES[:3]:
+        raise InvalidParameter("claim", claim, f"one of {STABILITY_CLASSES[:3]}")
+    from symfactor.numeric._util import check_dps  # noqa: PLC0415
+
+    check_dps(dps)
+    prec = int(math.ceil(dps * math.log2(10))) + 40 if prec is None else prec
+    n = len(model.reduced)
+    t_center = time.perf_counter()
+    fp = None
+    if center is None:
+        from symfactor.numeric.fixed_point import find_fixed_point  # noqa: PLC0415 - MPFR centre (a guess only)
+
+        fp = find_fixed_point(model, policy, guess=guess, dps=dps)
+        center = fp.x
+    center_seconds = time.perf_counter() - t_center
+    t0 = time.perf_counter()
+    r = dyadic_radius(sp.Rational(1, 10 ** (dps - 10)) if radius is None else radius)
+    params = _params(model, policy)
+    pol_txt = getattr(policy, "name", "") or str(policy)
+    pol_expr = str(getattr(policy, "expr", policy))
+    details: dict = {"prec": prec}
+    eigs: list = []
+    det = None
+    stability = "undecided"
+    existence = False
+    with workprec(prec):
+        c = [to_ball(v, "center") for v in center]
+        if len(c) != n:
+            raise InvalidParameter("center", center, f"{n} numbers {model.coordinate_names}")
+        c = [arb(v.mid()) for v in c]
+        center_txt = tuple(v.str(dps + 10, radius=False) for v in c)
+        brm = BallReturnMap(model, policy, prec=prec, order=order, remainder_factor=remainder_factor)
+        box = [arb(v, r) for v in c]
+
+        def stmt(stab):
+            return (f"R = R2 o R1 ({model!r}, policy phi = {pol_expr}) has exactly one fixed point x* in the box "
+                    f"|x - c|_inf <= {float(r):.3e} around c = ({', '.join(v[:dps] for v in center_txt)}); "
+                    f"DR(x*) is {stab}")
+
+        try:
+            rc = brm.R(c)
+            rb = brm.R(box, jacobian=True)
+        except (BallError, SymfactorError, ZeroDivisionError, ValueError) as exc:
+            return _result(model, pol_txt, params, stmt(claim or "classified"), False, "undecided", claim, center_txt,
+                           r, [], None, f"enclosure failed: {exc}", t0, center_seconds, dps, prec, details)
+        F = [a - b for a, b in zip(rc.x, c)]
+        J = [[rb.jacobian[i][j] - (1 if i == j else 0) for j in range(n)] for i in range(n)]
+        kr = krawczyk(c, r, F, J)
+        existence = kr.contained
+        details.update({
+            "krawczyk_contraction": kr.contraction, "krawczyk_offset": kr.offset,
+            "residual_enclosure": [f"{float(abs(v.mid())):.3e} +/- {float(v.rad()):.3e}" for v in F],
+            "stance_steps": rb.stance.steps, "touchdown_cells": rb.flight.cells,
+            "liftoff_time": [_s(rb.stance.t, dps), f"{float(rb.stance.t.rad()):.3e}"],
+            "touchdown_time": [_s(rb.flight.t, dps), f"{float(rb.flight.t.rad()):.3e}"],
+            "stance_radius_growth": rb.stance.growth,
+            "jacobian_radius": f"{max(float(v.rad()) for row in rb.jacobian for v in row):.3e}",
+        })
+        DR = rb.jacobian
+        det = _det(DR)
+        details["singular"] = bool(det.contains(0))
+        eigs = _eigen_enclosures(DR)
+        if eigs is None and n == 2:
+            eigs = _eigs_2x2(DR)
+        if eigs is None:
+            eigs = []
+            stability = "undecided"
+            details["eigen"] = "eigenvalues not isolated by acb_mat.eig"
+        else:
+            stability = _classify(eigs)
+        neutral_reason = ""
+        if existence and stability == "undecided" and n == 2:
+            stability, neutral_reason, extra = _neutral(model, policy, brm, c, rb, dps, neutral_radius)
+            neutral_eigs = extra.pop("_eigs", None)
+            details.update(extra)
+            if stability == "linearly neutral (elliptic)":
+                details["acb_eig"] = [e.str(8) for e in eigs]
+                eigs = neutral_eigs
+        if not existence:
+            reason = (f"Krawczyk: K(X) not inside X (contraction {kr.contraction:.3g}, centre offset {kr.offset:.3g} "
+                      "in units of the radius)")
+        elif stability == "undecided":
+            reason = "existence and uniqueness proved; the eigenvalue enclosures do not decide the stability class" + (
+                f" ({neutral_reason})" if neutral_reason else "")
+        elif claim is not None and claim != stability:
+            reason = f"existence and uniqueness proved, but the proved class is '{stability}', not the claimed '{claim}'"
+        else:
+            how = {"asymptotically stable": "all eigenvalue enclosures inside the unit disc",
+                   "unstable": "an eigenvalue enclosure outside the unit disc",
+                   "linearly neutral (elliptic)": neutral_reason}[stability]
+            reason = (f"Krawczyk K(X) inside X (contraction {kr.contraction:.3g}); {how}"
+                      + ("; det DR enclosure contains 0 (singular map)" if details["singular"] else ""))
+        ok = existence and stability != "undecided" and (claim is None or claim == stability)
+        return _result(model, pol_txt, params, stmt(claim or (stability if stability != "undecided" else "classified")),
+                       ok, stability, claim, center_txt, r, eigs, det, reason, t0, center_seconds, dps, prec, details,
+                       existence=existence, jacobian=DR if keep_jacobian else None)
+
+
+def _result(model, pol, params, statement, ok, stability, claim, center, r, eigs, det, reason, t0, cs, dps, prec,
+            details, existence=False, jacobian=None):
+    return FixedPointProof(model=repr(model), policy=pol, params=params, statement=statement,
+                           verdict="proved" if ok else "not proved", existence=existence, stability=stability,
+                           claim=claim, center=center, radius=r, eigenvalues=list(eigs), det=det, reason=reason,
+                           seconds=time.perf_counter() - t0, center_seconds=cs, dps=dps, prec=prec, details=details,
+                           jacobian=jacobian)
+
+
+def _eigs_2x2(J):
+    tr = _trace(J)
+    dt = _det(J)
+    disc = tr * tr / 4 - dt
+    if disc > 0:
+        s = disc.sqrt()
+        return [acb(tr / 2 + s), acb(tr / 2 - s)]
+    if disc < 0:
+        s = (-disc).sqrt()
+        return [acb(tr / 2, s), acb(tr / 2, -s)]
+    return None
+
+
+def _neutral(model, policy, brm, c, rb, dps, neutral_radius):
+    """The neutral (elliptic) case from the involution structure (see the module docstring)."""
+    from symfactor.symbolic.involution import check_flight_involution, stance_lemma2_proof  # noqa: PLC0415
+
+    extra: dict = {}
+    inv = check_flight_involution(model, policy)
+    extra["R2_involution"] = inv.status
+    if inv.status != "proved":
+        return "undecided", f"R2 is not proved an involution (Lemma 2 status '{inv.status}')", extra
+    st_ok, _steps = stance_lemma2_proof()
+    extra["R1_involution"] = "proved" if st_ok else "not proved"
+    r1 = rb.factors[0]
+    if not (st_ok and r1.lifts_back):
+        return "undecided", "R1 not proved an involution on the box (y_LO > 0 or the stance Lemma 2 failed)", extra
+    rp = dyadic_radius(sp.Rational(1, 10 ** max(dps // 3, 5)) if neutral_radius is None else neutral_radius)
+    cb = [arb(v, rp) for v in c]
+    try:
+        rc = brm.R(c)
+        rbig = brm.R(cb, jacobian=True)
+    except (BallError, SymfactorError, ZeroDivisionError, ValueError) as exc:
+        return "undecided", f"enclosure over the larger box failed: {exc}", extra
+    n = len(c)
+    kb = krawczyk(c, rp, [a - b for a, b in zip(rc.x, c)],
+                  [[rbig.jacobian[i][j] - (1 if i == j else 0) for j in range(n)] for i in range(n)])
+    extra["symmetric_box_radius"] = f"{float(rp):.3e}"
+    extra["symmetric_box_krawczyk"] = kb.contraction
+    if not kb.contained:
+        return "undecided", "uniqueness in the larger box X' not proved", extra
+    big = [arb(v, rp) for v in c]
+    if not all(b.contains_interior(v) for b, v in zip(big, r1.x)):
+        return "undecided", "R1(X) not proved inside X'", extra
+    d1 = _det(r1.jacobian)
+    d2 = _det(rb.factors[1].jacobian)
+    extra["det_DR1"] = [_s(d1, dps), f"{float(d1.rad()):.3e}"]
+    extra["det_DR2"] = [_s(d2, dps), f"{float(d2.rad()):.3e}"]
+    if d1.contains(1) or d2.contains(1) or not d1.contains(-1) or not d2.contains(-1):
+        return "undecided", "det DR1 or det DR2 not isolated at -1", extra
+    tr = _trace(rb.jacobian)
+    disc = tr * tr - 4
+    extra["trace"] = [_s(tr, dps), f"{float(tr.rad()):.3e}"]
+    extra["discriminant"] = [_s(disc, dps), f"{float(disc.rad()):.3e}"]
+    if not disc < 0:
+        return "undecided", "tr^2 - 4 < 0 not proved", extra
+    s = (4 - tr * tr).sqrt() / 2
+    extra["_eigs"] = [acb(tr / 2, s), acb(tr / 2, -s)]
+    return ("linearly neutral (elliptic)",
+            "R1, R2 involutions (stance time reversal; Lemma 2 for the flight policy, proved symbolically); the fixed "
+            f"point is symmetric (unique in X' of radius {float(rp):.2e} which contains R1(X)); det DR1 = det DR2 = -1 "
+            f"(enclosures {d1.str(5)}, {d2.str(5)} exclude +1), so det DR(x*) = 1 exactly; tr^2 - 4 in "
+            f"{disc.str(5)} < 0: a non-real pair on the unit circle", extra)

@@ -1,0 +1,322 @@
+"""Rigorous stance map in ball arithmetic: validated flow, liftoff time, variational matrix.
+
+From a ball ``X0`` of touchdown states (on the section ``zeta = 1``, lifted by Sigma) the stance
+field (13) is integrated by validated Taylor steps (:mod:`.taylor`).  Each step's enclosure
+``x(tau)`` (polynomial plus Lagrange remainder) is searched for the liftoff event
+``g = y^2 + z^2 - 1 = 0`` crossed upwards:
+
+* **The root at t = 0 is excluded by the same division by tau as the MPFR path.**  On the
+  section ``g(0) = 0`` exactly (Sigma lifts onto ``zeta = 1``), so
+  ``g(tau) = tau * q(tau)`` with ``q(tau) = int_0^1 g'(s tau) ds`` contained in the hull of
+  ``g' = 2 (y yd + z zd)`` over ``[0, tau]``.  A ball enclosure ``g' < 0`` over the first piece
+  (compression) proves ``g < 0`` on ``(0, b]``: no root there, the ``t = 0`` root removed.
+* **No root before liftoff.**  Every later piece of every step is certified root-free either by
+  ``g(x([a, b])) < 0`` or by ``g' < 0`` on the piece with ``g(a) < 0``; undecided pieces are
+  bisected.
+* **Liftoff.**  On the first piece with ``g' > 0``, ``g(a) < 0 < g(b)`` there is exactly one
+  root (monotone); interval Newton ``N(T) = m - g(m) / g'(T)``, intersected with ``T``, shrinks
+  it to a tight ball ``T*`` (every root in ``T`` lies in ``N(T)``).
+
+The liftoff state is the step enclosure at ``T*``; with ``jacobian=True`` the variational
+equations ``Phi' = D f Phi`` are integrated in the same tape and
+
+.. math:: D\\hat F_1 = \\Phi + f(x_e)\\,\\nabla t, \\qquad
+          \\nabla t = -\\nabla g\\,\\Phi / (\\nabla g \\cdot f),
+
+all in balls: for every ``x0`` in ``X0`` the true value lies in the returned ball.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import flint
+from flint import arb
+
+from symfactor.symbolic.errors import InvalidParameter
+from symfactor.symbolic.models import SlipModel, y, yd, z, zd
+
+from .arith import BallError, hull, to_ball, workprec
+from .taylor import BallTape, validated_step
+
+__all__ = ["BallStance", "ball_stance", "ball_flow", "ball_tapes", "order_for"]
+
+MAX_STEPS = 4000
+
+
+def order_for(prec: int) -> int:
+    """Taylor order for ``prec`` bits: the Jorba-Zou rule ``ceil(-ln(eps)/2 + 1)`` with ``eps = 2^-prec``."""
+    return int(math.ceil(0.5 * prec * math.log(2) + 1))
+
+
+_TAPES: dict = {}
+
+
+def ball_tapes(model: SlipModel):
+    """``(state tape, state+variational tape)`` of the stance field on balls (cached per model)."""
+    from symfactor.numeric.stance import _stance_tape  # noqa: PLC0415 - the MPFR path's compiled tapes
+
+    key = repr(model)
+    hit = _TAPES.get(key)
+    if hit is None:
+        hit = (BallTape(_stance_tape(model, False)), BallTape(_stance_tape(model, True)))
+        _TAPES[key] = hit
+    return hit
+
+
+@dataclass(frozen=True)
+class BallStance:
+    """Enclosure of the stance map ``F1_hat`` over a ball of touchdown states.
+
+    Attributes
+    ----------
+    t : arb
+        Liftoff time (contains ``t_LO(x0)`` for every ``x0`` in the input ball).
+    x : tuple of arb
+        Full liftoff state.
+    stm, jacobian : list of lists of arb or None
+        ``Phi(t_LO)`` and ``D F1_hat = Phi + f grad t``.
+    grad_t : list of arb or None
+    steps : int
+    newton_contracted : bool
+        The interval Newton operator mapped a time interval into its interior (uniqueness).
+    growth : float
+        Largest state radius at liftoff divided by the largest initial radius (wrapping measure;
+        ``nan`` for a point start).
+    prec : int
+    """
+
+    t: arb
+    x: tuple
+    stm: list | None
+    jacobian: list | None
+    grad_t: list | None
+    steps: int
+    newton_contracted: bool
+    growth: float
+    prec: int
+
+
+def _idx(model):
+    st = list(model.state)
+    return st.index(y), st.index(z), st.index(yd), st.index(zd)
+
+
+def _g(xs, I):
+    return xs[I[0]] ** 2 + xs[I[1]] ** 2 - 1
+
+
+def _gd(xs, I):
+    return 2 * (xs[I[0]] * xs[I[2]] + xs[I[1]] * xs[I[3]])
+
+
+def _neg(b):
+    return b < 0  # Arb: True only when the whole ball is < 0
+
+
+def _pos(b):
+    return b > 0
+
+
+def _dyadic_step(hf: float) -> arb:
+    k = max(int(hf * 2 ** 24), 1)
+    return arb(k) * arb(2) ** -24
+
+
+def _choose_h(coeffs, n, order):
+    """Jorba-Zou step from the last two coefficient norms of the state (a heuristic: the step is then validated)."""
+    norm0 = max(abs(float(coeffs[i][0].mid())) for i in range(n))
+    scale = max(1.0, norm0)
+    rhos = []
+    for m in (order - 1, order):
+        nm = max(abs(float(coeffs[i][m].mid())) for i in range(n))
+        if nm > 0:
+            rhos.append((scale / nm) ** (1.0 / m))
+    if not rhos:
+        return 0.1
+    return min(rhos) * math.exp(-2.0 - 0.7 / (order - 1))
+
+
+def _newton(enc, a, b, I, comps):
+    """Interval Newton on ``g`` over ``[a, b]`` (g' > 0 there, g(a) < 0 < g(b))."""
+    T = hull(a, b)
+    contracted = False
+    for _ in range(80):
+        m = arb(T.mid())
+        gm = _g(enc.at(m, comps), I)
+        gdT = _gd(enc.at(T, comps), I)
+        if not _pos(gdT):
+            raise BallError("liftoff Newton", "g' not proved positive on the root interval")
+        N = m - gm / gdT
+        if T.contains_interior(N):
+            contracted = True
+        if not T.overlaps(N):
+            raise BallError("liftoff Newton", "Newton image misses the interval (no root: contradiction with the sign change)")
+        Tn = T.intersection(N)
+        if contracted and Tn.rad() > T.rad() / 2:
+            return Tn, contracted
+        T = Tn
+    return T, contracted
+
+
+def _scan(enc, I, comps, first, depth_max=40):
+    """``None`` if ``g < 0`` is proved on ``(0, h]`` of the step, else ``(T*, contracted)`` of the first root.
+
+    Raises BallError('ambiguous') when a piece cannot be decided (the caller shortens the step).
+    """
+    zero = arb(0)
+    stack = [(zero, enc.h, 0)]
+    while stack:
+        a, b, d = stack.pop()
+        T = hull(a, b)
+        xs = enc.at(T, comps)
+        if _neg(_g(xs, I)):
+            continue
+        gdT = _gd(xs, I)
+        at_zero = first and a == 0
+        if at_zero:
+            # g(0) = 0 exactly on the section: g(tau) = tau * q(tau), q in hull(g'([0, tau]))
+            if _neg(gdT):
+                continue
+        else:
+            ga = _g(enc.at(a, comps), I)
+            if _neg(gdT) and _neg(ga):
+                continue
+            if _pos(gdT) and _neg(ga):
+                gb = _g(enc.at(b, comps), I)
+                if _neg(gb):
+                    continue
+                if _pos(gb):
+                    return _newton(enc, a, b, I, comps)
+        if d >= depth_max:
+            raise BallError("ambiguous", f"liftoff sign undecided on a piece of width {float((b - a).mid()):.3g}")
+        m = (a + b) / 2
+        stack.append((m, b, d + 1))
+        stack.append((a, m, d + 1))
+    return None
+
+
+def _run(model, x0, prec, order, *, jacobian, t_end=None, t_max=None, remainder_factor=None):
+    ts, tv = ball_tapes(model)
+    bt = tv if jacobian else ts
+    n = len(model.state)
+    I = _idx(model)
+    comps = list(range(n))
+    X = list(x0)
+    if jacobian:
+        X += [arb(1 if i == j else 0) for i in range(n) for j in range(n)]
+    t = arb(0)
+    steps = 0
+    first = t_end is None
+    tol = arb(2) ** (-(prec - 12))
+    while True:
+        if steps >= MAX_STEPS:
+            raise BallError("stance integration", f"{steps} steps without liftoff")
+        c = bt.series(X, order)
+        hf = _choose_h(c, n, order)
+        if t_end is not None:
+            rest = float((t_end - t).mid())
+            hf = min(hf, rest)
+        h = _dyadic_step(hf)
+        if t_end is not None and (t + h > t_end or hf == rest):
+            h = t_end - t
+        for _attempt in range(30):
+            try:
+                enc = validated_step(bt, X, h, order, coeffs=c, remainder_factor=remainder_factor)
+                big = max((r * h ** order).abs_upper() for r in enc.remainder[:n])
+                if big > tol and _attempt < 20 and remainder_factor is None:
+                    raise BallError("remainder", "too large")
+                if t_end is None:
+                    hit = _scan(enc, I, comps, first)
+                else:
+                    hit = None
+                break
+            except BallError:
+                h = _dyadic_step(float(h.mid()) * 0.6)
+                if t_end is not None and t + h > t_end:
+                    h = t_end - t
+        else:
+            raise BallError("stance step", f"no validated step at t = {float(t.mid()):.6g}")
+        steps += 1
+        first = False
+        if hit is not None:
+            T, contracted = hit
+            xe = enc.at(T)
+            return t + T, xe, steps, contracted
+        X = enc.end()
+        t = t + h
+        if t_end is not None and (t_end - t) == 0:
+            return t, X, steps, False
+        if t_max is not None and t > t_max:
+            raise BallError("no liftoff", f"the leg length did not return to 1 before t = {t_max}")
+
+
+def ball_stance(model: SlipModel, x0, *, prec: int = 128, order: int | None = None, jacobian: bool = False,
+                t_max=100, remainder_factor=None) -> BallStance:
+    """Enclose the stance map from a ball of touchdown states ``x0`` (full state, on ``zeta = 1``).
+
+    Parameters
+    ----------
+    model : SlipModel
+    x0 : sequence of arb (or exact numbers)
+        Full touchdown state balls; the caller guarantees ``zeta = 1`` exactly for the states
+        they contain (true for the lift Sigma), which is what excludes the ``t = 0`` root.
+    prec : int
+        Arb precision in bits.
+    order : int, optional
+        Taylor order (default :func:`order_for`).
+    jacobian : bool
+        Integrate the variational equations, return ``stm``, ``grad_t``, ``jacobian``.
+    remainder_factor : number, optional
+        Honesty tests: inflate every remainder ball by this factor.
+
+    Raises
+    ------
+    BallError
+        A step, the liftoff sign or the Newton isolation could not be certified.
+    """
+    if not isinstance(model, SlipModel):
+        raise InvalidParameter("model", model, "a SlipModel")
+    n = len(model.state)
+    if len(x0) != n:
+        raise InvalidParameter("x0", x0, f"{n} balls in the order {[str(s) for s in model.state]}")
+    order = order_for(prec) if order is None else order
+    with workprec(prec):
+        X0 = [to_ball(v, "x0") for v in x0]
+        rf = None if remainder_factor is None else to_ball(remainder_factor)
+        te, st, steps, contracted = _run(model, X0, prec, order, jacobian=jacobian, t_max=t_max, remainder_factor=rf)
+        xe = st[:n]
+        r0 = max(float(v.rad()) for v in X0)
+        growth = max(float(v.rad()) for v in xe) / r0 if r0 > 0 else float("nan")
+        stm = jac = gt = None
+        if jacobian:
+            ts, _tv = ball_tapes(model)
+            f = ts.field(xe)
+            I = _idx(model)
+            dg = [arb(0)] * n
+            dg[I[0]] = 2 * xe[I[0]]
+            dg[I[1]] = 2 * xe[I[1]]
+            Phi = [[st[n + i * n + j] for j in range(n)] for i in range(n)]
+            denom = sum((dg[k] * f[k] for k in range(n)), arb(0))
+            if not denom > 0:
+                raise BallError("liftoff transversality", f"grad g . f = {denom} not proved > 0")
+            gt = [-sum((dg[k] * Phi[k][j] for k in range(n)), arb(0)) / denom for j in range(n)]
+            jac = [[Phi[i][j] + f[i] * gt[j] for j in range(n)] for i in range(n)]
+            stm = Phi
+        return BallStance(t=te, x=tuple(xe), stm=stm, jacobian=jac, grad_t=gt, steps=steps,
+                          newton_contracted=contracted, growth=growth, prec=flint.ctx.prec)
+
+
+def ball_flow(model: SlipModel, x0, time, *, prec: int = 128, order: int | None = None):
+    """Enclosure of the stance flow ``f1^time(x0)`` (no event; ``time > 0`` exact)."""
+    if not isinstance(model, SlipModel):
+        raise InvalidParameter("model", model, "a SlipModel")
+    order = order_for(prec) if order is None else order
+    with workprec(prec):
+        X0 = [to_ball(v, "x0") for v in x0]
+        T = to_ball(time, "time")
+        if not T > 0:
+            raise InvalidParameter("time", time, "a positive time")
+        _t, st, _s, _c = _run(model, X0, prec, order, jacobian=False, t_end=T)
+        return tuple(st)
