@@ -143,6 +143,9 @@ def _print_si(units: SlipUnits, E0, dps: int) -> None:
 
 
 def run_fixed_point(args) -> int:
+    from .cmd_hybrid import is_hybrid, run_fixed_point as run_hybrid  # non-SLIP models: proofs/cmd_hybrid.py
+    if is_hybrid(args):
+        return run_hybrid(args)
     units, E0 = _si_setup(args)
     model = model_from_args(args)
     policy = policy_from_args(args)
