@@ -296,7 +296,9 @@ def check_symmetry(phase: Phase, G: Sequence[sp.Expr], kind: str, subs: Mapping)
     """Decide ``D G f = -f o G`` (reversal, eq. (7)) or ``D G f = f o G`` (equivariance), and
     ``G o G = id``, for ``phase`` with ``subs`` bound.
 
-    Reversals use :func:`symfactor.symbolic.symmetry.check_time_reversal`; equivariances
+    Cheapest sound route first: the residual expanded to exactly 0 proves the identity; a
+    non-zero value at a random rational point (30 digits) refutes it; otherwise the full
+    decision of :func:`symfactor.symbolic.symmetry.check_time_reversal` (reversals) or
     :func:`symfactor.symbolic.derivation.identity_holds` (simplify and rational points).
     """
     from ..derivation import identity_holds
@@ -305,14 +307,19 @@ def check_symmetry(phase: Phase, G: Sequence[sp.Expr], kind: str, subs: Mapping)
     X = list(phase.state)
     f = sp.Matrix([sp.sympify(e).subs(subs) for e in phase.field])
     Gm = sp.Matrix([sp.sympify(e).subs(subs) for e in G])
+    swap = dict(zip(X, Gm))
+    sign = 1 if kind == "reversal" else -1
+    residual = Gm.jacobian(X) * f + sign * f.subs(swap, simultaneous=True)
+    invol = Gm.subs(swap, simultaneous=True) - sp.Matrix(X)
+    both = list(residual) + list(invol)
+    if all(sp.expand(e) == 0 for e in both):
+        return True
     ranges = [(-0.4, 0.4)] * len(X)
+    if not identity_holds(sp.Matrix(both), sp.zeros(len(both), 1), X, ranges, simplify=False):
+        return False
     if kind == "reversal":
         return bool(check_time_reversal(f, X, Gm, ranges=ranges))
-    swap = dict(zip(X, Gm))
-    lhs = Gm.jacobian(X) * f
-    rhs = f.subs(swap, simultaneous=True)
-    invol = Gm.subs(swap, simultaneous=True) - sp.Matrix(X)
-    return bool(identity_holds(lhs, rhs, X, ranges) and identity_holds(invol, sp.zeros(len(X), 1), X, ranges))
+    return bool(identity_holds(sp.Matrix(both), sp.zeros(len(both), 1), X, ranges))
 
 
 # ----------------------------------------------------------------------------- the model
