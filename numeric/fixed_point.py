@@ -434,7 +434,7 @@ def _adaptive_brackets(g, grid, values, depth_max: int, budget: int, stats: dict
 
 
 def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int = SCAN_DPS, limit: int | None = None,
-                         report: dict | None = None, refine: int = 6, budget: int | None = None):
+                         report: dict | None = None, refine: int = 6, budget: int | None = None, progress=None):
     """Candidate symmetric fixed points from the family of symmetric stance orbits.
 
     Scans the mid-stance height ``z_m`` (for 3DoF solving the apex-pitch condition for
@@ -461,6 +461,8 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
         Deepest bisection, ``0 <= refine <= REFINE_MAX``.
     budget : int, optional
         Extra evaluations allowed by the refinement (``0 <= budget <= 64 * POINTS_MAX``).
+    progress : callable, optional
+        Called as ``progress(done, at_most)`` after each scanned orbit (``at_most = points + budget``).
 
     Returns
     -------
@@ -564,10 +566,15 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
         g0 = g if fam.n == 2 else (lambda zm: g_scan(zm, 2))
         seen = []
 
+        count = [0]
+
         def g_grid(zm):
             v = g0(zm)
             if v is not None:
                 seen.append(abs(v))
+            count[0] += 1
+            if progress is not None:
+                progress(count[0], points + budget)
             return v
 
         grid = [hi_z - (hi_z - lo_z) * mpmath.mpf(i) / (points - 1) for i in range(points)]
@@ -760,7 +767,7 @@ def _polish(rm, model, x, dps, tol, tol_v, max_iter, midstance) -> FixedPoint:
 
 
 def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol=None, max_iter: int = 30,
-                     candidate: int = 0, points: int = 40, refine: int = 6) -> FixedPoint:
+                     candidate: int = 0, points: int = 40, refine: int = 6, progress=None) -> FixedPoint:
     """Symmetric fixed point of ``R = R2 o R1`` by structure-based guess and full Newton.
 
     Parameters
@@ -783,6 +790,8 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
         Uniform scan grid size, ``POINTS_MIN..POINTS_MAX`` (3..2000).
     refine : int
         Depth of the adaptive scan refinement, ``0..REFINE_MAX`` (0: uniform grid only).
+    progress : callable, optional
+        ``progress(done, at_most)`` after each scanned orbit (see :func:`symmetric_candidates`).
 
     Returns
     -------
@@ -812,7 +821,7 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
         if guess is None:
             info: dict = {}
             cands = symmetric_candidates(model, policy, points=points, dps=min(SCAN_DPS, dps), limit=candidate + 1,
-                                         report=info, refine=refine)
+                                         report=info, refine=refine, progress=progress)
             if len(cands) <= candidate:
                 raise NoSymmetricFixedPoint(policy, info, len(cands), candidate)
             x, midstance = cands[candidate]
@@ -822,7 +831,7 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
 
 
 def find_fixed_points(model: SlipModel, policy, *, dps: int = 30, tol=None, max_iter: int = 30, points: int = 40,
-                      refine: int = 6, report: dict | None = None) -> tuple[list, list]:
+                      refine: int = 6, report: dict | None = None, progress=None) -> tuple[list, list]:
     """Every symmetric fixed point the (adaptive) scan of the symmetric stance orbits finds.
 
     Each candidate of :func:`symmetric_candidates` is polished by Newton; fixed points that agree
@@ -845,7 +854,8 @@ def find_fixed_points(model: SlipModel, policy, *, dps: int = 30, tol=None, max_
     rm = ReturnMap(model, policy, dps=dps)
     info = {} if report is None else report
     with mp.workdps(dps + 8):
-        cands = symmetric_candidates(model, policy, points=points, dps=min(SCAN_DPS, dps), report=info, refine=refine)
+        cands = symmetric_candidates(model, policy, points=points, dps=min(SCAN_DPS, dps), report=info, refine=refine,
+                                     progress=progress)
         if not cands:
             raise NoSymmetricFixedPoint(policy, info, 0, 0)
         out, failures = [], []

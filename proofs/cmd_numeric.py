@@ -25,6 +25,7 @@ Contract (issue 3, extended by issue 8)::
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 
@@ -159,12 +160,14 @@ def run_fixed_point(args) -> int:
         raise InvalidParameter("--all", "with --guess", "--all (scan for every symmetric fixed point) or --guess, not both")
     E0v = E0 if E0 is not None else model.E0
     kw = dict(dps=dps, points=args.scan_points, refine=args.refine, max_iter=args.max_iter)
-    if args.all:
-        fps, failures = find_fixed_points(model, policy, **kw)
-        for f in failures:
-            sys.stderr.write(f"symfactor: note: {f}\n")
-    else:
-        fps = [find_fixed_point(model, policy, guess=guess, **kw)]
+    with _scan_progress(guess is None) as progress:
+        if args.all:
+            fps, failures = find_fixed_points(model, policy, progress=progress, **kw)
+        else:
+            fps = [find_fixed_point(model, policy, guess=guess, progress=progress, **kw)]
+            failures = []
+    for f in failures:
+        sys.stderr.write(f"symfactor: note: {f}\n")
     objs = [fixed_point_json(fp, units, E0v) for fp in fps]
     if args.json:
         emit_json(objs if args.all else objs[0])
@@ -229,6 +232,25 @@ def run_orbit(args) -> int:
             orb = item
     print(f"status: {orb.status}" + (f" ({orb.message})" if orb.message else ""))
     return 0
+
+
+@contextlib.contextmanager
+def _scan_progress(scanning: bool):
+    """A ``progress(done, at_most)`` callback drawing a transient bar on a terminal's stderr (else None)."""
+    if not scanning or not sys.stderr.isatty():
+        yield None
+        return
+    from rich.console import Console  # noqa: PLC0415
+    from rich.progress import BarColumn, Progress, TextColumn  # noqa: PLC0415
+
+    with Progress(TextColumn("scan of symmetric orbits"), BarColumn(), TextColumn("{task.completed} orbits"),
+                  console=Console(stderr=True), transient=True) as prog:
+        task = prog.add_task("scan", total=None)
+
+        def progress(done, at_most):
+            prog.update(task, completed=done, total=at_most)
+
+        yield progress
 
 
 def _with_progress(gen, strides: int):

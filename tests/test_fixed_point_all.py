@@ -165,3 +165,11 @@ def test_symmetry_check_survives_an_undefined_R2(monkeypatch):
     assert fp.symmetric is False and "injected" in fp.symmetry_note and fp.R2_residual is None
     assert fp.R1_residual < mpmath.mpf(10) ** -15 and fp.symmetry_residual == fp.R1_residual
     assert fp.to_dict()["symmetric"] is False and fp.stability == "neutral"
+
+
+def test_scan_reports_progress_for_every_orbit():
+    calls = []
+    info = {}
+    symmetric_candidates(M, POL, points=12, refine=2, report=info, progress=lambda d, n: calls.append((d, n)))
+    assert [d for d, _ in calls] == list(range(1, info["scanned"] + 1))
+    assert all(n == 12 + 4 * 12 for _, n in calls) and info["scanned"] <= 12 + 48

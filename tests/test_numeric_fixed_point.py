@@ -312,3 +312,19 @@ def test_tol_accepts_numbers_and_strings_and_is_honoured():
     assert fp.residual <= mpmath.mpf("1e-12") and fp.tol == mpmath.mpf("1e-12")
     fp = find_fixed_point(M2, rhex(14, 1, sp.pi), guess=("0.8772", "-0.0764"), dps=20, tol=1e-12)
     assert fp.residual <= mpmath.mpf("1e-12")
+
+
+@pytest.mark.parametrize("call,name", [
+    (lambda: find_fixed_point(M2, rhex(14, 1, sp.pi), guess=5, dps=15), "guess"),
+    (lambda: find_fixed_point(M2, rhex(14, 1, sp.pi), guess=["nan", "0.1"], dps=15), "guess"),
+    (lambda: find_fixed_point("slip2d", rhex(14, 1, sp.pi), dps=15), "model"),
+    (lambda: find_fixed_point(M2, "t", dps=15), "policy"),
+    (lambda: find_fixed_point(M2, rhex(14, 1, sp.pi), dps="30"), "dps"),
+    (lambda: find_fixed_point(M2, rhex(14, 1, sp.pi), dps=15, tol=mpmath.mpc(1, 1)), "tol"),
+    (lambda: find_fixed_point(M2, rhex(14, 1, sp.pi), dps=15, tol=sp.Symbol("x")), "tol"),
+    (lambda: continuation(M2, rhex(14, 1, sp.pi), "k", None), "values"),
+])
+def test_api_refuses_hostile_objects(call, name):
+    with pytest.raises(InvalidParameter) as info:
+        call()
+    assert info.value.name == name
