@@ -84,8 +84,9 @@ def _det_misleads(proof: FixedPointProof, J) -> tuple[bool, str]:
             return False, "real eigenvalues not proved (discriminant enclosure not > 0)"
         low = min(eig, key=lambda e: float(e.real.mid())).real
         ok = bool(abs(d) < 1 and low < -1)
-        return ok, (f"|det DR| in {abs(d).str(8)} < 1 and a real eigenvalue in {low.str(8)} < -1 proved" if ok else
-                    f"det {d.str(8)}, smallest real eigenvalue {low.str(8)}: not both proved")
+        pm = lambda b: f"{b.mid().str(12, radius=False)} +/- {float(b.rad()):.1e}"  # noqa: E731
+        return ok, (f"|det DR| in {pm(abs(d))} < 1 and a real eigenvalue in {pm(low)} < -1 proved" if ok else
+                    f"det {pm(d)}, smallest real eigenvalue {pm(low)}: not both proved")
 
 
 def prove_gait(gait: Gait, *, dps: int = 30, **kw) -> dict:

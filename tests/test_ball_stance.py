@@ -161,8 +161,20 @@ def test_weakened_remainder_widens_the_enclosure():
     assert loose.t.overlaps(tight.t)
 
 
-def test_no_validated_step_is_an_error_not_a_number():
+def test_off_section_start_is_refused_by_name():
+    from symfactor.symbolic.errors import InvalidParameter
+
     with mp.workdps(40):
-        x0 = [mpmath.mpf(0), mpmath.mpf("1e-30"), mpmath.mpf(0), mpmath.mpf(0)]  # leg length ~0: singular field
+        x0 = [mpmath.mpf(0), mpmath.mpf("0.9"), mpmath.mpf(1), mpmath.mpf(0)]  # zeta = 0.9: not on zeta = 1
+    with pytest.raises(InvalidParameter, match="x0"):
+        ball_stance(slip2d(), x0, prec=PREC)
+
+
+def test_extending_touchdown_has_no_certified_liftoff_at_t0():
+    """On zeta = 1 but extending (d zeta^2/dt > 0): the t = 0 root cannot be divided out with a
+    negative g', so no liftoff is certified (the MPFR path refuses it too) -- an error, not t = 0."""
+    with mp.workdps(70):
+        z0, zd0 = mpmath.mpf("0.9"), mpmath.mpf("0.5")
+        x0 = [mpmath.sqrt(1 - z0 ** 2), z0, mpmath.mpf(1), zd0]  # y > 0, yd > 0: leg extending
     with pytest.raises(BallError):
         ball_stance(slip2d(), x0, prec=PREC)

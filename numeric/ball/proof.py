@@ -13,7 +13,9 @@ and uniqueness in ``X`` directly; no symmetry is assumed for this part.
 Stability from rigorous enclosures of the eigenvalues of ``DR`` over ``X`` (which contains
 ``DR(x*)``), by ``acb_mat.eig`` (and, for n = 2, also from the trace and determinant):
 
-* all ``|lambda| < 1`` proved: **asymptotically stable**;
+* all ``|lambda| < 1`` proved, AND the independent bound ``rho(A) <= ||V^-1 A V||_inf < 1`` for
+  every ``A`` in the ball ``DR(X)`` (``V`` approximate eigenvectors, :func:`spectral_radius_bound`):
+  **asymptotically stable**;
 * some ``|lambda| > 1`` proved: **unstable**;
 * otherwise, for n = 2, **linearly neutral (elliptic)** is proved from the factorisation when
 
@@ -169,13 +171,39 @@ def _eigen_enclosures(J):
     return None
 
 
-def _classify(eigs):
+def _classify(eigs, rho_bound=None):
+    """Class from eigenvalue enclosures; "asymptotically stable" also needs ``rho_bound < 1``
+    (the independent similarity-norm bound of :func:`spectral_radius_bound`) when given."""
     mags = [abs(e) for e in eigs]
-    if all(m < 1 for m in mags):
+    if all(m < 1 for m in mags) and (rho_bound is None or rho_bound < 1):
         return "asymptotically stable"
     if any(m > 1 for m in mags):
         return "unstable"
     return "undecided"
+
+
+def spectral_radius_bound(J):
+    """Rigorous upper bound of the spectral radius of EVERY matrix in the ball matrix ``J``.
+
+    With ``V`` the (exact, midpoint) approximate eigenvector matrix of ``mid J`` and ``W`` a ball
+    enclosure of ``V^-1``, every ``A`` in ``J`` has ``rho(A) = rho(V^-1 A V) <= ||W J V||_inf``
+    (inclusion principle).  This does not rely on how ``acb_mat.eig`` treats ball input.
+    Returns ``None`` when ``V`` is not invertible in ball arithmetic.
+    """
+    n = len(J)
+    A = acb_mat([[acb(v) for v in row] for row in J])
+    Am = acb_mat([[acb(A[i, j].real.mid(), A[i, j].imag.mid()) for j in range(n)] for i in range(n)])
+    try:
+        _E, R = Am.eig(right=True, algorithm="approx")
+    except (ValueError, NotImplementedError):
+        return None
+    V = acb_mat([[acb(R[i, j].real.mid(), R[i, j].imag.mid()) for j in range(n)] for i in range(n)])
+    try:
+        W = V.inv()
+    except ZeroDivisionError:
+        return None
+    M = W * A * V
+    return max(sum((abs(M[i, j]) for j in range(n)), arb(0)) for i in range(n))
 
 
 def _det(J):
@@ -303,7 +331,9 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
             stability = "undecided"
             details["eigen"] = "eigenvalues not isolated by acb_mat.eig"
         else:
-            stability = _classify(eigs)
+            rho = spectral_radius_bound(DR)
+            details["spectral_radius_bound"] = None if rho is None else f"{float(arb(rho.upper())):.12f}"
+            stability = _classify(eigs, rho)
         neutral_reason = ""
         if existence and stability == "undecided" and n == 2:
             stability, neutral_reason, extra = _neutral(model, policy, brm, c, rb, dps, neutral_radius)
@@ -402,5 +432,9 @@ def _neutral(model, policy, brm, c, rb, dps, neutral_radius):
     return ("linearly neutral (elliptic)",
             "R1, R2 involutions (stance time reversal; Lemma 2 for the flight policy, proved symbolically); the fixed "
             f"point is symmetric (unique in X' of radius {float(rp):.2e} which contains R1(X)); det DR1 = det DR2 = -1 "
-            f"(enclosures {d1.str(5)}, {d2.str(5)} exclude +1), so det DR(x*) = 1 exactly; tr^2 - 4 in "
-            f"{disc.str(5)} < 0: a non-real pair on the unit circle", extra)
+            f"(enclosures {_pm(d1)}, {_pm(d2)} exclude +1), so det DR(x*) = 1 exactly; tr^2 - 4 in "
+            f"{_pm(disc)} < 0: a non-real pair on the unit circle", extra)
+
+
+def _pm(b: arb) -> str:
+    return f"{_s(b, 12)} +/- {float(b.rad()):.1e}"

@@ -284,6 +284,9 @@ def ball_stance(model: SlipModel, x0, *, prec: int = 128, order: int | None = No
     order = order_for(prec) if order is None else order
     with workprec(prec):
         X0 = [to_ball(v, "x0") for v in x0]
+        if not _g(X0, _idx(model)).contains(0):
+            raise InvalidParameter("x0", [v.str(10) for v in X0], "touchdown states on the section zeta = 1 "
+                                   "(y^2 + z^2 - 1 must contain 0; lift with Sigma)")
         rf = None if remainder_factor is None else to_ball(remainder_factor)
         te, st, steps, contracted = _run(model, X0, prec, order, jacobian=jacobian, t_max=t_max, remainder_factor=rf)
         xe = st[:n]
