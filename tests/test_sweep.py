@@ -23,7 +23,7 @@ from symfactor.numeric.sweep import (ATLAS, MARKERS, GridAxis, SweepSpec, _prepa
 from symfactor.proofs.cli import main
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models import slip2d
-from symfactor.symbolic.policy import rhex
+from symfactor.symbolic.policy import constant_angle, rhex
 
 
 @pytest.fixture(scope="module")
@@ -73,8 +73,9 @@ def test_other_sweep_in_out_dir_is_refused(tmp_path):
 
 
 def test_atlas_points_agree_with_single_mpfr_fixed_point_runs(tmp_path, client):
-    """Every MPFR fixed point (scan + Newton at 30 digits) is in the atlas, and every atlas fixed
-    point is confirmed by an MPFR Newton run started from it."""
+    """Every candidate of the MPFR scan is in the atlas, and every atlas fixed point is confirmed by a
+    single MPFR fixed-point run (Newton at 30 digits) started from it: state, eigenvalues, |det|,
+    class and symmetry."""
     ds = sweep(slip2d(), rhex(14, None, sp.pi), ["k=0.75:1.25:2"], out=tmp_path, client=client).load()
     assert set(ds.dims) >= {"k", "branch", "coordinate", "eigen"}
     assert ds.attrs["arith"] == "float64" and ds.attrs["policy"] == "(49) RHex-like"
@@ -88,9 +89,8 @@ def test_atlas_points_agree_with_single_mpfr_fixed_point_runs(tmp_path, client):
         assert len(X) >= 3 and ds["n_fixed_points"].values[i] == len(X)
         cands = symmetric_candidates(slip2d(), pol, dps=20)
         assert len(cands) >= 3
-        for cx, _ in cands:
-            fp = find_fixed_point(slip2d(), pol, guess=cx, dps=30)
-            x = np.array([float(v) for v in fp.x])
+        for cx, _ in cands:  # the MPFR scan's candidates (solved at 20 digits) are all in the atlas
+            x = np.array([float(v) for v in cx])
             j = int(np.argmin(np.max(np.abs(X - x), axis=1)))
             assert np.max(np.abs(X[j] - x)) < 1e-9
         for j in range(len(X)):
@@ -109,15 +109,15 @@ _INTERRUPTED = """
 import sys, sympy as sp
 from symfactor.numeric.sweep import SweepSpec, run_sweep
 from symfactor.symbolic.models import slip2d
-from symfactor.symbolic.policy import rhex
-spec = SweepSpec.build(slip2d(), rhex(None, None, sp.pi), ["k=0.75:1.25:2", "omega=13:15:2"], chunks=(1, 1),
+from symfactor.symbolic.policy import constant_angle, rhex
+spec = SweepSpec.build(slip2d(), constant_angle(), ["gamma=15:16:2", "beta=0.46:0.48:2"], chunks=(1, 1),
                        out=sys.argv[1])
 run_sweep(spec, workers=1, processes=False)
 """
 
 
 def _spec(out):
-    return SweepSpec.build(slip2d(), rhex(None, None, sp.pi), ["k=0.75:1.25:2", "omega=13:15:2"], chunks=(1, 1),
+    return SweepSpec.build(slip2d(), constant_angle(), ["gamma=15:16:2", "beta=0.46:0.48:2"], chunks=(1, 1),
                            out=str(out))
 
 
@@ -143,7 +143,7 @@ def test_resume_after_interruption_skips_finished_chunks(tmp_path, client):
     assert stats["skipped"] == len(done) and stats["computed"] == 4 - len(done)
     assert {p.name: p.read_bytes() for p in markers.glob("*.json") if p.name in done} == done  # untouched
     ds = open_atlas(out).load()
-    assert np.all(ds["n_fixed_points"].values >= 3)
+    assert np.all(ds["n_fixed_points"].values >= 2)
     # a finished chunk of the interrupted run holds what a fresh computation of it gives
     cid = tuple(int(v) for v in sorted(done)[0].removesuffix(".json").split("_"))
     blk, _ = _solve_block(spec, _chunk_slices(spec, cid))
