@@ -12,10 +12,11 @@ Contract (issue 3, extended by issue 8)::
         [, "si": {"apex_height_m", "forward_speed_m_s", "gamma", "E0", ...}]}
        (with --all: a JSON array of such objects, one per symmetric fixed point the scan finds)
 
-    symfactor orbit ... --x0 a,b[,c,d] --strides N [--dps N] (--json | --jsonl)
-    -> {"points": [[...], ...], "status": "ok"|"fell", "message": "..."}
-       (--jsonl: one line {"stride": k, "x": [...]} per point as it is computed, then
-        {"status", "message", "strides"})
+    symfactor orbit ... --x0 a,b[,c,d] --strides N [--dps N] [SI options as above] (--json | --jsonl)
+    -> {"points": [[...], ...], "status": "ok"|"fell", "message": "..."
+        [, "points_si": [[z_m, zd_m_s], ...], "si": {...}]}
+       (--jsonl: one line {"stride": k, "x": [...][, "x_si": [...]]} per point as it is computed,
+        then {"status", "message", "strides"})
 
 ``stability`` is the eigenvalue class (``asymptotically stable`` / ``neutral`` / ``unstable``);
 ``singular`` (``det D R = 0``) is its own key.  Numbers are decimal strings at the working precision
@@ -199,7 +200,25 @@ def run_fixed_point(args) -> int:
     return 0
 
 
+def _x_si(units: SlipUnits | None, x, dps: int):
+    """``[z in m, zd in m/s]`` of a slip2d touchdown state (None without ``--units si``)."""
+    if units is None:
+        return None
+    with mpmath.workdps(dps + 5):
+        return [_num(units.length_si(x[0]), dps), _num(units.speed_si(x[1]), dps)]
+
+
+def _x0_from_si(units: SlipUnits, parts: list[str], dps: int) -> list[str]:
+    """``--x0 Z,VZ`` in metres and m/s -> the model's ``(z, zd)`` (decimal strings)."""
+    from symfactor.symbolic.expressions import exact_number  # noqa: PLC0415
+
+    Z = exact_number(parts[0], "--x0")
+    VZ = exact_number(parts[1], "--x0")
+    return [str(sp.N(Z / units.leg_length, dps + 10)), str(sp.N(VZ / units.speed_unit, dps + 10))]
+
+
 def run_orbit(args) -> int:
+    units, E0 = _si_setup(args)
     model = model_from_args(args)
     policy = policy_from_args(args)
     dps = _dps(args)
@@ -208,12 +227,17 @@ def run_orbit(args) -> int:
     if args.json and args.jsonl:
         raise InvalidParameter("--jsonl", True, "either --json (one object at the end) or --jsonl (streamed lines)")
     x0 = parse_vector(args.x0, "--x0", n)
+    if units is not None:
+        x0 = _x0_from_si(units, x0, dps)
     gen = iter_orbit(model, policy, x0, args.strides, dps=dps)
     if args.jsonl:
         for item in gen:
             if isinstance(item, tuple):
                 k, x = item
-                sys.stdout.write(json.dumps({"stride": k, "x": [_num(v, dps) for v in x]}) + "\n")
+                line = {"stride": k, "x": [_num(v, dps) for v in x]}
+                if units is not None:
+                    line["x_si"] = _x_si(units, x, dps)
+                sys.stdout.write(json.dumps(line) + "\n")
             else:
                 sys.stdout.write(json.dumps({"status": item.status, "message": item.message,
                                              "strides": item.strides}) + "\n")
@@ -221,13 +245,21 @@ def run_orbit(args) -> int:
         return 0
     if args.json:
         orb = _with_progress(gen, args.strides)
-        emit_json(orbit_json(orb))
+        obj = orbit_json(orb)
+        if units is not None:
+            obj["points_si"] = [_x_si(units, p, dps) for p in orb.points]
+            obj["si"] = {"gamma": sp.sstr(units.gamma), "E0": sp.sstr(E0), "units": units.to_dict()}
+        emit_json(obj)
         return 0
-    print("  ".join(f"{c:>{dps + 4}}" for c in model.coordinate_names), flush=True)
+    if units is not None:
+        _print_si(units, E0, dps)
+    names = list(model.coordinate_names) + (["z [m]", "zd [m/s]"] if units is not None else [])
+    print("  ".join(f"{c:>{dps + 4}}" for c in names), flush=True)
     orb = None
     for item in gen:  # rows appear as the strides are computed
         if isinstance(item, tuple):
-            print("  ".join(f"{_num(v, dps):>{dps + 4}}" for v in item[1]), flush=True)
+            row = [_num(v, dps) for v in item[1]] + (_x_si(units, item[1], dps) or [])
+            print("  ".join(f"{v:>{dps + 4}}" for v in row), flush=True)
         else:
             orb = item
     print(f"status: {orb.status}" + (f" ({orb.message})" if orb.message else ""))
@@ -292,6 +324,15 @@ def _add_si_options(p) -> None:
     g.add_argument("--speed", default=None, metavar="V", help="forward speed [m/s] at that apex")
 
 
+def _add_aoa_options(p) -> None:
+    p.add_argument("--angle-of-attack", dest="angle_of_attack", default=None, metavar="A",
+                   help="constant touchdown angle (44) in radians (a constant expression such as pi/5) instead of "
+                        "--policy; implies --active-after apex and puts the toe ahead of the body "
+                        "(0 < A < pi/2, else exit 2)")
+    p.add_argument("--from", dest="aoa_from", choices=["vertical", "horizontal"], default="vertical",
+                   help="reference of --angle-of-attack (default vertical)")
+
+
 def add_parser(subparsers) -> None:
     """Add the ``fixed-point`` and ``orbit`` subcommands."""
     fp = subparsers.add_parser(
@@ -303,12 +344,7 @@ def add_parser(subparsers) -> None:
                     f"--max-iter 1..{MAX_ITER_MAX}.")
     add_model_options(fp)
     add_policy_options(fp, required=False)
-    fp.add_argument("--angle-of-attack", dest="angle_of_attack", default=None, metavar="A",
-                    help="constant touchdown angle (44) in radians (a constant expression such as pi/5) instead of "
-                         "--policy; implies --active-after apex and puts the toe ahead of the body "
-                         "(0 < A < pi/2, else exit 2)")
-    fp.add_argument("--from", dest="aoa_from", choices=["vertical", "horizontal"], default="vertical",
-                    help="reference of --angle-of-attack (default vertical)")
+    _add_aoa_options(fp)
     fp.add_argument("--guess", default=None, metavar="a,b[,c,d]", help="starting touchdown state for Newton")
     fp.add_argument("--all", action="store_true",
                     help="every symmetric fixed point the scan finds (JSON: an array of results)")
@@ -330,11 +366,14 @@ def add_parser(subparsers) -> None:
                     "about 5-50 ms at 20-30 digits); rows are printed as they are computed, --jsonl streams JSON "
                     "lines, --json shows a progress bar on a terminal's stderr.")
     add_model_options(ob)
-    add_policy_options(ob)
-    ob.add_argument("--x0", required=True, metavar="a,b[,c,d]", help="starting touchdown state")
+    add_policy_options(ob, required=False)
+    _add_aoa_options(ob)
+    ob.add_argument("--x0", required=True, metavar="a,b[,c,d]",
+                    help="starting touchdown state (with --units si: height [m], vertical speed [m/s])")
     ob.add_argument("--strides", type=int, required=True, help=f"number of strides, 0..{MAX_STRIDES}")
     ob.add_argument("--dps", type=int, default=30, help="working precision in decimal digits (default 30)")
     ob.add_argument("--json", action="store_true", help="print one JSON object at the end")
     ob.add_argument("--jsonl", action="store_true",
                     help="stream one JSON line per point as it is computed, then a status line")
+    _add_si_options(ob)
     ob.set_defaults(run=run_orbit)

@@ -147,3 +147,38 @@ def test_help_states_the_si_limits(capsys):
     out = capsys.readouterr().out
     for needle in ("--units", "--mass", "--angle-of-attack", "gamma = k l0/(m g)", "1e6 kg", "0 < A < pi/2"):
         assert needle in out, needle
+
+
+def si_touchdown_to_touchdown(Z, VZ, E, A=17 * math.pi / 45, m=M_KG, k=K_N_M, l0=L0_M, g=G):
+    """Next touchdown vertical speed [m/s] of the dimensional SLIP from a touchdown (Z, VZ) at energy E [J]."""
+    VY = math.sqrt(2 * (E - m * g * Z) / m - VZ * VZ)
+    y_foot = l0 * math.cos(A)  # body at y = 0, toe ahead
+
+    def field(_t, u):
+        Y, Zc, VYc, VZc = u
+        dy, r = Y - y_foot, math.hypot(Y - y_foot, Zc)
+        f = k * (l0 - r) / (m * r)
+        return [VYc, VZc, f * dy, f * Zc - g]
+
+    def liftoff(_t, u):
+        return math.hypot(u[0] - y_foot, u[1]) - l0
+
+    liftoff.terminal, liftoff.direction = True, 1
+    sol = solve_ivp(field, (0, 5), [0.0, Z, VY, VZ], method="DOP853", rtol=1e-12, atol=1e-12, events=liftoff,
+                    first_step=1e-7)
+    (_, Zl, _, VZl), = sol.y_events[0]
+    return -math.sqrt(VZl * VZl + 2 * g * (Zl - l0 * math.sin(A)))  # lands after the apex at l0 sin(A)
+
+
+def test_orbit_in_si_units_streams_both_systems_and_matches_the_dimensional_stride(capsys):
+    Z = math.sin(17 * math.pi / 45)  # touchdown height of the 68-degree leg [m]
+    code, out, err = _run(capsys, ["orbit", *SI, "--energy", "1784.8", *AOA, "--x0", f"{Z!r},-0.5", "--strides", "3",
+                                   "--dps", "16", "--jsonl"])
+    assert code == 0, err
+    lines = [json.loads(s) for s in out.strip().splitlines()]
+    assert lines[-1]["status"] == "ok" and len(lines) == 5
+    assert abs(float(lines[0]["x_si"][1]) + 0.5) < 1e-14 and abs(float(lines[0]["x"][1]) + 0.5 / math.sqrt(G)) < 1e-14
+    vz = -0.5
+    for ln in lines[1:4]:
+        vz = si_touchdown_to_touchdown(Z, vz, 1784.8)
+        assert abs(float(ln["x_si"][1]) - vz) < 1e-9 and abs(float(ln["x_si"][0]) - Z) < 1e-12
