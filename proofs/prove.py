@@ -36,7 +36,7 @@ from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models import slip2d, slip3d
 from symfactor.symbolic.policy import body_constant, rhex
 
-__all__ = ["Gait", "PAPER_GAITS", "gait_ids", "prove_gait", "prove_gaits", "proofs_json"]
+__all__ = ["Gait", "PAPER_GAITS", "gait_ids", "prove_gait", "prove_gaits", "proofs_json", "interval_verdict"]
 
 FIG3A_K = ("1/6", "1/2", "1", "2", "33/10")
 FIG5_BETA = sp.Rational(10562, 10000)
@@ -125,3 +125,24 @@ def proofs_json(proofs: list, wall: float, dps: int) -> dict:
                         "ball_seconds": round(sum(p["seconds"] for p in proofs), 3),
                         "center_seconds": round(sum(p["center_seconds"] for p in proofs), 3),
                         "wall_seconds": round(wall, 3)}}
+
+
+_VERDICTS: dict = {}
+
+
+def interval_verdict(gait_id: str, dps: int = 30) -> dict:
+    """The proof of one catalogue gait for ``symfactor check`` (memoised per ``(gait_id, dps)``).
+
+    Returns the proof's JSON object; a fixed-point/stability claim becomes ``proved`` with method
+    ``interval`` when ``obj["verdict"] == "proved"`` and stays ``confirmed`` (with ``obj["reason"]``)
+    otherwise.
+    """
+    key = (gait_id, dps)
+    hit = _VERDICTS.get(key)
+    if hit is None:
+        gait = next((g for g in PAPER_GAITS if g.id == gait_id), None)
+        if gait is None:
+            raise InvalidParameter("gait_id", gait_id, f"one of {gait_ids()}")
+        hit = prove_gait(gait, dps=dps)
+        _VERDICTS[key] = hit
+    return hit

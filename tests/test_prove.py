@@ -159,3 +159,17 @@ def test_cli_prove_bad_input_exits_2_with_one_line(argv, name, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and name in err[0]
+
+
+def test_apex_policy_user_gait_encloses_mpfr_eigenvalues():
+    """Policy (44) (constant angle after apex, a user gait): proved, singular (det DR = 0 for (44)),
+    and the MPFR eigenvalues at dps 50 lie in the enclosures."""
+    from symfactor.symbolic.policy import constant_angle
+
+    pol = constant_angle(sp.Rational(1, 2))
+    p = prove_fixed_point(slip2d(), pol, dps=30)
+    assert p.verdict == "proved" and p.stability == "unstable" and p.details["singular"], p.reason
+    ref = find_fixed_point(slip2d(), pol, dps=50)
+    with workprec(p.prec):
+        for lam in ref.eigenvalues:
+            assert any(e.real.contains(to_ball(mpmath.re(lam))) for e in p.eigenvalues)
