@@ -306,7 +306,7 @@ def fig5_fixed_point(ctx, reading):
     return ctx.cached("fig5-fixed-point", run, reading)
 
 
-@claim("fig5.stable-3dof", "Fig. 5 caption; eq. (52); Sec. 3.4",
+@claim("fig5.stable-3dof", "Fig. 5 caption (β = 1.0562); eq. (52); Sec. 3.4",
        "3DoF SLIP with c_θθ = 400, c_θψ = −12, c_ψψ = 0, E0 = 2.1, γ = 13.25, I = 0.489, β = 1.0562: asymptotically stable fixed point", "numeric", expect="confirmed")
 def _fig5(ctx):
     hor = fig5_fixed_point(ctx, "horizontal")
@@ -342,8 +342,8 @@ def _fig5(ctx):
     note = (f"β read from the horizontal (as the caption's z0 = cos(θ0 + π/2 − β) implies; policy (52) with 2π − (π/2 − β) − θ(t)): "
             f"x̄ = (z, θ, ż, θ̇) = {nstr(hor.x, 12)}, residual {mpmath.nstr(hor.residual, 3)}, eigenvalues "
             f"{', '.join(nstr(e, 8) for e in hor.eigenvalues)} (spectral radius {nstr(rho, 10)}), det = {nstr(hor.det, 3)} "
-            f"(class '{hor.stability}': det D_xR ≡ 0 since (52) is globally singular, Sec. 3.4; eigenvalue class "
-            f"'{hor.eigen_stability}')." + sym_txt + data_txt + f" β read from the vertical as (19) measures φ: {ver_txt}. "
+            f"(singular: {hor.singular}, det D_xR ≡ 0 since (52) is globally singular, Sec. 3.4; eigenvalue class "
+            f"'{hor.stability}')." + sym_txt + data_txt + f" β read from the vertical as (19) measures φ: {ver_txt}. "
             "So only the horizontal reading reproduces the caption.")
     return ClaimResult("confirmed" if ok else "refuted", "asymptotically stable fixed point",
                        f"spectral radius {nstr(rho, 12)} (horizontal reading of β)", None, None, note)
@@ -357,13 +357,29 @@ def _fig5_z0(ctx):
     ok = sp.simplify(sp.cos(phi_td) - sp.cos(th + sp.pi / 2 - b)) == 0
     phi_v = 2 * sp.pi - b - th  # (52) with (19), beta from the vertical
     alt = sp.simplify(sp.cos(phi_v))
+    beta = float(FIG5_BETA)
     hor = fig5_fixed_point(ctx, "horizontal")
-    num = ""
+    at_fp = None
     if not isinstance(hor, Exception):
         z_, th_ = hor.x[0], hor.x[1]
-        dev = abs(z_ - mpmath.cos(th_ + mpmath.pi / 2 - mpmath.mpf("1.0562")))
-        num = f" At the Fig. 5 fixed point: |z̄ − cos(θ̄ + π/2 − β)| = {mpmath.nstr(dev, 3)}."
+        at_fp = abs(z_ - mpmath.cos(th_ + mpmath.pi / 2 - mpmath.mpf(FIG5_BETA.p) / FIG5_BETA.q))
+    # every image point R(x) lies on the curve, whatever x: the double-precision Fig. 5 orbit starts off it
+    from symfactor.proofs.figures import fig5_data
+
+    d = ctx.cached("fig5-data", lambda: fig5_data(strides=40))
+    pts = np.asarray(d["points"], dtype=float)
+    dev = np.abs(pts[:, 0] - np.cos(pts[:, 1] + np.pi / 2 - beta))
+    start_dev, image_dev = float(dev[0]), float(dev[1:].max())
+    fp_ok = at_fp is not None and at_fp <= tol(ctx)
+    orbit_ok = image_dev <= 1e-10 and start_dev > 1e-4
     note = ("Touchdown (19): z = cos φ(t_TD) with φ = 2π − (π/2 − β) − θ(t_TD) gives z = cos(θ + π/2 − β), the caption's "
             f"formula (θ the touchdown pitch = θ0 of the section): {ok}. With β from the vertical, (52) gives z = {sp.sstr(alt)} "
-            "instead." + num)
-    return ClaimResult("proved" if ok else "refuted", "z0 = cos(θ0 + π/2 − β)", "holds (β from the horizontal)", None, None, note)
+            "instead. At the Fig. 5 fixed point (dps " + str(ctx.dps) + "): |z̄ − cos(θ̄ + π/2 − β)| = "
+            + (mpmath.nstr(at_fp, 3) if at_fp is not None else "— (no fixed point)") + f" (tolerance {nstr(tol(ctx), 3)}). "
+            f"Double-precision Fig. 5 orbit ({len(pts) - 1} strides): the start, off the curve, has |z − cos(θ + π/2 − β)| = "
+            f"{start_dev:.3e}; every image R^n(x0), n ≥ 1, lies on it to {image_dev:.2e} (required ≤ 1e-10): the image of R "
+            f"is the curve, i.e. the rank deficiency. Identity {ok}, fixed point {fp_ok}, orbit {orbit_ok}.")
+    good = ok and fp_ok and orbit_ok
+    return ClaimResult("proved" if good else "refuted", "z0 = cos(θ0 + π/2 − β)",
+                       f"identity holds; on R(X) to {image_dev:.1e} (β from the horizontal)" if good else
+                       "does not hold (see note)", None, None, note)

@@ -11,7 +11,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
-from .claims_shared import K_PRINTED, K_VALUES, fixed_point, model2, model3, return_map, rhex_policy
+from .claims_shared import fixed_point, model2, return_map, rhex_policy
 from .registry import ClaimResult, claim, compare_printed, nstr
 
 __all__ = ["dzeta_readings", "dh2_readings", "apex_height_range"]
@@ -34,14 +34,10 @@ def _xbar_claim(ctx, where):
                        f"dps {ctx.dps} (residual {mpmath.nstr(fp.residual, 3)}); rounds to the printed digits: {ok}.")
 
 
-@claim("num.xbar.appC", "Appendix C2 (x̄ ≈ (0.8772, −0.0764))", "the k = 1 fixed point is x̄ ≈ (0.8772, −0.0764)", "numeric", expect="confirmed")
+@claim("num.xbar.appC", "Appendix C2 and Fig. 4 caption (x̄ ≈ (0.8772, −0.0764))",
+       "the k = 1 fixed point is x̄ ≈ (0.8772, −0.0764) (printed twice, the same number)", "numeric", expect="confirmed")
 def _xbar_c(ctx):
-    return _xbar_claim(ctx, "Appendix C2")
-
-
-@claim("num.xbar.fig4", "Fig. 4 caption (x̄ ≈ (0.8772, −0.0764))", "the fixed point of Fig. 4 is x̄ ≈ (0.8772, −0.0764)", "numeric", expect="confirmed")
-def _xbar_4(ctx):
-    return _xbar_claim(ctx, "Fig. 4 caption")
+    return _xbar_claim(ctx, "Appendix C2 and the Fig. 4 caption")
 
 
 @claim("num.lambda1", "Appendix C2 (λ1 = −0.6956 + i0.7185)", "the eigenvalue of D_xR(x̄) for k = 1 is λ1 = −0.6956 + i0.7185", "numeric", expect="confirmed")
@@ -145,65 +141,19 @@ def _dh2(ctx):
     return _readings_claim(ctx, "-6.6551", dh2_readings, "dh2", note)
 
 
-@claim("num.fig3a-1e-7", "Sec. 3.3.2 (|det D_xR(x̄)| − |det D_xF2(G(x̄))| < 1e−7)",
-       "the numerically computed and the closed-form determinants agree to better than 1e−7", "numeric", expect="confirmed")
-def _tol7(ctx):
-    from symfactor.symbolic.flight_map import eq50
+def apex_height_range(n=41, levels=60):
+    """Apex heights over the Fig. 2 box X at the model's E0 (2.1), on an ``n`` x ``n`` grid.
 
-    diffs = []
-    for k in K_VALUES:
-        fp = fixed_point(ctx, k)
-        diffs.append(abs(abs(fp.det) - abs(eq50(fp.x[0], fp.x[1], sp.Rational(k), 14, dps=ctx.dps))))
-    worst = max(diffs)
-    return ClaimResult("confirmed" if worst < mpmath.mpf("1e-7") else "discrepancy", "< 1e-7", mpmath.nstr(worst, 5),
-                       mpmath.nstr(worst, 5), "1e-7",
-                       f"max over the five k at dps {ctx.dps} (Newton fixed point + exact Jacobian vs (50) at the same x̄): "
-                       f"{mpmath.nstr(worst, 5)}; our agreement is limited only by the working precision.")
-
-
-@claim("num.sec3.3.2-inputs", "Sec. 3.3.2 (E0 = 2.1, γ = 13, ω = 14, α_A = π, k ∈ {1/6, 0.5, 1, 2, 3.3})",
-       "the 2DoF example's inputs give a symmetric fixed point for each of the five k", "numeric", expect="confirmed")
-def _inputs(ctx):
-    m = model2()
-    ok = m.E0 == sp.Rational(21, 10) and m.params["gamma"] == 13
-    lines = []
-    for k in K_VALUES:
-        fp = fixed_point(ctx, k)
-        ok &= fp.symmetric
-        lines.append(f"k = {K_PRINTED[k]} (exact {k}): x̄ = {nstr(fp.x, 10)}")
-    pol = rhex_policy("1")
-    return ClaimResult("confirmed" if ok else "refuted", "E0 = 2.1, γ = 13, ω = 14, α_A = π, five k",
-                       f"E0 = {m.E0}, γ = {m.params['gamma']}, φ = {sp.sstr(pol.bound(m))}", None, None,
-                       "Inputs used exactly (2.1 = 21/10, 0.5 = 1/2, 3.3 = 33/10). " + "; ".join(lines) + ".")
-
-
-@claim("num.fig5-parameters", "Fig. 5 caption (c_θθ = 400, c_θψ = −12, c_ψψ = 0, E0 = 2.1, γ = 13.25, I = 0.489, β = 1.0562)",
-       "the caption's parameters define the 3DoF model and policy (52) whose fixed point is asymptotically stable", "numeric", expect="confirmed")
-def _fig5_params(ctx):
-    from .claims_figures import fig5_fixed_point
-
-    m = model3()
-    want = {"c_tt": 400, "c_tp": -12, "c_pp": 0, "E0": sp.Rational(21, 10), "gamma": sp.Rational(53, 4), "I": sp.Rational(489, 1000)}
-    ok = all(m.params[k] == v for k, v in want.items())
-    hor = fig5_fixed_point(ctx, "horizontal")
-    ver = fig5_fixed_point(ctx, "vertical")
-    rho = max(abs(e) for e in hor.eigenvalues) if not isinstance(hor, Exception) else None
-    note = (f"model parameters {dict(m.params)} equal the caption's: {ok}. β = 1.0562 enters as an input; read from the horizontal "
-            f"(touchdown height sin β = {mpmath.nstr(mpmath.sin(mpmath.mpf('1.0562')), 8)} at zero pitch) the fixed point is "
-            f"{'asymptotically stable with spectral radius ' + nstr(rho, 12) if rho is not None else 'missing'}; read from the "
-            f"vertical (height cos β = {mpmath.nstr(mpmath.cos(mpmath.mpf('1.0562')), 8)}): "
-            f"{'no symmetric fixed point' if isinstance(ver, Exception) else ver.stability}.")
-    good = ok and rho is not None and rho < 1
-    return ClaimResult("confirmed" if good else "refuted", "c_θθ=400, c_θψ=−12, c_ψψ=0, E0=2.1, γ=13.25, I=0.489, β=1.0562",
-                       f"spectral radius {nstr(rho, 12) if rho is not None else '—'} (β from the horizontal)", None, None, note)
-
-
-def apex_height_range(n=41):
-    """Apex heights over the Fig. 2 box X at the model's E0 (2.1): before touchdown (z + zd^2/2)
-    and after the stance (z_LO + zd_LO^2/2, double-precision stance), and the energy-infeasible part."""
+    A grid point is *reachable* when it lies on the energy surface (ẏ² = 2(E0 − z) − ż² > 0), its
+    stance runs forward and the liftoff rises (ż_LO > 0, so an apex follows).  Returned: the apex
+    height before touchdown (z + ż²/2) over the feasible points, the resulting apex height
+    z_LO + ż_LO²/2 over the reachable ones, the counts, and for ``levels`` equally spaced levels
+    of the caption's range the number of reachable points within half a level spacing of each
+    (an empty band would be a level of the figure with no inverse image in X).
+    """
     from symfactor.numeric.fast import FastReturnMap
 
-    from .figures import X_BOX
+    from .figures import X_BOX, ZA_RANGE
 
     m = model2()
     E0 = float(m.E0)
@@ -213,14 +163,22 @@ def apex_height_range(n=41):
     X = np.column_stack([Z.ravel(), D.ravel()])
     yd2 = 2 * (E0 - X[:, 0]) - X[:, 1] ** 2
     feas = yd2 > 0
-    fm = FastReturnMap(m, rhex_policy("1"))
+    fm = FastReturnMap(m, rhex_policy("1"))  # R1 (the stance) does not depend on the flight policy
     r = fm.R1_batch(X[feas])
     lo = r.x @ fm._G
-    za = lo[:, 0] + 0.5 * lo[:, 1] ** 2
+    rising = lo[:, 1] > 0
     fwd = np.asarray(r.forward, dtype=bool)
+    ok = fwd & rising
+    za = lo[ok, 0] + 0.5 * lo[ok, 1] ** 2
     prev = X[feas, 0] + 0.5 * X[feas, 1] ** 2
-    return {"prev": (float(prev.min()), float(prev.max())), "next": (float(za[fwd].min()), float(za[fwd].max())),
-            "infeasible": int((~feas).sum()), "total": len(X), "not_forward": int((~fwd).sum())}
+    lv = np.linspace(*ZA_RANGE, levels)
+    half = (lv[1] - lv[0]) / 2
+    band = [int(np.sum(np.abs(za - v) <= half)) for v in lv]
+    in_range = int(np.sum((za >= ZA_RANGE[0]) & (za <= ZA_RANGE[1])))
+    return {"prev": (float(prev.min()), float(prev.max())), "next": (float(za.min()), float(za.max())),
+            "infeasible": int((~feas).sum()), "total": len(X), "not_forward": int((~fwd).sum()),
+            "not_rising": int((fwd & ~rising).sum()), "reachable": int(ok.sum()), "in_range": in_range,
+            "levels": lv.tolist(), "band_counts": band}
 
 
 def min_feasible_energy():
@@ -235,7 +193,8 @@ def min_feasible_energy():
 
 
 @claim("num.fig2-region", "Sec. 3.3.1 / Fig. 2 (X = [0.8, 0.99] × [−1.5, −0.1], z_A ∈ [0.92, 1.8])",
-       "the region X and the apex-height range z_A ∈ [0.92, 1.8] of Fig. 2", "numeric", expect="confirmed")
+       "every apex level of the caption's range z_A ∈ [0.92, 1.8] has an inverse image in the part of X reachable at E0 = 2.1",
+       "numeric", expect="confirmed")
 def _fig2_region(ctx):
     from .figures import ZA_RANGE
 
@@ -244,18 +203,26 @@ def _fig2_region(ctx):
     e_min, corner = min_feasible_energy()
     yd2_corner = 2 * (m.E0 - corner[0]) - corner[1] ** 2
     lo, hi = r["next"]
-    contained = lo <= ZA_RANGE[0] and hi >= ZA_RANGE[1]
+    empty = [v for v, c in zip(r["levels"], r["band_counts"]) if c == 0]
+    attained = not empty and lo <= ZA_RANGE[0] and hi >= ZA_RANGE[1]
     feasible_all = m.E0 >= e_min
     cond = ("X lies entirely on the energy surface at this E0" if feasible_all else
             f"X lies entirely on the energy surface only for E0 ≥ max_X(z + ż²/2) = {e_min} = {sp.N(e_min, 6)} "
             f"(attained at the corner {tuple(float(c) for c in corner)}); at E0 = {sp.N(m.E0, 3)} of Sec. 3.3.2 "
             f"ẏ² = {sp.N(yd2_corner, 4)} there and {r['infeasible']} of {r['total']} grid points are infeasible")
-    note = (f"Fig. 2 does not state its energy. Condition found: {cond}. Over the feasible part of X, at E0 = {sp.N(m.E0, 3)}, the "
-            f"apex height before touchdown z + ż²/2 ranges over [{r['prev'][0]:.4f}, {r['prev'][1]:.4f}] and the resulting "
-            f"apex height after the stance over [{lo:.4f}, {hi:.4f}] ({r['not_forward']} points do not run forward). The "
-            f"caption's range of resulting apex heights [{ZA_RANGE[0]}, {ZA_RANGE[1]}] "
-            f"{'lies inside' if contained else 'is NOT contained in'} the computed range (it is the set of levels shown).")
-    return ClaimResult("confirmed" if contained else "discrepancy",
+    n_lv = len(r["levels"])
+    note = (f"Fig. 2 does not state its energy; E0 = {sp.N(m.E0, 3)} of Sec. 3.3.2 is used. {cond}. Reachable part of X "
+            f"(on the energy surface, forward stance, rising liftoff so that an apex follows): {r['reachable']} of "
+            f"{r['total']} grid points ({r['not_forward']} do not run forward, {r['not_rising']} lift off falling). Over it "
+            f"the apex height before touchdown z + ż²/2 ∈ [{r['prev'][0]:.4f}, {r['prev'][1]:.4f}] (feasible points) and the "
+            f"resulting apex height z_A ∈ [{lo:.4f}, {hi:.4f}]. Checked level by level, not by the end points: of {n_lv} "
+            f"equally spaced levels of [{ZA_RANGE[0]}, {ZA_RANGE[1]}], "
+            + (f"every one has reachable grid points within half a level spacing (fewest {min(r['band_counts'])})"
+               if not empty else f"{len(empty)} have no reachable grid point (first {empty[0]:.4f})")
+            + f"; {r['in_range']} of the {r['reachable']} reachable points have z_A inside the caption's range. The "
+            f"reachable range is wider than the caption's, so the caption's end points are the levels chosen for display, "
+            f"not a computed bound; only their attainability is a checkable statement.")
+    return ClaimResult("confirmed" if attained else "discrepancy",
                        "X = [0.8, 0.99] × [−1.5, −0.1]; z_A ∈ [0.92, 1.8]",
-                       f"resulting apex z_A ∈ [{lo:.4f}, {hi:.4f}] over the feasible part of X; X fully feasible for E0 ≥ {sp.N(e_min, 6)}",
+                       f"all {n_lv} levels of [0.92, 1.8] reached" if attained else f"{len(empty)} of {n_lv} levels not reached",
                        None, None, note)

@@ -81,16 +81,17 @@ def from_derivation(key: str, statement_value: str | None = None, *, extra_note:
     d = get(key)
     findings = [f for f in d.findings
                 if refs is None or any((r == f.ref) if exact else (r in f.ref) for r in refs)]
-    # "typo" findings are transcription slips of the OCR transcript (lost overdots, squares,
-    # garbled scalings) whose intended form is unambiguous: reported in the note, not counted as
-    # discrepancies of the paper.  "discrepancy" findings are substantive.
+    # "typo" findings are slips in the printed form as we read it -- the paper's typesetting or
+    # the OCR transcript's, which cannot be told apart from the transcript alone (lost overdots,
+    # squares, garbled scalings) -- whose intended form is unambiguous: reported in the note, not
+    # counted as discrepancies of the paper.  "discrepancy" findings are substantive.
     bad = [f for f in findings if f.verdict == "discrepancy"]
     slips = [f for f in findings if f.verdict == "typo"]
     parts = [f"symbolic derivation '{d.key}' ({d.title}; {', '.join(d.refs)}): "
              f"{'identities established' if d.proved else 'identities NOT established'} in {d.seconds:.2f} s."]
     if slips:
-        parts.append("Transcription slips in the printed form (the derived form is proved; the slip is the "
-                     "transcript's, not an error of the paper): " + "; ".join(f.ref for f in slips) + ".")
+        parts.append("Slips in the printed form (paper or transcript; the derived form is proved and the intended "
+                     "reading is unambiguous): " + "; ".join(f.ref for f in slips) + ".")
     for f in findings:
         parts.append(f"[{f.ref}: {f.verdict}] printed {f.printed} — derived {f.derived}. {f.note}")
     if extra_note:

@@ -15,7 +15,7 @@ from symfactor.symbolic.policy import (apex_clock, body_constant, constant_angle
 from .claims_shared import from_derivation, model2, model3, tol
 from .registry import ClaimResult, claim, nstr
 
-__all__ = ["classify", "deadbeat_policies", "check_det_identically_zero"]
+__all__ = ["classify", "deadbeat_policies", "check_det_identically_zero", "zd0_free_only_if_constant"]
 
 
 def _derivation_with(label: str) -> str:
@@ -111,24 +111,67 @@ def _classification(ctx):
                        + "; ".join(lines) + ".")
 
 
+def zd0_free_only_if_constant():
+    """Sec. 3.3.1, proved for a generic Φ: ``φ = Φ(t − ż0, z0 + ż0²/2)`` (form (41), 2DoF) has
+    ``∂φ/∂ż0 ≡ 0`` only if ``∇Φ ≡ 0``.
+
+    ``sympy`` differentiates the undefined ``Φ``; its two partial derivatives, evaluated at
+    ``(u, v) = (t − ż0, z0 + ż0²/2)``, are replaced by symbols ``Φ_u, Φ_v``.  The change of variables
+    ``(t, z0, ż0) ↦ (u, v, w = ż0)`` is a bijection (Jacobian determinant 1, inverse solved), so
+    along each fibre ``(u, v)`` fixed the symbols are constants and ``w`` runs freely: every
+    coefficient of the polynomial in ``w`` must vanish.  Returns a dict with the derivative, the
+    coefficients, the (unique) solution for ``(Φ_u, Φ_v)``, the Jacobian and the inverse map.
+    """
+    Phi = sp.Function("Phi")
+    u, v, w = sp.symbols("u v w", real=True)
+    Pu, Pv = sp.symbols("Phi_u Phi_v")
+    args = (t - zd0, z0 + zd0**2 / 2)
+    dphi = sp.diff(Phi(*args), zd0)
+    def _partial(sub):  # Subs(Derivative(Phi(.., xi, ..), xi), xi, point) -> Phi_u / Phi_v
+        der, (var,), _ = sub.args
+        return (Pu, Pv)[list(der.expr.args).index(var)]
+    # free_of_phi below confirms that no derivative of Phi is left (each one was such a Subs)
+    linear = dphi.xreplace({sb: _partial(sb) for sb in dphi.atoms(sp.Subs)})
+    inverse = sp.solve([sp.Eq(args[0], u), sp.Eq(args[1], v)], [t, z0], dict=True)
+    jac = sp.Matrix([args[0], args[1], zd0]).jacobian([t, z0, zd0]).det()
+    in_uvw = sp.expand(linear.subs(zd0, w))
+    coeffs = sp.Poly(in_uvw, w).all_coeffs()
+    sol = sp.solve(coeffs, [Pu, Pv], dict=True)
+    return {"dphi": dphi, "linear": linear, "coeffs": coeffs, "solution": sol, "jacobian": jac, "inverse": inverse,
+            "free_of_phi": not linear.has(Phi)}
+
+
 @claim("sec3.3.1.velocity-sensing", "Sec. 3.3.1; Sec. 1.3 contribution 2(a)",
        "every globally singular 2DoF policy needs vertical-velocity sensing (through t_A = ż0 or z_A), unless φ is constant", "symbolic", expect="proved")
 def _velocity(ctx):
-    lines, ok = [], True
+    g = zd0_free_only_if_constant()
+    Pu, Pv = sp.symbols("Phi_u Phi_v")
+    unique_zero = g["solution"] == [{Pu: 0, Pv: 0}]
+    bijective = g["jacobian"] == 1 and len(g["inverse"]) == 1
+    general = g["free_of_phi"] and unique_zero and bijective
+    lines, examples_ok = [], True
     for lab, m, pol in _catalogue()[:4]:
         r = classify(m, pol)
-        s = r.sensing
-        ok &= bool(s.get("velocity_sensing"))
-        lines.append(f"{lab}: uses {s.get('uses')}, explicit velocity {s.get('explicit_velocity')}, apex detection "
-                     f"{s.get('apex_detection')}")
-    # the general statement: Phi(t - t_A, z_A) depends on zd0 unless constant
-    Phi = sp.Function("Phi")
-    gen = Phi(t - zd0, z0 + zd0**2 / 2)
-    dz = sp.simplify(sp.diff(gen, zd0))
-    note = ("General form (41) in 2DoF: φ = Φ(t − ż0, z0 + ż0²/2); ∂φ/∂ż0 = " + sp.sstr(dz) +
-            ", which vanishes identically only if Φ is constant in both arguments. Catalogue: " + "; ".join(lines) +
-            ". (44) is constant but active only after apex: its enforcement needs t_A = ż0 (S1(ii)), as the paper says.")
-    return ClaimResult("proved" if ok else "refuted", "velocity sensing needed", "yes for all four", None, None, note)
+        sens = r.sensing
+        examples_ok &= bool(sens.get("velocity_sensing"))
+        lines.append(f"{lab}: uses {sens.get('uses')}, explicit velocity {sens.get('explicit_velocity')}, apex detection "
+                     f"{sens.get('apex_detection')}")
+    inv = g["inverse"][0] if g["inverse"] else {}
+    note = ("Proof for a generic Φ (the form (41) of every globally singular 2DoF policy, claim eq41-42.invariants): "
+            f"sympy gives ∂/∂ż0 Φ(t − ż0, z0 + ż0²/2) = {sp.sstr(g['dphi'])}, i.e. {sp.sstr(g['linear'])} with "
+            "Φ_u, Φ_v the partial derivatives at (u, v) = (t − ż0, z0 + ż0²/2). The map (t, z0, ż0) ↦ (u, v, w = ż0) has "
+            f"Jacobian determinant {g['jacobian']} and the inverse t = {sp.sstr(inv.get(t))}, z0 = {sp.sstr(inv.get(z0))} "
+            "(unique), so on each fibre (u, v) fixed w is free and the coefficients "
+            f"{[sp.sstr(c) for c in g['coeffs']]} of the polynomial in w must vanish: the solution set for (Φ_u, Φ_v) is "
+            f"{[{sp.sstr(k): sp.sstr(v) for k, v in sl.items()} for sl in g['solution']]}. Hence ∂φ/∂ż0 ≡ 0 forces ∇Φ ≡ 0 "
+            "(Φ constant on the connected domain); every non-constant globally singular policy reads ż0 (through "
+            f"t_A = ż0 or z_A = z0 + ż0²/2). Proof holds: {general}. Examples (sensing flags of classify_singular, consistent: "
+            f"{examples_ok}): " + "; ".join(lines) + ". (44) is constant but active only after apex: its enforcement needs "
+            "t_A = ż0 (S1(ii)), as the paper says.")
+    verdict = "proved" if general and examples_ok else "refuted"
+    return ClaimResult(verdict, "velocity sensing needed unless φ is constant",
+                       "∂φ/∂ż0 ≡ 0 ⟹ (Φ_u, Φ_v) = (0, 0): Φ constant" if general else "general proof failed (see note)",
+                       None, None, note)
 
 
 @claim("sec3.2.2.deadbeat-det0", "Sec. 3.2.2, eq. (39)",

@@ -23,6 +23,7 @@ COMMANDS = {
     "orbit": "cmd_numeric",
     "analyze": "cmd_analyze",
     "figures": "cmd_figures",
+    "models": "cmd_models",
     "prove": "cmd_prove",
     "models": "cmd_models",
     "sweep": "cmd_sweep", "atlas": "cmd_sweep",

@@ -32,7 +32,7 @@ _PITCH_PARAMS = frozenset(k for k in DEFAULT_3D if k.startswith("c_"))
 
 
 def add_model_options(p: argparse.ArgumentParser, *, potential: bool = True) -> None:
-    p.add_argument("--model", choices=["slip2d", "slip3d"], default="slip2d", help="SLIP model (default slip2d)")
+    p.add_argument("--model", default="slip2d", help="slip2d (default), slip3d; fixed-point also: a built-in (symfactor models) or a model file PATH")
     p.add_argument("--E0", default=None, help="total energy (default 2.1)")
     p.add_argument("--gamma", default=None, help="leg stiffness (default 13 for slip2d, 13.25 for slip3d)")
     p.add_argument("--I", dest="I", default=None, help="moment of inertia (slip3d; default 0.489)")

@@ -21,6 +21,7 @@ import sympy as sp
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
 from .errors import InvalidParameter
+from .flight_map import finding_verdict
 from .models import SlipModel, slip2d, slip3d, t, y, yd, z, zd, theta, thetad
 
 __all__ = [
@@ -218,6 +219,8 @@ def derive_apex() -> Derivation:
           and cond2["factor_ok"] and cond2["symmetric_ok"] and cond3["factor_ok"] and cond3["symmetric_ok"]
           and rel["flow_ok"] and rel3["flow_ok"] and sp.simplify(rel["u_A"] - (u - zd_LO)) == 0
           and dec["independent"])
+    printed_yA_holds = sp.simplify(cond2["difference"]) == 0  # the printed y_A equals the derived one identically
+    printed_56_holds = sp.simplify(rel["u_A"] - (u - zd_LO)) == 0 and rel["flow_ok"] and rel3["flow_ok"]
     steps = [
         "Liftoff state lifted with $y_{LO} = +\\sqrt{1-z_{LO}^2}$ and $\\dot y_{LO}$ from energy; "
         "apex where $\\dot z(t) = 0$ on the flow (17):",
@@ -240,14 +243,14 @@ def derive_apex() -> Derivation:
         Finding("Appendix B, definition of T_A",
                 r"y_A = \sqrt{1 - z_{LO}^2} + \sqrt{2(E_0 - z) - \dot z^2}\,\dot z_{LO}",
                 r"y_A = \sqrt{1 - z_{LO}^2} + \sqrt{2(E_0 - z_{LO}) - \dot z_{LO}^2}\,\dot z_{LO}",
-                "discrepancy",
+                finding_verdict(printed_yA_holds),
                 "The apex is reached from LIFTOFF, so the horizontal speed is ydot_LO, not the touchdown "
                 "ydot = sqrt(2(E0 - z) - zdot^2). The two agree (zdot_LO != 0) iff z + zdot^2/2 = "
                 "z_LO + zdot_LO^2/2 (3DoF: plus I thetadot^2/2 on each side), which holds for a "
                 "symmetric stance (z_LO = z, zdot_LO = -zdot), in particular at a symmetric fixed "
                 "point, but not for a general touchdown state (the potential exchanges energy between "
                 "the horizontal and vertical motion during stance)."),
-        Finding("eq. (56)", r"u_A(k) = u(k) - \dot z_{LO}(k)", r"u_A = u - \dot z_{LO}", "agrees",
+        Finding("eq. (56)", r"u_A(k) = u(k) - \dot z_{LO}(k)", r"u_A = u - \dot z_{LO}", finding_verdict(printed_56_holds),
                 "Derived from the flight flow (17): the apex time after liftoff is zdot_LO."),
     )
     return Derivation("apex_sections", "Apex and touchdown Poincare sections (Appendix B)",

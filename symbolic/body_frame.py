@@ -22,6 +22,7 @@ from types import MappingProxyType
 import sympy as sp
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
+from .flight_map import finding_verdict
 from .errors import InvalidParameter
 from .models import SlipModel, slip3d, t, theta0, thetad0, z0, zd0
 
@@ -286,6 +287,11 @@ def derive_body_frame() -> Derivation:
     # Lost overdot in the theta(t) rewriting of Section 3.4.
     th_ok = identity_holds(theta0 + thetad0 * t, (theta0 + thetad0 * zd0) + thetad0 * (t - zd0), [theta0, thetad0, zd0, t])
     th_printed = identity_holds(theta0 + thetad0 * t, (theta0 + thetad0 * z0) + thetad0 * (t - z0), [theta0, thetad0, z0, t])
+    # ... but the rewriting is meant as theta_A + thetadot_A (t - t_A) with (42): t_A = zd0, theta_A = theta0 + thetad0 zd0
+    theta_A = theta0 + thetad0 * zd0
+    th_apex_printed = identity_holds(theta0 + thetad0 * z0, theta_A, [theta0, thetad0, z0, zd0])
+    th_apex_dotted = identity_holds(theta0 + thetad0 * zd0, theta_A, [theta0, thetad0, zd0])
+    rate_is_37 = sp.simplify(geo["rate_difference"]) == 0
     kin = kinematic_rate_variant()
     kin_ok = abs(kin["det"]) > 1e-3
     proved = (kin_ok and ratio_ok and geo["geometry_ok"] and L_ok and coeff_ok and (not printed_ok) and ce_ok and chain_ok
@@ -316,19 +322,22 @@ def derive_body_frame() -> Derivation:
     ]
     findings = (
         Finding("eq. (51), coefficient", sp.latex(PRINTED_COEFFICIENT),
-                sp.latex(derived_coeff), "typo",
+                sp.latex(derived_coeff), finding_verdict(printed_ok, coeff_ok and ratio_ok),
                 "Derived coefficient L(phid_B0) has denominator (1 - z0^2)^{3/2}; the printed "
                 "(1 - z0)^{3/2} lost the square (printed/derived = "
                 + sp.sstr(ratio) + "). The conclusion (phi_CB constant) is unaffected."),
         Finding("Section 3.4, rewriting of theta(t)",
                 r"\theta_0 + \dot\theta_0 z_0 + \dot\theta_0 (t - z_0)",
                 r"\theta_0 + \dot\theta_0 \dot z_0 + \dot\theta_0 (t - \dot z_0) = \theta_A + \dot\theta_A (t - t_A)",
-                "typo",
+                finding_verdict(th_printed and th_apex_printed, th_ok and th_apex_dotted),
                 "Lost overdots: t_A = zd0 (42). Both lines are identities in t, but only the dotted "
                 "form equals theta_A + thetadot_A (t - t_A)."),
         Finding("eq. (37), second component", r"\dot\phi_{B_0} = -\frac{\dot z_0}{\sqrt{1-z_0^2}} + \dot\theta_0",
                 r"\dot\psi_0 + \dot\theta_0 = -\frac{\dot z_0}{\sqrt{1-z_0^2}} + \dot\theta_0 + \frac{z_0\dot\zeta_0}{\sqrt{1-z_0^2}}",
-                "discrepancy",
+                finding_verdict(rate_is_37),
+                "The text defines phidot_B0 as 'the leg's angular velocity at liftoff measured in the body "
+                "frame'; the verdict is computed by comparing (37) with that kinematic rate (their difference "
+                "simplifies to 0: " + str(rate_is_37) + "). "
                 "(37) is the rate of arccos z(t), i.e. the leg's angular velocity only while the leg "
                 "length is stationary. At SLIP liftoff the leg is extending (zetadot0 = y0 ydot0 + z0 zdot0 "
                 "> 0 in general), so the angular velocity of the leg about the toe at liftoff differs by "

@@ -218,8 +218,8 @@ def exact_number(value, name: str = "value") -> sp.Expr:
     if isinstance(value, mpmath.mpf):
         if not mpmath.isfinite(value):
             raise InvalidParameter(name, value, "a finite real number")
-        man, exp = value.man_exp
-        return sp.Integer(man) * sp.Integer(2) ** exp
+        sign, man, exp, _bc = value._mpf_  # mpf.man_exp drops the sign: -0.5 -> (1, -1)
+        return (-1) ** sign * sp.Integer(man) * sp.Integer(2) ** exp
     if isinstance(value, sp.Basic):
         if value.is_number and value.is_real and value.is_finite:
             return value

@@ -30,6 +30,7 @@ import sympy as sp
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
 from .errors import InvalidParameter
+from .flight_map import finding_verdict
 from .models import SlipModel, slip2d, slip3d, t, theta, y, z
 
 __all__ = [
@@ -339,20 +340,22 @@ def derive_stance_symmetry() -> Derivation:
     p3_only = generic_stance_model(3, V=(sp.sqrt(y**2 + z**2) - 1) * (1 + y))
     p3_fails = not check_time_reversal(p3_only.stance_field(), p3_only.state, G3, ranges=_RANGES3).holds
     proved &= p3_fails
-    proved &= set(sols3) == {(1, 1, 1, -1, -1, -1), (-1, 1, -1, 1, -1, 1)}
+    printed_pair = {(-1, 1, -1, 1, -1, 1), (1, 1, 1, -1, -1, -1)}  # (18) as printed: diag(∓1, 1, ∓1, ±1, −1, ±1)
+    proved &= set(sols3) == printed_pair
+    g1_holds = bool(c3) and bool(c2) and tuple(G3.diagonal()) == (-1, 1, -1, 1, -1, 1) and not cb.holds
     findings = (
         Finding("eq. (14)", r"\hat G_1 = \mathrm{diag}(-1, 1, -1, 1, -1, 1)",
-                r"\hat G_1 = \mathrm{diag}(-1, 1, -1, 1, -1, 1)", "agrees",
+                r"\hat G_1 = \mathrm{diag}(-1, 1, -1, 1, -1, 1)", finding_verdict(g1_holds),
                 "Proved for a generic P2 potential (U undefined); fails for V + y z."),
         Finding("Section 2.4.2, text before (14)", r"\text{``Using P3, } \hat f_1 \text{ admits (14)''}",
                 r"\text{(14) follows from P2 alone}",
                 # the text cites the wrong hypothesis when P2 alone suffices and P3 alone does not
-                "discrepancy" if (p2_suffices and p3_fails) else "agrees",
+                finding_verdict(not (p2_suffices and p3_fails)),
                 "The symmetry (14) uses only P2: it holds for the P2 potential (y^2+z^2)(1+theta^2)+z, "
                 "which violates P3, and fails for the P3 potential (zeta-1)(1+y), which violates P2. "
                 "The text should cite P2."),
         Finding("eqs. (14), (18)", r"\{\mathrm{diag}(\mp 1, 1, \mp 1, \pm 1, -1, \pm 1)\}",
-                r"\{" + r",\ ".join(_diag_latex(s) for s in sols3) + r"\}", "agrees",
+                r"\{" + r",\ ".join(_diag_latex(s) for s in sols3) + r"\}", finding_verdict(set(sols3) == printed_pair),
                 "For a generic P2 potential the stance field admits exactly two diagonal involutive "
                 "time reversals: (14) and the plain velocity reversal diag(1,1,1,-1,-1,-1) (valid for "
                 "every potential). This two-element set is exactly what (18) prints for the FLIGHT field, where the true set has four elements (see the flight derivation). Only (14) maps the liftoff side y > 0 to the touchdown side y < 0 "
@@ -389,7 +392,7 @@ def derive_flight_symmetries() -> Derivation:
     findings = (
         Finding("eq. (18)", r"\hat G_2^\mp = \mathrm{diag}(\mp 1, 1, \mp 1, \pm 1, -1, \pm 1)",
                 r"\mathrm{diag}(s_y, 1, s_\theta, -s_y, -1, -s_\theta),\ s_y, s_\theta\in\{\pm1\}",
-                "discrepancy",
+                finding_verdict(printed == derived),
                 "Solving (7) for the flight field gives FOUR diagonal involutive time reversals: the "
                 "y/ydot and theta/thetadot sign pairs are independent. (18) lists only the two with "
                 "s_y = s_theta; it misses diag(-1,1,1,1,-1,-1) and diag(1,1,-1,-1,-1,1). The z sign "
