@@ -179,13 +179,26 @@ class CompiledPolicy:
     _source: object = field(default=None, repr=False, compare=False)
 
     def angle(self, tt, x0):
-        return _real(self.phi(tt, *x0), "phi", tt, x0)
+        return _real(_call(self, self.phi, "phi", tt, x0), "phi", tt, x0)
 
     def rate(self, tt, x0):
-        return _real(self.dphi_dt(tt, *x0), "d phi/dt", tt, x0)
+        return _real(_call(self, self.dphi_dt, "d phi/dt", tt, x0), "d phi/dt", tt, x0)
 
     def gradient(self, tt, x0):
-        return tuple(_real(v, "d phi/dx0", tt, x0) for v in self.dphi_dx0(tt, *x0))
+        return tuple(_real(v, "d phi/dx0", tt, x0) for v in _call(self, self.dphi_dx0, "d phi/dx0", tt, x0))
+
+
+def _call(cp, f, what: str, tt, x0):
+    """Evaluate a compiled policy function; a singularity (e.g. ``1/t`` at ``t = 0``, ``log(0)``)
+    or an overflow becomes an :class:`InvalidPolicy` naming the policy, the instant and the state."""
+    try:
+        return f(tt, *x0)
+    except (ZeroDivisionError, OverflowError, ValueError) as exc:
+        raise InvalidPolicy(
+            f"policy {cp.name}: {what} cannot be evaluated at t={mpmath.nstr(tt, 8)}, "
+            f"x0={[mpmath.nstr(v, 8) for v in x0]} ({type(exc).__name__}: {str(exc) or 'singular'}); expected a leg "
+            "angle defined on the whole flight, from liftoff t=0 to touchdown"
+        ) from None
 
 
 _CACHE: dict = {}
@@ -228,6 +241,7 @@ def compile_policy(model: SlipModel, policy) -> CompiledPolicy:
     extra = expr.free_symbols - set(args)
     if extra:
         raise InvalidPolicy(f"policy {policy.name or policy.expr}: unknown variables {sorted(map(str, extra))}")
+    _check_defined_at_start(policy, expr)
     d_t = sp.diff(expr, T_SYM)
     d_x = [sp.diff(expr, s) for s in model.liftoff]
     phi = sp.lambdify(args, expr, modules="mpmath")
@@ -251,6 +265,23 @@ def compile_policy(model: SlipModel, policy) -> CompiledPolicy:
     return cp
 
 
+
+def _check_defined_at_start(policy, expr) -> None:
+    """Refuse a policy that is singular where the touchdown search starts: liftoff ``t = 0``
+    (every policy: also the start of an apex policy after a liftoff with ``zd0 <= 0``) and, for
+    an apex policy, the apex time ``t = zd0``."""
+    from symfactor.symbolic.models import zd0
+
+    starts = [(sp.Integer(0), "liftoff t=0")]
+    if policy.active_after == "apex":
+        starts.append((zd0, "the apex t=zd0"))
+    for at, label in starts:
+        value = expr.subs(T_SYM, at)
+        if value.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+            raise InvalidPolicy(
+                f"policy {policy.name or policy.expr}: singular at {label} (phi = {value} there); expected a leg "
+                "angle defined on the whole flight, from liftoff to touchdown"
+            )
 
 # ----------------------------------------------------------------------------- interval enclosures
 _IV = mpmath.iv

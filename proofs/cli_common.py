@@ -13,19 +13,25 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import sys
 
 from symfactor.symbolic.errors import InvalidParameter
-from symfactor.symbolic.expressions import FUNCTIONS, CONSTANTS, parse_params
+from symfactor.symbolic.expressions import FUNCTIONS, CONSTANTS, check_real, expression_names, parse_params
 from symfactor.symbolic.models import DEFAULT_3D, SlipModel, model_from_cli
 from symfactor.symbolic.policy import POLICY_VARIABLES, Policy
 
 __all__ = ["add_model_options", "add_policy_options", "model_from_args", "policy_from_args", "emit_json",
-           "parse_vector", "check_dps", "check_count", "output_dir", "add_output_options", "split_list", "DPS_RANGE"]
+           "parse_vector", "check_dps", "check_count", "output_dir", "add_output_options", "split_list", "DPS_RANGE",
+           "DPS_HELP"]
 
-#: Working precisions accepted on the command line (decimal digits).
-DPS_RANGE = (15, 1000)
+#: Working precisions accepted on the command line (decimal digits).  The upper limit is what
+#: still answers within seconds: a slip2d fixed point (``fixed-point``, policy (49)) took 2.8 s at
+#: 30 digits, 6.3 s at 100, 21 s at 200 and 124 s at 400 (cost ~ dps^2.5; measured on 2 shared
+#: cores).  Higher precision is available from the Python API (``numeric``, up to 2000 digits).
+DPS_RANGE = (15, 100)
+#: One sentence for the ``--help`` of every command taking ``--dps``.
+DPS_HELP = (f"working precision in decimal digits, {DPS_RANGE[0]}..{DPS_RANGE[1]} (a slip2d fixed point takes "
+            "~3 s at 30 digits, ~6 s at 100)")
 #: Names with options of their own; ``--param`` may not set them.
 _MODEL_OPTIONS = {"E0": "--E0", "gamma": "--gamma", "I": "--I"}
 _PITCH_PARAMS = frozenset(k for k in DEFAULT_3D if k.startswith("c_"))
@@ -49,9 +55,14 @@ def add_policy_options(p: argparse.ArgumentParser, *, required: bool = True) -> 
                    help="instant from which the policy holds (apex: toe held clear before t_A = zd0)")
 
 
-def _names_in(text: str | None) -> set[str]:
+def _names_in(text: str | None, what: str) -> set[str]:
+    """Names used by a policy or potential text, read by the whitelist parser (so a bad text
+    -- non-ASCII look-alike letters, syntax, nesting -- is reported as such, never as a made-up
+    parameter name)."""
+    if text is None:
+        return set()
     reserved = set(FUNCTIONS) | set(CONSTANTS) | {"y", "z", "theta", "zeta", "psi"}
-    return set(re.findall(r"[A-Za-z_][A-Za-z_0-9]*", text or "")) - reserved
+    return expression_names(text, what) - reserved
 
 
 def _all_params(args) -> dict:
@@ -74,7 +85,7 @@ def _all_params(args) -> dict:
 
 
 def _model_param_names(args) -> set[str]:
-    names = _names_in(getattr(args, "potential", None))
+    names = _names_in(getattr(args, "potential", None), "potential")
     if getattr(args, "potential", None) is None and args.model == "slip3d":
         names |= _PITCH_PARAMS
     return names
@@ -95,6 +106,8 @@ def policy_from_args(args) -> Policy:
     policy = Policy.from_string(args.policy, params, args.active_after)
     used = {s.name for s in policy.parameter_symbols}
     _check_all_used(args, params, policy_names=used)
+    bound = policy.expr.subs({s: params[s.name] for s in policy.parameter_symbols if s.name in params})
+    check_real(bound, args.policy, "policy (with its --param values)")
     return Policy(policy.expr, {k: v for k, v in params.items() if k in used}, policy.active_after, policy.name)
 
 
@@ -103,7 +116,7 @@ def _check_all_used(args, params, policy_names: set[str] | None = None) -> None:
         if getattr(args, "policy", None) is None:
             policy_names = set()
         else:
-            policy_names = _names_in(args.policy) - set(POLICY_VARIABLES)
+            policy_names = _names_in(args.policy, "policy") - set(POLICY_VARIABLES)
     model_names = _model_param_names(args) if hasattr(args, "model") else set()
     for name, value in params.items():
         if name not in policy_names and name not in model_names:
@@ -117,7 +130,9 @@ def check_dps(dps, name: str = "--dps") -> int:
     """Validate a working precision from the command line (``DPS_RANGE`` digits)."""
     lo, hi = DPS_RANGE
     if isinstance(dps, bool) or not isinstance(dps, int) or not lo <= dps <= hi:
-        raise InvalidParameter(name, dps, f"an integer number of decimal digits between {lo} and {hi}")
+        raise InvalidParameter(name, dps, f"an integer number of decimal digits between {lo} and {hi} (the command "
+                                          "line's limit, so that every command answers within seconds; the Python "
+                                          "API accepts more)")
     return dps
 
 

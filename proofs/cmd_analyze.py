@@ -31,8 +31,11 @@ def add_parser(subparsers) -> None:
 def run(args) -> int:
     from .analyze import print_summary, write_analysis
 
+    from symfactor.numeric.flight import compile_policy
+
     model = model_from_args(args)
     policy = policy_from_args(args)
+    compile_policy(model, policy)  # a policy the numerics cannot use (e.g. singular at t=0) is refused here
     check_dps(args.dps)
     check_count(args.strides, "--strides", 1, 100_000)
     guess = parse_vector(args.guess, "--guess", len(model.reduced)) if args.guess else None

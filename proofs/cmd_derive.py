@@ -15,7 +15,9 @@ Sub-subcommands (issue 2, command-line contract):
 * ``derive latex --out DIR [--pdf]`` -- the standalone document of all derivations.
 
 Policy expressions are parsed by the whitelist parser; a malformed or unsafe expression is a
-:class:`~symfactor.symbolic.errors.InvalidExpression` (exit status 2, one line).
+:class:`~symfactor.symbolic.errors.InvalidExpression` (exit status 2, one line), and so is a policy
+that is not real-valued once its parameters and the model's ``E0`` are substituted
+(``t + sqrt(-1)``, ``t*2**(100*sqrt(-1))``, ``t + acos(2)``, ``t + sqrt(1 - E0)``).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import sympy as sp
 
 from symfactor.proofs.cli_common import (add_model_options, add_output_options, add_policy_options, emit_json,
                                          model_from_args, policy_from_args)
+from symfactor.symbolic.expressions import check_real
 
 __all__ = ["add_parser", "run_det", "run_singular", "run_involution", "run_latex", "det_json", "singular_json",
            "involution_json"]
@@ -73,16 +76,25 @@ def _print(obj: dict, args) -> int:
     return 0
 
 
+def _inputs(args):
+    """Model and policy of the command line; a policy that is complex or infinite once its
+    parameters and the model's ``E0`` are substituted is refused (exit 2) instead of yielding a
+    determinant full of ``zoo`` and ``I``."""
+    model, policy = model_from_args(args), policy_from_args(args)
+    check_real(policy.bound(model), args.policy, "policy (with its parameters and the model's E0)")
+    return model, policy
+
+
 def run_det(args) -> int:
-    return _print(det_json(model_from_args(args), policy_from_args(args)), args)
+    return _print(det_json(*_inputs(args)), args)
 
 
 def run_singular(args) -> int:
-    return _print(singular_json(model_from_args(args), policy_from_args(args)), args)
+    return _print(singular_json(*_inputs(args)), args)
 
 
 def run_involution(args) -> int:
-    return _print(involution_json(model_from_args(args), policy_from_args(args)), args)
+    return _print(involution_json(*_inputs(args)), args)
 
 
 def run_latex(args) -> int:

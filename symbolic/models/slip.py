@@ -30,7 +30,7 @@ __all__ = [
     "t", "y", "z", "theta", "yd", "zd", "thetad",
     "z0", "zd0", "theta0", "thetad0", "zeta", "psi",
     "SlipModel", "slip2d", "slip3d", "model_from_cli",
-    "DEFAULT_2D", "DEFAULT_3D",
+    "DEFAULT_2D", "DEFAULT_3D", "MODEL_BOUNDS", "MODEL_CONSTANT_BOUND",
 ]
 
 # Time and state symbols.  All real; the leg length zeta is positive.
@@ -76,6 +76,35 @@ def _is_zero(expr: sp.Expr, symbols, ranges, *, seed: int = 2004, points: int = 
         if not val.is_number or abs(complex(val)) > 1e-20:
             return False
     return sp.simplify(expr) == 0
+
+
+#: Sanity bounds of the dimensionless model constants (inclusive), chosen so that every numeric
+#: command answers within seconds to a minute at the corners (measured with ``symfactor orbit``/
+#: ``fixed-point --dps 15``): ``E0 = E/(m g l0)`` is about 2-6 for running animals, 1e4 means an
+#: apex 10^4 leg lengths high (flight time ~280); ``gamma = k l0/(m g)`` is 7-30 for animals and a
+#: few hundred for stiff robots, 1e4 gives a stance of ~0.03 time units; ``I = I/(m l0^2)`` below
+#: 1e-2 (radius of gyration under a tenth of the leg) makes the pitch dynamics so stiff that a
+#: single stride takes tens of seconds (slip2d is the model for a point mass).  Every other model
+#: constant (the pitch potential's ``c_tt, c_tp, c_pp``, a user potential's parameters) has
+#: modulus at most 1e4.  Outside these, a dimensionless model is almost surely a units mistake.
+MODEL_BOUNDS = MappingProxyType({"E0": (0, 10**4), "gamma": (0, 10**4), "I": (sp.Rational(1, 100), 10**4)})
+#: Bound of the modulus of any other model constant.
+MODEL_CONSTANT_BOUND = 10**4
+
+
+def _check_bounds(params) -> None:
+    for name, value in params.items():
+        if name in MODEL_BOUNDS:
+            lo, hi = MODEL_BOUNDS[name]
+            ok = (value > lo if lo == 0 else value >= lo) and value <= hi
+            expected = (f"{'0 <' if lo == 0 else f'{lo} <='} {name} <= {hi} (sanity bound of the dimensionless "
+                        "model; a value outside it is almost surely a units mistake)")
+        else:
+            ok = abs(value) <= MODEL_CONSTANT_BOUND
+            expected = (f"|{name}| <= {MODEL_CONSTANT_BOUND} (sanity bound of a dimensionless model constant)")
+        if not ok:
+            raise InvalidParameter(name, sp.sstr(value) if len(sp.sstr(value)) < 40 else f"about {sp.N(value, 4)}",
+                                   expected)
 
 
 @dataclass(frozen=True)
@@ -124,6 +153,7 @@ class SlipModel:
             raise InvalidParameter("E0", self.params["E0"], "a positive total energy (gravity potential z > 0 at touchdown)")
         if "gamma" in self.params and not self.params["gamma"] > 0:
             raise InvalidParameter("gamma", self.params["gamma"], "a positive leg stiffness")
+        _check_bounds(self.params)
         if self.check:
             self.validate()
 
