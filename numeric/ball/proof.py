@@ -64,15 +64,25 @@ STABILITY_CLASSES = ("asymptotically stable", "unstable", "linearly neutral (ell
 
 
 def dyadic_radius(r) -> arb:
-    """The largest power of two ``<= r`` (an exact radius not above the requested one)."""
-    with mpmath.mp.workdps(40):
-        v = mpmath.mpf(sp.N(sp.sympify(r) if not isinstance(r, str) else sp.Rational(r), 40)) if not isinstance(r, mpmath.mpf) else r
-        if not v > 0:
-            raise InvalidParameter("radius", r, "a positive box radius")
-        k = int(mpmath.floor(mpmath.log(v, 2)))
-        while mpmath.mpf(2) ** k > v:
-            k -= 1
-    return arb(2) ** k
+    """The largest power of two ``<= r`` (an exact radius not above the requested one).
+
+    ``r`` is an exact number (int, Rational, decimal string, mpf); the comparison is exact.
+    """
+    from symfactor.symbolic.expressions import exact_number  # noqa: PLC0415
+
+    if isinstance(r, mpmath.mpf):
+        sign, man, exp, _bc = r._mpf_
+        v = sp.Integer(-man if sign else man) * sp.Integer(2) ** exp if man else sp.Integer(0)
+    else:
+        v = exact_number(r, "radius")
+    if not (v.is_real and v > 0):
+        raise InvalidParameter("radius", r, "a positive box radius")
+    k = int(sp.floor(sp.log(v, 2).evalf(30)))
+    while sp.Integer(2) ** k > v:
+        k -= 1
+    while sp.Integer(2) ** (k + 1) <= v:
+        k += 1
+    return arb((1, k))  # exactly 2^k
 
 
 def _s(b: arb, digits: int) -> str:

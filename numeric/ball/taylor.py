@@ -32,6 +32,8 @@ from operator import mul
 
 from flint import arb
 
+from symfactor.symbolic.errors import InvalidParameter
+
 from .arith import BallError, to_ball
 
 __all__ = ["BallTape", "StepEnclosure", "validated_step", "interval_0h"]
@@ -66,6 +68,17 @@ _NAMESPACE = {
 }
 
 
+def _engine_names() -> set:
+    """Names the engine's generated code may call (those of its MPFR arithmetic)."""
+    try:
+        from symfactor.numeric.numbers import namespace  # noqa: PLC0415 - the engine's arithmetic table
+    except ImportError:  # older layout: the table lives on the Tape
+        from symfactor.numeric.taylor import Tape  # noqa: PLC0415
+
+        return set(Tape._namespace(None, "mpfr"))
+    return set(namespace("mpfr"))
+
+
 class BallTape:
     """A :class:`symfactor.numeric.taylor.Tape` evaluated on balls.
 
@@ -78,6 +91,10 @@ class BallTape:
     def __init__(self, tape):
         self.tape = tape
         self.n = len(tape.inputs)
+        missing = _engine_names() - set(_NAMESPACE) - {"zero"}
+        if missing:
+            raise InvalidParameter("tape", sorted(missing), "functions with a ball version (add them to "
+                                   "symfactor.numeric.ball.taylor._NAMESPACE)")
         ns = dict(_NAMESPACE)
         ns["zero"] = arb(0)
         exec(compile(tape.source, "<ball taylor tape>", "exec"), ns)  # noqa: S102 - the project's own generated code
