@@ -37,17 +37,17 @@ def hamiltonian_field(model) -> sp.Matrix:
 def scaling_checks() -> dict:
     """Dimension and geometry checks of the printed and the derived scalings of Sec. 2.4.1.
 
-    Dimensions with ``sympy.physics.units`` (length, time; ``g`` = length/time^2):
-    ``printed_thetad_dimensionless`` for ``thetadot~ sqrt(zeta/zeta0)``, ``printed_zd_dimensionless``
-    for ``zdot~/sqrt(zeta0 g)``; ``printed_z_geometric``: ``zeta/cos(psi)`` equals the polar ``z``
-    (``zeta = sqrt(y^2+z^2)``, ``psi = arctan(y/z)``); ``derived_ok``: ``z~/zeta0`` and
-    ``thetadot~ sqrt(zeta0/g)`` are dimensionless.
+    Dimensions as monomials in positive symbols ``L`` (length), ``T`` (time), ``g = L/T^2``
+    (dimensionless iff the monomial is 1): ``printed_thetad_dimensionless`` for
+    ``thetadot~ sqrt(zeta/zeta0)``, ``printed_zd_dimensionless`` for ``zdot~/sqrt(zeta0 g)``;
+    ``printed_z_geometric``: ``zeta/cos(psi)`` equals the polar ``z`` (``zeta = sqrt(y^2+z^2)``,
+    ``psi = arctan(y/z)``); ``derived_ok``: ``z~/zeta0`` and ``thetadot~ sqrt(zeta0/g)`` are
+    dimensionless.
     """
-    from sympy.physics.units import length, time
-    from sympy.physics.units.systems.si import dimsys_SI
+    length, time = sp.symbols("L T", positive=True)
 
     def dimensionless(d):
-        return dimsys_SI.get_dimensional_dependencies(d) == {}
+        return sp.simplify(d) == 1
 
     g = length / time**2
     half = sp.Rational(1, 2)
