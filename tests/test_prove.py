@@ -173,3 +173,23 @@ def test_apex_policy_user_gait_encloses_mpfr_eigenvalues():
     with workprec(p.prec):
         for lam in ref.eigenvalues:
             assert any(e.real.contains(to_ball(mpmath.re(lam))) for e in p.eigenvalues)
+
+
+@pytest.mark.parametrize("k, alpha", [("1/2", sp.pi), ("1", 0)])
+def test_touchdown_enclosure_contains_mpfr_dps60(k, alpha):
+    """Flight map enclosures vs the MPFR touchdown at dps 60, including the policy (49) with k = 1,
+    alpha_A = 0 whose h2(0, x0) = 0 identically (toe on the ground at liftoff: the t = 0 root is
+    divided out, and the first root after it is certified)."""
+    from symfactor.numeric.ball.flight import ball_touchdown
+    from symfactor.numeric.flight import touchdown
+
+    pol = rhex(14, sp.Rational(k), alpha)
+    x0 = ("0.88", "0.19")
+    ref = touchdown(slip2d(), pol, x0, dps=60, jacobian=True)
+    with workprec(140):
+        enc = ball_touchdown(slip2d(), pol, [to_ball(v) for v in x0], jacobian=True)
+        assert enc.t.contains(to_ball(ref.t)) and enc.t.rad() < arb(10) ** -35
+        for i in range(2):
+            assert enc.x[i].contains(to_ball(ref.x[i]))
+            for j in range(2):
+                assert enc.jacobian[i][j].contains(to_ball(ref.jacobian[i, j]))

@@ -8,7 +8,11 @@ the apex time ``t_A = zd0`` for apex-activated policies) of
 with the policy compiled from SymPy into ball code (:func:`~.arith.compile_expr`).  For a
 ball ``X0`` of liftoff states:
 
-1. ``h2(t_start, X0) > 0`` is proved (toe above the ground when the search starts).
+1. ``h2(t_start, X0) > 0`` is proved (toe above the ground when the search starts).  If instead
+   ``h2(0, x0) = 0`` identically (SymPy simplifies it to 0, e.g. (49) with ``k = 1, alpha_A = 0``:
+   the toe on the ground at liftoff), the ``t = 0`` root is divided out as in the MPFR path:
+   ``h2(t) = t q(t)`` with ``q`` in the hull of ``dh2/dt`` over ``[0, t]``, so a ball
+   ``dh2/dt > 0`` on ``[0, d]`` proves ``h2 > 0`` on ``(0, d]``.
 2. **Existence and uniqueness of a root.**  Around the MPFR root of the midpoint (a guess only)
    an interval ``T0`` is grown until the interval Newton image
    ``N(T0) = m - h2(m) / h2'(T0)`` lies in ``T0`` (with ``0`` not in ``h2'(T0)``): every
@@ -56,6 +60,7 @@ class BallPolicy:
     n: int
     name: str
     expr: sp.Expr
+    zero_at_liftoff: bool = False
 
 
 _CACHE: dict = {}
@@ -93,6 +98,7 @@ def ball_policy(model: SlipModel, policy) -> BallPolicy:
             dflow_dx0=tuple(tuple(compile_expr(sp.diff(v, s), args) for s in X0) for v in flow),
             dflow_dt=tuple(compile_expr(sp.diff(v, T_SYM), args) for v in flow),
             active_after=policy.active_after, n=len(X0), name=policy.name or str(policy.expr), expr=phi,
+            zero_at_liftoff=bool(sp.simplify(h2.subs(T_SYM, 0)) == 0),
         )
     except InvalidParameter as exc:
         raise InvalidPolicy(f"policy {policy.name or policy.expr}: {exc}") from None
@@ -201,15 +207,28 @@ def ball_touchdown(model: SlipModel, policy, x0, *, jacobian: bool = False) -> B
             start = zd0
         elif not zd0 < 0:
             raise BallError("apex time", "sign of zd0 undecided (apex at liftoff)")
+    at_zero = False
     if not bp.h2(start, *X0) > 0:
-        raise BallError("toe above ground", f"h2(t_start) = {bp.h2(start, *X0)} not proved > 0")
+        if not (bp.zero_at_liftoff and start == 0):
+            raise BallError("toe above ground", f"h2(t_start) = {bp.h2(start, *X0)} not proved > 0")
+        at_zero = True  # h2(0, x0) = 0 identically (SymPy): the t = 0 root is divided out below
     tg = to_ball(_mpf_guess(model, policy, X0))
     T0, T = _newton_interval(bp, X0, tg)
     lo0 = arb(T0.lower())
     s_lo = arb(start.lower()) if start.rad() > 0 else start
     if not lo0 > s_lo:
         raise BallError("first touchdown root", "the Newton interval reaches back to the start instant")
-    cells = _positive_on(bp, X0, s_lo, lo0)
+    if at_zero:
+        # h2(t) = t q(t), q(t) in the hull of dh2/dt over [0, t]: dh2/dt > 0 on [0, d] proves h2 > 0 on (0, d]
+        d = lo0
+        for _ in range(200):
+            if bp.dh2_dt(arb(0).union(d), *X0) > 0:
+                break
+            d = d / 2
+        else:
+            raise BallError("touchdown at liftoff", "h2(0) = 0 and dh2/dt > 0 near t = 0 not proved (toe moving down?)")
+        s_lo = d
+    cells = _positive_on(bp, X0, s_lo, lo0) if lo0 > s_lo else 0
     ph = bp.phi(T, *X0)
     if not ph.sin() < 0:
         raise BallError("touchdown on the section", f"sin(phi_TD) = {ph.sin()} not proved < 0 (COM behind the toe)")

@@ -51,7 +51,7 @@ import mpmath
 import sympy as sp
 from flint import acb, acb_mat, arb
 
-from symfactor.symbolic.errors import InvalidParameter, SymfactorError
+from symfactor.symbolic.errors import InvalidParameter, NoConvergence, SymfactorError
 from symfactor.symbolic.models import SlipModel
 
 from .arith import BallError, to_ball, workprec
@@ -277,6 +277,10 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
     from symfactor.numeric._util import check_dps  # noqa: PLC0415
 
     check_dps(dps)
+    from symfactor.symbolic.policy import Policy  # noqa: PLC0415
+
+    if not isinstance(policy, Policy):
+        raise InvalidParameter("policy", policy, "a SymPy Policy (a callable policy has no expression to enclose)")
     prec = int(math.ceil(dps * math.log2(10))) + 40 if prec is None else prec
     n = len(model.reduced)
     t_center = time.perf_counter()
@@ -284,7 +288,14 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
     if center is None:
         from symfactor.numeric.fixed_point import find_fixed_point  # noqa: PLC0415 - MPFR centre (a guess only)
 
-        fp = find_fixed_point(model, policy, guess=guess, dps=dps)
+        try:
+            fp = find_fixed_point(model, policy, guess=guess, dps=dps)
+        except NoConvergence as exc:  # no centre: nothing to prove (bad input stays an error)
+            r = dyadic_radius(sp.Rational(1, 10 ** (dps - 10)) if radius is None else radius)
+            return _result(model, getattr(policy, "name", "") or str(policy), _params(model, policy),
+                           "R = R2 o R1 has a fixed point near the MPFR centre", False, "undecided", claim, (), r, [],
+                           None, f"no MPFR fixed point to centre the box on: {exc}", time.perf_counter(), 0.0, dps,
+                           prec, {"prec": prec})
         center = fp.x
     center_seconds = time.perf_counter() - t_center
     t0 = time.perf_counter()
