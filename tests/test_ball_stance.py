@@ -178,3 +178,30 @@ def test_extending_touchdown_has_no_certified_liftoff_at_t0():
         x0 = [mpmath.sqrt(1 - z0 ** 2), z0, mpmath.mpf(1), zd0]  # y > 0, yd > 0: leg extending
     with pytest.raises(BallError):
         ball_stance(slip2d(), x0, prec=PREC)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=6, deadline=None)
+@given(z=st.integers(8300, 9500), zd=st.integers(-3000, 0), frac=st.integers(1, 16))
+def test_validated_step_encloses_the_flow_inside_the_step(z, zd, frac):
+    """Property: for a touchdown state on the section and a point tau inside one validated step
+    (not only its end), the step's enclosure ``x(tau)`` contains the MPFR flow at dps 50."""
+    from symfactor.numeric.ball.stance import ball_tapes, order_for
+    from symfactor.numeric.ball.taylor import validated_step
+    from symfactor.numeric.stance import stance_flow
+
+    model = slip2d()
+    x0 = _touchdown_2d(mpmath.mpf(z) / 10000, mpmath.mpf(zd) / 10000)
+    ts, _tv = ball_tapes(model)
+    with workprec(PREC):
+        X = [to_ball(v) for v in x0]
+        h = arb(2) ** -5
+        enc = validated_step(ts, X, h, order_for(PREC))
+        tau = h * frac / 16
+        got = enc.at(tau)
+    with mp.workdps(60):
+        ref = stance_flow(model, x0, mpmath.mpf(frac) / 16 / 32, dps=50)
+    for b, v in zip(got, ref):
+        assert _inside(b, v, slack="1e-48")
