@@ -368,27 +368,48 @@ def _refine_task(spec, crossing, dps):
     return refine(spec, crossing, dps=dps).to_dict()
 
 
-def bifurcations(spec: SweepSpec, *, client=None, refine_all: bool = True, dps: int | None = None,
-                 match_tol: float = 0.2, types=TYPES, progress=False) -> dict:
-    """Detect the crossings of the atlas in ``spec.out`` and refine them (as dask tasks).
+def bifurcations(spec: SweepSpec, *, client=None, refine_all: bool = True, refine_axes=None, dps: int | None = None,
+                 match_tol: float = 0.2, types=TYPES) -> dict:
+    """Detect the crossings of the atlas in ``spec.out`` and refine them (one dask task each).
 
-    Returns the ``bifurcations.json`` object.
+    Parameters
+    ----------
+    refine_all : bool
+        ``False``: detect only (every record ``"refined": false``, parameters from the grid).
+    refine_axes : iterable of str, optional
+        Refine only the crossings found along these grid parameters (default: all); the others
+        are recorded unrefined.
+    client : dask.distributed.Client, optional
+        Run the refinements on this cluster (otherwise in this process).
+
+    Returns
+    -------
+    dict
+        The ``bifurcations.json`` object: ``{"bifurcations": [...], "summary": {...}, "dps"}``.
     """
+    names = [a.name for a in spec.axes]
+    if refine_axes is not None:
+        refine_axes = list(refine_axes)
+        for a in refine_axes:
+            if a not in names:
+                raise InvalidParameter("refine axis", a, f"a grid parameter {names}")
     crossings = [c for c in detect(spec.out, match_tol=match_tol) if c.type in types]
     dps = spec.dps if dps is None else dps
-    records = []
-    if refine_all and crossings:
-        if client is not None:
-            futs = client.map(_refine_task, [spec] * len(crossings), crossings, [dps] * len(crossings), pure=False)
-            records = client.gather(futs)
-        else:
-            records = [_refine_task(spec, c, dps) for c in crossings]
+    todo = [c for c in crossings if refine_all and (refine_axes is None or c.axis in refine_axes)]
+    if todo and client is not None:
+        futs = client.map(_refine_task, [spec] * len(todo), todo, [dps] * len(todo), pure=False)
+        done = dict(zip(map(id, todo), client.gather(futs)))
     else:
-        for c in crossings:
-            records.append({"type": c.type, "params": _grid_params(spec, c), "eigenvalues": [], "branch": c.branch,
-                            "axis": c.axis, "refined": False, "bracket": [repr(v) for v in c.bracket],
-                            "grid_index": list(c.index), **({"eigenvalue_boundary": c.eigenvalue_boundary}
-                                                            if c.type == "abs-det-one" else {})})
+        done = {id(c): _refine_task(spec, c, dps) for c in todo}
+    records = []
+    for c in crossings:
+        if id(c) in done:
+            records.append(done[id(c)])
+            continue
+        records.append({"type": c.type, "params": _grid_params(spec, c), "eigenvalues": [], "branch": c.branch,
+                        "axis": c.axis, "refined": False, "bracket": [repr(v) for v in c.bracket],
+                        "grid_index": list(c.index), "message": "not refined (detected on the grid only)",
+                        **({"eigenvalue_boundary": c.eigenvalue_boundary} if c.type == "abs-det-one" else {})})
     det = [r for r in records if r["type"] == "abs-det-one"]
     summary = {
         "counts": {t: sum(1 for r in records if r["type"] == t) for t in TYPES},

@@ -61,7 +61,7 @@ __all__ = ["GridAxis", "SweepSpec", "parse_grid", "sweep", "compute_chunk", "chu
 ATLAS = "atlas.zarr"
 MARKERS = "chunks"
 SPEC = "sweep.json"
-STABILITY_CLASSES = ("asymptotically stable", "neutral", "unstable", "singular")
+STABILITY_CLASSES = ("asymptotically stable", "neutral", "unstable")
 _STR = "<U21"
 #: Classification tolerance of float64 fixed points (eigenvalue modulus vs 1, |det| vs 0).
 FLOAT_CLASS_TOL = 1e-9
@@ -379,9 +379,9 @@ class _Float64Point:
             ev = np.asarray(fp.eigenvalues, dtype=complex)
             from .fixed_point import classify  # noqa: PLC0415
 
-            stab, eig = classify(list(ev), float(fp.det), FLOAT_CLASS_TOL)
+            stab, singular = classify(list(ev), float(fp.det), FLOAT_CLASS_TOL)
             found.append({"x": x, "eigenvalues": ev, "abs_det": abs(float(fp.det)), "stability": stab,
-                          "eigen_stability": eig or stab, "symmetric": bool(fp.symmetric),
+                          "singular": bool(singular), "symmetric": bool(fp.symmetric),
                           "residual": float(fp.residual), "converged": bool(fp.residual <= FLOAT_TOL)})
         return found
 
@@ -415,7 +415,7 @@ class _MpfrPoint:
                 continue
             ev = np.array([complex(v) for v in fp.eigenvalues])
             found.append({"x": x, "eigenvalues": ev, "abs_det": float(abs(fp.det)), "stability": fp.stability,
-                          "eigen_stability": fp.eigen_stability or fp.stability, "symmetric": bool(fp.symmetric),
+                          "singular": bool(fp.singular), "symmetric": bool(fp.symmetric),
                           "residual": float(fp.residual), "converged": bool(fp.residual <= fp.tol)})
         return found
 
@@ -438,7 +438,7 @@ def _empty_block(spec: SweepSpec, shape) -> dict:
         "eigenvalues": np.full(shape + (B, n), np.nan + 0j, dtype=complex),
         "abs_det": np.full(shape + (B,), np.nan),
         "stability": np.full(shape + (B,), "", dtype=_STR),
-        "eigen_stability": np.full(shape + (B,), "", dtype=_STR),
+        "singular": np.zeros(shape + (B,), dtype=bool),
         "symmetric": np.zeros(shape + (B,), dtype=bool),
         "residual": np.full(shape + (B,), np.nan),
         "converged": np.zeros(shape + (B,), dtype=bool),
@@ -464,7 +464,7 @@ def _solve_block(spec: SweepSpec, slices) -> tuple[dict, int]:
         blk["n_fixed_points"][local] = len(pts)
         total += len(pts)
         for b, f in enumerate(pts[: spec.max_branches]):
-            for key in ("x", "eigenvalues", "abs_det", "stability", "eigen_stability", "symmetric", "residual",
+            for key in ("x", "eigenvalues", "abs_det", "stability", "singular", "symmetric", "residual",
                         "converged"):
                 blk[key][local + (b,)] = f[key]
         done[local] = [f["x"] for f in pts]
@@ -481,7 +481,7 @@ def _dataset(spec: SweepSpec, blk: dict, slices=None):
         "eigenvalues": (gdims + ["branch", "eigen"], blk["eigenvalues"]),
         "abs_det": (gdims + ["branch"], blk["abs_det"]),
         "stability": (gdims + ["branch"], blk["stability"]),
-        "eigen_stability": (gdims + ["branch"], blk["eigen_stability"]),
+        "singular": (gdims + ["branch"], blk["singular"]),
         "symmetric": (gdims + ["branch"], blk["symmetric"]),
         "residual": (gdims + ["branch"], blk["residual"]),
         "converged": (gdims + ["branch"], blk["converged"]),
@@ -524,7 +524,7 @@ def _init_store(spec: SweepSpec, out: Path) -> None:
         "eigenvalues": (gdims + ["branch", "eigen"], lazy((B, n), complex, np.nan)),
         "abs_det": (gdims + ["branch"], lazy((B,), float, np.nan)),
         "stability": (gdims + ["branch"], lazy((B,), _STR, "")),
-        "eigen_stability": (gdims + ["branch"], lazy((B,), _STR, "")),
+        "singular": (gdims + ["branch"], lazy((B,), bool, False)),
         "symmetric": (gdims + ["branch"], lazy((B,), bool, False)),
         "residual": (gdims + ["branch"], lazy((B,), float, np.nan)),
         "converged": (gdims + ["branch"], lazy((B,), bool, False)),
@@ -743,7 +743,8 @@ def sweep(model: SlipModel, policy: Policy, grid, *, arith: str = "float64", dps
     -------
     xarray.Dataset
         Dims ``(*grid, branch, coordinate, eigen)``; variables ``x``, ``eigenvalues``,
-        ``abs_det``, ``stability``, ``eigen_stability``, ``symmetric``, ``residual``,
+        ``abs_det``, ``stability`` (eigenvalue class), ``singular`` (``|det| <= tol``),
+        ``symmetric``, ``residual``,
         ``converged``, ``n_fixed_points``; attrs ``model``, ``policy``, ``fixed_params``, ``dps``,
         ``arith``, ``version``.  Lazy (dask) when ``out`` is given.
 

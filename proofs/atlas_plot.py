@@ -1,6 +1,7 @@
 """The stability diagram of an atlas: ``DIR/stability.png`` and ``DIR/stability.pdf`` (issue 11).
 
-Each grid point is coloured by the most stable class among its fixed points (eigenvalue class:
+Each grid point is coloured by the most stable class among its fixed points (eigenvalue class,
+``stability``:
 asymptotically stable, neutral, unstable; grey where none was found).  The refined bifurcations
 of ``DIR/bifurcations.json`` are drawn as markers per type (fold, period doubling,
 Neimark-Sacker); the ``|det| = 1`` curves are dashed (zero contours of ``abs_det - 1`` per
@@ -32,7 +33,7 @@ _MARKERS = {"fold": ("s", "#08519c"), "period-doubling": ("^", "#54278f"), "neim
 
 def class_map(ds) -> np.ndarray:
     """Per grid point: 3 stable, 2 neutral, 1 unstable, 0 no converged fixed point."""
-    eig = ds["eigen_stability"].values
+    eig = ds["stability"].values
     conv = ds["converged"].values
     score = np.zeros(eig.shape[:-1], dtype=int)
     for val, name in ((1, "unstable"), (2, "neutral"), (3, "asymptotically stable")):
@@ -68,7 +69,7 @@ def plot_atlas(out) -> list[Path]:
     dims = list(ds["n_fixed_points"].dims)
     if len(dims) > 2:
         raise InvalidParameter("atlas", str(out), f"a one- or two-parameter atlas to plot (it has {dims})")
-    ds = ds[["eigen_stability", "converged", "abs_det"]].load()
+    ds = ds[["stability", "converged", "abs_det"]].load()
     cls = class_map(ds)
     if len(dims) == 1:
         xname, yname = dims[0], None

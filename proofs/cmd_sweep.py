@@ -4,7 +4,7 @@
 
     symfactor sweep --model M --policy P --grid NAME=START:STOP:N [--grid ...] [--param ...]
         [--arith float64|mpfr] [--dps N] [--workers N | --scheduler tcp://HOST:PORT]
-        [--chunks N[,N...]] [--max-branches N] [--no-refine] [--no-plot] [--progress/--no-progress] --out DIR
+        [--chunks N[,N...]] [--max-branches N] [--no-refine | --refine-axis NAME] [--no-plot] [--progress/--no-progress] --out DIR
     -> DIR/atlas.zarr, DIR/bifurcations.json, DIR/stability.png, DIR/stability.pdf
 
     symfactor atlas plot DIR
@@ -69,6 +69,9 @@ def _chunks(text, n_axes):
 def run_sweep_command(args) -> int:
     grid = [parse_grid(g) for g in args.grid]
     names = [g.name for g in grid]
+    for a in args.refine_axis or []:
+        if a not in names:
+            raise InvalidParameter("--refine-axis", a, f"a grid parameter {names}")
     model = model_from_args(args)
     policy = _policy(args, names)
     dps = check_dps(args.dps)
@@ -94,7 +97,7 @@ def run_sweep_command(args) -> int:
     try:
         progress = sys.stderr.isatty() if args.progress is None else args.progress
         stats = run_sweep(spec, client=client, progress=progress)
-        obj = bifurcations(spec, client=client, refine_all=not args.no_refine)
+        obj = bifurcations(spec, client=client, refine_all=not args.no_refine, refine_axes=args.refine_axis)
     finally:
         client.close()
         if cluster is not None:
@@ -135,6 +138,8 @@ def add_parser(subparsers) -> None:
     sw.add_argument("--chunks", default=None, metavar="N[,N...]", help="chunk lengths along the grid axes")
     sw.add_argument("--max-branches", type=int, default=6, help="fixed points stored per grid point (default 6)")
     sw.add_argument("--no-refine", action="store_true", help="detect bifurcations but do not refine them in MPFR")
+    sw.add_argument("--refine-axis", action="append", default=None, metavar="NAME",
+                    help="refine only the crossings found along this grid parameter (repeatable; default all)")
     sw.add_argument("--no-plot", action="store_true", help="do not draw the stability diagram")
     sw.add_argument("--progress", action="store_true", default=None,
                     help="progress bar on stderr (default: when stderr is a terminal)")

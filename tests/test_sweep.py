@@ -100,7 +100,8 @@ def test_atlas_points_agree_with_single_mpfr_fixed_point_runs(tmp_path, client):
             at_ev = sorted(EV[j], key=lambda c: (c.real, c.imag))
             assert np.allclose(mp_ev, at_ev, rtol=1e-7, atol=1e-9)
             assert abs(abs(float(fp.det)) - float(ds["abs_det"].values[i][conv][j])) < 1e-8
-            assert str(ds["eigen_stability"].values[i][conv][j]) == (fp.eigen_stability or fp.stability)
+            assert str(ds["stability"].values[i][conv][j]) == fp.stability
+            assert bool(ds["singular"].values[i][conv][j]) == fp.singular
             assert bool(ds["symmetric"].values[i][conv][j]) == fp.symmetric
             assert float(ds["residual"].values[i][conv][j]) < 1e-10
 
