@@ -189,6 +189,9 @@ class NoSymmetricFixedPoint(NoConvergence):
         Sign changes of ``h2(x0, 2 zd0)`` between neighbouring grid orbits.
     found : int
         Valid candidates (first touchdown at ``t = 2 zd0``, on the section).
+    earlier_touchdown, off_section : int
+        Roots rejected because the toe lands before ``t = 2 zd0``, or with the COM ahead of the
+        toe (the leg on the wrong side of the body).
     candidate : int
         The requested candidate index.
     min_abs_h2 : mpf or None
@@ -207,15 +210,21 @@ class NoSymmetricFixedPoint(NoConvergence):
         self.found = found
         self.candidate = candidate
         self.min_abs_h2 = report.get("min_abs_h2")
+        self.off_section = report.get("off_section", 0)
+        self.earlier_touchdown = report.get("earlier_touchdown", 0)
         name = policy.name if getattr(policy, "name", None) else policy
         low = "n/a" if self.min_abs_h2 is None else mpmath.nstr(self.min_abs_h2, 6)
+        why = "".join(
+            [f", {self.earlier_touchdown} rejected for an earlier touchdown" if self.earlier_touchdown else "",
+             f", {self.off_section} rejected as off the section: the toe lands behind the body (COM ahead of the "
+             "toe, y = sin(phi) > 0), the leg is on the wrong side" if self.off_section else ""])
         head = ("no symmetric fixed point found" if found == 0 else
                 f"only {found} symmetric fixed-point candidate{'s' if found != 1 else ''} found, candidate index "
                 f"{candidate} requested")
         msg = (f"{head} for policy {name} ({_count(self.scanned, 'mid-stance orbit')} scanned ({self.refined} added "
                f"by the adaptive refinement), {self.evaluated} with "
                f"a liftoff and a flight, {_count(self.sign_changes, 'sign change')} of h2(x0, 2 zd0), {found} with the "
-               f"first touchdown at t = 2 zd0 on the section; min |h2(x0, 2 zd0)| on the grid = {low}); give a guess "
+               f"first touchdown at t = 2 zd0 on the section{why}; min |h2(x0, 2 zd0)| on the grid = {low}); give a guess "
                "for a non-symmetric fixed point or change the parameters")
         SymfactorError.__init__(self, msg)
 
@@ -451,7 +460,8 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
     valid candidates.  ``report`` (a dict), if given, receives ``min_abs_h2`` (smallest
     ``|g|`` seen), ``scanned`` (heights evaluated), ``refined`` (of these, added by the
     refinement), ``evaluated`` (heights with a liftoff and a flight) and ``brackets`` (sign
-    changes).
+    changes), ``earlier_touchdown`` and ``off_section`` (roots rejected because the toe lands
+    before ``t = 2 zd0``, or with the COM ahead of the toe: the leg on the wrong side).
 
     Parameters
     ----------
@@ -581,6 +591,7 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
         values = [g_grid(v) for v in grid]
         stats = {"refined": 0}
         brackets = 0
+        rejected = {"earlier_touchdown": 0, "off_section": 0}
         for a, fa, b, fb in _adaptive_brackets(g_grid, grid, values, refine, budget, stats):
             if limit is not None and len(out) >= limit:
                 break
@@ -601,13 +612,17 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
                 fl = touchdown(model, fam.cp, lo, dps=dps)
             except SymfactorError:
                 continue
-            if abs(fl.t - 2 * zd0) > mpmath.mpf(10) ** (-(dps // 2)) or not fl.on_section:
+            if abs(fl.t - 2 * zd0) > mpmath.mpf(10) ** (-(dps // 2)):
+                rejected["earlier_touchdown"] += 1
+                continue
+            if not fl.on_section:
+                rejected["off_section"] += 1
                 continue
             x = (lo[0], -lo[1]) if fam.n == 2 else (lo[0], -lo[1], -lo[2], lo[3])
             out.append((x, prm))
         if report is not None:
             report.update(min_abs_h2=min(seen) if seen else None, evaluated=len(seen), brackets=brackets,
-                          scanned=points + stats["refined"], refined=stats["refined"])
+                          scanned=points + stats["refined"], refined=stats["refined"], **rejected)
     out.sort(key=lambda c: -c[1][0])
     return out
 

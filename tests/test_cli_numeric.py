@@ -79,6 +79,7 @@ def test_orbit_fall_is_reported_not_raised(capsys):
     (["fixed-point", *RHEX, "--param", "k=1", "--guess", "0.8772,-0.0764", "--E0", "0.5"], "too low"),
     (["fixed-point", *RHEX, "--param", "k=1", "--E0", "0.5"], "parameter 'E0': received 1/2, expected E0 > 0.96153846"),
     (["fixed-point", *RHEX, "--param", "k=1", "--E0", "1", "--dps", "15"], "no symmetric fixed point found"),
+    (["fixed-point", "--policy", "1/2", "--active-after", "apex", "--dps", "15"], "the leg is on the wrong side"),
     (["fixed-point", *RHEX, "--param", "k=1", "--scan-points", "1"], "'--scan-points': received 1"),
     (["fixed-point", *RHEX, "--param", "k=1", "--scan-points", "100000"], "between 3 and 2000"),
     (["fixed-point", *RHEX, "--param", "k=1", "--refine", "-1"], "'--refine'"),
