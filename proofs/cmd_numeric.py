@@ -134,6 +134,22 @@ def _si_setup(args):
     return units, E0
 
 
+def _model(args, units: SlipUnits | None, E0):
+    """``model_from_args``; with ``--units si`` a refused E0/gamma is reported against the SI inputs."""
+    try:
+        return model_from_args(args)
+    except InvalidParameter as exc:
+        if units is None or exc.name.lstrip("-") not in ("E0", "gamma"):
+            raise
+        if exc.name.lstrip("-") == "gamma":
+            src, val = "--stiffness", f"gamma = k l0/(m g) = {sp.sstr(units.gamma)}"
+        else:
+            src = "--energy" if args.energy is not None else "--apex-height/--speed"
+            val = f"E0 = E/(m g l0) = {sp.sstr(E0)}"
+        raise InvalidParameter(src, val, f"SI inputs whose dimensionless {exc.name.lstrip('-')} satisfies: "
+                               f"{exc.expected}") from None
+
+
 def _print_si(units: SlipUnits, E0, dps: int) -> None:
     def n(v):
         return mpmath.nstr(mpmath.mpf(str(sp.N(v, dps + 5))), 10)
@@ -149,7 +165,7 @@ def run_fixed_point(args) -> int:
     if is_hybrid(args):
         return run_hybrid(args)
     units, E0 = _si_setup(args)
-    model = model_from_args(args)
+    model = _model(args, units, E0)
     policy = policy_from_args(args)
     dps = _dps(args)
     n = len(model.reduced)
@@ -219,7 +235,7 @@ def _x0_from_si(units: SlipUnits, parts: list[str], dps: int) -> list[str]:
 
 def run_orbit(args) -> int:
     units, E0 = _si_setup(args)
-    model = model_from_args(args)
+    model = _model(args, units, E0)
     policy = policy_from_args(args)
     dps = _dps(args)
     n = len(model.reduced)
@@ -310,7 +326,8 @@ def _add_si_options(p) -> None:
         "With --units si the model constants are computed: gamma = k l0/(m g), E0 = E/(m g l0) (potential zero at "
         "the ground), time unit sqrt(l0/g); outputs in both unit systems. Limits: 1e-6 < mass < 1e6 kg, "
         "1e-3 < stiffness < 1e9 N/m, 1e-4 < leg length < 1e3 m, 1e-3 < gravity < 1e3 m/s^2, energy < 1e12 J, "
-        "apex height < 1e4 m, 0 <= speed < 1e4 m/s; the resulting E0 and gamma must also pass the model's bounds.")
+        "apex height < 1e4 m, 0 <= speed < 1e4 m/s; the resulting E0 and gamma must also pass the model's bounds. "
+        "A --policy and its --param values stay in model units (t in units of sqrt(l0/g)); angles are radians.")
     g.add_argument("--units", choices=["model", "si"], default="model",
                    help="unit system of the inputs (default: the dimensionless model)")
     g.add_argument("--mass", default=None, metavar="M", help="body mass [kg]")

@@ -134,6 +134,8 @@ def test_energy_option_equals_the_apex_state_and_human_output_shows_both_systems
     ([*SI, "--energy", "abc", *AOA], "'--energy'"),
     ([*SI, "--energy", "1000", "--angle-of-attack", "__import__('os')"], "'--angle-of-attack'"),
     (["--E0", "2.1"], "'--policy'"),
+    (["--units", "si", "--mass", "0.00001", "--stiffness", "900000000", "--leg-length", "100", "--gravity", "0.01",
+      "--energy", "1e11", *AOA], "'--energy': received 'E0 = E/(m g l0) = 10000000000000000'"),
 ])
 def test_bad_si_input_exits_2_with_one_line(capsys, argv, needle):
     code, out, err = _run(capsys, ["fixed-point", *argv, "--dps", "15"])
