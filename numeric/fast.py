@@ -8,23 +8,19 @@ and on *batches* of states at once, which is what grids (Figs 2 and 4) need.
 
 Method
 ------
-Stance (eq. (13)).  An explicit Dormand-Prince 8(5,3) Runge-Kutta integrator (the coefficients of
-scipy's ``DOP853``), written here so that it advances a whole batch of trajectories at once, each
-with its own step size and error control in the max-norm over its own components (``rtol=1e-13``,
-``atol=1e-15``).  The variational equations :math:`\\dot\\Phi = D\\hat f_1\\,\\Phi` are integrated
-alongside when a Jacobian is asked for, and the error control covers them too.  The right-hand
-side and its Jacobian are compiled once per model with :func:`sympy.lambdify` (numpy backend).
-
-Liftoff event: :math:`g(\\hat x) = y^2 + z^2 - 1` crosses zero *upwards* (direction ``+1``) after
-compression.  The root at ``t = 0`` is skipped by this sign rule: at touchdown ``g = 0`` and
-:math:`\\dot g = 2(y\\dot y + z\\dot z) < 0` (checked; a touchdown state that does not compress
-the leg is refused), so the first accepted step ends with ``g < 0`` and only a later step whose
-end has ``g >= 0`` brackets the liftoff.  The event time inside that step is found by Newton's
-method on the step length ``tau`` of one Runge-Kutta step from the step's start, with
-:math:`dg/d\\tau = \\nabla g\\cdot\\hat f_1`; the state at the event is that step's end.  The
-Jacobian of the stance map carries the event-time correction
+Stance (eq. (13)).  A float64 Taylor integrator compiled to machine code by numba
+(:mod:`symfactor.numeric.float_stance`, loaded through :mod:`symfactor.numeric.jit`), evaluating
+the *same* tapes as the high-precision path (:func:`float_stance_model`): order 20 with the
+Jorba-Zou step for ``eps = 2^-52``; the liftoff event :math:`g = y^2 + z^2 - 1` crossed upwards
+is the tape's auxiliary output, its step polynomial screened by a sign bound and Descartes' rule
+with bisection, the first root polished by Newton.  The root at ``t = 0`` of a touchdown state is
+divided out (``P/tau``; its value at 0, :math:`\\dot g(0) = 2(y\\dot y + z\\dot z)`, must be
+negative: a touchdown state that does not compress the leg is refused).  The variational
+equations :math:`\\dot\\Phi = D\\hat f_1\\,\\Phi` are integrated in Taylor form with the same
+steps, and the Jacobian of the stance map carries the event-time correction
 :math:`D\\hat F_1 = \\Phi + \\hat f_1(\\hat x(t_1))\\,\\nabla t_1` with
-:math:`\\nabla t_1 = -\\nabla g\\,\\Phi / (\\nabla g\\cdot \\hat f_1)`.
+:math:`\\nabla t_1 = -\\nabla g\\,\\Phi / (\\nabla g\\cdot \\hat f_1)`.  Batches are integrated
+row by row inside one compiled call.
 
 Flight (eqs. (17), (19)).  Closed-form flow; the touchdown time is the first ``t`` after the
 policy becomes active (``0``, or the apex time ``t_A = zd0`` for ``active_after="apex"``) where
@@ -50,7 +46,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
-from scipy.integrate._ivp import dop853_coefficients as _dop
 from scipy.optimize import brentq
 
 from symfactor.symbolic.errors import (
@@ -63,8 +58,14 @@ from symfactor.symbolic.errors import (
     NoTouchdown,
     SymfactorError,
 )
-from symfactor.symbolic.models import SlipModel, t as t_sym
+from symfactor.symbolic.models import SlipModel, t as t_sym, z as z_sym
 from symfactor.symbolic.policy import Policy
+
+from . import float_stance as fs
+from .codegen_float import encode
+from .jit import stance_kernels
+from .stance import LIFTOFF, _field_jacobian
+from .tape import cached_tape, compile_tape
 
 __all__ = [
     "NumericPolicy",
@@ -76,18 +77,7 @@ __all__ = [
     "fast_map",
 ]
 
-RTOL = 1e-13
-ATOL = 1e-15
 _T_MAX_STANCE = 50.0
-_MAX_STEPS = 20000
-
-# Dormand-Prince 8(5,3) tableau (same numbers as scipy's DOP853).
-_NS = _dop.N_STAGES
-_A = _dop.A[:_NS, :_NS]
-_B = _dop.B
-_C = _dop.C[:_NS]
-_E3 = _dop.E3
-_E5 = _dop.E5
 
 
 # ============================================================================ policies
@@ -239,64 +229,55 @@ class FastFixedPoint:
 
 
 # ============================================================================ compiled model
-class _CompiledStance:
-    """The stance field (13) and its Jacobian as numpy functions of the full state."""
+def float_stance_model(model: SlipModel) -> tuple:
+    """The stance tapes of ``model`` encoded for the float64 kernels (:mod:`.float_stance`).
 
-    def __init__(self, model: SlipModel):
-        state = model.state
-        f = model.stance_field()
-        Df = f.jacobian(sp.Matrix(state))
-        self.n = len(state)
-        self._f = sp.lambdify(state, list(f), "numpy", cse=True)
-        self.f_math = sp.lambdify(state, list(f), "math", cse=True)
-        self.Df_math = sp.lambdify(state, [Df[i, j] for i in range(self.n) for j in range(self.n)], "math", cse=True)
-        self._Df = sp.lambdify(state, [Df[i, j] for i in range(self.n) for j in range(self.n)], "numpy", cse=True)
-
-    def augmented_math(self):
-        """Pure-Python right-hand side of the stance field with its variational equations."""
-        n, f, Df = self.n, self.f_math, self.Df_math
-        rn = range(n)
-
-        def rhs(*y):
-            x = y[:n]
-            D = Df(*x)
-            out = list(f(*x))
-            for i in rn:
-                Di = D[i * n:(i + 1) * n]
-                for k in rn:
-                    out.append(sum(Di[j] * y[n + j * n + k] for j in rn))
-            return out
-
-        return rhs
-
-    def f(self, X):
-        """``X`` shape (n, B) -> (n, B)."""
-        B = X.shape[1]
-        out = np.empty((self.n, B))
-        for i, v in enumerate(self._f(*X)):
-            out[i] = v
-        return out
-
-    def Df(self, X):
-        B = X.shape[1]
-        out = np.empty((self.n, self.n, B))
-        vals = self._Df(*X)
-        k = 0
-        for i in range(self.n):
-            for j in range(self.n):
-                out[i, j] = vals[k]
-                k += 1
-        return out
-
-
-_CACHE: dict[str, _CompiledStance] = {}
-
-
-def _compiled(model: SlipModel) -> _CompiledStance:
+    The same tapes as the MPFR path (:mod:`symfactor.numeric.stance`): the stance field with
+    the liftoff function as auxiliary output (``S``); the field with the liftoff function and
+    the non-constant entries of ``D_x f`` (eq. (13)'s Jacobian, block form with the Hessian of
+    ``V``) as auxiliary outputs (``J``, for the variational equations); the field and the event
+    gradient as maps (``F``, ``G``); the sparsity of ``D_x f``; the index of ``z``.  Cached per model.
+    """
     key = repr(model)
-    if key not in _CACHE:
-        _CACHE[key] = _CompiledStance(model)
-    return _CACHE[key]
+    hit = _MODELS.get(key)
+    if hit is not None:
+        return hit
+    X = list(model.state)
+    n = len(X)
+    f = list(model.stance_field())
+    g = LIFTOFF.function
+    J = _field_jacobian(model)
+    entries, jx = [], []
+    for i in range(n):
+        for j in range(n):
+            e = J[i, j]
+            if e == 0:
+                continue
+            if not (e.free_symbols & set(X)):
+                entries.append((i, j, -1, float(sp.N(e, 30))))
+            else:
+                if e not in jx:
+                    jx.append(e)
+                entries.append((i, j, jx.index(e) + 1, 0.0))
+    S = encode(cached_tape((key, "stance"), lambda: compile_tape(f, X, mode="ode", aux=[g])))
+    Jt = encode(cached_tape((key, "stance+Df"), lambda: compile_tape(f, X, mode="ode", aux=[g] + jx)))
+    F = encode(cached_tape((key, "field"), lambda: compile_tape(f, X, mode="map")))
+    G = encode(cached_tape((key, "event-grad", str(g)), lambda: compile_tape([sp.diff(g, s) for s in X], X, mode="map")))
+    rows = [-1 if k < 0 else int(Jt.aux[k]) for _i, _j, k, _c in entries]
+    M = (S.ops, S.K, S.outputs, int(S.aux[0]), S.n_nodes,
+         Jt.ops, Jt.K, Jt.outputs, int(Jt.aux[0]), Jt.n_nodes,
+         F.ops, F.K, F.outputs, F.n_nodes,
+         G.ops, G.K, G.outputs, G.n_nodes,
+         np.array([e[0] for e in entries], dtype=np.int64), np.array([e[1] for e in entries], dtype=np.int64),
+         np.array(rows, dtype=np.int64), np.array([e[3] for e in entries], dtype=np.float64),
+         X.index(z_sym))
+    if len(_MODELS) > 64:
+        _MODELS.clear()
+    _MODELS[key] = M
+    return M
+
+
+_MODELS: dict = {}
 
 
 # ============================================================================ the map
@@ -343,7 +324,7 @@ class FastReturnMap:
         self.n = 2 if model.dof == 2 else 4
         self.E0 = float(model.E0)
         self.I = float(model.I) if model.dof == 3 else 0.0
-        self._stance = _compiled(model)
+        self._stance = float_stance_model(model)
         self._G = np.diag([1.0, -1.0]) if self.dof == 2 else np.diag([1.0, -1.0, -1.0, 1.0])
         # index of zd in the reduced state, and of (y, yd) in the full state
         self._izd = 1 if self.dof == 2 else 2
@@ -980,248 +961,59 @@ def _raise(status):
 
 
 # ============================================================================ integrator
-def _rk_step(sys: _CompiledStance, Y, h, jac):
-    """One DOP853 step for each column of ``Y`` (shape (M, B)) with steps ``h`` (B,)."""
-    n = sys.n
-    M, B = Y.shape
-    K = np.empty((_NS + 1, M * B))
-    K[0] = _rhs(sys, Y, jac, n).ravel()
-    for s in range(1, _NS):
-        dy = (_A[s, :s] @ K[:s]).reshape(M, B) * h
-        K[s] = _rhs(sys, Y + dy, jac, n).ravel()
-    Ynew = Y + h * (_B @ K[:_NS]).reshape(M, B)
-    K[_NS] = _rhs(sys, Ynew, jac, n).ravel()
-    return Ynew, K.reshape(_NS + 1, M, B)
+def _integrate_stance(model_data, X0, jac, t_max):
+    """Batch stance integration to liftoff (float64 Taylor, :mod:`.float_stance`).
 
-
-def _rhs(sys, Y, jac, n):
-    X = Y[:n]
-    out = np.empty_like(Y)
-    out[:n] = sys.f(X)
-    if jac:
-        B = Y.shape[1]
-        Phi = Y[n:].reshape(n, n, B)
-        out[n:] = np.einsum("ijb,jkb->ikb", sys.Df(X), Phi).reshape(n * n, B)
-    return out
-
-
-def _err_norm(Y, Ynew, K, h):
-    """Max-norm version of DOP853's error estimate (per column), so no component can hide."""
-    M, B = Y.shape
-    scale = ATOL + RTOL * np.maximum(np.abs(Y), np.abs(Ynew))
-    Kf = K.reshape(K.shape[0], M * B)
-    err5 = (_E5 @ Kf).reshape(M, B) / scale
-    err3 = (_E3 @ Kf).reshape(M, B) / scale
-    e5 = np.sum(err5**2, axis=0)
-    denom = e5 + 0.01 * np.sum(err3**2, axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        corr = np.where(denom > 0, np.sqrt(e5 / denom), 0.0)
-    return np.abs(h) * np.max(np.abs(err5), axis=0) * corr
-
-
-def _integrate_stance(sys: _CompiledStance, X0, jac, t_max):
-    """Batch stance integration to liftoff; see the module docstring for the event rule."""
-    X0 = np.atleast_2d(X0)
+    Returns ``(t, xs, DF, status)``: arrays ``(B,)``, ``(B, N)``, ``(B, N, N)`` or None, and per
+    row ``"ok"`` or the exception for that row.
+    """
+    X0 = np.ascontiguousarray(np.atleast_2d(np.asarray(X0, dtype=float)))
     B, n = X0.shape
-    if B == 1:
-        return _integrate_stance_scalar(sys, X0[0], t_max, jac)
-    status: list = ["ok"] * B
-    # sign rule at t = 0: g = 0 there (touchdown) and must decrease
-    g0 = X0[:, 0] ** 2 + X0[:, 1] ** 2 - 1.0
-    dg0 = 2.0 * (X0[:, 0] * X0[:, n // 2] + X0[:, 1] * X0[:, n // 2 + 1])
+    kern = stance_kernels()
+    XE = np.full((B, n), np.nan)
+    DF = np.full((B, n, n), np.nan) if jac else np.empty((B, 0, 0))
+    RES = np.zeros((B, 3))
+    ST = np.zeros(B, dtype=np.int64)
+    kern.stance_batch(X0, bool(jac), float(t_max), ORDER, model_data, XE, DF, RES, ST)
+    t = np.where(ST == 0, RES[:, 0], np.nan)
+    status = []
     for b in range(B):
-        if g0[b] > 1e-12:
-            status[b] = InvalidState(f"stance start {X0[b].tolist()}: leg longer than rest length (zeta^2 - 1 = {float(g0[b])!r})")
-        elif abs(g0[b]) <= 1e-12 and not dg0[b] < 0.0:
-            status[b] = InvalidState(
-                f"touchdown state {X0[b].tolist()}: the leg is not compressed at touchdown "
-                f"(d(zeta^2)/dt = 2(y ydot + z zdot) = {float(dg0[b])!r} >= 0); expected y < 0, ydot > 0 and zdot <= 0")
-    M = n + n * n if jac else n
-    Y = np.zeros((M, B))
-    Y[:n] = X0.T
-    if jac:
-        Y[n:] = np.eye(n).reshape(n * n, 1)
-    t = np.zeros(B)
-    h = np.full(B, 1e-2)
-    active = np.array([s == "ok" for s in status])
-    t_out = np.full(B, np.nan)
-    Y_out = np.full((M, B), np.nan)
-    steps = 0
-    while active.any():
-        steps += 1
-        idx = np.nonzero(active)[0]
-        if steps > _MAX_STEPS:
-            for b in idx:
-                status[b] = NoLiftoff(float(t[b]), Y[:n, b].tolist(), f"more than {_MAX_STEPS} steps")
-            break
-        Ya = Y[:, idx]
-        ha = np.minimum(h[idx], t_max - t[idx] + 1e-3)
-        Yn, K = _rk_step(sys, Ya, ha, jac)
-        err = _err_norm(Ya, Yn, K, ha)
-        finite = np.all(np.isfinite(Yn), axis=0) & np.isfinite(err)
-        acc = (err <= 1.0) & finite
-        fac = np.where(finite & (err > 0), 0.9 * np.where(err > 0, err, 1.0) ** (-1.0 / 8.0), 10.0)
-        fac = np.clip(fac, 0.2, 10.0)
-        fac = np.where(acc, fac, np.minimum(fac, 1.0))
-        fac = np.where(finite, fac, 0.25)
-        g_old = Ya[0] ** 2 + Ya[1] ** 2 - 1.0
-        g_new = Yn[0] ** 2 + Yn[1] ** 2 - 1.0
-        cross = acc & (g_old < 0.0) & (g_new >= 0.0)
-        # accepted, no crossing: advance
-        adv = acc & ~cross
-        Y[:, idx[adv]] = Yn[:, adv]
-        t[idx[adv]] += ha[adv]
-        h[idx] = ha * fac
-        # too small steps (singularity, e.g. zeta -> 0)
-        tiny = (h[idx] < 1e-14 * np.maximum(1.0, t[idx]))
-        for j in np.nonzero(tiny & ~cross)[0]:
-            b = idx[j]
-            status[b] = NoLiftoff(float(t[b]), Y[:n, b].tolist(), "step size underflow (singular field, e.g. zeta -> 0)")
-            active[b] = False
-        over = t[idx] >= t_max
-        for j in np.nonzero(over & ~cross)[0]:
-            b = idx[j]
-            status[b] = NoLiftoff(float(t_max), Y[:n, b].tolist(), "the leg did not return to rest length")
-            active[b] = False
-        if cross.any():
-            cj = np.nonzero(cross)[0]
-            Ys = Ya[:, cj]
-            hs = ha[cj]
-            # initial guess: linear interpolation of g
-            tau = hs * (-g_old[cj]) / (g_new[cj] - g_old[cj])
-            ok = np.zeros(cj.size, bool)
-            for _ in range(12):
-                Yt, _K = _rk_step(sys, Ys, tau, jac)
-                g = Yt[0] ** 2 + Yt[1] ** 2 - 1.0
-                ft = _K[_NS][:n]
-                dg = 2.0 * (Yt[0] * ft[0] + Yt[1] * ft[1])
-                step = g / dg
-                tau = np.clip(tau - step, 0.0, hs)
-                if np.all(np.abs(step) <= 4e-16 * np.maximum(1.0, t[idx[cj]] + tau)):
-                    ok[:] = True
-                    break
-            Yt, _K = _rk_step(sys, Ys, tau, jac)
-            for k, j in enumerate(cj):
-                b = idx[j]
-                t_out[b] = t[b] + tau[k]
-                Y_out[:, b] = Yt[:, k]
-                active[b] = False
-    xs = Y_out[:n].T.copy()
-    DF = None
-    if jac:
-        Bn = B
-        Phi = Y_out[n:].reshape(n, n, Bn).transpose(2, 0, 1)
-        f_end = np.full((B, n), np.nan)
-        fin = np.all(np.isfinite(xs), axis=1)
-        if fin.any():
-            f_end[fin] = sys.f(xs[fin].T).T
-        grad_g = np.zeros((B, n))
-        grad_g[:, 0] = 2 * xs[:, 0]
-        grad_g[:, 1] = 2 * xs[:, 1]
-        num = np.einsum("bi,bij->bj", grad_g, Phi)
-        den = np.einsum("bi,bi->b", grad_g, f_end)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            grad_t = -num / den[:, None]
-        DF = Phi + np.einsum("bi,bj->bij", f_end, grad_t)
-    for b in range(B):
-        if status[b] == "ok" and not np.all(np.isfinite(xs[b])):
-            status[b] = NoLiftoff(float(t[b]), Y[:n, b].tolist(), "integration failed")
-    return t_out, xs, DF, status
+        code = int(ST[b])
+        if code != 0:
+            XE[b] = np.nan
+            if jac:
+                DF[b] = np.nan
+        status.append("ok" if code == 0 else _status_error(code, X0[b], RES[b], t_max))
+    return t, XE, (DF if jac else None), status
 
 
-# Pure-Python version of the same scheme for one trajectory (orbits, Newton), optionally with the
-# variational equations: same tableau, error norm, step control and event rule, on Python floats.
-_A_ROWS = [[(j, float(_A[s, j])) for j in range(s) if _A[s, j] != 0.0] for s in range(_NS)]
-_B_L = [(j, float(_B[j])) for j in range(_NS) if _B[j] != 0.0]
-_E5_L = [(j, float(_E5[j])) for j in range(_NS + 1) if _E5[j] != 0.0]
-_E3_L = [(j, float(_E3[j])) for j in range(_NS + 1) if _E3[j] != 0.0]
+#: Taylor order of the float64 stance integrator (Jorba-Zou for eps = 2^-52: ceil(-ln(eps)/2 + 1)).
+ORDER = 20
 
 
-def _rk_step_scalar(f, y, h):
-    n = len(y)
-    K = [f(*y)]
-    for s in range(1, _NS):
-        row = _A_ROWS[s]
-        K.append(f(*[y[i] + h * sum(a * K[j][i] for j, a in row) for i in range(n)]))
-    ynew = [y[i] + h * sum(b * K[j][i] for j, b in _B_L) for i in range(n)]
-    K.append(f(*ynew))
-    return ynew, K
-
-
-def _err_scalar(y, ynew, K, h):
-    n = len(y)
-    e5 = []
-    e3 = []
-    for i in range(n):
-        sc = ATOL + RTOL * max(abs(y[i]), abs(ynew[i]))
-        e5.append(sum(c * K[j][i] for j, c in _E5_L) / sc)
-        e3.append(sum(c * K[j][i] for j, c in _E3_L) / sc)
-    s5 = sum(v * v for v in e5)
-    den = s5 + 0.01 * sum(v * v for v in e3)
-    if den <= 0.0:
-        return 0.0
-    return abs(h) * max(abs(v) for v in e5) * math.sqrt(s5 / den)
-
-
-def _integrate_stance_scalar(sys: _CompiledStance, x0, t_max, jac=False):
-    n = len(x0)
-    y = [float(v) for v in x0]
-    fail = lambda err: (np.array([np.nan]), np.full((1, n), np.nan),  # noqa: E731
-                        np.full((1, n, n), np.nan) if jac else None, [err])
-    g0 = y[0] ** 2 + y[1] ** 2 - 1.0
-    dg0 = 2.0 * (y[0] * y[n // 2] + y[1] * y[n // 2 + 1])
-    if g0 > 1e-12:
-        return fail(InvalidState(f"stance start {y}: leg longer than rest length (zeta^2 - 1 = {g0!r})"))
-    if abs(g0) <= 1e-12 and not dg0 < 0.0:
-        return fail(InvalidState(
-            f"touchdown state {y}: the leg is not compressed at touchdown "
-            f"(d(zeta^2)/dt = 2(y ydot + z zdot) = {dg0!r} >= 0); expected y < 0, ydot > 0 and zdot <= 0"))
-    f = sys.augmented_math() if jac else sys.f_math
-    if jac:
-        y = y + [1.0 if i == k else 0.0 for i in range(n) for k in range(n)]
-    t, h = 0.0, 1e-2
-    for _ in range(_MAX_STEPS):
-        ha = min(h, t_max - t + 1e-3)
-        try:
-            yn, K = _rk_step_scalar(f, y, ha)
-            err = _err_scalar(y, yn, K, ha)
-            finite = all(math.isfinite(v) for v in yn) and math.isfinite(err)
-        except (ValueError, ZeroDivisionError, OverflowError):
-            finite, err = False, float("inf")
-        acc = finite and err <= 1.0
-        if finite:
-            fac = 0.9 * err ** (-1.0 / 8.0) if err > 0 else 10.0
-            fac = min(10.0, max(0.2, fac))
-            if not acc:
-                fac = min(fac, 1.0)
-        else:
-            fac = 0.25
-        h = ha * fac
-        if acc:
-            g_old = y[0] ** 2 + y[1] ** 2 - 1.0
-            g_new = yn[0] ** 2 + yn[1] ** 2 - 1.0
-            if g_old < 0.0 <= g_new:
-                tau = ha * (-g_old) / (g_new - g_old)
-                for _ in range(12):
-                    yt, Kt = _rk_step_scalar(f, y, tau)
-                    g = yt[0] ** 2 + yt[1] ** 2 - 1.0
-                    ft = Kt[_NS]
-                    step = g / (2.0 * (yt[0] * ft[0] + yt[1] * ft[1]))
-                    tau = min(max(tau - step, 0.0), ha)
-                    if abs(step) <= 4e-16 * max(1.0, t + tau):
-                        break
-                yt, Kt = _rk_step_scalar(f, y, tau)
-                DF = None
-                if jac:
-                    Phi = np.array(yt[n:]).reshape(n, n)
-                    fe = np.array(Kt[_NS][:n])
-                    gg = np.zeros(n)
-                    gg[0], gg[1] = 2.0 * yt[0], 2.0 * yt[1]
-                    DF = (Phi - np.outer(fe, gg @ Phi) / float(gg @ fe))[None]
-                return np.array([t + tau]), np.array([yt[:n]]), DF, ["ok"]
-            y, t = yn, t + ha
-        if h < 1e-14 * max(1.0, t):
-            return fail(NoLiftoff(t, y, "step size underflow (singular field, e.g. zeta -> 0)"))
-        if t >= t_max:
-            return fail(NoLiftoff(float(t_max), y, "the leg did not return to rest length"))
-    return fail(NoLiftoff(t, y, f"more than {_MAX_STEPS} steps"))
+def _status_error(code, x0, res, t_max):
+    """The library exception for a kernel status code (:mod:`.float_stance`)."""
+    x0 = [float(v) for v in x0]
+    t, info = float(res[0]), float(res[1])
+    if code == fs.STATUS_OUTSIDE:
+        return InvalidState(f"stance start {x0}: leg longer than rest length (zeta^2 - 1 = {info!r} > {fs.TOL_SECTION})")
+    if code == fs.STATUS_NOT_COMPRESSING:
+        return InvalidState(
+            f"touchdown state {x0}: the leg is not compressed at touchdown (first non-vanishing derivative of "
+            f"zeta^2 - 1 is {info!r} >= 0; d(zeta^2)/dt = 2(y ydot + z zdot)); expected y < 0, ydot > 0 and zdot <= 0")
+    if code == fs.STATUS_NO_LIFTOFF:
+        return NoLiftoff(float(t_max), x0, "the leg did not return to rest length")
+    if code == fs.STATUS_STEPS:
+        return NoLiftoff(t, x0, f"more than {fs.MAX_STEPS} steps (step size collapsed: singular field?)")
+    if code == fs.STATUS_NOT_FINITE:
+        return NoLiftoff(t, x0, "stance field not finite (singular field, e.g. zeta -> 0)")
+    if code == fs.STATUS_COLLAPSED:
+        return InvalidState(f"leg collapsed: COM height z reaches 0 during stance near t = {t!r} (start {x0})")
+    if code == fs.STATUS_INSIDE_GE_1:
+        return InvalidState(f"leg length zeta >= 1 at t = {t!r} inside stance (start {x0})")
+    if code == fs.STATUS_NEWTON:
+        return NoConvergence("liftoff event time (Newton on the step polynomial, float64)", info, 0.0,
+                             hint="the event polynomial is too flat; the leg may graze zeta = 1")
+    if code == fs.STATUS_TANGENTIAL:
+        return InvalidState(f"liftoff is tangential: grad(g) . f = {info!r} <= 0 at the event (start {x0})")
+    return InvalidState(f"float64 stance kernel status {code} for start {x0}")  # pragma: no cover

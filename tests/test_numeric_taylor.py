@@ -160,6 +160,7 @@ def test_aux_outputs_share_the_tape():
 
 def test_unrolled_and_loop_code_give_the_same_coefficients(monkeypatch):
     """Both code paths of the tape (unrolled for small orders, loop otherwise) agree to rounding."""
+    import symfactor.numeric.codegen_mpfr as codegen_mpfr
     import symfactor.numeric.taylor as taylor
     from symfactor.symbolic.models import slip3d
 
@@ -168,7 +169,7 @@ def test_unrolled_and_loop_code_give_the_same_coefficients(monkeypatch):
     x0 = ["-0.48", "0.877", "0.01", "1.56", "-0.076", "0.02"]
     results = {}
     for limit in (10**9, 0):
-        monkeypatch.setattr(taylor, "UNROLL_MAX_PRODUCTS", limit)
+        monkeypatch.setattr(codegen_mpfr, "UNROLL_MAX_PRODUCTS", limit)
         tape = taylor.compile_tape(f, list(model.state), aux=[model.state[0] ** 2 + model.state[1] ** 2 - 1])
         with taylor.mpfr_context(taylor.prec_bits(40)):
             x = [taylor.to_mpfr(v) for v in x0]

@@ -1,0 +1,152 @@
+"""Machine code for tapes: numba compilation with an on-disk cache of the generated source.
+
+numba cannot cache a function made by ``exec`` (``cache=True`` raises for code without a source
+file), and compiling a Taylor stance integrator costs 1-2 s per fresh process.  So the generated
+source is written to a content-hashed ``.py`` file in a cache folder and imported from there:
+numba's ``cache=True`` then stores the machine code next to it (``__pycache__``) and a later
+process only loads it.
+
+Cache folder: ``$SYMFACTOR_CACHE`` if set, else ``$XDG_CACHE_HOME/symfactor/jit`` (default
+``~/.cache/symfactor/jit``), created with mode ``0700``; if that is not a writable folder owned
+by this user, ``<tmp>/symfactor-jit-<uid>`` (same checks), else a fresh private temporary folder
+(no reuse across processes).  A file's name carries the SHA-256 of its source together with the
+numba, numpy and Python versions, so a changed generator or library never meets stale code; files
+are written atomically (temporary file + ``os.replace``).
+
+numba is imported lazily, on the first compilation.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import inspect
+import os
+import stat
+import sys
+import tempfile
+import threading
+from pathlib import Path
+
+from symfactor.symbolic.errors import SymfactorError
+
+__all__ = ["cache_dir", "load_source", "njit_module", "stance_kernels", "JitUnavailable"]
+
+_LOCK = threading.Lock()
+_MODULES: dict = {}
+_DIR: list = []
+
+
+class JitUnavailable(SymfactorError, RuntimeError):
+    """numba is not importable, so the float64 machine-code path cannot run."""
+
+
+def _usable(path: Path) -> bool:
+    """``path`` is a real folder (not a symlink) owned by this user and writable by it."""
+    try:
+        path.mkdir(mode=0o700, parents=True, exist_ok=True)
+        st = os.lstat(path)
+    except OSError:
+        return False
+    if not stat.S_ISDIR(st.st_mode):
+        return False
+    if hasattr(os, "getuid") and st.st_uid != os.getuid():
+        return False
+    return os.access(path, os.W_OK | os.X_OK)
+
+
+def cache_dir() -> Path:
+    """The folder holding generated sources and numba's cache (see module docstring)."""
+    if _DIR:
+        return _DIR[0]
+    env = os.environ.get("SYMFACTOR_CACHE")
+    if env:
+        candidates = [Path(env).expanduser()]
+    else:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        candidates = [Path(base) / "symfactor" / "jit"]
+    uid = os.getuid() if hasattr(os, "getuid") else "user"
+    candidates.append(Path(tempfile.gettempdir()) / f"symfactor-jit-{uid}")
+    for c in candidates:
+        if _usable(c):
+            _DIR.append(c)
+            return c
+    d = Path(tempfile.mkdtemp(prefix="symfactor-jit-"))
+    _DIR.append(d)
+    return d
+
+
+def _versions() -> str:
+    import numba
+    import numpy
+
+    return f"numba {numba.__version__} numpy {numpy.__version__} python {sys.version.split()[0]}"
+
+
+def load_source(source: str, prefix: str):
+    """Import ``source`` (Python text) from a content-hashed file in :func:`cache_dir`; cached per process.
+
+    Raises
+    ------
+    JitUnavailable
+        numba cannot be imported.
+    """
+    try:
+        versions = _versions()
+    except ImportError as exc:  # pragma: no cover - numba is a declared dependency
+        raise JitUnavailable(f"numba is not importable ({exc}); install numba for the float64 path") from None
+    digest = hashlib.sha256((versions + "\n" + source).encode()).hexdigest()[:24]
+    name = f"symfactor_jit_{prefix}_{digest}"
+    with _LOCK:
+        mod = _MODULES.get(name)
+        if mod is not None:
+            return mod
+        folder = cache_dir()
+        path = folder / f"{name}.py"
+        if not path.exists() or path.read_text() != source:
+            fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".py")
+            try:
+                with os.fdopen(fd, "w") as fh:
+                    fh.write(source)
+                os.replace(tmp, path)
+            except BaseException:
+                if os.path.exists(tmp):
+                    os.unlink(tmp)
+                raise
+        spec = importlib.util.spec_from_file_location(name, path)
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        try:
+            spec.loader.exec_module(mod)
+        except BaseException:
+            sys.modules.pop(name, None)
+            raise
+        _MODULES[name] = mod
+        return mod
+
+
+def _decorate(src: str) -> str:
+    """Put ``@njit(cache=True)`` before every top-level ``def`` of ``src``."""
+    out = []
+    for line in src.splitlines():
+        if line.startswith("def "):
+            out.append("@njit(cache=True)")
+        out.append(line)
+    return "\n".join(out) + "\n"
+
+
+def njit_module(module, prefix: str):
+    """``module``'s source with every top-level function ``numba.njit(cache=True)``-compiled, imported.
+
+    The module must be plain Python in numba's subset; its docstring and ``import`` lines are
+    kept, ``from numba import njit`` is added.
+    """
+    src = inspect.getsource(module)
+    return load_source("from numba import njit\n" + _decorate(src), prefix)
+
+
+def stance_kernels():
+    """The float64 stance integrator :mod:`symfactor.numeric.float_stance`, compiled (once per machine)."""
+    from . import float_stance
+
+    return njit_module(float_stance, "stance")
