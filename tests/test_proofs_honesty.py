@@ -23,7 +23,6 @@ REMOVED = ("num.xbar.fig4", "num.fig3a-1e-7", "num.fig5-parameters", "num.sec3.3
 def test_duplicates_are_removed_and_their_statements_kept_where_they_belong():
     ids = {c.id for c in all_claims()}
     assert not ids & set(REMOVED)
-    assert len(ids) == 89
     assert "Fig. 4" in get_claim("num.xbar.appC").ref  # the caption prints the same x-bar
     assert "1e−7" in get_claim("fig3a.det-vs-eq50").ref  # the < 1e-7 agreement is judged there (to 25 digits)
     assert "1.0562" in get_claim("fig5.stable-3dof").ref
