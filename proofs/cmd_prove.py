@@ -68,10 +68,17 @@ def run_prove(args) -> int:
     dps = check_dps(args.dps)
     out = output_dir(args.out, force=args.force, command="prove") if args.out is not None else None
     if args.policy is None:
-        if args.guess is not None or args.claim is not None or args.radius is not None:
+        user_opts = [name for name, given in (
+            ("--guess", args.guess is not None), ("--claim", args.claim is not None),
+            ("--radius", args.radius is not None), ("--model", args.model != "slip2d"), ("--E0", args.E0 is not None),
+            ("--gamma", args.gamma is not None), ("--I", args.I is not None),
+            ("--potential", getattr(args, "potential", None) is not None), ("--param", bool(args.param)),
+            ("--active-after", args.active_after != "liftoff")) if given]
+        if user_opts:
             from symfactor.symbolic.errors import InvalidParameter  # noqa: PLC0415
 
-            raise InvalidParameter("--policy", None, "a policy when --guess, --claim or --radius is given (user gait)")
+            raise InvalidParameter("--policy", None, f"a policy when {', '.join(user_opts)} is given (one user gait; "
+                                   "without --policy the paper's gaits are proved)")
         obj = prove_gaits(args.only, dps=dps)
     else:
         if args.only is not None:
