@@ -8,9 +8,6 @@ touchdown times by interval Newton with first-root certificates, and the fixed p
 """
 
 from .arith import BallError, to_ball, workprec
-try:  # noqa: SIM105 - filled in below
-    from .proof import FixedPointProof, prove_fixed_point
-except ImportError:  # pragma: no cover
-    pass
+from .proof import FixedPointProof, prove_fixed_point
 
 __all__ = ["BallError", "to_ball", "workprec", "FixedPointProof", "prove_fixed_point"]
