@@ -154,13 +154,13 @@ def add_output_options(p: argparse.ArgumentParser, default: str | None, *, what:
                         "file of the same name is written); without it such a directory is refused")
 
 
-def output_dir(path, name: str = "--out", *, force: bool = False, command: str = "symfactor"):
+def output_dir(path, name: str = "--out", *, force: bool = False, command: str = "symfactor", prune: bool = True):
     """The checked :class:`~symfactor.proofs.output.OutputDir` for ``--out`` (refused at once,
     exit 2 naming ``name``, when it is a file, not writable, or holds files not written by
     symfactor and ``force`` is off).  Nothing is created until it is entered as a context."""
     from .output import OutputDir
 
-    return OutputDir(path, force=force, command=command, name=name).check()
+    return OutputDir(path, force=force, command=command, name=name, prune=prune).check()
 
 
 def split_list(text, name: str, choices=None) -> list[str] | None:

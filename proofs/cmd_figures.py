@@ -31,7 +31,7 @@ def run(args) -> int:
 
     check_dps(args.dps)
     only = split_list(args.only, "--only", choices=list(FIGURES))
-    out = output_dir(args.out, force=args.force, command="figures")
+    out = output_dir(args.out, force=args.force, command="figures", prune=False)  # --only keeps the others
     t0 = time.perf_counter()
     with out:
         recs = write_figures(out, only, dps=args.dps, progress=not (args.no_progress or args.json))

@@ -839,7 +839,7 @@ def write_figures(out_dir, only=None, *, dps: int = 30, progress: bool = True) -
     if bad:
         raise InvalidParameter("--only", ",".join(bad), f"names among {', '.join(FIGURES)}")
     if not isinstance(out_dir, OutputDir):  # a path: write and commit here, atomically
-        with OutputDir(out_dir, command="figures") as od:
+        with OutputDir(out_dir, command="figures", prune=False) as od:
             return write_figures(od, names, dps=dps, progress=progress)
     out = out_dir
     plt = _plt()

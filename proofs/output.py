@@ -15,7 +15,8 @@ The contract (issue 8, item 4):
   :func:`verify` (manifest present, every listed file with its recorded hash).  Commits of two
   concurrent runs into one directory are serialised by a lock, SIGINT is held back during the
   few renames of a commit, and files a previous run of the same command wrote but this run did
-  not (e.g. ``report.tex`` of an earlier ``--latex`` run) are removed, so no mixed report is left.
+  not (e.g. ``report.tex`` of an earlier ``--latex`` run) are removed, so no mixed report is left
+  (``prune=False`` keeps them: figures, whose files per figure stand alone).
 
 Usage::
 
@@ -159,15 +160,21 @@ class OutputDir:
         earlier run of the same command wrote and this one does not are removed at commit.
     name : str
         The option named in error messages (default ``"--out"``).
+    prune : bool
+        Remove, at commit, files an earlier run of the same ``command`` wrote and this run did not
+        (default; a report is one set of files).  ``figures`` passes ``False``: each figure's files
+        are a set of their own, and ``--only fig4`` keeps the other figures.
     """
 
-    def __init__(self, path, *, force: bool = False, command: str = "symfactor", name: str = "--out"):
+    def __init__(self, path, *, force: bool = False, command: str = "symfactor", name: str = "--out",
+                 prune: bool = True):
         if path is None or str(path).strip() == "":
             raise InvalidParameter(name, path, "a directory path")
         self.root = Path(path)
         self.force = bool(force)
         self.command = str(command)
         self.name = name
+        self.prune = bool(prune)
         self._staging: Path | None = None
         self._written: list[str] = []
         self._created_root = False
@@ -297,17 +304,20 @@ class OutputDir:
                 self._check()  # another run may have put foreign files here meanwhile
             old = _read_manifest(self.root)
             now = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
-            files = {n: e for n, e in old.items()
-                     if isinstance(e, dict) and e.get("command") != self.command and n not in hashes}
+            def intact(n, e):
+                p = self.root / n
+                return isinstance(e, dict) and p.is_file() and _sha256(p) == e.get("sha256")
+
             stale = [n for n, e in old.items()
-                     if isinstance(e, dict) and e.get("command") == self.command and n not in hashes]
+                     if self.prune and isinstance(e, dict) and e.get("command") == self.command and n not in hashes]
+            # kept: other commands' files, and (prune=False) this command's files not rewritten, while unchanged
+            files = {n: e for n, e in old.items() if n not in hashes and n not in stale and intact(n, e)}
             with contextlib.suppress(FileNotFoundError):
                 os.remove(self.root / MANIFEST)  # from here until the new manifest: visibly incomplete
             _fsync_dir(self.root)
             for n in stale:
-                p = self.root / n
-                if p.is_file() and _sha256(p) == old[n].get("sha256"):
-                    p.unlink()
+                if intact(n, old[n]):  # never a file someone changed since
+                    (self.root / n).unlink()
             for n in self._written:
                 os.replace(staged / n, self.root / n)
                 files[n] = {"sha256": hashes[n], "bytes": (self.root / n).stat().st_size, "command": self.command,

@@ -259,3 +259,14 @@ def test_figures_and_analyze_write_through_output_dir(tmp_path, monkeypatch):
         an.write_analysis(tmp_path / "a", None, None, portrait=False)
     an.write_analysis(tmp_path / "b", None, None, portrait=False)
     assert verify(tmp_path / "b") and (tmp_path / "b" / "analysis.md").read_text() == "# md\n"
+
+
+def test_prune_false_keeps_the_other_files_of_the_same_command(tmp_path):
+    with OutputDir(tmp_path, command="figures", prune=False) as od:
+        od.write_text("fig2a.txt", "a")
+        od.write_text("fig4.txt", "old 4")
+    with OutputDir(tmp_path, command="figures", prune=False) as od:  # figures --only fig4
+        od.write_text("fig4.txt", "new 4")
+    assert (tmp_path / "fig2a.txt").read_text() == "a" and (tmp_path / "fig4.txt").read_text() == "new 4"
+    assert set(json.loads((tmp_path / MANIFEST).read_text())["files"]) == {"fig2a.txt", "fig4.txt"}
+    assert verify(tmp_path)
