@@ -9,17 +9,19 @@
 
     symfactor atlas plot DIR
 
-Rerunning ``sweep`` with the same options and ``--out`` resumes (finished chunks are skipped); a
-directory of another sweep is refused (exit 2).
+Rerunning ``sweep`` with the same options and ``--out`` resumes (finished chunks are skipped; when
+no chunk was left, the bifurcations of the earlier run with the same refinement options are kept);
+a directory of another sweep is refused (exit 2).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import sys
 from pathlib import Path
 
-from symfactor.numeric.bifurcation import bifurcations, write_bifurcations
+from symfactor.numeric.bifurcation import BIFURCATIONS, bifurcations, write_bifurcations
 from symfactor.numeric.sweep import SweepSpec, parse_grid, run_sweep
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.expressions import parse_params
@@ -50,6 +52,15 @@ def _out_dir(path) -> Path:
     if not out.is_dir() or not os.access(out, os.W_OK):
         raise InvalidParameter("--out", str(path), "a writable directory")
     return out
+
+
+def _previous_bifurcations(out: Path, options: dict):
+    """``bifurcations.json`` of an earlier run over the same, unchanged atlas with the same options."""
+    try:
+        obj = json.loads((out / BIFURCATIONS).read_text())
+    except (OSError, ValueError):
+        return None
+    return obj if isinstance(obj, dict) and obj.get("options") == options else None
 
 
 def _chunks(text, n_axes):
@@ -97,7 +108,11 @@ def run_sweep_command(args) -> int:
     try:
         progress = sys.stderr.isatty() if args.progress is None else args.progress
         stats = run_sweep(spec, client=client, progress=progress)
-        obj = bifurcations(spec, client=client, refine_all=not args.no_refine, refine_axes=args.refine_axis)
+        options = {"refine": not args.no_refine, "refine_axes": args.refine_axis}
+        obj = _previous_bifurcations(out, options) if stats["computed"] == 0 else None
+        if obj is None:
+            obj = bifurcations(spec, client=client, refine_all=not args.no_refine, refine_axes=args.refine_axis)
+            obj["options"] = options
     finally:
         client.close()
         if cluster is not None:

@@ -106,6 +106,7 @@ def test_b_constant_angle_self_stable_band(tmp_path, client):
                            dps=DPS, out=str(tmp_path))
     run_sweep(spec, client=client)
     obj = bifurcations(spec, client=client, refine_axes=["beta"], types=("fold", "period-doubling"))
+    # (refinement of the gamma = 15 row too; each costs an MPFR Newton on the extended system)
     write_bifurcations(tmp_path, obj)
     recs = [r for r in obj["bifurcations"] if r["axis"] == "beta"]
     ds = open_atlas(tmp_path).load()
@@ -149,14 +150,17 @@ def test_b_constant_angle_self_stable_band(tmp_path, client):
 
 def test_cli_sweep_end_to_end(tmp_path, capsys):
     out = tmp_path / "run"
-    argv = ["sweep", "--policy", "omega*t + k*acos(z0) + alpha_A", "--param", "alpha_A=pi", "--param", "omega=14",
-            "--grid", "k=0.9:1.1:2", "--dps", "16", "--workers", "1", "--out", str(out)]
+    argv = ["sweep", "--policy", "2*pi - beta", "--active-after", "apex", "--gamma", "16", "--grid",
+            "beta=0.49:0.5:2", "--dps", "16", "--workers", "1", "--out", str(out)]
     assert main(argv) == 0
     text = capsys.readouterr().out
     assert "atlas" in text and "bifurcations" in text
     obj = json.loads((out / "bifurcations.json").read_text())
-    assert obj["bifurcations"] and {"type", "params", "eigenvalues", "branch"} <= set(obj["bifurcations"][0])
+    assert [r["type"] for r in obj["bifurcations"]] == ["fold"] and obj["bifurcations"][0]["refined"]
+    assert {"type", "params", "eigenvalues", "branch"} <= set(obj["bifurcations"][0])
+    assert 0.49 < float(obj["bifurcations"][0]["params"]["beta"]) < 0.5
     assert all(isinstance(v, str) for r in obj["bifurcations"] for v in r["params"].values())
     assert (out / "stability.png").exists() and (out / "stability.pdf").exists()
-    assert main(argv) == 0  # resume: nothing left to compute
+    assert main(argv) == 0  # resume: nothing left to compute, the refined bifurcations are kept
     assert "0 computed, 1 already done" in capsys.readouterr().out
+    assert json.loads((out / "bifurcations.json").read_text()) == obj

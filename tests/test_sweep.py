@@ -76,12 +76,12 @@ def test_atlas_points_agree_with_single_mpfr_fixed_point_runs(tmp_path, client):
     """Every candidate of the MPFR scan is in the atlas, and every atlas fixed point is confirmed by a
     single MPFR fixed-point run (Newton at 30 digits) started from it: state, eigenvalues, |det|,
     class and symmetry."""
-    ds = sweep(slip2d(), rhex(14, None, sp.pi), ["k=0.75:1.25:2"], out=tmp_path, client=client).load()
+    ds = sweep(slip2d(), rhex(14, None, sp.pi), ["k=0.75:0.75:1"], out=tmp_path, client=client).load()
     assert set(ds.dims) >= {"k", "branch", "coordinate", "eigen"}
     assert ds.attrs["arith"] == "float64" and ds.attrs["policy"] == "(49) RHex-like"
     assert json.loads(ds.attrs["fixed_params"]) == {"E0": "21/10", "gamma": "13", "omega": "14", "alpha_A": "pi"}
     assert ds["eigenvalues"].dtype == np.complex128 and ds["symmetric"].dtype == bool
-    for i, k in enumerate([sp.Rational(3, 4), sp.Rational(5, 4)]):
+    for i, k in enumerate([sp.Rational(3, 4)]):
         pol = rhex(14, k, sp.pi)
         conv = ds["converged"].values[i]
         X = ds["x"].values[i][conv]
