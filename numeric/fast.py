@@ -62,8 +62,8 @@ from symfactor.symbolic.models import SlipModel, t as t_sym, z as z_sym
 from symfactor.symbolic.policy import Policy
 
 from . import float_stance as fs
-from .codegen_float import encode
-from .jit import stance_kernels
+from . import codegen_float
+from .jit import callbacks, stance_kernels
 from .stance import LIFTOFF, _field_jacobian
 from .tape import cached_tape, compile_tape
 
@@ -230,7 +230,7 @@ class FastFixedPoint:
 
 # ============================================================================ compiled model
 def float_stance_model(model: SlipModel) -> tuple:
-    """The stance tapes of ``model`` encoded for the float64 kernels (:mod:`.float_stance`).
+    """The stance tapes of ``model`` compiled for the float64 kernels (:mod:`.float_stance`): ``(MI, MF, callbacks)``.
 
     The same tapes as the MPFR path (:mod:`symfactor.numeric.stance`): the stance field with
     the liftoff function as auxiliary output (``S``); the field with the liftoff function and
@@ -259,18 +259,20 @@ def float_stance_model(model: SlipModel) -> tuple:
                 if e not in jx:
                     jx.append(e)
                 entries.append((i, j, jx.index(e) + 1, 0.0))
-    S = encode(cached_tape((key, "stance"), lambda: compile_tape(f, X, mode="ode", aux=[g])))
-    Jt = encode(cached_tape((key, "stance+Df"), lambda: compile_tape(f, X, mode="ode", aux=[g] + jx)))
-    F = encode(cached_tape((key, "field"), lambda: compile_tape(f, X, mode="map")))
-    G = encode(cached_tape((key, "event-grad", str(g)), lambda: compile_tape([sp.diff(g, s) for s in X], X, mode="map")))
+    S = cached_tape((key, "stance"), lambda: compile_tape(f, X, mode="ode", aux=[g]))
+    Jt = cached_tape((key, "stance+Df"), lambda: compile_tape(f, X, mode="ode", aux=[g] + jx))
+    F = cached_tape((key, "field"), lambda: compile_tape(f, X, mode="map"))
+    G = cached_tape((key, "event-grad", str(g)), lambda: compile_tape([sp.diff(g, s) for s in X], X, mode="map"))
+    cb = callbacks([("series_state", codegen_float.emit_ode_series(S, "series_state"), codegen_float.ODE_SIGNATURE),
+                    ("series_jac", codegen_float.emit_ode_series(Jt, "series_jac"), codegen_float.ODE_SIGNATURE),
+                    ("field", codegen_float.emit_map_eval(F, "field"), codegen_float.MAP_SIGNATURE),
+                    ("event_grad", codegen_float.emit_map_eval(G, "event_grad"), codegen_float.MAP_SIGNATURE)])
     rows = [-1 if k < 0 else int(Jt.aux[k]) for _i, _j, k, _c in entries]
-    M = (S.ops, S.K, S.outputs, int(S.aux[0]), S.n_nodes,
-         Jt.ops, Jt.K, Jt.outputs, int(Jt.aux[0]), Jt.n_nodes,
-         F.ops, F.K, F.outputs, F.n_nodes,
-         G.ops, G.K, G.outputs, G.n_nodes,
-         np.array([e[0] for e in entries], dtype=np.int64), np.array([e[1] for e in entries], dtype=np.int64),
-         np.array(rows, dtype=np.int64), np.array([e[3] for e in entries], dtype=np.float64),
-         X.index(z_sym))
+    MI = np.array([cb["series_state"][0], cb["series_jac"][0], cb["field"][0], cb["event_grad"][0],
+                   S.aux[0], S.n_nodes, Jt.aux[0], Jt.n_nodes, X.index(z_sym), n, len(entries)]
+                  + [e[0] for e in entries] + [e[1] for e in entries] + rows, dtype=np.int64)
+    MF = np.array([e[3] for e in entries] or [0.0], dtype=np.float64)
+    M = (MI, MF, cb)  # cb keeps the compiled callbacks (and so their addresses) alive
     if len(_MODELS) > 64:
         _MODELS.clear()
     _MODELS[key] = M
@@ -967,24 +969,31 @@ def _integrate_stance(model_data, X0, jac, t_max):
     Returns ``(t, xs, DF, status)``: arrays ``(B,)``, ``(B, N)``, ``(B, N, N)`` or None, and per
     row ``"ok"`` or the exception for that row.
     """
-    X0 = np.ascontiguousarray(np.atleast_2d(np.asarray(X0, dtype=float)))
+    X0 = np.asarray(X0, dtype=float)
+    if X0.ndim == 1:
+        X0 = X0[None, :]
+    if not X0.flags.c_contiguous:
+        X0 = np.ascontiguousarray(X0)
     B, n = X0.shape
-    kern = stance_kernels()
-    XE = np.full((B, n), np.nan)
-    DF = np.full((B, n, n), np.nan) if jac else np.empty((B, 0, 0))
-    RES = np.zeros((B, 3))
-    ST = np.zeros(B, dtype=np.int64)
-    kern.stance_batch(X0, bool(jac), float(t_max), ORDER, model_data, XE, DF, RES, ST)
-    t = np.where(ST == 0, RES[:, 0], np.nan)
-    status = []
-    for b in range(B):
-        code = int(ST[b])
-        if code != 0:
-            XE[b] = np.nan
-            if jac:
-                DF[b] = np.nan
-        status.append("ok" if code == 0 else _status_error(code, X0[b], RES[b], t_max))
+    kern = _KERNELS[0] if _KERNELS else _KERNELS.append(stance_kernels()) or _KERNELS[0]
+    XE = np.empty((B, n))
+    DF = np.empty((B, n, n) if jac else (B, 0, 0))
+    RES = np.empty((B, 3))
+    ST = np.empty(B, dtype=np.int64)
+    kern.stance_batch(X0, bool(jac), float(t_max), ORDER, model_data[0], model_data[1], XE, DF, RES, ST)
+    t = RES[:, 0].copy()
+    bad = np.nonzero(ST)[0]
+    status = ["ok"] * B
+    for b in bad:
+        t[b] = np.nan
+        XE[b] = np.nan
+        if jac:
+            DF[b] = np.nan
+        status[b] = _status_error(int(ST[b]), X0[b], RES[b], t_max)
     return t, XE, (DF if jac else None), status
+
+
+_KERNELS: list = []
 
 
 #: Taylor order of the float64 stance integrator (Jorba-Zou for eps = 2^-52: ceil(-ln(eps)/2 + 1)).

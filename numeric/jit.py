@@ -30,7 +30,7 @@ from pathlib import Path
 
 from symfactor.symbolic.errors import SymfactorError
 
-__all__ = ["cache_dir", "load_source", "njit_module", "stance_kernels", "JitUnavailable"]
+__all__ = ["cache_dir", "load_source", "njit_module", "stance_kernels", "callbacks", "JitUnavailable"]
 
 _LOCK = threading.Lock()
 _MODULES: dict = {}
@@ -135,18 +135,86 @@ def _decorate(src: str) -> str:
     return "\n".join(out) + "\n"
 
 
-def njit_module(module, prefix: str):
+#: numba intrinsics calling a generated C callback (:mod:`.codegen_float`) through its address.
+_CALL_PRELUDE = '''
+from llvmlite import ir as _ir
+from numba import types as _types
+from numba.extending import intrinsic as _intrinsic
+
+
+@_intrinsic
+def _call_ode(typingctx, addr, x, order, c):
+    """``f(x.data, order, c.data)`` for the C callback at ``addr`` (ODE tape signature)."""
+    sig = _types.void(addr, x, order, c)
+
+    def codegen(context, builder, signature, args):
+        xd = context.make_array(signature.args[1])(context, builder, args[1]).data
+        cd = context.make_array(signature.args[3])(context, builder, args[3]).data
+        fnty = _ir.FunctionType(_ir.VoidType(), [xd.type, _ir.IntType(64), cd.type])
+        builder.call(builder.inttoptr(args[0], fnty.as_pointer()), [xd, args[2], cd])
+        return context.get_dummy_value()
+
+    return sig, codegen
+
+
+@_intrinsic
+def _call_map(typingctx, addr, x, out):
+    """``f(x.data, out.data)`` for the C callback at ``addr`` (map tape signature)."""
+    sig = _types.void(addr, x, out)
+
+    def codegen(context, builder, signature, args):
+        xd = context.make_array(signature.args[1])(context, builder, args[1]).data
+        od = context.make_array(signature.args[2])(context, builder, args[2]).data
+        fnty = _ir.FunctionType(_ir.VoidType(), [xd.type, od.type])
+        builder.call(builder.inttoptr(args[0], fnty.as_pointer()), [xd, od])
+        return context.get_dummy_value()
+
+    return sig, codegen
+'''
+
+
+def njit_module(module, prefix: str, prelude: str = ""):
     """``module``'s source with every top-level function ``numba.njit(cache=True)``-compiled, imported.
 
-    The module must be plain Python in numba's subset; its docstring and ``import`` lines are
-    kept, ``from numba import njit`` is added.
+    The module must be plain Python in numba's subset; ``from numba import njit`` and
+    ``prelude`` (e.g. intrinsics the functions call) are put in front of it.
     """
     src = inspect.getsource(module)
-    return load_source("from numba import njit\n" + _decorate(src), prefix)
+    return load_source("from numba import njit\n" + prelude + "\n" + _decorate(src), prefix)
+
+
+_KERNELS: list = []
 
 
 def stance_kernels():
     """The float64 stance integrator :mod:`symfactor.numeric.float_stance`, compiled (once per machine)."""
+    if _KERNELS:
+        return _KERNELS[0]
     from . import float_stance
 
-    return njit_module(float_stance, "stance")
+    mod = njit_module(float_stance, "stance", _CALL_PRELUDE)
+    _KERNELS.append(mod)
+    return mod
+
+
+def callbacks(functions, prefix: str = "tape") -> dict:
+    """Compile generated functions as numba C callbacks (``cfunc(cache=True)``); their addresses.
+
+    Parameters
+    ----------
+    functions : sequence of (name, source, signature)
+        ``source`` defines ``name`` (plain Python using ``math`` and ``carray``); ``signature``
+        is the text of a numba signature in terms of ``types`` (see
+        :data:`symfactor.numeric.codegen_float.ODE_SIGNATURE`).
+
+    Returns
+    -------
+    dict
+        ``name -> (address, cfunc object)``; keep the object alive while the address is used.
+    """
+    parts = ["import math", "from numba import cfunc, carray, types", ""]
+    for name, source, sig in functions:
+        parts.append(f"@cfunc({sig}, cache=True)")
+        parts.append(source)
+    mod = load_source("\n".join(parts) + "\n", prefix)
+    return {name: (getattr(mod, name).address, getattr(mod, name)) for name, _s, _g in functions}
