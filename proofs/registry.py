@@ -67,6 +67,7 @@ CLAIM_MODULES = (
     "symfactor.proofs.claims_figures",
     "symfactor.proofs.claims_appendix",
     "symfactor.proofs.claims_numbers",
+    "symfactor.proofs.claims_lls",
 )
 
 
