@@ -19,7 +19,7 @@ grow with the grid.
 
 Branches
 --------
-At every grid point the fixed points are ordered by decreasing touchdown height ``z`` and stored
+At every grid point (``scan_every = 1``; see :func:`sweep` for a sparser scan) the fixed points are ordered by decreasing touchdown height ``z`` and stored
 in that order along ``branch`` (ties in ``z`` to 1e-9, e.g. a fixed touchdown angle, by decreasing
 last coordinate; a canonical order, independent of the chunking); ``n_fixed_points`` holds
 how many were found (more than ``max_branches`` are reported by ``n_fixed_points > max_branches``, never
@@ -42,7 +42,7 @@ import os
 import shutil
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -164,12 +164,12 @@ class SweepSpec:
     max_branches: int = 6
     out: str = ""
     coordinates: tuple = ()
-    extra: dict = field(default_factory=dict)
+    scan_every: int = 1
 
     # -------------------------------------------------------------- construction
     @classmethod
     def build(cls, model: SlipModel, policy: Policy, grid, *, arith="float64", dps=30, chunks=None,
-              max_branches=6, out="") -> "SweepSpec":
+              max_branches=6, out="", scan_every=1) -> "SweepSpec":
         if not isinstance(model, SlipModel):
             raise InvalidParameter("model", type(model).__name__, "a SlipModel (slip2d(), slip3d(), ...)")
         if not isinstance(policy, Policy):
@@ -188,6 +188,8 @@ class SweepSpec:
         check_dps(dps, "dps")
         if isinstance(max_branches, bool) or not isinstance(max_branches, int) or not 1 <= max_branches <= 64:
             raise InvalidParameter("max_branches", max_branches, "an integer between 1 and 64")
+        if isinstance(scan_every, bool) or not isinstance(scan_every, int) or scan_every < 1:
+            raise InvalidParameter("scan_every", scan_every, "a positive integer (1: scan at every grid point)")
         if chunks is None:
             chunks = tuple(max(1, min(a.n, 8 if len(axes) > 1 else 32)) for a in axes)
         else:
@@ -202,7 +204,7 @@ class SweepSpec:
         return cls(model.dof, model.V_r, model.V_p, dict(model.params), model.name, policy.expr,
                    {k: v for k, v in policy.params.items() if k not in names}, policy.active_after,
                    policy.name or str(policy.expr), axes, chunks, arith, dps, max_branches, str(out),
-                   tuple(model.coordinate_names))
+                   tuple(model.coordinate_names), scan_every)
 
     # -------------------------------------------------------------- views
     @property
@@ -235,7 +237,7 @@ class SweepSpec:
                 "policy": self.policy_name, "policy_expr": sp.sstr(self.policy_expr),
                 "active_after": self.active_after, "fixed_params": self.fixed_params(),
                 "grid": [a.to_dict() for a in self.axes], "chunks": list(self.chunks), "arith": self.arith,
-                "dps": self.dps, "max_branches": self.max_branches}
+                "dps": self.dps, "max_branches": self.max_branches, "scan_every": self.scan_every}
 
 
 def _as_axes(grid):
@@ -358,32 +360,58 @@ class _Float64Point:
             self._maps[mkey] = self.spec.model_at(values)
         return FastReturnMap(self._maps[mkey], self._policy(values))
 
-    def solve(self, values, warm) -> list:
+    def solve(self, values, warm, scan: bool = True) -> list:
         fm = self._map(values)
-        try:
-            roots = fm.symmetric_fixed_points(z_mid=SCAN_Z) if self.spec.dof == 2 else fm.symmetric_fixed_points_3d()
-        except SymfactorError:
-            roots = []
+        roots = []
+        if scan:
+            try:
+                roots = fm.symmetric_fixed_points(z_mid=SCAN_Z) if self.spec.dof == 2 else fm.symmetric_fixed_points_3d()
+            except SymfactorError:
+                roots = []
         found = []
         for k, guess in enumerate(list(roots) + list(warm)):
             near = WARM_SKIP if k >= len(roots) else SAME_POINT
             if any(np.max(np.abs(np.asarray(guess) - f["x"])) < near for f in found):
                 continue
-            try:
-                fp = fm.fixed_point(np.asarray(guess, dtype=float), tol=1e-13)
-            except SymfactorError:
+            f = self._newton(fm, np.asarray(guess, dtype=float))
+            if f is None or any(np.max(np.abs(f["x"] - g["x"])) < SAME_POINT for g in found):
                 continue
-            x = np.asarray(fp.x, dtype=float)
-            if not np.all(np.isfinite(x)) or any(np.max(np.abs(x - f["x"])) < SAME_POINT for f in found):
-                continue
-            ev = np.asarray(fp.eigenvalues, dtype=complex)
-            from .fixed_point import classify  # noqa: PLC0415
-
-            stab, singular = classify(list(ev), float(fp.det), FLOAT_CLASS_TOL)
-            found.append({"x": x, "eigenvalues": ev, "abs_det": abs(float(fp.det)), "stability": stab,
-                          "singular": bool(singular), "symmetric": bool(fp.symmetric),
-                          "residual": float(fp.residual), "converged": bool(fp.residual <= FLOAT_TOL)})
+            found.append(f)
         return found
+
+    @staticmethod
+    def _newton(fm, x, tol=1e-13, max_iter=12):
+        """Newton on ``R(x) = x`` with the exact Jacobian of ``FastReturnMap.R`` (a warm start:
+        no line search; a step longer than 0.25 in the max-norm is a jump to another branch and
+        is refused).  Returns the fixed point's record or None."""
+        from .fixed_point import classify  # noqa: PLC0415
+
+        eye = np.eye(len(x))
+        try:
+            for _ in range(max_iter):
+                r = fm.R(x, jacobian=True)
+                F = r.x - x
+                res = float(np.max(np.abs(F)))
+                if not np.isfinite(res):
+                    return None
+                if res <= tol:
+                    break
+                dx = np.linalg.solve(r.jacobian - eye, -F)
+                if not np.all(np.isfinite(dx)) or np.max(np.abs(dx)) > 0.25:
+                    return None
+                x = x + dx
+            else:
+                if res > FLOAT_TOL:
+                    return None
+            J = r.jacobian
+            sym = bool(np.max(np.abs(fm.R1(x).x - x)) < 1e-9)
+        except (SymfactorError, np.linalg.LinAlgError):
+            return None
+        ev = np.linalg.eigvals(J).astype(complex)
+        det = float(np.linalg.det(J))
+        stab, singular = classify(list(ev), det, FLOAT_CLASS_TOL)
+        return {"x": np.asarray(x, dtype=float), "eigenvalues": ev, "abs_det": abs(det), "stability": stab,
+                "singular": bool(singular), "symmetric": sym, "residual": res, "converged": bool(res <= FLOAT_TOL)}
 
 
 class _MpfrPoint:
@@ -392,15 +420,17 @@ class _MpfrPoint:
     def __init__(self, spec: SweepSpec):
         self.spec = spec
 
-    def solve(self, values, warm) -> list:
+    def solve(self, values, warm, scan: bool = True) -> list:
         from .fixed_point import SCAN_DPS, find_fixed_point, symmetric_candidates  # noqa: PLC0415
 
         model, policy = self.spec.model_at(values), self.spec.policy_at(values)
         dps = self.spec.dps
-        try:
-            cands = [c[0] for c in symmetric_candidates(model, policy, dps=min(SCAN_DPS, dps))]
-        except SymfactorError:
-            cands = []
+        cands = []
+        if scan:
+            try:
+                cands = [c[0] for c in symmetric_candidates(model, policy, dps=min(SCAN_DPS, dps))]
+            except SymfactorError:
+                cands = []
         found = []
         for guess in cands + [tuple(str(float(v)) for v in w) for w in warm]:
             g = np.array([float(v) for v in guess])
@@ -446,28 +476,47 @@ def _empty_block(spec: SweepSpec, shape) -> dict:
     }
 
 
+def _neighbours(done: dict, local: tuple, step: int, shape=None) -> list:
+    """Fixed points already computed one step away (``step`` -1: behind, +1: ahead) along each axis."""
+    out = []
+    for ax in reversed(range(len(local))):
+        j = local[ax] + step
+        if j < 0 or (shape is not None and j >= shape[ax]):
+            continue
+        out.extend(f["x"] for f in done.get(local[:ax] + (j,) + local[ax + 1:], []))
+    return out
+
+
 def _solve_block(spec: SweepSpec, slices) -> tuple[dict, int]:
     """All fixed points on the grid points of one chunk, walked in C order with warm starts."""
     shape = tuple(s.stop - s.start for s in slices)
     blk = _empty_block(spec, shape)
     solver = _solver(spec)
     done: dict = {}
-    total = 0
-    for local in np.ndindex(*shape):
+    order = list(np.ndindex(*shape))
+    every = spec.scan_every
+    for n, local in enumerate(order):  # forward: scan (every ``scan_every``-th point) + warm starts
         values = {a.name: a.exact(s.start + i) for a, s, i in zip(spec.axes, slices, local)}
-        warm = []  # fixed points of the neighbours already computed (one step back along each axis)
-        for ax in reversed(range(len(shape))):
-            if local[ax] > 0:
-                warm.extend(done.get(local[:ax] + (local[ax] - 1,) + local[ax + 1:], []))
-        pts = solver.solve(values, warm)
-        pts.sort(key=lambda f: (-round(float(f["x"][0]), 9), -float(f["x"][-1])))
+        warm = _neighbours(done, local, -1)
+        done[local] = solver.solve(values, warm, scan=(every == 1 or n % every == 0 or not warm))
+    if every > 1:  # backward: continue branches a later scan found back through the chunk
+        for local in reversed(order):
+            values = {a.name: a.exact(s.start + i) for a, s, i in zip(spec.axes, slices, local)}
+            have = [f["x"] for f in done[local]]
+            new = [w for w in _neighbours(done, local, +1, shape)
+                   if not any(np.max(np.abs(w - h)) < WARM_SKIP for h in have)]
+            if new:
+                done[local] = done[local] + [f for f in solver.solve(values, new, scan=False)
+                                             if not any(np.max(np.abs(f["x"] - h)) < SAME_POINT for h in have)]
+    total = 0
+    for local in order:
+        pts = sorted(done[local], key=lambda f: (-round(float(f["x"][0]), 9), -float(f["x"][-1])))
         blk["n_fixed_points"][local] = len(pts)
         total += len(pts)
         for b, f in enumerate(pts[: spec.max_branches]):
             for key in ("x", "eigenvalues", "abs_det", "stability", "singular", "symmetric", "residual",
                         "converged"):
                 blk[key][local + (b,)] = f[key]
-        done[local] = [f["x"] for f in pts]
     return blk, total
 
 
@@ -501,7 +550,7 @@ def _attrs(spec: SweepSpec) -> dict:
             "policy": spec.policy_name, "policy_expr": sp.sstr(spec.policy_expr),
             "active_after": spec.active_after, "fixed_params": json.dumps(spec.fixed_params()),
             "grid": json.dumps([a.to_dict() for a in spec.axes]), "dps": spec.dps, "arith": spec.arith,
-            "max_branches": spec.max_branches, "version": ver,
+            "max_branches": spec.max_branches, "scan_every": spec.scan_every, "version": ver,
             "stability_tolerance": FLOAT_CLASS_TOL if spec.arith == "float64" else f"1e-{max(spec.dps - 5, 5)}",
             "branch_order": "decreasing touchdown height z (x[..., 0], to 1e-9), then decreasing last coordinate"}
 
@@ -717,7 +766,7 @@ def open_atlas(out):
 
 def sweep(model: SlipModel, policy: Policy, grid, *, arith: str = "float64", dps: int = 30, chunks=None,
           max_branches: int = 6, out=None, workers=None, scheduler=None, client=None, progress: bool = False,
-          processes: bool = True):
+          processes: bool = True, scan_every: int = 1):
     """Stability atlas of ``model`` and ``policy`` over ``grid`` (issue 11).
 
     Parameters
@@ -733,6 +782,11 @@ def sweep(model: SlipModel, policy: Policy, grid, *, arith: str = "float64", dps
         Chunk lengths along the grid axes.
     max_branches : int
         Length of the ``branch`` dimension.
+    scan_every : int
+        Run the structural scan at every ``scan_every``-th grid point of a chunk (C order) and
+        wherever no neighbour is known; elsewhere only warm-started Newton from the neighbours,
+        followed by a backward pass that continues branches found by a later scan.  ``1`` (the
+        default) scans everywhere: the most complete, the slowest.
     out : path, optional
         Directory for ``atlas.zarr`` (resumable); without it a temporary directory is used and
         the dataset is loaded into memory.
@@ -760,7 +814,7 @@ def sweep(model: SlipModel, policy: Policy, grid, *, arith: str = "float64", dps
         tmp = tempfile.mkdtemp(prefix="symfactor-atlas-")
         out = tmp
     spec = SweepSpec.build(model, policy, grid, arith=arith, dps=dps, chunks=chunks, max_branches=max_branches,
-                           out=str(Path(out).resolve()))
+                           out=str(Path(out).resolve()), scan_every=scan_every)
     try:
         run_sweep(spec, client=client, workers=workers, scheduler=scheduler, progress=progress, processes=processes)
         ds = open_atlas(out)

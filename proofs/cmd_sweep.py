@@ -4,7 +4,7 @@
 
     symfactor sweep --model M --policy P --grid NAME=START:STOP:N [--grid ...] [--param ...]
         [--arith float64|mpfr] [--dps N] [--workers N | --scheduler tcp://HOST:PORT]
-        [--chunks N[,N...]] [--max-branches N] [--no-refine | --refine-axis NAME] [--no-plot] [--progress/--no-progress] --out DIR
+        [--chunks N[,N...]] [--max-branches N] [--scan-every N] [--no-refine | --refine-axis NAME] [--no-plot] [--progress/--no-progress] --out DIR
     -> DIR/atlas.zarr, DIR/bifurcations.json, DIR/stability.png, DIR/stability.pdf
 
     symfactor atlas plot DIR
@@ -89,9 +89,10 @@ def run_sweep_command(args) -> int:
     if args.workers is not None:
         check_count(args.workers, "--workers", 1, 1024)
     check_count(args.max_branches, "--max-branches", 1, 64)
+    check_count(args.scan_every, "--scan-every", 1, 10**6)
     out = _out_dir(args.out)
     spec = SweepSpec.build(model, policy, grid, arith=args.arith, dps=dps, chunks=_chunks(args.chunks, len(grid)),
-                           max_branches=args.max_branches, out=str(out.resolve()))
+                           max_branches=args.max_branches, out=str(out.resolve()), scan_every=args.scan_every)
     from dask.distributed import Client, LocalCluster  # noqa: PLC0415
 
     if args.scheduler:
@@ -152,6 +153,9 @@ def add_parser(subparsers) -> None:
     eng.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="existing dask scheduler")
     sw.add_argument("--chunks", default=None, metavar="N[,N...]", help="chunk lengths along the grid axes")
     sw.add_argument("--max-branches", type=int, default=6, help="fixed points stored per grid point (default 6)")
+    sw.add_argument("--scan-every", type=int, default=1, metavar="N",
+                    help="structural scan at every N-th grid point of a chunk, warm-started Newton elsewhere "
+                         "(default 1: scan everywhere)")
     sw.add_argument("--no-refine", action="store_true", help="detect bifurcations but do not refine them in MPFR")
     sw.add_argument("--refine-axis", action="append", default=None, metavar="NAME",
                     help="refine only the crossings found along this grid parameter (repeatable; default all)")

@@ -155,3 +155,16 @@ def test_resume_after_interruption_skips_finished_chunks(tmp_path, client):
     again = run_sweep(spec, client=client)
     assert again["computed"] == 0 and again["skipped"] == 4
     assert len(chunk_ids(spec)) == 4 and (out / ATLAS).is_dir()
+
+
+def test_sparse_scan_with_backward_continuation_finds_the_same_fixed_points(tmp_path, client):
+    """scan_every = 3 (scan at points 0 and 3 of a 5-point chunk, Newton from neighbours elsewhere,
+    then a backward pass) finds what the scan at every point finds."""
+    grid = ["k=0.7:1.3:5"]
+    full = sweep(slip2d(), rhex(14, None, sp.pi), grid, out=tmp_path / "a", client=client, chunks=5).load()
+    sparse = sweep(slip2d(), rhex(14, None, sp.pi), grid, out=tmp_path / "b", client=client, chunks=5,
+                   scan_every=3).load()
+    assert sparse.attrs["scan_every"] == 3
+    assert (sparse["n_fixed_points"].values == full["n_fixed_points"].values).all()
+    np.testing.assert_allclose(sparse["x"].values, full["x"].values, rtol=0, atol=1e-10)
+    assert (sparse["stability"].values == full["stability"].values).all()
