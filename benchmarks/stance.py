@@ -12,12 +12,17 @@ Methods (all integrate eq. (13) to the first upward crossing of ``y^2 + z^2 = 1`
 * ``mpmath.odefun``: mpmath's Taylor ODE solver + ``findroot`` (Anderson) on ``zeta^2 - 1``,
   the bracket found by stepping the dense solution by 0.05;
 * ``scipy.DOP853``: ``solve_ivp`` with rtol = atol = 1e-13 and a terminal event (dps 15 only);
+* ``symfactor.float64`` (dps 15 only):
+  :func:`symfactor.numeric.fast.stance_float64`, the float64 Taylor integrator compiled by numba
+  from the same tapes (compiled / loaded from the cache once, outside the timing);
+* ``heyoka.f64`` (dps 15 only): heyoka.py ``taylor_adaptive`` in double precision (its default
+  tolerance, machine epsilon) with the same terminal ``t_event`` as below;
 * ``heyoka`` / ``heyoka+var``: heyoka.py ``taylor_adaptive`` with ``fp_type=heyoka.real`` at
   the same bit precision as symfactor, a terminal ``t_event`` with
   ``direction=event_direction.positive`` on ``y^2 + z^2 - 1``; ``+var`` integrates the first-order
   variational system (``var_ode_sys``).  JIT compilation is done once, outside the timing.
 
-"seconds" is the median over ``--repeats`` runs; "digits" is the number of correct digits
+"seconds" is the median over ``--repeats`` runs (at least 200 for the float64 rows); "digits" is the number of correct digits
 (``-log10`` of the largest error of ``t`` and the liftoff state, and of the state-transition
 matrix for the ``+jacobian``/``+var`` methods) against a reference computed by symfactor itself at
 dps + 20.  The dps-50 reference is also cross-checked once against ``mpmath.odefun`` at dps 70.
@@ -132,6 +137,41 @@ def run_dop853(repeats):
     return timed(once, repeats)
 
 
+def run_float64(repeats):
+    import numpy as np
+
+    from symfactor.numeric.fast import stance_float64
+
+    x0 = np.array([float(v) for v in touchdown(30)])
+    stance_float64(MODEL, x0)  # compile or load the kernels once
+    sec, (t, x, _DF) = timed(lambda: stance_float64(MODEL, x0), max(repeats, 200))
+    return sec, flat(t, x)
+
+
+def run_heyoka_f64(repeats):
+    import heyoka as hy
+    import numpy as np
+
+    y, z, yd, zd = hy.make_vars("y", "z", "yd", "zd")
+    zeta = hy.sqrt(y * y + z * z)
+    c = float(GAMMA) * (zeta - 1.0) / zeta
+    sys_ = [(y, yd), (z, zd), (yd, -c * y), (zd, -1.0 - c * z)]
+    ev = hy.t_event(y * y + z * z - 1.0, direction=hy.event_direction.positive)
+    x0 = np.array([float(v) for v in touchdown(30)])
+    ta = hy.taylor_adaptive(sys_, x0, t_events=[ev])
+
+    def once():
+        ta.time = 0.0
+        ta.state[:] = x0
+        oc = ta.propagate_until(10.0)
+        if ta.time >= 10.0:
+            raise RuntimeError(f"heyoka f64: no liftoff event ({oc[0]})")
+        return flat(ta.time, list(ta.state))
+
+    once()
+    return timed(once, max(repeats, 200))
+
+
 def heyoka_available():
     try:
         import heyoka  # noqa: F401
@@ -215,6 +255,9 @@ def main(argv=None):
         add("mpmath.odefun", *run_odefun(dps, args.slow_repeats))
         if dps == 15:
             add("scipy.DOP853", *run_dop853(args.repeats))
+            add("symfactor.float64", *run_float64(args.repeats))
+            if heyoka_available():
+                add("heyoka.f64", *run_heyoka_f64(args.repeats))
         if heyoka_available():
             add("heyoka", *run_heyoka(dps, args.repeats, False))
             add("heyoka+var", *run_heyoka(dps, args.repeats, True), jac=True)
@@ -236,7 +279,11 @@ def main(argv=None):
             jac = r["method"] in ("symfactor+jacobian", "heyoka+var")
             ratio = r["seconds"] / base[jac]
             note = "" if r["method"].startswith("symfactor") else f"  {ratio:8.2f}x vs {'symfactor+jacobian' if jac else 'symfactor'}"
-            print(f"{dps:>4} {r['method']:<20} {r['seconds']:>10.5f} {r['digits']:>7.1f}{note}")
+            print(f"{dps:>4} {r['method']:<20} {r['seconds']:>10.3e} {r['digits']:>7.1f}{note}")
+    f64 = {r["method"]: r["seconds"] for r in runs if r["dps"] == 15}
+    if "symfactor.float64" in f64 and "heyoka.f64" in f64:
+        print(f"float64 liftoff: symfactor.float64 / heyoka.f64 = {f64['symfactor.float64'] / f64['heyoka.f64']:.2f}, "
+              f"scipy.DOP853 / symfactor.float64 = {f64['scipy.DOP853'] / f64['symfactor.float64']:.1f}")
     if check is not None:
         print(f"reference (symfactor, dps 70) vs mpmath.odefun at dps 70: {check:.1f} digits agree")
     return 0

@@ -75,6 +75,8 @@ __all__ = [
     "FastFixedPoint",
     "FastReturnMap",
     "fast_map",
+    "stance_float64",
+    "float_stance_model",
 ]
 
 _T_MAX_STANCE = 50.0
@@ -238,9 +240,13 @@ def float_stance_model(model: SlipModel) -> tuple:
     ``V``) as auxiliary outputs (``J``, for the variational equations); the field and the event
     gradient as maps (``F``, ``G``); the sparsity of ``D_x f``; the index of ``z``.  Cached per model.
     """
+    byid = _BY_ID.get(id(model))
+    if byid is not None and byid[0]() is model:  # skip the SymPy printing of the key
+        return byid[1]
     key = repr(model)
     hit = _MODELS.get(key)
     if hit is not None:
+        _remember(model, hit)
         return hit
     X = list(model.state)
     n = len(X)
@@ -276,10 +282,20 @@ def float_stance_model(model: SlipModel) -> tuple:
     if len(_MODELS) > 64:
         _MODELS.clear()
     _MODELS[key] = M
+    _remember(model, M)
     return M
 
 
 _MODELS: dict = {}
+_BY_ID: dict = {}
+
+
+def _remember(model, M):
+    import weakref
+
+    if len(_BY_ID) > 64:
+        _BY_ID.clear()
+    _BY_ID[id(model)] = (weakref.ref(model), M)
 
 
 # ============================================================================ the map
@@ -453,14 +469,7 @@ class FastReturnMap:
 
         Returns ``(t, xhat, DF)``.
         """
-        xhat0 = np.asarray(xhat0, dtype=float)
-        N = 4 if self.dof == 2 else 6
-        if xhat0.shape != (N,) or not np.all(np.isfinite(xhat0)):
-            raise InvalidParameter("xhat0", xhat0.tolist(), f"{N} finite numbers {[str(s) for s in self.model.state]}")
-        t, xs, DF, status = self.stance_batch(xhat0[None, :], jacobian=jacobian, t_max=t_max)
-        if status[0] != "ok":
-            raise status[0]
-        return float(t[0]), xs[0], (DF[0] if DF is not None else None)
+        return stance_float64(self.model, xhat0, jacobian=jacobian, t_max=t_max)
 
     # ------------------------------------------------------------------ R1
     def R1_batch(self, X, jacobian=False) -> FastBatch:
@@ -947,6 +956,30 @@ class FastReturnMap:
             sym = False
         ev1 = np.linalg.eigvals(self.R1(x, jacobian=True).jacobian)
         return FastFixedPoint(x, res, it, J, ev, det, stab, sym, ev1, eig)
+
+
+def stance_float64(model: SlipModel, xhat0, *, jacobian=False, t_max=_T_MAX_STANCE):
+    """The stance map :math:`\\hat F_1` in float64 from one full state (eq. (13) to liftoff).
+
+    Returns
+    -------
+    (t, xhat, DF)
+        Stance time, liftoff state, and the stance-map Jacobian with the event-time
+        correction (``None`` unless ``jacobian``).
+
+    Raises
+    ------
+    InvalidParameter, InvalidState, NoLiftoff, NoConvergence
+        As :func:`symfactor.numeric.stance.integrate_stance`.
+    """
+    N = len(model.state)
+    x = np.asarray(xhat0, dtype=float)
+    if x.shape != (N,) or not np.all(np.isfinite(x)):
+        raise InvalidParameter("xhat0", x.tolist(), f"{N} finite numbers {[str(s) for s in model.state]}")
+    t, xs, DF, status = _integrate_stance(float_stance_model(model), x[None, :], jacobian, t_max)
+    if status[0] != "ok":
+        raise status[0]
+    return float(t[0]), xs[0], (DF[0] if DF is not None else None)
 
 
 def fast_map(model: SlipModel, policy) -> FastReturnMap:
