@@ -58,7 +58,7 @@ from .arith import BallError, to_ball, workprec
 from .krawczyk import KrawczykResult, krawczyk
 from .return_map import BallReturnMap
 
-__all__ = ["FixedPointProof", "prove_fixed_point", "STABILITY_CLASSES", "dyadic_radius"]
+__all__ = ["FixedPointProof", "prove_fixed_point", "STABILITY_CLASSES", "dyadic_radius", "jacobian_prec_for"]
 
 STABILITY_CLASSES = ("asymptotically stable", "unstable", "linearly neutral (elliptic)", "undecided")
 
@@ -83,6 +83,12 @@ def dyadic_radius(r) -> arb:
     while sp.Integer(2) ** (k + 1) <= v:
         k += 1
     return arb((1, k))  # exactly 2^k
+
+
+def jacobian_prec_for(dps: int) -> int:
+    """Arb bits for the enclosures over the box: 80, or enough to resolve the neutral case's larger
+    box ``X'`` (radius ``10^-(dps/3)``) to a thousandth of its radius, whichever is more."""
+    return max(80, int(math.ceil((dps // 3 + 3) * math.log2(10))) + 24)
 
 
 def _s(b: arb, digits: int) -> str:
@@ -236,7 +242,8 @@ def _params(model, policy):
 
 def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, radius=None, center=None,
                       claim: str | None = None, prec: int | None = None, order: int | None = None,
-                      remainder_factor=None, neutral_radius=None, keep_jacobian: bool = False) -> FixedPointProof:
+                      remainder_factor=None, neutral_radius=None, keep_jacobian: bool = False,
+                      jacobian_prec: int | None = None) -> FixedPointProof:
     """Prove existence, uniqueness and the stability class of a fixed point of ``R`` in a box.
 
     Parameters
@@ -258,6 +265,13 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
         Stability class to prove; the verdict is "proved" only if it is the one proved.
     prec, order : int, optional
         Arb bits and Taylor order (defaults from ``dps``).
+    jacobian_prec : int, optional
+        Arb bits of the enclosure of ``R`` and ``DR`` over the box(es) (default
+        :func:`jacobian_prec_for`).  ``R(c)`` at the centre is enclosed at ``prec``: it decides
+        the Krawczyk offset, so it must be far tighter than the box.  ``DR(X)`` only enters
+        through ``(I - C DR(X)) (X - c)`` and the eigenvalue enclosures, which need about 12
+        digits; a lower precision (and the Taylor order it implies) is still rigorous and makes
+        the variational pass, the bulk of the proof, several times cheaper.
     remainder_factor : number, optional
         Honesty tests: inflate the Taylor remainder balls by this factor.
     neutral_radius : number, optional
@@ -282,6 +296,7 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
     if not isinstance(policy, Policy):
         raise InvalidParameter("policy", policy, "a SymPy Policy (a callable policy has no expression to enclose)")
     prec = int(math.ceil(dps * math.log2(10))) + 40 if prec is None else prec
+    jprec = min(prec, jacobian_prec_for(dps)) if jacobian_prec is None else jacobian_prec
     n = len(model.reduced)
     t_center = time.perf_counter()
     fp = None
@@ -303,7 +318,7 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
     params = _params(model, policy)
     pol_txt = getattr(policy, "name", "") or str(policy)
     pol_expr = str(getattr(policy, "expr", policy))
-    details: dict = {"prec": prec}
+    details: dict = {"prec": prec, "jacobian_prec": jprec}
     eigs: list = []
     det = None
     stability = "undecided"
@@ -315,6 +330,8 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
         c = [arb(v.mid()) for v in c]
         center_txt = tuple(v.str(dps + 10, radius=False) for v in c)
         brm = BallReturnMap(model, policy, prec=prec, order=order, remainder_factor=remainder_factor)
+        brj = brm if jprec == prec else BallReturnMap(model, policy, prec=jprec, order=order,
+                                                      remainder_factor=remainder_factor)
         box = [arb(v, r) for v in c]
 
         def stmt(stab):
@@ -324,7 +341,7 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
 
         try:
             rc = brm.R(c)
-            rb = brm.R(box, jacobian=True)
+            rb = brj.R(box, jacobian=True)
         except (BallError, SymfactorError, ZeroDivisionError, ValueError) as exc:
             return _result(model, pol_txt, params, stmt(claim or "classified"), False, "undecided", claim, center_txt,
                            r, [], None, f"enclosure failed: {exc}", t0, center_seconds, dps, prec, details)
@@ -357,7 +374,7 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
             stability = _classify(eigs, rho)
         neutral_reason = ""
         if existence and stability == "undecided" and n == 2:
-            stability, neutral_reason, extra = _neutral(model, policy, brm, c, rb, dps, neutral_radius)
+            stability, neutral_reason, extra = _neutral(model, policy, brj, c, rc, rb, dps, neutral_radius)
             neutral_eigs = extra.pop("_eigs", None)
             details.update(extra)
             if stability == "linearly neutral (elliptic)":
@@ -405,8 +422,11 @@ def _eigs_2x2(J):
     return None
 
 
-def _neutral(model, policy, brm, c, rb, dps, neutral_radius):
-    """The neutral (elliptic) case from the involution structure (see the module docstring)."""
+def _neutral(model, policy, brm, c, rc, rb, dps, neutral_radius):
+    """The neutral (elliptic) case from the involution structure (see the module docstring).
+
+    ``rc`` is the enclosure of ``R(c)`` already computed at the full precision; ``brm`` encloses
+    over the larger box ``X'`` (at the Jacobian precision)."""
     from symfactor.symbolic.involution import check_flight_involution, stance_lemma2_proof  # noqa: PLC0415
 
     extra: dict = {}
@@ -422,7 +442,6 @@ def _neutral(model, policy, brm, c, rb, dps, neutral_radius):
     rp = dyadic_radius(sp.Rational(1, 10 ** max(dps // 3, 5)) if neutral_radius is None else neutral_radius)
     cb = [arb(v, rp) for v in c]
     try:
-        rc = brm.R(c)
         rbig = brm.R(cb, jacobian=True)
     except (BallError, SymfactorError, ZeroDivisionError, ValueError) as exc:
         return "undecided", f"enclosure over the larger box failed: {exc}", extra
