@@ -43,7 +43,7 @@ import time
 
 import mpmath
 
-from symfactor.numeric.stance import integrate_stance
+from symfactor.numeric.stance import clear_cache, integrate_stance
 from symfactor.numeric.taylor import prec_bits
 from symfactor.symbolic.models import slip2d
 
@@ -86,7 +86,11 @@ def timed(fn, repeats):
 def run_symfactor(dps, repeats, jacobian):
     x0 = touchdown(dps + 10)
     integrate_stance(MODEL, x0, dps=dps, jacobian=jacobian)  # compile the tape once
-    sec, r = timed(lambda: integrate_stance(MODEL, x0, dps=dps, jacobian=jacobian), repeats)
+    def once():
+        clear_cache()  # time the integration, not the memo of repeated stances
+        return integrate_stance(MODEL, x0, dps=dps, jacobian=jacobian)
+
+    sec, r = timed(once, repeats)
     stm = [[r.stm[i, j] for j in range(4)] for i in range(4)] if jacobian else None
     return sec, flat(r.t, r.x, stm)
 

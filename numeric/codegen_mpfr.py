@@ -17,7 +17,21 @@ The float64 machine-code generator for the same tapes is :mod:`symfactor.numeric
 
 from __future__ import annotations
 
-__all__ = ["UNROLL_MAX_PRODUCTS", "estimate_products", "emit_source", "emit_unrolled", "use_counts", "needed"]
+__all__ = ["UNROLL_MAX_PRODUCTS", "estimate_products", "emit_source", "emit_unrolled", "use_counts", "needed",
+           "generator_hash"]
+
+_HASH: list = []
+
+
+def generator_hash() -> str:
+    """SHA-256 of this module's source: part of the key of cached generated code."""
+    if not _HASH:
+        import hashlib
+        import inspect
+        import sys
+
+        _HASH.append(hashlib.sha256(inspect.getsource(sys.modules[__name__]).encode()).hexdigest()[:16])
+    return _HASH[0]
 
 
 def _use_counts(b, outputs, mode: str, aux):

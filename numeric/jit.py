@@ -21,6 +21,7 @@ from __future__ import annotations
 import hashlib
 import importlib.util
 import inspect
+import marshal
 import os
 import stat
 import sys
@@ -30,7 +31,7 @@ from pathlib import Path
 
 from symfactor.symbolic.errors import SymfactorError
 
-__all__ = ["cache_dir", "load_source", "njit_module", "stance_kernels", "callbacks", "JitUnavailable"]
+__all__ = ["cache_dir", "load_source", "njit_module", "stance_kernels", "callbacks", "cached_code", "JitUnavailable"]
 
 _LOCK = threading.Lock()
 _MODULES: dict = {}
@@ -74,6 +75,45 @@ def cache_dir() -> Path:
     d = Path(tempfile.mkdtemp(prefix="symfactor-jit-"))
     _DIR.append(d)
     return d
+
+
+_CODE: dict = {}
+
+
+def cached_code(key: str, make_source, filename: str):
+    """The Python code object of generated source, compiled once per machine.
+
+    ``key`` identifies the source completely (e.g. the generator's hash and the tape's loop
+    source); ``make_source()`` builds it on a miss.  Code objects are kept in
+    ``<cache_dir>/py/<sha256>.marshal`` (the key includes the Python version, since marshal
+    data is version-specific); an unreadable or corrupt file is rebuilt.  No numba involved:
+    this serves the MPFR tapes, whose unrolled code costs more to generate and ``compile``
+    than to run for a short computation.
+    """
+    digest = hashlib.sha256((sys.version + "\n" + key).encode()).hexdigest()[:32]
+    code = _CODE.get(digest)
+    if code is not None:
+        return code
+    folder = cache_dir() / "py"
+    path = folder / f"{digest}.marshal"
+    try:
+        code = marshal.loads(path.read_bytes())
+        if not hasattr(code, "co_code"):
+            raise ValueError("not a code object")
+    except (OSError, ValueError, EOFError, TypeError):
+        code = compile(make_source(), filename, "exec")
+        try:
+            folder.mkdir(mode=0o700, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".marshal")
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(marshal.dumps(code))
+            os.replace(tmp, path)
+        except OSError:
+            pass  # a cache that cannot be written only costs the compilation next time
+    if len(_CODE) > 512:
+        _CODE.clear()
+    _CODE[digest] = code
+    return code
 
 
 def _versions() -> str:

@@ -51,7 +51,8 @@ from symfactor.symbolic.models import SlipModel, y, z
 from ._util import check_dps
 from .taylor import cached_tape, compile_tape, horner, mpfr_context, prec_bits, to_mpf, to_mpfr
 
-__all__ = ["Event", "LIFTOFF", "StanceResult", "integrate_stance", "stance_flow", "taylor_order", "default_t_max"]
+__all__ = ["Event", "LIFTOFF", "StanceResult", "integrate_stance", "stance_flow", "taylor_order", "default_t_max",
+           "clear_cache"]
 
 GUARD_BITS = 24
 MAX_STEPS = 20000
@@ -554,6 +555,12 @@ def integrate_stance(model: SlipModel, xhat0, *, dps: int = 30, jacobian: bool =
     prec = prec_bits(dps, GUARD_BITS)
     with mpfr_context(prec):
         x0 = _state_in(model, xhat0)
+        # the same stance asked again (fixed-point searches, claims sharing a fixed point): the
+        # result is a pure function of the tape, the exact start, dps, jacobian and t_max
+        key = (id(_compiled(model).stance), tuple(x0), dps, bool(jacobian), tmax_f)
+        hit = _RESULTS.get(key)
+        if hit is not None:
+            return hit
         te, st, steps, _tau = _run(model, x0, dps, jacobian=jacobian, t_max=tmax_f)
         xe = st[:n]
         zeta_minus_1 = gmpy2.sqrt(xe[0] ** 2 + xe[1] ** 2) - 1
@@ -580,8 +587,23 @@ def integrate_stance(model: SlipModel, xhat0, *, dps: int = 30, jacobian: bool =
             stm = _mat([[to_mpf(v) for v in row] for row in Phi])
             jac = _mat([[to_mpf(v) for v in row] for row in J])
             gradt = _mat([[to_mpf(v) for v in gt_row]])
-        return StanceResult(t=to_mpf(te), x=out_x, stm=stm, jacobian=jac, grad_t=gradt,
-                            event_residual=res, steps=steps, dps=dps)
+        out = StanceResult(t=to_mpf(te), x=out_x, stm=stm, jacobian=jac, grad_t=gradt,
+                           event_residual=res, steps=steps, dps=dps)
+    if len(_RESULTS) > 4096:
+        _RESULTS.clear()
+    _RESULTS[key] = out
+    return out
+
+
+#: Results of :func:`integrate_stance` by (stance tape, exact start, dps, jacobian, t_max); the
+#: tapes live in :func:`~symfactor.numeric.tape.cached_tape`'s cache for the process, so their
+#: ids are never reused.
+_RESULTS: dict = {}
+
+
+def clear_cache() -> None:
+    """Forget the memoised stance results (benchmarks time the integration itself)."""
+    _RESULTS.clear()
 
 
 def stance_flow(model: SlipModel, xhat0, time, *, dps: int = 30):

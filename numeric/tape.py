@@ -53,6 +53,7 @@ import sympy as sp
 from symfactor.symbolic.errors import InvalidExpression, InvalidParameter
 
 from . import codegen_mpfr
+from .jit import cached_code
 from .numbers import KINDS as _KINDS
 from .numbers import namespace, to_mpfr
 
@@ -181,8 +182,12 @@ class Tape:
         ns = dict(self._namespace(kind))
         ns["mul"] = mul
         if order >= 1 and codegen_mpfr.estimate_products(self.ops, order) <= codegen_mpfr.UNROLL_MAX_PRODUCTS:
-            src = codegen_mpfr.emit_unrolled(self._builder_view(), self.outputs, self.mode, self.aux, order)
-            exec(compile(src, f"<taylor tape {kind} order {order}>", "exec"), ns)  # noqa: S102 - our own generated code
+            # the unrolled code of an order: generated and compiled once per machine (marshal cache)
+            code = cached_code(f"{codegen_mpfr.generator_hash()}|unrolled|{order}|{self.source}",
+                               lambda: codegen_mpfr.emit_unrolled(self._builder_view(), self.outputs, self.mode,
+                                                                  self.aux, order),
+                               f"<taylor tape order {order}>")
+            exec(code, ns)  # noqa: S102 - our own generated code
             fn = ns["run"]
         else:
             fn = self._fn.get(kind)

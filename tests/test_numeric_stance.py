@@ -334,3 +334,27 @@ def test_docstring_examples_run():
 def test_event_refuses_text():
     with pytest.raises(InvalidParameter, match="'function'.*SymPy expression"):
         Event("__import__('os').getcwd()")
+
+
+def test_repeated_stance_is_memoised_and_keyed_by_its_inputs():
+    """The memo returns the stored result only for the same exact start, dps, jacobian and t_max."""
+    from symfactor.numeric import stance as st_mod
+    from symfactor.symbolic.models import slip2d as _s2
+
+    m = _s2()
+    with mpmath.workdps(30):
+        zz, zd = mpmath.mpf("0.8772"), mpmath.mpf("-0.0764")
+        x0 = [-mpmath.sqrt(1 - zz**2), zz, mpmath.sqrt(2 * (mpmath.mpf("2.1") - zz) - zd**2), zd]
+    st_mod.clear_cache()
+    a = st_mod.integrate_stance(m, x0, dps=20)
+    assert st_mod.integrate_stance(m, x0, dps=20) is a
+    assert st_mod.integrate_stance(m, x0, dps=21) is not a
+    assert st_mod.integrate_stance(m, x0, dps=20, t_max=30) is not a
+    with mpmath.workdps(30):
+        x1 = list(x0)
+        x1[3] = x1[3] + mpmath.mpf(10) ** -12
+    b = st_mod.integrate_stance(m, x1, dps=20)
+    assert b is not a and b.t != a.t
+    st_mod.clear_cache()
+    c = st_mod.integrate_stance(m, x0, dps=20)
+    assert c is not a and c.t == a.t and c.x == a.x
