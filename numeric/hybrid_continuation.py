@@ -1,8 +1,10 @@
 """Fixed-point branches of a HybridModel along one parameter, and where their stability changes.
 
 :func:`branch` follows a fixed point along parameter values (each Newton starts at the previous
-point).  :func:`stability_change` locates the parameter value where the branch's spectral radius
-crosses 1, by regula falsi (Illinois) on ``rho(p) - 1`` to ``1e-12`` by default (each evaluation a fixed point polished at
+point).  
+:func:`stability_change` locates the parameter value where an eigenvalue modulus of the branch
+crosses 1 (the stability changes when it is the spectral radius), by regula falsi (Illinois) on
+``prod_i (|lambda_i| - 1)`` to ``1e-12`` by default (each evaluation a fixed point polished at
 ``dps``), and names the type from the critical eigenvalue: ``-1`` flip (period doubling),
 ``+1`` fold (saddle-node / transcritical / pitchfork: one real eigenvalue through 1), a complex
 pair Neimark-Sacker.
@@ -20,7 +22,33 @@ from symfactor.symbolic.expressions import exact_number
 
 from .hybrid_fixed_point import fixed_points
 
-__all__ = ["branch", "stability_change", "StabilityChange"]
+__all__ = ["branch", "crossings", "stability_change", "StabilityChange"]
+
+
+def _crossing_function(fp):
+    """``prod_i (|lambda_i| - 1)``: continuous in the parameter, changes sign when one modulus crosses 1."""
+    out = mpmath.mpf(1)
+    for e in fp.eigenvalues:
+        out *= abs(e) - 1
+    return out
+
+
+def crossings(br, ztol=None) -> list:
+    """Index pairs ``(i, j)`` of a branch bracketing a crossing of an eigenvalue modulus through 1:
+    ``j = i + 1`` for a sign change of :func:`_crossing_function`, ``j = i`` for a point where it
+    vanishes to ``ztol`` (default ``10^-(dps-6)``) between points of opposite signs."""
+    if not br:
+        return []
+    ztol = mpmath.mpf(10) ** (-(br[0][1].dps - 6)) if ztol is None else ztol
+    f = [_crossing_function(fp) for _v, fp in br]
+    sign = [0 if abs(v) <= ztol else (1 if v > 0 else -1) for v in f]
+    out = []
+    for i in range(len(f) - 1):
+        if sign[i] and sign[i + 1] and sign[i] != sign[i + 1]:
+            out.append((i, i + 1))
+        elif sign[i] == 0 and 0 < i and sign[i - 1] and sign[i + 1] and sign[i - 1] != sign[i + 1]:
+            out.append((i, i))
+    return out
 
 
 def branch(model, param: str, values, guess, *, dps: int = 20) -> list:
@@ -51,7 +79,7 @@ class StabilityChange:
     kind : str
         ``"flip (period doubling)"``, ``"fold"`` or ``"Neimark-Sacker"``.
     stable_side : str
-        ``"below"`` or ``"above"``: on which side of ``value`` the branch is asymptotically stable.
+        ``"below"``, ``"above"`` or ``"neither"``: where the branch is asymptotically stable.
     fixed_point : HybridFixedPoint
         The fixed point at ``value``.
     tol : mpf
@@ -87,15 +115,26 @@ def stability_change(model, param: str, lo, hi, guess, *, dps: int = 20, tol=Non
     with mp.workdps(dps + 8):
         def at(p, g):
             (fp,) = fixed_points(model.with_params(**{param: exact_number(p, param)}), dps=dps, guess=g)
-            return fp, fp.spectral_radius - 1
+            return fp, _crossing_function(fp)
 
         a, b = mpmath.mpf(exact_number(lo, param)), mpmath.mpf(exact_number(hi, param))
         fa_fp, fa = at(a, guess)
-        fb_fp, fb = at(b, fa_fp.x)
+        ztol = mpmath.mpf(10) ** (-(dps - 6))
+        if abs(fa) <= ztol:  # the crossing is at a grid point
+            b, fb, fb_fp = a, fa, fa_fp
+        else:
+            fb_fp, fb = at(b, fa_fp.x)
+        if abs(fb) <= ztol:
+            a, fa = b, fb
         if fa * fb > 0:
-            raise InvalidParameter(param, f"[{lo}, {hi}]", "an interval over which the spectral radius crosses 1 "
-                                   f"(rho - 1 = {mpmath.nstr(fa, 5)} and {mpmath.nstr(fb, 5)})")
-        stable_side = "below" if fa < 0 else "above"
+            raise InvalidParameter(param, f"[{lo}, {hi}]", "an interval over which an eigenvalue modulus crosses 1 "
+                                   f"(prod(|lambda| - 1) = {mpmath.nstr(fa, 5)} and {mpmath.nstr(fb, 5)})")
+        side_lo = fixed_points(model.with_params(**{param: exact_number(a - mpmath.mpf(10) ** -6, param)}),
+                               dps=dps, guess=fa_fp.x)[0].stability if a == b else fa_fp.stability
+        side_hi = fixed_points(model.with_params(**{param: exact_number(b + mpmath.mpf(10) ** -6, param)}),
+                               dps=dps, guess=fb_fp.x)[0].stability if a == b else fb_fp.stability
+        stable_side = ("below" if side_lo == "asymptotically stable" else
+                       "above" if side_hi == "asymptotically stable" else "neither")
         fp = fa_fp
         side = 0
         for _ in range(max_iter):

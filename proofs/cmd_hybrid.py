@@ -79,3 +79,97 @@ def run_fixed_point(args) -> int:
         print(f"  stability   {obj['stability']}" + ("  (singular)" if obj["singular"] else ""))
         print(f"  symmetric   {obj['symmetric']}")
     return 0
+
+
+# ----------------------------------------------------------------------------- continuation
+def _vary(text: str):
+    """``NAME=LO:HI:N`` -> (name, [values as exact strings])."""
+    import sympy as sp
+
+    from symfactor.symbolic.expressions import parse_constant
+
+    if not text or "=" not in text or text.count(":") != 2:
+        raise InvalidParameter("--vary", text, "NAME=LO:HI:N, e.g. d=-0.005:0.005:21")
+    name, rng = (s.strip() for s in text.split("=", 1))
+    lo, hi, n = (s.strip() for s in rng.split(":"))
+    if not n.isdigit() or not 2 <= int(n) <= 401:
+        raise InvalidParameter("--vary", text, "a point count N between 2 and 401")
+    a, b = parse_constant(lo, "--vary LO"), parse_constant(hi, "--vary HI")
+    if not a < b:
+        raise InvalidParameter("--vary", text, "LO < HI")
+    n = int(n)
+    return name, [a + (b - a) * sp.Rational(i, n - 1) for i in range(n)]
+
+
+def continuation_json(model, name, values, branches, changes) -> dict:
+    """The ``continuation`` JSON object."""
+    import sympy as sp
+
+    unit = next((p.unit for p in model.parameters if p.name == name), "")
+    return {
+        "model": model.name, "param": name, "unit": unit, "values": [sp.sstr(v) for v in values],
+        "branches": [{"points": [dict(fp.to_dict(), value=str(sp.N(v, 20))) for v, fp in br]} for br in branches],
+        "changes": [c.to_dict() for c in changes],
+    }
+
+
+def run_continuation(args) -> int:
+    import json
+
+    from symfactor.numeric.hybrid_continuation import branch, crossings, stability_change
+    from symfactor.numeric.hybrid_fixed_point import fixed_points
+
+    from .output import OutputDir
+
+    model = load_model(args.model, args.param)
+    name, values = _vary(args.vary)
+    if name not in {p.name for p in model.parameters}:
+        raise InvalidParameter("--vary", name, f"a parameter of {model.name}: {[p.name for p in model.parameters]}")
+    dps = check_dps(args.dps)
+    out = OutputDir(args.out, force=args.force, command="continuation").check() if args.out else None
+    start = model.with_params(**{name: values[0]})
+    n = len(start.section().coordinates)
+    guess = parse_vector(args.guess, "--guess", n) if args.guess is not None else None
+    seeds = [fp.x for fp in fixed_points(start, dps=dps, guess=guess)]
+    branches, changes = [], []
+    for seed in seeds:
+        br = branch(model, name, values, seed, dps=dps)
+        branches.append(br)
+        for i, j in crossings(br):
+            (v0, f0), (v1, _f1) = br[i], br[j]
+            changes.append(stability_change(model, name, v0, v1, f0.x, dps=dps))
+    obj = continuation_json(model, name, values, branches, changes)
+    if out is not None:
+        from .stability_plot import plot_moduli
+
+        with out:
+            out.write_text("continuation.json", json.dumps(obj, indent=2) + "\n")
+            plot_moduli(obj, out.path_for("eigenvalue_moduli.png"))
+    if args.json:
+        emit_json(obj)
+        return 0
+    for b, br in enumerate(branches):
+        print(f"branch {b + 1}: {len(br)} points")
+        for v, fp in br:
+            d = fp.to_dict()
+            print(f"  {name} = {float(v): .6g}  x = {d['x']}  |lambda| = {[m[:10] for m in d['moduli']]}  {d['stability']}")
+    for c in changes:
+        d = c.to_dict()
+        print(f"eigenvalue crossing |lambda| = 1: {name} = {d['value']} (+- {d['tol']}), {d['kind']}, eigenvalue "
+              f"{d['eigenvalue'][0]}; asymptotically stable: {d['stable_side']}")
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    """Add the ``continuation`` subcommand."""
+    p = subparsers.add_parser("continuation", help="fixed-point branches of a model along one parameter, "
+                              "stability changes and a figure of the eigenvalue moduli")
+    p.add_argument("--model", required=True, help="a built-in (symfactor models) or a model file PATH")
+    p.add_argument("--vary", required=True, metavar="NAME=LO:HI:N", help="parameter, range and point count")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="other model parameters")
+    p.add_argument("--guess", default=None, help="start of one branch at LO (default: every fixed point the scan finds)")
+    p.add_argument("--dps", type=int, default=20, help="working precision (default 20)")
+    p.add_argument("--out", default=None, metavar="DIR", help="write continuation.json and eigenvalue_moduli.png")
+    p.add_argument("--force", action="store_true", help="with --out: replace files symfactor did not write")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(run=run_continuation)
