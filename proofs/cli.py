@@ -23,9 +23,9 @@ COMMANDS = {
     "orbit": "cmd_numeric",
     "analyze": "cmd_analyze",
     "figures": "cmd_figures",
-    "models": "cmd_models",
     "prove": "cmd_prove",
     "models": "cmd_models",
+    "continuation": "cmd_hybrid",
     "sweep": "cmd_sweep", "atlas": "cmd_sweep",
 }
 
