@@ -25,7 +25,7 @@ Methods:
 ``--atlas N`` also times an ``N x N`` atlas of (49) over ``k in [0, 3.5] x omega in [8, 20]``
 (``E0 = 2.1``, ``gamma = 13``) on a LocalCluster of ``--workers`` workers (no refinement).
 
-    python3 benchmarks/sweep.py [--points 40] [--slow-points 6] [--atlas 200] [--workers 2] [--json]
+    python3 benchmarks/sweep.py [--points 40] [--slow-points 6] [--atlas 200 [--scan-every N]] [--workers 2] [--json]
 """
 
 from __future__ import annotations
@@ -213,13 +213,13 @@ def _digits(results, reference):
     return round(-math.log10(worst), 1) if worst > 0 else 16.0
 
 
-def _atlas(n, workers):
+def _atlas(n, workers, scan_every):
     from symfactor.numeric.sweep import sweep  # noqa: PLC0415
 
     with tempfile.TemporaryDirectory(prefix="symfactor-atlas-bench-") as d:
         t0 = time.perf_counter()
         ds = sweep(slip2d(), rhex(None, None, sp.pi), [f"k=0:7/2:{n}", f"omega=8:20:{n}"], out=d, workers=workers,
-                   chunks=(max(1, n // 10), max(1, n // 10)))
+                   chunks=(max(1, n // 10), max(1, n // 10)), scan_every=scan_every)
         seconds = time.perf_counter() - t0
         found = int(ds["n_fixed_points"].sum().compute())
     return seconds, found
@@ -231,6 +231,7 @@ def main(argv=None):
     ap.add_argument("--slow-points", type=int, default=6, help="continuation steps for the naive scipy loop")
     ap.add_argument("--atlas", type=int, default=0, help="also time an N x N atlas of (49) (0: skip)")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--scan-every", type=int, default=1, help="atlas: structural scan at every N-th point of a chunk")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
 
@@ -268,9 +269,9 @@ def main(argv=None):
                  "per_second_per_worker": len(res) / sec, "digits": _digits(res, reference)})
     report = {"workload": f"policy (49), omega={OMEGA}, E0={E0}, gamma={GAMMA}, k in [0.6, 1.4]", "rows": rows}
     if args.atlas:
-        sec, found = _atlas(args.atlas, args.workers)
+        sec, found = _atlas(args.atlas, args.workers, args.scan_every)
         report["atlas"] = {"grid": f"{args.atlas} x {args.atlas}", "workers": args.workers, "seconds": sec,
-                           "fixed_points": found}
+                           "fixed_points": found, "scan_every": args.scan_every}
     if args.json:
         json.dump(report, sys.stdout, indent=2)
         print()
@@ -282,7 +283,8 @@ def main(argv=None):
         print(f"{r['method']:<58} {r['fixed_points']:>9} {r['seconds']:>9.3f} {r['per_second_per_worker']:>13.1f} {d:>7}")
     if args.atlas:
         a = report["atlas"]
-        print(f"atlas {a['grid']} of (49) on {a['workers']} workers: {a['seconds']:.1f} s, {a['fixed_points']} fixed points")
+        print(f"atlas {a['grid']} of (49) on {a['workers']} workers (scan every {a['scan_every']}): "
+              f"{a['seconds']:.1f} s, {a['fixed_points']} fixed points")
     return 0
 
 

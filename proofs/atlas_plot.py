@@ -4,8 +4,9 @@ Each grid point is coloured by the most stable class among its fixed points (eig
 ``stability``:
 asymptotically stable, neutral, unstable; grey where none was found).  The refined bifurcations
 of ``DIR/bifurcations.json`` are drawn as markers per type (fold, period doubling,
-Neimark-Sacker); the ``|det| = 1`` curves are dashed (zero contours of ``abs_det - 1`` per
-branch, with the refined ``abs-det-one`` points as open markers).  Two grid parameters are
+Neimark-Sacker), joined into a curve where one refined point lies on each grid line; crossings
+detected but not refined are small open markers.  The ``|det| = 1`` curves are dashed (zero
+contours of ``abs_det - 1`` per branch, the refined ``abs-det-one`` points as open markers).  Two grid parameters are
 needed (a one-parameter atlas is drawn as a strip).
 """
 
@@ -101,12 +102,25 @@ def plot_atlas(out) -> list[Path]:
             pts = [r for r in recs if r["type"] == kind]
             if not pts:
                 continue
-            px = [float(r["params"][xname]) for r in pts]
-            py = [float(r["params"][yname]) if yname else 0.5 for r in pts]
+            ref = [r for r in pts if r.get("refined")]
+            raw = [r for r in pts if not r.get("refined")]
             face = "none" if kind == "abs-det-one" else col
-            ax.scatter(px, py, marker=mk, s=18, facecolors=face, edgecolors=col, linewidths=0.8, zorder=3)
+            for group, size, fc in ((ref, 22, face), (raw, 9, "none")):
+                if group:
+                    ax.scatter([float(r["params"][xname]) for r in group],
+                               [float(r["params"][yname]) if yname else 0.5 for r in group],
+                               marker=mk, s=size, facecolors=fc, edgecolors=col, linewidths=0.8, zorder=3)
+            if yname:  # a curve through the refined points of one kind found along one axis, one per line
+                for axis in {r["axis"] for r in ref}:
+                    other = yname if axis == xname else xname
+                    line = sorted((float(r["params"][other]), float(r["params"][axis])) for r in ref if r["axis"] == axis)
+                    if len(line) > 1 and len({o for o, _ in line}) == len(line):
+                        xs = [a for _, a in line] if axis == xname else [o for o, _ in line]
+                        ys = [o for o, _ in line] if axis == xname else [a for _, a in line]
+                        ax.plot(xs, ys, color=col, linewidth=1.0, linestyle="--" if kind == "abs-det-one" else "-",
+                                zorder=2)
             handles.append(Line2D([], [], marker=mk, linestyle="", markerfacecolor=face, markeredgecolor=col,
-                                  label=kind))
+                                  label=kind + ("" if ref else " (grid only)")))
     ax.set_xlabel(xname)
     if yname:
         ax.set_ylabel(yname)
