@@ -73,6 +73,8 @@ def _all_params(args) -> dict:
     items = getattr(args, "param", None) or []
     seen: set[str] = set()
     for item in items:
+        if "=" not in item:  # before the duplicate check: '--param k' is a missing value, not a repeat
+            raise InvalidParameter("--param", item, "NAME=VALUE, e.g. k=1/6")
         name = item.split("=", 1)[0].strip()
         if name in seen:
             raise InvalidParameter(name, item, "each --param NAME given once")

@@ -80,7 +80,8 @@ def _inputs(args):
     """Model and policy of the command line; a policy that is complex or infinite once its
     parameters and the model's ``E0`` are substituted is refused (exit 2) instead of yielding a
     determinant full of ``zoo`` and ``I``."""
-    model, policy = model_from_args(args), policy_from_args(args)
+    policy = policy_from_args(args)  # the policy first: refusing a bad one needs no model
+    model = model_from_args(args)
     check_real(policy.bound(model), args.policy, "policy (with its parameters and the model's E0)")
     return model, policy
 

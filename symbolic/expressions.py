@@ -23,7 +23,11 @@ Limits (each refusal is one :class:`InvalidExpression` naming the offending part
   ``b``), so an exponent tower ``((9**64)**64)**64`` is refused at once instead of being
   expanded into millions of digits;
 * a power of a non-constant base has an exponent of modulus at most :data:`MAX_POWER`, also
-  after SymPy merges nested powers (``(t**64)**64 = t**4096``).
+  after SymPy merges nested powers (``(t**64)**64 = t**4096``), and at most :data:`MAX_TOWER`
+  powers with a non-constant exponent are nested (``t**t**t**t**t**t``, five, is refused).
+
+The depth and tower limits are set by cost, not by taste: each level multiplies the size of the
+derivatives every command takes (see the constants for the measured times).
 
 :func:`check_real` refuses an expression that is complex or infinite as a whole
 (``sqrt(-1)``, ``2**(100*sqrt(-1))``, ``acos(2)``), for callers that need a real function.
@@ -42,7 +46,8 @@ import sympy as sp
 from .errors import InvalidExpression, InvalidParameter
 
 __all__ = ["FUNCTIONS", "CONSTANTS", "parse_expression", "parse_constant", "parse_params", "exact_number",
-           "safe_sympify", "expression_names", "check_real", "MAX_LENGTH", "MAX_DEPTH", "MAX_POWER", "MAX_LOG10"]
+           "safe_sympify", "expression_names", "check_real", "MAX_LENGTH", "MAX_DEPTH", "MAX_TOWER", "MAX_POWER",
+           "MAX_LOG10"]
 
 #: Functions a user expression may call, by name.
 FUNCTIONS: dict[str, sp.Function] = {
@@ -62,9 +67,13 @@ CONSTANTS: dict[str, sp.Expr] = {"pi": sp.pi, "E": sp.E}
 #: Longest accepted expression (characters).
 MAX_LENGTH = 2000
 #: Deepest accepted nesting (parentheses, calls, powers; a chain of + -, * / or signs counts once).
-#: Real policies nest 3-6 levels; 32 keeps SymPy's recursive algorithms (diff, subs, printing)
-#: far from Python's recursion limit.
-MAX_DEPTH = 32
+#: Real policies nest 3-9 levels (Raibert's (45): 9).  ``derive det`` of ``sin(sin(...(t)))``
+#: took 0.6 s at depth 8, 1.5 s at 16 and 30 s at 31, so 16 keeps every command within seconds
+#: (and SymPy's recursive algorithms far from Python's recursion limit).
+MAX_DEPTH = 16
+#: Most nested powers with a non-constant exponent (``t**t**t**t`` is 3): each level multiplies
+#: the size of the derivatives; ``derive det`` took ~1 s for 5 levels, 3 s for 6, 15 s for 8.
+MAX_TOWER = 4
 #: Largest modulus of a numeric exponent of a non-constant base.
 MAX_POWER = 64
 #: Nonzero constant sub-expressions have ``10**-MAX_LOG10 <= |value| <= 10**MAX_LOG10`` (the
@@ -408,12 +417,35 @@ def parse_expression(
         raise InvalidExpression(_shown(text), f"{what} is not a scalar expression")
     if expr.has(*_INFINITE):
         raise InvalidExpression(_shown(text), f"{what} contains an infinite or undefined constant ({expr})")
+    height = _tower_height(expr)
+    if height > MAX_TOWER:
+        raise InvalidExpression(_shown(text), f"{what} nests {height} powers with a non-constant exponent (a power "
+                                              f"tower such as t**t**t); at most {MAX_TOWER} are accepted")
     for q in expr.atoms(sp.Rational):
         if q != 0 and abs(_log10_rational(q)) > MAX_LOG10:
             raise InvalidExpression(_shown(text), f"the {what} combines its constants into a number of magnitude "
                                                   f"about 10^{_log10_rational(q):.4g}; expected numbers between "
                                                   f"1e-{MAX_LOG10} and 1e{MAX_LOG10}")
     return expr
+
+
+def _tower_height(expr: sp.Expr) -> int:
+    """Most nested ``Pow`` nodes with a non-constant exponent on a path of ``expr`` (no recursion)."""
+    height: dict = {}
+    stack = [(expr, False)]
+    while stack:
+        node, done = stack.pop()
+        if node in height:
+            continue
+        if not done:
+            stack.append((node, True))
+            stack.extend((a, False) for a in node.args if a not in height)
+            continue
+        h = max((height[a] for a in node.args), default=0)
+        if isinstance(node, sp.Pow) and node.exp.free_symbols:
+            h += 1
+        height[node] = h
+    return height[expr]
 
 
 def _not_real_reason(expr: sp.Expr) -> str | None:

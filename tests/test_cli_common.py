@@ -36,3 +36,22 @@ def test_pitch_potential_constants_are_model_params(capsys):
     code = main(["fixed-point", "--model", "slip3d", "--policy", "2*pi - beta - theta0 - thetad0*t", "--param", "beta=1",
                  "--param", "c_tt=5", "--guess", "1,2,3"])
     assert code == 2 and "--guess" in capsys.readouterr().err
+
+
+def test_dps_limits_of_the_command_line():
+    from symfactor.proofs.cli_common import DPS_HELP, DPS_RANGE, check_dps
+    from symfactor.symbolic.errors import InvalidParameter
+
+    lo, hi = DPS_RANGE
+    assert check_dps(lo) == lo and check_dps(hi) == hi
+    for bad in (lo - 1, hi + 1, 10**6, "30", 30.0, True):
+        with pytest.raises(InvalidParameter, match="--dps"):
+            check_dps(bad)
+    assert f"{lo}..{hi}" in DPS_HELP
+
+
+def test_param_names_are_read_by_the_parser(capsys):
+    # a Cyrillic look-alike is named; before, a regex turned 'оmega' into a parameter 'mega'
+    code = main(["derive", "det", "--policy", "\u043emega*t", "--param", "omega=14"])
+    err = capsys.readouterr().err
+    assert code == 2 and "CYRILLIC SMALL LETTER O" in err and "'mega'" not in err

@@ -70,3 +70,129 @@ def test_exact_number_refuses(value):
 
     with pytest.raises(InvalidParameter):
         exact_number(value, "E0")
+
+
+# ----------------------------------------------------------------------------- limits (issue 8)
+from symfactor.symbolic.expressions import (MAX_DEPTH, MAX_LOG10, MAX_TOWER, check_real,  # noqa: E402
+                                            expression_names)
+
+
+@st.composite
+def _chain(draw):
+    """A random chain of + - * / over small integers and t, with its value built independently."""
+    n = draw(st.integers(1, 300))
+    ops = draw(st.lists(st.sampled_from("+-*/"), min_size=n, max_size=n))
+    leaves = draw(st.lists(st.one_of(st.integers(1, 9), st.just("t")), min_size=n + 1, max_size=n + 1))
+    return "".join(f"{a}{op}" for a, op in zip(leaves, ops)) + str(leaves[-1])
+
+
+@given(_chain())
+def test_long_chains_equal_sympys_own_reading(text):
+    # independent route: SymPy's parser on the same (trusted, generated) text, evaluated without limits
+    reference = sp.sympify(text, locals={"t": t})
+    assert sp.simplify(parse_expression(text, VARS) - reference) == 0
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 1000, 1999])
+def test_sign_chains_are_flattened(n):
+    assert parse_expression("-" * n + "t", VARS) == (-1) ** n * t
+
+
+def test_depth_limit_counts_nesting_not_chain_length():
+    ok = "sin(" * (MAX_DEPTH - 1) + "t" + ")" * (MAX_DEPTH - 1)
+    assert parse_expression(ok, VARS).count(sp.sin) == MAX_DEPTH - 1
+    with pytest.raises(InvalidExpression, match=f"nested {MAX_DEPTH + 1} levels deep"):
+        parse_expression("sin(" + ok + ")", VARS)
+    with pytest.raises(InvalidExpression, match="levels deep"):
+        parse_expression("**".join(["t"] * (MAX_DEPTH + 1)), VARS)
+
+
+def test_power_tower_limit():
+    tower = "**".join(["t"] * (MAX_TOWER + 1))
+    assert parse_expression(tower, VARS).has(t)
+    with pytest.raises(InvalidExpression, match=f"nests {MAX_TOWER + 1} powers with a non-constant exponent"):
+        parse_expression(tower + "**t", VARS)
+
+
+@pytest.mark.parametrize("text, log10", [("(9**64)**4", 256 * 0.9542425094), ("2**996", 996 * 0.3010299957),
+                                         ("exp(690)", 690 / 2.302585093), ("1/(7**354)", -354 * 0.84509804)])
+def test_constants_within_magnitude_are_exact(text, log10):
+    value = parse_constant(text)
+    assert value.is_number and abs(float(sp.log(abs(value), 10)) - log10) < 1e-6
+
+
+@pytest.mark.parametrize("text", ["(9**64)**5", "2**997", "exp(691)", "1/(7**356)", "((((9**64)**64)**64)**64)",
+                                  "(9**-64)**64**2", "exp(exp(exp(10)))", "sin(700*sqrt(-1))", "10**300*10",
+                                  "1e-301", "2**(2**(2**(2**(2**10))))"])
+def test_constants_beyond_magnitude_are_refused_quickly(text):
+    import time
+
+    start = time.monotonic()
+    with pytest.raises(InvalidExpression, match="magnitude"):
+        parse_expression(text, VARS)
+    assert time.monotonic() - start < 1.0
+    # the bound itself: SymPy's own (unbounded) value confirms the magnitude is beyond 10**300
+    if text in ("2**997", "exp(691)", "1/(7**356)", "10**300*10", "1e-301"):
+        exact = sp.sympify(text.replace("1e-301", "10**-301"))
+        assert abs(float(sp.log(abs(exact), 10))) > MAX_LOG10
+
+
+@pytest.mark.parametrize("text", ["log(0)", "0**-1", "tan(pi/2)", "t + log(1-1)", "0**(-1/2)", "log(0*t)"])
+def test_infinite_constants_are_refused_as_such(text):
+    with pytest.raises(InvalidExpression, match="infinite or undefined constant"):
+        parse_expression(text, VARS)
+
+
+@pytest.mark.parametrize("text, exponent", [("(t**64)**64", "4096"), ("t**(9**64)", "9**64"), ("t**65", "65"),
+                                            ("t**(100*sqrt(-1))", "100")])
+def test_exponents_of_variable_bases_are_bounded(text, exponent):
+    import re
+
+    with pytest.raises(InvalidExpression, match=re.escape(exponent)):
+        parse_expression(text, VARS)
+
+
+@pytest.mark.parametrize("text, char, name", [("\u043emega", "\u043e", "CYRILLIC SMALL LETTER O"),
+                                              ("t\u2212z0", "\u2212", "MINUS SIGN"),
+                                              ("t\x00", "\x00", "U+0000")])
+def test_non_ascii_characters_are_named(text, char, name):
+    with pytest.raises(InvalidExpression) as info:
+        parse_expression(text, {**VARS, "omega": t})
+    assert name in info.value.reason and repr(char) in info.value.reason
+    assert "mega" not in info.value.reason
+
+
+def test_expression_names_reads_the_parser_not_a_regex():
+    assert expression_names("omega*t + k*acos(z0)") == {"omega", "t", "k", "acos", "z0"}
+    with pytest.raises(InvalidExpression, match="CYRILLIC"):
+        expression_names("\u043emega*t")
+
+
+def test_param_names_must_be_ascii():
+    with pytest.raises(InvalidParameter, match="CYRILLIC SMALL LETTER O"):
+        parse_params(["\u043emega=1"])
+
+
+@pytest.mark.parametrize("text", ["t + acos(z0)", "sqrt(1 - z0**2)*t", "t*(-1)**2", "log(2)*t"])
+def test_check_real_accepts_real_functions(text):
+    check_real(parse_expression(text, VARS))
+
+
+@pytest.mark.parametrize("text, needle", [("t + sqrt(-1)", "imaginary unit"), ("t*2**(100*sqrt(-1))", "imaginary"),
+                                          ("t + acos(2)", "acos(2)"), ("t*(-8)**(1/3)", "not real"),
+                                          ("t*log(-2)", "imaginary")])
+def test_check_real_refuses_complex(text, needle):
+    with pytest.raises(InvalidExpression, match=needle.replace("(", r"\(").replace(")", r"\)")):
+        check_real(parse_expression(text, VARS), text, "policy")
+
+
+def test_check_real_refuses_infinite():
+    with pytest.raises(InvalidExpression, match="infinite"):
+        check_real(t + sp.zoo)
+
+
+def test_long_input_is_shortened_in_the_message():
+    text = "+".join(["t"] * 600) + "+log(0)"
+    with pytest.raises(InvalidExpression) as info:
+        parse_expression(text, VARS)
+    assert len(str(info.value)) < 500 and f"({len(text)} characters)" in str(info.value)

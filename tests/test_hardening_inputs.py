@@ -141,6 +141,7 @@ TOWER = "((((9**64)**64)**64)**64)"
     (["derive", "det", "--policy", "t*exp(exp(exp(10)))"], ["exp(exp(10))", "magnitude"]),
     (["derive", "det", "--policy", "(t**64)**64"], ["after combining powers"]),
     (["derive", "det", "--policy", "t**(9**64)"], ["exponent 9**64"]),
+    (["derive", "det", "--policy", "t**t**t**t**t**t"], ["t**t**t**t**t**t", "power tower"]),
 ])
 def test_exponent_towers_refused_at_once(capsys, argv, needles):
     _refused(capsys, argv, *needles, seconds=3)
@@ -208,12 +209,39 @@ def test_invisible_and_fullwidth_characters_are_named(capsys, text, needle):
 
 
 @pytest.mark.parametrize("item", ["k", "k:1", "k 1"])
-def test_param_without_equals_says_name_value(capsys, item):
+@pytest.mark.parametrize("with_k", [False, True])
+def test_param_without_equals_says_name_value(capsys, item, with_k):
+    # also when k is given properly as well: a missing '=' is not reported as a repeated name
     _refused(capsys, ["derive", "det", "--policy", RHEX, "--param", "omega=14", "--param", "alpha_A=4",
-                      "--param", item], "NAME=VALUE", repr(item))
+                      *(["--param", "k=1"] if with_k else []), "--param", item], "NAME=VALUE", repr(item))
 
 
 def test_long_input_is_shown_shortened_on_one_line(capsys):
     policy = "+".join(["t"] * 500) + "+log(0)"
     line = _refused(capsys, ["derive", "det", "--policy", policy], "infinite or undefined constant log(0)")
     assert len(line) < 600 and "characters)" in line
+
+
+# ----------------------------------------------------------------------------- the same bounds in the Python API
+@pytest.mark.parametrize("kwargs, name", [({"E0": 10**5}, "E0"), ({"E0": "1e300"}, "E0"), ({"gamma": 10**4 + 1}, "gamma")])
+def test_api_model_bounds_2d(kwargs, name):
+    from symfactor.symbolic.errors import InvalidParameter
+    from symfactor.symbolic.models import slip2d
+
+    with pytest.raises(InvalidParameter) as info:
+        slip2d(**kwargs)
+    assert info.value.name == name
+
+
+def test_api_model_bounds_3d_and_corners_accepted():
+    from symfactor.symbolic.errors import InvalidParameter
+    from symfactor.symbolic.models import MODEL_BOUNDS, slip2d, slip3d
+
+    slip2d(E0=MODEL_BOUNDS["E0"][1], gamma=MODEL_BOUNDS["gamma"][1])  # the corners themselves are allowed
+    slip3d(I=MODEL_BOUNDS["I"][0])
+    with pytest.raises(InvalidParameter) as info:
+        slip3d(I=sp.Rational(1, 101))
+    assert info.value.name == "I"
+    with pytest.raises(InvalidParameter) as info:
+        slip3d(params={"c_tt": 10**4 + 1})
+    assert info.value.name == "c_tt"
