@@ -10,7 +10,11 @@ Methods:
   (with the Jacobian);
 * ``scipy.DOP853 stance``: ``solve_ivp(method="DOP853", rtol=1e-13, atol=1e-15)`` with a
   ``direction=+1`` event on ``zeta^2 - 1`` for the stance only (the expensive part of ``R``);
-* ``ReturnMap(dps=15).R``: the high-precision path at 15 digits.
+* ``ReturnMap(dps=15).R``: the high-precision path at 15 digits;
+* ``pre-session fast.R`` / ``pre-session fast.R+jacobian`` / ``pre-session fast stance``: the
+  double-precision path as it was before the float64 Taylor integrator (hand-written batched
+  DOP853, commit ``367908c``), loaded from git history (``git show 367908c:numeric/fast.py``) into
+  a temporary module and timed in the same run (omitted, with a note, outside a git checkout).
 
 "seconds" is the median of ``--repeats`` runs; "digits" is ``-log10`` of the largest error of the
 image (and of the Jacobian for ``+jacobian``) against the high-precision path at dps 40.
@@ -32,6 +36,7 @@ from scipy.integrate import solve_ivp
 
 from symfactor.numeric.fast import FastReturnMap
 from symfactor.numeric.return_map import ReturnMap
+from symfactor.numeric.stance import clear_cache
 from symfactor.symbolic.models import slip2d
 from symfactor.symbolic.policy import rhex
 
@@ -49,6 +54,34 @@ def _time(fn, repeats):
 
 def _digits(err):
     return round(-math.log10(max(err, 1e-17)), 1)
+
+
+PRE_SESSION = "367908c"
+
+
+def _pre_session_fast():
+    """``numeric/fast.py`` of commit :data:`PRE_SESSION` as a module, or None outside a git checkout."""
+    import importlib.util
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    try:
+        src = subprocess.run(["git", "-C", root, "show", f"{PRE_SESSION}:numeric/fast.py"], capture_output=True,
+                             text=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, f"fast_{PRE_SESSION}.py")
+        with open(path, "w") as fh:
+            fh.write(src)
+        spec = importlib.util.spec_from_file_location(f"symfactor_fast_{PRE_SESSION}", path)
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = mod  # dataclasses look their module up
+        spec.loader.exec_module(mod)
+    return mod
 
 
 def main(argv=None):
@@ -95,8 +128,25 @@ def main(argv=None):
                  "digits": _digits(np.max(np.abs(sol.y_events[0][0] - x_ref)))})
     s, _ = _time(lambda: fm.stance(full), args.repeats)
     runs.append({"method": "fast stance", "seconds": s, "digits": None})
+    old = _pre_session_fast()
+    if old is not None:
+        fo = old.FastReturnMap(model, pol)
+        s, r = _time(lambda: fo.R(X), args.repeats)
+        runs.append({"method": "pre-session fast.R", "seconds": s, "digits": _digits(np.max(np.abs(r.x - rx)))})
+        s, r = _time(lambda: fo.R(X, jacobian=True), args.repeats)
+        runs.append({"method": "pre-session fast.R+jacobian", "seconds": s,
+                     "digits": _digits(max(np.max(np.abs(r.x - rx)), np.max(np.abs(r.jacobian - rJ))))})
+        s, _ = _time(lambda: fo.stance(full), args.repeats)
+        runs.append({"method": "pre-session fast stance", "seconds": s, "digits": None})
+        s, _ = _time(lambda: fo.R_batch(grid, jacobian=True), max(1, args.repeats // 2))
+        runs.append({"method": "pre-session fast.R_batch(400)+jacobian/point", "seconds": s / len(grid), "digits": None})
     hp = ReturnMap(model, pol, dps=15)
-    s, r = _time(lambda: hp.R(X), max(1, args.repeats // 2))
+
+    def hp_R():
+        clear_cache()  # time the integration, not the memo of repeated stances
+        return hp.R(X)
+
+    s, r = _time(hp_R, max(1, args.repeats // 2))
     runs.append({"method": "ReturnMap(dps=15).R", "seconds": s,
                  "digits": _digits(np.max(np.abs(np.array([float(v) for v in r.x]) - rx)))})
     if args.json:
@@ -109,6 +159,11 @@ def main(argv=None):
     print(f"ratio scipy.DOP853 stance / fast stance : {base['scipy.DOP853 stance'] / base['fast stance']:.2f}")
     print(f"ratio ReturnMap(dps=15).R / fast.R      : {base['ReturnMap(dps=15).R'] / base['fast.R']:.2f}")
     print(f"ratio fast.R+jacobian / batched point   : {base['fast.R+jacobian'] / base['fast.R_batch(400)+jacobian/point']:.2f}")
+    if "pre-session fast.R" in base:
+        for m in ("fast.R", "fast.R+jacobian", "fast stance", "fast.R_batch(400)+jacobian/point"):
+            print(f"speed-up over pre-session ({PRE_SESSION}) {m:32s}: {base['pre-session ' + m] / base[m]:.1f}x")
+    else:
+        print(f"pre-session fast path ({PRE_SESSION}) not available (not a git checkout): no comparison")
     return 0
 
 
