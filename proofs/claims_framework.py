@@ -134,14 +134,28 @@ class ThresholdOscillator:
     def F(self, x0):
         return self.flow(x0, self.time(x0))
 
+    def engine(self):
+        """The general engine on this system: :func:`symfactor.symbolic.models.oscillator.threshold_oscillator`
+        through :class:`symfactor.numeric.hybrid_map.HybridMap` (Taylor flow, rigorous first root), at ``mp.dps``."""
+        from symfactor.numeric.hybrid_map import HybridMap
+        from symfactor.symbolic.models.oscillator import threshold_oscillator
+
+        model = threshold_oscillator(k=self.k, damping=self.damping, shear=self.shear, c0=self.c0, c1=self.c1)
+        return HybridMap(model, dps=max(mpmath.mp.dps, 10))
+
     def S(self, x0):
-        return self.G(self.F(x0))
+        """``S = G o F`` by the general engine."""
+        return tuple(self.engine()(x0).x)
 
     def S_prime(self, x0):
         """Reverse-time flow map ``S' = F o G`` (Lemma 3)."""
         return self.F(self.G(x0))
 
     def jacobian_S(self, x0):
+        """``D S(x0)`` from the general engine's variational equations (event-time corrected)."""
+        return self.engine()(x0, jacobian=True).jacobian
+
+    def jacobian_S_closed_form(self, x0):
         """Exact ``D S(x0) = G (Phi + f(x(t)) grad t)`` with ``grad t = -grad h / dh/dt``."""
         x0 = tuple(mpmath.mpf(v) for v in x0)
         t1 = self.time(x0)

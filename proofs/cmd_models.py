@@ -34,7 +34,35 @@ def _describe(d: dict) -> list[str]:
     return out
 
 
+def _claims(args) -> int:
+    from symfactor.numeric.hybrid_fixed_point import fixed_points
+
+    from .cli_common import check_dps, parse_vector
+    from .generic_claims import generic_claims
+
+    model = load_model(args.model, args.param)
+    dps = check_dps(args.dps)
+    n = len(model.section().coordinates)
+    guess = parse_vector(args.guess, "--guess", n) if args.guess is not None else None
+    fp = fixed_points(model, dps=dps, guess=guess)[0]
+    rows = [{"ref": ref, "statement": st, "verdict": r.verdict, "computed": r.computed_value, "note": r.note}
+            for ref, st, r in generic_claims(model, fp)]
+    if args.json:
+        emit_json({"model": model.name, "fixed_point": fp.to_dict(), "claims": rows})
+        return 0
+    print(f"{model.name}: fixed point {fp.to_dict()['x']} ({fp.stability}, symmetric {fp.symmetric})")
+    for r in rows:
+        print(f"  {r['verdict']:<10} {r['ref']:<24} {r['statement']}  [{r['computed']}]")
+    return 0
+
+
 def run(args) -> int:
+    if args.claims:
+        if not args.model:
+            from symfactor.symbolic.errors import InvalidParameter
+
+            raise InvalidParameter("--claims", "without --model", "--model NAME|PATH (the model to check)")
+        return _claims(args)
     names = [args.model] if args.model else list(BUILTIN_NAMES)
     descs = [load_model(n, args.param).to_dict() for n in names]
     if args.json:
@@ -49,5 +77,9 @@ def add_parser(subparsers) -> None:
     p = subparsers.add_parser("models", help="list the built-in models (parameters, coordinates, reversors, sections)")
     p.add_argument("--model", default=None, help="describe one model: a built-in name or a model file PATH")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="model parameter value")
+    p.add_argument("--claims", action="store_true",
+                   help="with --model: the Section-2 claims (Definition 2, Theorems 1, 2, 4, invariants) at a fixed point")
+    p.add_argument("--guess", default=None, help="with --claims: start of Newton (default: the scan's first fixed point)")
+    p.add_argument("--dps", type=int, default=30, help="with --claims: working precision (default 30)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(run=run)
