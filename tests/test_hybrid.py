@@ -75,3 +75,25 @@ def test_engine_refuses_a_start_past_the_guard_and_keeps_precision():
         assert abs(r.times[0] - mpmath.log(2)) < mpmath.mpf(10) ** -18
     with pytest.raises(InvalidState):
         P(["0.25"])
+
+
+def test_exact_number_keeps_the_sign_of_a_negative_mpf():
+    """Continuation feeds mpf parameter values back into models (mpf.man_exp drops the sign)."""
+    from symfactor.symbolic.expressions import exact_number
+
+    assert exact_number(mpmath.mpf("-0.5")) == sp.Rational(-1, 2)
+    assert exact_number(mpmath.mpf(-3)) == -3
+
+
+def test_models_command_json_describes_lls(capsys):
+    import json
+
+    from symfactor.proofs.cli import main
+
+    assert main(["models", "--model", "lls", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert {p["name"]: p["unit"] for p in d["parameters"]}["d"] == "m"
+    assert [s["coordinates"] for s in d["sections"]] == [["delta", "omega"], ["v", "delta", "omega"]]
+    assert {r["name"]: r["holds"] for r in d["reversors"]}["fore-aft reversal"] is False
+    assert d["phases"][0]["derived_from"] == "lagrangian"
+    assert main(["models", "--model", "nope"]) == 2
