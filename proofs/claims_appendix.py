@@ -12,6 +12,7 @@ from symfactor.symbolic.models import t
 from symfactor.symbolic.policy import rhex_family
 
 from .claims_shared import fixed_point, from_derivation, maxabs, model2, model3, points_near, return_map, rhex_policy, tol
+from .interval_claims import interval_proof, symmetric, upgrade
 from .registry import ClaimResult, claim, nstr
 
 __all__ = ["check_R2_involution", "check_reversible", "composition_of_involutions"]
@@ -239,18 +240,22 @@ def _lemma4_bad(ctx):
                        mpmath.nstr(w2, 3), nstr(t_), note)
 
 
-@claim("appC.def6-symmetric", "Definition 6; Sec. 2.3", "x̄ is a symmetric fixed point: fixed by R, R1 and R2", "numeric", expect="confirmed")
+@claim("appC.def6-symmetric", "Definition 6; Sec. 2.3", "x̄ is a symmetric fixed point: fixed by R, R1 and R2", "numeric", expect="proved")
 def _def6(ctx):
     fp = fixed_point(ctx, "1")
-    return ClaimResult("confirmed" if fp.symmetric else "refuted", "R(x̄) = R1(x̄) = R2(x̄) = x̄",
+    res = ClaimResult("confirmed" if fp.symmetric else "refuted", "R(x̄) = R1(x̄) = R2(x̄) = x̄",
                        f"symmetry residual {mpmath.nstr(fp.symmetry_residual, 3)}, R residual {mpmath.nstr(fp.residual, 3)}",
                        mpmath.nstr(fp.symmetry_residual, 3), nstr(tol(ctx)),
                        f"k = 1 fixed point {nstr(fp.x, 15)}: Newton residual {mpmath.nstr(fp.residual, 3)} after "
                        f"{fp.iterations} iterations; max(|R1(x̄) − x̄|, |R2(x̄) − x̄|) = {mpmath.nstr(fp.symmetry_residual, 3)}.")
+    return upgrade(res, [interval_proof(ctx, "fig3a.k=1", fp.x)],
+                   "k = 1: R has exactly one fixed point x* in the box, and R1(x*) = R2(x*) = x*: R1(x*) is a fixed "
+                   "point of R (R1 R R1 = R^-1, both factors involutions) inside a larger box X' ⊃ R1(X) where the "
+                   "fixed point is unique too", require=symmetric)
 
 
 @claim("thm5.eigenvalues", "Theorem 5 hypotheses; Appendix C2",
-       "at the k = 1 fixed point λ1, λ̄1 ∈ S¹ \\ {−1, 1} (distinct), R, R1 analytic there (transversal events)", "numeric", expect="confirmed")
+       "at the k = 1 fixed point λ1, λ̄1 ∈ S¹ \\ {−1, 1} (distinct), R, R1 analytic there (transversal events)", "numeric", expect="proved")
 def _thm5(ctx):
     fp = fixed_point(ctx, "1")
     lam = fp.eigenvalues[0]
@@ -266,5 +271,10 @@ def _thm5(ctx):
     note = (f"λ1 = {nstr(lam)}, |λ1| − 1 = {mpmath.nstr(mod - 1, 3)}, arg λ1/2π = {nstr(mpmath.arg(lam) / (2 * mpmath.pi), 12)} "
             f"(not 0, 1/2: λ ≠ ±1; λ1 ≠ λ̄1). Analyticity: dζ/dt at liftoff = {nstr(dzeta, 12)} ≠ 0; dh2/dt at touchdown = "
             f"{nstr(dh2, 12)} ≠ 0 (implicit-function theorem). The non-degeneracy (R ∈ Ψ_l*) is, as the paper says, assumed.")
-    return ClaimResult("confirmed" if ok else "refuted", "λ1 ∈ S¹ \\ {±1}", f"|λ1| = {nstr(mod)}", mpmath.nstr(abs(mod - 1), 3),
-                       nstr(tol(ctx)), note)
+    res = ClaimResult("confirmed" if ok else "refuted", "λ1 ∈ S¹ \\ {±1}", f"|λ1| = {nstr(mod)}", mpmath.nstr(abs(mod - 1), 3),
+                      nstr(tol(ctx)), note)
+    return upgrade(res, [interval_proof(ctx, "fig3a.k=1", fp.x)],
+                   "k = 1: R has exactly one fixed point in the box; det DR = 1 exactly (involution factorisation) and "
+                   "tr² − 4 < 0, so λ1, λ̄1 lie on S¹, are non-real, hence distinct and ≠ ±1; the liftoff (∇g·f > 0) and "
+                   "touchdown (∂h2/∂t ≠ 0) events are proved transversal over the box, so R1 and R are analytic there "
+                   "(the non-degeneracy R ∈ Ψ_l* stays assumed, as in the paper)")

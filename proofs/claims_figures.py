@@ -16,6 +16,7 @@ from symfactor.symbolic.errors import SymfactorError
 from symfactor.symbolic.policy import body_constant
 
 from .claims_shared import K_PRINTED, K_VALUES, fixed_point, model2, model3, return_map, rhex_policy, tol
+from .interval_claims import interval_proof, nonreal_pair, upgrade
 from .registry import ClaimResult, claim, nstr
 
 __all__ = ["rank_on_region", "fig5_fixed_point", "FIG5_BETA", "orbit_summary"]
@@ -187,7 +188,7 @@ def _orbit(ctx, k, strides, starts=None):
     return ctx.cached("fig3-orbit", lambda kk, n, s: fig3_orbit_data(sp.Rational(kk), strides=n, starts=s), k, strides, starts)
 
 
-@claim("fig3b.spiral-out", "Fig. 3(b); Sec. 3.3.2", "k = 3.3: iterates spiral away from the fixed point (unstable)", "numeric", expect="confirmed")
+@claim("fig3b.spiral-out", "Fig. 3(b); Sec. 3.3.2", "k = 3.3: iterates spiral away from the fixed point (unstable)", "numeric", expect="proved")
 def _fig3b(ctx):
     d = _orbit(ctx, "33/10", 200)
     s = orbit_summary(d)[0]
@@ -196,11 +197,15 @@ def _fig3b(ctx):
     note = (f"double-precision orbit from x̄ + (0.0005, 0): {s['n']} strides (status {d['status'][0]}); envelope of the scaled "
             f"distance to x̄ (max over 30-stride windows) {s['env_first']:.3e} → {s['env_last']:.3e}; mean rotation {abs(s['rotation_per_stride']):.4f} turns/stride "
             f"(arg λ/2π = {abs(math.atan2(lam.imag, lam.real)) / (2 * math.pi):.4f}); |λ| = {abs(lam):.6f}.")
-    return ClaimResult("confirmed" if ok else "refuted", "spirals out", f"envelope ×{s['env_last'] / s['env_first']:.2f}",
-                       None, None, note)
+    res = ClaimResult("confirmed" if ok else "refuted", "spirals out", f"envelope ×{s['env_last'] / s['env_first']:.2f}",
+                      None, None, note)
+    return upgrade(res, [interval_proof(ctx, "fig3a.k=33/10", fixed_point(ctx, "33/10").x)],
+                   "k = 3.3: R has exactly one fixed point in the box and DR there a non-real pair outside the unit "
+                   "circle, so iterates near it spiral away (locally; the 200-stride orbit below is confirmed only)",
+                   require=nonreal_pair)
 
 
-@claim("fig3c.spiral-in", "Fig. 3(c); Sec. 3.3.2", "k = 1/6: iterates spiral towards the fixed point (asymptotically stable)", "numeric", expect="confirmed")
+@claim("fig3c.spiral-in", "Fig. 3(c); Sec. 3.3.2", "k = 1/6: iterates spiral towards the fixed point (asymptotically stable)", "numeric", expect="proved")
 def _fig3c(ctx):
     d = _orbit(ctx, "1/6", 300)
     s = orbit_summary(d)[0]
@@ -210,8 +215,12 @@ def _fig3c(ctx):
             f"{s['env_first']:.3e} → {s['env_last']:.3e}; "
             f"mean rotation {abs(s['rotation_per_stride']):.4f} turns/stride; |λ| = {abs(lam):.6f} "
             f"(predicted decay over the orbit |λ|^n = {abs(lam) ** s['n']:.2e}).")
-    return ClaimResult("confirmed" if ok else "refuted", "spirals in", f"envelope ×{s['env_last'] / s['env_first']:.2f}",
-                       None, None, note)
+    res = ClaimResult("confirmed" if ok else "refuted", "spirals in", f"envelope ×{s['env_last'] / s['env_first']:.2f}",
+                      None, None, note)
+    return upgrade(res, [interval_proof(ctx, "fig3a.k=1/6", fixed_point(ctx, "1/6").x)],
+                   "k = 1/6: R has exactly one fixed point in the box and DR there a non-real pair inside the unit "
+                   "circle, so iterates near it spiral in (locally; the 300-stride orbit below is confirmed only)",
+                   require=nonreal_pair)
 
 
 def _small_denominators(rots, summaries, q_max=12):
@@ -258,13 +267,18 @@ def _fig3d(ctx):
     except Exception as exc:  # report, do not hide
         inv_ok, inv_txt = False, f" R1-invariance not checked: {type(exc).__name__}: {exc}"
     ok = ok and inv_ok
+    p1 = interval_proof(ctx, "fig3a.k=1", fixed_point(ctx, "1").x)
+    lin_txt = (f" Linear part proved in ball arithmetic ([{p1['id']}] {p1['statement']}; {p1['reason']}); the invariant "
+               "curves themselves are a KAM statement (Theorem 5 also needs the non-degeneracy R ∈ Ψ_l*, a twist condition, which is not proved), so the verdict "
+               "stays confirmed." if p1["verdict"] == "proved" else
+               f" Interval proof of the linear part not obtained: {p1['reason']}.")
     note = ("double-precision orbits from x̄ + (0.01, 0) and x̄ + (0.025, 0): " +
             "; ".join(f"{s['n']} strides, envelope of the scaled distance to x̄ (max per 30-stride window) within "
                       f"[{s['env_min']:.5f}, {s['env_max']:.5f}]" for s in ss) +
             f". Rotation numbers {', '.join(f'{r:.6f}' for r in rots)} turns/stride (linear prediction arg λ/2π = "
             f"{abs(math.atan2(lam.imag, lam.real)) / (2 * math.pi):.6f}); they differ between the two curves by "
             f"{abs(rots[0] - rots[1]):.2e} (amplitude dependence, as for KAM curves). " + _small_denominators(rots, ss) +
-            inv_txt)
+            inv_txt + lin_txt)
     return ClaimResult("confirmed" if ok else "refuted", "closed invariant curves", f"rotation numbers {', '.join(f'{r:.5f}' for r in rots)}",
                        None, None, note)
 
@@ -307,7 +321,7 @@ def fig5_fixed_point(ctx, reading):
 
 
 @claim("fig5.stable-3dof", "Fig. 5 caption (β = 1.0562); eq. (52); Sec. 3.4",
-       "3DoF SLIP with c_θθ = 400, c_θψ = −12, c_ψψ = 0, E0 = 2.1, γ = 13.25, I = 0.489, β = 1.0562: asymptotically stable fixed point", "numeric", expect="confirmed")
+       "3DoF SLIP with c_θθ = 400, c_θψ = −12, c_ψψ = 0, E0 = 2.1, γ = 13.25, I = 0.489, β = 1.0562: asymptotically stable fixed point", "numeric", expect="proved")
 def _fig5(ctx):
     hor = fig5_fixed_point(ctx, "horizontal")
     ver = fig5_fixed_point(ctx, "vertical")
@@ -345,8 +359,12 @@ def _fig5(ctx):
             f"(singular: {hor.singular}, det D_xR ≡ 0 since (52) is globally singular, Sec. 3.4; eigenvalue class "
             f"'{hor.stability}')." + sym_txt + data_txt + f" β read from the vertical as (19) measures φ: {ver_txt}. "
             "So only the horizontal reading reproduces the caption.")
-    return ClaimResult("confirmed" if ok else "refuted", "asymptotically stable fixed point",
-                       f"spectral radius {nstr(rho, 12)} (horizontal reading of β)", None, None, note)
+    res = ClaimResult("confirmed" if ok else "refuted", "asymptotically stable fixed point",
+                      f"spectral radius {nstr(rho, 12)} (horizontal reading of β)", None, None, note)
+    return upgrade(res, [interval_proof(ctx, "fig5.3dof", hor.x)],
+                   "β read from the horizontal: R has exactly one fixed point in the box and every eigenvalue of DR "
+                   "there lies inside the unit disc (DR singular, as (52) makes it); the vertical reading and the "
+                   "trajectory below are confirmed only")
 
 
 @claim("fig5.z0-function", "Fig. 5 caption",

@@ -16,6 +16,7 @@ from symfactor.symbolic.policy import Policy, rhex_family
 
 from .claims_shared import (K_PRINTED, K_VALUES, OMEGA, fixed_point, from_derivation, model2, model3,
                             points_near, return_map, rhex_policy, tol)
+from .interval_claims import interval_proof, nonreal_pair, upgrade
 from .registry import ClaimResult, claim, nstr
 
 __all__ = ["flight_det_cross_check", "policy53_3d"]
@@ -248,7 +249,7 @@ def _eq50_k(ctx):
 
 
 @claim("sec3.3.2.stability-classes", "Sec. 3.3.2; Sec. 3.1.3",
-       "complex-conjugate eigenvalues at the five k, so |det| decides: k = 1/6, 0.5 stable, k = 1 neutral, k = 2, 3.3 unstable", "numeric", expect="confirmed")
+       "complex-conjugate eigenvalues at the five k, so |det| decides: k = 1/6, 0.5 stable, k = 1 neutral, k = 2, 3.3 unstable", "numeric", expect="proved")
 def _classes(ctx):
     expected = {"1/6": "asymptotically stable", "1/2": "asymptotically stable", "1": "neutral", "2": "unstable",
                 "33/10": "unstable"}
@@ -262,8 +263,12 @@ def _classes(ctx):
         ok &= cc and by_det == expected[k] and fp.stability == expected[k]
         lines.append(f"k = {K_PRINTED[k]}: λ = {nstr(ev[0], 10)}, {nstr(ev[1], 10)}; |det| = {nstr(abs(fp.det), 12)} → "
                      f"{by_det}; eigenvalue class {fp.stability}")
-    return ClaimResult("confirmed" if ok else "refuted", "stable/neutral/unstable as printed",
-                       "; ".join(f"{K_PRINTED[k]}: {expected[k]}" for k in K_VALUES), None, None, "; ".join(lines) + ".")
+    res = ClaimResult("confirmed" if ok else "refuted", "stable/neutral/unstable as printed",
+                      "; ".join(f"{K_PRINTED[k]}: {expected[k]}" for k in K_VALUES), None, None, "; ".join(lines) + ".")
+    proofs = [interval_proof(ctx, f"fig3a.k={k}", fixed_point(ctx, k).x) for k in K_VALUES]
+    return upgrade(res, proofs, "at each of the five k, R has exactly one fixed point in the box and DR there has a "
+                   "non-real eigenvalue pair (so |λ|² = det DR and |det| decides): k = 1/6, 0.5 asymptotically stable, "
+                   "k = 1 linearly neutral (elliptic), k = 2, 3.3 unstable", require=nonreal_pair)
 
 
 @claim("fn7.eigenvalues-do-not-factor", "Footnote 7; Sec. 3.1.3",

@@ -106,7 +106,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--guess", default=None, metavar="a,b[,c,d]", help="starting touchdown state for the MPFR centre")
     p.add_argument("--claim", default=None, choices=list(STABILITY_CLASSES[:3]),
                    help="stability class to prove (the verdict requires it)")
-    p.add_argument("--radius", default=None, help="box radius (largest power of two not above it; default 1e-(dps-10))")
+    p.add_argument("--radius", default=None, help="box radius (largest power of two not above it; default 1e-(dps-10) from dps 30 on, 1e-(dps - dps//3) below)")
     p.add_argument("--dps", type=int, default=30, help="digits of the MPFR centre (default 30)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--out", default=None, metavar="DIR", help="also write proofs.json into DIR (atomically)")

@@ -95,6 +95,8 @@ def prove_gait(gait: Gait, *, dps: int = 30, **kw) -> dict:
     proof = prove_fixed_point(model, policy, dps=dps, claim=gait.claim, keep_jacobian=bool(gait.extra), **kw)
     obj = proof.to_dict(gait.id)
     obj["ref"] = gait.ref
+    with workprec(proof.prec):  # eigenvalue enclosures whose imaginary part excludes 0
+        obj["nonreal_eigenvalues"] = sum(1 for e in proof.eigenvalues if not e.imag.contains(0))
     if gait.extra == "det-misleads":
         if proof.jacobian is None:
             ok, why = False, "no Jacobian enclosure"
@@ -127,22 +129,16 @@ def proofs_json(proofs: list, wall: float, dps: int) -> dict:
                         "wall_seconds": round(wall, 3)}}
 
 
-_VERDICTS: dict = {}
+def interval_verdict(gait_id: str, dps: int = 30, center=None) -> dict:
+    """The proof of one catalogue gait for ``symfactor check``: the proof's JSON object.
 
-
-def interval_verdict(gait_id: str, dps: int = 30) -> dict:
-    """The proof of one catalogue gait for ``symfactor check`` (memoised per ``(gait_id, dps)``).
-
-    Returns the proof's JSON object; a fixed-point/stability claim becomes ``proved`` with method
-    ``interval`` when ``obj["verdict"] == "proved"`` and stays ``confirmed`` (with ``obj["reason"]``)
-    otherwise.
+    ``center`` is the MPFR fixed point the check already computed (no second Newton search);
+    memoise through :meth:`~symfactor.proofs.registry.CheckContext.cached` (see
+    :func:`symfactor.proofs.interval_claims.interval_proof`).  A fixed-point/stability claim becomes
+    ``proved`` with method ``interval`` when ``obj["verdict"] == "proved"`` and stays ``confirmed``
+    (with ``obj["reason"]``) otherwise.
     """
-    key = (gait_id, dps)
-    hit = _VERDICTS.get(key)
-    if hit is None:
-        gait = next((g for g in PAPER_GAITS if g.id == gait_id), None)
-        if gait is None:
-            raise InvalidParameter("gait_id", gait_id, f"one of {gait_ids()}")
-        hit = prove_gait(gait, dps=dps)
-        _VERDICTS[key] = hit
-    return hit
+    gait = next((g for g in PAPER_GAITS if g.id == gait_id), None)
+    if gait is None:
+        raise InvalidParameter("gait_id", gait_id, f"one of {gait_ids()}")
+    return prove_gait(gait, dps=dps, center=center)

@@ -5,12 +5,16 @@ lemma, a definition stating a property, a numbered relation, a figure, a printed
 :class:`Claim`.  A claim knows where it comes from (``ref``, e.g. ``"Theorem 3, eq. (9)-(10)"``),
 what it says (a one-line ``statement``), how it is checked (``method``: a ``symbolic`` proof, a
 ``numeric`` confirmation, or a ``counterexample``) and a function that runs the check and
-returns a :class:`ClaimResult`.
+returns a :class:`ClaimResult`.  A result may name the method that decided it (``interval``: a
+computer-assisted proof in ball arithmetic, :mod:`symfactor.proofs.interval_claims`); the report
+shows that method in place of the declared one.
 
 Verdicts (:data:`VERDICTS`):
 
 ``proved``
-    a symbolic identity was established (``simplify`` and evaluation at random rational points);
+    a symbolic identity was established (``simplify`` and evaluation at random rational points),
+    or (method ``interval``) a theorem was proved in ball arithmetic (Krawczyk existence and
+    uniqueness in a box, eigenvalue enclosures);
 ``confirmed``
     numerics agree with the paper to its printed digits or stated tolerance;
 ``discrepancy``
@@ -56,7 +60,7 @@ __all__ = [
 VERDICTS = ("proved", "confirmed", "discrepancy", "refuted", "failed")
 #: Verdicts a claim may declare (``failed`` is never expected).
 EXPECTABLE = VERDICTS[:-1]
-METHODS = ("symbolic", "numeric", "counterexample")
+METHODS = ("symbolic", "numeric", "counterexample", "interval")
 
 #: Modules whose import registers claims, in paper order.
 CLAIM_MODULES = (
@@ -98,6 +102,9 @@ class ClaimResult:
         The tolerance the verdict was decided with.
     note : str
         How the check was done; for a discrepancy, how and why the values differ.
+    method : {"symbolic", "numeric", "counterexample", "interval"} or None
+        The method that decided this verdict when it is not the claim's declared one (e.g.
+        ``interval`` for a numeric claim proved in ball arithmetic); ``None``: the declared one.
     """
 
     verdict: str
@@ -106,6 +113,7 @@ class ClaimResult:
     abs_difference: str | None = None
     tolerance: str | None = None
     note: str = ""
+    method: str | None = None
 
     def __post_init__(self):
         if self.verdict not in VERDICTS:
@@ -114,6 +122,8 @@ class ClaimResult:
             object.__setattr__(self, name, _opt_str(getattr(self, name), name))
         if not isinstance(self.note, str):
             raise ValueError(f"ClaimResult.note: received {type(self.note).__name__}, expected str")
+        if self.method is not None and self.method not in METHODS:
+            raise ValueError(f"ClaimResult.method: received {self.method!r}, expected None or one of {METHODS}")
 
 
 @dataclass(frozen=True)
@@ -172,11 +182,16 @@ class Outcome:
         """True when the verdict is not the declared one (this makes ``symfactor check`` exit 1)."""
         return self.result.verdict != self.claim.expect
 
+    @property
+    def method(self) -> str:
+        """The method that decided the verdict: the result's when it names one, else the claim's."""
+        return self.result.method or self.claim.method
+
     def as_dict(self) -> dict[str, Any]:
         r = self.result
         return {
             "id": self.claim.id, "ref": self.claim.ref, "statement": self.claim.statement,
-            "method": self.claim.method, "verdict": r.verdict, "expected": self.claim.expect,
+            "method": self.method, "verdict": r.verdict, "expected": self.claim.expect,
             "as_expected": not self.unexpected, "paper_value": r.paper_value,
             "computed_value": r.computed_value, "abs_difference": r.abs_difference,
             "tolerance": r.tolerance, "note": r.note,
@@ -219,9 +234,13 @@ class Report:
 _SHARED: dict[tuple, Any] = {}
 
 
-def clear_cache() -> None:
-    """Forget all shared computations (fixed points, orbits)."""
-    _SHARED.clear()
+def clear_cache(name: str | None = None) -> None:
+    """Forget the shared computations (fixed points, orbits, proofs), or only those cached under ``name``."""
+    if name is None:
+        _SHARED.clear()
+        return
+    for key in [k for k in _SHARED if k[0] == name]:
+        del _SHARED[key]
 
 
 @dataclass

@@ -32,8 +32,11 @@ def _short(text: str | None, n: int) -> str:
 
 def _verdict_label(o) -> str:
     """The verdict, with the declared one beside it when they differ: ``"confirmed (expected
-    discrepancy)"``; negative controls read ``"refuted (expected)"``."""
+    discrepancy)"``; negative controls read ``"refuted (expected)"``; a verdict decided by another
+    method than the declared one names it: ``"proved (interval)"``."""
     v = o.result.verdict
+    if o.result.method and o.result.method != o.claim.method:
+        v = f"{v} ({o.result.method})"  # e.g. "proved (interval)": decided by a method other than the declared one
     if o.unexpected:
         return f"{v} (expected {o.claim.expect})"
     if v == "refuted":
@@ -133,7 +136,7 @@ def to_markdown(report: Report) -> str:
     for o in report.outcomes:
         r = o.result
         lines.append("| " + " | ".join(_md_cell(v) for v in (
-            o.claim.id, o.claim.ref, o.claim.statement, o.claim.method, o.claim.expect, _verdict_label(o), r.paper_value,
+            o.claim.id, o.claim.ref, o.claim.statement, o.method, o.claim.expect, _verdict_label(o), r.paper_value,
             r.computed_value, r.abs_difference, r.tolerance)) + " |")
     lines += ["", "## Notes", ""]
     for o in report.outcomes:

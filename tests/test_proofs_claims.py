@@ -36,7 +36,7 @@ def test_claim_runs_and_is_not_unexpected(cid):
     ("eq50.k-intervals", "discrepancy"), ("eq44.touchdown-height", "discrepancy"), ("appB.T_A", "discrepancy"),
     ("thm4.point-liouville.toy", "confirmed"), ("thm4.point-liouville.toy-k", "refuted"),
     ("sec3.1.1.R1-involution", "confirmed"), ("sec3.1.1.R1-involution.P2-broken", "refuted"),
-    ("fig5.stable-3dof", "confirmed"), ("sec3.3.2.stability-classes", "confirmed"),
+    ("fig5.stable-3dof", "proved"), ("sec3.3.2.stability-classes", "proved"),
     ("num.fig2-region", "confirmed"), ("appB.decoupling", "confirmed"), ("sec3.4.no-deadbeat", "confirmed"),
     ("thm1.liouville.toy-damped", "refuted"), ("lemma1.toy-sheared", "refuted"),
 ])

@@ -58,7 +58,7 @@ from .arith import BallError, to_ball, workprec
 from .krawczyk import KrawczykResult, krawczyk
 from .return_map import BallReturnMap
 
-__all__ = ["FixedPointProof", "prove_fixed_point", "STABILITY_CLASSES", "dyadic_radius", "jacobian_prec_for"]
+__all__ = ["FixedPointProof", "prove_fixed_point", "STABILITY_CLASSES", "dyadic_radius", "default_radius", "jacobian_prec_for"]
 
 STABILITY_CLASSES = ("asymptotically stable", "unstable", "linearly neutral (elliptic)", "undecided")
 
@@ -85,10 +85,17 @@ def dyadic_radius(r) -> arb:
     return arb((1, k))  # exactly 2^k
 
 
+def default_radius(dps: int) -> sp.Rational:
+    """Default box radius ``10^-(dps - min(10, dps // 3))``: well above the MPFR centre's error
+    ``~10^-dps`` (Krawczyk's offset) and small enough for the enclosures over the box to decide."""
+    return sp.Rational(1, 10 ** (dps - min(10, dps // 3)))
+
+
 def jacobian_prec_for(dps: int) -> int:
-    """Arb bits for the enclosures over the box: 80, or enough to resolve the neutral case's larger
-    box ``X'`` (radius ``10^-(dps/3)``) to a thousandth of its radius, whichever is more."""
-    return max(80, int(math.ceil((dps // 3 + 3) * math.log2(10))) + 24)
+    """Arb bits for the enclosures over the box: enough to resolve the neutral case's larger box
+    ``X'`` (radius ``10^-(dps//3)``) to ``10^-3`` of its radius with 24 bits to spare, and at least
+    64 (68 at dps 30: ``DR(X)`` to about ``1e-11``, Krawczyk contraction about ``1e-9``)."""
+    return max(64, int(math.ceil((dps // 3 + 3) * math.log2(10))) + 24)
 
 
 def _s(b: arb, digits: int) -> str:
@@ -256,8 +263,10 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
     dps : int
         Digits of the MPFR centre; the Arb precision is ``ceil(dps log2 10) + 40`` bits.
     radius : number, optional
-        Box radius; the largest power of two not above it is used.  Default ``10^-(dps-10)``
-        (so ``<= 1e-20`` at dps 30).
+        Box radius; the largest power of two not above it is used.  Default
+        :func:`default_radius`: ``10^-(dps-10)`` from dps 30 on (so ``<= 1e-20`` at dps 30),
+        ``10^-(dps - dps//3)`` below (``1e-10`` at dps 15, where a box of ``1e-5`` is too wide for
+        the eigenvalue enclosures to decide the class).
     center : sequence, optional
         Box centre (exact numbers); default the MPFR fixed point.  (A shifted centre is an
         honesty test: the proof must then fail.)
@@ -306,7 +315,7 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
         try:
             fp = find_fixed_point(model, policy, guess=guess, dps=dps)
         except NoConvergence as exc:  # no centre: nothing to prove (bad input stays an error)
-            r = dyadic_radius(sp.Rational(1, 10 ** (dps - 10)) if radius is None else radius)
+            r = dyadic_radius(default_radius(dps) if radius is None else radius)
             return _result(model, getattr(policy, "name", "") or str(policy), _params(model, policy),
                            "R = R2 o R1 has a fixed point near the MPFR centre", False, "undecided", claim, (), r, [],
                            None, f"no MPFR fixed point to centre the box on: {exc}", time.perf_counter(), 0.0, dps,
@@ -314,7 +323,7 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
         center = fp.x
     center_seconds = time.perf_counter() - t_center
     t0 = time.perf_counter()
-    r = dyadic_radius(sp.Rational(1, 10 ** (dps - 10)) if radius is None else radius)
+    r = dyadic_radius(default_radius(dps) if radius is None else radius)
     params = _params(model, policy)
     pol_txt = getattr(policy, "name", "") or str(policy)
     pol_expr = str(getattr(policy, "expr", policy))
@@ -455,6 +464,9 @@ def _neutral(model, policy, brm, c, rc, rb, dps, neutral_radius):
     big = [arb(v, rp) for v in c]
     if not all(b.contains_interior(v) for b, v in zip(big, r1.x)):
         return "undecided", "R1(X) not proved inside X'", extra
+    # R1(x*) is a fixed point of R (R1 R R1 = R^-1) inside X', where the fixed point is unique:
+    # R1(x*) = x* and R2(x*) = R(x*) = x* (Definition 6)
+    extra["symmetric"] = True
     d1 = _det(r1.jacobian)
     d2 = _det(rb.factors[1].jacobian)
     extra["det_DR1"] = [_s(d1, dps), f"{float(d1.rad()):.3e}"]
