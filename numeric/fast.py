@@ -313,7 +313,7 @@ class FastReturnMap:
     -----
     Coordinates are the reduced touchdown coordinates ``model.coordinate_names``:
     ``(z, zd)`` or ``(z, theta, zd, thetad)``.  Agreement with the high-precision path is
-    tested to about ``1e-12``.
+    tested to ``1e-13`` (states and Jacobians, 2DoF and 3DoF, against dps 30).
 
     Examples
     --------

@@ -40,8 +40,8 @@ def test_fast_agrees_with_high_precision_return_map(fm2, x):
     for name in ("R1", "R2", "R"):
         a = getattr(fm2, name)(x, jacobian=True)
         b = getattr(hp, name)(x, jacobian=True)
-        assert np.max(np.abs(a.x - _f(b.x))) < 1e-12, name
-        assert np.max(np.abs(a.jacobian - _fm(b.jacobian))) < 1e-11, name
+        assert np.max(np.abs(a.x - _f(b.x))) < 1e-13, name  # float64 Taylor vs MPFR Taylor
+        assert np.max(np.abs(a.jacobian - _fm(b.jacobian))) < 1e-13, name
 
 
 def test_fast_agrees_with_high_precision_3dof():
@@ -50,9 +50,9 @@ def test_fast_agrees_with_high_precision_3dof():
     pol = body_constant(sp.pi / 2 - sp.Rational(10562, 10000))
     x = (0.8717363, -0.0025350, -0.1327134, -0.0191010)
     a = FastReturnMap(slip3d(), pol).R(x, jacobian=True)
-    b = ReturnMap(slip3d(), pol, dps=20).R(x, jacobian=True)
-    assert np.max(np.abs(a.x - _f(b.x))) < 1e-12
-    assert np.max(np.abs(a.jacobian - _fm(b.jacobian))) < 1e-10 * max(1.0, np.max(np.abs(a.jacobian)))
+    b = ReturnMap(slip3d(), pol, dps=30).R(x, jacobian=True)
+    assert np.max(np.abs(a.x - _f(b.x))) < 1e-13
+    assert np.max(np.abs(a.jacobian - _fm(b.jacobian))) < 1e-13 * max(1.0, np.max(np.abs(a.jacobian)))
 
 
 def test_fixed_point_matches_high_precision_newton(fm2):
