@@ -11,7 +11,6 @@ refused in one line.  Output: the ``fixed-point`` contract (``x``, ``coordinates
 from __future__ import annotations
 
 from symfactor.symbolic.errors import InvalidParameter
-from symfactor.symbolic.expressions import parse_params
 from symfactor.symbolic.models import BUILTIN_NAMES, builtin_model
 
 from .cli_common import check_dps, emit_json, parse_vector
@@ -37,8 +36,27 @@ def load_model(name: str, param_items=()):
         model = load_model_file(name)
     else:
         raise InvalidParameter("--model", name, f"one of {list(BUILTIN_NAMES)} or a model file PATH (.toml or .py)")
-    params = parse_params(param_items, allowed={p.name for p in model.parameters})
+    params = _params(param_items, model)
     return model.with_params(**params) if params else model
+
+
+def _params(items, model) -> dict:
+    """``--param NAME=VALUE`` for a model: NAME one of its parameters (which may be called like a
+    constant of the expression language, e.g. the LLS energy ``E``), VALUE a constant expression."""
+    from symfactor.symbolic.expressions import parse_constant
+
+    names = [p.name for p in model.parameters]
+    out = {}
+    for item in items or ():
+        if "=" not in item:
+            raise InvalidParameter("--param", item, "NAME=VALUE, e.g. d=-0.001")
+        name, value = (t.strip() for t in item.split("=", 1))
+        if name not in names:
+            raise InvalidParameter("--param", item, f"NAME one of the parameters of {model.name}: {names}")
+        if name in out:
+            raise InvalidParameter(name, item, "each --param NAME given once")
+        out[name] = parse_constant(value, name)
+    return out
 
 
 def run_fixed_point(args) -> int:

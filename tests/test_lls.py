@@ -169,3 +169,12 @@ def test_bad_parameter_exits_2_with_one_line(capsys):
     assert main(["fixed-point", "--model", "lls", "--param", "d=1", "--json"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "'d'" in err[0]
+
+
+def test_param_named_like_a_constant_is_a_model_parameter(capsys):
+    """The LLS energy is called E (Euler's number in the expression language): --param E=... sets it."""
+    assert main(["fixed-point", "--model", "lls", "--param", "E=1/6400", "--param", "beta=4/5",
+                 "--guess=-0.18,1.96", "--json", "--dps", "15"]) == 0
+    g = json.loads(capsys.readouterr().out)
+    assert g["stability"] == "asymptotically stable" and abs(float(g["x"][1]) - 1.959) < 1e-3
+    assert main(["fixed-point", "--model", "lls", "--param", "gamma=1", "--json"]) == 2
