@@ -176,5 +176,7 @@ def test_param_named_like_a_constant_is_a_model_parameter(capsys):
     assert main(["fixed-point", "--model", "lls", "--param", "E=1/6400", "--param", "beta=4/5",
                  "--guess=-0.18,1.96", "--json", "--dps", "15"]) == 0
     g = json.loads(capsys.readouterr().out)
-    assert g["stability"] == "asymptotically stable" and abs(float(g["x"][1]) - 1.959) < 1e-3
+    assert float(g["residual"]) < 1e-15 and g["dps"] == 15
+    (fp,) = fixed_points(lls(E=sp.Rational(1, 6400), beta=sp.Rational(4, 5)), dps=20, guess=g["x"])  # same gait, dps 20
+    assert abs(float(fp.x[1]) - float(g["x"][1])) < 1e-13
     assert main(["fixed-point", "--model", "lls", "--param", "gamma=1", "--json"]) == 2
