@@ -20,8 +20,6 @@ HybridModel API) and decide, by computation, which of the paper's statements car
 
 from __future__ import annotations
 
-import itertools
-
 import mpmath
 import sympy as sp
 
@@ -46,10 +44,7 @@ _STABLE_GUESS_D0 = ("-0.17", "0.01")
 
 def diagonal_reversors(model, kind="reversal") -> list[tuple[int, ...]]:
     """Sign vectors ``s`` with ``diag(s)`` a reversal (or equivariance) of the stance field (decided)."""
-    ph = model.phases[0]
-    X = list(ph.state)
-    return [s for s in itertools.product((1, -1), repeat=len(X))
-            if check_symmetry(ph, [a * b for a, b in zip(s, X)], kind, model.subs)]
+    return model.diagonal_reversors(kind=kind)
 
 
 def gait_reversal_offsets(signs) -> tuple[list, bool, bool]:

@@ -421,6 +421,17 @@ class HybridModel:
             _VERIFIED[key] = hit
         return hit
 
+    def diagonal_reversors(self, phase: str | None = None, kind: str = "reversal") -> list[tuple[int, ...]]:
+        """The symmetry solver: every sign vector ``s`` with ``diag(s)`` a ``kind`` symmetry of the
+        phase field for the bound parameters (all ``2^n`` decided by :func:`check_symmetry`)."""
+        import itertools
+
+        ph = self.phase(phase) if phase is not None else self.first_phase
+        X = list(ph.state)
+        subs = self.subs
+        return [sg for sg in itertools.product((1, -1), repeat=len(X))
+                if check_symmetry(ph, [a * b for a, b in zip(sg, X)], kind, subs)]
+
     # ------------------------------------------------------------------ access
     @property
     def subs(self) -> dict:
