@@ -191,3 +191,51 @@ def add_parser(subparsers) -> None:
     p.add_argument("--force", action="store_true", help="with --out: replace files symfactor did not write")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(run=run_continuation)
+
+
+# ----------------------------------------------------------------------------- orbit
+def run_orbit(args) -> int:
+    """``orbit --model NAME|PATH --x0 ... --strides N``: iterate ``P`` (contract ``points``, ``status``, ``message``)."""
+    import json
+    import sys
+
+    import mpmath
+
+    from symfactor.numeric.hybrid_map import HybridMap
+    from symfactor.symbolic.errors import SymfactorError
+
+    from .cli_common import check_count
+
+    for opt in _SLIP_ONLY:
+        if getattr(args, opt, None) is not None:
+            raise InvalidParameter(f"--{opt.replace('_', '-')}", getattr(args, opt),
+                                   f"no such option for --model {args.model} (model parameters go through --param)")
+    model = load_model(args.model, getattr(args, "param", []))
+    dps = check_dps(args.dps)
+    P = HybridMap(model, dps=dps)
+    check_count(args.strides, "--strides", 0, 100_000)
+    x = parse_vector(args.x0, "--x0", P.n)
+    if getattr(args, "json", False) and getattr(args, "jsonl", False):
+        raise InvalidParameter("--jsonl", True, "either --json (one object at the end) or --jsonl (streamed lines)")
+    with mpmath.mp.workdps(dps):
+        pts = [[mpmath.mpf(v) for v in x]]
+        status, message = "ok", ""
+        for k in range(args.strides):
+            try:
+                pts.append(list(P(pts[-1]).x))
+            except SymfactorError as exc:
+                status, message = "fell", f"stride {k + 1}: {exc}"
+                break
+            if getattr(args, "jsonl", False):
+                sys.stdout.write(json.dumps({"stride": k + 1, "x": [mpmath.nstr(v, dps) for v in pts[-1]]}) + "\n")
+        obj = {"points": [[mpmath.nstr(v, dps) for v in p] for p in pts], "status": status, "message": message}
+    if getattr(args, "jsonl", False):
+        return 0
+    if args.json:
+        emit_json(obj)
+        return 0
+    print("  ".join(f"{c:>{dps + 4}}" for c in P.coordinates))
+    for p in obj["points"]:
+        print("  ".join(f"{v:>{dps + 4}}" for v in p))
+    print(f"status: {status}" + (f" ({message})" if message else ""))
+    return 0

@@ -234,6 +234,9 @@ def _x0_from_si(units: SlipUnits, parts: list[str], dps: int) -> list[str]:
 
 
 def run_orbit(args) -> int:
+    from .cmd_hybrid import is_hybrid, run_orbit as run_hybrid  # non-SLIP models: proofs/cmd_hybrid.py
+    if is_hybrid(args):
+        return run_hybrid(args)
     units, E0 = _si_setup(args)
     model = _model(args, units, E0)
     policy = policy_from_args(args)

@@ -180,3 +180,18 @@ def test_param_named_like_a_constant_is_a_model_parameter(capsys):
     (fp,) = fixed_points(lls(E=sp.Rational(1, 6400), beta=sp.Rational(4, 5)), dps=20, guess=g["x"])  # same gait, dps 20
     assert abs(float(fp.x[1]) - float(g["x"][1])) < 1e-13
     assert main(["fixed-point", "--model", "lls", "--param", "gamma=1", "--json"]) == 2
+
+
+def test_orbit_command_converges_to_the_stable_gait(gaits_cli, capsys):
+    """Iterating P (orbit) confirms the linear classification of the stable gait, and the ratio of
+    successive deviations tends to its dominant eigenvalue."""
+    stable = next(g for g in gaits_cli if g["stability"] == "asymptotically stable")
+    assert main(["orbit", "--model", "lls", "--x0=-0.2,1.0", "--strides", "40", "--dps", "20", "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["status"] == "ok" and len(obj["points"]) == 41
+    with mpmath.workdps(20):
+        xs = [mpmath.mpf(v) for v in stable["x"]]
+        dev = [max(abs(mpmath.mpf(a) - b) for a, b in zip(p, xs)) for p in obj["points"]]
+        lam = max(abs(mpmath.mpf(e[0])) for e in stable["eigenvalues"])
+        assert dev[-1] < dev[0] * mpmath.mpf(10) ** -6
+        assert abs(dev[-1] / dev[-2] - lam) < mpmath.mpf("0.02")
