@@ -4,18 +4,20 @@ Reads the same operation table as :mod:`.codegen_mpfr` (:data:`symfactor.numeric
 the recurrences listed in :mod:`symfactor.numeric.tape`) and emits plain Python source in the
 subset numba compiles, one C-callable function (``numba.cfunc``) per tape:
 
-* :func:`emit_ode_series` -- ``name(x, order, c)`` (``float64*, int64, float64*``) fills the
+* :func:`emit_ode_series` -- ``name(x, order, c, K)`` (``float64*, int64, float64*, float64*``) fills the
   C-ordered work array ``c`` of shape ``(n_nodes, order + 1)`` with the Taylor coefficients
   ``0..order`` of every node of an ``"ode"`` tape started at ``x``: rows ``0..n-1`` are the
   solution's (``x_{k+1} = f_k / (k + 1)``), auxiliary outputs are the rows :attr:`Tape.aux`.
   Convolutions are loops over ``c[a, j] * c[b, k - j]``; plain IEEE double arithmetic (no
   ``fsum``).
-* :func:`emit_map_eval` -- ``name(x, out)`` (``float64*, float64*``) writes the values of a
+* :func:`emit_map_eval` -- ``name(x, out, K)`` (``float64*, float64*, float64*``) writes the values of a
   ``"map"`` tape's expressions at the point ``x`` (order 0, straight-line code).
 
 The kernels (:mod:`.float_stance`) call these through their addresses, so one compiled
-integrator serves every model and a new model only compiles its small tape functions.  Constants
-are written as exact ``float`` literals (``repr`` of the double nearest to the exact SymPy value).
+integrator serves every model and a new model only compiles its small tape functions.  The
+tape's constants are read from the array ``K`` (:func:`float_constants`: the doubles nearest to
+the exact SymPy values), so that a family of models differing only in parameter values (a sweep
+over ``gamma``) shares one compiled function.
 """
 
 from __future__ import annotations
@@ -27,13 +29,20 @@ from symfactor.symbolic.errors import InvalidParameter
 __all__ = ["emit_ode_series", "emit_map_eval", "float_constants", "ODE_SIGNATURE", "MAP_SIGNATURE"]
 
 #: numba signatures of the generated functions (text, evaluated where numba is imported).
-ODE_SIGNATURE = "types.void(types.CPointer(types.float64), types.int64, types.CPointer(types.float64))"
-MAP_SIGNATURE = "types.void(types.CPointer(types.float64), types.CPointer(types.float64))"
+ODE_SIGNATURE = ("types.void(types.CPointer(types.float64), types.int64, types.CPointer(types.float64), "
+                 "types.CPointer(types.float64))")
+MAP_SIGNATURE = "types.void(types.CPointer(types.float64), types.CPointer(types.float64), types.CPointer(types.float64))"
 
 
 def float_constants(tape) -> list:
-    """The tape's exact constants as float literals (``repr``: exact round trip)."""
-    return [repr(float(sp.N(c, 30))) for c in tape.constants]
+    """The tape's exact constants as the nearest doubles (passed to the callbacks as the array ``K``)."""
+    return [float(sp.N(c, 30)) for c in tape.constants] or [0.0]
+
+
+def _K(tape) -> list:
+    """References ``K[i]`` to the constants array (so the code of a model family -- the same
+    expressions with other parameter values -- is one compiled function)."""
+    return [f"K[{i}]" for i in range(len(tape.constants))]
 
 
 def _order0(op, val, K):
@@ -63,15 +72,16 @@ def _order0(op, val, K):
 
 
 def emit_ode_series(tape, name: str) -> str:
-    """Source of the C callback ``name(x, order, c)`` for an ``"ode"`` tape (see module docstring)."""
+    """Source of the C callback ``name(x, order, c, K)`` for an ``"ode"`` tape (see module docstring)."""
     if tape.mode != "ode":
         raise InvalidParameter("tape", tape.mode, "an 'ode' tape")
-    K = float_constants(tape)
+    K = _K(tape)
     n_in = len(tape.inputs)
     C = lambda i, j: f"c[{i}, {j}]"  # noqa: E731
-    L = [f"def {name}(xp, order, cp):",
+    L = [f"def {name}(xp, order, cp, kp):",
          f"    x = carray(xp, ({n_in},))",
-         f"    c = carray(cp, ({tape.n_nodes}, order + 1))"]
+         f"    c = carray(cp, ({tape.n_nodes}, order + 1))",
+         f"    K = carray(kp, ({max(1, len(tape.constants))},))"]
     for i in range(n_in):
         L.append(f"    c[{i}, 0] = x[{i}]")
     for op in tape.ops:
@@ -153,13 +163,14 @@ def emit_ode_series(tape, name: str) -> str:
 
 
 def emit_map_eval(tape, name: str) -> str:
-    """Source of the C callback ``name(x, out)`` evaluating a ``"map"`` tape at ``x`` (order 0)."""
+    """Source of the C callback ``name(x, out, K)`` evaluating a ``"map"`` tape at ``x`` (order 0)."""
     if tape.mode != "map":
         raise InvalidParameter("tape", tape.mode, "a 'map' tape")
-    K = float_constants(tape)
-    L = [f"def {name}(xp, outp):",
+    K = _K(tape)
+    L = [f"def {name}(xp, outp, kp):",
          f"    x = carray(xp, ({len(tape.inputs)},))",
-         f"    out = carray(outp, ({len(tape.outputs)},))"]
+         f"    out = carray(outp, ({len(tape.outputs)},))",
+         f"    K = carray(kp, ({max(1, len(tape.constants))},))"]
     for i in range(len(tape.inputs)):
         L.append(f"    v{i} = x[{i}]")
     for op in tape.ops:

@@ -274,10 +274,14 @@ def float_stance_model(model: SlipModel) -> tuple:
                     ("field", codegen_float.emit_map_eval(F, "field"), codegen_float.MAP_SIGNATURE),
                     ("event_grad", codegen_float.emit_map_eval(G, "event_grad"), codegen_float.MAP_SIGNATURE)])
     rows = [-1 if k < 0 else int(Jt.aux[k]) for _i, _j, k, _c in entries]
-    MI = np.array([cb["series_state"][0], cb["series_jac"][0], cb["field"][0], cb["event_grad"][0],
-                   S.aux[0], S.n_nodes, Jt.aux[0], Jt.n_nodes, X.index(z_sym), n, len(entries)]
-                  + [e[0] for e in entries] + [e[1] for e in entries] + rows, dtype=np.int64)
-    MF = np.array([e[3] for e in entries] or [0.0], dtype=np.float64)
+    consts = [[e[3] for e in entries]] + [codegen_float.float_constants(tp) for tp in (S, Jt, F, G)]
+    offsets = np.cumsum([0] + [len(c) for c in consts])
+    header = [cb["series_state"][0], cb["series_jac"][0], cb["field"][0], cb["event_grad"][0],
+              S.aux[0], S.n_nodes, Jt.aux[0], Jt.n_nodes, X.index(z_sym), n, len(entries), offsets[0]]
+    for k in range(1, 5):
+        header += [offsets[k], len(consts[k])]
+    MI = np.array(header + [e[0] for e in entries] + [e[1] for e in entries] + rows, dtype=np.int64)
+    MF = np.array([v for c in consts for v in c] or [0.0], dtype=np.float64)
     M = (MI, MF, cb)  # cb keeps the compiled callbacks (and so their addresses) alive
     if len(_MODELS) > 64:
         _MODELS.clear()

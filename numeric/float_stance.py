@@ -26,12 +26,14 @@ event-time correction :math:`D\\hat F_1 = \\Phi + \\hat f_1(x_e)\\nabla t`,
 :math:`\\nabla t = -\\nabla g\\,\\Phi / (\\nabla g\\cdot\\hat f_1)`.
 
 The model is passed as two arrays built by :func:`symfactor.numeric.fast.float_stance_model`:
-``MI`` (int64) ``= [S, J, F, G, S_event, S_nodes, J_event, J_nodes, z_index, n, nnz, NZ_I...,
-NZ_J..., NZ_ROW...]`` -- the addresses of the state tape (``S``, event as auxiliary output), of
-the tape with the entries of ``D_x f`` as further outputs (``J``), of the field (``F``) and of the
-event gradient (``G``), their event rows and node counts, and the sparsity of ``D_x f`` (entry
-``e`` at ``(NZ_I[e], NZ_J[e])`` is row ``NZ_ROW[e]`` of ``J``'s work array, or the constant
-``MF[e]`` where ``NZ_ROW[e] < 0``); ``MF`` (float64) the constants.
+``MI`` (int64) ``= [S, J, F, G, S_event, S_nodes, J_event, J_nodes, z_index, n, nnz, off_nz,
+off_S, len_S, off_J, len_J, off_F, len_F, off_G, len_G, NZ_I..., NZ_J..., NZ_ROW...]`` -- the
+addresses of the state tape (``S``, event as auxiliary output), of the tape with the entries of
+``D_x f`` as further outputs (``J``), of the field (``F``) and of the event gradient (``G``),
+their event rows and node counts, and the sparsity of ``D_x f`` (entry ``e`` at
+``(NZ_I[e], NZ_J[e])`` is row ``NZ_ROW[e]`` of ``J``'s work array, or a constant where
+``NZ_ROW[e] < 0``); ``MF`` (float64) holds those constants and each tape's constants array
+at the offsets and lengths given in ``MI``.
 
 Status codes (``STATUS_*``) are turned into the library's exceptions by :mod:`symfactor.numeric.fast`.
 """
@@ -264,9 +266,14 @@ def _integrate(x0, jac, t_max, order, MI, MF, xe, DF, res):
     z_index = MI[8]
     n = MI[9]
     nnz = MI[10]
-    NZ_I = MI[11:11 + nnz]
-    NZ_J = MI[11 + nnz:11 + 2 * nnz]
-    NZ_ROW = MI[11 + 2 * nnz:11 + 3 * nnz]
+    NZ_I = MI[20:20 + nnz]
+    NZ_J = MI[20 + nnz:20 + 2 * nnz]
+    NZ_ROW = MI[20 + 2 * nnz:20 + 3 * nnz]
+    NZ_CONST = MF[MI[11]:MI[11] + nnz]
+    S_K = MF[MI[12]:MI[12] + MI[13]]
+    J_K = MF[MI[14]:MI[14] + MI[15]]
+    F_K = MF[MI[16]:MI[16] + MI[17]]
+    G_K = MF[MI[18]:MI[18] + MI[19]]
     aux = J_event if jac else S_event
     c = np.zeros((J_nodes if jac else S_nodes, order + 1))
     state = np.zeros(n)
@@ -285,7 +292,7 @@ def _integrate(x0, jac, t_max, order, MI, MF, xe, DF, res):
     res[1] = 0.0
     res[2] = 0.0
     c0 = np.zeros((S_nodes, 1))  # the callback reads the column count from ``order``
-    _call_ode(S_fn, state, 0, c0)
+    _call_ode(S_fn, state, 0, c0, S_K)
     g0 = c0[S_event, 0]
     if not g0 <= TOL_SECTION:
         res[1] = g0
@@ -299,9 +306,9 @@ def _integrate(x0, jac, t_max, order, MI, MF, xe, DF, res):
             res[0] = t
             return STATUS_STEPS
         if jac:
-            _call_ode(J_fn, state, order, c)
+            _call_ode(J_fn, state, order, c, J_K)
         else:
-            _call_ode(S_fn, state, order, c)
+            _call_ode(S_fn, state, order, c, S_K)
         for i in range(n):
             for k in range(order + 1):
                 if not math.isfinite(c[i, k]):
@@ -310,7 +317,7 @@ def _integrate(x0, jac, t_max, order, MI, MF, xe, DF, res):
         if jac:
             for r in range(n * n):
                 P[r, 0] = Phi[r]
-            _phi_series(c, P, order, n, NZ_I, NZ_J, NZ_ROW, MF)
+            _phi_series(c, P, order, n, NZ_I, NZ_J, NZ_ROW, NZ_CONST)
         h = _step_size(c, n, order, max(t_max - t, 1e-300))
         steps += 1
         res[2] = steps
@@ -358,9 +365,9 @@ def _integrate(x0, jac, t_max, order, MI, MF, xe, DF, res):
             if jac:
                 _advance(P, n * n, order, tau, Phi)
                 fe = np.empty(n)
-                _call_map(F_fn, state, fe)
+                _call_map(F_fn, state, fe, F_K)
                 gg = np.empty(n)
-                _call_map(G_fn, state, gg)
+                _call_map(G_fn, state, gg, G_K)
                 den = 0.0
                 for i in range(n):
                     den += gg[i] * fe[i]

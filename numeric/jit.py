@@ -183,30 +183,32 @@ from numba.extending import intrinsic as _intrinsic
 
 
 @_intrinsic
-def _call_ode(typingctx, addr, x, order, c):
-    """``f(x.data, order, c.data)`` for the C callback at ``addr`` (ODE tape signature)."""
-    sig = _types.void(addr, x, order, c)
+def _call_ode(typingctx, addr, x, order, c, K):
+    """``f(x.data, order, c.data, K.data)`` for the C callback at ``addr`` (ODE tape signature)."""
+    sig = _types.void(addr, x, order, c, K)
 
     def codegen(context, builder, signature, args):
         xd = context.make_array(signature.args[1])(context, builder, args[1]).data
         cd = context.make_array(signature.args[3])(context, builder, args[3]).data
-        fnty = _ir.FunctionType(_ir.VoidType(), [xd.type, _ir.IntType(64), cd.type])
-        builder.call(builder.inttoptr(args[0], fnty.as_pointer()), [xd, args[2], cd])
+        kd = context.make_array(signature.args[4])(context, builder, args[4]).data
+        fnty = _ir.FunctionType(_ir.VoidType(), [xd.type, _ir.IntType(64), cd.type, kd.type])
+        builder.call(builder.inttoptr(args[0], fnty.as_pointer()), [xd, args[2], cd, kd])
         return context.get_dummy_value()
 
     return sig, codegen
 
 
 @_intrinsic
-def _call_map(typingctx, addr, x, out):
-    """``f(x.data, out.data)`` for the C callback at ``addr`` (map tape signature)."""
-    sig = _types.void(addr, x, out)
+def _call_map(typingctx, addr, x, out, K):
+    """``f(x.data, out.data, K.data)`` for the C callback at ``addr`` (map tape signature)."""
+    sig = _types.void(addr, x, out, K)
 
     def codegen(context, builder, signature, args):
         xd = context.make_array(signature.args[1])(context, builder, args[1]).data
         od = context.make_array(signature.args[2])(context, builder, args[2]).data
-        fnty = _ir.FunctionType(_ir.VoidType(), [xd.type, od.type])
-        builder.call(builder.inttoptr(args[0], fnty.as_pointer()), [xd, od])
+        kd = context.make_array(signature.args[3])(context, builder, args[3]).data
+        fnty = _ir.FunctionType(_ir.VoidType(), [xd.type, od.type, kd.type])
+        builder.call(builder.inttoptr(args[0], fnty.as_pointer()), [xd, od, kd])
         return context.get_dummy_value()
 
     return sig, codegen

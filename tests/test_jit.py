@@ -45,7 +45,8 @@ def test_float_code_of_every_operation_matches_the_mpfr_tape():
     order = 16
     x = np.array([0.3, -0.7])
     c = np.zeros((tape.n_nodes, order + 1))
-    cb["s"][1].ctypes(_ptr(x), order, _ptr(c))
+    K = np.array(codegen_float.float_constants(tape))
+    cb["s"][1].ctypes(_ptr(x), order, _ptr(c), _ptr(K))
     with mpfr_context(prec_bits(60)):
         state, aux = tape.series_aux([to_mpfr(0.3), to_mpfr(-0.7)], order)
         ref = [[float(to_mpf(v)) for v in row] for row in (*state, *aux)]
@@ -60,7 +61,7 @@ def test_map_code_matches_sympy_evaluation():
     tape = compile_tape(exprs, [a, b], mode="map")
     cb = jit.callbacks([("g", codegen_float.emit_map_eval(tape, "g"), codegen_float.MAP_SIGNATURE)], "test")
     x, out = np.array([0.25, 1.5]), np.zeros(2)
-    cb["g"][1].ctypes(_ptr(x), _ptr(out))
+    cb["g"][1].ctypes(_ptr(x), _ptr(out), _ptr(np.array(codegen_float.float_constants(tape))))
     ref = [float(e.subs({a: sp.Rational(1, 4), b: sp.Rational(3, 2)}).evalf(30)) for e in exprs]
     assert np.max(np.abs(out - ref)) < 1e-15
 
@@ -135,8 +136,20 @@ def test_batch_rows_fail_alone_and_bad_starts_are_refused():
         fm.stance(not_compressing)
 
 
-def test_model_data_is_cached_per_model():
+def test_model_data_is_cached_per_model_and_code_shared_by_parameter_values():
     assert float_stance_model(slip2d()) is float_stance_model(slip2d())
+    a, b = float_stance_model(slip2d()), float_stance_model(slip2d(gamma=sp.Rational(53, 4)))
+    assert a[0][:4].tolist() == b[0][:4].tolist()  # same compiled callbacks (constants are data)
+    assert not np.array_equal(a[1], b[1])  # other constants
+
+
+def test_a_parameter_family_runs_with_its_own_constants():
+    """gamma = 53/4 through the shared code vs the MPFR path of that model."""
+    m = slip2d(gamma=sp.Rational(53, 4))
+    x0 = _mp_touchdown(m, ("0.8772", "-0.0764"))
+    t, xe, _ = FastReturnMap(m, rhex(14, 1, sp.pi)).stance(np.array([float(v) for v in x0]))
+    hp = integrate_stance(m, x0, dps=30)
+    assert abs(t - float(hp.t)) < 2e-14 and np.max(np.abs(xe - np.array([float(v) for v in hp.x]))) < 2e-14
 
 
 def test_cache_dir_honours_env_and_falls_back(tmp_path, monkeypatch):
