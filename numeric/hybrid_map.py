@@ -48,10 +48,8 @@ class MapEvaluation:
     event_residuals : tuple of mpf
         The guard re-evaluated at each event state.
     states : tuple of tuple of mpf
-        The full state after each transition (before its reset).
-    first : tuple of mpf or None
-        ``Pi`` applied after the first transition when the cycle has one (no ``post``): the
-        liftoff reading used for symmetry tests.
+        The full state at each event (before its reset); ``states[0]`` feeds the section's
+        symmetry test.
     dps : int
     """
 
