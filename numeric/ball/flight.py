@@ -66,6 +66,19 @@ class BallPolicy:
 _CACHE: dict = {}
 
 
+def _identically_zero(expr: sp.Expr, syms) -> bool:
+    """``expr == 0`` identically: ``False`` at once when it is clearly non-zero at a sample liftoff
+    state (evaluated to 30 digits; a non-zero value refutes the identity), otherwise ``simplify``."""
+    sample = dict(zip(syms, (sp.Rational(7, 8), sp.Rational(-1, 10), sp.Rational(1, 100), sp.Rational(-1, 50))))
+    try:
+        v = sp.N(expr.subs(sample), 30)
+        if v.is_number and v.is_finite and abs(complex(v)) > 1e-15:
+            return False
+    except (TypeError, ValueError, ArithmeticError):
+        pass
+    return bool(sp.simplify(expr) == 0)
+
+
 def ball_policy(model: SlipModel, policy) -> BallPolicy:
     """Compile ``policy`` (a SymPy :class:`Policy`) for ``model`` into ball functions (cached).
 
@@ -98,7 +111,7 @@ def ball_policy(model: SlipModel, policy) -> BallPolicy:
             dflow_dx0=tuple(tuple(compile_expr(sp.diff(v, s), args) for s in X0) for v in flow),
             dflow_dt=tuple(compile_expr(sp.diff(v, T_SYM), args) for v in flow),
             active_after=policy.active_after, n=len(X0), name=policy.name or str(policy.expr), expr=phi,
-            zero_at_liftoff=bool(sp.simplify(h2.subs(T_SYM, 0)) == 0),
+            zero_at_liftoff=_identically_zero(h2.subs(T_SYM, 0), X0),
         )
     except InvalidParameter as exc:
         raise InvalidPolicy(f"policy {policy.name or policy.expr}: {exc}") from None
