@@ -193,3 +193,19 @@ def test_touchdown_enclosure_contains_mpfr_dps60(k, alpha):
             assert enc.x[i].contains(to_ball(ref.x[i]))
             for j in range(2):
                 assert enc.jacobian[i][j].contains(to_ball(ref.jacobian[i, j]))
+
+
+def test_jacobian_pass_precision_does_not_change_the_theorem(centre_half, proof_half):
+    """DR(X) enclosed at the full Arb precision (one pass) and at the default lower one: same verdict
+    and class, overlapping Jacobian enclosures, the full-precision one the tighter."""
+    from symfactor.numeric.ball.proof import jacobian_prec_for
+
+    assert proof_half.details["jacobian_prec"] == jacobian_prec_for(30) < proof_half.prec
+    full = prove_fixed_point(slip2d(), _pol("1/2"), dps=30, center=centre_half, claim="asymptotically stable",
+                             keep_jacobian=True, jacobian_prec=proof_half.prec)
+    assert (full.verdict, full.stability) == (proof_half.verdict, proof_half.stability) == ("proved", "asymptotically stable")
+    with workprec(full.prec):
+        for i in range(2):
+            for j in range(2):
+                lo, hi = proof_half.jacobian[i][j], full.jacobian[i][j]
+                assert lo.overlaps(hi) and hi.rad() < lo.rad()
