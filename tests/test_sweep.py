@@ -111,14 +111,14 @@ import sys, sympy as sp
 from symfactor.numeric.sweep import SweepSpec, run_sweep
 from symfactor.symbolic.models import slip2d
 from symfactor.symbolic.policy import constant_angle, rhex
-spec = SweepSpec.build(slip2d(), constant_angle(), ["gamma=15:16:2", "beta=0.46:0.48:2"], chunks=(1, 1),
+spec = SweepSpec.build(slip2d(), constant_angle(), ["gamma=15:16:2", "beta=0.45:0.48:4"], chunks=(1, 1),
                        out=sys.argv[1])
 run_sweep(spec, workers=1, processes=False)
 """
 
 
 def _spec(out):
-    return SweepSpec.build(slip2d(), constant_angle(), ["gamma=15:16:2", "beta=0.46:0.48:2"], chunks=(1, 1),
+    return SweepSpec.build(slip2d(), constant_angle(), ["gamma=15:16:2", "beta=0.45:0.48:4"], chunks=(1, 1),
                            out=str(out))
 
 
@@ -132,16 +132,16 @@ def test_resume_after_interruption_skips_finished_chunks(tmp_path, client):
         while time.monotonic() < deadline and proc.poll() is None:
             if markers.exists() and any(p.suffix == ".json" for p in markers.iterdir()):
                 break
-            time.sleep(0.05)
+            time.sleep(0.005)
     finally:
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
     done = {p.name: p.read_bytes() for p in markers.glob("*.json")}
-    assert 1 <= len(done) < 4, "the interruption must leave some chunks finished and some not"
+    assert 1 <= len(done) < 8, "the interruption must leave some chunks finished and some not"
     spec = _spec(out)
     stats = run_sweep(spec, client=client)
-    assert stats["skipped"] == len(done) and stats["computed"] == 4 - len(done)
+    assert stats["skipped"] == len(done) and stats["computed"] == 8 - len(done)
     assert {p.name: p.read_bytes() for p in markers.glob("*.json") if p.name in done} == done  # untouched
     ds = open_atlas(out).load()
     assert np.all(ds["n_fixed_points"].values >= 2)
@@ -153,8 +153,8 @@ def test_resume_after_interruption_skips_finished_chunks(tmp_path, client):
     assert (ds["stability"].values[sl] == blk["stability"]).all()
     # a third run has nothing left to do
     again = run_sweep(spec, client=client)
-    assert again["computed"] == 0 and again["skipped"] == 4
-    assert len(chunk_ids(spec)) == 4 and (out / ATLAS).is_dir()
+    assert again["computed"] == 0 and again["skipped"] == 8
+    assert len(chunk_ids(spec)) == 8 and (out / ATLAS).is_dir()
 
 
 def test_sparse_scan_with_backward_continuation_finds_the_same_fixed_points(tmp_path, client):
@@ -168,3 +168,16 @@ def test_sparse_scan_with_backward_continuation_finds_the_same_fixed_points(tmp_
     assert (sparse["n_fixed_points"].values == full["n_fixed_points"].values).all()
     np.testing.assert_allclose(sparse["x"].values, full["x"].values, rtol=0, atol=1e-10)
     assert (sparse["stability"].values == full["stability"].values).all()
+
+
+def test_mpfr_arithmetic_sweep_agrees_with_float64(tmp_path, client):
+    """--arith mpfr (MPFR scan + Newton at 20 digits, Taylor integrator) against the float64 atlas."""
+    grid = ["k=0.75:0.75:1"]
+    f = sweep(slip2d(), rhex(14, None, sp.pi), grid, out=tmp_path / "f", client=client).load()
+    m = sweep(slip2d(), rhex(14, None, sp.pi), grid, out=tmp_path / "m", client=client, arith="mpfr", dps=20).load()
+    assert m.attrs["arith"] == "mpfr" and m.attrs["dps"] == 20
+    assert int(m["n_fixed_points"].values[0]) == int(f["n_fixed_points"].values[0]) >= 4
+    np.testing.assert_allclose(m["x"].values, f["x"].values, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(m["abs_det"].values, f["abs_det"].values, rtol=1e-8)
+    assert (m["stability"].values == f["stability"].values).all()
+    assert np.nanmax(m["residual"].values) < 1e-18

@@ -18,7 +18,7 @@ import sympy as sp
 
 from symfactor.numeric.sweep import MARKERS, SweepSpec, _chunk_slices, _solve_block, chunk_ids, open_atlas, run_sweep
 from symfactor.symbolic.models import slip2d
-from symfactor.symbolic.policy import constant_angle
+from symfactor.symbolic.policy import rhex
 
 DASK = shutil.which("dask")
 pytestmark = pytest.mark.skipif(DASK is None, reason="the dask command-line tool is not installed")
@@ -67,7 +67,7 @@ def cluster(tmp_path):
                 p.send_signal(signal.SIGTERM)
         for p in procs:
             try:
-                p.wait(timeout=20)
+                p.wait(timeout=8)
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait(timeout=10)
@@ -77,8 +77,11 @@ def cluster(tmp_path):
 
 def test_sweep_on_a_real_cluster_survives_a_killed_worker(tmp_path, cluster):
     out = tmp_path / "atlas"
-    spec = SweepSpec.build(slip2d(), constant_angle(), ["gamma=15:16:2", "beta=0.46:0.48:2"], chunks=(1, 1),
+    # 3 chunks of 2 grid points (each chunk ~0.5 s: a window wide enough to kill a worker inside it)
+    spec = SweepSpec.build(slip2d(), rhex(None, None, sp.pi), ["k=0.75:1.25:3", "omega=13:15:2"], chunks=(1, 2),
                            out=str(out))
+    workers = set(cluster.run(os.getpid).values())
+    assert len(workers) == 2
     result, error = {}, []
 
     def run():
@@ -102,19 +105,18 @@ def test_sweep_on_a_real_cluster_survives_a_killed_worker(tmp_path, cluster):
         time.sleep(0.02)
     assert victim is not None, "no chunk was seen in progress"
     chunk, pid = victim
-    workers = set(cluster.run(os.getpid).values())
     assert pid in workers and pid != os.getpid()
     os.kill(pid, signal.SIGKILL)  # a dask worker process this test started (via its nanny)
     th.join(timeout=180)
     assert not th.is_alive() and not error, error
-    assert result["computed"] + result["skipped"] == 4
+    assert result["computed"] + result["skipped"] == 3
     starts = {c: sorted(p.name for p in markers.iterdir() if re.fullmatch(rf"{c}\.started\.\d+", p.name)) for c in
               ("_".join(map(str, cid)) for cid in chunk_ids(spec))}
     assert len(starts[chunk]) == 2, starts  # the killed chunk was computed again, on another process
     assert all(len(v) == 1 for c, v in starts.items() if c != chunk), starts  # no other chunk was redone
     assert all((markers / f"{c}.json").exists() for c in starts)
     ds = open_atlas(out).load()
-    assert np.all(ds["n_fixed_points"].values >= 2)
+    assert np.all(ds["n_fixed_points"].values >= 3)
     cid = tuple(int(v) for v in chunk.split("_"))
     blk, _ = _solve_block(spec, _chunk_slices(spec, cid))
     sl = _chunk_slices(spec, cid)
