@@ -711,7 +711,7 @@ class FastReturnMap:
         if not isinstance(n, (int, np.integer)) or n < 0:
             raise InvalidParameter("n", n, "a non-negative number of strides")
         X = self._as_batch(X0, "X0").copy()
-        if X.shape[0] <= 4:  # few orbits: the scalar pure-Python stance is faster than a batch
+        if X.shape[0] <= 4:  # few orbits: stride by stride per orbit (the same compiled integrator)
             return [self._orbit_scalar(x, n) for x in X]
         B = X.shape[0]
         pts = np.full((n + 1, B, self.n), np.nan)
