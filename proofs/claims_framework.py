@@ -95,7 +95,23 @@ class ThresholdOscillator:
         if mpmath.mpf(self.damping) == 0 and mpmath.mpf(self.shear) == 0:
             c, s = mpmath.cos(t), mpmath.sin(t)
             return mpmath.matrix([[c, s], [-s, c]])
-        return mpmath.expm(self.A * t)
+        # 2 x 2 closed form (Cayley-Hamilton): exp(M) = e^m (C I + S (M - m I)), m = tr M / 2,
+        # d^2 = m^2 - det M, C = cosh d, S = sinh(d)/d (cos, sin for d^2 < 0; C = S = 1 at d = 0);
+        # the same matrix as mpmath.expm at a fraction of its cost (h is scanned on a fine grid)
+        M = self.A * t
+        m = (M[0, 0] + M[1, 1]) / 2
+        d2 = m * m - (M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0])
+        if d2 > 0:
+            d = mpmath.sqrt(d2)
+            C, S = mpmath.cosh(d), mpmath.sinh(d) / d
+        elif d2 < 0:
+            d = mpmath.sqrt(-d2)
+            C, S = mpmath.cos(d), mpmath.sin(d) / d
+        else:
+            C, S = mpmath.mpf(1), mpmath.mpf(1)
+        e = mpmath.exp(m)
+        return mpmath.matrix([[e * (C + S * (M[0, 0] - m)), e * S * M[0, 1]],
+                              [e * S * M[1, 0], e * (C + S * (M[1, 1] - m))]])
 
     def flow(self, x0, t):
         P = self.stm(t)
