@@ -42,6 +42,7 @@ from symfactor.symbolic.policy import Policy
 
 from ._util import check_dps, exact_constant, fmt_vector, mp_const
 from .flight import compile_policy, h2, to_mpf_vector, touchdown
+from .newton import newton
 from .return_map import ReturnMap
 
 __all__ = ["FixedPoint", "NoSymmetricFixedPoint", "find_fixed_point", "find_fixed_points", "symmetric_candidates",
@@ -628,21 +629,15 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
 
 
 # ----------------------------------------------------------------------------- Newton
-def _solve(M, v):
-    return mpmath.lu_solve(M, v)
-
-
 def _newton(rm: ReturnMap, x, tol, max_iter):
-    """Damped Newton on R(x) - x with precision doubling; returns (x, res, iterations, history, R result).
+    """Damped Newton on R(x) - x with the precision ladder of :func:`symfactor.numeric.newton.newton`;
+    returns (x, res, iterations, history, R result).
 
-    Early iterates are evaluated at a precision matched to the digits they can gain (about twice
-    the current number of correct digits plus a margin, at least 15): quadratic convergence means
-    a step from a residual 10^-d yields at most ~2d digits.  The last evaluations, and the returned
-    residual and Jacobian, are always at the full working precision of ``rm``.
+    The last evaluations, and the returned residual and Jacobian, are always at the full working
+    precision of ``rm``.
     """
     n = rm.n
     eye = mpmath.eye(n)
-    history = []
     maps = {rm.dps: rm}
 
     def at(p):
@@ -654,53 +649,10 @@ def _newton(rm: ReturnMap, x, tol, max_iter):
         with mp.workdps(p + 8):
             rr = at(p).R(xx, jacobian=True)
             FF = [rr.x[i] - xx[i] for i in range(n)]
-            return rr, FF, max(abs(v) for v in FF)
+        return FF, rr.jacobian - eye, rr
 
-    full = rm.dps
-    p = min(full, 15)
-    it = 0
-    r, F, res = evaluate(p, x)
-    while True:
-        history.append(res)
-        if p == full and res <= tol:
-            break
-        if it >= max_iter:
-            break
-        if p < full and res <= mpmath.mpf(10) ** (-(p - 3)):
-            # at the precision floor of this level: re-evaluate at a higher precision, no step
-            p = min(full, 2 * p + 8)
-            r, F, res = evaluate(p, x)
-            history.pop()
-            continue
-        J = r.jacobian - eye
-        try:
-            step = _solve(J, mpmath.matrix(F))
-        except ZeroDivisionError:
-            raise NoConvergence("fixed-point Newton", mpmath.nstr(res, 5), mpmath.nstr(tol, 5), it,
-                                "D R - I is singular (an eigenvalue 1)") from None
-        digits = int(-mpmath.log10(res)) if res > 0 else full
-        pn = min(full, max(p, 2 * digits + 8))
-        lam = mpmath.mpf(1)
-        accepted = False
-        for _ in range(12):
-            xn = tuple(x[i] - lam * step[i] for i in range(n))
-            try:
-                rn, Fn, resn = evaluate(pn, xn)
-            except SymfactorError:
-                lam /= 2
-                continue
-            if resn < res or resn <= tol:
-                accepted = True
-                break
-            lam /= 2
-        it += 1
-        if not accepted:
-            break
-        x, r, F, res, p = xn, rn, Fn, resn, pn
-    if p != full:
-        r, F, res = evaluate(full, x)
-        history.append(res)
-    return x, res, it, tuple(history), r
+    nr = newton(evaluate, x, dps=rm.dps, tol=tol, max_iter=max_iter, singular="D R - I is singular (an eigenvalue 1)")
+    return nr.x, nr.residual, nr.iterations, nr.history, nr.evaluation
 
 
 def _check_tol(tol):

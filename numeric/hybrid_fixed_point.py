@@ -29,6 +29,7 @@ from symfactor.symbolic.models.hybrid import HybridModel
 from ._util import check_dps
 from .fixed_point import classify
 from .hybrid_map import HybridMap
+from .newton import newton as ladder_newton
 from .taylor import cached_tape, compile_tape, mpfr_context, prec_bits, to_mpf, to_mpfr
 
 __all__ = ["HybridFixedPoint", "newton", "scan", "fixed_points", "fixed_point_at", "symmetry_defect", "SCAN_DPS"]
@@ -116,7 +117,8 @@ def _eval(hmap: HybridMap, x, jacobian=True):
 
 
 def newton(hmap: HybridMap, x, *, tol=None, max_iter: int = 40):
-    """Damped Newton on ``P(x) - x`` with rising precision; returns ``(x, residual, iterations, history, eval)``.
+    """Damped Newton on ``P(x) - x`` with the precision ladder of :func:`symfactor.numeric.newton.newton`;
+    returns ``(x, residual, iterations, history, eval)``.
 
     Raises
     ------
@@ -126,60 +128,20 @@ def newton(hmap: HybridMap, x, *, tol=None, max_iter: int = 40):
     full = hmap.dps
     tol = mpmath.mpf(10) ** (-full) if tol is None else mpmath.mpf(tol)
     maps = {full: hmap}
+    eye = mpmath.eye(hmap.n)
 
-    def at(p):
+    def evaluate(p, xx):
         if p not in maps:
             maps[p] = hmap.at(p)
-        return maps[p]
+        r, F, _ = _eval(maps[p], xx)
+        return F, r.jacobian - eye, r
 
-    p = min(full, 15)
-    with mp.workdps(full + 8):
-        x = [mpmath.mpf(v) for v in x]
-        r, F, res = _eval(at(p), x)
-        history, it = [], 0
-        while True:
-            history.append(res)
-            if p == full and res <= tol:
-                break
-            if it >= max_iter:
-                break
-            if p < full and res <= mpmath.mpf(10) ** (-(p - 3)):
-                p = min(full, 2 * p + 8)
-                r, F, res = _eval(at(p), x)
-                history.pop()
-                continue
-            A = r.jacobian - mpmath.eye(hmap.n)
-            try:
-                step = mpmath.lu_solve(A, mpmath.matrix(F))
-            except ZeroDivisionError:
-                raise NoConvergence("fixed-point Newton", mpmath.nstr(res, 5), mpmath.nstr(tol, 5), it,
-                                    "DP - I is singular (an eigenvalue 1: use a section that removes the "
-                                    "conserved quantity)") from None
-            digits = int(-mpmath.log10(res)) if res > 0 else full
-            pn = min(full, max(p, 2 * digits + 8))
-            lam, accepted = mpmath.mpf(1), False
-            for _ in range(12):
-                xn = [x[i] - lam * step[i] for i in range(hmap.n)]
-                try:
-                    rn, Fn, resn = _eval(at(pn), xn)
-                except SymfactorError:
-                    lam /= 2
-                    continue
-                if resn < res or resn <= tol:
-                    accepted = True
-                    break
-                lam /= 2
-            it += 1
-            if not accepted:
-                break
-            x, r, F, res, p = xn, rn, Fn, resn, pn
-        if p != full:
-            r, F, res = _eval(at(full), x)
-            history.append(res)
-        if not res <= tol:
-            raise NoConvergence("fixed-point Newton on P(x) - x", mpmath.nstr(res, 5), mpmath.nstr(tol, 5), it,
-                                "try another --guess or a higher --dps")
-        return tuple(x), res, it, tuple(history), r
+    nr = ladder_newton(evaluate, x, dps=full, tol=tol, max_iter=max_iter,
+                       singular="DP - I is singular (an eigenvalue 1: use a section that removes the conserved quantity)")
+    if not nr.converged:
+        raise NoConvergence("fixed-point Newton on P(x) - x", mpmath.nstr(nr.residual, 5), mpmath.nstr(tol, 5),
+                            nr.iterations, "try another --guess or a higher --dps")
+    return nr.x, nr.residual, nr.iterations, nr.history, nr.evaluation
 
 
 def _box(hmap: HybridMap):
