@@ -71,7 +71,9 @@ FLOAT_TOL = 1e-10
 SAME_POINT = 1e-7
 #: Mid-stance heights of the float64 scan (2DoF): FastReturnMap's default grid (200 points on
 #: [0.5, 0.999]) misses close root pairs near the low end (e.g. z_m ~ 0.509 for (49) at k = 3/4,
-#: omega = 14, found by the MPFR scan); this one is 4x finer and starts near 0.
+#: omega = 14, found by the MPFR scan); this one is 4x finer and starts near 0.  The scan itself is
+#: :meth:`_Float64Point._scan_2d` (batched; FastReturnMap.symmetric_fixed_points refines each
+#: root with scalar calls).
 SCAN_Z = np.linspace(0.005, 0.9995, 800)
 #: A warm start (a neighbour's fixed point) closer than this to a fixed point already found at the
 #: grid point is taken to continue that branch and is not iterated again.
@@ -365,7 +367,7 @@ class _Float64Point:
         roots = []
         if scan:
             try:
-                roots = fm.symmetric_fixed_points(z_mid=SCAN_Z) if self.spec.dof == 2 else fm.symmetric_fixed_points_3d()
+                roots = self._scan_2d(fm, values) if self.spec.dof == 2 else fm.symmetric_fixed_points_3d()
             except SymfactorError:
                 roots = []
         found = []
@@ -378,6 +380,50 @@ class _Float64Point:
                 continue
             found.append(f)
         return found
+
+    def _scan_2d(self, fm, values, xtol=1e-10, max_iter=60) -> list:
+        """Footnote 12 scan on the public :meth:`FastReturnMap.mid_stance_curve`, batched.
+
+        The symmetric-flight condition ``h2(G x, 2 zd0) = 0`` along the family of symmetric stance
+        orbits is evaluated on :data:`SCAN_Z` in one batch; every sign change is refined by the
+        Illinois method, all brackets at once (one batched stance integration per iteration),
+        to ``xtol`` in ``z_m``.  The roots are starting points only: each is polished by Newton on
+        the full map, whose first-touchdown rule rejects a root whose flight touches down earlier.
+        """
+        allv = {**self.spec.model_params, **self.spec.policy_params, **values}
+        pv = tuple(float(allv[s.name]) for s in self._psyms)
+
+        def cond(X):
+            z0, zd0 = X[:, 0], -X[:, 1]
+            T = 2.0 * zd0
+            with np.errstate(invalid="ignore"):
+                phi = np.broadcast_to(np.asarray(self._f(T, z0, zd0, *pv), dtype=float), T.shape)
+                return z0 + zd0 * T - 0.5 * T * T - np.cos(phi)
+
+        c = fm.mid_stance_curve(SCAN_Z)
+        g = cond(c.x)
+        i = np.nonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (g[:-1] * g[1:] < 0))[0]
+        if i.size == 0:
+            return []
+        a, b, fa, fb = SCAN_Z[i].copy(), SCAN_Z[i + 1].copy(), g[i].copy(), g[i + 1].copy()
+        side = np.zeros(i.size, dtype=int)
+        for _ in range(max_iter):
+            m = b - fb * (b - a) / (fb - fa)
+            bad = ~np.isfinite(m) | (m <= np.minimum(a, b)) | (m >= np.maximum(a, b))
+            m = np.where(bad, 0.5 * (a + b), m)
+            cm = fm.mid_stance_curve(m)
+            f = cond(cm.x)
+            f = np.where(np.isfinite(f), f, 0.0)  # a failed orbit inside a bracket: stop there
+            same = f * fb > 0
+            a_new = np.where(same, a, b)
+            fa_new = np.where(same, np.where(side == -1, fa / 2, fa), fb)
+            b, fb = m, f
+            a, fa = a_new, fa_new
+            side = np.where(same, -1, 1)
+            if np.all((np.abs(b - a) <= xtol) | (f == 0)):
+                break
+        cm = fm.mid_stance_curve(b)
+        return [cm.x[j] for j in range(len(b)) if cm.status[j] == "ok"]
 
     @staticmethod
     def _newton(fm, x, tol=1e-13, max_iter=12):
