@@ -20,7 +20,6 @@ from symfactor.numeric.fast import FastReturnMap
 from symfactor.numeric.sweep import SweepSpec, open_atlas, run_sweep
 from symfactor.proofs.atlas_plot import plot_atlas
 from symfactor.proofs.cli import main
-from symfactor.symbolic.errors import SymfactorError
 from symfactor.symbolic.flight_map import eq50_expression, k_intervals_at
 from symfactor.symbolic.models import slip2d
 from symfactor.symbolic.policy import constant_angle, rhex

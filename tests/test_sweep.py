@@ -10,15 +10,13 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
-import mpmath
 import numpy as np
 import pytest
 import sympy as sp
 
 from symfactor.numeric.fixed_point import find_fixed_point, symmetric_candidates
-from symfactor.numeric.sweep import (ATLAS, MARKERS, GridAxis, SweepSpec, _prepare, _solve_block, _chunk_slices,
+from symfactor.numeric.sweep import (ATLAS, MARKERS, SweepSpec, _prepare, _solve_block, _chunk_slices,
                                      chunk_ids, open_atlas, parse_grid, run_sweep, sweep)
 from symfactor.proofs.cli import main
 from symfactor.symbolic.errors import InvalidParameter
