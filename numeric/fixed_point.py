@@ -43,6 +43,7 @@ from symfactor.symbolic.policy import Policy
 from ._util import check_dps, exact_constant, fmt_vector, mp_const
 from .flight import compile_policy, h2, to_mpf_vector, touchdown
 from .newton import newton
+from .roots import illinois
 from .return_map import ReturnMap
 
 __all__ = ["FixedPoint", "NoSymmetricFixedPoint", "find_fixed_point", "find_fixed_points", "symmetric_candidates",
@@ -354,31 +355,9 @@ class _Family:
 
 
 def _secant_bisect(f, a, b, fa, fb, tol, max_iter=80):
-    """Illinois (regula falsi) on a sign-change bracket; f may return None (treated as failure)."""
-    side = 0
-    for _ in range(max_iter):
-        c = (a * fb - b * fa) / (fb - fa)
-        if not (min(a, b) < c < max(a, b)):
-            c = (a + b) / 2
-        fc = f(c)
-        if fc is None:
-            c = (a + b) / 2
-            fc = f(c)
-            if fc is None:
-                return None
-        if abs(fc) <= tol or abs(b - a) <= tol:
-            return c
-        if (fc > 0) == (fb > 0):
-            b, fb = c, fc
-            if side == -1:
-                fa /= 2
-            side = -1
-        else:
-            a, fa = c, fc
-            if side == 1:
-                fb /= 2
-            side = 1
-    return (a + b) / 2
+    """Illinois (regula falsi) on a sign-change bracket to ``tol`` in ``x`` and ``f``; f may return None."""
+    br = illinois(f, a, b, fa, fb, xtol=tol, ftol=tol, max_iter=max_iter)
+    return None if br is None else br.root
 
 
 def check_points(points, name: str = "points") -> int:

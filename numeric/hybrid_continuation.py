@@ -21,6 +21,7 @@ from symfactor.symbolic.errors import InvalidParameter, NoConvergence
 from symfactor.symbolic.expressions import exact_number
 
 from .hybrid_fixed_point import fixed_points
+from .roots import illinois
 
 __all__ = ["branch", "crossings", "stability_change", "StabilityChange"]
 
@@ -135,30 +136,15 @@ def stability_change(model, param: str, lo, hi, guess, *, dps: int = 20, tol=Non
                                dps=dps, guess=fb_fp.x)[0].stability if a == b else fb_fp.stability
         stable_side = ("below" if side_lo == "asymptotically stable" else
                        "above" if side_hi == "asymptotically stable" else "neither")
-        fp = fa_fp
-        side = 0
-        for _ in range(max_iter):
-            if b - a <= tol:
-                break
-            m = b - fb * (b - a) / (fb - fa)  # regula falsi with the Illinois modification
-            if not a < m < b:
-                m = (a + b) / 2
-            fp, fm = at(m, fp.x)
-            if fm == 0:
-                a = b = m
-                break
-            if fa * fm < 0:
-                b, fb = m, fm
-                if side == -1:
-                    fa /= 2
-                side = -1
-            else:
-                a, fa = m, fm
-                if side == 1:
-                    fb /= 2
-                side = 1
-        value = (a + b) / 2
-        fp, _ = at(value, fp.x)
+        last = {"fp": fa_fp}
+
+        def f(m):
+            last["fp"], fm = at(m, last["fp"].x)
+            return fm
+
+        br = illinois(f, a, b, fa, fb, xtol=tol, max_iter=max_iter)  # regula falsi, Illinois modification
+        a, b, value = br.a, br.b, br.root
+        fp, _ = at(value, last["fp"].x)
         crit = min(fp.eigenvalues, key=lambda e: abs(abs(e) - 1))
         if abs(mpmath.im(crit)) > mpmath.mpf(10) ** (-(dps // 2)):
             kind = "Neimark-Sacker"
