@@ -1,4 +1,4 @@
-"""Shared test configuration: precision hygiene and Hypothesis profiles."""
+"""Shared test configuration: precision hygiene, Hypothesis profiles, an in-process dask client."""
 
 import os
 
@@ -21,3 +21,16 @@ def _mpmath_precision_is_restored():
     leaked = mpmath.mp.dps
     mpmath.mp.dps = 15
     assert leaked == 15, f"test leaked mpmath precision mp.dps={leaked}"
+
+
+@pytest.fixture(scope="module")
+def client():
+    """An in-process one-worker dask cluster (the atlas sweeps' scheduler), per test module."""
+    from dask.distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None,
+                           silence_logs=40)
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()

@@ -12,7 +12,6 @@ import json
 
 import mpmath
 import numpy as np
-import pytest
 import sympy as sp
 
 from symfactor.numeric.bifurcation import detect, refine, bifurcations, write_bifurcations
@@ -25,18 +24,6 @@ from symfactor.symbolic.models import slip2d
 from symfactor.symbolic.policy import constant_angle, rhex
 
 DPS = 20
-
-
-@pytest.fixture(scope="module")
-def client():
-    from dask.distributed import Client, LocalCluster
-
-    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None,
-                           silence_logs=40)
-    c = Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
 
 
 def _closed_form_roots():

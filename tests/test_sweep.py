@@ -24,18 +24,6 @@ from symfactor.symbolic.models import slip2d
 from symfactor.symbolic.policy import constant_angle, rhex
 
 
-@pytest.fixture(scope="module")
-def client():
-    from dask.distributed import Client, LocalCluster
-
-    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None,
-                           silence_logs=40)
-    c = Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
-
-
 def test_parse_grid_exact_values_and_bad_input():
     g = parse_grid("k=0:7/2:8")
     assert g.exact(7) == sp.Rational(7, 2) and g.exact(2) == 1
