@@ -9,21 +9,11 @@ import json
 import mpmath
 import pytest
 
+from cli_helpers import numeric_only, run as _run  # noqa: F401  (numeric_only is autouse)
 from symfactor.proofs import cli
 from test_numeric_fixed_point import independent_symmetric_fixed_point  # tests/ is on sys.path (rootdir conftest)
 
 RHEX = ["--policy", "omega*t + k*acos(z0) + alpha_A", "--param", "omega=14", "--param", "alpha_A=pi"]
-
-
-@pytest.fixture(autouse=True)
-def _numeric_only(monkeypatch):
-    monkeypatch.setattr(cli, "COMMANDS", {"fixed-point": "cmd_numeric", "orbit": "cmd_numeric"})
-
-
-def _run(capsys, argv):
-    code = cli.main(argv)
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_fixed_point_json_contract(capsys):

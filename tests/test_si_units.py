@@ -15,6 +15,7 @@ import pytest
 import sympy as sp
 from scipy.integrate import solve_ivp
 
+from cli_helpers import numeric_only, run as _run  # noqa: F401  (tests/ is on sys.path; numeric_only is autouse)
 from symfactor.proofs import cli
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.units import SlipUnits, attack_angle_policy_angle
@@ -24,23 +25,9 @@ SI = ["--units", "si", "--mass", "80", "--stiffness", "20000", "--leg-length", "
 AOA = ["--angle-of-attack", "17*pi/45", "--from", "horizontal"]  # 68 degrees from the horizontal
 
 
-@pytest.fixture(autouse=True)
-def _numeric_only(monkeypatch):
-    monkeypatch.setattr(cli, "COMMANDS", {"fixed-point": "cmd_numeric", "orbit": "cmd_numeric"})
-
-
-def _run(capsys, argv):
-    code = cli.main(argv)
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def si_apex_to_apex(H, V, A=17 * math.pi / 45, m=M_KG, k=K_N_M, l0=L0_M, g=G):
-    """Next apex (height [m], forward speed [m/s]) of the dimensional SLIP from the apex (H, V)."""
-    z_td = l0 * math.sin(A)
-    t_fall = math.sqrt(2 * (H - z_td) / g)
-    y_td, vz_td = V * t_fall, -g * t_fall
-    y_foot = y_td + l0 * math.cos(A)  # toe ahead of the body
+def si_stance(y_foot, u0, m, k, l0, g):
+    """Liftoff state ``(Y, Z, VY, VZ)`` of the dimensional stance ``m r'' = k (l0 - |r|) r/|r| - m g e_z``
+    (toe at ``(y_foot, 0)``) from the touchdown state ``u0``, by scipy DOP853 with a liftoff event."""
 
     def field(_t, u):
         Y, Z, VY, VZ = u
@@ -52,9 +39,18 @@ def si_apex_to_apex(H, V, A=17 * math.pi / 45, m=M_KG, k=K_N_M, l0=L0_M, g=G):
         return math.hypot(u[0] - y_foot, u[1]) - l0
 
     liftoff.terminal, liftoff.direction = True, 1
-    sol = solve_ivp(field, (0, 5), [y_td, z_td, V, vz_td], method="DOP853", rtol=1e-12, atol=1e-12,
-                    events=liftoff, first_step=1e-7)
-    (Y, Z, VY, VZ), = sol.y_events[0]
+    sol = solve_ivp(field, (0, 5), u0, method="DOP853", rtol=1e-12, atol=1e-12, events=liftoff, first_step=1e-7)
+    (state,) = sol.y_events[0]
+    return tuple(state)
+
+
+def si_apex_to_apex(H, V, A=17 * math.pi / 45, m=M_KG, k=K_N_M, l0=L0_M, g=G):
+    """Next apex (height [m], forward speed [m/s]) of the dimensional SLIP from the apex (H, V)."""
+    z_td = l0 * math.sin(A)
+    t_fall = math.sqrt(2 * (H - z_td) / g)
+    y_td, vz_td = V * t_fall, -g * t_fall
+    y_foot = y_td + l0 * math.cos(A)  # toe ahead of the body
+    _Y, Z, VY, VZ = si_stance(y_foot, [y_td, z_td, V, vz_td], m, k, l0, g)
     assert VZ > 0
     return Z + VZ**2 / (2 * g), VY
 
@@ -155,20 +151,7 @@ def si_touchdown_to_touchdown(Z, VZ, E, A=17 * math.pi / 45, m=M_KG, k=K_N_M, l0
     """Next touchdown vertical speed [m/s] of the dimensional SLIP from a touchdown (Z, VZ) at energy E [J]."""
     VY = math.sqrt(2 * (E - m * g * Z) / m - VZ * VZ)
     y_foot = l0 * math.cos(A)  # body at y = 0, toe ahead
-
-    def field(_t, u):
-        Y, Zc, VYc, VZc = u
-        dy, r = Y - y_foot, math.hypot(Y - y_foot, Zc)
-        f = k * (l0 - r) / (m * r)
-        return [VYc, VZc, f * dy, f * Zc - g]
-
-    def liftoff(_t, u):
-        return math.hypot(u[0] - y_foot, u[1]) - l0
-
-    liftoff.terminal, liftoff.direction = True, 1
-    sol = solve_ivp(field, (0, 5), [0.0, Z, VY, VZ], method="DOP853", rtol=1e-12, atol=1e-12, events=liftoff,
-                    first_step=1e-7)
-    (_, Zl, _, VZl), = sol.y_events[0]
+    _, Zl, _, VZl = si_stance(y_foot, [0.0, Z, VY, VZ], m, k, l0, g)
     return -math.sqrt(VZl * VZl + 2 * g * (Zl - l0 * math.sin(A)))  # lands after the apex at l0 sin(A)
 
 
