@@ -188,39 +188,36 @@ def _orbit(ctx, k, strides, starts=None):
     return ctx.cached("fig3-orbit", lambda kk, n, s: fig3_orbit_data(sp.Rational(kk), strides=n, starts=s), k, strides, starts)
 
 
-@claim("fig3b.spiral-out", "Fig. 3(b); Sec. 3.3.2", "k = 3.3: iterates spiral away from the fixed point (unstable)", "numeric", expect="proved")
-def _fig3b(ctx):
-    d = _orbit(ctx, "33/10", 200)
+def _spiral(ctx, k: str, label: str, strides: int, outward: bool):
+    """Fig. 3(b)/(c): the double-precision orbit's envelope grows (``outward``) or decays by more
+    than 2x while it rotates, upgraded by the ball proof of the fixed point's non-real pair."""
+    d = _orbit(ctx, k, strides)
     s = orbit_summary(d)[0]
     lam = complex(*d["eigenvalues"][0])
-    ok = s["env_last"] > 2 * s["env_first"] and abs(s["rotation_per_stride"]) > 0.05
-    note = (f"double-precision orbit from x̄ + (0.0005, 0): {s['n']} strides (status {d['status'][0]}); envelope of the scaled "
-            f"distance to x̄ (max over 30-stride windows) {s['env_first']:.3e} → {s['env_last']:.3e}; mean rotation {abs(s['rotation_per_stride']):.4f} turns/stride "
-            f"(arg λ/2π = {abs(math.atan2(lam.imag, lam.real)) / (2 * math.pi):.4f}); |λ| = {abs(lam):.6f}.")
-    res = ClaimResult("confirmed" if ok else "refuted", "spirals out", f"envelope ×{s['env_last'] / s['env_first']:.2f}",
+    ratio = s["env_last"] / s["env_first"]
+    offset = ", ".join(f"{a - b:.4g}" for a, b in zip(d["orbits"][0][0], d["x_bar"]))
+    ok = (ratio > 2 if outward else ratio < 0.5) and abs(s["rotation_per_stride"]) > 0.05
+    note = (f"double-precision orbit from x̄ + ({offset}): {s['n']} strides (status {d['status'][0]}); envelope of the "
+            f"scaled distance to x̄ (max over 30-stride windows) {s['env_first']:.3e} → {s['env_last']:.3e}; mean rotation "
+            f"{abs(s['rotation_per_stride']):.4f} turns/stride (arg λ/2π = {abs(math.atan2(lam.imag, lam.real)) / (2 * math.pi):.4f}); "
+            f"|λ| = {abs(lam):.6f} (predicted factor over the orbit |λ|^n = {abs(lam) ** s['n']:.2e}).")
+    res = ClaimResult("confirmed" if ok else "refuted", "spirals out" if outward else "spirals in", f"envelope ×{ratio:.2f}",
                       None, None, note)
-    return upgrade(res, [interval_proof(ctx, "fig3a.k=33/10", fixed_point(ctx, "33/10").x)],
-                   "k = 3.3: R has exactly one fixed point in the box and DR there a non-real pair outside the unit "
-                   "circle, so iterates near it spiral away (locally; the 200-stride orbit below is confirmed only)",
+    where, how = ("outside", "spiral away") if outward else ("inside", "spiral in")
+    return upgrade(res, [interval_proof(ctx, f"fig3a.k={k}", fixed_point(ctx, k).x)],
+                   f"k = {label}: R has exactly one fixed point in the box and DR there a non-real pair {where} the "
+                   f"unit circle, so iterates near it {how} (locally; the {strides}-stride orbit below is confirmed only)",
                    require=nonreal_pair)
+
+
+@claim("fig3b.spiral-out", "Fig. 3(b); Sec. 3.3.2", "k = 3.3: iterates spiral away from the fixed point (unstable)", "numeric", expect="proved")
+def _fig3b(ctx):
+    return _spiral(ctx, "33/10", "3.3", 200, outward=True)
 
 
 @claim("fig3c.spiral-in", "Fig. 3(c); Sec. 3.3.2", "k = 1/6: iterates spiral towards the fixed point (asymptotically stable)", "numeric", expect="proved")
 def _fig3c(ctx):
-    d = _orbit(ctx, "1/6", 300)
-    s = orbit_summary(d)[0]
-    lam = complex(*d["eigenvalues"][0])
-    ok = s["env_last"] < s["env_first"] / 2 and abs(s["rotation_per_stride"]) > 0.05
-    note = (f"double-precision orbit from x̄ + (0.03, 0): {s['n']} strides; envelope of the scaled distance to x̄ "
-            f"{s['env_first']:.3e} → {s['env_last']:.3e}; "
-            f"mean rotation {abs(s['rotation_per_stride']):.4f} turns/stride; |λ| = {abs(lam):.6f} "
-            f"(predicted decay over the orbit |λ|^n = {abs(lam) ** s['n']:.2e}).")
-    res = ClaimResult("confirmed" if ok else "refuted", "spirals in", f"envelope ×{s['env_last'] / s['env_first']:.2f}",
-                      None, None, note)
-    return upgrade(res, [interval_proof(ctx, "fig3a.k=1/6", fixed_point(ctx, "1/6").x)],
-                   "k = 1/6: R has exactly one fixed point in the box and DR there a non-real pair inside the unit "
-                   "circle, so iterates near it spiral in (locally; the 300-stride orbit below is confirmed only)",
-                   require=nonreal_pair)
+    return _spiral(ctx, "1/6", "1/6", 300, outward=False)
 
 
 def _small_denominators(rots, summaries, q_max=12):
