@@ -24,7 +24,8 @@ Refinement (:func:`refine`) solves the extended system
 for ``(x, p)`` (``p`` the line's parameter) by Newton's method in MPFR
 (:class:`~symfactor.numeric.return_map.ReturnMap` at ``dps + 10`` digits; the exact ``D_xR``
 for the ``x``-block, forward differences with step ``10**-((dps + 10) // 2)`` for the ``p``
-column and the indicator's row), until the step and the residual are below ``10**-dps``.  The
+column and the indicator's row), until the residual is below ``10**-dps`` (the damped Newton of
+:mod:`symfactor.numeric.newton` at the one precision ``dps + 10``).  The
 refined point is checked to lie in its grid bracket.  Each refinement is one dask task.
 
 For every ``abs-det-one`` crossing the record says whether the spectral radius crosses 1 in the
@@ -45,6 +46,7 @@ from mpmath import mp
 
 from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 
+from .newton import Ladder, newton
 from .sweep import ATLAS, SweepSpec, _write_atomic, open_atlas
 
 __all__ = ["Crossing", "Bifurcation", "detect", "refine", "bifurcations", "write_bifurcations", "TYPES",
@@ -296,49 +298,38 @@ def refine(spec: SweepSpec, crossing: Crossing, *, dps: int | None = None, max_i
         res = [r.x[i] - x[i] for i in range(n)] + [_indicator_mp(crossing.type, J, crossing.sign)]
         return res, J
 
+    h = mpmath.mpf(10) ** (-(wp // 2))
+
+    def evaluate(_p, u):
+        """``F`` and the bordered Jacobian: ``D_xR - I`` exact, the p column and the indicator row by forward differences."""
+        Fu, J = F(u)
+        A = mpmath.matrix(n + 1, n + 1)
+        for i in range(n):
+            for j in range(n):
+                A[i, j] = J[i, j] - (1 if i == j else 0)
+        for j in range(n + 1):
+            up = list(u)
+            up[j] += h
+            Fp, _ = F(up)
+            A[n, j] = (Fp[n] - Fu[n]) / h
+            if j == n:
+                for i in range(n):
+                    A[i, n] = (Fp[i] - Fu[i]) / h
+        return Fu, A, J
+
     msg = ""
     it = 0
     with mp.workdps(wp):
         u = [mpmath.mpf(v) for v in crossing.x] + [mpmath.mpf(crossing.p0)]
-        h = mpmath.mpf(10) ** (-(wp // 2))
         tol = mpmath.mpf(10) ** (-dps)
         res = None
         ok = False
-        try:
-            Fu, J = F(u)
-            for it in range(1, max_iter + 1):
-                A = mpmath.matrix(n + 1, n + 1)
-                for i in range(n):
-                    for j in range(n):
-                        A[i, j] = J[i, j] - (1 if i == j else 0)
-                for j in range(n + 1):  # indicator row (x and p), and the p column of R - x
-                    up = list(u)
-                    up[j] += h
-                    Fp, _ = F(up)
-                    A[n, j] = (Fp[n] - Fu[n]) / h
-                    if j == n:
-                        for i in range(n):
-                            A[i, n] = (Fp[i] - Fu[i]) / h
-                step = mpmath.lu_solve(A, mpmath.matrix([-v for v in Fu]))
-                lam = mpmath.mpf(1)
-                r0 = max(abs(v) for v in Fu)
-                for _ in range(10):
-                    un = [u[i] + lam * step[i] for i in range(n + 1)]
-                    try:
-                        Fn, Jn = F(un)
-                    except SymfactorError:
-                        lam /= 2
-                        continue
-                    if max(abs(v) for v in Fn) < r0 or lam < mpmath.mpf(1) / 64:
-                        break
-                    lam /= 2
-                else:
-                    raise SymfactorError("line search failed")
-                u, Fu, J = un, Fn, Jn
-                res = max(abs(v) for v in Fu)
-                if max(abs(lam * step[i]) for i in range(n + 1)) <= tol and res <= tol:
-                    ok = True
-                    break
+        try:  # one precision (the forward differences are sized for wp): the ladder starts at wp
+            nr = newton(evaluate, u, dps=wp, tol=tol, max_iter=max_iter, ladder=Ladder(start=wp), steps=10,
+                        singular="the extended system's Jacobian is singular")
+            u, res, it, J, ok = list(nr.x), nr.residual, nr.iterations, nr.evaluation, nr.converged
+            if not ok:
+                msg = f"refinement failed: residual {mpmath.nstr(res, 5)} above {mpmath.nstr(tol, 5)} after {it} iterations"
         except (SymfactorError, ZeroDivisionError) as exc:
             msg = f"refinement failed: {exc}"
         lo, hi = sorted(crossing.bracket)
