@@ -5,7 +5,8 @@
    starts a Newton iteration at low precision; converged points are merged when they agree to
    ``1e-8`` (relative to the box).
 2. **Polish.**  Newton on ``P(x) - x`` with the variational Jacobian, the precision rising
-   with the digits gained (``min(dps, 2 digits + 8)``), the last steps at the full ``dps``.
+   with the digits gained (``min(dps, 2 digits + 8)``), the last steps at the full ``dps``: the one
+   Newton of :mod:`symfactor.numeric.newton`.
 3. **Quality.**  Residual, eigenvalues (:func:`mpmath.eig`), ``det DP``, stability class from
    :func:`symfactor.numeric.fixed_point.classify`, and ``symmetric`` from the section's
    symmetry test (the orbit is invariant under a reversor that holds).
