@@ -2,7 +2,8 @@
 
 :func:`document` assembles a standalone article (only ``amsmath``/``amssymb``, available in
 ``texlive-latex-base``) from :func:`~symfactor.symbolic.derivation.all_derivations`;
-:func:`write` saves it and optionally compiles it with ``pdflatex``.
+:func:`compile_pdf` compiles it with ``pdflatex``; putting it into a user directory is the
+proofs layer's job (:mod:`symfactor.proofs.latex_document`).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import sympy as sp
 from .derivation import Derivation, Equation, all_derivations
 from .errors import SymfactorError
 
-__all__ = ["derivation_latex", "document", "write", "compile_pdf"]
+__all__ = ["derivation_latex", "document", "compile_pdf"]
 
 _PREAMBLE = r"""\documentclass[10pt]{article}
 \usepackage[margin=2cm]{geometry}
@@ -106,28 +107,6 @@ def compile_pdf(tex_path: Path) -> Path:
             tail = "\n".join(proc.stdout.splitlines()[-15:])
             raise SymfactorError(f"pdflatex failed on {tex_path}:\n{tail}")
     return tex_path.with_suffix(".pdf")
-
-
-def write(out_dir, *, pdf: bool = False, name: str = "symfactor-derivations", force: bool = False) -> dict[str, Path]:
-    """Write ``name.tex`` (and with ``pdf=True`` the compiled ``name.pdf``) into ``out_dir``.
-
-    Through :class:`symfactor.proofs.output.OutputDir`: refused (``InvalidParameter('--out')``)
-    when ``out_dir`` holds files symfactor did not write, unless ``force``; the document (and PDF)
-    appear atomically once complete.  The document is built before the directory is touched.
-    """
-    from symfactor.proofs.output import OutputDir
-
-    if pdf and shutil.which("pdflatex") is None:
-        raise SymfactorError("pdflatex not found: install texlive-latex-base (apt-get install texlive-latex-base)")
-    od = OutputDir(out_dir, force=force, command="derive latex").check()
-    text = document()
-    with od:
-        paths = {"tex": od.write_text(f"{name}.tex", text)}
-        if pdf:
-            compile_pdf(od.path_for(f"{name}.tex"))
-            od.path_for(f"{name}.pdf")
-            paths["pdf"] = od.final(f"{name}.pdf")
-    return paths
 
 
 def latex_of(expr) -> str:
