@@ -99,7 +99,7 @@ def run_involution(args) -> int:
 
 
 def run_latex(args) -> int:
-    from symfactor.symbolic.latex import write
+    from symfactor.proofs.latex_document import write
 
     paths = write(args.out, pdf=args.pdf, force=args.force)
     for kind, path in paths.items():

@@ -31,7 +31,7 @@ def test_pdf_text_contains_every_equation_label_and_section(tmp_path):
     """Issue 5: the compiled PDF (not only the .tex) shows every equation label it claims."""
     import subprocess
 
-    from symfactor.symbolic.latex import write
+    from symfactor.proofs.latex_document import write
 
     assert shutil.which("pdftotext"), "pdftotext is required (apt-get install poppler-utils)"
     paths = write(tmp_path, pdf=True)
