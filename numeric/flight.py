@@ -272,6 +272,9 @@ def _check_defined_at_start(policy, expr) -> None:
     an apex policy, the apex time ``t = zd0``."""
     from symfactor.symbolic.models import zd0
 
+    if expr.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+        raise InvalidPolicy(f"policy {policy.name or policy.expr}: contains an infinite or undefined constant "
+                            f"(phi = {expr}); expected a finite leg angle")
     starts = [(sp.Integer(0), "liftoff t=0")]
     if policy.active_after == "apex":
         starts.append((zd0, "the apex t=zd0"))

@@ -16,8 +16,9 @@ import json
 import sys
 
 from symfactor.symbolic.errors import InvalidParameter
-from symfactor.symbolic.expressions import FUNCTIONS, CONSTANTS, check_real, expression_names, parse_params
-from symfactor.symbolic.models import DEFAULT_3D, SlipModel, model_from_cli
+from symfactor.symbolic.expressions import (CONSTANTS, FUNCTIONS, MAX_DEPTH, MAX_LENGTH, MAX_LOG10, MAX_TOWER,
+                                            check_real, expression_names, parse_params)
+from symfactor.symbolic.models import DEFAULT_3D, MODEL_BOUNDS, MODEL_CONSTANT_BOUND, SlipModel, model_from_cli
 from symfactor.symbolic.policy import POLICY_VARIABLES, Policy
 
 __all__ = ["add_model_options", "add_policy_options", "model_from_args", "policy_from_args", "emit_json",
@@ -39,18 +40,26 @@ _PITCH_PARAMS = frozenset(k for k in DEFAULT_3D if k.startswith("c_"))
 
 def add_model_options(p: argparse.ArgumentParser, *, potential: bool = True) -> None:
     p.add_argument("--model", default="slip2d", help="slip2d (default), slip3d; fixed-point also: a built-in (symfactor models) or a model file PATH")
-    p.add_argument("--E0", default=None, help="total energy (default 2.1)")
-    p.add_argument("--gamma", default=None, help="leg stiffness (default 13 for slip2d, 13.25 for slip3d)")
-    p.add_argument("--I", dest="I", default=None, help="moment of inertia (slip3d; default 0.489)")
+    (_, e_hi), (_, g_hi), (i_lo, i_hi) = (MODEL_BOUNDS[k] for k in ("E0", "gamma", "I"))
+    p.add_argument("--E0", default=None, help=f"total energy (default 2.1; 0 < E0 <= {e_hi})")
+    p.add_argument("--gamma", default=None,
+                   help=f"leg stiffness (default 13 for slip2d, 13.25 for slip3d; 0 < gamma <= {g_hi})")
+    p.add_argument("--I", dest="I", default=None,
+                   help=f"moment of inertia (slip3d; default 0.489; {float(i_lo):g} <= I <= {i_hi})")
     if potential:
         p.add_argument("--potential", default=None,
                        help="potential V in y, z, theta, zeta, psi and named parameters (must satisfy P2, P3)")
 
 
 def add_policy_options(p: argparse.ArgumentParser, *, required: bool = True) -> None:
-    p.add_argument("--policy", required=required, help="leg angle phi(t, z0, zd0, theta0, thetad0)")
+    p.add_argument("--policy", required=required,
+                   help=f"leg angle phi(t, z0, zd0, theta0, thetad0), defined from liftoff t=0 (ASCII, at most "
+                        f"{MAX_LENGTH} characters, nesting depth {MAX_DEPTH}, {MAX_TOWER} nested variable exponents, "
+                        f"constants finite and within 1e-{MAX_LOG10}..1e{MAX_LOG10}; use --policy=-t for a leading "
+                        "minus)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
-                   help="value of a named parameter (number or constant expression); repeatable")
+                   help="value of a named parameter (number or constant expression); repeatable; model "
+                        f"constants (c_tt, c_tp, c_pp, potential parameters) within +-{MODEL_CONSTANT_BOUND}")
     p.add_argument("--active-after", choices=["liftoff", "apex"], default="liftoff",
                    help="instant from which the policy holds (apex: toe held clear before t_A = zd0)")
 

@@ -245,3 +245,19 @@ def test_api_model_bounds_3d_and_corners_accepted():
     with pytest.raises(InvalidParameter) as info:
         slip3d(params={"c_tt": 10**4 + 1})
     assert info.value.name == "c_tt"
+
+
+@pytest.mark.parametrize("make, needle", [(lambda t: t + sp.log(0), "infinite or undefined"),
+                                          (lambda t: sp.zoo * t, "infinite or undefined"),
+                                          (lambda t: 3 + 1 / t, "singular at liftoff t=0"),
+                                          (lambda t: sp.log(t), "singular at liftoff t=0")])
+def test_api_policies_built_in_python_are_refused_before_evaluation(make, needle):
+    # a Policy made from a SymPy expression bypasses the parser: the numeric compiler refuses it
+    # (before: KeyError('ComplexInfinity') from lambdify, or a ZeroDivisionError at t = 0)
+    from symfactor.numeric.flight import touchdown
+    from symfactor.symbolic.errors import InvalidPolicy
+    from symfactor.symbolic.models import slip2d, t
+    from symfactor.symbolic.policy import Policy
+
+    with pytest.raises(InvalidPolicy, match=needle):
+        touchdown(slip2d(), Policy(make(t)), ["0.9", "0.1"], dps=15)
