@@ -423,14 +423,43 @@ class HybridModel:
 
     def diagonal_reversors(self, phase: str | None = None, kind: str = "reversal") -> list[tuple[int, ...]]:
         """The symmetry solver: every sign vector ``s`` with ``diag(s)`` a ``kind`` symmetry of the
-        phase field for the bound parameters (all ``2^n`` decided by :func:`check_symmetry`)."""
+        phase field for the bound parameters (all ``2^n`` decided by :func:`check_symmetry`).
+
+        Refutation first, shared by all candidates: the field is evaluated (30 digits, exact
+        rational input) at one random rational point ``p`` and at its ``2^n`` sign images
+        ``s p``; a candidate whose residual ``s_i f_i(p) + f_i(s p)`` (reversal; ``-`` for
+        equivariance) is non-zero there is not a symmetry.  ``diag(s)`` is always an involution.
+        Only the survivors go to :func:`check_symmetry` for the full decision."""
         import itertools
+        import random
 
         ph = self.phase(phase) if phase is not None else self.first_phase
         X = list(ph.state)
         subs = self.subs
-        return [sg for sg in itertools.product((1, -1), repeat=len(X))
-                if check_symmetry(ph, [a * b for a, b in zip(sg, X)], kind, subs)]
+        signs = list(itertools.product((1, -1), repeat=len(X)))
+        f = [sp.sympify(e).subs(subs) for e in ph.field]
+        rng = random.Random(2004)
+        p = [sp.Rational(rng.randint(-400, 400), 1000) for _ in X]
+        values: dict[tuple, list] = {}
+
+        def at(sg):
+            if sg not in values:
+                point = {x: a * v for x, a, v in zip(X, sg, p)}
+                values[sg] = [e.evalf(30, subs=point) for e in f]
+            return values[sg]
+
+        sign = 1 if kind == "reversal" else -1
+        f0 = at(signs[0])
+
+        def survives(sg) -> bool:
+            for a, v0, v in zip(sg, f0, at(sg)):
+                r = sp.N(a * v0 + sign * v, 30)
+                if not r.is_number or abs(complex(r)) > 1e-25:
+                    return False
+            return True
+
+        return [sg for sg in signs
+                if survives(sg) and check_symmetry(ph, [a * b for a, b in zip(sg, X)], kind, subs)]
 
     # ------------------------------------------------------------------ access
     @property
