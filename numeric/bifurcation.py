@@ -17,6 +17,10 @@ Two branches at one grid point without partners at the next (two fixed points th
 vanish in between) with opposite signs of :math:`\\det(J - I)` are a fold too (closest such pair
 first); its refinement starts from their midpoint.
 
+A :class:`~symfactor.numeric.sweep.HybridSweepSpec` atlas (any HybridModel) is refined the same
+way on :class:`~symfactor.numeric.hybrid_map.HybridMap` at ``dps + 10`` (its variational
+Jacobian for the ``x``-block).
+
 Refinement (:func:`refine`) solves the extended system
 
 .. math:: R(x; p) - x = 0, \\qquad c(D_xR(x; p)) = 0
@@ -47,7 +51,7 @@ from mpmath import mp
 from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 
 from .newton import Ladder, newton
-from .sweep import ATLAS, SweepSpec, _write_atomic, open_atlas
+from .sweep import ATLAS, HybridSweepSpec, SweepSpec, _write_atomic, open_atlas
 
 __all__ = ["Crossing", "Bifurcation", "detect", "refine", "bifurcations", "write_bifurcations", "TYPES",
            "indicator_float"]
@@ -263,13 +267,15 @@ class Bifurcation:
 
 
 def _exact(v) -> sp.Expr:
-    """An mpf as an exact SymPy rational."""
-    m, e = mpmath.mpf(v).man_exp
-    return sp.Integer(int(m)) * sp.Integer(2) ** int(e)
+    """An mpf as an exact SymPy rational (``man_exp`` is unsigned: the sign is put back)."""
+    v = mpmath.mpf(v)
+    m, e = v.man_exp
+    return (-1 if v < 0 else 1) * sp.Integer(int(m)) * sp.Integer(2) ** int(e)
 
 
 def refine(spec: SweepSpec, crossing: Crossing, *, dps: int | None = None, max_iter: int = 30) -> Bifurcation:
     """Refine ``crossing`` by Newton on the extended system in MPFR to ``dps`` digits."""
+    from .hybrid_map import HybridMap  # noqa: PLC0415
     from .return_map import ReturnMap  # noqa: PLC0415
 
     dps = spec.dps if dps is None else dps
@@ -288,7 +294,10 @@ def refine(spec: SweepSpec, crossing: Crossing, *, dps: int | None = None, max_i
                 maps.clear()
             vals = dict(fixed)
             vals[crossing.axis] = _exact(p)
-            maps[key] = ReturnMap(spec.model_at(vals), spec.policy_at(vals), dps=wp)
+            if isinstance(spec, HybridSweepSpec):
+                maps[key] = _HybridR(HybridMap(spec.model_at(vals), spec.section, wp))
+            else:
+                maps[key] = ReturnMap(spec.model_at(vals), spec.policy_at(vals), dps=wp)
         return maps[key]
 
     def F(u):
@@ -347,6 +356,16 @@ def refine(spec: SweepSpec, crossing: Crossing, *, dps: int | None = None, max_i
         return Bifurcation(crossing, params, tuple(mpmath.nstr(v, dps) for v in u[:n]),
                            tuple((mpmath.nstr(mpmath.re(v), dps), mpmath.nstr(mpmath.im(v), dps)) for v in E),
                            mpmath.nstr(res, 5) if res is not None else "nan", bool(ok and inside), it, dps, msg)
+
+
+class _HybridR:
+    """A :class:`~symfactor.numeric.hybrid_map.HybridMap` with the ``R(x, jacobian=)`` call of a ReturnMap."""
+
+    def __init__(self, hmap):
+        self.hmap = hmap
+
+    def R(self, x, jacobian=True):
+        return self.hmap(list(x), jacobian=jacobian)
 
 
 def _decimal(value: sp.Expr, dps: int) -> str:

@@ -55,7 +55,7 @@ from symfactor.symbolic.policy import Policy
 
 from ._util import check_dps
 
-__all__ = ["GridAxis", "SweepSpec", "parse_grid", "sweep", "compute_chunk", "chunk_ids", "open_atlas",
+__all__ = ["GridAxis", "SweepSpec", "HybridSweepSpec", "parse_grid", "sweep", "compute_chunk", "chunk_ids", "open_atlas",
            "run_sweep", "SweepFailed", "STABILITY_CLASSES", "ATLAS", "MARKERS"]
 
 ATLAS = "atlas.zarr"
@@ -242,6 +242,127 @@ class SweepSpec:
                 "dps": self.dps, "max_branches": self.max_branches, "scan_every": self.scan_every}
 
 
+@dataclass(frozen=True)
+class HybridSweepSpec:
+    """A sweep of any :class:`~symfactor.symbolic.models.hybrid.HybridModel` (picklable).
+
+    A HybridModel holds mapping proxies and does not pickle, so the worker rebuilds it from its
+    ``source`` (a built-in name or a model file path) and the exact parameter values.  The
+    engine is :mod:`symfactor.numeric.hybrid_fixed_point` (MPFR at ``dps``; values stored as
+    float64); the ``coordinate`` dimension is named by the section's coordinates.
+    """
+
+    source: str
+    model_name: str
+    model_values: dict
+    section: str
+    axes: tuple
+    chunks: tuple
+    arith: str = "mpfr"
+    dps: int = 20
+    max_branches: int = 6
+    out: str = ""
+    coordinates: tuple = ()
+    scan_every: int = 1
+    scan_points: int = 9
+
+    @classmethod
+    def build(cls, model, grid, *, source=None, section=None, arith="mpfr", dps=20, chunks=None, max_branches=6,
+              out="", scan_every=1, scan_points=9) -> "HybridSweepSpec":
+        from symfactor.symbolic.models import BUILTIN_NAMES  # noqa: PLC0415
+        from symfactor.symbolic.models.hybrid import HybridModel  # noqa: PLC0415
+
+        if isinstance(model, str):
+            source = model
+            model = _load_hybrid(source, {})
+        if not isinstance(model, HybridModel):
+            raise InvalidParameter("model", type(model).__name__, "a HybridModel, a built-in name or a model file path")
+        if source is None:
+            if model.name not in BUILTIN_NAMES:
+                raise InvalidParameter("model", model.name, "a built-in model or a model file path (source=PATH): a "
+                                       "HybridModel built in Python does not pickle to the workers")
+            source = model.name
+        if not model.runnable:
+            raise InvalidParameter("model", model.name, f"a runnable model (unbound policy variables {list(model.policy)})")
+        if arith != "mpfr":
+            raise InvalidParameter("arith", arith, "'mpfr' (a HybridModel runs on the MPFR engine; the float64 core "
+                                   "is SLIP-only)")
+        axes = tuple(_as_axes(grid))
+        names = [a.name for a in axes]
+        if len(set(names)) != len(names):
+            raise InvalidParameter("grid", names, "each grid parameter once")
+        params = {p.name: p for p in model.parameters}
+        for a in axes:
+            if a.name not in params:
+                raise InvalidParameter("grid", a.name, f"a parameter of the model {model.name}: {sorted(params)}")
+            for v in (a.start, a.stop):
+                params[a.name].validate(v)
+        check_dps(dps, "dps")
+        if isinstance(max_branches, bool) or not isinstance(max_branches, int) or not 1 <= max_branches <= 64:
+            raise InvalidParameter("max_branches", max_branches, "an integer between 1 and 64")
+        if isinstance(scan_every, bool) or not isinstance(scan_every, int) or scan_every < 1:
+            raise InvalidParameter("scan_every", scan_every, "a positive integer (1: scan at every grid point)")
+        if isinstance(scan_points, bool) or not isinstance(scan_points, int) or not 3 <= scan_points <= 12:
+            raise InvalidParameter("scan_points", scan_points, "an integer between 3 and 12")
+        if chunks is None:
+            chunks = tuple(max(1, min(a.n, 4 if len(axes) > 1 else 8)) for a in axes)
+        else:
+            chunks = tuple(int(c) for c in (chunks if np.iterable(chunks) else [chunks] * len(axes)))
+            if len(chunks) != len(axes) or any(c < 1 for c in chunks):
+                raise InvalidParameter("chunks", chunks, f"{len(axes)} positive chunk lengths")
+        sec = model.section(section)
+        values = {k: sp.sstr(v) for k, v in model.values.items()}
+        return cls(str(source), model.name, values, sec.name, axes, chunks, arith, dps, max_branches, str(out),
+                   tuple(sec.coordinate_names), scan_every, scan_points)
+
+    @property
+    def shape(self) -> tuple:
+        return tuple(a.n for a in self.axes)
+
+    @property
+    def n(self) -> int:
+        return len(self.coordinates)
+
+    def model_at(self, values: dict):
+        """The model with the fixed values and the grid point's ``values`` (exact)."""
+        grid = {a.name for a in self.axes}
+        base = {k: v for k, v in self.model_values.items() if k not in grid}
+        return _load_hybrid(self.source, {**base, **values})
+
+    def fixed_params(self) -> dict:
+        grid = {a.name for a in self.axes}
+        return {k: v for k, v in self.model_values.items() if k not in grid}
+
+    def to_dict(self) -> dict:
+        return {"model": self.model_name, "source": self.source, "section": self.section,
+                "fixed_params": self.fixed_params(), "grid": [a.to_dict() for a in self.axes],
+                "chunks": list(self.chunks), "arith": self.arith, "dps": self.dps, "max_branches": self.max_branches,
+                "scan_every": self.scan_every, "scan_points": self.scan_points, "coordinates": list(self.coordinates)}
+
+
+_HYBRID_BASE: dict = {}
+
+
+def _load_hybrid(source: str, values: dict):
+    """A built-in model or a model file (loaded once per process), with exact ``values``."""
+    from symfactor.symbolic.models import BUILTIN_NAMES, builtin_model  # noqa: PLC0415
+
+    if source not in _HYBRID_BASE:
+        if source in BUILTIN_NAMES:
+            base = builtin_model(source)
+        elif str(source).endswith((".toml", ".py")):
+            from symfactor.symbolic.models.model_file import load_model_file  # noqa: PLC0415
+
+            base = load_model_file(source)
+        else:
+            raise InvalidParameter("--model", source, "a built-in model name or a model file PATH (.toml or .py)")
+        _HYBRID_BASE[source] = base
+    base = _HYBRID_BASE[source]
+    if not values:
+        return base
+    return base.with_params(**{k: v if isinstance(v, sp.Basic) else parse_constant(str(v), k) for k, v in values.items()})
+
+
 def _as_axes(grid):
     if isinstance(grid, GridAxis):
         return [grid]
@@ -322,6 +443,7 @@ class _Float64Point:
 
         self.spec = spec
         self._maps: dict = {}
+        self._compiled = None
         model = spec.model_at({})
         expr = spec.policy_expr
         self._psyms = sorted((s for s in expr.free_symbols if s.name in set(spec.policy_params) | {a.name for a in spec.axes}
@@ -360,7 +482,15 @@ class _Float64Point:
             if len(self._maps) > 16:
                 self._maps.clear()
             self._maps[mkey] = self.spec.model_at(values)
-        return FastReturnMap(self._maps[mkey], self._policy(values))
+        model = self._maps[mkey]
+        if self._compiled is None:  # does the tape compiler take the policy? (then the flight runs in machine code)
+            from .fast import float_policy  # noqa: PLC0415
+
+            try:
+                self._compiled = float_policy(model, self.spec.policy_at(values)) is not None
+            except SymfactorError:
+                self._compiled = False
+        return FastReturnMap(model, self.spec.policy_at(values) if self._compiled else self._policy(values))
 
     def solve(self, values, warm, scan: bool = True) -> list:
         fm = self._map(values)
@@ -496,6 +626,50 @@ class _MpfrPoint:
         return found
 
 
+class _HybridPoint:
+    """Fixed points of a HybridModel at grid points: the scan and Newton of
+    :mod:`symfactor.numeric.hybrid_fixed_point` at ``dps`` (:func:`~symfactor.numeric.hybrid_fixed_point.scan`
+    then :func:`~symfactor.numeric.hybrid_fixed_point.fixed_point_at`, as in ``fixed_points``), plus
+    Newton warm-started at the neighbours' fixed points."""
+
+    def __init__(self, spec: "HybridSweepSpec"):
+        self.spec = spec
+
+    def solve(self, values, warm, scan: bool = True) -> list:
+        from .hybrid_fixed_point import fixed_point_at  # noqa: PLC0415
+        from .hybrid_fixed_point import scan as hybrid_scan  # noqa: PLC0415
+        from .hybrid_map import HybridMap  # noqa: PLC0415
+
+        spec = self.spec
+        try:
+            hmap = HybridMap(spec.model_at(values), spec.section, spec.dps)
+        except SymfactorError:
+            return []
+        cands = []
+        if scan:
+            try:
+                cands = hybrid_scan(hmap, points=spec.scan_points)
+            except SymfactorError:
+                cands = []
+        found = []
+        for k, guess in enumerate(list(cands) + [tuple(repr(float(v)) for v in w) for w in warm]):
+            g = np.array([float(v) for v in guess])
+            near = WARM_SKIP if k >= len(cands) else SAME_POINT
+            if any(np.max(np.abs(g - f["x"])) < near for f in found):
+                continue
+            try:
+                fp = fixed_point_at(hmap, guess)
+            except SymfactorError:
+                continue
+            x = np.array([float(v) for v in fp.x])
+            if any(np.max(np.abs(x - f["x"])) < SAME_POINT for f in found):
+                continue
+            found.append({"x": x, "eigenvalues": np.array([complex(v) for v in fp.eigenvalues]),
+                          "abs_det": float(abs(fp.det)), "stability": fp.stability, "singular": bool(fp.singular),
+                          "symmetric": bool(fp.symmetric), "residual": float(fp.residual), "converged": True})
+        return found
+
+
 _SOLVERS: dict = {}
 
 
@@ -503,7 +677,10 @@ def _solver(spec: SweepSpec):
     key = (repr(spec.to_dict()), spec.arith)
     if key not in _SOLVERS:
         _SOLVERS.clear()
-        _SOLVERS[key] = _Float64Point(spec) if spec.arith == "float64" else _MpfrPoint(spec)
+        if isinstance(spec, HybridSweepSpec):
+            _SOLVERS[key] = _HybridPoint(spec)
+        else:
+            _SOLVERS[key] = _Float64Point(spec) if spec.arith == "float64" else _MpfrPoint(spec)
     return _SOLVERS[key]
 
 
@@ -592,6 +769,13 @@ def _attrs(spec: SweepSpec) -> dict:
         ver = version("symfactor")
     except PackageNotFoundError:
         ver = "unknown"
+    if isinstance(spec, HybridSweepSpec):
+        return {"model": spec.model_name, "source": spec.source, "section": spec.section, "policy": "",
+                "fixed_params": json.dumps(spec.fixed_params()), "grid": json.dumps([a.to_dict() for a in spec.axes]),
+                "dps": spec.dps, "arith": spec.arith, "max_branches": spec.max_branches,
+                "scan_every": spec.scan_every, "version": ver, "stability_tolerance": f"1e-{max(spec.dps - 5, 5)}",
+                "engine": "symfactor.numeric.hybrid_fixed_point (MPFR; stored as float64)",
+                "branch_order": f"decreasing {spec.coordinates[0]} (x[..., 0], to 1e-9), then decreasing last coordinate"}
     return {"model": spec.model_name, "dof": spec.dof, "potential": str(spec.V_r * spec.V_p),
             "policy": spec.policy_name, "policy_expr": sp.sstr(spec.policy_expr),
             "active_after": spec.active_after, "fixed_params": json.dumps(spec.fixed_params()),
@@ -810,18 +994,25 @@ def open_atlas(out):
     return xr.open_zarr(path, consolidated=True)
 
 
-def sweep(model: SlipModel, policy: Policy, grid, *, arith: str = "float64", dps: int = 30, chunks=None,
+def sweep(model, policy: Policy | None, grid, *, arith: str | None = None, dps: int = 30, chunks=None,
           max_branches: int = 6, out=None, workers=None, scheduler=None, client=None, progress: bool = False,
-          processes: bool = True, scan_every: int = 1):
+          processes: bool = True, scan_every: int = 1, section: str | None = None, source: str | None = None):
     """Stability atlas of ``model`` and ``policy`` over ``grid`` (issue 11).
 
     Parameters
     ----------
-    model : SlipModel
-    policy : Policy
-        Parameters not on the grid must have values (``policy.params``).
+    model : SlipModel, HybridModel or str
+        A SLIP model, or any HybridModel: a built-in one (``lls``), a model file path, or a
+        HybridModel object (built-in, or with ``source=PATH`` naming its model file: the
+        workers rebuild it from there).
+    policy : Policy or None
+        SLIP: parameters not on the grid must have values (``policy.params``).  HybridModel:
+        ``None`` (a model's control law is part of the model).
+    section : str, optional
+        HybridModel: the section (default the model's first).
     grid : list of GridAxis or ``"NAME=START:STOP:N"`` strings, or dict ``NAME -> (START, STOP, N)``
-    arith : {"float64", "mpfr"}
+    arith : {"float64", "mpfr"}, optional
+        Default ``float64`` for a SLIP model, ``mpfr`` (the only one) for a HybridModel.
     dps : int
         MPFR working precision (``arith="mpfr"``); recorded in the attrs.
     chunks : int or tuple, optional
@@ -859,8 +1050,15 @@ def sweep(model: SlipModel, policy: Policy, grid, *, arith: str = "float64", dps
     if out is None:
         tmp = tempfile.mkdtemp(prefix="symfactor-atlas-")
         out = tmp
-    spec = SweepSpec.build(model, policy, grid, arith=arith, dps=dps, chunks=chunks, max_branches=max_branches,
-                           out=str(Path(out).resolve()), scan_every=scan_every)
+    if isinstance(model, SlipModel):
+        spec = SweepSpec.build(model, policy, grid, arith=arith or "float64", dps=dps, chunks=chunks,
+                               max_branches=max_branches, out=str(Path(out).resolve()), scan_every=scan_every)
+    else:
+        if policy is not None:
+            raise InvalidParameter("policy", policy, "None for a HybridModel (its control law is part of the model)")
+        spec = HybridSweepSpec.build(model, grid, source=source, section=section, arith=arith or "mpfr", dps=dps,
+                                     chunks=chunks, max_branches=max_branches, out=str(Path(out).resolve()),
+                                     scan_every=scan_every)
     try:
         run_sweep(spec, client=client, workers=workers, scheduler=scheduler, progress=progress, processes=processes)
         ds = open_atlas(out)
