@@ -28,8 +28,12 @@ policy becomes active (``0``, or the apex time ``t_A = zd0`` for ``active_after=
 bracketed on a grid fine enough for the policy's angular speed, up to the time where
 ``z(t) = -1`` (beyond it ``h_2 < 0`` for every angle, so a root always lies before it), refined by
 Brent's method and polished by Newton.  The Jacobian of :math:`F_2` follows from the implicit
-function theorem, :math:`\\nabla t_2 = -\\partial_{x_0}h_2/\\partial_t h_2`, with the policy's
-derivatives differentiated symbolically and lambdified.
+function theorem, :math:`\\nabla t_2 = -\\partial_{x_0}h_2/\\partial_t h_2`.  For a symbolic
+:class:`~symfactor.symbolic.policy.Policy` this runs in machine code
+(:mod:`symfactor.numeric.float_flight`, batched): the policy and its ``t``- and
+``x0``-derivatives are one ``"map"`` tape (:func:`float_policy`, parameters as inputs, so a sweep
+over parameter values shares one compiled callback).  A :class:`NumericPolicy` (or a policy the
+tape compiler does not support) runs the same rule in Python with numpy and ``brentq``.
 
 Errors are those of the high-precision path: :class:`~symfactor.symbolic.errors.EnergyTooLow`,
 :class:`~symfactor.symbolic.errors.InvalidState`, :class:`~symfactor.symbolic.errors.NoLiftoff`,
@@ -50,6 +54,7 @@ from scipy.optimize import brentq
 
 from symfactor.symbolic.errors import (
     EnergyTooLow,
+    InvalidExpression,
     InvalidParameter,
     InvalidPolicy,
     InvalidState,
@@ -59,11 +64,12 @@ from symfactor.symbolic.errors import (
     SymfactorError,
 )
 from symfactor.symbolic.models import SlipModel, t as t_sym, z as z_sym
-from symfactor.symbolic.policy import Policy
+from symfactor.symbolic.policy import POLICY_VARIABLES, Policy
 
+from . import float_flight as ff
 from . import float_stance as fs
 from . import codegen_float
-from .jit import callbacks, stance_kernels
+from .jit import callbacks, flight_kernels, stance_kernels
 from .stance import LIFTOFF, _field_jacobian
 from .tape import cached_tape, compile_tape
 
@@ -77,6 +83,7 @@ __all__ = [
     "fast_map",
     "stance_float64",
     "float_stance_model",
+    "float_policy",
 ]
 
 _T_MAX_STANCE = 50.0
@@ -302,6 +309,181 @@ def _remember(model, M):
     _BY_ID[id(model)] = (weakref.ref(model), M)
 
 
+@dataclass(frozen=True)
+class FloatPolicy:
+    """A policy compiled for the float64 flight kernels (:mod:`.float_flight`).
+
+    Attributes
+    ----------
+    address : numpy.ndarray of int64
+        Addresses of the C callbacks ``(t, x0..., p...) -> phi``, ``-> dphi/dt`` and
+        ``-> (phi, dphi/dt, dphi/dx0...)``, then two flags: ``phi`` is total in ``t`` (only
+        operations defined for every finite argument act on ``t``-dependent values), and
+        ``dphi/dt`` does not depend on ``t`` (:mod:`.float_flight`).
+    K : tuple of numpy.ndarray
+        The tapes' constants.
+    P : numpy.ndarray
+        Parameter values, in the order of ``parameters``.
+    parameters : tuple of str
+    active_after : str
+    name : str
+    keep : object
+        The compiled callback (keeps ``address`` valid).
+    """
+
+    address: np.ndarray
+    K: tuple
+    P: np.ndarray
+    parameters: tuple
+    active_after: str
+    name: str
+    keep: object = None
+
+
+def float_policy(model: SlipModel, policy: Policy) -> FloatPolicy | None:
+    """``policy`` on ``model`` compiled for the float64 flight kernels, or None if the tape compiler
+    does not support its expression (the caller then lambdifies).
+
+    The tape is built from ``policy.expr`` with the parameters (and ``E0``) as *inputs*, so it is
+    cached per expression and reused for every parameter value (a sweep).
+
+    Raises
+    ------
+    InvalidPolicy
+        Undefined functions (an arbitrary profile), a parameter without a value, or a 3DoF
+        variable with a 2DoF model.
+    """
+    expr = policy.expr
+    lift = tuple(model.liftoff)
+    key = (expr, lift)
+    hit = _POLICIES.get(key)
+    if hit is None:
+        hit = _compile_policy(expr, lift, policy.name or str(expr))
+        if len(_POLICIES) > 256:
+            _POLICIES.clear()
+        _POLICIES[key] = hit
+    psyms, error, address, K, keep = hit
+    if error is not None:
+        raise InvalidPolicy(error)
+    values = dict(policy.params)
+    values.setdefault("E0", model.E0)
+    missing = [s.name for s in psyms if s.name not in values]
+    if missing:
+        raise InvalidPolicy(f"policy {policy.name or expr}: no value for parameter(s) {missing}; "
+                            "give them with --param NAME=VALUE")
+    if address is None:
+        return None
+    P = np.array([_float(values[s.name]) for s in psyms], dtype=np.float64)
+    return FloatPolicy(address, K, P, tuple(s.name for s in psyms), policy.active_after, policy.name or str(expr), keep)
+
+
+def _compile_policy(expr, lift, name):
+    """``(parameter symbols, error message or None, address, constants, callback)`` for a policy expression."""
+    undef = expr.atoms(sp.core.function.AppliedUndef)
+    if undef:
+        return ((), f"policy {name} contains the undefined function(s) {sorted(map(str, undef))}; the "
+                "double-precision path needs a concrete profile (give an expression in t, or a NumericPolicy)",
+                None, None, None)
+    variables = set(POLICY_VARIABLES.values())
+    psyms = tuple(sorted((s for s in expr.free_symbols if s not in variables), key=lambda s: s.name))
+    if expr.free_symbols & (variables - set(lift) - {t_sym}):
+        return (psyms, f"policy {name} uses theta0/thetad0 but the 2DoF model has no pitch", None, None, None)
+    inputs = (t_sym, *lift, *psyms)
+    dt = sp.diff(expr, t_sym)
+    try:
+        tapes = [compile_tape([expr], inputs, mode="map"), compile_tape([dt], inputs, mode="map"),
+                 compile_tape([expr, dt] + [sp.diff(expr, v) for v in lift], inputs, mode="map")]
+    except InvalidExpression:
+        return (psyms, None, None, None, None)
+    names = ("policy_phi", "policy_rate", "policy_all")
+    cb = callbacks([(nm, codegen_float.emit_map_eval(tp, nm), codegen_float.MAP_SIGNATURE) for nm, tp in zip(names, tapes)],
+                   "policy")
+    flags = np.array([_total_in_t(tapes[0]), not dt.has(t_sym)], dtype=np.int64)
+    address = np.array([cb[nm][0] for nm in names] + list(flags), dtype=np.int64)
+    K = tuple(np.array(codegen_float.float_constants(tp), dtype=np.float64) for tp in tapes)
+    return (psyms, None, address, K, cb)
+
+
+#: Tape operations defined (finite) for every finite argument.
+_TOTAL_OPS = frozenset({"const", "add", "sub", "neg", "cadd", "cmul", "mul", "sincos", "dlist"})
+
+
+def _total_in_t(tape) -> bool:
+    """Every operation of ``tape`` on a value that depends on ``t`` (input 0) is total (no
+    division, root, logarithm, power...): a leg angle finite at one ``t`` is finite at every ``t``."""
+    dep = {0}
+    for op in tape.ops:
+        if any(a in dep for a in op.args):
+            if op.kind not in _TOTAL_OPS:
+                return False
+            dep.add(op.out)
+            if op.kind == "sincos":
+                dep.add(op.out + 1)
+    return True
+
+
+def _float(v) -> float:
+    """The double nearest to an exact SymPy number (cached: sweeps repeat values)."""
+    f = _FLOATS.get(v)
+    if f is None:
+        f = float(sp.N(v, 30))
+        if len(_FLOATS) > 100_000:
+            _FLOATS.clear()
+        _FLOATS[v] = f
+    return f
+
+
+_FLOATS: dict = {}
+_POLICIES: dict = {}
+_POTENTIALS: dict = {}
+
+
+def _potential(model: SlipModel):
+    """``V(y, z[, theta])`` of ``model`` lambdified (numpy), cached per model."""
+    import weakref
+
+    hit = _POTENTIALS.get(id(model))
+    if hit is not None and hit[0]() is model:
+        return hit[1]
+    names = ("y", "z") if model.dof == 2 else ("y", "z", "theta")
+    f = sp.lambdify(tuple(sp.Symbol(n, real=True) for n in names), model.V, "numpy")
+    if len(_POTENTIALS) > 64:
+        _POTENTIALS.clear()
+    _POTENTIALS[id(model)] = (weakref.ref(model), f)
+    return f
+
+
+def _flight_error(code, x0, info, name, active_after):
+    """The library exception for a flight kernel status code (:mod:`.float_flight`)."""
+    x0 = [float(v) for v in x0]
+    i0, i1, i2, i3 = (float(v) for v in info)
+    if code == ff.FSTATUS_Z0:
+        return InvalidState(f"liftoff state x0={x0}: z0={i0!r} <= 0, expected the COM above ground")
+    if code == ff.FSTATUS_PHI0:
+        return InvalidPolicy(f"policy {name}: leg angle not finite at t = {i0} for liftoff state {x0}")
+    if code == ff.FSTATUS_BELOW:
+        when = "at liftoff" if i0 == 0.0 else f"when the policy becomes active at the apex t_A = {i0!r}"
+        return NoTouchdown(
+            f"toe below the ground {when}: h2 = z - cos(phi) = {i1!r} < 0 for liftoff state "
+            f"{x0} (policy {name}); the leg cannot be placed", t_max=i2, state=x0)
+    if code == ff.FSTATUS_NOT_FINITE:
+        return InvalidPolicy(f"policy {name}: leg angle not finite at t = {i0!r} for liftoff state {x0}")
+    if code == ff.FSTATUS_NEVER:
+        return NoTouchdown(
+            f"policy {name}: the toe never reaches the ground before the COM would hit it "
+            f"(t in ({i0!r}, {i1!r}]) for liftoff state x0={x0}", t_max=i1, state=x0)
+    if code == ff.FSTATUS_INTO:
+        return NoTouchdown(f"the toe moves into the ground at t = {i0!r} (h2 = {i1!r}, dh2/dt = {i2!r}) "
+                           f"for liftoff state {x0}", t_max=i3, state=x0)
+    if code == ff.FSTATUS_TANGENTIAL:
+        return NoConvergence("touchdown time (tangential touchdown, dh2/dt = 0)", i0, 0.0,
+                             hint="the implicit-function theorem does not apply here")
+    if code == ff.FSTATUS_BRENT:
+        return NoConvergence(f"touchdown time (Brent's method on h2 in [{i0!r}, {i1!r}])", float("nan"), 1e-15,
+                             hint="no sign change of h2 in the bracket, or no convergence in 200 iterations")
+    return InvalidState(f"float64 flight kernel status {code} for liftoff state {x0}")  # pragma: no cover
+
+
 # ============================================================================ the map
 class FastReturnMap:
     """Return map ``R = R2 o R1`` (eq. (24)) of a SLIP model and policy, in double precision.
@@ -333,27 +515,70 @@ class FastReturnMap:
     def __init__(self, model: SlipModel, policy: Policy | NumericPolicy):
         if not isinstance(model, SlipModel):
             raise InvalidParameter("model", type(model).__name__, "a SlipModel (slip2d(), slip3d(), ...)")
+        self._flight = None
         if isinstance(policy, Policy):
-            npol = _lambdify_policy(model, policy)
+            self._flight = float_policy(model, policy)
+            npol = _lambdify_policy(model, policy) if self._flight is None else None
         elif isinstance(policy, NumericPolicy):
             npol = policy
         else:
             raise InvalidParameter("policy", type(policy).__name__, "a Policy or a NumericPolicy")
         self.model = model
         self.policy = policy
-        self._pol = npol
+        self._npol = npol
         self.dof = model.dof
         self.n = 2 if model.dof == 2 else 4
         self.E0 = float(model.E0)
         self.I = float(model.I) if model.dof == 3 else 0.0
         self._stance = float_stance_model(model)
         self._G = np.diag([1.0, -1.0]) if self.dof == 2 else np.diag([1.0, -1.0, -1.0, 1.0])
+        self._gsign = np.ascontiguousarray(np.diag(self._G))
         # index of zd in the reduced state, and of (y, yd) in the full state
         self._izd = 1 if self.dof == 2 else 2
         self._iyd = 2 if self.dof == 2 else 3
 
     def __repr__(self) -> str:
-        return f"FastReturnMap({self.model!r}, {self._pol.name})"
+        return f"FastReturnMap({self.model!r}, {self._flight.name if self._npol is None else self._npol.name})"
+
+    @property
+    def _pol(self) -> NumericPolicy:
+        """The policy as numpy callables (lambdified on first use where the kernels serve the flight)."""
+        if self._npol is None:
+            self._npol = _lambdify_policy(self.model, self.policy)
+        return self._npol
+
+    def _phi(self, T, X0) -> np.ndarray:
+        """The leg angle ``phi(T[b], X0[b])`` for rows of reduced liftoff states."""
+        T = np.ascontiguousarray(np.atleast_1d(np.asarray(T, dtype=float)))
+        X0 = np.ascontiguousarray(np.atleast_2d(np.asarray(X0, dtype=float)))
+        if self._flight is None:
+            return np.array([float(self._pol.phi(tt, x0)) for tt, x0 in zip(T, X0)])
+        out = np.empty(T.shape[0])
+        fp = self._flight
+        _flight_kernels().phi_batch(T, X0, fp.address, fp.K, fp.P, out)
+        return out
+
+    def _flight_batch(self, X, jac, gsign):
+        """The flight kernel on rows ``X`` (``x0 = X * gsign``): ``(x, DF, RES, status)``."""
+        X = np.ascontiguousarray(X, dtype=float)
+        B, n = X.shape
+        fp = self._flight
+        XE = np.full((B, n), np.nan)
+        DF = np.full((B, n, n) if jac else (B, 0, 0), np.nan)
+        RES = np.full((B, 3), np.nan)
+        INFO = np.zeros((B, 4))
+        ST = np.empty(B, dtype=np.int64)
+        _flight_kernels().flight_batch(X, bool(jac), fp.active_after == "apex", gsign, fp.address, fp.K, fp.P,
+                                       XE, DF, RES, INFO, ST)
+        status = ["ok"] * B
+        for b in np.nonzero(ST)[0]:
+            XE[b] = np.nan
+            RES[b] = np.nan
+            if jac:
+                DF[b] = np.nan
+            status[b] = ("not evaluated (input not finite)" if ST[b] == ff.FSTATUS_INPUT else
+                         _flight_error(int(ST[b]), X[b] * gsign, INFO[b], fp.name, fp.active_after))
+        return XE, (DF if jac else None), RES, status
 
     # ------------------------------------------------------------------ input checks
     def _as_state(self, x, name="x") -> np.ndarray:
@@ -477,32 +702,38 @@ class FastReturnMap:
 
     # ------------------------------------------------------------------ R1
     def R1_batch(self, X, jacobian=False) -> FastBatch:
-        """Stance factor :math:`R_1 = \\Pi\\hat G\\hat F_1\\Sigma` (24) on a batch of states."""
-        X = self._as_batch(X)
-        B = X.shape[0]
-        full, status = self._sigma_batch(X)
-        good = np.array([s == "ok" for s in status])
-        xs = np.full((B, self.n), np.nan)
-        J = np.full((B, self.n, self.n), np.nan) if jacobian else None
-        ts = np.full(B, np.nan)
-        lift = np.full((B, full.shape[1]), np.nan)
-        if good.any():
-            idx = np.nonzero(good)[0]
-            t, xl, DF, st = _integrate_stance(self._stance, full[idx], jacobian, _T_MAX_STANCE)
-            Gh = self._Ghat()
-            red = [1, 3] if self.dof == 2 else [1, 2, 4, 5]
-            for k, b in enumerate(idx):
-                status[b] = st[k]
-            ok = np.array([s == "ok" for s in st])
-            xr = (xl @ Gh.T)[:, red]
-            xs[idx[ok]] = xr[ok]
-            ts[idx[ok]] = t[ok]
-            lift[idx[ok]] = xl[ok]
+        """Stance factor :math:`R_1 = \\Pi\\hat G\\hat F_1\\Sigma` (24) on a batch of states (one kernel call:
+        :func:`symfactor.numeric.float_stance.reduced_stance_batch`)."""
+        X = np.ascontiguousarray(self._as_batch(X))
+        B, n = X.shape
+        N = 4 if self.dof == 2 else 6
+        xs = np.full((B, n), np.nan)
+        J = np.full((B, n, n) if jacobian else (B, 0, 0), np.nan)
+        lift = np.full((B, N), np.nan)
+        RES = np.empty((B, 3))
+        ST = np.empty(B, dtype=np.int64)
+        kern = _KERNELS[0] if _KERNELS else _KERNELS.append(stance_kernels()) or _KERNELS[0]
+        kern.reduced_stance_batch(X, bool(jacobian), _T_MAX_STANCE, ORDER, self._stance[0], self._stance[1],
+                                  self.E0, self.I, xs, J, lift, RES, ST)
+        ts = RES[:, 0].copy()
+        status = ["ok"] * B
+        for b in np.nonzero(ST)[0]:
+            ts[b] = np.nan
+            xs[b] = np.nan
+            lift[b] = np.nan
             if jacobian:
-                dS = self._dSigma(X[idx], full[idx])
-                Jr = np.einsum("ij,bjk,bkl->bil", Gh[red, :], DF, dS)
-                J[idx[ok]] = Jr[ok]
-        return FastBatch(xs, J, ts, tuple(status), None, lift)
+                J[b] = np.nan
+            code = int(ST[b])
+            if code == fs.STATUS_SIGMA_Z:
+                status[b] = InvalidState(
+                    f"touchdown state {X[b].tolist()}: z = {float(X[b, 0])!r} outside (0, 1); on the section "
+                    "(20) y = -sqrt(1 - z^2) needs 0 < z < 1")
+            elif code == fs.STATUS_ENERGY:
+                status[b] = EnergyTooLow(self.E0, X[b].tolist(), float(RES[b, 1]))
+            else:
+                full, _ = self._sigma_batch(X[b:b + 1])
+                status[b] = _status_error(code, full[0], RES[b], _T_MAX_STANCE)
+        return FastBatch(xs, J if jacobian else None, ts, tuple(status), None, lift)
 
     def R1(self, x, jacobian=False) -> FastStep:
         """Stance factor :math:`R_1` (eq. (24)) on one state; raises on failure."""
@@ -530,6 +761,10 @@ class FastReturnMap:
             If the toe is below the ground when the policy becomes active.
         """
         x0 = self._as_state(x0, "x0")
+        if self._flight is not None:
+            x, J, RES, st = self._flight_batch(x0[None, :], jacobian, np.ones(self.n))
+            _raise(st[0])
+            return float(RES[0, 0]), x[0], (J[0] if jacobian else None), float(RES[0, 1]), float(RES[0, 2])
         pol = self._pol
         if self.dof == 2:
             z0, zd0 = x0
@@ -624,12 +859,19 @@ class FastReturnMap:
     def R2(self, x, jacobian=False) -> FastStep:
         """Flight factor :math:`R_2 = F_2\\circ G` (eq. (24)) on one state."""
         x = self._as_state(x)
+        if self._flight is not None:
+            xt, J, RES, st = self._flight_batch(x[None, :], jacobian, self._gsign)
+            _raise(st[0])
+            return FastStep(xt[0], J[0] if jacobian else None, float(RES[0, 0]), float(RES[0, 1]), float(RES[0, 2]))
         tt, xt, J, res, ph = self.touchdown(self.G(x), jacobian)
         return FastStep(xt, (J @ self._G) if jacobian else None, tt, res, ph)
 
     def R2_batch(self, X, jacobian=False) -> FastBatch:
-        """:meth:`R2` on a batch (loop over rows; the flight is closed form)."""
+        """:meth:`R2` on a batch (one kernel call, or a loop over rows for a :class:`NumericPolicy`)."""
         X = self._as_batch(X)
+        if self._flight is not None:
+            xs, J, RES, st = self._flight_batch(X, jacobian, self._gsign)
+            return FastBatch(xs, J, RES[:, 0].copy(), tuple(st), RES[:, 2].copy())
         B = X.shape[0]
         xs = np.full((B, self.n), np.nan)
         J = np.full((B, self.n, self.n), np.nan) if jacobian else None
@@ -769,7 +1011,7 @@ class FastReturnMap:
         if self.dof != 2:
             raise InvalidParameter("model", "slip3d", "the 2DoF model (the 3DoF set is two-dimensional)")
         zm = np.atleast_1d(np.asarray(z_mid, dtype=float))
-        Vf = sp.lambdify((sp.Symbol("y", real=True), sp.Symbol("z", real=True)), self.model.V, "numpy")
+        Vf = _potential(self.model)
         with np.errstate(invalid="ignore"):
             V = np.broadcast_to(np.asarray(Vf(np.zeros_like(zm), zm), dtype=float), zm.shape)
             yd2 = 2.0 * (self.E0 - zm - V)
@@ -799,12 +1041,18 @@ class FastReturnMap:
         zm = np.linspace(0.5, 0.999, 200) if z_mid is None else np.asarray(z_mid, dtype=float)
         curve = self.mid_stance_curve(zm)
 
-        def cond(xx):
-            x0 = self.G(xx)
-            ts = 2 * x0[1]
-            return x0[0] + x0[1] * ts - 0.5 * ts * ts - math.cos(float(self._pol.phi(ts, x0)))
+        def conds(X):
+            X0 = self.G(X)
+            ts = 2 * X0[:, 1]
+            return X0[:, 0] + X0[:, 1] * ts - 0.5 * ts * ts - np.cos(self._phi(ts, X0))
 
-        vals = np.array([cond(c) if s == "ok" else np.nan for c, s in zip(curve.x, curve.status)])
+        def cond(xx):
+            return float(conds(np.asarray(xx, dtype=float)[None, :])[0])
+
+        ok = np.array([s == "ok" for s in curve.status], dtype=bool)
+        vals = np.full(len(zm), np.nan)
+        if ok.any():
+            vals[ok] = conds(curve.x[ok])
         roots = []
         for i in range(len(zm) - 1):
             if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] < 0:
@@ -826,7 +1074,7 @@ class FastReturnMap:
         ``y = 0, theta = 0, zd = 0`` with height ``zm`` and pitch rate ``thdm`` (3DoF)."""
         zm = np.atleast_1d(np.asarray(zm, dtype=float))
         thdm = np.broadcast_to(np.asarray(thdm, dtype=float), zm.shape)
-        Vf = sp.lambdify(tuple(sp.Symbol(n, real=True) for n in ("y", "z", "theta")), self.model.V, "numpy")
+        Vf = _potential(self.model)
         with np.errstate(invalid="ignore", divide="ignore"):
             V = np.broadcast_to(np.asarray(Vf(np.zeros_like(zm), zm, np.zeros_like(zm)), dtype=float), zm.shape)
             yd2 = 2.0 * (self.E0 - zm - V) - self.I * thdm**2
@@ -846,12 +1094,12 @@ class FastReturnMap:
         (3DoF): apex pitch ``theta0 + thetad0 zd0 = 0`` and touchdown at the symmetric time
         ``h2(lo, 2 zd0) = 0``."""
         out = np.full((lo.shape[0], 2), np.nan)
-        for i, x0 in enumerate(lo):
-            if not np.all(np.isfinite(x0)):
-                continue
-            T = 2 * x0[2]
-            out[i, 0] = x0[1] + x0[3] * x0[2]
-            out[i, 1] = x0[0] + x0[2] * T - 0.5 * T * T - math.cos(float(self._pol.phi(T, x0)))
+        good = np.all(np.isfinite(lo), axis=1)
+        if good.any():
+            x0 = lo[good]
+            T = 2 * x0[:, 2]
+            out[good, 0] = x0[:, 1] + x0[:, 3] * x0[:, 2]
+            out[good, 1] = x0[:, 0] + x0[:, 2] * T - 0.5 * T * T - np.cos(self._phi(T, x0))
         return out
 
     def symmetric_fixed_points_3d(self, z_mid=None, thetad_mid=None) -> list[np.ndarray]:
@@ -989,6 +1237,15 @@ def stance_float64(model: SlipModel, xhat0, *, jacobian=False, t_max=_T_MAX_STAN
 def fast_map(model: SlipModel, policy) -> FastReturnMap:
     """Shorthand for :class:`FastReturnMap`."""
     return FastReturnMap(model, policy)
+
+
+def _flight_kernels():
+    if not _FKERNELS:
+        _FKERNELS.append(flight_kernels())
+    return _FKERNELS[0]
+
+
+_FKERNELS: list = []
 
 
 def _raise(status):

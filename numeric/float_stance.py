@@ -53,6 +53,9 @@ STATUS_INSIDE_GE_1 = 7  # zeta >= 1 inside stance (info: t)
 STATUS_NEWTON = 8  # the event root did not converge (info: bracket width)
 STATUS_TANGENTIAL = 9  # grad g . f <= 0 at the event (info: the product)
 
+STATUS_SIGMA_Z = 10  # reduced touchdown state with z outside (0, 1) (info: z)
+STATUS_ENERGY = 11  # reduced touchdown state with ydot^2 <= 0 (info: ydot^2)
+
 TOL_SECTION = 1e-12
 MAX_STEPS = 20000
 
@@ -398,3 +401,99 @@ def stance_batch(X0, jac, t_max, order, MI, MF, XE, DF, RES, STATUS):
     """:func:`_integrate` for each row of ``X0`` (outputs by row: ``XE``, ``DF``, ``RES``, ``STATUS``)."""
     for b in range(X0.shape[0]):
         STATUS[b] = _integrate(X0[b], jac, t_max, order, MI, MF, XE[b], DF[b], RES[b])
+
+
+def reduced_stance_batch(X, jac, t_max, order, MI, MF, E0, I, XR, JR, LIFT, RES, STATUS):
+    """The stance factor ``R1 = Pi G-hat F1-hat Sigma`` (eq. (24)) on reduced touchdown states (rows of ``X``).
+
+    ``Sigma`` (23): ``y = -sqrt(1 - z^2)``, ``ydot = +sqrt(2 (E0 - z) - zd^2 - I thetad^2)``;
+    ``G-hat`` flips ``y``, ``zd`` (and ``theta``, ``ydot``... by the model's reversal:
+    ``diag(-1, 1, 1, -1)`` / ``diag(-1, 1, -1, 1, -1, 1)``); ``Pi`` keeps the reduced
+    coordinates.  ``XR`` the images, ``JR`` their Jacobians ``Pi G-hat DF1-hat DSigma`` (``jac``),
+    ``LIFT`` the full liftoff states, ``RES`` / ``STATUS`` as :func:`_integrate` (or
+    ``STATUS_SIGMA_Z`` / ``STATUS_ENERGY`` for a state off the section's domain).
+    """
+    B = X.shape[0]
+    n = X.shape[1]
+    dof2 = n == 2
+    N = 4 if dof2 else 6
+    full = np.empty(N)
+    xe = np.empty(N)
+    DF = np.empty((N, N) if jac else (0, 0))
+    dS = np.zeros((N, n))
+    red = np.empty(n, dtype=np.int64)
+    sg = np.empty(n)
+    if dof2:
+        red[0] = 1
+        red[1] = 3
+        sg[0] = 1.0
+        sg[1] = -1.0
+    else:
+        red[0] = 1
+        red[1] = 2
+        red[2] = 4
+        red[3] = 5
+        sg[0] = 1.0
+        sg[1] = -1.0
+        sg[2] = -1.0
+        sg[3] = 1.0
+    for b in range(B):
+        z = X[b, 0]
+        zd = X[b, 1] if dof2 else X[b, 2]
+        yd2 = 2.0 * (E0 - z) - zd * zd
+        if not dof2:
+            yd2 = yd2 - I * (X[b, 3] * X[b, 3])
+        RES[b, 0] = 0.0
+        RES[b, 1] = 0.0
+        RES[b, 2] = 0.0
+        if not (0.0 < z < 1.0):
+            RES[b, 1] = z
+            STATUS[b] = STATUS_SIGMA_Z
+            continue
+        if not yd2 > 0.0:
+            RES[b, 1] = yd2
+            STATUS[b] = STATUS_ENERGY
+            continue
+        y = -math.sqrt(1.0 - z * z)
+        yd = math.sqrt(yd2)
+        if dof2:
+            full[0] = y
+            full[1] = z
+            full[2] = yd
+            full[3] = zd
+        else:
+            full[0] = y
+            full[1] = z
+            full[2] = X[b, 1]
+            full[3] = yd
+            full[4] = zd
+            full[5] = X[b, 3]
+        st = _integrate(full, jac, t_max, order, MI, MF, xe, DF, RES[b])
+        STATUS[b] = st
+        if st != STATUS_OK:
+            continue
+        for i in range(N):
+            LIFT[b, i] = xe[i]
+        for i in range(n):
+            XR[b, i] = sg[i] * xe[red[i]]
+        if jac:
+            dS[0, 0] = -z / y
+            if dof2:
+                dS[1, 0] = 1.0
+                dS[2, 0] = -1.0 / yd
+                dS[2, 1] = -X[b, 1] / yd
+                dS[3, 1] = 1.0
+            else:
+                dS[1, 0] = 1.0
+                dS[2, 1] = 1.0
+                dS[3, 0] = -1.0 / yd
+                dS[3, 2] = -X[b, 2] / yd
+                dS[3, 3] = -I * X[b, 3] / yd
+                dS[4, 2] = 1.0
+                dS[5, 3] = 1.0
+            for i in range(n):
+                for l in range(n):
+                    acc = 0.0
+                    for k in range(N):
+                        acc += DF[red[i], k] * dS[k, l]
+                    JR[b, i, l] = sg[i] * acc

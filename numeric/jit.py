@@ -31,7 +31,7 @@ from pathlib import Path
 
 from symfactor.symbolic.errors import SymfactorError
 
-__all__ = ["cache_dir", "load_source", "njit_module", "stance_kernels", "callbacks", "cached_code", "JitUnavailable"]
+__all__ = ["cache_dir", "load_source", "njit_module", "stance_kernels", "flight_kernels", "callbacks", "cached_code", "JitUnavailable"]
 
 _LOCK = threading.Lock()
 _MODULES: dict = {}
@@ -236,6 +236,20 @@ def stance_kernels():
 
     mod = njit_module(float_stance, "stance", _CALL_PRELUDE)
     _KERNELS.append(mod)
+    return mod
+
+
+_FLIGHT: list = []
+
+
+def flight_kernels():
+    """The float64 flight factor :mod:`symfactor.numeric.float_flight`, compiled (once per machine)."""
+    if _FLIGHT:
+        return _FLIGHT[0]
+    from . import float_flight
+
+    mod = njit_module(float_flight, "flight", _CALL_PRELUDE)
+    _FLIGHT.append(mod)
     return mod
 
 
