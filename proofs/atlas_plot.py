@@ -127,7 +127,8 @@ def plot_atlas(out) -> list[Path]:
     else:
         ax.set_yticks([])
     attrs = ds.attrs
-    ax.set_title(f"{attrs.get('model')}, policy {attrs.get('policy')}  ({attrs.get('arith')})", fontsize=9)
+    policy = f", policy {attrs.get('policy')}" if attrs.get("policy") else ""
+    ax.set_title(f"{attrs.get('model')}{policy}  ({attrs.get('arith')})", fontsize=9)
     ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     paths = [out / f"{FIGURE}.png", out / f"{FIGURE}.pdf"]
     _save(fig, paths[0], "png")

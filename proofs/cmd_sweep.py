@@ -2,12 +2,17 @@
 
 ::
 
-    symfactor sweep --model M --policy P --grid NAME=START:STOP:N [--grid ...] [--param ...]
+    symfactor sweep --model M [--policy P] --grid NAME=START:STOP:N [--grid ...] [--param ...]
         [--arith float64|mpfr] [--dps N] [--workers N | --scheduler tcp://HOST:PORT]
         [--chunks N[,N...]] [--max-branches N] [--scan-every N] [--no-refine | --refine-axis NAME] [--no-plot] [--progress/--no-progress] --out DIR
     -> DIR/atlas.zarr, DIR/bifurcations.json, DIR/stability.png, DIR/stability.pdf
 
     symfactor atlas plot DIR
+
+``--model`` is slip2d/slip3d (``--policy`` required) or any HybridModel: a built-in (``lls``) or a
+model file PATH; its parameters go through ``--param`` and ``--grid``, the engine is
+:mod:`symfactor.numeric.hybrid_fixed_point` (``--arith mpfr``) and the ``coordinate`` dimension
+is named by the section's coordinates.
 
 Rerunning ``sweep`` with the same options and ``--out`` resumes (finished chunks are skipped; when
 no chunk was left, the bifurcations of the earlier run with the same refinement options are kept);
@@ -22,13 +27,15 @@ import sys
 from pathlib import Path
 
 from symfactor.numeric.bifurcation import BIFURCATIONS, bifurcations, write_bifurcations
-from symfactor.numeric.sweep import SweepSpec, parse_grid, run_sweep
+from symfactor.numeric.sweep import HybridSweepSpec, SweepSpec, parse_grid, run_sweep
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.expressions import parse_params
+from symfactor.symbolic.models import BUILTIN_NAMES
 from symfactor.symbolic.policy import Policy
 
 from .atlas_plot import plot_atlas
 from .cli_common import add_model_options, add_policy_options, check_count, check_dps, model_from_args
+from .cmd_hybrid import _SLIP_ONLY, is_hybrid, load_model
 
 __all__ = ["add_parser", "run_sweep_command", "run_atlas_plot"]
 
@@ -77,22 +84,51 @@ def _chunks(text, n_axes):
     return tuple(vals)
 
 
+def _hybrid_spec(args, grid, dps, out) -> HybridSweepSpec:
+    """The spec of ``--model lls|PATH``: ``--param`` sets the model's fixed parameters, SLIP options refused."""
+    for opt in _SLIP_ONLY:
+        if getattr(args, opt, None) is not None:
+            raise InvalidParameter(f"--{opt.replace('_', '-')}", getattr(args, opt),
+                                   f"no such option for --model {args.model} (a SLIP option; model parameters go "
+                                   "through --param NAME=VALUE)")
+    if args.active_after != "liftoff":
+        raise InvalidParameter("--active-after", args.active_after, f"nothing for --model {args.model} (a SLIP option)")
+    model = load_model(args.model, args.param)
+    source = args.model if args.model in BUILTIN_NAMES else str(Path(args.model).resolve())
+    given = {item.split("=", 1)[0].strip() for item in args.param or []}
+    for g in grid:
+        if g.name in given:
+            raise InvalidParameter("--param", g.name, "a parameter not on the grid (it is swept by --grid)")
+    return HybridSweepSpec.build(model, grid, source=source, arith=args.arith or "mpfr", dps=dps,
+                                 chunks=_chunks(args.chunks, len(grid)), max_branches=args.max_branches,
+                                 out=str(out.resolve()), scan_every=args.scan_every, scan_points=args.scan_points)
+
+
 def run_sweep_command(args) -> int:
     grid = [parse_grid(g) for g in args.grid]
     names = [g.name for g in grid]
     for a in args.refine_axis or []:
         if a not in names:
             raise InvalidParameter("--refine-axis", a, f"a grid parameter {names}")
-    model = model_from_args(args)
-    policy = _policy(args, names)
     dps = check_dps(args.dps)
     if args.workers is not None:
         check_count(args.workers, "--workers", 1, 1024)
     check_count(args.max_branches, "--max-branches", 1, 64)
     check_count(args.scan_every, "--scan-every", 1, 10**6)
-    out = _out_dir(args.out)
-    spec = SweepSpec.build(model, policy, grid, arith=args.arith, dps=dps, chunks=_chunks(args.chunks, len(grid)),
-                           max_branches=args.max_branches, out=str(out.resolve()), scan_every=args.scan_every)
+    check_count(args.scan_points, "--scan-points", 3, 12)
+    if is_hybrid(args):
+        out = _out_dir(args.out)
+        spec = _hybrid_spec(args, grid, dps, out)
+    else:
+        if args.policy is None:
+            raise InvalidParameter("--policy", None, f"a leg-angle policy for --model {args.model} (e.g. --policy "
+                                   "'pi/2 - k*t')")
+        model = model_from_args(args)
+        policy = _policy(args, names)
+        out = _out_dir(args.out)
+        spec = SweepSpec.build(model, policy, grid, arith=args.arith or "float64", dps=dps,
+                               chunks=_chunks(args.chunks, len(grid)), max_branches=args.max_branches,
+                               out=str(out.resolve()), scan_every=args.scan_every)
     from dask.distributed import Client, LocalCluster  # noqa: PLC0415
 
     if args.scheduler:
@@ -143,10 +179,18 @@ def add_parser(subparsers) -> None:
     """Add the ``sweep`` and ``atlas`` subcommands."""
     sw = subparsers.add_parser("sweep", help="stability atlas over a parameter grid (Zarr, bifurcations, figure)")
     add_model_options(sw)
-    add_policy_options(sw)
+    sw.set_defaults(model="slip2d")
+    for a in sw._actions:
+        if a.dest == "model":
+            a.help = ("slip2d (default), slip3d (--policy required), or any HybridModel: a built-in (symfactor "
+                      "models, e.g. lls) or a model file PATH (.toml/.py; parameters via --param and --grid)")
+    add_policy_options(sw, required=False)
     sw.add_argument("--grid", action="append", required=True, metavar="NAME=START:STOP:N",
                     help="grid parameter (policy or model parameter); repeatable")
-    sw.add_argument("--arith", choices=["float64", "mpfr"], default="float64", help="fixed-point arithmetic")
+    sw.add_argument("--arith", choices=["float64", "mpfr"], default=None,
+                    help="fixed-point arithmetic (default float64 for SLIP; a HybridModel runs in mpfr only)")
+    sw.add_argument("--scan-points", type=int, default=9, metavar="N",
+                    help="HybridModel: scan grid points per section coordinate (3..12, default 9)")
     sw.add_argument("--dps", type=int, default=30, help="MPFR digits (mpfr sweep, bifurcation refinement)")
     eng = sw.add_mutually_exclusive_group()
     eng.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: the cores)")

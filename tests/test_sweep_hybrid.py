@@ -1,0 +1,96 @@
+"""Atlases of any HybridModel (issue 11 item 6(c)): the LLS over the hip offset d.
+
+The atlas (one structural scan at the first grid point, warm-started Newton elsewhere) is compared
+point by point with independent ``fixed_points`` scans at every grid point; the period doubling
+of the LLS at d = 0 must be detected between the grid points and its MPFR refinement checked
+against a fixed point computed at the refined d.
+"""
+
+import json
+
+import mpmath
+import numpy as np
+import pytest
+import sympy as sp
+
+from symfactor.numeric.bifurcation import bifurcations
+from symfactor.numeric.hybrid_fixed_point import fixed_points
+from symfactor.numeric.sweep import HybridSweepSpec, sweep
+from symfactor.proofs.cli import main
+from symfactor.symbolic.errors import InvalidParameter
+from symfactor.symbolic.models.lls import lls
+
+GRID = "d=-0.0002:0.0002:4"
+DPS = 15
+
+
+@pytest.fixture(scope="module")
+def atlas(tmp_path_factory):
+    out = tmp_path_factory.mktemp("lls_atlas")
+    ds = sweep("lls", None, [GRID], dps=DPS, out=out, workers=1, processes=False, scan_every=4).load()
+    spec = HybridSweepSpec.build("lls", [GRID], dps=DPS, out=str(out.resolve()), scan_every=4)
+    return out, ds, spec
+
+
+def test_atlas_layout_is_named_by_the_section(atlas):
+    _out, ds, _spec = atlas
+    assert list(ds["coordinate"].values) == ["delta", "omega"]
+    assert ds["x"].dims == ("d", "branch", "coordinate")
+    assert ds.attrs["model"] == "lls" and ds.attrs["arith"] == "mpfr" and ds.attrs["dps"] == DPS
+    assert set(json.loads(ds.attrs["fixed_params"])) == {"m", "I", "eta0", "k", "beta", "E"}
+
+
+def test_atlas_points_match_independent_fixed_point_scans(atlas):
+    """Every grid point: the same fixed points as a fresh scan (no warm start), same eigenvalues and class."""
+    _out, ds, _spec = atlas
+    for i, d in enumerate(sp.Rational(-2, 10000) + sp.Rational(4, 10000) * sp.Rational(j, 3) for j in range(4)):
+        assert float(ds["d"].values[i]) == pytest.approx(float(d), rel=1e-15)
+        ref = fixed_points(lls().with_params(d=d), dps=DPS)
+        assert int(ds["n_fixed_points"].values[i]) == len(ref)
+        X = ds["x"].values[i]
+        for fp in ref:
+            x = np.array([float(v) for v in fp.x])
+            b = int(np.nanargmin(np.max(np.abs(X - x), axis=1)))
+            assert np.max(np.abs(X[b] - x)) < 1e-12
+            ev = np.sort_complex(np.array([complex(v) for v in fp.eigenvalues]))
+            np.testing.assert_allclose(np.sort_complex(ds["eigenvalues"].values[i, b]), ev, atol=1e-12)
+            assert str(ds["stability"].values[i, b]) == fp.stability
+            assert bool(ds["symmetric"].values[i, b]) == fp.symmetric
+            assert bool(ds["converged"].values[i, b]) and float(ds["residual"].values[i, b]) < 1e-14
+    # the stable gait for d < 0 loses stability for d > 0 (Schmitt & Holmes: the COP ahead destabilises)
+    assert [str(s) for s in ds["stability"].values[:, 0]] == ["asymptotically stable"] * 2 + ["unstable"] * 2
+
+
+def test_period_doubling_at_d0_detected_and_refined(atlas):
+    out, _ds, spec = atlas
+    obj = bifurcations(spec)
+    (rec,) = obj["bifurcations"]
+    assert rec["type"] == "period-doubling" and rec["grid_index"] == [1] and rec["refined"] is True
+    d = mpmath.mpf(rec["params"]["d"])
+    assert abs(d) < 1e-12  # the flip is at d = 0 (the reflection-symmetric gait), 0 not a grid point
+    # independent route: a fixed point polished at the refined d has an eigenvalue -1
+    with mpmath.workdps(DPS):
+        fp = fixed_points(lls().with_params(d=sp.Rational(rec["params"]["d"])), dps=DPS, guess=rec["x"])[0]
+        assert min(abs(e + 1) for e in fp.eigenvalues) < 1e-9
+    assert min(abs(complex(float(re), float(im)) + 1) for re, im in rec["eigenvalues"]) < 1e-12
+
+
+def test_hybrid_spec_refuses_bad_input():
+    with pytest.raises(InvalidParameter, match="grid"):
+        HybridSweepSpec.build("lls", ["nope=0:1:2"])
+    with pytest.raises(InvalidParameter, match="arith"):
+        HybridSweepSpec.build("lls", [GRID], arith="float64")
+    with pytest.raises(InvalidParameter):
+        HybridSweepSpec.build("lls", ["k=-1:1:2"])  # outside the parameter's range
+
+
+@pytest.mark.parametrize("argv", [
+    ["--grid", "nope=0:1:2"],
+    ["--grid", GRID, "--arith", "float64"],
+    ["--grid", GRID, "--policy", "t"],
+    ["--grid", GRID, "--param", "d=0"],
+    ["--grid", GRID, "--E0", "2"],
+])
+def test_sweep_command_bad_hybrid_input_exits_2(argv, tmp_path, capsys):
+    assert main(["sweep", "--model", "lls", *argv, "--out", str(tmp_path / "o")]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
