@@ -87,6 +87,8 @@ __all__ = [
 ]
 
 _T_MAX_STANCE = 50.0
+#: Default mid-stance heights of :meth:`FastReturnMap.symmetric_fixed_points` (the sweep's grid).
+SCAN_Z_MID = np.linspace(0.005, 0.9995, 800)
 
 
 # ============================================================================ policies
@@ -1036,9 +1038,11 @@ class FastReturnMap:
 
         Along the curve ``x(z_m)`` the condition is that the liftoff state ``G x`` touches down
         exactly at the symmetric time ``2 zd0``: :math:`h_2(Gx, 2\\dot z_0) = 0`, and that this is
-        the first touchdown.
+        the first touchdown.  The default grid of mid-stance heights is :data:`SCAN_Z_MID` (800
+        points on ``[0.005, 0.9995]``; the former 200 points on ``[0.5, 0.999]`` missed the fixed
+        point at ``z_m ~ 0.509`` of (49) at ``k = 3/4``, ``omega = 14``).
         """
-        zm = np.linspace(0.5, 0.999, 200) if z_mid is None else np.asarray(z_mid, dtype=float)
+        zm = SCAN_Z_MID if z_mid is None else np.asarray(z_mid, dtype=float)
         curve = self.mid_stance_curve(zm)
 
         def conds(X):

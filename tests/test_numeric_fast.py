@@ -200,3 +200,17 @@ def test_apex_equals_high_precision_apex(fm2, x):
 
     a = ReturnMap(slip2d(), K1, dps=20).apex([str(v) for v in x], flight=False)
     assert np.allclose(fm2.apex(x), [float(a.y_A), float(a.z_A)], rtol=0, atol=1e-9)
+
+
+def test_default_scan_finds_every_mpfr_symmetric_candidate():
+    """(49) at k = 3/4, omega = 14: the default mid-stance grid finds each symmetric fixed point of
+    the MPFR adaptive scan (symmetric_candidates), including the one at z_m ~ 0.509 below the old
+    grid's 0.5-0.999 range of resolution."""
+    from symfactor.numeric.fixed_point import symmetric_candidates
+
+    pol = rhex(14, sp.Rational(3, 4), sp.pi)
+    mp = symmetric_candidates(slip2d(), pol)
+    fast = FastReturnMap(slip2d(), pol).symmetric_fixed_points()
+    assert len(fast) == len(mp) and any(float(zm[0]) < 0.52 for _x, zm in mp)
+    for x, _zm in mp:
+        assert min(np.max(np.abs(f - _f(x))) for f in fast) < 1e-9
