@@ -13,6 +13,12 @@ type                          indicator :math:`c(J)` of :math:`J = D_xR`     cro
 ``abs-det-one``               :math:`\\det J - \\operatorname{sign}\\det J`     ``|det| = 1``
 ============================  ============================================  =================
 
+An indicator counts as crossing only when it changes sign between values larger in modulus than
+the atlas's ``stability_tolerance`` (at least ``1e-12``, the float64 storage): a symmetric
+fixed point of a reversible map has ``|det| = 1`` and, when neutral, its eigenvalues on the unit
+circle identically, and the rounding noise of those indicators is not a bifurcation (a crossing
+that falls on a grid point to that tolerance is therefore not reported).
+
 Two branches at one grid point without partners at the next (two fixed points that meet and
 vanish in between) with opposite signs of :math:`\\det(J - I)` are a fold too (closest such pair
 first); its refinement starts from their midpoint.
@@ -160,7 +166,7 @@ def _match(Xa, ca, Xb, cb, tol):
     return pairs
 
 
-def _line_crossings(axis, pvals, X, EV, conv, base_index, ax_pos, match_tol):
+def _line_crossings(axis, pvals, X, EV, conv, base_index, ax_pos, match_tol, zero_tol=0.0):
     out = []
     N = X.shape[0]
     for i in range(N - 1):
@@ -172,7 +178,10 @@ def _line_crossings(axis, pvals, X, EV, conv, base_index, ax_pos, match_tol):
         for b, c in pairs:
             for kind in TYPES:
                 fa, fb = indicator_float(kind, EV[i, b]), indicator_float(kind, EV[i + 1, c])
-                if not (np.isfinite(fa) and np.isfinite(fb)) or fa * fb > 0 or (fa == 0 and fb == 0):
+                # a sign change of values above the atlas's classification tolerance only: where an
+                # indicator vanishes identically (|det| = 1 and eigenvalues on the unit circle of a
+                # symmetric, neutral fixed point), its rounding noise is no crossing
+                if not (np.isfinite(fa) and np.isfinite(fb)) or fa * fb > 0 or min(abs(fa), abs(fb)) <= zero_tol:
                     continue
                 s = fa / (fa - fb) if fa != fb else 0.5
                 eb = None
@@ -203,6 +212,7 @@ def _line_crossings(axis, pvals, X, EV, conv, base_index, ax_pos, match_tol):
 def detect(out, *, match_tol: float = 0.2) -> list[Crossing]:
     """All crossings along all grid lines of the atlas in ``out`` (float data, unrefined)."""
     ds = open_atlas(out)
+    zero_tol = max(float(ds.attrs.get("stability_tolerance", 0.0)), 1e-12)
     axes = [d for d in ds["n_fixed_points"].dims]
     found = []
     for ax_pos, axis in enumerate(axes):
@@ -216,7 +226,7 @@ def detect(out, *, match_tol: float = 0.2) -> list[Crossing]:
             for a, v in zip(others, oidx):
                 base[axes.index(a)] = v
             found.extend(_line_crossings(axis, pvals, line["x"].values, line["eigenvalues"].values,
-                                         line["converged"].values, base, ax_pos, match_tol))
+                                         line["converged"].values, base, ax_pos, match_tol, zero_tol))
     return found
 
 

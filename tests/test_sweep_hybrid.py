@@ -94,3 +94,26 @@ def test_hybrid_spec_refuses_bad_input():
 def test_sweep_command_bad_hybrid_input_exits_2(argv, tmp_path, capsys):
     assert main(["sweep", "--model", "lls", *argv, "--out", str(tmp_path / "o")]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_tutorial_toml_atlas_neutral_family_has_no_spurious_crossings(tmp_path):
+    """The tutorial's model file (docs/define-a-model.md) over gamma3: symmetric, neutral gaits whose
+    |det| = 1 and unit-circle eigenvalues hold identically -- their rounding noise is no bifurcation."""
+    import re
+    from pathlib import Path
+
+    from symfactor.symbolic.models.model_file import load_model_file
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "define-a-model.md").read_text()
+    (tmp_path / "my_slip.toml").write_text(re.search(r"```toml file=my_slip.toml\n(.*?)```", text, re.S).group(1))
+    path = str(tmp_path / "my_slip.toml")
+    grid = ["gamma3=20:60:3"]
+    ds = sweep(load_model_file(path), None, grid, source=path, dps=DPS, out=tmp_path / "a", workers=1,
+               processes=False).load()
+    assert list(ds["coordinate"].values) == ["zt", "zdt"]
+    for i, g in enumerate((20, 40, 60)):
+        (fp,) = fixed_points(load_model_file(path).with_params(gamma3=g), dps=DPS)
+        np.testing.assert_allclose(ds["x"].values[i, 0], [float(v) for v in fp.x], atol=1e-12)
+        assert str(ds["stability"].values[i, 0]) == fp.stability == "neutral" and bool(ds["symmetric"].values[i, 0])
+    spec = HybridSweepSpec.build(load_model_file(path), grid, source=path, dps=DPS, out=str((tmp_path / "a").resolve()))
+    assert bifurcations(spec)["bifurcations"] == []
