@@ -33,6 +33,12 @@ Arithmetic
 ``mpfr``: :func:`symfactor.numeric.fixed_point.symmetric_candidates` and
 :func:`~symfactor.numeric.fixed_point.find_fixed_point` at ``dps`` digits (values stored as
 float64).
+
+Any HybridModel (:class:`HybridSweepSpec`: a built-in such as ``lls`` or a model file, rebuilt on
+each worker from its source): ``mpfr`` only, the scan and Newton of
+:mod:`symfactor.numeric.hybrid_fixed_point` (``scan`` + ``fixed_point_at``, as ``fixed_points``)
+at ``dps`` digits, warm-started from the neighbours' fixed points; the ``coordinate`` dimension is
+named by the section's coordinates and the branches are ordered by the first of them.
 """
 
 from __future__ import annotations
