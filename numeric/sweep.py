@@ -349,11 +349,19 @@ class HybridSweepSpec:
 _HYBRID_BASE: dict = {}
 
 
+def _mtime(path) -> float | None:
+    try:
+        return os.stat(path).st_mtime_ns
+    except OSError:
+        return None
+
+
 def _load_hybrid(source: str, values: dict):
-    """A built-in model or a model file (loaded once per process), with exact ``values``."""
+    """A built-in model or a model file (loaded once per process and file version), with exact ``values``."""
     from symfactor.symbolic.models import BUILTIN_NAMES, builtin_model  # noqa: PLC0415
 
-    if source not in _HYBRID_BASE:
+    key = source if source in BUILTIN_NAMES else (source, _mtime(source))
+    if key not in _HYBRID_BASE:
         if source in BUILTIN_NAMES:
             base = builtin_model(source)
         elif str(source).endswith((".toml", ".py")):
@@ -362,8 +370,8 @@ def _load_hybrid(source: str, values: dict):
             base = load_model_file(source)
         else:
             raise InvalidParameter("--model", source, "a built-in model name or a model file PATH (.toml or .py)")
-        _HYBRID_BASE[source] = base
-    base = _HYBRID_BASE[source]
+        _HYBRID_BASE[key] = base
+    base = _HYBRID_BASE[key]
     if not values:
         return base
     return base.with_params(**{k: v if isinstance(v, sp.Basic) else parse_constant(str(v), k) for k, v in values.items()})
