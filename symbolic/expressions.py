@@ -22,6 +22,8 @@ Limits (each refusal is one :class:`InvalidExpression` naming the offending part
   is built (``log10|a**b| = Re(b log a)/log 10`` from low-precision estimates of ``a`` and
   ``b``), so an exponent tower ``((9**64)**64)**64`` is refused at once instead of being
   expanded into millions of digits;
+* a constant power is an exact root of order (exponent denominator) at most :data:`MAX_ROOT`
+  (SymPy's exact root extraction explodes in memory beyond);
 * a power of a non-constant base has an exponent of modulus at most :data:`MAX_POWER`, also
   after SymPy merges nested powers (``(t**64)**64 = t**4096``), and at most :data:`MAX_TOWER`
   powers with a non-constant exponent are nested (``t**t**t**t**t**t``, five, is refused).
@@ -47,7 +49,7 @@ from .errors import InvalidExpression, InvalidParameter
 
 __all__ = ["FUNCTIONS", "CONSTANTS", "parse_expression", "parse_constant", "parse_params", "exact_number",
            "safe_sympify", "expression_names", "check_real", "MAX_LENGTH", "MAX_DEPTH", "MAX_TOWER", "MAX_POWER",
-           "MAX_LOG10"]
+           "MAX_LOG10", "MAX_ROOT"]
 
 #: Functions a user expression may call, by name.
 FUNCTIONS: dict[str, sp.Function] = {
@@ -76,6 +78,11 @@ MAX_DEPTH = 16
 MAX_TOWER = 4
 #: Largest modulus of a numeric exponent of a non-constant base.
 MAX_POWER = 64
+#: Largest denominator of the rational exponent of a constant power (an exact root of that order):
+#: SymPy extracts roots of a constant by factoring it and raising the factors to the exponent's
+#: residues, which for ``(975326.47/270842.20)**(975326.47/270842.20)`` (denominator ~1e15) took
+#: over 3 GB of memory before failing.
+MAX_ROOT = 1000
 #: Nonzero constant sub-expressions have ``10**-MAX_LOG10 <= |value| <= 10**MAX_LOG10`` (the
 #: range of the double-precision paths, which must be able to hold every constant).
 MAX_LOG10 = 300
@@ -265,12 +272,23 @@ class _Translator:
                 raise self.fail(
                     f"infinite or undefined {label} = {value}; expected finite constants "
                     "(log(0), 0**-1, tan(pi/2) and the like are undefined)")
-            lg = self.log10_abs(value)
+            lg = self.build(lambda: self.log10_abs(value), node)
             if lg is not None and abs(lg) > MAX_LOG10:
                 raise self.fail(
                     f"{label} has magnitude about 10^{lg:.4g}; expected constants of modulus "
                     f"between 1e-{MAX_LOG10} and 1e{MAX_LOG10} (or zero)")
         return value
+
+    def build(self, make, node: ast.AST):
+        """Run one SymPy construction; SymPy's own failures on a constant it cannot decide become an
+        :class:`InvalidExpression` naming the sub-expression (e.g. ``acos(cos(10**300))``: SymPy cannot
+        decide ``10**300 - k*pi > pi`` and fails with an AttributeError in its cache)."""
+        try:
+            return make()
+        except (TypeError, AttributeError, ValueError, ArithmeticError, RecursionError) as exc:
+            raise self.fail(f"SymPy cannot evaluate {self.seg(node)} ({type(exc).__name__}); expected constants it "
+                            "can decide (e.g. no trigonometric function of a huge argument inside an inverse one)"
+                            ) from None
 
     # ------------------------------------------------------------ translation
     def visit(self, node: ast.AST) -> sp.Expr:
@@ -317,7 +335,7 @@ class _Translator:
             if fam == "mul" and s < 0:
                 if v == 0:
                     raise self.fail(f"division by zero ({self.seg(leaf)} = 0)")
-                v = 1 / v
+                v = self.build(lambda: 1 / v, leaf)
             elif fam == "add" and s < 0:
                 v = -v
             values.append(v)
@@ -325,9 +343,9 @@ class _Translator:
         combine = sp.Add if fam == "add" else sp.Mul
         if len(constants) > 1 and len(constants) < len(values):
             part = "terms" if fam == "add" else "factors"
-            self.checked(combine(*constants), node, label=f"product of the constant {part} of {self.seg(node)}"
+            self.checked(self.build(lambda: combine(*constants), node), node, label=f"product of the constant {part} of {self.seg(node)}"
                          if fam == "mul" else f"sum of the constant {part} of {self.seg(node)}")
-        return self.checked(combine(*values), node)
+        return self.checked(self.build(lambda: combine(*values), node), node)
 
     def power(self, node: ast.BinOp) -> sp.Expr:
         base, exp = self.visit(node.left), self.visit(node.right)
@@ -337,6 +355,7 @@ class _Translator:
                 if abs(e) > MAX_POWER:
                     raise self.fail(f"exponent {self.seg(node.right)} = {exp} exceeds {MAX_POWER} in modulus")
             elif base != 0:
+                self.check_root(base, exp, node)
                 b = self.estimate(base)
                 with mpmath.workdps(_EST_DPS):
                     lg = (e.real * mpmath.log(abs(b)) - e.imag * mpmath.arg(b)) / mpmath.log(10)
@@ -344,12 +363,22 @@ class _Translator:
                     raise self.fail(
                         f"constant {self.seg(node)} would have magnitude about 10^{mpmath.nstr(lg, 4)}; expected "
                         f"constants of modulus between 1e-{MAX_LOG10} and 1e{MAX_LOG10} (or zero)")
-        value = base**exp
+        value = self.build(lambda: base**exp, node)
         if isinstance(value, sp.Pow) and value.base.free_symbols and not value.exp.free_symbols:
             if abs(self.estimate(value.exp)) > MAX_POWER:
                 raise self.fail(f"{self.seg(node)} = {value.base}**({value.exp}) after combining powers: the "
                                 f"exponent exceeds {MAX_POWER} in modulus")
         return self.checked(value, node)
+
+    def check_root(self, base: sp.Expr, exp: sp.Expr, node: ast.AST) -> None:
+        """Refuse a constant power whose exact root order (exponent denominator) exceeds MAX_ROOT."""
+        if not exp.is_Rational or exp.is_Integer:
+            return
+        orders = [exp.q] + [(pw.exp * exp).q for pw in base.atoms(sp.Pow) if pw.exp.is_Rational]
+        if max(orders) > MAX_ROOT:
+            raise self.fail(
+                f"constant power {self.seg(node)} is an exact root of order {max(orders)}; at most {MAX_ROOT} "
+                "(give the exponent as a simpler fraction or fewer decimals)")
 
     def call(self, node: ast.Call) -> sp.Expr:
         if not isinstance(node.func, ast.Name) or node.func.id not in FUNCTIONS:
@@ -366,7 +395,7 @@ class _Translator:
                 raise self.fail(
                     f"constant {self.seg(node)} would have magnitude about 10^{mpmath.nstr(part / mpmath.log(10), 4)}"
                     f"; expected constants of modulus between 1e-{MAX_LOG10} and 1e{MAX_LOG10} (or zero)")
-        return self.checked(FUNCTIONS[name](arg), node)
+        return self.checked(self.build(lambda: FUNCTIONS[name](arg), node), node)
 
 
 def parse_expression(

@@ -196,3 +196,31 @@ def test_long_input_is_shortened_in_the_message():
     with pytest.raises(InvalidExpression) as info:
         parse_expression(text, VARS)
     assert len(str(info.value)) < 500 and f"({len(text)} characters)" in str(info.value)
+
+
+@pytest.mark.parametrize("text", ["((975326.4763311376/270842.2007298204)^(975326.4763311376/270842.2007298204))",
+                                  "2**0.3333", "(6**(1/999))**(1/999)", "sqrt(6)**(1/700)"])
+def test_exact_roots_of_high_order_are_refused_before_sympy_builds_them(text):
+    # the first took SymPy over 3 GB before this limit (root extraction by factoring)
+    import time
+
+    from symfactor.symbolic.expressions import MAX_ROOT
+
+    start = time.monotonic()
+    with pytest.raises(InvalidExpression, match=f"exact root of order .* at most {MAX_ROOT}"):
+        parse_expression(text, VARS)
+    assert time.monotonic() - start < 1.0
+
+
+@pytest.mark.parametrize("text, value", [("2**0.333", sp.Integer(2) ** sp.Rational(333, 1000)),
+                                         ("9.81**0.5", sp.sqrt(sp.Rational(981, 100))),
+                                         ("t**0.12345", t ** sp.Rational(2469, 20000))])
+def test_roots_within_the_limit_are_exact(text, value):
+    assert parse_expression(text, VARS) == value
+
+
+@pytest.mark.parametrize("text", ["acos(cos(10**300))*t", "asin(sin(10**300))"])
+def test_constants_sympy_cannot_decide_are_refused(text):
+    # SymPy fails inside its cache with an AttributeError (an undecidable comparison); found by the CLI fuzz
+    with pytest.raises(InvalidExpression, match="SymPy cannot evaluate"):
+        parse_expression(text, VARS)
