@@ -707,16 +707,8 @@ class FastReturnMap:
         """Stance factor :math:`R_1 = \\Pi\\hat G\\hat F_1\\Sigma` (24) on a batch of states (one kernel call:
         :func:`symfactor.numeric.float_stance.reduced_stance_batch`)."""
         X = np.ascontiguousarray(self._as_batch(X))
-        B, n = X.shape
-        N = 4 if self.dof == 2 else 6
-        xs = np.full((B, n), np.nan)
-        J = np.full((B, n, n) if jacobian else (B, 0, 0), np.nan)
-        lift = np.full((B, N), np.nan)
-        RES = np.empty((B, 3))
-        ST = np.empty(B, dtype=np.int64)
-        kern = _KERNELS[0] if _KERNELS else _KERNELS.append(stance_kernels()) or _KERNELS[0]
-        kern.reduced_stance_batch(X, bool(jacobian), _T_MAX_STANCE, ORDER, self._stance[0], self._stance[1],
-                                  self.E0, self.I, xs, J, lift, RES, ST)
+        B = X.shape[0]
+        xs, J, lift, RES, ST = self._r1_raw(X, jacobian)
         ts = RES[:, 0].copy()
         status = ["ok"] * B
         for b in np.nonzero(ST)[0]:
@@ -736,6 +728,20 @@ class FastReturnMap:
                 full, _ = self._sigma_batch(X[b:b + 1])
                 status[b] = _status_error(code, full[0], RES[b], _T_MAX_STANCE)
         return FastBatch(xs, J if jacobian else None, ts, tuple(status), None, lift)
+
+    def _r1_raw(self, X, jacobian):
+        """The stance kernel on C-contiguous rows ``X``: ``(x, J, liftoff, RES, status codes)``."""
+        B, n = X.shape
+        N = 4 if self.dof == 2 else 6
+        xs = np.full((B, n), np.nan)
+        J = np.full((B, n, n) if jacobian else (B, 0, 0), np.nan)
+        lift = np.full((B, N), np.nan)
+        RES = np.empty((B, 3))
+        ST = np.empty(B, dtype=np.int64)
+        kern = _KERNELS[0] if _KERNELS else _KERNELS.append(stance_kernels()) or _KERNELS[0]
+        kern.reduced_stance_batch(X, bool(jacobian), _T_MAX_STANCE, ORDER, self._stance[0], self._stance[1],
+                                  self.E0, self.I, xs, J, lift, RES, ST)
+        return xs, J, lift, RES, ST
 
     def R1(self, x, jacobian=False) -> FastStep:
         """Stance factor :math:`R_1` (eq. (24)) on one state; raises on failure."""
@@ -908,6 +914,16 @@ class FastReturnMap:
 
     def R(self, x, jacobian=False) -> FastStep:
         """Full return map :math:`R = R_2\\circ R_1` (eq. (24)) on one state; raises on failure."""
+        if self._flight is not None:  # both kernels, without the per-factor result objects
+            x = self._as_state(x)[None, :]
+            xs, J1, lift, RES, ST = self._r1_raw(x, jacobian)
+            if ST[0]:
+                _raise(self.R1_batch(x).status[0])
+            xe, J2, RES2, st = self._flight_batch(xs, jacobian, self._gsign)
+            _raise(st[0])
+            res1 = float(lift[0, 0] ** 2 + lift[0, 1] ** 2 - 1.0)
+            return FastStep(xe[0], J2[0] @ J1[0] if jacobian else None, float(RES[0, 0]) + float(RES2[0, 0]),
+                            max(abs(res1), abs(float(RES2[0, 1]))), float(RES2[0, 2]))
         a = self.R1(x, jacobian)
         b = self.R2(a.x, jacobian)
         J = b.jacobian @ a.jacobian if jacobian else None
