@@ -1,6 +1,6 @@
 """``symfactor check``: run every claim of the paper as a check and report.
 
-``symfactor check [--dps N] [--only PATTERN] [--json] [--out DIR] [--latex] [--pdf]``
+``symfactor check [--dps N] [--only PATTERN] [--jobs N] [--json] [--out DIR] [--latex] [--pdf]``
 
 Runs the selected checks with a progress bar, prints the table (ref, statement, verdict, paper
 value, our value, |difference|) and writes ``report.json`` and ``report.md`` (and with
@@ -10,10 +10,13 @@ Every claim declares the verdict it expects (:mod:`symfactor.proofs.registry`); 
 when every verdict is the declared one, 1 otherwise (a failed check, or any verdict that moved,
 e.g. a printed number no longer reproduced).  ``--out`` is refused (exit 2) when it holds files
 symfactor did not write, unless ``--force``; the reports are written together, atomically.
+``--jobs N`` runs the claims in N worker processes (default: the number of usable cores;
+``--jobs 1`` runs them in this process, one after the other); the report is the same.
 """
 
 from __future__ import annotations
 
+import os
 import sys
 
 from symfactor.symbolic.errors import InvalidParameter
@@ -29,6 +32,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--dps", type=int, default=30, help="working precision in decimal digits (default 30)")
     p.add_argument("--only", default=None, metavar="PATTERN",
                    help="comma-separated globs/substrings matched against claim ids and refs, e.g. 'fig3*,Theorem 4'")
+    p.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="worker processes (default: the number of usable cores; 1 = sequential, in this process)")
     p.add_argument("--json", action="store_true", help="print the JSON report on stdout")
     add_output_options(p, "symfactor-report", what="report directory")
     p.add_argument("--latex", action="store_true", help="also write report.tex")
@@ -42,6 +47,9 @@ def run(args) -> int:
     from .registry import run_claims, select
 
     check_dps(args.dps)
+    jobs = len(os.sched_getaffinity(0)) if args.jobs is None else args.jobs
+    if jobs < 1:
+        raise InvalidParameter("--jobs", args.jobs, "an integer >= 1 (worker processes)")
     split_list(args.only, "--only")
     claims = select(args.only)
     if not claims:
@@ -59,7 +67,7 @@ def run(args) -> int:
     console = rep.make_console(stderr=bool(args.json))
     progress = rep.progress_runner(console)
     with progress(len(claims)) as cb:
-        report = run_claims(args.dps, claims=claims, progress=cb)
+        report = run_claims(args.dps, claims=claims, progress=cb, jobs=jobs)
     with out:
         paths = rep.write_reports(report, out, latex=args.latex or args.pdf, pdf=args.pdf)
     if args.json:

@@ -356,14 +356,21 @@ def run_claim(c: Claim, ctx: CheckContext) -> Outcome:
 
 def run_claims(dps: int = 30, only: str | None = None,
                progress: Callable[[Claim, Outcome | None], None] | None = None,
-               claims: Iterable[Claim] | None = None) -> Report:
+               claims: Iterable[Claim] | None = None, jobs: int = 1) -> Report:
     """Run the selected claims at precision ``dps`` and return the :class:`Report`.
 
     ``progress(claim, None)`` is called before and ``progress(claim, outcome)`` after each check.
+    ``jobs > 1`` runs them in that many worker processes (:func:`_run_parallel`); the report
+    lists the outcomes in the selection's order either way.
     """
+    if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
+        raise ValueError(f"run_claims.jobs: received {jobs!r}, expected an integer >= 1")
     ctx = CheckContext(dps)
     chosen = list(claims) if claims is not None else select(only)
     start = time.perf_counter()
+    if jobs > 1 and len({c.section for c in chosen}) > 1:
+        outcomes = _run_parallel(chosen, dps, jobs, progress)
+        return Report(dps, tuple(outcomes), time.perf_counter() - start)
     outcomes = []
     for c in chosen:
         if progress:
@@ -373,6 +380,96 @@ def run_claims(dps: int = 30, only: str | None = None,
         if progress:
             progress(c, o)
     return Report(dps, tuple(outcomes), time.perf_counter() - start)
+
+
+# ------------------------------------------------------------------------------ parallel runner
+#: Sections run in one task because they share an expensive cached computation: the 3DoF
+#: fixed point of Fig. 5 (``fig5-fixed-point``, a few seconds) serves claims_figures and
+#: claims_singular; claims_numbers reads the figures' fixed points.
+_GROUP_OF = {"singular": "figures", "numbers": "figures"}
+#: Relative CPU seconds of each task run alone at dps 30 (measured, used only to hand the
+#: longest tasks out first; an unknown section counts 1).
+_COST_HINT = {"figures": 15.0, "lls": 6.0, "slip": 5.0, "flight": 4.5, "appendix": 3.5, "framework": 1.3}
+_QUEUE = None
+_INTERRUPTED = "interrupted"  # sent by a worker whose check raised KeyboardInterrupt
+_PENDING: dict[str, Claim] = {}  # the claims of the current parallel run, inherited by the forked workers
+
+
+def _worker_init(queue) -> None:
+    """Pool worker start-up: Ctrl-C is the parent's to handle (it terminates the pool)."""
+    import signal
+
+    global _QUEUE
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _QUEUE = queue
+
+
+def _run_group(ids: list[str], dps: int) -> None:
+    """Run the claims ``ids`` in this worker, in order, with this worker's own shared cache;
+    each start and each result goes to the parent through the queue."""
+    ctx = CheckContext(dps)
+    for i in ids:
+        _QUEUE.put((i, None, 0.0))
+        try:
+            o = run_claim(_PENDING[i], ctx)
+        except KeyboardInterrupt:  # raised by a check itself: the run is interrupted, as in one process
+            _QUEUE.put((i, _INTERRUPTED, 0.0))
+            return
+        _QUEUE.put((i, o.result, o.seconds))
+
+
+def _run_parallel(chosen: list[Claim], dps: int, jobs: int, progress) -> list[Outcome]:
+    """Run ``chosen`` on ``jobs`` worker processes (a :class:`multiprocessing.pool.Pool`).
+
+    One task per section (claim module), so that the computations a module's claims share
+    through :meth:`CheckContext.cached` are made once, in one worker; sections sharing an
+    expensive computation form one task (:data:`_GROUP_OF`).  Tasks are handed out longest
+    first (:data:`_COST_HINT`, a scheduling hint only), which balances the workers.  A worker recomputes everything it reports (each
+    process has its own cache; nothing is kept across runs).  Ctrl-C terminates the workers and
+    re-raises :class:`KeyboardInterrupt` in the caller.
+    """
+    import multiprocessing as mp
+    import queue as queue_mod
+
+    groups: dict[str, list[str]] = {}
+    for c in chosen:
+        groups.setdefault(_GROUP_OF.get(c.section, c.section), []).append(c.id)
+    by_id = {c.id: c for c in chosen}
+    ctx = mp.get_context("fork")
+    q = ctx.Queue()
+    results: dict[str, Outcome] = {}
+    _PENDING.clear()
+    _PENDING.update(by_id)
+    pool = ctx.Pool(min(jobs, len(groups)), initializer=_worker_init, initargs=(q,))
+    try:
+        order = sorted(groups, key=lambda g: -_COST_HINT.get(g, 1.0))
+        tasks = [pool.apply_async(_run_group, (groups[g], dps)) for g in order]
+        while len(results) < len(by_id):
+            try:
+                cid, result, seconds = q.get(timeout=0.2)
+            except queue_mod.Empty:
+                for t in tasks:
+                    if t.ready() and not t.successful():
+                        t.get()  # re-raises the worker's error
+                continue
+            if result == _INTERRUPTED:
+                raise KeyboardInterrupt
+            c = by_id[cid]
+            if result is None:
+                if progress:
+                    progress(c, None)
+                continue
+            results[cid] = Outcome(c, result, seconds)
+            if progress:
+                progress(c, results[cid])
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+        _PENDING.clear()
+    return [results[c.id] for c in chosen]
 
 
 # ------------------------------------------------------------------------------ helpers
