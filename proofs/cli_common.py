@@ -15,9 +15,9 @@ import argparse
 import json
 import sys
 
-from symfactor.symbolic.errors import InvalidParameter
+from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 from symfactor.symbolic.expressions import (CONSTANTS, FUNCTIONS, MAX_DEPTH, MAX_LENGTH, MAX_LOG10, MAX_TOWER,
-                                            check_real, expression_names, parse_params)
+                                            check_real, expression_names, parse_expression, parse_params)
 from symfactor.symbolic.models import DEFAULT_3D, MODEL_BOUNDS, MODEL_CONSTANT_BOUND, SlipModel, model_from_cli
 from symfactor.symbolic.policy import POLICY_VARIABLES, Policy
 
@@ -117,9 +117,32 @@ def policy_from_args(args) -> Policy:
     policy = Policy.from_string(args.policy, params, args.active_after)
     used = {s.name for s in policy.parameter_symbols}
     _check_all_used(args, params, policy_names=used)
-    bound = policy.expr.subs({s: params[s.name] for s in policy.parameter_symbols if s.name in params})
+    # The parameters are symbols in ``policy.expr``, so the parser's constant limits (magnitude,
+    # root order) saw them as variables: parse again with the VALUES (and the model's E0 where it is
+    # known), so that e.g. 'alpha_A**294634.5**alpha_A' with alpha_A=4 is refused instead of making
+    # SymPy expand 4**(7.5e21) when the values are substituted.
+    values = dict(params)
+    values.setdefault("E0", _cli_E0(args))
+    bound = parse_expression(args.policy, dict(POLICY_VARIABLES), values, what="policy (with its parameter values)")
     check_real(bound, args.policy, "policy (with its --param values)")
     return Policy(policy.expr, {k: v for k, v in params.items() if k in used}, policy.active_after, policy.name)
+
+
+def _cli_E0(args):
+    """The model's E0 for the policy check: ``--E0`` if it parses (errors are the model's to report),
+    else the default; a symbol when neither applies."""
+    import sympy as sp
+
+    from symfactor.symbolic.expressions import exact_number
+    from symfactor.symbolic.models import DEFAULT_2D
+
+    text = getattr(args, "E0", None)
+    if text is None:
+        return DEFAULT_2D["E0"] if getattr(args, "model", "slip2d") in ("slip2d", "slip3d") else sp.Symbol("E0", real=True)
+    try:
+        return exact_number(text, "--E0")
+    except SymfactorError:
+        return sp.Symbol("E0", real=True)
 
 
 def _check_all_used(args, params, policy_names: set[str] | None = None) -> None:

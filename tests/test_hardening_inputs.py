@@ -261,3 +261,11 @@ def test_api_policies_built_in_python_are_refused_before_evaluation(make, needle
 
     with pytest.raises(InvalidPolicy, match=needle):
         touchdown(slip2d(), Policy(make(t)), ["0.9", "0.1"], dps=15)
+
+
+@pytest.mark.parametrize("policy, extra", [("alpha_A**294634.52752005286**alpha_A", ["--param", "alpha_A=4"]),
+                                           ("E0**294634.52752005286**E0", [])])
+def test_parameter_values_are_checked_like_constants(capsys, policy, extra):
+    # parameters are symbols while parsing; their values (and E0's) must pass the same constant limits,
+    # else substituting them made SymPy expand 4**(7.5e21) (found by the CLI fuzz: > 3 GB)
+    _refused(capsys, ["derive", "det", "--policy", policy, *extra], policy, seconds=5)
