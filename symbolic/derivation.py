@@ -178,7 +178,8 @@ def identity_holds(lhs, rhs, symbols: Sequence[sp.Symbol], ranges=None, *, point
                    seed: int = 2004, tol: float = 1e-25, simplify: bool = True) -> bool:
     """Establish ``lhs == rhs``: ``simplify(lhs - rhs) == 0`` **and** at random rational points.
 
-    The numerical evaluation (30 digits) at ``points`` random rational points drawn from
+    The numerical evaluation (the expression compiled once, 45 digits; :func:`_evaluator`) at
+    ``points`` random rational points drawn from
     ``ranges`` (default ``(-0.9, 0.9)`` per symbol) guards against a wrong simplification;
     ``simplify`` guards against a coincidence at the points.  Both must hold.
     """
@@ -188,11 +189,44 @@ def identity_holds(lhs, rhs, symbols: Sequence[sp.Symbol], ranges=None, *, point
                    for e in diff)
     ranges = ranges or [(-0.9, 0.9)] * len(symbols)
     rng = random.Random(seed)
+    value = _evaluator(diff, symbols)
     for _ in range(points):
         subs = {s: sp.Rational(rng.randint(int(lo * 1000), int(hi * 1000)), 1000) for s, (lo, hi) in zip(symbols, ranges)}
-        val = sp.N(diff.subs(subs), 30)
-        if not val.is_number or abs(complex(val)) > tol:
+        val = value(subs)
+        if val is None or abs(val) > tol:
             return False
     if not simplify:
         return True
     return sp.simplify(diff) == 0
+
+
+def _evaluator(expr, symbols: Sequence[sp.Symbol]):
+    """``subs -> complex value or None`` (not a number) of ``expr`` at exact rational ``subs``.
+
+    The expression compiled once by ``lambdify`` to mpmath and evaluated at 45 digits (the
+    tolerance of :func:`identity_holds` is far above its rounding); where it cannot be compiled
+    (or the point leaves its domain), SymPy's adaptive ``evalf`` at 30 digits.
+    """
+    import mpmath
+
+    def slow(subs):
+        val = expr.evalf(30, subs=subs)
+        return complex(val) if val.is_number else None
+
+    symbols = list(symbols)
+    if not expr.free_symbols <= set(symbols):
+        return slow
+    try:
+        fn = sp.lambdify(symbols, expr, modules="mpmath")
+    except Exception:  # an object lambdify cannot print: evaluate with evalf
+        return slow
+
+    def fast(subs):
+        try:
+            with mpmath.mp.workdps(45):
+                v = fn(*[mpmath.mpf(r.p) / r.q for r in (subs[s] for s in symbols)])
+                return complex(mpmath.mpc(v))
+        except Exception:  # a pole or branch the compiled form does not handle: evalf decides
+            return slow(subs)
+
+    return fast
