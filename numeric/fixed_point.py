@@ -387,7 +387,8 @@ def _adaptive_brackets(g, grid, values, depth_max: int, budget: int, stats: dict
     """
     def slope(i):
         if 0 <= i < len(grid) - 1 and values[i] is not None and values[i + 1] is not None:
-            return abs(values[i + 1] - values[i]) / abs(grid[i + 1] - grid[i])
+            width = abs(grid[i + 1] - grid[i])
+            return abs(values[i + 1] - values[i]) / width if width else None
         return None
 
     slopes = [slope(i) for i in range(len(grid) - 1)]

@@ -14,7 +14,7 @@ unless ``--force``).
 from __future__ import annotations
 
 
-from .cli_common import (add_model_options, add_output_options, add_policy_options, check_count, check_dps, emit_json,
+from .cli_common import (DPS_RANGE, add_model_options, add_output_options, add_policy_options, check_count, check_dps, emit_json,
                          model_from_args, output_dir, parse_vector, policy_from_args)
 
 
@@ -29,7 +29,7 @@ def add_parser(subparsers) -> None:
     add_policy_options(p, required=False)
     p.add_argument("--guess", default=None, help="start for Newton: z,zd (slip2d) or z,theta,zd,thetad (slip3d); "
                    "a HybridModel: its section coordinates")
-    p.add_argument("--dps", type=int, default=30, help="working precision of the fixed points (default 30)")
+    p.add_argument("--dps", type=int, default=30, help=f"working precision of the fixed points (default 30) ({DPS_RANGE[0]}..{DPS_RANGE[1]} digits on the command line)")
     p.add_argument("--scan-points", type=int, default=9, metavar="N",
                    help="HybridModel: scan grid points per section coordinate (3..12, default 9)")
     add_output_options(p, "analysis")

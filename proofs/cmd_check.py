@@ -21,7 +21,7 @@ import sys
 
 from symfactor.symbolic.errors import InvalidParameter
 
-from .cli_common import add_output_options, check_dps, output_dir, split_list
+from .cli_common import DPS_RANGE, add_output_options, check_dps, output_dir, split_list
 
 __all__ = ["add_parser", "run"]
 
@@ -29,7 +29,7 @@ __all__ = ["add_parser", "run"]
 def add_parser(subparsers) -> None:
     p = subparsers.add_parser("check", help="run every claim of the paper as a check (the main job)",
                               description=__doc__.splitlines()[0])
-    p.add_argument("--dps", type=int, default=30, help="working precision in decimal digits (default 30)")
+    p.add_argument("--dps", type=int, default=30, help=f"working precision in decimal digits (default 30) ({DPS_RANGE[0]}..{DPS_RANGE[1]} digits on the command line)")
     p.add_argument("--only", default=None, metavar="PATTERN",
                    help="comma-separated globs/substrings matched against claim ids and refs, e.g. 'fig3*,Theorem 4'")
     p.add_argument("--jobs", type=int, default=None, metavar="N",

@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 
 
-from .cli_common import add_output_options, check_dps, emit_json, output_dir, split_list
+from .cli_common import DPS_RANGE, add_output_options, check_dps, emit_json, output_dir, split_list
 
 
 def add_parser(subparsers) -> None:
@@ -20,7 +20,7 @@ def add_parser(subparsers) -> None:
     add_output_options(p, "figures")
     p.add_argument("--only", default=None, metavar="fig3b,...",
                    help="comma-separated subset of fig2a fig2b fig2c fig2d fig3a fig3b fig3c fig3d fig4 fig5")
-    p.add_argument("--dps", type=int, default=30, help="precision of the high-precision parts (Fig. 3(a)); default 30")
+    p.add_argument("--dps", type=int, default=30, help=f"precision of the high-precision parts (Fig. 3(a)); default 30 ({DPS_RANGE[0]}..{DPS_RANGE[1]} digits on the command line)")
     p.add_argument("--json", action="store_true", help="print the list of files written as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(run=run)

@@ -13,7 +13,7 @@ from __future__ import annotations
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models import BUILTIN_NAMES, builtin_model
 
-from .cli_common import check_dps, emit_json, parse_vector
+from .cli_common import DPS_RANGE, check_dps, emit_json, parse_vector
 
 __all__ = ["is_hybrid", "load_model", "run_fixed_point", "SLIP_NAMES"]
 
@@ -186,7 +186,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--vary", required=True, metavar="NAME=LO:HI:N", help="parameter, range and point count")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="other model parameters")
     p.add_argument("--guess", default=None, help="start of one branch at LO (default: every fixed point the scan finds)")
-    p.add_argument("--dps", type=int, default=20, help="working precision (default 20)")
+    p.add_argument("--dps", type=int, default=20, help=f"working precision (default 20) ({DPS_RANGE[0]}..{DPS_RANGE[1]} digits on the command line)")
     p.add_argument("--out", default=None, metavar="DIR", help="write continuation.json and eigenvalue_moduli.png")
     p.add_argument("--force", action="store_true", help="with --out: replace files symfactor did not write")
     p.add_argument("--json", action="store_true", help="print JSON")

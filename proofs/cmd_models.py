@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from symfactor.symbolic.models import BUILTIN_NAMES
 
-from .cli_common import emit_json
+from .cli_common import DPS_RANGE, emit_json
 from .cmd_hybrid import load_model
 
 __all__ = ["add_parser", "run"]
@@ -80,6 +80,6 @@ def add_parser(subparsers) -> None:
     p.add_argument("--claims", action="store_true",
                    help="with --model: the Section-2 claims (Definition 2, Theorems 1, 2, 4, invariants) at a fixed point")
     p.add_argument("--guess", default=None, help="with --claims: start of Newton (default: the scan's first fixed point)")
-    p.add_argument("--dps", type=int, default=30, help="with --claims: working precision (default 30)")
+    p.add_argument("--dps", type=int, default=30, help=f"with --claims: working precision (default 30) ({DPS_RANGE[0]}..{DPS_RANGE[1]} digits on the command line)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(run=run)

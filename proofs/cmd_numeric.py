@@ -27,6 +27,7 @@ Contract (issue 3, extended by issue 8)::
 from __future__ import annotations
 
 import contextlib
+import itertools
 import json
 import sys
 
@@ -39,7 +40,7 @@ from symfactor.numeric.orbit import MAX_STRIDES, iter_orbit
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.units import STANDARD_GRAVITY, SlipUnits, attack_angle_policy_angle
 
-from .cli_common import (add_model_options, add_policy_options, check_count, check_dps, emit_json, model_from_args,
+from .cli_common import (DPS_RANGE, add_model_options, add_policy_options, check_count, check_dps, emit_json, model_from_args,
                          parse_vector, policy_from_args)
 
 __all__ = ["add_parser", "run_fixed_point", "run_orbit", "fixed_point_json", "orbit_json", "MAX_STRIDES"]
@@ -249,6 +250,9 @@ def run_orbit(args) -> int:
     if units is not None:
         x0 = _x0_from_si(units, x0, dps)
     gen = iter_orbit(model, policy, x0, args.strides, dps=dps)
+    # the generator validates model, policy and x0 before its first item: take that item now, so
+    # a refusal is the only output (no table header or JSON line before the one-line error)
+    gen = itertools.chain([next(gen)], gen)
     if args.jsonl:
         for item in gen:
             if isinstance(item, tuple):
@@ -359,7 +363,7 @@ def add_parser(subparsers) -> None:
         "fixed-point", help="symmetric fixed point of R = R2 o R1, eigenvalues, stability",
         description="Fixed point of the return map by a scan of the symmetric stance orbits (footnote 12) and "
                     "Newton. JSON 'stability' is the eigenvalue class, 'singular' says det DR = 0, 'symmetric' is "
-                    f"computed (never an error). Limits: --dps 15..1000, --scan-points {POINTS_MIN}..{POINTS_MAX} "
+                    f"computed (never an error). Limits: --dps {DPS_RANGE[0]}..{DPS_RANGE[1]}, --scan-points {POINTS_MIN}..{POINTS_MAX} "
                     f"(about 10 ms per point in slip2d, 100 ms in slip3d), --refine 0..{REFINE_MAX}, "
                     f"--max-iter 1..{MAX_ITER_MAX}.")
     add_model_options(fp)
@@ -375,7 +379,7 @@ def add_parser(subparsers) -> None:
                          f"enough to hide two roots, up to D levels, 0..{REFINE_MAX} (default 6; 0 = uniform grid)")
     fp.add_argument("--max-iter", dest="max_iter", type=int, default=30, metavar="N",
                     help=f"Newton iteration limit, 1..{MAX_ITER_MAX} (default 30)")
-    fp.add_argument("--dps", type=int, default=30, help="working precision in decimal digits (default 30)")
+    fp.add_argument("--dps", type=int, default=30, help=f"working precision in decimal digits (default 30) ({DPS_RANGE[0]}..{DPS_RANGE[1]} digits on the command line)")
     fp.add_argument("--json", action="store_true", help="print JSON")
     _add_si_options(fp)
     fp.set_defaults(run=run_fixed_point)
@@ -391,7 +395,7 @@ def add_parser(subparsers) -> None:
     ob.add_argument("--x0", required=True, metavar="a,b[,c,d]",
                     help="starting touchdown state (with --units si: height [m], vertical speed [m/s])")
     ob.add_argument("--strides", type=int, required=True, help=f"number of strides, 0..{MAX_STRIDES}")
-    ob.add_argument("--dps", type=int, default=30, help="working precision in decimal digits (default 30)")
+    ob.add_argument("--dps", type=int, default=30, help=f"working precision in decimal digits (default 30) ({DPS_RANGE[0]}..{DPS_RANGE[1]} digits on the command line)")
     ob.add_argument("--json", action="store_true", help="print one JSON object at the end")
     ob.add_argument("--jsonl", action="store_true",
                     help="stream one JSON line per point as it is computed, then a status line")

@@ -24,7 +24,7 @@ import time
 
 from symfactor.numeric.ball.proof import STABILITY_CLASSES, prove_fixed_point
 
-from .cli_common import (add_model_options, add_policy_options, check_dps, emit_json, model_from_args, output_dir,
+from .cli_common import (DPS_RANGE, add_model_options, add_policy_options, check_dps, emit_json, model_from_args, output_dir,
                          parse_vector, policy_from_args)
 from .prove import prove_gaits, proofs_json
 
@@ -107,7 +107,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--claim", default=None, choices=list(STABILITY_CLASSES[:3]),
                    help="stability class to prove (the verdict requires it)")
     p.add_argument("--radius", default=None, help="box radius (largest power of two not above it; default 1e-(dps-10) from dps 30 on, 1e-(dps - dps//3) below)")
-    p.add_argument("--dps", type=int, default=30, help="digits of the MPFR centre (default 30)")
+    p.add_argument("--dps", type=int, default=30, help=f"digits of the MPFR centre (default 30) ({DPS_RANGE[0]}..{DPS_RANGE[1]} digits on the command line)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.add_argument("--out", default=None, metavar="DIR", help="also write proofs.json into DIR (atomically)")
     p.add_argument("--force", action="store_true",

@@ -34,7 +34,7 @@ from symfactor.symbolic.models import BUILTIN_NAMES
 from symfactor.symbolic.policy import Policy
 
 from .atlas_plot import plot_atlas
-from .cli_common import add_model_options, add_policy_options, check_count, check_dps, model_from_args
+from .cli_common import DPS_RANGE, add_model_options, add_policy_options, check_count, check_dps, model_from_args
 from .cmd_hybrid import _SLIP_ONLY, is_hybrid, load_model
 
 __all__ = ["add_parser", "run_sweep_command", "run_atlas_plot"]
@@ -191,7 +191,7 @@ def add_parser(subparsers) -> None:
                     help="fixed-point arithmetic (default float64 for SLIP; a HybridModel runs in mpfr only)")
     sw.add_argument("--scan-points", type=int, default=9, metavar="N",
                     help="HybridModel: scan grid points per section coordinate (3..12, default 9)")
-    sw.add_argument("--dps", type=int, default=30, help="MPFR digits (mpfr sweep, bifurcation refinement)")
+    sw.add_argument("--dps", type=int, default=30, help=f"MPFR digits (mpfr sweep, bifurcation refinement) ({DPS_RANGE[0]}..{DPS_RANGE[1]} digits on the command line)")
     eng = sw.add_mutually_exclusive_group()
     eng.add_argument("--workers", type=int, default=None, help="LocalCluster workers (default: the cores)")
     eng.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="existing dask scheduler")
