@@ -20,7 +20,8 @@ equations :math:`\\dot\\Phi = D\\hat f_1\\,\\Phi` are integrated in Taylor form 
 steps, and the Jacobian of the stance map carries the event-time correction
 :math:`D\\hat F_1 = \\Phi + \\hat f_1(\\hat x(t_1))\\,\\nabla t_1` with
 :math:`\\nabla t_1 = -\\nabla g\\,\\Phi / (\\nabla g\\cdot \\hat f_1)`.  Batches are integrated
-row by row inside one compiled call.
+row by row inside one compiled call, the lift :math:`\\Sigma`, :math:`\\hat G`, :math:`\\Pi` and the chain
+rule for :math:`D R_1` included (:func:`symfactor.numeric.float_stance.reduced_stance_batch`).
 
 Flight (eqs. (17), (19)).  Closed-form flow; the touchdown time is the first ``t`` after the
 policy becomes active (``0``, or the apex time ``t_A = zd0`` for ``active_after="apex"``) where
