@@ -9,7 +9,9 @@ moments of different speed can be compared: one stance liftoff of the paper's 2D
 (touchdown ``(z, zdot) = (0.8772, -0.0764)``, ``E0 = 2.1``, ``gamma = 13``) by ``mpmath.odefun``
 at dps 30 with ``findroot`` on ``zeta^2 - 1`` (median of 3, in this process).
 
-    python3 benchmarks/check.py [--dps 30 50] [--cold] [--json]
+``--jobs N`` is passed to ``symfactor check`` (default: its own, the number of usable cores).
+
+    python3 benchmarks/check.py [--dps 30 50] [--jobs N] [--cold] [--json]
 """
 
 from __future__ import annotations
@@ -61,7 +63,7 @@ def reference_workload(repeats: int = 3) -> float:
     return statistics.median(times)
 
 
-def run(dps: int, cold: bool) -> dict:
+def run(dps: int, cold: bool, jobs: int | None = None) -> dict:
     env = dict(os.environ)
     with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as cache:
         if cold:
@@ -69,7 +71,8 @@ def run(dps: int, cold: bool) -> dict:
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
         proc = subprocess.run([sys.executable, "-m", "symfactor.proofs.cli", "check", "--dps", str(dps), "--json",
-                               "--out", out], capture_output=True, text=True, env=env)
+                               "--out", out] + ([] if jobs is None else ["--jobs", str(jobs)]),
+                              capture_output=True, text=True, env=env)
         wall = time.perf_counter() - start
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode not in (0, 1):
@@ -78,26 +81,28 @@ def run(dps: int, cold: bool) -> dict:
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     return {"dps": dps, "wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "elapsed_s": rep["elapsed_s"],
             "claims": len(rep["claims"]), "summary": rep["summary"], "exit_status": proc.returncode,
-            "target_ratio": round(wall / TARGET_S, 3), "cold_cache": cold}
+            "target_ratio": round(wall / TARGET_S, 3), "cold_cache": cold,
+            "jobs": jobs if jobs is not None else len(os.sched_getaffinity(0))}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dps", type=int, nargs="+", default=[30, 50])
     ap.add_argument("--cold", action="store_true", help="empty code caches (first run on a machine)")
+    ap.add_argument("--jobs", type=int, default=None, help="symfactor check --jobs (default: its own)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     ref = reference_workload()
-    runs = [run(d, args.cold) for d in args.dps]
+    runs = [run(d, args.cold, args.jobs) for d in args.dps]
     ref_after = reference_workload()
     if args.json:
         print(json.dumps({"target_s": TARGET_S, "reference_odefun_liftoff_dps30_s": round(ref, 4),
                           "reference_after_s": round(ref_after, 4), "runs": runs}, indent=2))
         return 0
     print(f"reference workload (mpmath.odefun stance liftoff, dps 30): {ref:.3f} s before, {ref_after:.3f} s after")
-    print(f"{'dps':>4} {'wall s':>8} {'cpu s':>7} {'checker s':>10} {'claims':>7} {'/ 10 s':>7} {'/ ref':>7}  summary")
+    print(f"{'dps':>4} {'jobs':>4} {'wall s':>8} {'cpu s':>7} {'checker s':>10} {'claims':>7} {'/ 10 s':>7} {'/ ref':>7}  summary")
     for r in runs:
-        print(f"{r['dps']:>4} {r['wall_s']:>8.2f} {r['cpu_s']:>7.2f} {r['elapsed_s']:>10.2f} {r['claims']:>7} "
+        print(f"{r['dps']:>4} {r['jobs']:>4} {r['wall_s']:>8.2f} {r['cpu_s']:>7.2f} {r['elapsed_s']:>10.2f} {r['claims']:>7} "
               f"{r['target_ratio']:>7.2f} {r['wall_s'] / ref:>7.0f}  {r['summary']} exit {r['exit_status']}")
     return 0
 
