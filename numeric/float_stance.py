@@ -407,8 +407,8 @@ def reduced_stance_batch(X, jac, t_max, order, MI, MF, E0, I, XR, JR, LIFT, RES,
     """The stance factor ``R1 = Pi G-hat F1-hat Sigma`` (eq. (24)) on reduced touchdown states (rows of ``X``).
 
     ``Sigma`` (23): ``y = -sqrt(1 - z^2)``, ``ydot = +sqrt(2 (E0 - z) - zd^2 - I thetad^2)``;
-    ``G-hat`` flips ``y``, ``zd`` (and ``theta``, ``ydot``... by the model's reversal:
-    ``diag(-1, 1, 1, -1)`` / ``diag(-1, 1, -1, 1, -1, 1)``); ``Pi`` keeps the reduced
+    ``G-hat`` is time reversal, ``diag(-1, 1, 1, -1)`` on ``(y, z, yd, zd)`` /
+    ``diag(-1, 1, -1, 1, -1, 1)`` on ``(y, z, theta, yd, zd, thetad)``; ``Pi`` keeps the reduced
     coordinates.  ``XR`` the images, ``JR`` their Jacobians ``Pi G-hat DF1-hat DSigma`` (``jac``),
     ``LIFT`` the full liftoff states, ``RES`` / ``STATUS`` as :func:`_integrate` (or
     ``STATUS_SIGMA_Z`` / ``STATUS_ENERGY`` for a state off the section's domain).
