@@ -142,6 +142,9 @@ TOWER = "((((9**64)**64)**64)**64)"
     (["derive", "det", "--policy", "(t**64)**64"], ["after combining powers"]),
     (["derive", "det", "--policy", "t**(9**64)"], ["exponent 9**64"]),
     (["derive", "det", "--policy", "t**t**t**t**t**t"], ["t**t**t**t**t**t", "power tower"]),
+    # harmless as symbols, enormous once the parameter's value is in place (potential parsed twice)
+    (["fixed-point", "--potential", "gamma/2*(zeta-1)**2*c**c**c**c", "--param", "c=9", "--policy", RHEX,
+      *RHEX_PARAMS, "--dps", "15"], ["c**c**c", "magnitude"]),
 ])
 def test_exponent_towers_refused_at_once(capsys, argv, needles):
     _refused(capsys, argv, *needles, seconds=3)

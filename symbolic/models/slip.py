@@ -349,8 +349,16 @@ def slip3d(E0=None, gamma=None, I=None, potential: sp.Expr | str | None = None, 
 def _potential_expr(potential, params) -> sp.Expr:
     if isinstance(potential, str):
         names = {"y": y, "z": z, "theta": theta, "zeta": zeta, "psi": psi}
+        base = dict(names)
         names.update({k: sp.Symbol(k, real=True) for k in params})
-        return parse_expression(potential, names, what="potential")
+        expr = parse_expression(potential, names, what="potential")
+        if params:
+            # parsed once more with the parameter values in place, so the size limits of the
+            # parser also hold after substitution (a tower c**c**c is harmless as symbols and
+            # enormous with c = 9)
+            values = {k: exact_number(v, k) for k, v in params.items()}
+            parse_expression(potential, base, values, what="potential (with its parameter values)")
+        return expr
     return safe_sympify(potential, "potential")
 
 
