@@ -45,13 +45,9 @@ def run_hybrid(args) -> int:
     from symfactor.symbolic.errors import InvalidParameter
 
     from .analyze_hybrid import print_hybrid_summary, write_hybrid_analysis
-    from .cmd_hybrid import _SLIP_ONLY, load_model
+    from .cmd_hybrid import load_model, refuse_slip_options
 
-    for opt in _SLIP_ONLY:
-        if getattr(args, opt, None) is not None:
-            raise InvalidParameter(f"--{opt.replace('_', '-')}", getattr(args, opt),
-                                   f"no such option for --model {args.model} (a SLIP option; model parameters go "
-                                   "through --param NAME=VALUE)")
+    refuse_slip_options(args)
     if args.active_after != "liftoff":
         raise InvalidParameter("--active-after", args.active_after, f"nothing for --model {args.model} (a SLIP option)")
     model = load_model(args.model, args.param)

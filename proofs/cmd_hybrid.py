@@ -21,6 +21,15 @@ SLIP_NAMES = ("slip2d", "slip3d")
 _SLIP_ONLY = ("policy", "E0", "gamma", "I", "potential", "angle_of_attack")
 
 
+def refuse_slip_options(args) -> None:
+    """Refuse the SLIP-only options (``--policy``, ``--E0`` ...) for a non-SLIP ``--model``, one line each."""
+    for opt in _SLIP_ONLY:
+        if getattr(args, opt, None) is not None:
+            raise InvalidParameter(f"--{opt.replace('_', '-')}", getattr(args, opt),
+                                   f"no such option for --model {args.model} (a SLIP option; model parameters go "
+                                   "through --param NAME=VALUE)")
+
+
 def is_hybrid(args) -> bool:
     """True when ``--model`` names a non-SLIP built-in or a model file."""
     return getattr(args, "model", "slip2d") not in SLIP_NAMES
@@ -60,11 +69,7 @@ def _params(items, model) -> dict:
 
 
 def run_fixed_point(args) -> int:
-    for opt in _SLIP_ONLY:
-        if getattr(args, opt, None) is not None:
-            raise InvalidParameter(f"--{opt.replace('_', '-')}", getattr(args, opt),
-                                   f"no such option for --model {args.model} (a SLIP option; model parameters go "
-                                   "through --param NAME=VALUE)")
+    refuse_slip_options(args)
     if getattr(args, "units", "model") not in (None, "model"):
         raise InvalidParameter("--units", args.units, f"nothing for --model {args.model} (its parameters carry units)")
     from symfactor.numeric.hybrid_fixed_point import fixed_points
@@ -206,10 +211,7 @@ def run_orbit(args) -> int:
 
     from .cli_common import check_count
 
-    for opt in _SLIP_ONLY:
-        if getattr(args, opt, None) is not None:
-            raise InvalidParameter(f"--{opt.replace('_', '-')}", getattr(args, opt),
-                                   f"no such option for --model {args.model} (model parameters go through --param)")
+    refuse_slip_options(args)
     model = load_model(args.model, getattr(args, "param", []))
     dps = check_dps(args.dps)
     P = HybridMap(model, dps=dps)

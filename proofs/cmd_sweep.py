@@ -35,7 +35,7 @@ from symfactor.symbolic.policy import Policy
 
 from .atlas_plot import plot_atlas
 from .cli_common import DPS_RANGE, add_model_options, add_policy_options, check_count, check_dps, model_from_args
-from .cmd_hybrid import _SLIP_ONLY, is_hybrid, load_model
+from .cmd_hybrid import is_hybrid, load_model, refuse_slip_options
 
 __all__ = ["add_parser", "run_sweep_command", "run_atlas_plot"]
 
@@ -86,11 +86,7 @@ def _chunks(text, n_axes):
 
 def _hybrid_spec(args, grid, dps, out) -> HybridSweepSpec:
     """The spec of ``--model lls|PATH``: ``--param`` sets the model's fixed parameters, SLIP options refused."""
-    for opt in _SLIP_ONLY:
-        if getattr(args, opt, None) is not None:
-            raise InvalidParameter(f"--{opt.replace('_', '-')}", getattr(args, opt),
-                                   f"no such option for --model {args.model} (a SLIP option; model parameters go "
-                                   "through --param NAME=VALUE)")
+    refuse_slip_options(args)
     if args.active_after != "liftoff":
         raise InvalidParameter("--active-after", args.active_after, f"nothing for --model {args.model} (a SLIP option)")
     model = load_model(args.model, args.param)
