@@ -34,7 +34,7 @@ from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 from symfactor.symbolic.models import SlipModel
 from symfactor.symbolic.policy import Policy
 
-__all__ = ["analyze", "write_analysis", "markdown", "phase_portrait", "print_summary"]
+__all__ = ["analyze", "write_analysis", "markdown", "markdown_tail", "phase_portrait", "print_summary"]
 
 
 def _safe(fn, *args):
@@ -271,12 +271,17 @@ def markdown(result: dict) -> str:
                   f"(|difference| {f['abs_difference']})",
                   f"- stability (eigenvalue class): **{f['stability']}**; singular (det = 0): {f['singular']}",
                   ""]
+    return "\n".join(lines + markdown_tail(result))
+
+
+def markdown_tail(result: dict) -> list[str]:
+    """The end of every ``analysis.md``: the notes (errors met on the way) and the phase portrait."""
+    lines = []
     if result["errors"]:
         lines += ["## Notes", ""] + [f"- {e}" for e in result["errors"]]
     if result.get("phase_portrait"):
         lines += ["", "## Phase portrait", "", "![phase portrait](phase_portrait.png)"]
-    lines.append("")
-    return "\n".join(lines)
+    return lines + [""]
 
 
 def print_summary(result: dict, console=None) -> None:

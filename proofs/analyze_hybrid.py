@@ -24,6 +24,7 @@ import mpmath
 import numpy as np
 
 from symfactor.symbolic.errors import SymfactorError
+from .analyze import markdown_tail
 
 __all__ = ["analyze_hybrid", "hybrid_phase_portrait", "hybrid_markdown", "print_hybrid_summary",
            "write_hybrid_analysis", "PORTRAIT_DPS"]
@@ -138,12 +139,7 @@ def hybrid_markdown(result: dict) -> str:
                   "| claim | statement | verdict | computed |", "|---|---|---|---|"]
         lines += [f"| {c['ref']} | {c['statement']} | {c['verdict']} | {c['computed']} |" for c in f["claims"]]
         lines.append("")
-    if result["errors"]:
-        lines += ["## Notes", ""] + [f"- {e}" for e in result["errors"]]
-    if result.get("phase_portrait"):
-        lines += ["", "## Phase portrait", "", "![phase portrait](phase_portrait.png)"]
-    lines.append("")
-    return "\n".join(lines)
+    return "\n".join(lines + markdown_tail(result))
 
 
 def print_hybrid_summary(result: dict, console=None) -> None:
