@@ -24,6 +24,7 @@ import mpmath
 import numpy as np
 
 from symfactor.symbolic.errors import SymfactorError
+
 from .analyze import markdown_tail
 
 __all__ = ["analyze_hybrid", "hybrid_phase_portrait", "hybrid_markdown", "print_hybrid_summary",
