@@ -90,7 +90,7 @@ def to_mpf_vector(x, n: int, name: str = "x") -> tuple:
                 v = mpmath.mpf(str(v))
             else:
                 v = mpmath.mpf(v)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, ArithmeticError):  # mpmath.mpf("1/0") raises ZeroDivisionError
             raise InvalidParameter(name, x, f"{n} real numbers; {v!r} is not a real number") from None
         if not mpmath.isfinite(v):
             raise InvalidParameter(name, x, f"{n} finite real numbers")

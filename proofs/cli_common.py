@@ -17,7 +17,8 @@ import sys
 
 from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 from symfactor.symbolic.expressions import (CONSTANTS, FUNCTIONS, MAX_DEPTH, MAX_LENGTH, MAX_LOG10, MAX_TOWER,
-                                            check_real, expression_names, parse_expression, parse_params)
+                                            check_real, expression_names, parse_constant, parse_expression,
+                                            parse_params)
 from symfactor.symbolic.models import DEFAULT_3D, MODEL_BOUNDS, MODEL_CONSTANT_BOUND, SlipModel, model_from_cli
 from symfactor.symbolic.policy import POLICY_VARIABLES, Policy
 
@@ -219,6 +220,12 @@ def parse_vector(text: str, name: str, n: int) -> list[str]:
     parts = [s.strip() for s in text.split(",")] if text else []
     if len(parts) != n or not all(parts):
         raise InvalidParameter(name, text, f"{n} comma-separated numbers")
+    for part in parts:  # each entry through the whitelist parser: 1/0, log(0), towers refused here
+        try:
+            parse_constant(part, name)
+        except SymfactorError as exc:
+            why = getattr(exc, "expected", None) or getattr(exc, "reason", None) or str(exc)
+            raise InvalidParameter(name, text, f"{n} comma-separated finite real numbers; entry {part!r}: {why}") from None
     return parts
 
 

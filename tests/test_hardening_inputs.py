@@ -272,3 +272,17 @@ def test_parameter_values_are_checked_like_constants(capsys, policy, extra):
     # parameters are symbols while parsing; their values (and E0's) must pass the same constant limits,
     # else substituting them made SymPy expand 4**(7.5e21) (found by the CLI fuzz: > 3 GB)
     _refused(capsys, ["derive", "det", "--policy", policy, *extra], policy, seconds=5)
+
+
+# ----------------------------------------------------------------------------- vectors (--guess, --x0)
+@pytest.mark.parametrize("argv", [
+    ["fixed-point", "--policy", RHEX, *RHEX_PARAMS, "--guess", "1/0,1", "--dps", "15"],
+    ["orbit", "--policy", RHEX, *RHEX_PARAMS, "--x0", "1/0,1", "--strides", "1", "--dps", "15"],
+    ["fixed-point", "--model", "lls", "--guess", "log(0),1"],
+    ["prove", "--policy", RHEX, *RHEX_PARAMS, "--guess", "1/0,1"],
+    ["continuation", "--model", "lls", "--vary", "d=-0.001:0.001:2", "--guess", "1/0,1"],
+])
+def test_vector_entries_go_through_the_whitelist(capsys, argv):
+    """A ``--guess``/``--x0`` entry such as 1/0 is refused in one line (was a ZeroDivisionError traceback)."""
+    option = "--guess" if "--guess" in argv else "--x0"
+    _refused(capsys, argv, f"'{option}'", "entry", seconds=10)
