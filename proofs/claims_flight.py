@@ -253,7 +253,7 @@ def _eq50_k(ctx):
 def _classes(ctx):
     expected = {"1/6": "asymptotically stable", "1/2": "asymptotically stable", "1": "neutral", "2": "unstable",
                 "33/10": "unstable"}
-    lines, ok = [], True
+    lines, ok, computed = [], True, []
     for k in K_VALUES:
         fp = fixed_point(ctx, k)
         ev = fp.eigenvalues
@@ -261,10 +261,11 @@ def _classes(ctx):
         by_det = ("asymptotically stable" if abs(fp.det) < 1 - tol(ctx) else
                   "unstable" if abs(fp.det) > 1 + tol(ctx) else "neutral")
         ok &= cc and by_det == expected[k] and fp.stability == expected[k]
+        computed.append(f"{K_PRINTED[k]}: {fp.stability}")  # the eigenvalue class, not the printed one
         lines.append(f"k = {K_PRINTED[k]}: λ = {nstr(ev[0], 10)}, {nstr(ev[1], 10)}; |det| = {nstr(abs(fp.det), 12)} → "
                      f"{by_det}; eigenvalue class {fp.stability}")
-    res = ClaimResult("confirmed" if ok else "refuted", "stable/neutral/unstable as printed",
-                      "; ".join(f"{K_PRINTED[k]}: {expected[k]}" for k in K_VALUES), None, None, "; ".join(lines) + ".")
+    res = ClaimResult("confirmed" if ok else "refuted", "; ".join(f"{K_PRINTED[k]}: {expected[k]}" for k in K_VALUES),
+                      "; ".join(computed), None, None, "; ".join(lines) + ".")
     proofs = [interval_proof(ctx, f"fig3a.k={k}", fixed_point(ctx, k).x) for k in K_VALUES]
     return upgrade(res, proofs, "at each of the five k, R has exactly one fixed point in the box and DR there has a "
                    "non-real eigenvalue pair (so |λ|² = det DR and |det| decides): k = 1/6, 0.5 asymptotically stable, "

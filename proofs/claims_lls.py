@@ -251,6 +251,7 @@ def _stability(ctx):
     return ClaimResult("confirmed" if ok else "refuted", "change at d = 0", f"rho - 1 = {mpmath.nstr(lo.spectral_radius - 1, 5)}"
                        f" at d = -1e-6, {mpmath.nstr(hi.spectral_radius - 1, 5)} at d = 1e-6", None, None,
                        f"critical eigenvalues {mpmath.nstr(crit_lo, 12)} and {mpmath.nstr(crit_hi, 12)} (real, through -1). "
-                       "numeric.hybrid_continuation.stability_change locates |d*| < 1e-12 (see tests/test_lls_stability.py).")
+                       "The sign change of rho - 1 between d = -1e-6 and d = 1e-6 brackets the flip; this claim does not refine it "
+                       "(symfactor continuation --model lls --vary d=... does, by numeric.hybrid_continuation.stability_change).")
 
 
