@@ -122,6 +122,40 @@ class Guard:
         object.__setattr__(self, "function", f)
 
 
+def _singular(M: sp.Matrix, points: int = 6, seed: int = 2004) -> bool:
+    """``det M`` vanishes identically, decided numerically (never by a symbolic determinant, which
+    grows factorially for a dense trigonometric ``M``).
+
+    ``M`` is evaluated at ``points`` random rational points (every free symbol in ``(1/10, 9/10)``)
+    at 30 digits and its determinant compared with Hadamard's bound (product of the row norms):
+    nonzero at one point means regular (a determinant that is not identically zero is nonzero
+    almost everywhere); below ``1e-20`` of the bound at every evaluable point means singular.  When
+    no point can be evaluated (out of the domain), ``simplify(det M) == 0`` decides.
+    """
+    import random
+
+    import mpmath
+
+    syms = sorted(M.free_symbols, key=str)
+    rng = random.Random(seed)
+    seen = 0
+    with mpmath.workdps(30):
+        for _ in range(points):
+            subs = {s: sp.Rational(rng.randint(100, 900), 1000) for s in syms}
+            vals = [v.as_real_imag() for v in M.evalf(30, subs=subs)]
+            if not all(c.is_Number and c.is_finite for v in vals for c in v):
+                continue
+            A = mpmath.matrix([[mpmath.mpc(str(re), str(im)) for re, im in vals[i * M.cols:(i + 1) * M.cols]]
+                               for i in range(M.rows)])
+            bound = mpmath.fprod(mpmath.norm(A[i, :], 2) for i in range(M.rows))
+            seen += 1
+            if bound > 0 and abs(mpmath.det(A)) > mpmath.mpf(10) ** -20 * bound:
+                return False
+    if seen:
+        return True
+    return sp.simplify(M.det()) == 0
+
+
 def euler_lagrange_field(L: sp.Expr, q: Sequence[sp.Symbol], qd: Sequence[sp.Symbol]) -> tuple:
     """First-order field ``(qd, qdd)`` of the Euler-Lagrange equations of ``L(q, qd)``.
 
@@ -136,8 +170,8 @@ def euler_lagrange_field(L: sp.Expr, q: Sequence[sp.Symbol], qd: Sequence[sp.Sym
     p = [sp.diff(L, v) for v in qd]
     # d/dt p_i = sum_j dp_i/dq_j qd_j + sum_j dp_i/dqd_j qdd_j;  b_i = dL/dq_i - sum_j dp_i/dq_j qd_j
     b = sp.Matrix([sp.diff(L, q[i]) - sum(sp.diff(p[i], q[j]) * qd[j] for j in range(n)) for i in range(n)])
-    if M.det() == 0:
-        raise InvalidModel("lagrangian", "the mass matrix d^2L/dqd^2 is singular")
+    if _singular(M):
+        raise InvalidModel("lagrangian", "the mass matrix d^2L/dqd^2 is singular (det M = 0 at random rational points)")
     qdd = M.LUsolve(b) if not M.is_diagonal() else sp.Matrix([b[i] / M[i, i] for i in range(n)])
     return tuple(qd) + tuple(qdd)
 

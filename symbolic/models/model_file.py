@@ -36,7 +36,7 @@ from pathlib import Path
 import sympy as sp
 
 from ..errors import InvalidExpression, InvalidModel, SymfactorError
-from ..expressions import parse_expression
+from ..expressions import CONSTANTS, FUNCTIONS, parse_expression
 from .hybrid import Guard, HybridModel, Parameter, Phase, Reversor, Section, Transition, real_symbols
 
 __all__ = ["ModelFileError", "load_model_file", "model_from_toml"]
@@ -52,6 +52,12 @@ class ModelFileError(InvalidModel):
         self.condition = field
         Exception.__init__(self, f"model file {self.path}: field {field!r}: {detail}")
 
+
+#: Largest Lagrangian phase (positions): the symbolic Euler-Lagrange solve of a dense trigonometric
+#: mass matrix grows factorially (4 positions ~1 s, 5 ~16 s, 8 > 60 s).
+MAX_POSITIONS = 4
+#: Largest phase given by its field (state variables).
+MAX_STATE = 12
 
 _TOP = {"name", "doc", "parameters", "phases", "cycle", "sections", "reversors"}
 _PARAM = {"default", "lo", "hi", "unit", "doc", "positive"}
@@ -72,6 +78,15 @@ def _keys(path, where, table, allowed):
 def _name(path, where, value):
     if not isinstance(value, str) or not value.isidentifier() or value.startswith("_"):
         raise ModelFileError(path, where, f"received {value!r}, expected a plain identifier (no leading underscore)")
+    if value in FUNCTIONS or value in CONSTANTS:
+        raise ModelFileError(path, where, f"received {value!r}, a function or constant of the expression grammar; "
+                                          "expected another name")
+    return value
+
+
+def _bool(path, where, value):
+    if not isinstance(value, bool):
+        raise ModelFileError(path, where, f"received {value!r}, expected a TOML boolean (true or false)")
     return value
 
 
@@ -127,7 +142,7 @@ def model_from_toml(text: str, path="<toml>") -> HybridModel:
             params.append(Parameter(pname, vals["default"], vals.get("lo"), vals.get("hi"),
                                     _text(path, f"parameters.{pname}.unit", spec.get("unit", "")),
                                     _text(path, f"parameters.{pname}.doc", spec.get("doc", "")),
-                                    bool(spec.get("positive", False))))
+                                    _bool(path, f"parameters.{pname}.positive", spec.get("positive", False))))
         except SymfactorError as exc:
             raise ModelFileError(path, f"parameters.{pname}", str(exc)) from None
         pnames[pname] = sp.Symbol(pname, real=True)
@@ -135,13 +150,16 @@ def model_from_toml(text: str, path="<toml>") -> HybridModel:
     for i, spec in enumerate(_list(path, "phases", data.get("phases", []))):
         where = f"phases[{i}]"
         _keys(path, where, spec, _PHASE)
-        pn = _text(path, f"{where}.name", spec.get("name", f"phase{i}"))
+        pn = _name(path, f"{where}.name", spec.get("name", f"phase{i}"))
         inv_specs = spec.get("invariants", {})
         if "energy" in spec:
             for key in ("positions", "velocities"):
                 if key not in spec:
                     raise ModelFileError(path, f"{where}.{key}", "required with 'energy'")
             q = real_symbols([_name(path, f"{where}.positions", s) for s in _list(path, f"{where}.positions", spec["positions"])])
+            if len(q) > MAX_POSITIONS:
+                raise ModelFileError(path, f"{where}.positions", f"{len(q)} positions, expected at most {MAX_POSITIONS} "
+                                     "for a phase given by its energy (give a larger phase as 'state' and 'field')")
             qd = real_symbols([_name(path, f"{where}.velocities", s)
                                for s in _list(path, f"{where}.velocities", spec["velocities"], len(q))])
             names = dict(pnames, **{str(s): s for s in q + qd})
@@ -152,11 +170,13 @@ def model_from_toml(text: str, path="<toml>") -> HybridModel:
             try:
                 phases[pn] = Phase.from_lagrangian(pn, L, q, qd, invariants=invs)
             except InvalidModel as exc:
-                raise ModelFileError(path, f"{where}.energy", exc.detail) from None
+                raise ModelFileError(path, f"{where}.energy", f"phase {pn!r}: {exc.detail}") from None
         else:
             if "state" not in spec or "field" not in spec:
                 raise ModelFileError(path, where, "give 'state' and 'field', or 'positions', 'velocities' and 'energy'")
             X = real_symbols([_name(path, f"{where}.state", s) for s in _list(path, f"{where}.state", spec["state"])])
+            if len(X) > MAX_STATE:
+                raise ModelFileError(path, f"{where}.state", f"{len(X)} state variables, expected at most {MAX_STATE}")
             names = dict(pnames, **{str(s): s for s in X})
             f = [_expr(path, f"{where}.field[{j}]", e, names)
                  for j, e in enumerate(_list(path, f"{where}.field", spec["field"], len(X)))]
@@ -261,6 +281,8 @@ def load_model_file(path) -> HybridModel:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ModelFileError(path, "path", f"cannot be read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError as exc:
+        raise ModelFileError(path, "path", f"not UTF-8 text (byte {exc.start}: {exc.reason})") from None
     if p.suffix == ".toml":
         return model_from_toml(text, path)
     spec = importlib.util.spec_from_file_location(f"symfactor_user_model_{abs(hash(str(p.resolve())))}", p)
@@ -277,6 +299,8 @@ def load_model_file(path) -> HybridModel:
             model = module.build()
         except SymfactorError as exc:
             raise ModelFileError(path, "build()", str(exc)) from None
+        except Exception as exc:  # noqa: BLE001 - any error in user code becomes one line
+            raise ModelFileError(path, "build()", f"raised {type(exc).__name__}: {(str(exc).splitlines() or [''])[0]}") from None
     if not isinstance(model, HybridModel):
         raise ModelFileError(path, "model", "the file must define `model` (a HybridModel) or `build()` returning one")
     sys.modules.pop(spec.name, None)
