@@ -33,7 +33,7 @@ from .hybrid_map import HybridMap
 from .newton import newton as ladder_newton
 from .taylor import cached_tape, compile_tape, mpfr_context, prec_bits, to_mpf, to_mpfr
 
-__all__ = ["HybridFixedPoint", "newton", "scan", "fixed_points", "fixed_point_at", "symmetry_defect", "SCAN_DPS"]
+__all__ = ["HybridFixedPoint", "NoFixedPointFound", "newton", "scan", "fixed_points", "fixed_point_at", "symmetry_defect", "SCAN_DPS"]
 
 SCAN_DPS = 15
 
@@ -108,6 +108,18 @@ class HybridFixedPoint:
             "singular": bool(self.singular), "moduli": [s(abs(v)) for v in self.eigenvalues],
             "times": [s(v) for v in self.times], "model": self.model, "section": self.section,
         }
+
+
+class NoFixedPointFound(NoConvergence):
+    """A scan of the section's box found no fixed point: not a failed iteration, so there is no
+    residual; the message and :attr:`report` state what was scanned."""
+
+    def __init__(self, what: str, report: dict):
+        self.what, self.report = what, dict(report)
+        self.residual = self.tol = self.iterations = None
+        Exception.__init__(self, f"{what}: no fixed point found ({report.get('evaluated', 0)} of "
+                                 f"{report.get('grid', 0)} grid points evaluated, {report.get('starts', 0)} Newton "
+                                 "starts); give a starting point with --guess or widen the section's box")
 
 
 def _eval(hmap: HybridMap, x, jacobian=True):
@@ -248,7 +260,7 @@ def fixed_points(model: HybridModel, *, section: str | None = None, dps: int = 3
 
     Raises
     ------
-    NoSymmetricFixedPoint
+    NoFixedPointFound
         The scan found none.
     """
     check_dps(dps)
@@ -258,9 +270,7 @@ def fixed_points(model: HybridModel, *, section: str | None = None, dps: int = 3
     info: dict = {} if report is None else report
     cands = scan(hmap, points=points, report=info)
     if not cands:
-        raise NoConvergence(f"fixed-point scan of {model.name} on section {hmap.section.name!r}", "none found",
-                            "a fixed point", None, f"{info.get('evaluated', 0)} of {info.get('grid', 0)} grid points "
-                            f"evaluated, {info.get('starts', 0)} Newton starts; give --guess")
+        raise NoFixedPointFound(f"fixed-point scan of {model.name} on section {hmap.section.name!r}", info)
     return [fixed_point_at(hmap, c) for c in cands]
 
 
