@@ -15,12 +15,17 @@ settings.load_profile("ci" if os.environ.get("CI") else "default")
 
 @pytest.fixture(autouse=True)
 def _mpmath_precision_is_restored():
-    """Every test starts at mpmath's default precision and must leave it there."""
+    """Every test starts at mpmath's and python-flint's default precisions and must leave them there."""
+    import flint
+
     mpmath.mp.dps = 15
+    flint_prec = flint.ctx.prec
     yield
     leaked = mpmath.mp.dps
     mpmath.mp.dps = 15
+    leaked_flint, flint.ctx.prec = flint.ctx.prec, flint_prec
     assert leaked == 15, f"test leaked mpmath precision mp.dps={leaked}"
+    assert leaked_flint == flint_prec, f"test leaked python-flint precision ctx.prec={leaked_flint} (was {flint_prec})"
 
 
 @pytest.fixture(scope="module")
