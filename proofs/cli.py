@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from symfactor.symbolic.errors import SymfactorError
@@ -52,7 +53,7 @@ def main(argv=None) -> int:
     """Run one subcommand; returns the exit status.
 
     0 success, 1 a result the command flags (``check``: a verdict other than the declared one),
-    2 bad input (one line on stderr), 130 interrupted (Ctrl-C: one line ``symfactor: interrupted``;
+    2 bad input (one line on stderr), 141 the reader of stdout closed the pipe, 130 interrupted (Ctrl-C: one line ``symfactor: interrupted``;
     outputs are committed only by a run that finished, see :mod:`symfactor.proofs.output`).
     """
     try:
@@ -66,6 +67,12 @@ def main(argv=None) -> int:
         sys.stderr.write("symfactor: interrupted\n")
         sys.stderr.flush()
         return 130
+    except BrokenPipeError:
+        # the reader of our stdout went away (``symfactor ... | head``): stop quietly, as a Unix
+        # filter does; point stdout at /dev/null so the interpreter's final flush cannot fail too
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

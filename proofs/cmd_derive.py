@@ -26,6 +26,8 @@ import sympy as sp
 
 from symfactor.proofs.cli_common import (add_model_options, add_output_options, add_policy_options, emit_json,
                                          model_from_args, policy_from_args)
+from symfactor.proofs.time_limit import time_limit
+from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.expressions import check_real
 
 __all__ = ["add_parser", "run_det", "run_singular", "run_involution", "run_latex", "det_json", "singular_json",
@@ -86,16 +88,28 @@ def _inputs(args):
     return model, policy
 
 
-def run_det(args) -> int:
-    return _print(det_json(*_inputs(args)), args)
+#: Default and range of ``--time-limit`` (seconds).  Every policy of the paper derives in
+#: under 2 s here; the limit turns a policy that is valid but too heavy for SymPy (e.g. a sum of
+#: many 16-deep nestings) into a one-line answer instead of a hang.
+TIME_LIMIT_DEFAULT, TIME_LIMIT_RANGE = 60.0, (1.0, 3600.0)
 
 
-def run_singular(args) -> int:
-    return _print(singular_json(*_inputs(args)), args)
+def _limited(fn, what):
+    def run(args) -> int:
+        lo, hi = TIME_LIMIT_RANGE
+        seconds = args.time_limit
+        if not (lo <= seconds <= hi):
+            raise InvalidParameter("--time-limit", seconds, f"seconds in {lo:g}..{hi:g}")
+        model, policy = _inputs(args)
+        with time_limit(seconds, f"derive {what}"):
+            obj = fn(model, policy)
+        return _print(obj, args)
+    return run
 
 
-def run_involution(args) -> int:
-    return _print(involution_json(*_inputs(args)), args)
+run_det = _limited(det_json, "det")
+run_singular = _limited(singular_json, "singular")
+run_involution = _limited(involution_json, "involution")
 
 
 def run_latex(args) -> int:
@@ -118,6 +132,9 @@ def add_parser(subparsers) -> None:
         add_model_options(q)
         add_policy_options(q)
         q.add_argument("--json", action="store_true", help="print JSON")
+        q.add_argument("--time-limit", type=float, default=TIME_LIMIT_DEFAULT, metavar="SECONDS",
+                       help=f"give up (exit 2, one line) after this many seconds; default {TIME_LIMIT_DEFAULT:g}, "
+                            f"range {TIME_LIMIT_RANGE[0]:g}..{TIME_LIMIT_RANGE[1]:g}")
         q.set_defaults(run=fn)
     q = sub.add_parser("latex", help="write the standalone LaTeX document of all derivations")
     add_output_options(q, None)

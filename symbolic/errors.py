@@ -22,6 +22,7 @@ __all__ = [
     "NoLiftoff",
     "NoTouchdown",
     "NoConvergence",
+    "TimeLimitExceeded",
 ]
 
 
@@ -114,3 +115,14 @@ class NoConvergence(SymfactorError, ArithmeticError):
             msg += f" after {iterations} iterations"
         msg += "; " + (hint or "try another starting point")
         super().__init__(msg)
+
+
+class TimeLimitExceeded(SymfactorError, TimeoutError):
+    """A computation ran past the time limit the caller set (e.g. ``derive --time-limit``)."""
+
+    def __init__(self, what: str, seconds: float, option: str = "--time-limit"):
+        self.what = what
+        self.seconds = seconds
+        self.option = option
+        super().__init__(f"{what} did not finish within {seconds:g} s ({option}); expected a policy SymPy can "
+                         f"differentiate and simplify within the limit: simplify it, or raise {option}")

@@ -313,6 +313,7 @@ REJECTIONS = {
     "no_touchdown": "the toe never reaches the ground before the body falls to z = -1",
     "toe_behind_hip": "touchdown with the toe behind the hip (sin phi >= 0), off the section (20)",
     "height": "touchdown height outside 0 < z < 1",
+    "not_real": "the leg angle is not real on the flight (e.g. acos of a number beyond [-1, 1])",
 }
 
 
@@ -323,25 +324,36 @@ def _touchdown_search(model: SlipModel, policy_expr: sp.Expr, x0, *, active_afte
         xs = [mpmath.mpf(v) for v in x0]
         zz, zzd = xs[0], xs[model.liftoff.index(zd0)]
 
+        class _NotReal(Exception):
+            pass
+
         def h(tt):
-            return zz + zzd * tt - tt**2 / 2 - mpmath.cos(f(tt, *xs))
+            value = zz + zzd * tt - tt**2 / 2 - mpmath.cos(f(tt, *xs))
+            if isinstance(value, mpmath.mpc):
+                if value.imag != 0:
+                    raise _NotReal
+                value = value.real
+            return value
 
         start = mpmath.mpf(0)
         at_apex = active_after == "apex" and zzd > 0
         if at_apex:
             start = zzd
         t_end = zzd + mpmath.sqrt(zzd**2 + 2 * (zz + 1))
-        prev_t = start + (t_end - start) / (10 * grid)
-        prev = h(prev_t)
-        if prev <= 0:
-            return None, ("toe_below_ground_apex" if at_apex else "toe_below_ground")
-        for i in range(1, grid + 1):
-            ti = start + (t_end - start) * i / grid
-            hi = h(ti)
-            if hi <= 0:
-                root = mpmath.findroot(h, (prev_t, ti), solver="anderson")
-                return (+root, mpmath.sin(f(root, *xs))), None
-            prev_t = ti
+        try:
+            prev_t = start + (t_end - start) / (10 * grid)
+            prev = h(prev_t)
+            if prev <= 0:
+                return None, ("toe_below_ground_apex" if at_apex else "toe_below_ground")
+            for i in range(1, grid + 1):
+                ti = start + (t_end - start) * i / grid
+                hi = h(ti)
+                if hi <= 0:
+                    root = mpmath.findroot(h, (prev_t, ti), solver="anderson")
+                    return (+root, mpmath.re(mpmath.sin(f(root, *xs)))), None
+                prev_t = ti
+        except _NotReal:
+            return None, "not_real"
         return None, "no_touchdown"
 
 

@@ -286,3 +286,41 @@ def test_vector_entries_go_through_the_whitelist(capsys, argv):
     """A ``--guess``/``--x0`` entry such as 1/0 is refused in one line (was a ZeroDivisionError traceback)."""
     option = "--guess" if "--guess" in argv else "--x0"
     _refused(capsys, argv, f"'{option}'", "entry", seconds=10)
+
+
+# ----------------------------------------------------------------------------- derive's time limit
+def _heavy_policy() -> str:
+    """Within every parser limit, yet far too heavy for SymPy to differentiate in a second."""
+    terms = []
+    for j in range(1, 9):
+        s = f"z0*{j}+zd0"
+        for i in range(4):
+            s = f"acos(sin({s})*t/{j + i + 1})"
+        terms.append(s)
+    return "+".join(terms)
+
+
+def test_derive_time_limit_answers_in_one_line(capsys):
+    _refused(capsys, ["derive", "det", "--policy", _heavy_policy(), "--time-limit", "1"],
+             "derive det did not finish within 1 s", "--time-limit", seconds=10)
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "1e9", "nan"])
+def test_derive_time_limit_range(capsys, value):
+    _refused(capsys, ["derive", "det", "--policy", "t", "--time-limit", value], "'--time-limit'", seconds=5)
+
+
+def test_derive_involution_with_a_policy_complex_on_the_flight(capsys):
+    """acos of a value beyond [-1, 1] on the flight: undecided with the reason, not a TypeError."""
+    code, out, err = _run(capsys, ["derive", "involution", "--policy", _heavy_policy(), "--json"])
+    assert code == 0, err
+    assert json.loads(out)["status"] in {"undecided", "refuted", "numerical evidence", "proved"}
+
+
+def test_closed_pipe_is_not_a_traceback():
+    import subprocess
+    import sys
+
+    proc = subprocess.run(f"{sys.executable} -m symfactor.proofs.cli check --list | head -1", shell=True,
+                          capture_output=True, text=True, timeout=120)
+    assert "Traceback" not in proc.stderr and proc.stderr == "", proc.stderr
