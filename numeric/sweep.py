@@ -917,7 +917,7 @@ def run_sweep(spec: SweepSpec, *, client=None, workers=None, scheduler=None, pro
             if scheduler is not None:
                 try:
                     client = Client(scheduler, timeout="10s")
-                except (OSError, TimeoutError) as exc:
+                except (OSError, TimeoutError, ValueError) as exc:
                     raise InvalidParameter("--scheduler", scheduler, f"the address of a running dask scheduler "
                                            f"(tcp://HOST:PORT); could not connect: {exc}") from None
                 own.append(client)
@@ -1005,7 +1005,15 @@ def open_atlas(out):
     path = Path(out) / ATLAS
     if not path.exists():
         raise InvalidParameter("atlas", str(out), f"a directory holding {ATLAS} (made by symfactor sweep)")
-    return xr.open_zarr(path, consolidated=True)
+    try:
+        ds = xr.open_zarr(path, consolidated=True)
+    except Exception as exc:  # noqa: BLE001 -- zarr/xarray raise many types for a corrupt store
+        raise InvalidParameter("atlas", str(out), f"a directory holding a readable {ATLAS} made by symfactor sweep "
+                               f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})") from None
+    missing = [v for v in ("n_fixed_points", "stability", "converged", "abs_det") if v not in ds.variables]
+    if missing:
+        raise InvalidParameter("atlas", str(out), f"an {ATLAS} made by symfactor sweep (no variables {missing})")
+    return ds
 
 
 def sweep(model, policy: Policy | None, grid, *, arith: str | None = None, dps: int = 30, chunks=None,

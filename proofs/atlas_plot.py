@@ -13,8 +13,6 @@ needed (a one-parameter atlas is drawn as a strip).
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +21,9 @@ from symfactor.numeric.bifurcation import BIFURCATIONS
 from symfactor.numeric.sweep import open_atlas
 from symfactor.symbolic.errors import InvalidParameter
 
-__all__ = ["plot_atlas", "class_map", "FIGURE"]
+from .output import OutputDir
+
+__all__ = ["plot_atlas", "class_map", "FIGURE", "figure_names", "refuse_foreign"]
 
 FIGURE = "stability"
 _ORDER = ("asymptotically stable", "neutral", "unstable")
@@ -43,20 +43,33 @@ def class_map(ds) -> np.ndarray:
     return score
 
 
-def _save(fig, path: Path, fmt: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format=fmt, dpi=150, bbox_inches="tight")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+def figure_names() -> list[str]:
+    """The files :func:`plot_atlas` writes."""
+    return [f"{FIGURE}.png", f"{FIGURE}.pdf"]
 
 
-def plot_atlas(out) -> list[Path]:
-    """Draw the stability diagram of the atlas in ``out``; returns the PNG and PDF paths."""
+def refuse_foreign(out, names, *, force: bool = False, name: str = "--out") -> None:
+    """Refuse (exit 2) to replace any of ``names`` in ``out`` that symfactor did not write.
+
+    A file counts as symfactor's when the directory's manifest (:mod:`symfactor.proofs.output`)
+    lists it with its current SHA-256; ``force`` replaces anything.
+    """
+    if force:
+        return
+    od = OutputDir(out, name=name)
+    foreign = [n for n in od.foreign_files() if n in set(names)]
+    if foreign:
+        raise InvalidParameter(name, str(out), f"no {FIGURE}.png/.pdf, or ones symfactor wrote (found {', '.join(foreign)} "
+                               "it did not write); choose another directory or pass --force")
+
+
+def plot_atlas(out, *, force: bool = False) -> list[Path]:
+    """Draw the stability diagram of the atlas in ``out``; returns the PNG and PDF paths.
+
+    The figures are written through :class:`~symfactor.proofs.output.OutputDir` (atomically,
+    recorded in the manifest); a ``stability.png``/``.pdf`` symfactor did not write is refused
+    (:class:`InvalidParameter`, exit 2) unless ``force``.
+    """
     import matplotlib  # noqa: PLC0415
 
     matplotlib.use("Agg")
@@ -67,6 +80,7 @@ def plot_atlas(out) -> list[Path]:
 
     out = Path(out)
     ds = open_atlas(out)
+    refuse_foreign(out, figure_names(), force=force, name="DIR")
     dims = list(ds["n_fixed_points"].dims)
     if len(dims) > 2:
         raise InvalidParameter("atlas", str(out), f"a one- or two-parameter atlas to plot (it has {dims})")
@@ -130,8 +144,11 @@ def plot_atlas(out) -> list[Path]:
     policy = f", policy {attrs.get('policy')}" if attrs.get("policy") else ""
     ax.set_title(f"{attrs.get('model')}{policy}  ({attrs.get('arith')})", fontsize=9)
     ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    paths = [out / f"{FIGURE}.png", out / f"{FIGURE}.pdf"]
-    _save(fig, paths[0], "png")
-    _save(fig, paths[1], "pdf")
-    plt.close(fig)
-    return paths
+    try:
+        # checked above; force=True here so atlas.zarr etc. (not in the manifest) are left alone
+        with OutputDir(out, force=True, command="atlas-plot", name="DIR", prune=False) as od:
+            for fname in figure_names():
+                fig.savefig(od.path_for(fname), format=fname.rsplit(".", 1)[1], dpi=150, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    return od.files

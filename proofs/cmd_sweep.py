@@ -4,10 +4,10 @@
 
     symfactor sweep --model M [--policy P] --grid NAME=START:STOP:N [--grid ...] [--param ...]
         [--arith float64|mpfr] [--dps N] [--workers N | --scheduler tcp://HOST:PORT]
-        [--chunks N[,N...]] [--max-branches N] [--scan-every N] [--no-refine | --refine-axis NAME] [--no-plot] [--progress/--no-progress] --out DIR
+        [--chunks N[,N...]] [--max-branches N] [--scan-every N] [--no-refine | --refine-axis NAME] [--no-plot] [--progress/--no-progress] [--force] --out DIR
     -> DIR/atlas.zarr, DIR/bifurcations.json, DIR/stability.png, DIR/stability.pdf
 
-    symfactor atlas plot DIR
+    symfactor atlas plot DIR [--force]
 
 ``--model`` is slip2d/slip3d (``--policy`` required) or any HybridModel: a built-in (``lls``) or a
 model file PATH; its parameters go through ``--param`` and ``--grid``, the engine is
@@ -16,18 +16,24 @@ is named by the section's coordinates.
 
 Rerunning ``sweep`` with the same options and ``--out`` resumes (finished chunks are skipped; when
 no chunk was left, the bifurcations of the earlier run with the same refinement options are kept);
-a directory of another sweep is refused (exit 2).
+a directory of another sweep is refused (exit 2).  Every option, the ``--scheduler`` address
+form and its connection are checked before ``--out`` is created.  A non-empty ``--out`` that is not
+a sweep directory (``sweep.json`` with ``atlas.zarr`` and ``chunks/``) holding only files symfactor
+wrote (its output manifest, :mod:`symfactor.proofs.output`) is refused (exit 2) unless
+``--force``; ``bifurcations.json`` and the figures are written through ``OutputDir``, and
+``atlas plot`` refuses to replace a ``stability.png``/``.pdf`` symfactor did not write.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 from pathlib import Path
 
-from symfactor.numeric.bifurcation import BIFURCATIONS, bifurcations, write_bifurcations
-from symfactor.numeric.sweep import HybridSweepSpec, SweepSpec, parse_grid, run_sweep
+from symfactor.numeric.bifurcation import BIFURCATIONS, bifurcations
+from symfactor.numeric.sweep import ATLAS, MARKERS, SPEC, HybridSweepSpec, SweepSpec, parse_grid, run_sweep
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.expressions import parse_params
 from symfactor.symbolic.models import BUILTIN_NAMES
@@ -36,6 +42,7 @@ from symfactor.symbolic.policy import Policy
 from .atlas_plot import plot_atlas
 from .cli_common import DPS_RANGE, add_model_options, add_policy_options, check_count, check_dps, model_from_args
 from .cmd_hybrid import is_hybrid, load_model, refuse_slip_options
+from .output import OutputDir
 
 __all__ = ["add_parser", "run_sweep_command", "run_atlas_plot"]
 
@@ -49,8 +56,41 @@ def _policy(args, grid_names) -> Policy:
     return Policy(pol.expr, {k: v for k, v in pol.params.items() if k in used}, pol.active_after, pol.name)
 
 
+def _check_out(path, force: bool) -> Path:
+    """``--out`` checked without creating it: missing, empty, or a sweep directory symfactor made.
+
+    A sweep directory is recognised by its ``sweep.json`` (then ``atlas.zarr`` and ``chunks/`` are
+    the sweep's own); every other entry must be listed, unchanged, in symfactor's output manifest
+    (``bifurcations.json`` and the figures are written through OutputDir).  Which sweep it holds
+    is checked later against ``sweep.json`` (a different sweep is refused, exit 2).
+    """
+    od = OutputDir(path)
+    OutputDir(path, force=True).check()  # only: a directory, writable, or creatable (foreign files: below)
+    out = Path(path)
+    if out.is_dir() and not force:
+        foreign = od.foreign_files()
+        if (out / SPEC).is_file():
+            foreign = [f for f in foreign if f not in (SPEC, ATLAS, MARKERS)]
+        if foreign:
+            shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+            raise InvalidParameter("--out", str(path), f"a new or empty directory, or one symfactor sweep made (found "
+                                   f"{len(foreign)} file(s) it did not write: {shown}); choose another --out or "
+                                   "pass --force")
+    return out
+
+
+_SCHEDULER = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.\-]+):(\d{1,5})$")
+
+
+def _check_scheduler(addr: str) -> None:
+    """``--scheduler`` must be ``tcp://HOST:PORT`` (PORT 1..65535)."""
+    m = _SCHEDULER.match(addr or "")
+    if m is None or not 0 < int(m.group(2)) < 65536:
+        raise InvalidParameter("--scheduler", addr, "a dask scheduler address tcp://HOST:PORT")
+
+
 def _out_dir(path) -> Path:
-    """``--out``: created if missing; resuming and refusing foreign content is SweepSpec's job."""
+    """``--out``: created if missing (after :func:`_check_out` and the engine checks)."""
     out = Path(path)
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -112,8 +152,10 @@ def run_sweep_command(args) -> int:
     check_count(args.max_branches, "--max-branches", 1, 64)
     check_count(args.scan_every, "--scan-every", 1, 10**6)
     check_count(args.scan_points, "--scan-points", 3, 12)
+    if args.scheduler is not None:
+        _check_scheduler(args.scheduler)
+    out = _check_out(args.out, args.force)
     if is_hybrid(args):
-        out = _out_dir(args.out)
         spec = _hybrid_spec(args, grid, dps, out)
     else:
         if args.policy is None:
@@ -121,7 +163,6 @@ def run_sweep_command(args) -> int:
                                    "'pi/2 - k*t')")
         model = model_from_args(args)
         policy = _policy(args, names)
-        out = _out_dir(args.out)
         spec = SweepSpec.build(model, policy, grid, arith=args.arith or "float64", dps=dps,
                                chunks=_chunks(args.chunks, len(grid)), max_branches=args.max_branches,
                                out=str(out.resolve()), scan_every=args.scan_every)
@@ -130,7 +171,7 @@ def run_sweep_command(args) -> int:
     if args.scheduler:
         try:
             client = Client(args.scheduler, timeout="10s")
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:
             raise InvalidParameter("--scheduler", args.scheduler,
                                    f"the address of a running dask scheduler (tcp://HOST:PORT): {exc}") from None
         cluster = None
@@ -139,6 +180,7 @@ def run_sweep_command(args) -> int:
                                dashboard_address=None, silence_logs=40)
         client = Client(cluster)
     try:
+        _out_dir(args.out)
         progress = sys.stderr.isatty() if args.progress is None else args.progress
         stats = run_sweep(spec, client=client, progress=progress)
         options = {"refine": not args.no_refine, "refine_axes": args.refine_axis}
@@ -150,8 +192,10 @@ def run_sweep_command(args) -> int:
         client.close()
         if cluster is not None:
             cluster.close()
-    path = write_bifurcations(out, obj)
-    figs = [] if args.no_plot else plot_atlas(out)
+    with OutputDir(out, force=True, command="sweep", prune=False) as od:  # --out checked by _check_out
+        od.write_text(BIFURCATIONS, json.dumps(obj, indent=2) + "\n")
+    path = od.final(BIFURCATIONS)
+    figs = [] if args.no_plot else plot_atlas(out, force=args.force)
     print(f"atlas      {out / 'atlas.zarr'}  ({stats['chunks']} chunks: {stats['computed']} computed, "
           f"{stats['skipped']} already done; {stats['fixed_points']} fixed points; {stats['seconds']:.1f} s)")
     counts = ", ".join(f"{k} {v}" for k, v in obj["summary"]["counts"].items())
@@ -166,7 +210,7 @@ def run_sweep_command(args) -> int:
 
 
 def run_atlas_plot(args) -> int:
-    for f in plot_atlas(args.dir):
+    for f in plot_atlas(args.dir, force=args.force):
         print(f"figure     {f}")
     return 0
 
@@ -204,11 +248,16 @@ def add_parser(subparsers) -> None:
                     help="progress bar on stderr (default: when stderr is a terminal)")
     sw.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar")
     sw.add_argument("--out", required=True, help="output directory (resumable)")
+    sw.add_argument("--force", action="store_true",
+                    help="write into --out even if it holds files symfactor did not write (replacing "
+                         "bifurcations.json and the figures)")
     sw.set_defaults(run=run_sweep_command)
 
     at = subparsers.add_parser("atlas", help="atlas tools: 'atlas plot DIR' redraws the stability diagram")
     sub = at.add_subparsers(dest="atlas_command", required=True, parser_class=type(at))
     pl = sub.add_parser("plot", help="redraw DIR/stability.png and .pdf from DIR/atlas.zarr")
     pl.add_argument("dir", help="directory made by symfactor sweep")
+    pl.add_argument("--force", action="store_true",
+                    help="replace stability.png/.pdf even if symfactor did not write them")
     pl.set_defaults(run=run_atlas_plot)
 

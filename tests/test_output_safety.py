@@ -270,3 +270,76 @@ def test_prune_false_keeps_the_other_files_of_the_same_command(tmp_path):
     assert (tmp_path / "fig2a.txt").read_text() == "a" and (tmp_path / "fig4.txt").read_text() == "new 4"
     assert set(json.loads((tmp_path / MANIFEST).read_text())["files"]) == {"fig2a.txt", "fig4.txt"}
     assert verify(tmp_path)
+
+
+# ------------------------------------------------------------------------------ sweep / atlas plot
+_SWEEP = ["sweep", "--grid", "E0=1.9:2.1:2", "--policy", "pi/2-k*t", "--param", "k=1", "--workers", "1"]
+
+
+def test_sweep_refuses_user_files_in_out_before_computing(tmp_path, capsys):
+    own = tmp_path / "own"
+    own.mkdir()
+    (own / "stability.png").write_text("MINE")
+    (own / "bifurcations.json").write_text("MINE")
+    assert _main(_SWEEP + ["--out", str(own)]) == 2
+    line = _one_line(capsys.readouterr().err)
+    assert "--out" in line and "stability.png" in line and "bifurcations.json" in line and "--force" in line
+    assert sorted(os.listdir(own)) == ["bifurcations.json", "stability.png"]
+    assert (own / "stability.png").read_text() == "MINE" and (own / "bifurcations.json").read_text() == "MINE"
+
+
+@pytest.mark.parametrize("addr", ["http://x", "tcp://", "tcp://h:notaport", "x", "tcp://h:0", "tcp://h:70000"])
+def test_sweep_malformed_scheduler_is_one_line_and_creates_no_out(tmp_path, capsys, addr):
+    out = tmp_path / "new"
+    assert _main(_SWEEP[:-2] + ["--scheduler", addr, "--out", str(out)]) == 2
+    line = _one_line(capsys.readouterr().err)
+    assert "--scheduler" in line and addr in line and "tcp://HOST:PORT" in line
+    assert not out.exists()
+
+
+def test_sweep_unreachable_scheduler_creates_no_out(tmp_path, capsys, monkeypatch):
+    import dask.distributed
+
+    def refuse(addr, timeout=None):  # what Client raises for a host with no scheduler, without the 10 s wait
+        raise OSError(f"Timed out trying to connect to {addr}")
+
+    monkeypatch.setattr(dask.distributed, "Client", refuse)
+    out = tmp_path / "new"
+    assert _main(_SWEEP[:-2] + ["--scheduler", "tcp://127.0.0.1:9", "--out", str(out)]) == 2
+    line = _one_line(capsys.readouterr().err)
+    assert "--scheduler" in line and "tcp://127.0.0.1:9" in line
+    assert not out.exists()
+
+
+def test_atlas_plot_of_a_corrupt_or_foreign_atlas_is_one_line(tmp_path, capsys):
+    fake = tmp_path / "fake"
+    (fake / "atlas.zarr").mkdir(parents=True)
+    (fake / "atlas.zarr" / ".zgroup").write_text("x\n")
+    assert _main(["atlas", "plot", str(fake)]) == 2
+    line = _one_line(capsys.readouterr().err)
+    assert "atlas" in line and str(fake) in line
+    assert sorted(os.listdir(fake)) == ["atlas.zarr"] and (fake / "atlas.zarr" / ".zgroup").read_text() == "x\n"
+
+
+def test_sweep_rerun_resumes_and_atlas_plot_refuses_a_foreign_figure(tmp_path, capsys):
+    out = tmp_path / "ok"
+    argv = _SWEEP + ["--no-refine", "--out", str(out)]
+    assert _main(argv) == 0
+    files = json.loads((out / MANIFEST).read_text())["files"]
+    assert {"bifurcations.json", "stability.png", "stability.pdf"} <= set(files)
+    capsys.readouterr()
+    assert _main(argv) == 0 and "1 already done" in capsys.readouterr().out  # a rerun resumes
+    assert _main(["atlas", "plot", str(out)]) == 0  # figures symfactor wrote are replaced
+    capsys.readouterr()
+    (out / "stability.pdf").write_text("MINE")
+    assert _main(["atlas", "plot", str(out)]) == 2
+    line = _one_line(capsys.readouterr().err)
+    assert "stability.pdf" in line and "--force" in line and (out / "stability.pdf").read_text() == "MINE"
+    assert _main(argv) == 2  # the sweep's own plot would replace it too
+    assert "stability.pdf" in _one_line(capsys.readouterr().err)
+    assert (out / "stability.pdf").read_text() == "MINE"
+    assert _main(["atlas", "plot", str(out), "--force"]) == 0
+    assert (out / "stability.pdf").read_bytes().startswith(b"%PDF")
+    (out / "notes.txt").write_text("MINE")
+    assert _main(argv) == 2
+    assert "notes.txt" in _one_line(capsys.readouterr().err) and (out / "notes.txt").read_text() == "MINE"
