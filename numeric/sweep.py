@@ -552,7 +552,8 @@ class _Float64Point:
         a, b, fa, fb = SCAN_Z[i].copy(), SCAN_Z[i + 1].copy(), g[i].copy(), g[i + 1].copy()
         side = np.zeros(i.size, dtype=int)
         for _ in range(max_iter):
-            m = b - fb * (b - a) / (fb - fa)
+            with np.errstate(invalid="ignore", divide="ignore"):  # fb == fa: handled by `bad` below
+                m = b - fb * (b - a) / (fb - fa)
             bad = ~np.isfinite(m) | (m <= np.minimum(a, b)) | (m >= np.maximum(a, b))
             m = np.where(bad, 0.5 * (a + b), m)
             cm = fm.mid_stance_curve(m)
