@@ -20,8 +20,8 @@ from symfactor.numeric.sweep import (ATLAS, MARKERS, SweepSpec, _prepare, _solve
                                      chunk_ids, open_atlas, parse_grid, run_sweep, sweep)
 from symfactor.proofs.cli import main
 from symfactor.symbolic.errors import InvalidParameter
-from symfactor.symbolic.models import slip2d
-from symfactor.symbolic.policy import constant_angle, rhex
+from symfactor.symbolic.models import slip2d, slip3d
+from symfactor.symbolic.policy import body_constant, constant_angle, rhex
 
 
 def test_parse_grid_exact_values_and_bad_input():
@@ -90,6 +90,26 @@ def test_atlas_points_agree_with_single_mpfr_fixed_point_runs(tmp_path, client):
             assert bool(ds["singular"].values[i][conv][j]) == fp.singular
             assert bool(ds["symmetric"].values[i][conv][j]) == fp.symmetric
             assert float(ds["residual"].values[i][conv][j]) < 1e-10
+
+
+
+def test_3dof_atlas_point_is_the_mpfr_fig5_fixed_point(tmp_path, client):
+    """A 3DoF atlas (policy (52), the Fig. 5 gait at beta = pi/2 - 1.0562, the horizontal reading) holds
+    one stable fixed point, confirmed by a single MPFR run started from it: state, class, singular, |det|."""
+    beta = sp.pi / 2 - sp.Rational(10562, 10000)
+    ds = sweep(slip3d(), body_constant(None), [f"beta={float(beta)!r}:{float(beta)!r}:1"], out=tmp_path,
+               client=client).load()
+    conv = ds["converged"].values[0]
+    X = ds["x"].values[0][conv]
+    stable = [j for j in range(len(X)) if str(ds["stability"].values[0][conv][j]) == "asymptotically stable"]
+    assert len(stable) == 1
+    j = stable[0]
+    # an independent route: MPFR Newton at 30 digits (its own Taylor stance and interval touchdown)
+    fp = find_fixed_point(slip3d(), body_constant(beta), guess=[repr(float(v)) for v in X[j]], dps=30)
+    xs = np.array([float(v) for v in fp.x])
+    assert np.max(np.abs(xs - X[j])) < 1e-9
+    assert fp.stability == "asymptotically stable" and bool(ds["singular"].values[0][conv][j]) == fp.singular
+    assert abs(abs(float(fp.det)) - float(ds["abs_det"].values[0][conv][j])) < 1e-8
 
 
 _INTERRUPTED = """
