@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import signal
 import socket
 import subprocess
+import sys
 import threading
 import time
 
@@ -20,8 +20,9 @@ from symfactor.numeric.sweep import MARKERS, SweepSpec, _chunk_slices, _solve_bl
 from symfactor.symbolic.models import slip2d
 from symfactor.symbolic.policy import rhex
 
-DASK = shutil.which("dask")
-pytestmark = pytest.mark.skipif(DASK is None, reason="the dask command-line tool is not installed")
+#: The ``dask`` command line of the declared dependency dask[distributed], run through this
+#: interpreter (no PATH lookup, no skip: a missing install fails the test).
+DASK = [sys.executable, "-m", "dask"]
 
 
 def _free_port() -> int:
@@ -40,7 +41,7 @@ def cluster(tmp_path):
     def start(*args):
         log = open(tmp_path / f"dask-{len(procs)}.log", "wb")
         logs.append(log)
-        procs.append(subprocess.Popen([DASK, *args], stdout=log, stderr=subprocess.STDOUT, cwd=tmp_path))
+        procs.append(subprocess.Popen([*DASK, *args], stdout=log, stderr=subprocess.STDOUT, cwd=tmp_path))
 
     try:
         start("scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard")
