@@ -21,9 +21,7 @@ import gmpy2
 
 from symfactor.symbolic.errors import InvalidState, NoLiftoff
 
-from .stance import (MAX_STEPS, _advance, _descartes, _finite, _first_upward_root_bracket, _negative_on,
-                     _newton_root, _step_size, taylor_order)
-from .taylor import horner
+from .stance import MAX_STEPS, _advance, _finite, _step_size, divide_out_start_root, event_in_step, taylor_order
 
 __all__ = ["flow_to_guard"]
 
@@ -79,11 +77,7 @@ def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, w
         steps += 1
         poly = [direction * c for c in gser]
         if first and on_surface:
-            poly = poly[1:]
-            divided = 1
-            while abs(poly[0]) <= tol_surface and divided < 3:
-                poly = poly[1:]
-                divided += 1
+            poly, divided = divide_out_start_root(poly, tol_surface)
             if not poly[0] < 0:
                 raise InvalidState(
                     f"{what}: the start is on the guard surface but moves away from it the wrong way "
@@ -92,18 +86,8 @@ def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, w
         elif not poly[0] < 0:
             raise InvalidState(f"{what}: guard crossed without detection at t = {float(t)}")
         first = False
-        if _negative_on(poly, h):
-            br = None
-        elif not horner(poly, h) > 0 and _descartes(poly, h * 0, h / 2) == 0:
-            h = h / 2
-            br = None
-        else:
-            br = _first_upward_root_bracket(poly, h)
-            if br is None and horner(poly, h) > 0:
-                br = (h * 0, h)
-        if br is not None:
-            tol = gmpy2.mpfr(2) ** (-(gmpy2.get_context().precision - 2)) * max(1, abs(t) + abs(h))
-            tau, _ = _newton_root(poly, br[0], br[1], tol)
+        h, tau = event_in_step(poly, h, t)
+        if tau is not None:
             return t + tau, _advance(series, tau), steps
         state = _advance(series, h)
         t = t + h

@@ -392,6 +392,42 @@ def _negative_on(c, h):
     return acc < 0
 
 
+def divide_out_start_root(poly, tol):
+    """The event polynomial of the first step with its root at ``tau = 0`` removed by rule.
+
+    The start lies on the event surface, so ``poly[0] = 0``: divide by ``tau``, and again (at most
+    three times in all) while the next coefficient vanishes to ``tol`` (a grazing start), so the
+    direction is decided by the first non-vanishing derivative.  Returns ``(poly, divided)``.
+    """
+    poly = poly[1:]
+    divided = 1
+    while abs(poly[0]) <= tol and divided < 3:
+        poly = poly[1:]
+        divided += 1
+    return poly, divided
+
+
+def event_in_step(poly, h, t):
+    """First upward root of ``poly`` (negative at 0) in the step ``[0, h]``, or a shorter step.
+
+    Returns ``(h, tau)``: ``tau`` the root (Newton on an isolating bracket, tolerance a few ulps of
+    ``|t| + |h|``) or None, and ``h`` the step to take when there is none -- halved when a root
+    may sit near the end but the first half is provably root-free.
+    """
+    if _negative_on(poly, h):
+        return h, None
+    if not horner(poly, h) > 0 and _descartes(poly, h * 0, h / 2) == 0:
+        return h / 2, None
+    br = _first_upward_root_bracket(poly, h)
+    if br is None:
+        if not horner(poly, h) > 0:
+            return h, None
+        br = (h * 0, h)  # a sign change the bound cannot have missed: bisect it
+    tol = gmpy2.mpfr(2) ** (-(gmpy2.get_context().precision - 2)) * max(1, abs(t) + abs(h))
+    tau, _ = _newton_root(poly, br[0], br[1], tol)
+    return h, tau
+
+
 def _finite(series):
     return all(gmpy2.is_finite(s[0]) for s in series)
 
@@ -453,11 +489,7 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
                 # the root at t = 0 is removed by rule: divide P by tau (and again by tau for a
                 # grazing touchdown whose radial velocity vanishes to working precision, so that
                 # compression is decided by the next derivative)
-                poly = gser[1:]
-                divided = 1
-                while abs(poly[0]) <= tol_section and divided < 3:
-                    poly = poly[1:]
-                    divided += 1
+                poly, divided = divide_out_start_root(gser, tol_section)
                 if not poly[0] < 0:
                     raise InvalidState(
                         f"touchdown state {[float(v) for v in x0]} is on zeta = 1 but not compressing: "
@@ -469,20 +501,8 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
                 if not poly[0] < 0:
                     raise InvalidState(f"leg length zeta >= 1 at t = {float(t)} inside stance (state {[float(v) for v in state[:n]]})")
             first = False
-            if _negative_on(poly, h):
-                br = None
-            elif not horner(poly, h) > 0 and _descartes(poly, h * 0, h / 2) == 0:
-                # a root near (or a pair inside) the step: if the first half is provably
-                # root-free, take the half step rather than isolating roots past it
-                h = h / 2
-                br = None
-            else:
-                br = _first_upward_root_bracket(poly, h)
-                if br is None and horner(poly, h) > 0:  # sign change the bound cannot have missed: bisect it
-                    br = (h * 0, h)
-            if br is not None:
-                tol = gmpy2.mpfr(2) ** (-(gmpy2.get_context().precision - 2)) * max(1, abs(t) + abs(h))
-                tau, _ = _newton_root(poly, br[0], br[1], tol)
+            h, tau = event_in_step(poly, h, t)
+            if tau is not None:
                 zc = series[zi]
                 if not _positive_on(zc, tau):
                     raise InvalidState(f"leg collapsed: COM height z reached 0 during stance near t = {float(t)}")
