@@ -558,7 +558,7 @@ class FastReturnMap:
             return np.array([float(self._pol.phi(tt, x0)) for tt, x0 in zip(T, X0)])
         out = np.empty(T.shape[0])
         fp = self._flight
-        _flight_kernels().phi_batch(T, X0, fp.address, fp.K, fp.P, out)
+        flight_kernels().phi_batch(T, X0, fp.address, fp.K, fp.P, out)
         return out
 
     def _flight_batch(self, X, jac, gsign):
@@ -571,7 +571,7 @@ class FastReturnMap:
         RES = np.full((B, 3), np.nan)
         INFO = np.zeros((B, 4))
         ST = np.empty(B, dtype=np.int64)
-        _flight_kernels().flight_batch(X, bool(jac), fp.active_after == "apex", gsign, fp.address, fp.K, fp.P,
+        flight_kernels().flight_batch(X, bool(jac), fp.active_after == "apex", gsign, fp.address, fp.K, fp.P,
                                        XE, DF, RES, INFO, ST)
         status = ["ok"] * B
         for b in np.nonzero(ST)[0]:
@@ -739,7 +739,7 @@ class FastReturnMap:
         lift = np.full((B, N), np.nan)
         RES = np.empty((B, 3))
         ST = np.empty(B, dtype=np.int64)
-        kern = _KERNELS[0] if _KERNELS else _KERNELS.append(stance_kernels()) or _KERNELS[0]
+        kern = stance_kernels()
         kern.reduced_stance_batch(X, bool(jacobian), _T_MAX_STANCE, ORDER, self._stance[0], self._stance[1],
                                   self.E0, self.I, xs, J, lift, RES, ST)
         return xs, J, lift, RES, ST
@@ -1260,14 +1260,6 @@ def fast_map(model: SlipModel, policy) -> FastReturnMap:
     return FastReturnMap(model, policy)
 
 
-def _flight_kernels():
-    if not _FKERNELS:
-        _FKERNELS.append(flight_kernels())
-    return _FKERNELS[0]
-
-
-_FKERNELS: list = []
-
 
 def _raise(status):
     if status == "ok":
@@ -1290,7 +1282,7 @@ def _integrate_stance(model_data, X0, jac, t_max):
     if not X0.flags.c_contiguous:
         X0 = np.ascontiguousarray(X0)
     B, n = X0.shape
-    kern = _KERNELS[0] if _KERNELS else _KERNELS.append(stance_kernels()) or _KERNELS[0]
+    kern = stance_kernels()
     XE = np.empty((B, n))
     DF = np.empty((B, n, n) if jac else (B, 0, 0))
     RES = np.empty((B, 3))
@@ -1307,8 +1299,6 @@ def _integrate_stance(model_data, X0, jac, t_max):
         status[b] = _status_error(int(ST[b]), X0[b], RES[b], t_max)
     return t, XE, (DF if jac else None), status
 
-
-_KERNELS: list = []
 
 
 #: Taylor order of the float64 stance integrator (Jorba-Zou for eps = 2^-52: ceil(-ln(eps)/2 + 1)).

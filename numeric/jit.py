@@ -18,7 +18,9 @@ numba is imported lazily, on the first compilation.
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import importlib
 import importlib.util
 import inspect
 import marshal
@@ -225,32 +227,20 @@ def njit_module(module, prefix: str, prelude: str = ""):
     return load_source("from numba import njit\n" + prelude + "\n" + _decorate(src), prefix)
 
 
-_KERNELS: list = []
+@functools.cache
+def _kernels(module: str, prefix: str):
+    mod = importlib.import_module(f"{__package__}.{module}")
+    return njit_module(mod, prefix, _CALL_PRELUDE)
 
 
 def stance_kernels():
     """The float64 stance integrator :mod:`symfactor.numeric.float_stance`, compiled (once per machine)."""
-    if _KERNELS:
-        return _KERNELS[0]
-    from . import float_stance
-
-    mod = njit_module(float_stance, "stance", _CALL_PRELUDE)
-    _KERNELS.append(mod)
-    return mod
-
-
-_FLIGHT: list = []
+    return _kernels("float_stance", "stance")
 
 
 def flight_kernels():
     """The float64 flight factor :mod:`symfactor.numeric.float_flight`, compiled (once per machine)."""
-    if _FLIGHT:
-        return _FLIGHT[0]
-    from . import float_flight
-
-    mod = njit_module(float_flight, "flight", _CALL_PRELUDE)
-    _FLIGHT.append(mod)
-    return mod
+    return _kernels("float_flight", "flight")
 
 
 def callbacks(functions, prefix: str = "tape") -> dict:
