@@ -34,7 +34,7 @@ from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 from symfactor.symbolic.models import SlipModel
 from symfactor.symbolic.policy import Policy
 
-__all__ = ["analyze", "write_analysis", "markdown", "markdown_tail", "phase_portrait", "print_summary"]
+__all__ = ["analyze", "write_analysis", "markdown", "markdown_tail", "write_result", "phase_portrait", "print_summary"]
 
 
 def _safe(fn, *args):
@@ -321,8 +321,6 @@ def write_analysis(out_dir, model: SlipModel, policy: Policy, *, guess=None, dps
     ``out_dir`` is an entered :class:`~symfactor.proofs.output.OutputDir` or a path (committed
     here); the files appear together, atomically, when the analysis is done, or not at all.
     """
-    import matplotlib.pyplot as plt
-
     from .output import OutputDir
 
     if not isinstance(out_dir, OutputDir):
@@ -330,9 +328,19 @@ def write_analysis(out_dir, model: SlipModel, policy: Policy, *, guess=None, dps
             return write_analysis(od, model, policy, guess=guess, dps=dps, portrait=portrait, strides=strides)
     out = out_dir
     result = analyze(model, policy, guess=guess, dps=dps)
+    return write_result(out, result, (lambda: phase_portrait(model, policy, result, strides=strides)) if portrait
+                        else None, markdown)
+
+
+def write_result(out, result: dict, portrait, render) -> dict:
+    """Put an analysis into the entered ``OutputDir`` ``out``: ``phase_portrait.png/.pdf`` (from
+    ``portrait()``, a ``(figure, data)`` pair, or ``(None, reason)``; ``portrait=None`` for none),
+    ``analysis.json`` and ``analysis.md`` (``render(result)``)."""
+    import matplotlib.pyplot as plt
+
     result["phase_portrait"] = None
-    if portrait:
-        fig, data = phase_portrait(model, policy, result, strides=strides)
+    if portrait is not None:
+        fig, data = portrait()
         if fig is not None:
             for ext in ("png", "pdf"):
                 fig.savefig(out.path_for(f"phase_portrait.{ext}"), dpi=140)
@@ -341,5 +349,5 @@ def write_analysis(out_dir, model: SlipModel, policy: Policy, *, guess=None, dps
         else:
             result["errors"].append(data)
     out.write_text("analysis.json", json.dumps(result, indent=1, default=str))
-    out.write_text("analysis.md", markdown(result))
+    out.write_text("analysis.md", render(result))
     return result

@@ -18,14 +18,12 @@ Assembled from the other layers (nothing is re-derived here):
 
 from __future__ import annotations
 
-import json
-
 import mpmath
 import numpy as np
 
 from symfactor.symbolic.errors import SymfactorError
 
-from .analyze import markdown_tail
+from .analyze import markdown_tail, write_result
 
 __all__ = ["analyze_hybrid", "hybrid_phase_portrait", "hybrid_markdown", "print_hybrid_summary",
            "write_hybrid_analysis", "PORTRAIT_DPS"]
@@ -174,19 +172,6 @@ def write_hybrid_analysis(out, model, *, dps: int = 20, guess=None, portrait: bo
                           points: int = 9) -> dict:
     """Run :func:`analyze_hybrid` and write ``analysis.json``, ``analysis.md`` and the phase portrait
     into the entered :class:`~symfactor.proofs.output.OutputDir` ``out`` (atomically, together)."""
-    import matplotlib.pyplot as plt
-
     result = analyze_hybrid(model, dps=dps, guess=guess, points=points)
-    result["phase_portrait"] = None
-    if portrait:
-        fig, data = hybrid_phase_portrait(model, result, strides=strides)
-        if fig is not None:
-            for ext in ("png", "pdf"):
-                fig.savefig(out.path_for(f"phase_portrait.{ext}"), dpi=140)
-            plt.close(fig)
-            result["phase_portrait"] = {"files": ["phase_portrait.png", "phase_portrait.pdf"], **data}
-        else:
-            result["errors"].append(data)
-    out.write_text("analysis.json", json.dumps(result, indent=1, default=str))
-    out.write_text("analysis.md", hybrid_markdown(result))
-    return result
+    return write_result(out, result, (lambda: hybrid_phase_portrait(model, result, strides=strides)) if portrait
+                        else None, hybrid_markdown)
