@@ -63,13 +63,7 @@ def run_hybrid(args) -> int:
     with out:
         result = write_hybrid_analysis(out, model, dps=dps, guess=guess, portrait=not args.no_portrait,
                                        strides=strides, points=points)
-    if args.json:
-        emit_json(result)
-    else:
-        print_hybrid_summary(result)
-        print(f"wrote {args.out}/analysis.json, {args.out}/analysis.md"
-              + (f", {args.out}/phase_portrait.png" if result.get("phase_portrait") else ""))
-    return 0
+    return _report(args, result, print_hybrid_summary)
 
 
 def run(args) -> int:
@@ -96,10 +90,15 @@ def run(args) -> int:
     with out:
         result = write_analysis(out, model, policy, guess=guess, dps=args.dps, portrait=not args.no_portrait,
                                 strides=args.strides)
+    return _report(args, result, print_summary)
+
+
+def _report(args, result: dict, summary) -> int:
+    """``--json``: the analysis on stdout; otherwise the terminal ``summary`` and the files written."""
     if args.json:
         emit_json(result)
     else:
-        print_summary(result)
+        summary(result)
         print(f"wrote {args.out}/analysis.json, {args.out}/analysis.md"
               + (f", {args.out}/phase_portrait.png" if result.get("phase_portrait") else ""))
     return 0
