@@ -204,7 +204,8 @@ class SlipModel:
 
     @property
     def I(self) -> sp.Expr:  # noqa: E743 - the paper's name
-        return sp.sympify(self.params.get("I", 0))
+        """Moment of inertia of the pitch; ``0`` for the 2DoF model, which has no pitch."""
+        return sp.sympify(self.params.get("I", 0)) if self.dof == 3 else sp.Integer(0)
 
     def validate(self) -> None:
         """Check P1-P3 (Section 2.4.1); raise :class:`InvalidModel` naming the failed one."""
@@ -240,6 +241,74 @@ class SlipModel:
     def liftoff(self) -> tuple[sp.Symbol, ...]:
         """Liftoff-state symbols, arguments of a policy ``phi(t, x0)``."""
         return (z0, theta0, zd0, thetad0) if self.dof == 3 else (z0, zd0)
+
+    # ------------------------------------------------------------------ shape (data for the numeric layer)
+    @property
+    def state_dim(self) -> int:
+        """Length of the full state ``xhat``."""
+        return len(self.state)
+
+    @property
+    def section_dim(self) -> int:
+        """Length of the reduced state ``x`` on the touchdown section (20)."""
+        return len(self.reduced)
+
+    @property
+    def configuration(self) -> tuple[sp.Symbol, ...]:
+        """Configuration coordinates ``(y, z[, theta])``, the arguments of ``V``."""
+        return self.state[: self.state_dim // 2]
+
+    @property
+    def velocities(self) -> tuple[sp.Symbol, ...]:
+        """Velocities ``(yd, zd[, thetad])``, in the order of :attr:`configuration`."""
+        return self.state[self.state_dim // 2:]
+
+    @property
+    def masses(self) -> tuple[sp.Expr, ...]:
+        """Kinetic weights of :attr:`velocities`: kinetic energy ``sum(m v^2) / 2`` (``1, 1[, I]``)."""
+        return (sp.Integer(1), sp.Integer(1), self.I)[: len(self.velocities)]
+
+    @property
+    def reduced_index(self) -> tuple[int, ...]:
+        """Index map of :meth:`Pi`: position in ``xhat`` of each reduced coordinate."""
+        return tuple(self.state.index(v) for v in self.reduced)
+
+    @property
+    def reduced_pairs(self) -> tuple[tuple[int, int], ...]:
+        """``(position, velocity)`` index pairs in the reduced state (``z`` first)."""
+        pos = [c for c in self.configuration if c in self.reduced]
+        return tuple((self.reduced.index(c), self.reduced.index(self.velocities[self.configuration.index(c)]))
+                     for c in pos)
+
+    @property
+    def reduced_masses(self) -> tuple[tuple[int, sp.Expr], ...]:
+        """``(index, mass)`` of each velocity in the reduced state (``ydot^2`` follows from them, P3)."""
+        return tuple((self.reduced.index(v), m) for v, m in zip(self.velocities, self.masses) if v in self.reduced)
+
+    @property
+    def G_signs(self) -> tuple[int, ...]:
+        """Diagonal of :attr:`G` (reduced time reversal)."""
+        return tuple(int(self.G[i, i]) for i in range(self.section_dim))
+
+    @property
+    def G_hat_signs(self) -> tuple[int, ...]:
+        """Diagonal of :attr:`G_hat` (full time reversal)."""
+        return tuple(int(self.G_hat[i, i]) for i in range(self.state_dim))
+
+    @property
+    def symmetric_family(self) -> tuple[sp.Symbol, ...]:
+        """Parameters of the symmetric stance orbits: the coordinates of ``Fix G-hat`` (mid-stance)
+        other than ``ydot``, which energy conservation fixes: ``(z,)`` or ``(z, thetad)``.
+
+        A symmetric stance orbit crosses ``Fix G-hat`` at mid-stance; this family has one
+        parameter (2DoF, footnote 12) or two (3DoF).
+        """
+        return tuple(c for c, s in zip(self.state, self.G_hat_signs) if s == 1 and c != yd)
+
+    @property
+    def label(self) -> str:
+        """Display name: the given name, or ``slip2d``/``slip3d``."""
+        return self.name or f"slip{self.dof}d"
 
     # ------------------------------------------------------------------ vector fields
     def stance_field(self) -> sp.Matrix:
