@@ -51,15 +51,16 @@ from typing import Any
 
 import mpmath
 
+from .verdict import CLAIM_VERDICTS, EXPECTABLE, Verdict
+
 __all__ = [
-    "VERDICTS", "EXPECTABLE", "METHODS", "CLAIM_MODULES", "ClaimResult", "Claim", "Outcome", "Report",
+    "Verdict", "VERDICTS", "EXPECTABLE", "METHODS", "CLAIM_MODULES", "ClaimResult", "Claim", "Outcome", "Report",
     "CheckContext", "claim", "all_claims", "get_claim", "select", "run_claim", "run_claims",
     "nstr", "compare_printed", "clear_cache",
 ]
 
-VERDICTS = ("proved", "confirmed", "discrepancy", "refuted", "failed")
-#: Verdicts a claim may declare (``failed`` is never expected).
-EXPECTABLE = VERDICTS[:-1]
+#: Verdicts of a claim (members of the one :class:`~symfactor.proofs.verdict.Verdict`), in report order.
+VERDICTS = CLAIM_VERDICTS
 METHODS = ("symbolic", "numeric", "counterexample", "interval")
 
 #: Modules whose import registers claims, in paper order.
@@ -107,7 +108,7 @@ class ClaimResult:
         ``interval`` for a numeric claim proved in ball arithmetic); ``None``: the declared one.
     """
 
-    verdict: str
+    verdict: Verdict
     paper_value: str | None = None
     computed_value: str | None = None
     abs_difference: str | None = None
@@ -117,7 +118,8 @@ class ClaimResult:
 
     def __post_init__(self):
         if self.verdict not in VERDICTS:
-            raise ValueError(f"ClaimResult.verdict: received {self.verdict!r}, expected one of {VERDICTS}")
+            raise ValueError(f"ClaimResult.verdict: received {self.verdict!r}, expected one of {tuple(map(str, VERDICTS))}")
+        object.__setattr__(self, "verdict", Verdict(self.verdict))
         for name in ("paper_value", "computed_value", "abs_difference", "tolerance"):
             object.__setattr__(self, name, _opt_str(getattr(self, name), name))
         if not isinstance(self.note, str):
@@ -152,17 +154,18 @@ class Claim:
     statement: str
     method: str
     func: Callable[["CheckContext"], ClaimResult] = field(repr=False, compare=False)
-    expect: str = ""
+    expect: Verdict | str = ""
     section: str = ""
 
     @property
     def expected_refuted(self) -> bool:
         """True for negative controls (``expect == "refuted"``)."""
-        return self.expect == "refuted"
+        return self.expect == Verdict.REFUTED
 
     def __post_init__(self):
         if self.expect not in EXPECTABLE:
-            raise ValueError(f"Claim {self.id!r}: expect {self.expect!r}, expected one of {EXPECTABLE}")
+            raise ValueError(f"Claim {self.id!r}: expect {self.expect!r}, expected one of {tuple(map(str, EXPECTABLE))}")
+        object.__setattr__(self, "expect", Verdict(self.expect))
         if self.method not in METHODS:
             raise ValueError(f"Claim {self.id!r}: method {self.method!r}, expected one of {METHODS}")
         if not self.id or not self.ref or not self.statement:
@@ -191,7 +194,7 @@ class Outcome:
         r = self.result
         return {
             "id": self.claim.id, "ref": self.claim.ref, "statement": self.claim.statement,
-            "method": self.method, "verdict": r.verdict, "expected": self.claim.expect,
+            "method": self.method, "verdict": r.verdict.value, "expected": self.claim.expect.value,
             "as_expected": not self.unexpected, "paper_value": r.paper_value,
             "computed_value": r.computed_value, "abs_difference": r.abs_difference,
             "tolerance": r.tolerance, "note": r.note,
@@ -208,7 +211,7 @@ class Report:
 
     @property
     def summary(self) -> dict[str, int]:
-        counts = {v: 0 for v in VERDICTS}
+        counts = {v.value: 0 for v in VERDICTS}
         for o in self.outcomes:
             counts[o.result.verdict] += 1
         return counts
@@ -350,7 +353,7 @@ def run_claim(c: Claim, ctx: CheckContext) -> Outcome:
     except Exception as exc:  # the check could not run: a bug, reported as such
         tb = traceback.extract_tb(exc.__traceback__)
         where = f" at {tb[-1].filename.rsplit('/', 1)[-1]}:{tb[-1].lineno}" if tb else ""
-        result = ClaimResult("failed", note=f"check could not run: {type(exc).__name__}: {exc}{where}")
+        result = ClaimResult(Verdict.FAILED, note=f"check could not run: {type(exc).__name__}: {exc}{where}")
     return Outcome(c, result, time.perf_counter() - start)
 
 
@@ -507,5 +510,5 @@ def compare_printed(printed: str, computed, *, note: str = "", explain: str = ""
     text = note
     if not ok and explain:
         text = f"{note} {explain}".strip()
-    return ClaimResult("confirmed" if ok else "discrepancy", printed, nstr(c), mpmath.nstr(d, 6),
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.DISCREPANCY, printed, nstr(c), mpmath.nstr(d, 6),
                        f"half a unit of the last printed digit ({mpmath.nstr(half, 2)})", text)

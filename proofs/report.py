@@ -15,12 +15,13 @@ import json
 from pathlib import Path
 
 from .registry import VERDICTS, Report
+from .verdict import Verdict
 
 __all__ = ["make_console", "print_table", "to_json", "to_markdown", "to_latex", "write_reports", "progress_runner",
            "VERDICT_STYLE"]
 
-VERDICT_STYLE = {"proved": "bold green", "confirmed": "green", "discrepancy": "yellow",
-                 "refuted": "magenta", "failed": "bold red"}
+VERDICT_STYLE = {Verdict.PROVED: "bold green", Verdict.CONFIRMED: "green", Verdict.DISCREPANCY: "yellow",
+                 Verdict.REFUTED: "magenta", Verdict.FAILED: "bold red"}
 
 
 def _short(text: str | None, n: int) -> str:
@@ -41,7 +42,7 @@ def _verdict_label(o) -> str:
         return f"{v} (expected {o.claim.expect})"
     if v == "refuted":
         return "refuted (expected)"
-    return v
+    return str(v)
 
 
 def make_console(stderr: bool = False):
