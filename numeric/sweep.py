@@ -252,9 +252,11 @@ class SweepSpec:
 class HybridSweepSpec:
     """A sweep of any :class:`~symfactor.symbolic.models.hybrid.HybridModel` (picklable).
 
-    A HybridModel holds mapping proxies and does not pickle, so the worker rebuilds it from its
-    ``source`` (a built-in name or a model file path) and the exact parameter values.  The
-    engine is :mod:`symfactor.numeric.hybrid_fixed_point` (MPFR at ``dps``; values stored as
+    The worker rebuilds the model from its ``source`` (a built-in name or a model file path) and
+    the exact parameter values, or, for a HybridModel object given without ``source`` (e.g. built
+    in Python), unpickles ``model`` (a HybridModel pickles by value; ``source`` is then the label
+    ``python:NAME`` and ``to_dict`` carries the model's ``digest``, so a rerun resumes only the
+    same model).  The engine is :mod:`symfactor.numeric.hybrid_fixed_point` (MPFR at ``dps``; values stored as
     float64); the ``coordinate`` dimension is named by the section's coordinates.
     """
 
@@ -271,6 +273,7 @@ class HybridSweepSpec:
     coordinates: tuple = ()
     scan_every: int = 1
     scan_points: int = 9
+    model: object = None
 
     @classmethod
     def build(cls, model, grid, *, source=None, section=None, arith="mpfr", dps=20, chunks=None, max_branches=6,
@@ -283,11 +286,11 @@ class HybridSweepSpec:
             model = _load_hybrid(source, {})
         if not isinstance(model, HybridModel):
             raise InvalidParameter("model", type(model).__name__, "a HybridModel, a built-in name or a model file path")
-        if source is None:
-            if model.name not in BUILTIN_NAMES:
-                raise InvalidParameter("model", model.name, "a built-in model or a model file path (source=PATH): a "
-                                       "HybridModel built in Python does not pickle to the workers")
-            source = model.name
+        by_value = None
+        if source is None:  # a HybridModel object: shipped to the workers by value (pickled)
+            by_value, source = model, f"python:{model.name}"
+        elif source not in BUILTIN_NAMES and not str(source).endswith((".toml", ".py")):
+            raise InvalidParameter("source", source, "a built-in model name or a model file PATH (.toml or .py)")
         if not model.runnable:
             raise InvalidParameter("model", model.name, f"a runnable model (unbound policy variables {list(model.policy)})")
         if arith != "mpfr":
@@ -319,7 +322,7 @@ class HybridSweepSpec:
         sec = model.section(section)
         values = {k: sp.sstr(v) for k, v in model.values.items()}
         return cls(str(source), model.name, values, sec.name, axes, chunks, arith, dps, max_branches, str(out),
-                   tuple(sec.coordinate_names), scan_every, scan_points)
+                   tuple(sec.coordinate_names), scan_every, scan_points, by_value)
 
     @property
     def shape(self) -> tuple:
@@ -333,7 +336,7 @@ class HybridSweepSpec:
         """The model with the fixed values and the grid point's ``values`` (exact)."""
         grid = {a.name for a in self.axes}
         base = {k: v for k, v in self.model_values.items() if k not in grid}
-        return _load_hybrid(self.source, {**base, **values})
+        return _load_hybrid(self.source if self.model is None else self.model, {**base, **values})
 
     def fixed_params(self) -> dict:
         grid = {a.name for a in self.axes}
@@ -343,7 +346,8 @@ class HybridSweepSpec:
         return {"model": self.model_name, "source": self.source, "section": self.section,
                 "fixed_params": self.fixed_params(), "grid": [a.to_dict() for a in self.axes],
                 "chunks": list(self.chunks), "arith": self.arith, "dps": self.dps, "max_branches": self.max_branches,
-                "scan_every": self.scan_every, "scan_points": self.scan_points, "coordinates": list(self.coordinates)}
+                "scan_every": self.scan_every, "scan_points": self.scan_points, "coordinates": list(self.coordinates),
+                **({} if self.model is None else {"digest": _model_digest(self.model)})}
 
 
 _HYBRID_BASE: dict = {}
@@ -356,10 +360,30 @@ def _mtime(path) -> float | None:
         return None
 
 
-def _load_hybrid(source: str, values: dict):
-    """A built-in model or a model file (loaded once per process and file version), with exact ``values``."""
+def _model_digest(model) -> str:
+    """SHA-256 of a HybridModel's description (phases, cycle, sections, reversors, parameters, values),
+    from ``srepr`` text: the same for the same model in any process."""
+    import hashlib  # noqa: PLC0415
+
+    sr = lambda exprs: tuple(sp.srepr(e) for e in exprs)  # noqa: E731
+    text = repr((model.key, [p.to_dict() for p in model.parameters], model.policy,
+                 [(ph.name, sr(ph.state), sorted((k, sp.srepr(v)) for k, v in ph.invariants.items())) for ph in model.phases],
+                 [(s.name, sr(s.coordinates), sr(s.symmetry or ()), s.symmetry_reversor,
+                   sr(e for b in (s.box or ()) for e in b)) for s in model.sections],
+                 [(tr.guard.name, tr.target) for tr in model.cycle],
+                 [(r.name, r.phase, r.kind, sr(r.map)) for r in model.reversors]))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _load_hybrid(source, values: dict):
+    """A built-in model or a model file (loaded once per process and file version), or a HybridModel
+    object itself, with exact ``values``."""
     from symfactor.symbolic.models import BUILTIN_NAMES, builtin_model  # noqa: PLC0415
 
+    if not isinstance(source, str):
+        base = source
+        return base.with_params(**{k: v if isinstance(v, sp.Basic) else parse_constant(str(v), k)
+                                   for k, v in values.items()}) if values else base
     key = source if source in BUILTIN_NAMES else (source, _mtime(source))
     if key not in _HYBRID_BASE:
         if source in BUILTIN_NAMES:

@@ -6,11 +6,16 @@ needs and nothing about how it is integrated:
 * its **parameters** (:class:`Parameter`: exact default, range, unit; validated when set);
 * its **phases** (:class:`Phase`): a state (names) and a vector field, given directly or derived
   from a Lagrangian by the Euler-Lagrange equations (:meth:`Phase.from_lagrangian`), with the
-  phase's energy and further invariants;
+  phase's energy and further invariants, and optionally a **closed-form flow**
+  ``x(t; x0)`` (:attr:`Phase.flow`, in the elapsed time :data:`FLOW_TIME` and the phase's state
+  symbols standing for its initial state), verified when the phase is built
+  (``flow(0) = x0`` and ``d/dt flow = field(flow)``); phases without one are integrated;
 * one **cycle** of :class:`Transition` s: integrate a phase until its :class:`Guard` (an event
   ``g(x) = 0`` crossed in a stated direction; a start on the guard surface is not an event,
   the root at ``t = 0`` is divided out) and apply the reset (a map to the next phase's state;
-  identity when omitted);
+  identity when omitted); a guard may depend on a **policy variable** (:attr:`Guard.policy`,
+  e.g. the SLIP leg angle in ``z - cos(phi)``), a function ``phi(t, x0)`` of the time since the
+  phase began and of the phase's initial state, bound by a control law;
 * its **sections** (:class:`Section`): the coordinates of the return map, the lift
   :math:`\\Sigma` (section coordinates -> state of the first phase), the projection
   :math:`\\Pi` (state after the last transition -> section coordinates) and an optional final
@@ -39,7 +44,11 @@ from ..errors import InvalidModel, InvalidParameter
 from ..expressions import exact_number
 
 __all__ = ["Parameter", "Guard", "Phase", "Transition", "Section", "Reversor", "HybridModel",
-           "euler_lagrange_field", "real_symbols"]
+           "euler_lagrange_field", "real_symbols", "FLOW_TIME", "check_flow"]
+
+#: The elapsed time of a phase: the time argument of a closed-form :attr:`Phase.flow` and of a
+#: policy variable ``phi(t, x0)`` (the same symbol as the SLIP's ``t``).
+FLOW_TIME = sp.Symbol("t", real=True)
 
 
 def real_symbols(names: Sequence[str]) -> tuple[sp.Symbol, ...]:
@@ -56,9 +65,29 @@ def _tuple_expr(exprs, what: str) -> tuple:
     return tuple(out)
 
 
+class _ByValue:
+    """Pickling by value: an instance is rebuilt from its constructor arguments.
+
+    The frozen dataclasses here hold :class:`types.MappingProxyType` views (read-only mappings),
+    which do not pickle; :meth:`__reduce__` hands the ``init`` fields (mapping proxies as plain
+    dicts; SymPy expressions pickle as themselves) to the constructor, so the copy is validated
+    again by ``__post_init__`` and equal to the original.  This is what lets a HybridModel built in
+    Python travel to dask workers.
+    """
+
+    __slots__ = ()
+
+    def __reduce__(self):
+        import dataclasses
+
+        args = tuple(dict(v) if isinstance(v, MappingProxyType) else v
+                     for v in (getattr(self, f.name) for f in dataclasses.fields(self) if f.init))
+        return (type(self), args)
+
+
 # ----------------------------------------------------------------------------- parameters
 @dataclass(frozen=True)
-class Parameter:
+class Parameter(_ByValue):
     """A named model parameter with an exact default, an allowed range and a unit.
 
     ``lo``/``hi`` are inclusive bounds (``None``: unbounded); ``positive=True`` excludes 0.
@@ -104,22 +133,36 @@ class Parameter:
 
 # ----------------------------------------------------------------------------- guards and phases
 @dataclass(frozen=True)
-class Guard:
+class Guard(_ByValue):
     """An event ``function(x) = 0`` crossed in ``direction`` (+1: from below, -1: from above).
 
     The root at ``t = 0`` of a state that starts on the surface is skipped (divided out); the
     first crossing after it in ``direction`` ends the phase.
+
+    ``policy`` names a policy variable the function uses (a symbol of that name, e.g. ``phi`` in
+    the SLIP touchdown ``z - cos(phi)``): it stands for ``policy(t, x0)``, a function of the time
+    since the phase began (:data:`FLOW_TIME`) and of the phase's initial state, bound by a control
+    law.  The model lists it among its policy variables (so the model is not runnable until bound).
     """
 
     name: str
     function: sp.Expr
     direction: int = +1
+    policy: str | None = None
 
     def __post_init__(self):
         if self.direction not in (+1, -1):
             raise InvalidModel(f"guards.{self.name}.direction", f"received {self.direction!r}, expected +1 or -1")
+        if self.policy is not None and (not isinstance(self.policy, str) or not self.policy.isidentifier()
+                                        or self.policy.startswith("_")):
+            raise InvalidModel(f"guards.{self.name}.policy", f"received {self.policy!r}, expected a plain identifier")
         (f,) = _tuple_expr([self.function], f"guards.{self.name}.function")
         object.__setattr__(self, "function", f)
+
+    @property
+    def policy_symbol(self) -> sp.Symbol | None:
+        """The symbol of the policy variable in :attr:`function` (``None`` without one)."""
+        return None if self.policy is None else sp.Symbol(self.policy, real=True)
 
 
 def _singular(M: sp.Matrix, points: int = 6, seed: int = 2004) -> bool:
@@ -176,8 +219,46 @@ def euler_lagrange_field(L: sp.Expr, q: Sequence[sp.Symbol], qd: Sequence[sp.Sym
     return tuple(qd) + tuple(qdd)
 
 
+_FLOWS_CHECKED: set = set()
+
+
+def check_flow(state: Sequence[sp.Symbol], field: Sequence[sp.Expr], flow: Sequence[sp.Expr], where: str) -> None:
+    """Verify a closed-form flow: ``flow(0) = x0`` and ``d/dt flow = field(flow)`` identically.
+
+    ``flow`` is in :data:`FLOW_TIME` and the ``state`` symbols (the initial state); the field is
+    composed with it by simultaneous substitution.  Each residual is decided by expansion (exact
+    zero) or, failing that, by :func:`symfactor.symbolic.derivation.identity_holds` (simplify and
+    random rational points for every free symbol, parameters included, so the flow must hold for
+    all parameter values).  Decided triples are remembered (a model copy or an unpickled model is
+    not verified again).
+
+    Raises
+    ------
+    InvalidModel
+        Naming ``where`` (the phase) and the first component that fails.
+    """
+    from ..derivation import identity_holds
+
+    key = (tuple(map(sp.srepr, state)), tuple(map(sp.srepr, field)), tuple(map(sp.srepr, flow)))
+    if key in _FLOWS_CHECKED:
+        return
+    X = list(state)
+    at_flow = dict(zip(X, flow))
+    for i, (x, fi, e) in enumerate(zip(X, field, flow)):
+        start = e.subs(FLOW_TIME, 0) - x
+        ode = sp.diff(e, FLOW_TIME) - sp.sympify(fi).subs(at_flow, simultaneous=True)
+        for what, residual in (("flow(0) = x0", start), ("d/dt flow = field(flow)", ode)):
+            if sp.expand(residual) == 0:
+                continue
+            syms = sorted(residual.free_symbols, key=str)
+            if not syms or not identity_holds(residual, 0, syms, [(-0.9, 0.9)] * len(syms)):
+                raise InvalidModel(where, f"the declared flow fails {what} in component {i} ({x}): "
+                                          f"residual {sp.sstr(sp.simplify(residual))}")
+    _FLOWS_CHECKED.add(key)
+
+
 @dataclass(frozen=True)
-class Phase:
+class Phase(_ByValue):
     """A continuous phase: state symbols and the vector field ``x' = field(x)``.
 
     Attributes
@@ -188,6 +269,12 @@ class Phase:
         Declared conserved quantities; :meth:`check_invariants` decides each (Lie derivative 0).
     lagrangian : sympy.Expr or None
         Kept when the field was derived from it.
+    flow : tuple of sympy.Expr or None
+        The closed-form flow ``x(t; x0)``, one expression per state variable, in the elapsed time
+        :data:`FLOW_TIME` and the state symbols (standing for the initial state ``x0``) and the
+        parameters.  Verified by :func:`check_flow` when the phase is built, for all parameter
+        values: ``flow(0) = x0`` and ``d/dt flow = field(flow)``; otherwise :class:`InvalidModel`
+        naming the phase.  ``None``: no closed form (the phase is integrated).
     """
 
     name: str
@@ -196,6 +283,7 @@ class Phase:
     energy: sp.Expr | None = None
     invariants: Mapping = field(default_factory=dict)
     lagrangian: sp.Expr | None = None
+    flow: tuple | None = None
 
     def __post_init__(self):
         state = tuple(self.state)
@@ -206,6 +294,15 @@ class Phase:
             raise InvalidModel(f"phases.{self.name}.field", f"{len(f)} components for {len(state)} state variables")
         object.__setattr__(self, "state", state)
         object.__setattr__(self, "field", f)
+        if self.flow is not None:
+            where = f"phases.{self.name}.flow"
+            if FLOW_TIME in state:
+                raise InvalidModel(where, f"a state variable is named {FLOW_TIME}, the flow's time; rename it")
+            flow = _tuple_expr(self.flow, where)
+            if len(flow) != len(state):
+                raise InvalidModel(where, f"{len(flow)} components for {len(state)} state variables")
+            check_flow(state, f, flow, where)
+            object.__setattr__(self, "flow", flow)
         inv = dict(self.invariants)
         if self.energy is not None:
             inv.setdefault("energy", sp.sympify(self.energy))
@@ -242,7 +339,7 @@ class Phase:
 
 
 @dataclass(frozen=True)
-class Transition:
+class Transition(_ByValue):
     """Integrate ``phase`` until ``guard``; then ``reset`` (expressions in the phase state giving
     the next phase's state, in its order; ``None`` = identity) and continue in ``target``.
     ``t_max`` (a number or an expression in the parameters) bounds the phase's duration."""
@@ -259,7 +356,7 @@ class Transition:
 
 
 @dataclass(frozen=True)
-class Section:
+class Section(_ByValue):
     """Poincare section: ``P = post o Pi o cycle o Sigma`` on ``coordinates``.
 
     ``sigma``: the first phase's state in terms of the coordinates (and parameters);
@@ -306,7 +403,7 @@ class Section:
 
 
 @dataclass(frozen=True)
-class Reversor:
+class Reversor(_ByValue):
     """A declared symmetry ``G`` of a phase field (decided by :meth:`HybridModel.verified_reversors`).
 
     ``kind="reversal"``: ``D G f = -f o G`` (eq. (7)); ``kind="equivariance"``: ``D G f = f o G``.
@@ -358,7 +455,7 @@ def check_symmetry(phase: Phase, G: Sequence[sp.Expr], kind: str, subs: Mapping)
 
 # ----------------------------------------------------------------------------- the model
 @dataclass(frozen=True)
-class HybridModel:
+class HybridModel(_ByValue):
     """A hybrid model: parameters, phases, one cycle of transitions, sections, reversors.
 
     Build with the fields below; :meth:`with_params` returns a validated copy with other
@@ -397,6 +494,11 @@ class HybridModel:
         phases = {ph.name: ph for ph in self.phases}
         if not self.cycle:
             raise InvalidModel("cycle", "at least one transition")
+        policy = tuple(self.policy)
+        for tr in self.cycle:  # a guard's policy variable is a policy variable of the model
+            if tr.guard.policy is not None and tr.guard.policy not in policy:
+                policy += (tr.guard.policy,)
+        object.__setattr__(self, "policy", policy)
         pnames = {p.symbol for p in self.parameters} | {sp.Symbol(n, real=True) for n in self.policy}
         for i, tr in enumerate(self.cycle):
             if tr.phase not in phases:
@@ -420,6 +522,9 @@ class HybridModel:
         for ph in self.phases:
             for e in ph.field:
                 _check_symbols(e, set(ph.state) | pnames, f"phases.{ph.name}.field")
+            for e in ph.flow or ():
+                _check_symbols(e, set(ph.state) | {p.symbol for p in self.parameters} | {FLOW_TIME},
+                               f"phases.{ph.name}.flow")
         first = phases[self.cycle[0].phase]
         last = self.final_phase
         if not self.sections:
@@ -549,9 +654,11 @@ class HybridModel:
             "parameters": [dict(p.to_dict(), value=sp.sstr(self.values[p.name])) for p in self.parameters],
             "phases": [{"name": ph.name, "state": [str(s) for s in ph.state],
                         "derived_from": "lagrangian" if ph.lagrangian is not None else "field",
-                        "invariants": sorted(ph.invariants)} for ph in self.phases],
+                        "invariants": sorted(ph.invariants),
+                        "flow": None if ph.flow is None else [sp.sstr(e) for e in ph.flow]} for ph in self.phases],
             "cycle": [{"phase": tr.phase, "guard": tr.guard.name, "function": sp.sstr(tr.guard.function),
-                       "direction": tr.guard.direction, "reset": tr.reset is not None} for tr in self.cycle],
+                       "direction": tr.guard.direction, "reset": tr.reset is not None,
+                       "policy": tr.guard.policy} for tr in self.cycle],
             "sections": [{"name": s.name, "coordinates": s.coordinate_names, "post": s.post is not None,
                           "doc": s.doc} for s in self.sections],
             "reversors": [{"name": r.name, "phase": r.phase, "kind": r.kind, "map": [sp.sstr(e) for e in r.map],
