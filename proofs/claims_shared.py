@@ -17,6 +17,7 @@ from symfactor.symbolic.models import slip2d, slip3d
 from symfactor.symbolic.policy import rhex
 
 from .registry import ClaimResult, nstr
+from .verdict import Verdict
 
 __all__ = ["K_VALUES", "K_PRINTED", "OMEGA", "ALPHA_A", "model2", "model3", "rhex_policy", "fixed_point",
            "return_map", "from_derivation", "points_near", "maxabs", "tol"]
@@ -78,15 +79,17 @@ def from_derivation(key: str, statement_value: str | None = None, *, extra_note:
     """
     from symfactor.symbolic.derivation import get
 
+    from .findings import findings as audit
+
     d = get(key)
-    findings = [f for f in d.findings
+    findings = [f for f in audit(key)
                 if refs is None or any((r == f.ref) if exact else (r in f.ref) for r in refs)]
     # "typo" findings are slips in the printed form as we read it -- the paper's typesetting or
     # the OCR transcript's, which cannot be told apart from the transcript alone (lost overdots,
     # squares, garbled scalings) -- whose intended form is unambiguous: reported in the note, not
     # counted as discrepancies of the paper.  "discrepancy" findings are substantive.
-    bad = [f for f in findings if f.verdict == "discrepancy"]
-    slips = [f for f in findings if f.verdict == "typo"]
+    bad = [f for f in findings if f.verdict == Verdict.DISCREPANCY]
+    slips = [f for f in findings if f.verdict == Verdict.TYPO]
     parts = [f"symbolic derivation '{d.key}' ({d.title}; {', '.join(d.refs)}): "
              f"{'identities established' if d.proved else 'identities NOT established'} in {d.seconds:.2f} s."]
     if slips:
@@ -101,10 +104,10 @@ def from_derivation(key: str, statement_value: str | None = None, *, extra_note:
     printed = "; ".join(f.printed for f in shown) if shown else (statement_value or (findings[0].printed if findings else None))
     derived = "; ".join(f.derived for f in shown) if shown else (findings[0].derived if findings else "identity proved")
     if not d.proved:
-        return ClaimResult("refuted", printed, derived, None, None, note)
+        return ClaimResult(Verdict.REFUTED, printed, derived, None, None, note)
     if bad:
-        return ClaimResult("discrepancy", printed, derived, None, None, note)
-    return ClaimResult("proved", printed, derived, None, None, note)
+        return ClaimResult(Verdict.DISCREPANCY, printed, derived, None, None, note)
+    return ClaimResult(Verdict.PROVED, printed, derived, None, None, note)
 
 
 def points_near(center, radius, n, seed=2004):

@@ -109,6 +109,9 @@ class Derivation:
     proved : bool
         Whether every identity asserted by this derivation was established.
     findings : tuple of Finding
+    data : dict
+        Derived pieces beyond ``result`` (expressions, symbols, sets, which identities hold) that
+        the audit layer (:mod:`symfactor.proofs.findings`) compares with the paper's printed forms.
     seconds : float
         Time the derivation took (filled by :func:`all_derivations`).
     """
@@ -120,6 +123,7 @@ class Derivation:
     result: Any = None
     proved: bool = True
     findings: tuple[Finding, ...] = ()
+    data: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
     seconds: float = field(default=0.0, compare=False)
 
     def latex(self) -> str:

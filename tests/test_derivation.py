@@ -4,7 +4,7 @@ import pytest
 import sympy as sp
 
 from symfactor.symbolic.derivation import Derivation, Equation, Finding, identity_holds
-from symfactor.symbolic.latex import document
+from symfactor.proofs.latex_document import document
 
 x, w = sp.symbols("x w", real=True)
 
