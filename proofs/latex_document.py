@@ -48,15 +48,14 @@ def finding_latex(f: Finding) -> str:
                       "Printed:\n\\[\n" + f.printed + "\n\\]\nDerived:\n\\[\n" + f.derived + "\n\\]\n"])
 
 
-def _section(d: Derivation) -> str:
-    return "\n".join([derivation_latex(d), *(finding_latex(f) for f in findings(d.key))])
+def document(derivations: list[Derivation] | None = None, findings_of=findings) -> str:
+    """The full standalone LaTeX document of all derivations, each followed by its findings.
 
-
-def document(derivations: list[Derivation] | None = None) -> str:
-    """The full standalone LaTeX document of all derivations, each with its findings."""
+    ``findings_of(key) -> tuple of Finding`` (default :func:`~symfactor.proofs.findings.findings`).
+    """
     derivations = all_derivations() if derivations is None else derivations
     body = [_PREAMBLE, "\\section*{Derivations}"]
-    body += [_section(d) for d in derivations]
+    body += ["\n".join([derivation_latex(d), *map(finding_latex, findings_of(d.key))]) for d in derivations]
     body.append("\\end{document}\n")
     return "\n".join(body)
 

@@ -3,8 +3,9 @@
 import pytest
 import sympy as sp
 
-from symfactor.symbolic.derivation import Derivation, Equation, Finding, identity_holds
+from symfactor.proofs.findings import Finding
 from symfactor.proofs.latex_document import document
+from symfactor.symbolic.derivation import Derivation, Equation, identity_holds
 
 x, w = sp.symbols("x w", real=True)
 
@@ -22,7 +23,7 @@ def test_finding_verdict_is_checked():
 
 
 def test_document_contains_labels_and_both_forms():
-    d = Derivation("k", "Title", ("(33)",), (Equation(x, w**2, "(33)"), "text with $x_1$ and a_b"),
-                   findings=(Finding("eq. (30)", r"\partial_{z_0}", r"\partial_{\dot z_0}", "typo", "lost overdot"),))
-    tex = document([d])
+    d = Derivation("k", "Title", ("(33)",), (Equation(x, w**2, "(33)"), "text with $x_1$ and a_b"))
+    found = {"k": (Finding("eq. (30)", r"\partial_{z_0}", r"\partial_{\dot z_0}", "typo", "lost overdot"),)}
+    tex = document([d], found.__getitem__)
     assert r"\tag{33}" in tex and r"\partial_{\dot z_0}" in tex and "a\\_b" in tex
