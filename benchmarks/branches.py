@@ -1,10 +1,24 @@
 """Count branches on the model or its dimension outside ``symbolic/models/`` (issue 9).
 
-A *model branch* is an ``if``/``elif``/conditional expression/``match`` whose test mentions the
-model's degrees of freedom (``dof``), compares its name with a built-in model's, or compares a length/dimension-like name
-(``n``, ``dim``, ``len(...)``) for equality with a literal state size (2, 3, 4, 6).  The count is a syntactic
-measurement (AST), so it over-counts rather than under-counts; each hit is printed with its
-location so a reader can judge it.
+A *model branch* is an ``if``/``elif``/``while``/conditional expression/comprehension filter/
+``match`` whose test (or subject) does one of:
+
+* mentions the model's degrees of freedom (``dof``);
+* compares a name with a built-in model's name (``"slip2d"``, ``"slip3d"``, ``"lls"``,
+  ``"oscillator"``);
+* compares a length/dimension-like value (``n``, ``dim``, ``N``, ``len(...)``, ``x.shape[k]``) for
+  equality with a literal state size (2, 3, 4, 6);
+* compares one of the model's shape data (``section_dim``, ``state_dim``, ``symmetric_family``,
+  ``reduced_pairs``, ...: what :class:`~symfactor.symbolic.models.slip.SlipModel` declares so
+  that nobody needs ``dof``) with a literal number -- branching on that data is the same branch;
+* dispatches on the model's type (``isinstance(m, SlipModel)``/``HybridModel``), unless the
+  branch only refuses the input (its body is a single ``raise``: type validation at an API
+  boundary).
+
+A comparison of two computed values (an input's shape against the model's ``section_dim``) is
+validation against the model's data, not a branch on which model it is, and is not counted.
+The count is a syntactic measurement (AST), so it over-counts rather than under-counts; each hit
+is printed with its location so a reader can judge it, then a per-file table and the total.
 
 Usage::
 
@@ -15,12 +29,41 @@ from __future__ import annotations
 
 import ast
 import sys
+from collections import Counter
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 LAYERS = ("symbolic", "numeric", "proofs")
 SIZES = {2, 3, 4, 6}
 DIM_NAMES = {"n", "dim", "ndim", "N"}
+MODEL_NAMES = {"slip2d", "slip3d", "lls", "oscillator"}
+#: The model's shape data (``symbolic/models/slip.py``); compared with a literal it is a model branch.
+SHAPE_NAMES = {"section_dim", "state_dim", "symmetric_family", "_family", "reduced_pairs", "reduced_masses",
+               "reduced_index", "configuration", "velocities", "masses", "G_signs", "G_hat_signs"}
+MODEL_TYPES = {"SlipModel", "HybridModel"}
+
+
+def _names(node: ast.AST) -> set[str]:
+    out = set()
+    for sub in ast.walk(node):
+        if isinstance(sub, ast.Name):
+            out.add(sub.id)
+        elif isinstance(sub, ast.Attribute):
+            out.add(sub.attr)
+    return out
+
+
+def _is_dim(p: ast.AST) -> bool:
+    if isinstance(p, ast.Name) and p.id in DIM_NAMES:
+        return True
+    if isinstance(p, ast.Call) and isinstance(p.func, ast.Name) and p.func.id == "len":
+        return True
+    # x.shape[k]
+    return (isinstance(p, ast.Subscript) and isinstance(p.value, ast.Attribute) and p.value.attr == "shape")
+
+
+def _is_number(p: ast.AST) -> bool:
+    return isinstance(p, ast.Constant) and isinstance(p.value, int) and not isinstance(p.value, bool)
 
 
 def _mentions_model(test: ast.AST) -> bool:
@@ -29,18 +72,31 @@ def _mentions_model(test: ast.AST) -> bool:
             return True
         if isinstance(node, ast.Name) and node.id == "dof":
             return True
-        if isinstance(node, ast.Compare) and all(isinstance(op, (ast.Eq, ast.NotEq)) for op in node.ops):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "isinstance" \
+                and len(node.args) == 2 and _names(node.args[1]) & MODEL_TYPES:
+            return True
+        if isinstance(node, ast.Compare):
             parts = [node.left, *node.comparators]
-            sizes = any(isinstance(p, ast.Constant) and p.value in SIZES for p in parts)
-            dims = any(
-                (isinstance(p, ast.Name) and p.id in DIM_NAMES)
-                or (isinstance(p, ast.Call) and isinstance(p.func, ast.Name) and p.func.id == "len")
-                for p in parts
-            )
-            names = any(isinstance(p, ast.Constant) and p.value in {"slip2d", "slip3d"} for p in parts)
-            if (sizes and dims) or names:
+            if any(isinstance(p, ast.Constant) and p.value in MODEL_NAMES for p in parts):
                 return True
+            numbers = [p for p in parts if _is_number(p)]
+            if numbers and any(_names(p) & SHAPE_NAMES for p in parts if not _is_number(p)):
+                return True
+            if all(isinstance(op, (ast.Eq, ast.NotEq)) for op in node.ops):
+                sizes = any(p.value in SIZES for p in numbers)
+                if sizes and any(_is_dim(p) for p in parts):
+                    return True
     return False
+
+
+def _only_refuses(node: ast.AST) -> bool:
+    """An ``if`` whose test is a type check and whose body is one ``raise`` (validation)."""
+    if not isinstance(node, ast.If) or node.orelse or len(node.body) != 1 or not isinstance(node.body[0], ast.Raise):
+        return False
+    calls = [n for n in ast.walk(node.test) if isinstance(n, ast.Call)]
+    return bool(calls) and all(isinstance(c.func, ast.Name) and c.func.id == "isinstance" for c in calls) \
+        and not any(_mentions_model(c) for c in ast.walk(node.test) if isinstance(c, ast.Compare)) \
+        and "dof" not in _names(node.test)
 
 
 def branches(root: Path = ROOT) -> list[tuple[str, int, str]]:
@@ -55,14 +111,26 @@ def branches(root: Path = ROOT) -> list[tuple[str, int, str]]:
                 test = None
                 if isinstance(node, (ast.If, ast.IfExp, ast.While)):
                     test = node.test
+                elif isinstance(node, ast.Match):
+                    test = node.subject
+                    if not _mentions_model(test):  # a case pattern naming a model or a size
+                        for case in node.cases:
+                            if any(isinstance(p, ast.Constant) and (p.value in MODEL_NAMES)
+                                   for p in ast.walk(case.pattern)):
+                                test = case.pattern
+                                break
+                        else:
+                            continue
+                        hits.append((rel, node.lineno, (ast.get_source_segment(src, node.subject) or "")[:80]))
+                        continue
                 elif isinstance(node, ast.comprehension):
                     for cond in node.ifs:
                         if _mentions_model(cond):
                             hits.append((rel, cond.lineno, ast.get_source_segment(src, cond) or ""))
                     continue
-                if test is not None and _mentions_model(test):
+                if test is not None and _mentions_model(test) and not _only_refuses(node):
                     hits.append((rel, node.lineno, (ast.get_source_segment(src, test) or "")[:80]))
-    return hits
+    return sorted(hits)
 
 
 def main(argv=None) -> int:
@@ -71,8 +139,15 @@ def main(argv=None) -> int:
     if "--quiet" not in argv:
         for rel, line, text in hits:
             print(f"{rel}:{line}: {text}")
-    files = sorted({h[0] for h in hits})
-    print(f"model/dimension branches outside symbolic/models/: {len(hits)} in {len(files)} files")
+        print()
+    per_file = Counter(h[0] for h in hits)
+    if per_file:
+        width = max(len(f) for f in per_file)
+        print(f"{'file':<{width}}  branches")
+        for rel in sorted(per_file):
+            print(f"{rel:<{width}}  {per_file[rel]:>8}")
+        print(f"{'total':<{width}}  {len(hits):>8}")
+    print(f"model/dimension branches outside symbolic/models/: {len(hits)} in {len(per_file)} files")
     return 0
 
 

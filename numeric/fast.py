@@ -64,7 +64,7 @@ from symfactor.symbolic.errors import (
     NoTouchdown,
     SymfactorError,
 )
-from symfactor.symbolic.models import SlipModel, t as t_sym, z as z_sym
+from symfactor.symbolic.models import SlipModel, t as t_sym, yd as yd_sym, z as z_sym, zd as zd_sym
 from symfactor.symbolic.policy import POLICY_VARIABLES, Policy
 
 from . import float_flight as ff
@@ -209,8 +209,7 @@ class FastBatch:
         liftoff), i.e. a running stride rather than a bounce back (needs ``liftoff``)."""
         if self.liftoff is None:
             return self.ok
-        n = self.liftoff.shape[1]
-        iyd = 2 if n == 4 else 3
+        iyd = self.liftoff.shape[1] // 2  # full state (q, qd) with y first in q
         with np.errstate(invalid="ignore"):
             return self.ok & (self.liftoff[:, 0] > 0) & (self.liftoff[:, iyd] > 0)
 
@@ -448,8 +447,7 @@ def _potential(model: SlipModel):
     hit = _POTENTIALS.get(id(model))
     if hit is not None and hit[0]() is model:
         return hit[1]
-    names = ("y", "z") if model.dof == 2 else ("y", "z", "theta")
-    f = sp.lambdify(tuple(sp.Symbol(n, real=True) for n in names), model.V, "numpy")
+    f = sp.lambdify(model.configuration, model.V, "numpy")
     if len(_POTENTIALS) > 64:
         _POTENTIALS.clear()
     _POTENTIALS[id(model)] = (weakref.ref(model), f)
@@ -530,15 +528,26 @@ class FastReturnMap:
         self.policy = policy
         self._npol = npol
         self.dof = model.dof
-        self.n = 2 if model.dof == 2 else 4
+        self.n = model.section_dim
+        self.N = model.state_dim
         self.E0 = float(model.E0)
-        self.I = float(model.I) if model.dof == 3 else 0.0
+        self.I = float(model.I)
         self._stance = float_stance_model(model)
-        self._G = np.diag([1.0, -1.0]) if self.dof == 2 else np.diag([1.0, -1.0, -1.0, 1.0])
+        self._G = np.diag(np.array(model.G_signs, dtype=float))
         self._gsign = np.ascontiguousarray(np.diag(self._G))
+        self._Ghat_signs = np.array(model.G_hat_signs, dtype=float)
         # index of zd in the reduced state, and of (y, yd) in the full state
-        self._izd = 1 if self.dof == 2 else 2
-        self._iyd = 2 if self.dof == 2 else 3
+        self._izd = model.reduced.index(zd_sym)
+        self._iyd = model.state.index(yd_sym)
+        self._pi = list(model.reduced_index)
+        # (index, mass) of the reduced velocities; (position, velocity) pairs of the reduced state
+        self._masses = tuple((i, float(m)) for i, m in model.reduced_masses)
+        self._pairs = model.reduced_pairs
+        # the symmetric-orbit family: its coordinates' indices in the full state, and their masses
+        fam = model.symmetric_family
+        self._family = [model.state.index(c) for c in fam]
+        self._family_masses = tuple((k, float(m)) for k, c in enumerate(fam)
+                                    for v, m in zip(model.velocities, model.masses) if v == c)
 
     def __repr__(self) -> str:
         return f"FastReturnMap({self.model!r}, {self._flight.name if self._npol is None else self._npol.name})"
@@ -611,9 +620,9 @@ class FastReturnMap:
     def ydot_squared(self, X) -> np.ndarray:
         """``ydot^2 = 2(E0 - z) - zd^2 - I thetad^2`` on the touchdown section (V = 0 there, P3)."""
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        val = 2.0 * (self.E0 - X[:, 0]) - X[:, self._izd] ** 2
-        if self.dof == 3:
-            val = val - self.I * X[:, 3] ** 2
+        val = 2.0 * (self.E0 - X[:, 0])
+        for i, m in self._masses:
+            val = val - m * X[:, i] ** 2
         return val
 
     def Sigma(self, X) -> np.ndarray:
@@ -646,44 +655,34 @@ class FastReturnMap:
         with np.errstate(invalid="ignore"):
             y = -np.sqrt(1.0 - z**2)
             yd = np.sqrt(yd2)
-        if self.dof == 2:
-            full = np.column_stack([y, z, yd, X[:, 1]])
-        else:
-            full = np.column_stack([y, z, X[:, 1], yd, X[:, 2], X[:, 3]])
+        full = np.empty((B, self.N))
+        full[:, self._pi] = X
+        full[:, 0] = y
+        full[:, self._iyd] = yd
         return full, status
 
     def _dSigma(self, X, full):
         """Jacobian of Sigma (rows of full-state x reduced), batch (B, N, n)."""
         B = X.shape[0]
-        N = 4 if self.dof == 2 else 6
-        J = np.zeros((B, N, self.n))
+        J = np.zeros((B, self.N, self.n))
         z = X[:, 0]
         y = full[:, 0]
         yd = full[:, self._iyd]
         J[:, 0, 0] = -z / y  # d(-sqrt(1-z^2))/dz = z/sqrt(1-z^2) = -z/y
-        if self.dof == 2:
-            J[:, 1, 0] = 1.0
-            J[:, 2, 0] = -1.0 / yd
-            J[:, 2, 1] = -X[:, 1] / yd
-            J[:, 3, 1] = 1.0
-        else:
-            J[:, 1, 0] = 1.0
-            J[:, 2, 1] = 1.0
-            J[:, 3, 0] = -1.0 / yd
-            J[:, 3, 2] = -X[:, 2] / yd
-            J[:, 3, 3] = -self.I * X[:, 3] / yd
-            J[:, 4, 2] = 1.0
-            J[:, 5, 3] = 1.0
+        J[:, self._pi, range(self.n)] = 1.0  # the reduced coordinates are copied
+        # ydot = sqrt(2(E0 - z) - sum m v^2): d/dz = -1/ydot, d/dv = -m v/ydot
+        J[:, self._iyd, 0] = -1.0 / yd
+        for i, m in self._masses:
+            J[:, self._iyd, i] = -m * X[:, i] / yd
         return J
 
     def Pi(self, xhat) -> np.ndarray:
         """Projection of full states onto reduced coordinates."""
         xhat = np.asarray(xhat, dtype=float)
-        idx = [1, 3] if self.dof == 2 else [1, 2, 4, 5]
-        return xhat[..., idx]
+        return xhat[..., self._pi]
 
     def _Ghat(self):
-        return np.diag([-1.0, 1.0, 1.0, -1.0]) if self.dof == 2 else np.diag([-1.0, 1.0, -1.0, 1.0, -1.0, 1.0])
+        return np.diag(self._Ghat_signs)
 
     # ------------------------------------------------------------------ stance
     def stance_batch(self, Xhat0, *, jacobian=False, t_max=_T_MAX_STANCE):
@@ -733,10 +732,9 @@ class FastReturnMap:
     def _r1_raw(self, X, jacobian):
         """The stance kernel on C-contiguous rows ``X``: ``(x, J, liftoff, RES, status codes)``."""
         B, n = X.shape
-        N = 4 if self.dof == 2 else 6
         xs = np.full((B, n), np.nan)
         J = np.full((B, n, n) if jacobian else (B, 0, 0), np.nan)
-        lift = np.full((B, N), np.nan)
+        lift = np.full((B, self.N), np.nan)
         RES = np.empty((B, 3))
         ST = np.empty(B, dtype=np.int64)
         kern = stance_kernels()
@@ -775,10 +773,7 @@ class FastReturnMap:
             _raise(st[0])
             return float(RES[0, 0]), x[0], (J[0] if jacobian else None), float(RES[0, 1]), float(RES[0, 2])
         pol = self._pol
-        if self.dof == 2:
-            z0, zd0 = x0
-        else:
-            z0, th0, zd0, thd0 = x0
+        z0, zd0 = x0[0], x0[self._izd]
         if not z0 > 0.0:
             raise InvalidState(f"liftoff state x0={x0.tolist()}: z0={float(z0)!r} <= 0, expected the COM above ground")
         t0 = max(0.0, zd0) if pol.active_after == "apex" else 0.0
@@ -840,10 +835,12 @@ class FastReturnMap:
             if abs(step) < 1e-17 * max(1.0, tt):
                 break
         resid = float(h2(tt))
-        if self.dof == 2:
-            x = np.array([z0 + zd0 * tt - 0.5 * tt * tt, zd0 - tt])
-        else:
-            x = np.array([z0 + zd0 * tt - 0.5 * tt * tt, th0 + thd0 * tt, zd0 - tt, thd0])
+        # free flight (17) of the reduced state: positions q0 + qd0 t, gravity on z (index 0)
+        x = x0.copy()
+        for ip, iv in self._pairs:
+            x[ip] = x0[ip] + x0[iv] * tt
+        x[0] = x[0] - 0.5 * tt * tt
+        x[self._izd] = zd0 - tt
         J = None
         if jacobian:
             ph = float(pol.phi(tt, x0))
@@ -853,14 +850,14 @@ class FastReturnMap:
             if ht == 0.0:
                 raise NoConvergence("touchdown time (tangential touchdown, dh2/dt = 0)", resid, 0.0,
                                     hint="the implicit-function theorem does not apply here")
-            if self.dof == 2:
-                hx = np.array([1.0 + s * dpx[0], tt + s * dpx[1]])
-                dFx = np.array([[1.0, tt], [0.0, 1.0]])
-                dFt = np.array([zd0 - tt, -1.0])
-            else:
-                hx = np.array([1.0 + s * dpx[0], s * dpx[1], tt + s * dpx[2], s * dpx[3]])
-                dFx = np.array([[1.0, 0.0, tt, 0.0], [0.0, 1.0, 0.0, tt], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
-                dFt = np.array([zd0 - tt, thd0, -1.0, 0.0])
+            dFx = np.eye(self.n)
+            dFt = np.zeros(self.n)
+            for ip, iv in self._pairs:
+                dFx[ip, iv] = tt
+                dFt[ip] = x0[iv]
+            dFt[0] = zd0 - tt
+            dFt[self._izd] = -1.0
+            hx = dFx[0] + s * dpx  # h2 = z(t) - cos(phi)
             grad_t = -hx / ht
             J = dFx + np.outer(dFt, grad_t)
         return tt, x, J, resid, float(pol.phi(tt, x0))
@@ -951,7 +948,7 @@ class FastReturnMap:
         r = self.R1_batch(x[None, :])
         _raise(r.status[0])
         lo = r.liftoff[0]  # full liftoff state (y, z, [theta,] yd, zd, [thetad])
-        iyd, izd = (2, 3) if self.dof == 2 else (3, 4)
+        iyd, izd = self._iyd, self.model.state.index(zd_sym)
         if not lo[izd] > 0:
             raise InvalidState(f"liftoff state {lo.tolist()} has zd_LO = {float(lo[izd])!r} <= 0: the COM is not "
                                "rising at liftoff, so no apex follows it; expected zd_LO > 0 (t_apex = zd_LO)")
