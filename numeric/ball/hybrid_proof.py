@@ -27,7 +27,7 @@ import time
 import sympy as sp
 from flint import arb
 
-from symfactor.symbolic.errors import InvalidParameter, NoConvergence, SymfactorError
+from symfactor.symbolic.errors import InvalidParameter, InvalidState, NoConvergence, NoLiftoff, SymfactorError
 from symfactor.symbolic.models.hybrid import HybridModel
 
 from .arith import BallError, to_ball, workprec
@@ -120,7 +120,7 @@ def prove_hybrid_fixed_point(model: HybridModel, *, section: str | None = None, 
         t_c = time.perf_counter()
         try:
             fps = _mpfr_centres(model, sec.name, guess, dps)
-        except NoConvergence as exc:
+        except (NoConvergence, InvalidState, NoLiftoff) as exc:  # no centre: nothing to prove (bad input stays an error)
             return _result(model, POLICY_LABEL, params, "P has a fixed point near the MPFR centre", False, "undecided",
                            claim, (), r, [], None, f"no MPFR fixed point to centre the box on: {exc}",
                            time.perf_counter(), 0.0, dps, prec, details)

@@ -247,11 +247,15 @@ def _params(model, policy):
     return out
 
 
-def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, radius=None, center=None,
+def prove_fixed_point(model: SlipModel, policy=None, *, guess=None, dps: int = 30, radius=None, center=None,
                       claim: str | None = None, prec: int | None = None, order: int | None = None,
                       remainder_factor=None, neutral_radius=None, keep_jacobian: bool = False,
-                      jacobian_prec: int | None = None) -> FixedPointProof:
+                      jacobian_prec: int | None = None, section: str | None = None) -> FixedPointProof:
     """Prove existence, uniqueness and the stability class of a fixed point of ``R`` in a box.
+
+    A :class:`~symfactor.symbolic.models.hybrid.HybridModel` (its control law part of its
+    equations: ``policy`` must be ``None``; ``section`` picks the section) is proved by
+    :func:`~.hybrid_proof.prove_hybrid_fixed_point`; the rest of this docstring is the SLIP's.
 
     Parameters
     ----------
@@ -293,8 +297,21 @@ def prove_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, ra
     -------
     FixedPointProof
     """
+    from symfactor.symbolic.models.hybrid import HybridModel  # noqa: PLC0415
+
+    if isinstance(model, HybridModel):
+        if policy is not None or neutral_radius is not None:
+            raise InvalidParameter("policy", policy, f"None for the HybridModel {model.name} (its control law is part "
+                                   "of the model; neutral_radius is the SLIP's)")
+        from .hybrid_proof import prove_hybrid_fixed_point  # noqa: PLC0415 - imports this module
+
+        return prove_hybrid_fixed_point(model, section=section, guess=guess, dps=dps, radius=radius, center=center,
+                                        claim=claim, prec=prec, order=order, remainder_factor=remainder_factor,
+                                        keep_jacobian=keep_jacobian, jacobian_prec=jacobian_prec)
     if not isinstance(model, SlipModel):
-        raise InvalidParameter("model", model, "a SlipModel (slip2d / slip3d)")
+        raise InvalidParameter("model", model, "a SlipModel (slip2d / slip3d) or a HybridModel")
+    if section is not None:
+        raise InvalidParameter("section", section, "None for a SlipModel (its section is the touchdown section)")
     if claim is not None and claim not in STABILITY_CLASSES[:3]:
         raise InvalidParameter("claim", claim, f"one of {STABILITY_CLASSES[:3]}")
     from symfactor.numeric._util import check_dps  # noqa: PLC0415
