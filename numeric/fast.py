@@ -1016,34 +1016,61 @@ class FastReturnMap:
         return FastOrbit(np.array(pts), "ok", f"{n} strides")
 
     # ------------------------------------------------------------------ fixed points
-    def mid_stance_curve(self, z_mid) -> FastBatch:
-        """Footnote 12: the set of all possible symmetric fixed points (2DoF).
-
-        Symmetric stance orbits cross ``Fix G-hat = {y = 0, zd = 0}``; at energy ``E0`` a
-        mid-stance height ``z_m`` fixes ``ydot_m = sqrt(2(E0 - z_m - V))``.  Integrating from
-        there to liftoff and applying ``G`` gives the touchdown state ``(z, zd)`` of a fixed point
-        of ``R1``.  Returns the batch of those touchdown states.
-        """
-        if self.dof != 2:
-            raise InvalidParameter("model", "slip3d", "the 2DoF model (the 3DoF set is two-dimensional)")
-        zm = np.atleast_1d(np.asarray(z_mid, dtype=float))
+    def _midstance_full(self, P):
+        """Mid-stance states on ``Fix G-hat`` for rows ``P`` of the parameters
+        ``model.symmetric_family`` (``z_m`` first), ``ydot_m = sqrt(ydot^2)`` from the energy
+        (NaN where ``ydot^2 <= 0``); returns ``(full states, ydot^2)``."""
+        zm = P[:, 0]
         Vf = _potential(self.model)
-        with np.errstate(invalid="ignore"):
-            V = np.broadcast_to(np.asarray(Vf(np.zeros_like(zm), zm), dtype=float), zm.shape)
+        full = np.zeros((P.shape[0], self.N))
+        full[:, self._family] = P
+        with np.errstate(invalid="ignore", divide="ignore"):
+            V = np.broadcast_to(np.asarray(Vf(*(full[:, i] for i in range(self.N // 2))), dtype=float), zm.shape)
             yd2 = 2.0 * (self.E0 - zm - V)
-        full = np.column_stack([np.zeros_like(zm), zm, np.sqrt(np.where(yd2 > 0, yd2, np.nan)), np.zeros_like(zm)])
+            for k, m in self._family_masses:
+                yd2 = yd2 - m * P[:, k] ** 2
+            full[:, self._iyd] = np.sqrt(np.where(yd2 > 0, yd2, np.nan))
+        return full, yd2
+
+    def mid_stance_curve(self, z_mid) -> FastBatch:
+        """Footnote 12: the set of all possible symmetric fixed points.
+
+        Symmetric stance orbits cross ``Fix G-hat`` (``y = 0, zd = 0``, and ``theta = 0`` in
+        3DoF) at mid-stance; at energy ``E0`` the parameters ``model.symmetric_family`` (the
+        height ``z_m``, and the pitch rate in 3DoF) fix ``ydot_m`` there.  Integrating from there
+        to liftoff and applying ``G`` gives the touchdown state of a fixed point of ``R1``.
+
+        Parameters
+        ----------
+        z_mid : array_like, shape (B,) or (B, k)
+            Mid-stance heights (a one-parameter family: the 2DoF curve) or rows of the ``k``
+            family parameters.
+
+        Returns
+        -------
+        FastBatch
+            The touchdown states and twice the half-stance times.
+        """
+        P = np.asarray(z_mid, dtype=float)
+        P = P.reshape(-1, 1) if P.ndim <= 1 else P
+        if P.ndim != 2 or P.shape[1] != len(self._family):
+            raise InvalidParameter("z_mid", f"array of shape {np.shape(z_mid)}",
+                                   f"rows of the {len(self._family)} mid-stance parameters "
+                                   f"{[str(c) for c in self.model.symmetric_family]}")
+        zm = P[:, 0]
+        full, yd2 = self._midstance_full(P)
         status = ["ok" if (0 < zm[i] < 1 and yd2[i] > 0) else
                   InvalidState(f"mid-stance height z_m = {float(zm[i])!r}: needs 0 < z_m < 1 and E0 - z_m - V > 0")
                   for i in range(zm.size)]
         idx = np.array([i for i, s in enumerate(status) if s == "ok"], dtype=int)
-        xs = np.full((zm.size, 2), np.nan)
+        xs = np.full((zm.size, self.n), np.nan)
         ts = np.full(zm.size, np.nan)
         if idx.size:
             t, xl, _, st = _integrate_stance(self._stance, full[idx], False, _T_MAX_STANCE)
             for k, i in enumerate(idx):
                 status[i] = st[k]
                 if st[k] == "ok":
-                    xs[i] = [xl[k, 1], -xl[k, 3]]
+                    xs[i] = xl[k, self._pi] * self._gsign
                     ts[i] = 2 * t[k]
         return FastBatch(xs, None, ts, tuple(status))
 
@@ -1061,8 +1088,8 @@ class FastReturnMap:
 
         def conds(X):
             X0 = self.G(X)
-            ts = 2 * X0[:, 1]
-            return X0[:, 0] + X0[:, 1] * ts - 0.5 * ts * ts - np.cos(self._phi(ts, X0))
+            ts = 2 * X0[:, self._izd]
+            return X0[:, 0] + X0[:, self._izd] * ts - 0.5 * ts * ts - np.cos(self._phi(ts, X0))
 
         def cond(xx):
             return float(conds(np.asarray(xx, dtype=float)[None, :])[0])
@@ -1092,32 +1119,29 @@ class FastReturnMap:
         ``y = 0, theta = 0, zd = 0`` with height ``zm`` and pitch rate ``thdm`` (3DoF)."""
         zm = np.atleast_1d(np.asarray(zm, dtype=float))
         thdm = np.broadcast_to(np.asarray(thdm, dtype=float), zm.shape)
-        Vf = _potential(self.model)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            V = np.broadcast_to(np.asarray(Vf(np.zeros_like(zm), zm, np.zeros_like(zm)), dtype=float), zm.shape)
-            yd2 = 2.0 * (self.E0 - zm - V) - self.I * thdm**2
-            yd = np.sqrt(np.where(yd2 > 0, yd2, np.nan))
-        full = np.column_stack([np.zeros_like(zm), zm, np.zeros_like(zm), yd, np.zeros_like(zm), thdm])
-        out = np.full((zm.size, 4), np.nan)
-        good = np.isfinite(yd) & (zm > 0) & (zm < 1)
+        full, _ = self._midstance_full(np.column_stack([zm, thdm]))
+        out = np.full((zm.size, self.n), np.nan)
+        good = np.isfinite(full[:, self._iyd]) & (zm > 0) & (zm < 1)
         if good.any():
             _, xl, _, st = _integrate_stance(self._stance, full[good], False, _T_MAX_STANCE)
             ok = np.array([s == "ok" for s in st])
             idx = np.nonzero(good)[0]
-            out[idx[ok]] = xl[ok][:, [1, 2, 4, 5]]
+            out[idx[ok]] = xl[ok][:, self._pi]
         return out
 
     def _symmetry_conditions(self, lo):
         """For reduced liftoff states ``lo`` (rows): the two conditions for ``R2(G lo) = G lo``
         (3DoF): apex pitch ``theta0 + thetad0 zd0 = 0`` and touchdown at the symmetric time
         ``h2(lo, 2 zd0) = 0``."""
-        out = np.full((lo.shape[0], 2), np.nan)
+        out = np.full((lo.shape[0], len(self._pairs)), np.nan)
         good = np.all(np.isfinite(lo), axis=1)
         if good.any():
             x0 = lo[good]
-            T = 2 * x0[:, 2]
-            out[good, 0] = x0[:, 1] + x0[:, 3] * x0[:, 2]
-            out[good, 1] = x0[:, 0] + x0[:, 2] * T - 0.5 * T * T - np.cos(self._phi(T, x0))
+            izd = self._izd
+            T = 2 * x0[:, izd]
+            for j, (ip, iv) in enumerate(self._pairs[1:]):  # every other position symmetric at the apex
+                out[good, j] = x0[:, ip] + x0[:, iv] * x0[:, izd]
+            out[good, -1] = x0[:, 0] + x0[:, izd] * T - 0.5 * T * T - np.cos(self._phi(T, x0))
         return out
 
     def symmetric_fixed_points_3d(self, z_mid=None, thetad_mid=None) -> list[np.ndarray]:
@@ -1183,7 +1207,8 @@ class FastReturnMap:
         is used as the start.
         """
         if guess is None:
-            roots = self.symmetric_fixed_points() if self.dof == 2 else self.symmetric_fixed_points_3d()
+            # a curve of symmetric orbits is bracketed (brentq), a surface gridded (Newton)
+            roots = self.symmetric_fixed_points() if len(self._family) == 1 else self.symmetric_fixed_points_3d()
             if not roots:
                 raise NoConvergence("symmetric fixed point search on the family of symmetric stance orbits",
                                     float("nan"), tol, hint="no symmetric fixed point found; give a guess")
