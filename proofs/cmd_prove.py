@@ -8,6 +8,10 @@ Contract::
         [--gamma X] [--I X] [--potential EXPR] [--guess a,b[,c,d]] [--claim CLASS] [--radius R]
         [--dps N] [--json] [--out DIR]
         -> one user gait
+    symfactor prove --model lls|oscillator|PATH.toml|PATH.py [--param NAME=VALUE ...] [--section S]
+        [--guess a,b] [--claim CLASS] [--radius R] [--dps N] [--json] [--out DIR]
+        -> the fixed point at --guess (or every one the section's scan finds) of a HybridModel
+           (numeric.ball.hybrid_proof)
 
 Output (``--json`` on stdout, ``--out DIR`` writes ``proofs.json`` atomically)::
 
@@ -38,17 +42,52 @@ def _user(args, dps):
     guess = parse_vector(args.guess, "--guess", n) if args.guess is not None else None
     kw = {}
     if args.radius is not None:
-        from symfactor.symbolic.expressions import exact_number  # noqa: PLC0415
-
-        r = exact_number(args.radius, "--radius")
-        if not r > 0:
-            from symfactor.symbolic.errors import InvalidParameter  # noqa: PLC0415
-
-            raise InvalidParameter("--radius", args.radius, "a positive box radius such as 1e-20")
-        kw["radius"] = r
+        kw["radius"] = _radius(args.radius)
     t0 = time.perf_counter()
     proof = prove_fixed_point(model, policy, guess=guess, dps=dps, claim=args.claim, **kw)
     return proofs_json([proof.to_dict("user")], time.perf_counter() - t0, dps)
+
+
+def _hybrid(args, dps):
+    """Proofs for a HybridModel (``--model`` a non-SLIP built-in or a model file)."""
+    from symfactor.numeric.ball.hybrid_proof import prove_hybrid_fixed_point, prove_hybrid_fixed_points  # noqa: PLC0415
+    from symfactor.symbolic.errors import InvalidParameter  # noqa: PLC0415
+
+    from .cmd_hybrid import load_model, refuse_slip_options  # noqa: PLC0415
+
+    refuse_slip_options(args)
+    for opt, given in (("--only", args.only is not None), ("--active-after", args.active_after != "liftoff")):
+        if given:
+            raise InvalidParameter(opt, getattr(args, opt[2:].replace("-", "_")),
+                                   f"no such option for --model {args.model} (one HybridModel gait is proved)")
+    model = load_model(args.model, args.param)
+    if not model.runnable:
+        raise InvalidParameter("--model", args.model, f"a runnable model; {model.name} has unbound policy variables "
+                               f"{list(model.policy)}")
+    names = [x.name for x in model.sections]
+    if args.section is not None and args.section not in names:
+        raise InvalidParameter("--section", args.section, f"a section of {model.name}: {names}")
+    sec = model.section(args.section)
+    kw = {"section": sec.name, "dps": dps, "claim": args.claim}
+    if args.radius is not None:
+        kw["radius"] = _radius(args.radius)
+    t0 = time.perf_counter()
+    if args.guess is not None:
+        proofs = [prove_hybrid_fixed_point(model, guess=parse_vector(args.guess, "--guess", len(sec.coordinates)), **kw)]
+    else:
+        proofs = prove_hybrid_fixed_points(model, **kw)
+    ids = [f"{model.name}.{sec.name}" + (f".{i + 1}" if len(proofs) > 1 else "") for i in range(len(proofs))]
+    return proofs_json([p.to_dict(i) for p, i in zip(proofs, ids)], time.perf_counter() - t0, dps)
+
+
+def _radius(text):
+    from symfactor.symbolic.errors import InvalidParameter  # noqa: PLC0415
+    from symfactor.symbolic.expressions import exact_number  # noqa: PLC0415
+
+    r = exact_number(text, "--radius")
+    if not r > 0:
+        raise InvalidParameter("--radius", text, "a positive box radius such as 1e-20")
+    return r
 
 
 def _print(obj) -> None:
@@ -67,7 +106,15 @@ def _print(obj) -> None:
 def run_prove(args) -> int:
     dps = check_dps(args.dps)
     out = output_dir(args.out, force=args.force, command="prove") if args.out is not None else None
-    if args.policy is None:
+    from .cmd_hybrid import is_hybrid  # noqa: PLC0415
+
+    if args.section is not None and not is_hybrid(args):
+        from symfactor.symbolic.errors import InvalidParameter  # noqa: PLC0415
+
+        raise InvalidParameter("--section", args.section, "no --section for the SLIP (a HybridModel's section name)")
+    if is_hybrid(args):
+        obj = _hybrid(args, dps)
+    elif args.policy is None:
         user_opts = [name for name, given in (
             ("--guess", args.guess is not None), ("--claim", args.claim is not None),
             ("--radius", args.radius is not None), ("--model", args.model != "slip2d"), ("--E0", args.E0 is not None),
@@ -104,6 +151,8 @@ def add_parser(subparsers) -> None:
     add_model_options(p)
     add_policy_options(p, required=False)
     p.add_argument("--guess", default=None, metavar="a,b[,c,d]", help="starting touchdown state for the MPFR centre")
+    p.add_argument("--section", default=None, metavar="NAME",
+                   help="section of a HybridModel --model (default its first, e.g. lls: 'energy')")
     p.add_argument("--claim", default=None, choices=list(STABILITY_CLASSES[:3]),
                    help="stability class to prove (the verdict requires it)")
     p.add_argument("--radius", default=None, help="box radius (largest power of two not above it; default 1e-(dps-10) from dps 30 on, 1e-(dps - dps//3) below)")
