@@ -6,7 +6,7 @@ A *model branch* is an ``if``/``elif``/``while``/conditional expression/comprehe
 * mentions the model's degrees of freedom (``dof``);
 * compares a name with a built-in model's name (``"slip2d"``, ``"slip3d"``, ``"lls"``,
   ``"oscillator"``);
-* compares a length/dimension-like value (``n``, ``dim``, ``N``, ``len(...)``, ``x.shape[k]``) for
+* compares a length/dimension-like value (``n``, ``self.n``, ``dim``, ``N``, ``len(...)``, ``x.shape[k]``) for
   equality with a literal state size (2, 3, 4, 6);
 * compares one of the model's shape data (``section_dim``, ``state_dim``, ``symmetric_family``,
   ``reduced_pairs``, ...: what :class:`~symfactor.symbolic.models.slip.SlipModel` declares so
@@ -55,6 +55,8 @@ def _names(node: ast.AST) -> set[str]:
 
 def _is_dim(p: ast.AST) -> bool:
     if isinstance(p, ast.Name) and p.id in DIM_NAMES:
+        return True
+    if isinstance(p, ast.Attribute) and p.attr in DIM_NAMES - {"ndim"}:  # self.n; not an array's rank a.ndim
         return True
     if isinstance(p, ast.Call) and isinstance(p.func, ast.Name) and p.func.id == "len":
         return True
