@@ -334,19 +334,18 @@ def _interval_functions(args, expr, d_t, n):
 def flight_flow(x0: Sequence, time) -> tuple:
     """Closed-form flight flow (17) on reduced coordinates; ``time`` may be negative.
 
-    ``x0`` is ``(z0, zd0)`` or ``(z0, theta0, zd0, thetad0)`` (mpf); returns the state at ``time``.
+    ``x0`` is ``(z0, zd0)`` or ``(z0, theta0, zd0, thetad0)`` (mpf): the reduced state of
+    ``SlipModel.reduced``, positions then their velocities, ``z`` first; returns the state at
+    ``time`` (positions ``q0 + qd0 t``, gravity on ``z``).
     """
-    if len(x0) == 2:
-        z0, zd0 = x0
-        return (z0 + zd0 * time - time * time / 2, zd0 - time)
-    z0, th0, zd0, thd0 = x0
-    return (z0 + zd0 * time - time * time / 2, th0 + thd0 * time, zd0 - time, thd0)
+    k = len(x0) // 2
+    pos = tuple(x0[i] + x0[k + i] * time for i in range(k))
+    return (pos[0] - time * time / 2, *pos[1:], x0[k] - time, *x0[k + 1:])
 
 
 def _split(x0):
-    if len(x0) == 2:
-        return x0[0], x0[1]
-    return x0[0], x0[2]
+    """``(z0, zd0)`` of a reduced state (positions then velocities, ``z`` first)."""
+    return x0[0], x0[len(x0) // 2]
 
 
 def h2(cp: CompiledPolicy, x0, tt):
@@ -671,17 +670,16 @@ def touchdown(model: SlipModel, policy, x0, *, dps: int = 30, jacobian: bool = F
                 raise NoTouchdown(f"policy {cp.name}: grazing touchdown (dh2/dt = 0) at t={mpmath.nstr(tt, 8)}; the flight map is not differentiable there")
             gphi = cp.gradient(tt, x0)
             s = mpmath.sin(ph)
-            if n == 2:
-                dz = (mpmath.mpf(1), tt)
-            else:
-                dz = (mpmath.mpf(1), mpmath.mpf(0), tt, mpmath.mpf(0))
+            # flow (17): position ip moves with velocity iv; z (index 0) also falls, zd decreases
+            flow = mpmath.eye(n)
+            f = [mpmath.mpf(0)] * n  # d flow / dt at the touchdown
+            for ip, iv in model.reduced_pairs:
+                flow[ip, iv] = tt
+                f[ip] = xt[iv]
+            izd = model.reduced_pairs[0][1]
+            f[izd] = mpmath.mpf(-1)
+            dz = flow[0, :]  # d z(t) / d x0
             grad = tuple(-(dz[i] + s * gphi[i]) / dh for i in range(n))
-            if n == 2:
-                flow = mpmath.matrix([[1, tt], [0, 1]])
-                f = (xt[1], mpmath.mpf(-1))
-            else:
-                flow = mpmath.matrix([[1, 0, tt, 0], [0, 1, 0, tt], [0, 0, 1, 0], [0, 0, 0, 1]])
-                f = (xt[2], xt[3], mpmath.mpf(-1), mpmath.mpf(0))
             jac = mpmath.matrix(n, n)
             for i in range(n):
                 for j in range(n):
