@@ -21,7 +21,7 @@ import sympy as sp
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
 from .errors import InvalidParameter
-from .flight_map import finding_verdict
+from .derivation import finding_verdict
 from .models import SlipModel, slip2d, slip3d, t, y, yd, z, zd, theta, thetad
 
 __all__ = [

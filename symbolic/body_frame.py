@@ -22,7 +22,7 @@ from types import MappingProxyType
 import sympy as sp
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
-from .flight_map import finding_verdict
+from .derivation import finding_verdict
 from .errors import InvalidParameter
 from .models import SlipModel, slip3d, t, theta0, thetad0, z0, zd0
 

@@ -27,9 +27,8 @@ import mpmath
 import sympy as sp
 from sympy.core.function import AppliedUndef
 
-from .derivation import Derivation, Equation, Finding, identity_holds, register
-from .flight_map import (display, finding_verdict, general_determinant, liftoff_symbols, policy_expression,
-                         reduced_flow)
+from .derivation import Derivation, Equation, Finding, finding_verdict, identity_holds, register
+from .flight_map import display, general_determinant, liftoff_symbols, policy_expression, reduced_flow
 from .latex import latex_of
 from .models import SlipModel, slip2d, slip3d, t, theta0, thetad0, z0, zd0
 from .policy import (Policy, apex_clock, body_constant, constant_angle, leg_retraction, raibert, rhex,

@@ -90,6 +90,13 @@ class Finding:
             raise ValueError(f"Finding.verdict: received {self.verdict!r}, expected one of {VERDICTS}")
 
 
+def finding_verdict(printed_holds: bool, corrected_holds: bool | None = None) -> str:
+    """TODO(H5): transition shim while the findings move to symfactor.proofs.findings_*."""
+    if printed_holds:
+        return "agrees"
+    return "typo" if corrected_holds else "discrepancy"
+
+
 @dataclass(frozen=True)
 class Derivation:
     """A derivation of one of the paper's symbolic results.
@@ -168,9 +175,12 @@ def get(key: str) -> Derivation:
 
 
 def all_derivations() -> list[Derivation]:
-    """All registered derivations, in module/registration order."""
+    """All registered derivations, in :data:`DERIVATION_MODULES` order, then registration order
+    (independent of which module happened to be imported first)."""
     _load()
-    return [get(k) for k in list(_REGISTRY)]
+    rank = {m: i for i, m in enumerate(DERIVATION_MODULES)}
+    keys = sorted(_REGISTRY, key=lambda k: rank.get(_REGISTRY[k].__module__, len(rank)))  # stable sort
+    return [get(k) for k in keys]
 
 
 def all_findings() -> list[tuple[str, Finding]]:
@@ -201,7 +211,9 @@ def identity_holds(lhs, rhs, symbols: Sequence[sp.Symbol], ranges=None, *, point
             return False
     if not simplify:
         return True
-    return sp.simplify(diff) == 0
+    from .zero import is_zero
+
+    return is_zero(diff)  # expand, cancel, then simplify: exact routes, cheapest first
 
 
 def _evaluator(expr, symbols: Sequence[sp.Symbol]):

@@ -28,7 +28,7 @@ from functools import lru_cache
 import mpmath
 import sympy as sp
 
-from .derivation import Derivation, Equation, Finding, identity_holds, register
+from .derivation import Derivation, Equation, identity_holds, register
 from .errors import InvalidParameter, InvalidPolicy
 from .expressions import exact_number
 from .latex import latex_of
@@ -39,7 +39,7 @@ __all__ = [
     "phi", "t_TD", "liftoff_symbols", "reduced_flow", "general_determinant", "GeneralDeterminant",
     "det_flight_map", "det_flight_map_direct", "det_at_symmetric_fixed_point", "policy_expression",
     "to_touchdown_coordinates", "eq50", "eq50_expression", "k_intervals", "k_intervals_at",
-    "eigenvalues_at_fixed_point", "display", "finding_verdict",
+    "eigenvalues_at_fixed_point", "display",
 ]
 
 #: An arbitrary leg-angle policy phi(t, z0, theta0, zd0, thetad0) (undefined SymPy function).
@@ -437,36 +437,6 @@ def k_intervals_at(z_bar, zd_bar, omega) -> dict:
 
 
 # ------------------------------------------------------------------------------ derivations
-def finding_verdict(printed_holds: bool, corrected_holds: bool | None = None) -> str:
-    """The :class:`~symfactor.symbolic.derivation.Finding` verdict, from the checks that were made.
-
-    Parameters
-    ----------
-    printed_holds : bool
-        Whether the printed statement reproduces the derivation (identity check).
-    corrected_holds : bool, optional
-        Whether the corrected reading (the printed form with a typesetting slip undone, e.g. a
-        lost overdot) reproduces it; ``None`` when there is no such reading.
-
-    Returns
-    -------
-    str
-        ``"agrees"`` if the printed form holds, ``"typo"`` if only the corrected reading does,
-        ``"discrepancy"`` otherwise.
-    """
-    if printed_holds:
-        return "agrees"
-    return "typo" if corrected_holds else "discrepancy"
-
-
-def _checked(printed_equal: bool, corrected_equal: bool) -> str:
-    """Sentence stating the outcome of the printed-vs-corrected identity checks."""
-    p = "reproduces" if printed_equal else "does not reproduce"
-    c = "reproduces" if corrected_equal else "does NOT reproduce"
-    return (f"The printed form {p} the derivation (random rational points); the corrected form {c} it "
-            "(simplify and random rational points).")
-
-
 _TEX_NAMES = {"t": "t", "z0": r"z_0", "zd0": r"\dot z_0", "theta0": r"\theta_0", "thetad0": r"\dot\theta_0"}
 
 
@@ -492,24 +462,14 @@ def _placeholder_symbols(gd: GeneralDeterminant):
     return ph, [t, *gd.variables, *ph.values()]
 
 
-def _form_30(dof: int, first) -> sp.Expr:
-    """Eq. (30) with the partial of its first term taken w.r.t. ``first`` (``zd0``: derived form)."""
+def _form_30(dof: int) -> sp.Expr:
+    """Eq. (30) as derived: ``1 - d_{zd0} t_TD + zd0 d_{z0} t_TD (+ thetad0 d_{theta0} t_TD)``."""
     X = liftoff_symbols(dof)
     d = {v: sp.Derivative(t_TD(*X), v) for v in X}
-    out = 1 - d[first] + zd0 * d[z0]
+    out = 1 - d[zd0] + zd0 * d[z0]
     if dof == 3:
         out += thetad0 * d[theta0]
     return out
-
-
-def _printed_30(dof: int) -> sp.Expr:
-    """Eq. (30) exactly as printed (first partial w.r.t. z0, lost overdot), with symbols."""
-    return _form_30(dof, z0)
-
-
-def _corrected_30(dof: int) -> sp.Expr:
-    """Eq. (30) with the overdot restored (first partial w.r.t. zd0)."""
-    return _form_30(dof, zd0)
 
 
 def _grad_placeholders(dof: int):
@@ -518,17 +478,8 @@ def _grad_placeholders(dof: int):
     return {sp.Derivative(T, v): sp.Symbol(f"tTD_{v.name}", real=True) for v in X}
 
 
-def _printed_31(gd: GeneralDeterminant):
-    """Delta num/den of (31) as printed (first partial w.r.t. z0)."""
-    S = sp.sin(gd.phi)
-    p = gd.partial
-    inner = p(z0) - zd0 * p(z0)
-    if gd.dof == 3:
-        inner -= thetad0 * p(theta0)
-    return S * inner + t - zd0, S * p(t) - t + zd0
-
-
-def _corrected_31(gd: GeneralDeterminant):
+def _form_31(gd: GeneralDeterminant):
+    """``(Delta num, Delta den)`` of eq. (31) as derived, in the policy's partials."""
     S = sp.sin(gd.phi)
     p = gd.partial
     inner = p(zd0) - zd0 * p(z0)
@@ -537,32 +488,19 @@ def _corrected_31(gd: GeneralDeterminant):
     return S * inner + t - zd0, S * p(t) - t + zd0
 
 
-_TEX_30_PRINTED = (r"\det(D_xF_2(x_0)) = 1 - \partial_{z_0} t_{TD}(x_0) + \dot z_0\,\partial_{z_0} t_{TD}(x_0)"
-                   r" + \dot\theta_0\,\partial_{\theta_0} t_{TD}(x_0)")
-_TEX_31_PRINTED = (r"\Delta_2^{1\,\mathrm{num}} = \sin\phi\,(\partial_{z_0}\phi - \dot z_0\partial_{z_0}\phi"
-                   r" - \dot\theta_0\partial_{\theta_0}\phi) + t - \dot z_0,\quad"
-                   r" \Delta_2^{1\,\mathrm{den}} = \sin\phi\,\partial_t\phi - t + \dot z_0")
-_TEX_33_PRINTED = (r"\det(D_xF_2(x_0)) = 1 + \frac{\sin\phi\,(\partial_{z_0}\phi - \dot z_0\partial_{z_0}\phi)"
-                   r" + t - \dot z_0}{\sin\phi\,\partial_t\phi - t + \dot z_0}\Big|_{t=t_{TD}}")
-
-
 def _general_derivation(dof: int, key: str) -> Derivation:
     gd = general_determinant(dof)
     X = gd.variables
     gp = _grad_placeholders(dof)
     gsyms = list(gp.values())
-    # (30): the derived det in dt, compared with the printed and the corrected reading.
+    # (30): the det in dt equals the closed form _form_30
     d30 = gd.det_in_t.subs(gp)
-    ok_30 = identity_holds(d30, _corrected_30(dof).subs(gp), gsyms + list(X))
-    printed_30_equal = identity_holds(d30, _printed_30(dof).subs(gp), gsyms + list(X))
+    ok_30 = identity_holds(d30, _form_30(dof).subs(gp), gsyms + list(X))
     # (31)
     ph, syms = _placeholder_symbols(gd)
-    num_c, den_c = _corrected_31(gd)
-    num_p, den_p = _printed_31(gd)
+    num_c, den_c = _form_31(gd)
     ok_31 = (identity_holds(gd.num.subs(ph), num_c.subs(ph), syms)
              and identity_holds(gd.den.subs(ph), den_c.subs(ph), syms))
-    printed_31_equal = (identity_holds(gd.num.subs(ph), num_p.subs(ph), syms)
-                        and identity_holds(gd.den.subs(ph), den_p.subs(ph), syms))
     # combined numerator = sin(phi) * L phi
     L_phi = sp.expand(gd.combined_num / sp.sin(gd.phi))
     ok_comb = identity_holds((gd.combined_num - sp.sin(gd.phi) * L_phi).subs(ph), 0, syms)
@@ -585,36 +523,17 @@ def _general_derivation(dof: int, key: str) -> Derivation:
         "Over a common denominator the determinant is $\\sin\\phi\\,L\\phi/\\Delta^{den}$ with",
         Equation(r"L\phi", display(L_phi), note="the operator of the PDE (40), see the characteristics section"),
     ]
-    findings = [
-        Finding("eq. (30)", _TEX_30_PRINTED, latex_of(display(_corrected_30(dof))),
-                finding_verdict(printed_30_equal, ok_30),
-                "The derived determinant has $-\\partial_{\\dot z_0} t_{TD}$ as its first term; the printed "
-                "$-\\partial_{z_0} t_{TD}$ lost the overdot. " + _checked(printed_30_equal, ok_30)),
-        Finding("eq. (31)", _TEX_31_PRINTED, r"\Delta_2^{1\,\mathrm{num}} = " + latex_of(display(num_c)) +
-                r",\quad \Delta_2^{1\,\mathrm{den}} = " + latex_of(display(den_c)),
-                finding_verdict(printed_31_equal, ok_31),
-                "First term of the bracket in $\\Delta^{num}$ is $\\partial_{\\dot z_0}\\phi$ (lost overdot). "
-                + _checked(printed_31_equal, ok_31)),
-    ]
     if dof == 3:
         title = "Flight-map Jacobian determinant for an arbitrary policy (3DoF)"
         refs = ("(30)", "(31)")
     else:
         title = "Flight-map Jacobian determinant, 2DoF form"
         refs = ("(30)", "(33)")
-        findings = [
-            Finding("eq. (30), 2DoF", _TEX_30_PRINTED.replace(r" + \dot\theta_0\,\partial_{\theta_0} t_{TD}(x_0)", ""),
-                    latex_of(display(_corrected_30(dof))), finding_verdict(printed_30_equal, ok_30),
-                    "2DoF restriction. " + _checked(printed_30_equal, ok_30)),
-            Finding("eq. (33)", _TEX_33_PRINTED, r"\det D_xF_2 = " + latex_of(display(1 + num_c / den_c)),
-                    finding_verdict(printed_31_equal, ok_31),
-                    "Same lost overdot as in (31): the first partial in the numerator is "
-                    "$\\partial_{\\dot z_0}\\phi$. " + _checked(printed_31_equal, ok_31)),
-        ]
         steps[7] = Equation(r"\Delta_2^{1\,\mathrm{num}}", display(gd.num), "(33)")
-    # proved: the derived identities; how the printed forms compare is in the findings' verdicts
     proved = ok_30 and ok_31 and ok_comb
-    return Derivation(key, title, refs, tuple(steps), gd.det, proved, tuple(findings))
+    data = {"general": gd, "grad_placeholders": gp, "placeholders": ph, "symbols": syms, "det_30": d30,
+            "form_30": _form_30(dof), "num_31": num_c, "den_31": den_c, "ok_30": ok_30, "ok_31": ok_31}
+    return Derivation(key, title, refs, tuple(steps), gd.det, proved, data=data)
 
 
 @register("flight_det")
@@ -635,12 +554,11 @@ def derive_relations() -> Derivation:
 
     :math:`R_2 = F_2\\circ G` so :math:`D R_2(x) = DF_2(Gx)\\,G` and
     :math:`\\det DR_2(x) = \\det G \\cdot \\det DF_2(Gx)`; :math:`\\det G` is computed from the
-    models' reduced :math:`G` and the printed relations are checked against a generic
+    models' reduced :math:`G` and the relation is checked against a generic
     :math:`DF_2(Gx)` (a matrix of independent symbols).  The eigenvalues are the roots of the
     factored characteristic polynomial at a fixed point.
     """
-    steps, findings, ok, det_G = [], [], True, {}
-    printed_sign = {3: 1, 2: -1}  # (32): det DR2 = det DF2(Gx); (34): det DR2 = -det DF2(Gx)
+    steps, ok, det_G, data = [], True, {}, {}
     for dof, label, model in ((3, "(32)", slip3d()), (2, "(34)", slip2d())):
         n = 2 * dof - 2
         detG = model.G.det()
@@ -648,17 +566,11 @@ def derive_relations() -> Derivation:
         A = sp.Matrix(n, n, lambda i, j: sp.Symbol(f"a_{i}{j}"))  # generic D_xF_2(Gx)
         det_R2 = (A * model.G).det(method="berkowitz")
         rel_ok = sp.expand(det_R2 - detG * A.det(method="berkowitz")) == 0  # det(A G) = det G det A
-        printed_ok = sp.expand(det_R2 - printed_sign[dof] * A.det(method="berkowitz")) == 0
         ok = ok and rel_ok
         steps.append(Equation(rf"\det G_{{{dof}\mathrm{{DoF}}}}", detG))
         sign = "" if detG == 1 else ("-" if detG == -1 else latex_of(detG) + r"\,")
         steps.append(Equation(r"\det D_xR_2(x)", sign + r"\det D_xF_2(G x)", label,
                               note=f"det(A G) - det(G) det(A) expands to zero for a generic {n}x{n} A: {rel_ok}"))
-        findings.append(Finding(f"eq. {label}", r"\det(D_xR_2(x)) = " + ("" if printed_sign[dof] == 1 else "-")
-                                + r"\det(D_xF_2(G(x)))", r"\det D_xR_2(x) = " + sign + r"\det D_xF_2(Gx),\ \det G = "
-                                + latex_of(detG), finding_verdict(printed_ok),
-                                f"{dof}DoF, G = diag{tuple(model.G.diagonal())}; the printed sign "
-                                + ("is" if printed_ok else "is NOT") + " reproduced by det(D_xF_2(Gx) G)."))
         lam, cp, detF, DR = eigenvalues_at_fixed_point(dof)
         roots = sp.roots(sp.Poly(sp.expand(cp), lam))
         got = []
@@ -666,36 +578,16 @@ def derive_relations() -> Derivation:
             got += [r] * m
         # the eigenvalues must multiply to det D_xR2 = det G det DF2(G xbar) (consistency of the factorisation)
         ok = ok and len(got) == n and sp.expand(sp.Mul(*got) - detG * detF) == 0
-        # the printed eigenvalues, with det(D_x(F_2 o G(xbar))) read as det DF2(G xbar) = detF
-        printed = ([1, 1, -1, -detF] if dof == 3 else [1, -detF])
-        match = sorted(map(sp.expand, got), key=sp.default_sort_key) == sorted(map(sp.expand, printed), key=sp.default_sort_key)
         steps.append(f"At a fixed point ($t_{{TD}} = 2\\dot z_0$) the characteristic polynomial of $D_xR_2(\\bar x)$ "
                      f"({dof}DoF, generic gradient $g$ of $t_{{TD}}$) factors as")
         steps.append(Equation(r"\chi(\lambda)", cp))
         steps.append(Equation(r"\det D_xF_2(G\bar x)", detF))
         steps.append(Equation(r"\operatorname{spec} D_xR_2(\bar x)", sp.Tuple(*got)))
-        if dof == 3:
-            findings.append(Finding(
-                "Section 3.1.2, eigenvalues (3DoF)", r"\{1, 1, -1, -\det(D_x(F_2\circ G(\bar x)))\}",
-                r"\{" + ", ".join(latex_of(g) for g in got) + r"\}"
-                + (r" = \{1, 1, -1, -\det D_xF_2(G\bar x)\} = \{1, 1, -1, -\det D_xR_2(\bar x)\}" if match else ""),
-                finding_verdict(match),
-                "Derived from the factored characteristic polynomial" + ("" if match else " (MISMATCH with the printed set)")
-                + "; only $t_{TD} = 2\\dot z_0$ is used. By (32) both readings of the printed notation coincide."))
-        else:
-            findings.append(Finding(
-                "Section 3.1.2, eigenvalues (2DoF)", r"\{1, -\det(D_x(F_2\circ G(\bar x)))\}",
-                r"\{" + ", ".join(latex_of(g) for g in got) + r"\}"
-                + (r" = \{1, -\det D_xF_2(G\bar x)\} = \{1, \det D_xR_2(\bar x)\}" if match else ""),
-                finding_verdict(match),
-                "Derived" + ("" if match else " (MISMATCH with the printed set)") + ". Agrees when the printed "
-                "$D_x(F_2\\circ G(\\bar x))$ is read as $D_xF_2$ at $G(\\bar x)$, the notation of (50); read as "
-                "$D_x(F_2\\circ G)(\\bar x) = D_xR_2(\\bar x)$ the sign would be wrong, since by (34) "
-                "$\\det D_xR_2 = -\\det D_xF_2(G\\bar x)$ in 2DoF and the eigenvalues must multiply to "
-                "$\\det D_xR_2(\\bar x)$."))
+        data[dof] = {"A": A, "det_G": detG, "det_R2": det_R2, "eigenvalues": got, "det_F": detF,
+                     "G_diagonal": tuple(model.G.diagonal())}
     return Derivation("flight_det_relations", "Determinants of R2 and F2; eigenvalues at a fixed point",
                       ("(32)", "(34)"), tuple(steps), {"det_G_3d": det_G[3], "det_G_2d": det_G[2]},
-                      ok, tuple(findings))
+                      ok, data=data)
 
 
 @register("det_factorisation")
@@ -723,17 +615,8 @@ def derive_factorisation() -> Derivation:
         Equation(r"\det D_xR_1(\bar x)", det_R1),
         Equation(r"|\det D_xR(\bar x)|", r"|\det D_xR_2(\bar x)|", "(35)"),
     ]
-    f = Finding("eq. (35)", r"|\det(D_xR(\bar x))| = |\det(D_xR_2(R_1(\bar x)))|\,|\det(D_xR_1(\bar x))| = |\det(D_xR_2(\bar x))|",
-                r"|\det D_xR(\bar x)| = |\det D_xR_2(\bar x)|", finding_verdict(ok),
-                "Holds at a fixed point common to $R_1$ and $R_2$, with $R_1$ an involution"
-                + ("." if ok else " -- but a step above was NOT established."))
     return Derivation("det_factorisation", "Factorisation of the return-map determinant", ("(35)",),
-                      tuple(steps), sp.Symbol(r"|\det D_xR_2(\bar x)|"), ok, (f,))
-
-
-_TEX_50_PRINTED = r"|\det(D_xR(\bar x))| = \left|1 + \frac{-\dot z(k-1)}{-\dot z + \omega\sqrt{1-\bar z^2}}\right|"
-_TEX_50_K_PRINTED = (r"\begin{cases} <1: & \frac{\omega\sqrt{1-\bar z^2}}{\dot z} < k < 1\\ =1: & k = 1\\"
-                     r" >1: & k > 1\end{cases}")
+                      tuple(steps), sp.Symbol(r"|\det D_xR_2(\bar x)|"), ok)
 
 
 @register("rhex_det")
@@ -743,9 +626,7 @@ def derive_rhex_det() -> Derivation:
     expr = policy_expression(model, pol, keep_symbolic=True)
     raw = det_at_symmetric_fixed_point(model, pol, keep_symbolic=True)
     closed = eq50_expression()
-    printed = 1 + (-zd * (_K - 1)) / (-zd + _OMEGA * sp.sqrt(1 - z**2))
     rng = [(-0.95, 0.95), (-1.5, -0.05), (-3, 3), (-20, 20)]
-    agrees = identity_holds(raw, printed, [z, zd, _K, _OMEGA], rng)
     closed_ok = identity_holds(raw, closed, [z, zd, _K, _OMEGA], rng)
     ki = k_intervals()
     k_star = ki["k_star"]
@@ -754,13 +635,10 @@ def derive_rhex_det() -> Derivation:
     # det at the lower root equals -1, at k = 1 equals +1
     at_kstar = identity_holds(closed.subs(_K, k_star), -1, [z, zd, _OMEGA], rng[:2] + rng[3:])
     at_one = identity_holds(closed.subs(_K, 1), 1, [z, zd, _OMEGA], rng[:2] + rng[3:])
-    printed_lower = _OMEGA * sp.sqrt(1 - z**2) / zd
-    lower_agrees = identity_holds(k_star, printed_lower, [z, zd, _OMEGA], rng[:2] + rng[3:], simplify=False)
     # illustration at the paper's k = 1 fixed point (Appendix C), omega = 14
     zb, zdb = sp.Rational(8772, 10000), sp.Rational(-764, 10000)
     sets = k_intervals_at(zb, zdb, 14)
     kstar_num = sp.N(k_star.subs({z: zb, zd: zdb, _OMEGA: 14}), 8)
-    printed_num = sp.N(printed_lower.subs({z: zb, zd: zdb, _OMEGA: 14}), 8)
     steps = [
         "Policy (49):", Equation(r"\phi(t, x_0)", expr, "(49)"),
         "At a symmetric fixed point $\\bar x = (\\bar z, \\dot{\\bar z})$ (touchdown state) the liftoff state is "
@@ -776,35 +654,18 @@ def derive_rhex_det() -> Derivation:
         "The leading coefficient is $\\dot{\\bar z}^2 > 0$, hence $|\\det| < 1$ exactly for $k$ strictly between "
         "$k^*$ and 1, $|\\det| = 1$ for $k \\in \\{k^*, 1\\}$ ($\\det = -1$ at $k^*$, $+1$ at $k = 1$), and "
         "$|\\det| > 1$ otherwise. For $\\omega > 0$ and $\\dot{\\bar z} < 0$: $k^* < 1$, so $|\\det| < 1 \\iff k^* < k < 1$.",
-        f"Example at the paper's $k = 1$ fixed point $(0.8772, -0.0764)$, $\\omega = 14$: $k^* = {kstar_num}$ "
-        f"(the printed lower bound would be {printed_num}). Exact sets (solve\\_univariate\\_inequality):",
+        f"Example at the $k = 1$ fixed point $(0.8772, -0.0764)$ of Appendix C, $\\omega = 14$: $k^* = {kstar_num}$. "
+        "Exact sets (solve\\_univariate\\_inequality):",
         Equation(r"\{k : |\det| < 1\}", sets["<1"]),
         Equation(r"\{k : |\det| = 1\}", sets["=1"]),
         Equation(r"\{k : |\det| > 1\}", sets[">1"]),
     ]
-    findings = (
-        Finding("eq. (50)", _TEX_50_PRINTED, r"\det D_xF_2(G\bar x) = " + latex_of(closed), finding_verdict(agrees),
-                "Derived value agrees with the printed one when $\\dot z$ is read as the touchdown velocity "
-                "$\\dot{\\bar z}$ of the fixed point (the bar is lost in the transcript); "
-                + ("identity established (simplify and random rational points)." if agrees else
-                   "the identity check FAILED.")),
-        Finding("eq. (50), k-intervals", _TEX_50_K_PRINTED,
-                r"\begin{cases} <1: & k \text{ strictly between } k^* \text{ and } 1\\ =1: & k \in \{1, k^*\}\\"
-                r" >1: & \text{otherwise}\end{cases},\quad k^* = " + latex_of(k_star), finding_verdict(lower_agrees),
-                "The lower bound of the stable interval is $k^* = 2\\omega\\sqrt{1-\\bar z^2}/\\dot{\\bar z} - 1$, not "
-                "$\\omega\\sqrt{1-\\bar z^2}/\\dot{\\bar z}$ (factor 2 and the $-1$ missing; the printed bound "
-                + ("is not" if not lower_agrees else "IS") + " a root of $N^2 - D^2$); at $k = k^*$ the determinant is "
-                + ("$-1$" if at_kstar else "NOT $-1$ (check failed)") + ", so the '$=1$' set also contains "
-                "$k^*$, and the '$>1$' set also contains $k < k^*$. At the paper's numbers "
-                f"($\\bar z = 0.8772$, $\\dot{{\\bar z}} = -0.0764$, $\\omega = 14$) $k^* \\approx {kstar_num}$ vs printed "
-                f"{printed_num}; all $k \\in \\{{1/6, 0.5, 1, 2, 3.3\\}}$ fall on the same side of either bound, so the "
-                "figures are unaffected. Note the fixed point itself depends on $k$."),
-    )
-    # proved: the derived identities; the printed forms are compared in the findings' verdicts
     proved = closed_ok and kstar_ok and at_kstar and at_one
     result = {"det": closed, "k_star": k_star, "sets_at_paper_point": sets}
+    data = {"raw": raw, "k": _K, "omega": _OMEGA, "ranges": rng, "paper_point": (zb, zdb),
+            "det_at_k_star_is_minus_one": at_kstar}
     return Derivation("rhex_det", "RHex-like policy (49): eq. (50) and its k-intervals", ("(49)", "(50)"),
-                      tuple(steps), result, proved, findings)
+                      tuple(steps), result, proved, data=data)
 
 
 @register("rhex_family_det")
@@ -832,12 +693,6 @@ def derive_rhex_family_det() -> Derivation:
         Equation(r"\det D_xF_2(G\bar x) - 1", minus_one, note="proportional to k - 1"),
         Equation(r"\det D_xF_2(G\bar x)|_{k=1}", at_one),
     ]
-    f = Finding("Appendix A, k = 1", r"|\det(D_xF_2(\bar x))| = 1 \text{ at a fixed point}",
-                r"\det D_xF_2(G\bar x)|_{k=1} = " + latex_of(at_one), finding_verdict(at_one == 1),
-                "Derived directly from (31) for an arbitrary $\\alpha$ (the paper argues via involutions); the "
-                "determinant is evaluated at the liftoff state $G\\bar x$ (by (32) equal to $\\det D_xR_2(\\bar x)$). "
-                "For k = 2 it is " + ("not identically 1 (negative control)." if not k_two_is_one else
-                                      "identically 1: the negative control FAILED."))
     proved = at_one == 1 and not k_two_is_one
     return Derivation("rhex_family_det", "Family (53): determinant at a symmetric fixed point", ("(53)",),
-                      tuple(steps), {"det": generic, "k=1": at_one}, proved, (f,))
+                      tuple(steps), {"det": generic, "k=1": at_one}, proved, data={"k_two_is_one": k_two_is_one})

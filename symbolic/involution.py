@@ -36,7 +36,7 @@ import sympy as sp
 from .derivation import Derivation, Equation, Finding, identity_holds, register
 from .errors import InvalidParameter, InvalidPolicy
 from .expressions import exact_number
-from .flight_map import finding_verdict
+from .derivation import finding_verdict
 from .models import SlipModel, slip2d, slip3d, t, theta0, thetad0, z0, zd0
 from .policy import Policy, alpha, rhex_family
 

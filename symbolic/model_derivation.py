@@ -13,7 +13,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
-from .flight_map import finding_verdict
+from .derivation import finding_verdict
 from .models import slip2d, slip3d, t, theta, thetad, y, yd, z, zd
 
 __all__ = ["hamiltonian_field", "slip_model_derivation"]

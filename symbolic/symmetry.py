@@ -30,8 +30,9 @@ import sympy as sp
 
 from .derivation import Derivation, Equation, Finding, identity_holds, register
 from .errors import InvalidParameter
-from .flight_map import finding_verdict
+from .derivation import finding_verdict
 from .models import SlipModel, slip2d, slip3d, t, theta, y, z
+from .zero import simplify_residual
 
 __all__ = [
     "SymmetryCheck",
@@ -102,7 +103,7 @@ def _as_map(G, state: Sequence[sp.Symbol]) -> sp.Matrix:
 
 
 def _simplify_all(M: sp.Matrix) -> sp.Matrix:
-    return M.applyfunc(lambda e: sp.simplify(sp.sympify(e).doit()))
+    return M.applyfunc(lambda e: simplify_residual(sp.sympify(e).doit()))
 
 
 def _rational_point(rng, state, ranges):

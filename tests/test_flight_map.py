@@ -4,6 +4,10 @@ import mpmath
 import pytest
 import sympy as sp
 
+from symfactor.proofs import findings_flight as ff
+from symfactor.proofs import printed as pr
+from symfactor.proofs.findings import findings
+from symfactor.proofs.verdict import finding_verdict
 from symfactor.symbolic import flight_map as fm
 from symfactor.symbolic.derivation import get, identity_holds
 from symfactor.symbolic.errors import InvalidParameter, InvalidPolicy
@@ -36,15 +40,14 @@ def test_derivations_are_proved(key):
 
 
 def test_printed_30_and_31_lost_overdot_findings():
-    d = get("flight_det")
-    verdicts = {f.ref: f.verdict for f in d.findings}
+    verdicts = {f.ref: f.verdict for f in findings("flight_det")}
     assert verdicts == {"eq. (30)": "typo", "eq. (31)": "typo"}
     gd = fm.general_determinant(3)
     gp = fm._grad_placeholders(3)
     syms = list(gp.values()) + [z0, theta0, zd0, thetad0]
     # the printed (30) (derivative w.r.t. z0 first) is NOT the derived determinant; the corrected one is
-    assert not identity_holds(gd.det_in_t.subs(gp), fm._printed_30(3).subs(gp), syms, simplify=False)
-    assert identity_holds(gd.det_in_t.subs(gp), fm._corrected_30(3).subs(gp), syms)
+    assert not identity_holds(gd.det_in_t.subs(gp), pr.eq30(3).subs(gp), syms, simplify=False)
+    assert identity_holds(gd.det_in_t.subs(gp), fm._form_30(3).subs(gp), syms)
 
 
 @pytest.mark.parametrize("policy", [rhex(14, sp.Rational(1, 6), sp.pi), Policy(sp.sin(3 * t) * z0 + zd0**2),
@@ -80,7 +83,7 @@ def test_negative_control_wrong_formula_is_detected():
     """The comparison can fail: the printed (z0 instead of zd0) numerator gives another value."""
     m, pol = slip2d(), Policy(t * zd0 + sp.acos(z0) / 3)
     gd = fm.general_determinant(2)
-    num_p, den_p = fm._printed_31(gd)
+    num_p, den_p = pr.eq31(gd)
     printed = 1 + fm._insert_policy(gd, pol.bound(m), num_p) / fm._insert_policy(gd, pol.bound(m), den_p)
     assert not _agree(printed, fm.det_flight_map_direct(m, pol), X2, R2)
 
@@ -99,7 +102,7 @@ def test_eigenvalues_at_fixed_point():
 
 def test_eq50_closed_form_matches_printed_and_is_rational_in_k():
     e = fm.eq50_expression()
-    printed = 1 + (-zd * (fm._K - 1)) / (-zd + fm._OMEGA * sp.sqrt(1 - z**2))
+    printed = pr.eq50(fm._K, fm._OMEGA)
     assert identity_holds(e, printed, [z, zd, fm._K, fm._OMEGA], [(-0.9, 0.9), (-1.5, -0.05), (-3, 3), (1, 20)])
     assert sp.cancel(e.subs(fm._K, 1)) == 1
 
@@ -137,7 +140,7 @@ def test_k_sets_closed_form_and_solve_univariate_inequality_agree():
 
 def test_printed_lower_bound_is_not_the_derived_one():
     d = get("rhex_det")
-    f = {x.ref: x for x in d.findings}["eq. (50), k-intervals"]
+    f = {x.ref: x for x in findings("rhex_det")}["eq. (50), k-intervals"]
     assert f.verdict == "discrepancy"
     zb, zdb, om = sp.Rational(8772, 10000), sp.Rational(-764, 10000), 14
     printed = om * sp.sqrt(1 - zb**2) / zdb
@@ -170,20 +173,20 @@ def test_unbound_parameter_is_refused():
 
 
 def test_finding_verdict_follows_the_checks():
-    assert fm.finding_verdict(True) == fm.finding_verdict(True, False) == "agrees"
-    assert fm.finding_verdict(False, True) == "typo"
-    assert fm.finding_verdict(False) == fm.finding_verdict(False, False) == "discrepancy"
+    assert finding_verdict(True) == finding_verdict(True, False) == "agrees"
+    assert finding_verdict(False, True) == "typo"
+    assert finding_verdict(False) == finding_verdict(False, False) == "discrepancy"
 
 
 def test_relations_verdicts_and_result_are_computed(monkeypatch):
     d = fm.derive_relations()
     assert d.result == {"det_G_3d": slip3d().G.det(), "det_G_2d": slip2d().G.det()}
-    assert {f.ref: f.verdict for f in d.findings}["eq. (34)"] == "agrees"
+    assert {f.ref: f.verdict for f in ff.flight_det_relations(d)}["eq. (34)"] == "agrees"
     # negative control: a wrong det DF2(G xbar) makes the eigenvalue comparison fail -> not "agrees"
     real = fm.eigenvalues_at_fixed_point
     monkeypatch.setattr(fm, "eigenvalues_at_fixed_point", lambda dof: (lambda r: (r[0], r[1], r[2] + 1, r[3]))(real(dof)))
     bad = fm.derive_relations()
-    verdicts = {f.ref: f.verdict for f in bad.findings}
+    verdicts = {f.ref: f.verdict for f in ff.flight_det_relations(bad)}
     assert verdicts["Section 3.1.2, eigenvalues (2DoF)"] == verdicts["Section 3.1.2, eigenvalues (3DoF)"] == "discrepancy"
     assert verdicts["eq. (32)"] == verdicts["eq. (34)"] == "agrees" and not bad.proved
 

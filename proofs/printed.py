@@ -1,0 +1,90 @@
+"""The paper's printed forms, transcribed: formulas, sets and statements as Altendorfer,
+Koditschek and Holmes (2004) print them (read from the OCR transcript, slips included).
+
+Each form is given twice where it is compared by computation: as a SymPy object built from the
+symbols of :mod:`symfactor.symbolic` (what the ``findings_*`` modules test against a derivation)
+and as LaTeX (what the report and the derivation document show).  Nothing here is derived: the
+derived forms live in :mod:`symfactor.symbolic`, and the comparison in
+:mod:`symfactor.proofs.findings` and its ``findings_*`` modules.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from symfactor.symbolic.flight_map import liftoff_symbols, t_TD
+from symfactor.symbolic.models import t, theta0, thetad0, z, z0, zd, zd0
+
+__all__ = [
+    "eq30", "eq31", "TEX_30", "TEX_30_2DOF", "TEX_31", "TEX_33", "RELATION_SIGN", "tex_relation",
+    "eigenvalues_dr2", "TEX_EIGENVALUES", "TEX_35", "eq50", "eq50_lower_bound", "TEX_50", "TEX_50_K",
+    "TEX_APPENDIX_A_K1",
+]
+
+
+# ------------------------------------------------------------------ Section 3.1: eqs. (30)-(35)
+def eq30(dof: int) -> sp.Expr:
+    """Eq. (30) as printed: ``1 - d_{z0} t_TD + zd0 d_{z0} t_TD (+ thetad0 d_{theta0} t_TD)``
+    (the first partial is with respect to ``z0``: the overdot is lost)."""
+    X = liftoff_symbols(dof)
+    T = t_TD(*X)
+    out = 1 - sp.Derivative(T, z0) + zd0 * sp.Derivative(T, z0)
+    if dof == 3:
+        out += thetad0 * sp.Derivative(T, theta0)
+    return out
+
+
+def eq31(gd) -> tuple[sp.Expr, sp.Expr]:
+    """``(Delta num, Delta den)`` of eq. (31) (and (33)) as printed, for the
+    :class:`~symfactor.symbolic.flight_map.GeneralDeterminant` ``gd`` (first partial w.r.t. ``z0``)."""
+    S = sp.sin(gd.phi)
+    p = gd.partial
+    inner = p(z0) - zd0 * p(z0)
+    if gd.dof == 3:
+        inner -= thetad0 * p(theta0)
+    return S * inner + t - zd0, S * p(t) - t + zd0
+
+
+TEX_30 = (r"\det(D_xF_2(x_0)) = 1 - \partial_{z_0} t_{TD}(x_0) + \dot z_0\,\partial_{z_0} t_{TD}(x_0)"
+          r" + \dot\theta_0\,\partial_{\theta_0} t_{TD}(x_0)")
+TEX_30_2DOF = TEX_30.replace(r" + \dot\theta_0\,\partial_{\theta_0} t_{TD}(x_0)", "")
+TEX_31 = (r"\Delta_2^{1\,\mathrm{num}} = \sin\phi\,(\partial_{z_0}\phi - \dot z_0\partial_{z_0}\phi"
+          r" - \dot\theta_0\partial_{\theta_0}\phi) + t - \dot z_0,\quad"
+          r" \Delta_2^{1\,\mathrm{den}} = \sin\phi\,\partial_t\phi - t + \dot z_0")
+TEX_33 = (r"\det(D_xF_2(x_0)) = 1 + \frac{\sin\phi\,(\partial_{z_0}\phi - \dot z_0\partial_{z_0}\phi)"
+          r" + t - \dot z_0}{\sin\phi\,\partial_t\phi - t + \dot z_0}\Big|_{t=t_{TD}}")
+
+#: The sign of eqs. (32) (3DoF: det DR2 = det DF2(Gx)) and (34) (2DoF: det DR2 = -det DF2(Gx)).
+RELATION_SIGN = {3: 1, 2: -1}
+
+
+def tex_relation(dof: int) -> str:
+    """Eq. (32) (``dof = 3``) or (34) (``dof = 2``) as printed."""
+    return r"\det(D_xR_2(x)) = " + ("" if RELATION_SIGN[dof] == 1 else "-") + r"\det(D_xF_2(G(x)))"
+
+
+def eigenvalues_dr2(dof: int, det_f) -> list:
+    """Section 3.1.2: the printed eigenvalues of ``D_xR_2`` at a fixed point, with
+    ``det(D_x(F_2 o G(xbar)))`` read as ``det D_xF_2(G xbar) = det_f``."""
+    return [1, 1, -1, -det_f] if dof == 3 else [1, -det_f]
+
+
+TEX_EIGENVALUES = {3: r"\{1, 1, -1, -\det(D_x(F_2\circ G(\bar x)))\}", 2: r"\{1, -\det(D_x(F_2\circ G(\bar x)))\}"}
+TEX_35 = r"|\det(D_xR(\bar x))| = |\det(D_xR_2(R_1(\bar x)))|\,|\det(D_xR_1(\bar x))| = |\det(D_xR_2(\bar x))|"
+
+
+# ------------------------------------------------------------------ Section 3.3.2: eq. (50)
+def eq50(k, omega) -> sp.Expr:
+    """Eq. (50) as printed, ``1 + (-zd (k - 1))/(-zd + omega sqrt(1 - z^2))`` (``z, zd``: the fixed point)."""
+    return 1 + (-zd * (k - 1)) / (-zd + omega * sp.sqrt(1 - z**2))
+
+
+def eq50_lower_bound(omega) -> sp.Expr:
+    """The printed lower end of the stable k-interval, ``omega sqrt(1 - z^2)/zd``."""
+    return omega * sp.sqrt(1 - z**2) / zd
+
+
+TEX_50 = r"|\det(D_xR(\bar x))| = \left|1 + \frac{-\dot z(k-1)}{-\dot z + \omega\sqrt{1-\bar z^2}}\right|"
+TEX_50_K = (r"\begin{cases} <1: & \frac{\omega\sqrt{1-\bar z^2}}{\dot z} < k < 1\\ =1: & k = 1\\"
+            r" >1: & k > 1\end{cases}")
+TEX_APPENDIX_A_K1 = r"|\det(D_xF_2(\bar x))| = 1 \text{ at a fixed point}"
