@@ -197,6 +197,12 @@ class ReturnMap:
         self._E0 = model.E0
         self._I = model.I
         self._t_max = None
+        # the model's layout: Pi's index map, the reduced velocities' masses, time-reversal signs
+        self._pi = model.reduced_index
+        self._masses = model.reduced_masses
+        self._iyd = model.state.index(model.velocities[0])
+        self._izd = model.reduced_pairs[0][1]
+        self._g, self._ghat = model.G_signs, model.G_hat_signs
 
     def __repr__(self) -> str:
         return f"ReturnMap({self.model!r}, {self.policy!r}, dps={self.dps})"
@@ -213,10 +219,11 @@ class ReturnMap:
         """``ydot^2 = 2 (E0 - z) - zd^2 [- I thetad^2]`` on the touchdown section (V = 0, P3)."""
         with mp.workdps(self.dps + _GUARD):
             x = self._vec(x)
-            E0, I = self._consts()
-            if self.n == 2:
-                return 2 * (E0 - x[0]) - x[1] ** 2
-            return 2 * (E0 - x[0]) - x[2] ** 2 - I * x[3] ** 2
+            E0, _ = self._consts()
+            val = 2 * (E0 - x[0])
+            for i, m in self._masses:
+                val -= mp_const(m) * x[i] ** 2
+            return val
 
     def Sigma(self, x) -> tuple:
         """Lift (23) of a reduced touchdown state to the full state on the section (20).
@@ -242,81 +249,57 @@ class ReturnMap:
                 raise EnergyTooLow(str(self._E0), fmt_vector(x), mpmath.nstr(yd2, 10))
             Y = -mpmath.sqrt(1 - z * z)
             YD = mpmath.sqrt(yd2)
-            if self.n == 2:
-                return (Y, z, YD, x[1])
-            return (Y, z, x[1], YD, x[2], x[3])
+            full = [None] * self.model.state_dim
+            for j, i in enumerate(self._pi):
+                full[i] = x[j]
+            full[0], full[self._iyd] = Y, YD
+            return tuple(full)
 
     def DSigma(self, x) -> mpmath.matrix:
         """Jacobian of :meth:`Sigma` (full state rows, reduced columns)."""
         with mp.workdps(self.dps + _GUARD):
             x = self._vec(x)
             xh = self.Sigma(x)
-            E0, I = self._consts()
             z = x[0]
-            if self.n == 2:
-                Y, _, YD, _ = xh
-                J = mpmath.matrix(4, 2)
-                J[0, 0] = -z / Y  # d(-sqrt(1-z^2))/dz = z / sqrt(1-z^2) = -z / Y
-                J[1, 0] = 1
-                J[2, 0] = -1 / YD
-                J[2, 1] = -x[1] / YD
-                J[3, 1] = 1
-                return J
-            Y, _, _, YD, _, _ = xh
-            J = mpmath.matrix(6, 4)
-            J[0, 0] = -z / Y
-            J[1, 0] = 1
-            J[2, 1] = 1
-            J[3, 0] = -1 / YD
-            J[3, 2] = -x[2] / YD
-            J[3, 3] = -I * x[3] / YD
-            J[4, 2] = 1
-            J[5, 3] = 1
+            Y, YD = xh[0], xh[self._iyd]
+            J = mpmath.matrix(self.model.state_dim, self.n)
+            J[0, 0] = -z / Y  # d(-sqrt(1-z^2))/dz = z / sqrt(1-z^2) = -z / Y
+            for j, i in enumerate(self._pi):  # the reduced coordinates are copied
+                J[i, j] = 1
+            # ydot = sqrt(2(E0 - z) - sum m v^2): d/dz = -1/ydot, d/dv = -m v/ydot
+            J[self._iyd, 0] = -1 / YD
+            for i, m in self._masses:
+                J[self._iyd, i] = -mp_const(m) * x[i] / YD
             return J
 
     def Pi(self, xhat) -> tuple:
         """Projection onto the reduced coordinates (drops ``y, ydot``)."""
         xhat = tuple(xhat)
-        if self.n == 2:
-            if len(xhat) != 4:
-                raise InvalidParameter("xhat", xhat, "a full 2DoF state (y, z, yd, zd)")
-            return (xhat[1], xhat[3])
-        if len(xhat) != 6:
-            raise InvalidParameter("xhat", xhat, "a full 3DoF state (y, z, theta, yd, zd, thetad)")
-        return (xhat[1], xhat[2], xhat[4], xhat[5])
+        if len(xhat) != self.model.state_dim:
+            raise InvalidParameter("xhat", xhat, f"a full {self.model.dof}DoF state "
+                                                 f"({', '.join(map(str, self.model.state))})")
+        return tuple(xhat[i] for i in self._pi)
 
     def G(self, x) -> tuple:
         """Reduced involution ``G = diag(1, -1)`` or ``diag(1, -1, -1, 1)``."""
         x = tuple(x)
         if len(x) != self.n:
             raise InvalidParameter("x", x, f"{self.n} reduced coordinates {self.model.coordinate_names}")
-        if self.n == 2:
-            return (x[0], -x[1])
-        return (x[0], -x[1], -x[2], x[3])
+        return tuple(v if s == 1 else -v for v, s in zip(x, self._g))
 
     def G_hat(self, xhat) -> tuple:
         """Full involution (14)/(18): ``diag(-1, 1, 1, -1)`` or ``diag(-1, 1, -1, 1, -1, 1)``."""
         xhat = tuple(xhat)
-        if self.n == 2:
-            return (-xhat[0], xhat[1], xhat[2], -xhat[3])
-        return (-xhat[0], xhat[1], -xhat[2], xhat[3], -xhat[4], xhat[5])
+        return tuple(v if s == 1 else -v for v, s in zip(xhat, self._ghat))
 
     def _G_matrix(self):
-        d = [1, -1] if self.n == 2 else [1, -1, -1, 1]
-        return mpmath.diag(d)
+        return mpmath.diag(list(self._g))
 
     def _Ghat_Pi_matrix(self):
         """``Pi G_hat`` as a matrix (reduced rows, full columns)."""
-        if self.n == 2:
-            M = mpmath.matrix(2, 4)
-            M[0, 1] = 1
-            M[1, 3] = -1
-            return M
-        M = mpmath.matrix(4, 6)
-        M[0, 1] = 1
-        M[1, 2] = -1
-        M[2, 4] = -1
-        M[3, 5] = 1
+        M = mpmath.matrix(self.n, self.model.state_dim)
+        for j, i in enumerate(self._pi):
+            M[j, i] = self._ghat[i]
         return M
 
     # ------------------------------------------------------------------ factors
@@ -379,12 +362,11 @@ class ReturnMap:
             lo = tuple(st.x)
             fl = touchdown(self.model, self.compiled, self.Pi(lo), dps=self.dps + _GUARD)
             tt = fl.t
-            if self.n == 2:
-                Y, Z, YD, ZD = lo
-                td = (Y + YD * tt, Z + ZD * tt - tt * tt / 2, YD, ZD - tt)
-            else:
-                Y, Z, TH, YD, ZD, THD = lo
-                td = (Y + YD * tt, Z + ZD * tt - tt * tt / 2, TH + THD * tt, YD, ZD - tt, THD)
+            k = len(lo) // 2  # the full flow (17): positions q + qd t, z (index 1) also falls
+            td = [lo[i] + lo[k + i] * tt for i in range(k)] + list(lo[k:])
+            td[1] = td[1] - tt * tt / 2
+            td[k + 1] = lo[k + 1] - tt
+            td = tuple(td)
             y_new = mpmath.sin(fl.phi)
             nxt = (y_new,) + td[1:]
             return StrideResult(liftoff=lo, touchdown=td, next_state=nxt, x=self.Pi(td), t_stance=st.t,
@@ -408,22 +390,21 @@ class ReturnMap:
             full_lo = r1.stance.x  # full liftoff state (y, z, [theta,] yd, zd, [thetad])
             lo = self.G(r1.x)  # reduced liftoff state G o R1(x)
             zl = lo[0]
-            zdl = lo[1] if self.n == 2 else lo[2]
+            zdl = lo[self._izd]
             if not zdl > 0:
                 raise InvalidState(
                     f"liftoff state {fmt_vector(full_lo)} of the stance from x={fmt_vector(x)} has zd_LO = "
                     f"{mpmath.nstr(zdl, 10)} <= 0: the COM is not rising at liftoff, so no apex follows it; "
                     "expected zd_LO > 0 (Appendix B: t_apex = zd_LO)")
             y_lo = full_lo[0]
-            yd_lo = full_lo[2] if self.n == 2 else full_lo[3]
+            yd_lo = full_lo[self._iyd]
             yd_td = mpmath.sqrt(self.ydot_squared(x))
             y_A = y_lo + yd_lo * zdl
             y_A_printed = mpmath.sqrt(1 - zl * zl) + yd_td * zdl  # the printed formula, literally
             z_A = zl + zdl**2 / 2
             th_A = thd_A = None
-            if self.n == 4:
-                th_A = lo[1] + lo[3] * zdl
-                thd_A = lo[3]
+            for ip, iv in self.model.reduced_pairs[1:]:  # the pitch (3DoF) at the apex
+                th_A, thd_A = lo[ip] + lo[iv] * zdl, lo[iv]
             u_A = None
             if flight:
                 fl = touchdown(self.model, self.compiled, lo, dps=self.dps + _GUARD)
