@@ -1,7 +1,8 @@
 """Time per computer-assisted proof beside the MPFR fixed-point time of the same gait, in one run.
 
 For every gait of :data:`symfactor.proofs.prove.PAPER_GAITS` (the five Fig. 3(a) gaits, the Fig. 5
-3DoF gait, the det-misleading 2DoF gait): the wall and CPU time of the MPFR fixed-point search
+3DoF gait, the det-misleading 2DoF gait) and for the LLS gaits A and B (a HybridModel:
+``fixed_points(lls(), guess=...)`` and ``prove_hybrid_fixed_point(center=...)``): the wall and CPU time of the MPFR fixed-point search
 (``find_fixed_point``, dps 30, structural scan + Newton) and of the ball-arithmetic proof from
 that centre (``prove_fixed_point(center=...)``: R at the centre, R and DR over the box, Krawczyk,
 eigenvalue enclosures, the neutral-case certificates), with the verdict and the class.
@@ -22,6 +23,10 @@ from symfactor.numeric.ball.proof import prove_fixed_point
 from symfactor.numeric.fixed_point import find_fixed_point
 from symfactor.proofs.prove import PAPER_GAITS
 
+#: HybridModel gaits: (id, model factory, MPFR Newton start (a guess only), class to prove)
+HYBRID_GAITS = (("lls.A", "lls", ("-0.179346", "1.364177"), "asymptotically stable"),
+                ("lls.B", "lls", ("-0.760639", "5.155379"), "unstable"))
+
 
 def run(dps: int, only: str | None):
     rows = []
@@ -36,6 +41,24 @@ def run(dps: int, only: str | None):
         p = prove_fixed_point(model, policy, dps=dps, center=fp.x, claim=g.claim)
         wall, cpu = time.perf_counter() - w0, time.process_time() - c0
         rows.append({"id": g.id, "verdict": p.verdict, "stability": p.stability, "radius": f"{float(p.radius):.3e}",
+                     "mpfr_wall": round(mp_wall, 3), "mpfr_cpu": round(mp_cpu, 3),
+                     "ball_wall": round(wall, 3), "ball_cpu": round(cpu, 3),
+                     "krawczyk_contraction": p.details.get("krawczyk_contraction")})
+    from symfactor.numeric.ball.hybrid_proof import prove_hybrid_fixed_point
+    from symfactor.numeric.hybrid_fixed_point import fixed_points
+    from symfactor.symbolic.models import builtin_model
+
+    for gid, name, guess, claim in HYBRID_GAITS:
+        if only and not fnmatch.fnmatch(gid, only):
+            continue
+        model = builtin_model(name)
+        w0, c0 = time.perf_counter(), time.process_time()
+        (fp,) = fixed_points(model, dps=dps, guess=list(guess))
+        mp_wall, mp_cpu = time.perf_counter() - w0, time.process_time() - c0
+        w0, c0 = time.perf_counter(), time.process_time()
+        p = prove_hybrid_fixed_point(model, dps=dps, center=fp.x, claim=claim)
+        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+        rows.append({"id": gid, "verdict": p.verdict, "stability": p.stability, "radius": f"{float(p.radius):.3e}",
                      "mpfr_wall": round(mp_wall, 3), "mpfr_cpu": round(mp_cpu, 3),
                      "ball_wall": round(wall, 3), "ball_cpu": round(cpu, 3),
                      "krawczyk_contraction": p.details.get("krawczyk_contraction")})
