@@ -18,7 +18,8 @@ from symfactor.symbolic.models import t, theta0, thetad0, z, z0, zd, zd0
 __all__ = [
     "eq30", "eq31", "TEX_30", "TEX_30_2DOF", "TEX_31", "TEX_33", "RELATION_SIGN", "tex_relation",
     "eigenvalues_dr2", "TEX_EIGENVALUES", "TEX_35", "eq50", "eq50_lower_bound", "TEX_50", "TEX_50_K",
-    "TEX_APPENDIX_A_K1",
+    "TEX_APPENDIX_A_K1", "OPERATOR_40", "OPERATOR_40_OVERDOT", "TEX_40", "TEX_40_NECESSITY", "INVARIANTS_41_42",
+    "TEX_41_42", "TEX_43", "CATALOGUE_SINGULAR", "TEX_331",
 ]
 
 
@@ -88,3 +89,20 @@ TEX_50 = r"|\det(D_xR(\bar x))| = \left|1 + \frac{-\dot z(k-1)}{-\dot z + \omega
 TEX_50_K = (r"\begin{cases} <1: & \frac{\omega\sqrt{1-\bar z^2}}{\dot z} < k < 1\\ =1: & k = 1\\"
             r" >1: & k > 1\end{cases}")
 TEX_APPENDIX_A_K1 = r"|\det(D_xF_2(\bar x))| = 1 \text{ at a fixed point}"
+
+
+# ------------------------------------------------------------------ Section 3.3.1: eqs. (40)-(47)
+#: The operator of eq. (40) as printed, ``d_t + d_{z0} - zd0 d_{z0} - thetad0 d_{theta0}`` (the second
+#: term lost its overdot), as ``{variable: coefficient}``.
+OPERATOR_40 = {t: sp.Integer(1), z0: 1 - zd0, zd0: sp.Integer(0), theta0: -thetad0, thetad0: sp.Integer(0)}
+#: The overdot restored in the second term: ``d_t + d_{zd0} - zd0 d_{z0} - thetad0 d_{theta0}``.
+OPERATOR_40_OVERDOT = {t: sp.Integer(1), z0: -zd0, zd0: sp.Integer(1), theta0: -thetad0, thetad0: sp.Integer(0)}
+TEX_40 = r"\partial_t\phi + \partial_{z_0}\phi - \dot z_0\partial_{z_0}\phi - \dot\theta_0\partial_{\theta_0}\phi = 0"
+TEX_40_NECESSITY = r"\det(DF_2(x_0)) = 0 \;\Rightarrow\; \text{PDE (40) for all } (t, x_0)"
+#: The apex coordinates of eqs. (41), (42) as printed (keys as in ``characteristic_invariants``).
+INVARIANTS_41_42 = {"t - t_A": t - zd0, "z_A": z0 + zd0**2 / 2, "theta_A": theta0 + thetad0 * zd0, "thetad_A": thetad0}
+TEX_41_42 = r"t_A = \dot z_0,\ \dot\theta_A = \dot\theta_0,\ z_A = z_0 + \dot z_0^2/2,\ \theta_A = \theta_0 + \dot\theta_0\dot z_0"
+TEX_43 = r"t_{TD} = t_A + \tau(z_A, \theta_A, \dot\theta_A)"
+#: Section 3.3.1's classification of the catalogue: globally singular (True) or not.
+CATALOGUE_SINGULAR = {"(44)": True, "(45)": True, "(46)": True, "(47)": True, "(52)": True}
+TEX_331 = r"\phi = \Phi(t - t_A, z_A)\ \text{requires}\ \dot z_0\ \text{unless}\ \phi = \text{const}"

@@ -27,7 +27,7 @@ import mpmath
 import sympy as sp
 from sympy.core.function import AppliedUndef
 
-from .derivation import Derivation, Equation, Finding, finding_verdict, identity_holds, register
+from .derivation import Derivation, Equation, identity_holds, register
 from .flight_map import display, general_determinant, liftoff_symbols, policy_expression, reduced_flow
 from .latex import latex_of
 from .models import SlipModel, slip2d, slip3d, t, theta0, thetad0, z0, zd0
@@ -238,7 +238,7 @@ class SingularResult:
         A rational liftoff state, a time ``t`` (the computed touchdown time when
         ``"t_is_touchdown"``), the residual and :math:`\\det D_xF_2` there (decimal strings).
     proof : str
-        How the verdict was reached.
+        How the classification was reached.
     sensing : dict
         Liftoff variables used, explicit/implicit velocity sensing (Sections 3.2.1, 3.3.1).
     apex_form : sympy.Expr or None
@@ -419,22 +419,14 @@ def catalogue() -> list[tuple[str, SlipModel, Policy]]:
 
 
 # ------------------------------------------------------------------------------ derivations
-_TEX_40_PRINTED = (r"\partial_t\phi + \partial_{z_0}\phi - \dot z_0\partial_{z_0}\phi"
-                   r" - \dot\theta_0\partial_{\theta_0}\phi = 0")
+def _apex_coordinates() -> dict:
+    """The apex of the flight flow (17): ``t_A`` solves ``zd(t) = 0``; ``z, theta, thetad`` there.
 
-
-# Eq. (40) as printed (second term with respect to z0: lost overdot) and as corrected.
-def _printed_40() -> dict:
-    return {t: sp.Integer(1), z0: 1 - zd0, zd0: sp.Integer(0), theta0: -thetad0, thetad0: sp.Integer(0)}
-
-
-def _corrected_40() -> dict:
-    return {t: sp.Integer(1), z0: -zd0, zd0: sp.Integer(1), theta0: -thetad0, thetad0: sp.Integer(0)}
-
-
-def _same_operator(op: dict, other: dict) -> bool:
-    keys = set(op) | set(other)
-    return all(sp.expand(op.get(v, 0) - other.get(v, 0)) == 0 for v in keys)
+    Keys as in :func:`characteristic_invariants` (``"t - t_A"`` is ``t`` minus the apex time)."""
+    s = sp.Symbol("s", real=True)
+    flow = {z0: z0 + zd0 * s - s**2 / 2, theta0: theta0 + thetad0 * s}
+    t_A = sp.solve(sp.diff(flow[z0], s), s)[0]
+    return {"t - t_A": t - t_A, "z_A": flow[z0].subs(s, t_A), "theta_A": flow[theta0].subs(s, t_A), "thetad_A": thetad0}
 
 
 @lru_cache(maxsize=None)
@@ -469,35 +461,14 @@ def derive_pde() -> Derivation:
         steps += [f"{dof}DoF: $\\det D_xF_2 = (\\Delta^{{num}} + \\Delta^{{den}})/\\Delta^{{den}}$ with numerator",
                   Equation(r"\Delta^{num} + \Delta^{den}", display(gd.combined_num)),
                   Equation(r"\sin\phi\cdot L\phi,\quad L", op.latex(), "(40)" if dof == 3 else "")]
-    op3 = pde_operator(3).as_dict()
-    printed_ok, corrected_ok = _same_operator(op3, _printed_40()), _same_operator(op3, _corrected_40())
     odd, res_odd, on_td, _ = _singular_but_not_pde_example()
     not_necessary = res_odd != 0 and on_td == 0  # singular, yet (40) fails off the touchdown set
     steps.append("Hence $\\det D_xF_2 = 0$ with $\\sin\\phi \\neq 0$ at touchdown iff $L\\phi = 0$ at $t = t_{TD}$; "
                  "requiring it for all $(t, x_0)$ gives the PDE (40).")
     steps += ["(40) is sufficient, not necessary: a globally singular policy with $L\\phi \\ne 0$ ($\\beta = 6/5$):",
               Equation(r"\phi", odd), Equation(r"L\phi", res_odd), Equation(r"L\phi|_{t = t_{TD}}", on_td)]
-    findings = (
-        Finding("eq. (40)", _TEX_40_PRINTED, latex_of(sp.Symbol(r"L\phi")) + " = " + pde_operator(3).latex() + r"\,\phi = 0",
-                finding_verdict(printed_ok, corrected_ok),
-                "The second term is $\\partial_{\\dot z_0}\\phi$ (coefficient "
-                f"{op3[zd0]}); the printed $\\partial_{{z_0}}\\phi$ "
-                + ("lost the overdot (same slip as (30), (31))." if corrected_ok and not printed_ok else
-                   "reproduces the derived operator." if printed_ok else
-                   "differs, and the overdot reading does NOT reproduce the derived operator either.")),
-        Finding("eq. (40), necessity", r"\det(DF_2(x_0)) = 0 \;\Rightarrow\; \text{PDE (40) for all } (t, x_0)",
-                r"\det D_xF_2(x_0) = 0\ \forall x_0 \iff \sin\phi\,L\phi = 0 \text{ on } t = t_{TD}(x_0)",
-                finding_verdict(not not_necessary),
-                "The determinant only sees $\\phi$ at $t = t_{TD}(x_0)$, so (40) is sufficient, not necessary: "
-                "$\\phi = 2\\pi - \\beta + (t - t_A - \\sqrt{2(z_A - \\cos\\beta)})\\,z_0$ has the same touchdown "
-                "time as (44) and "
-                + ("is globally singular ($L\\phi = 0$ at $t = t_{TD}$) while $L\\phi \\ne 0$ off the touchdown set "
-                   "(computed above)." if not_necessary else "the computation did NOT confirm this example.")
-                + " The necessary and sufficient condition is (43) on $t_{TD}$; "
-                "(41) is the general solution of the PDE, not of global singularity (cf. the redundancy (29))."),
-    )
     return Derivation("singular_pde", "PDE of globally singular policies", ("(40)",), tuple(steps),
-                      pde_operator(3), ok, findings)
+                      pde_operator(3), ok, data={"singular_off_pde": not_necessary})
 
 
 @register("characteristics")
@@ -523,17 +494,12 @@ def derive_characteristics() -> Derivation:
     steps.append(Equation(r"\operatorname{rank}\,\partial(\mathrm{invariants})/\partial(t, x_0)", sp.Integer(rank),
                           note=f"functionally independent (minor w.r.t. t, z0, theta0, thetad0 = {minor}); 4 = 5 - 1"))
     steps.append(Equation(r"\phi(t, x_0)", sp.Function("Phi")(*[sp.Symbol(names[k]) for k in names]), "(41)"))
-    printed = {"t - t_A": t - zd0, "z_A": z0 + zd0**2 / 2, "theta_A": theta0 + thetad0 * zd0, "thetad_A": thetad0}
-    agree = all(sp.simplify(inv3[k] - printed[k]) == 0 for k in printed)
-    ok = ok and agree
+    apex = _apex_coordinates()
+    ok = ok and all(sp.simplify(inv3[k] - apex[k]) == 0 for k in apex)
     inv2 = characteristic_invariants(2)
-    ok = ok and sp.simplify(inv2["z_A"] - printed["z_A"]) == 0 and sp.simplify(inv2["t - t_A"] - printed["t - t_A"]) == 0
-    f = Finding("eqs. (41), (42)", r"t_A = \dot z_0,\ \dot\theta_A = \dot\theta_0,\ z_A = z_0 + \dot z_0^2/2,\ "
-                r"\theta_A = \theta_0 + \dot\theta_0\dot z_0",
-                ", ".join(f"{names[k]} = {latex_of(inv3[k])}" for k in names), finding_verdict(agree),
-                f"Derived invariants equal the printed apex coordinates: {agree}.")
+    ok = ok and sp.simplify(inv2["z_A"] - apex["z_A"]) == 0 and sp.simplify(inv2["t - t_A"] - apex["t - t_A"]) == 0
     return Derivation("characteristics", "Method of characteristics for (40)", ("(41)", "(42)"), tuple(steps),
-                      {k: inv3[k] for k in names}, ok, (f,))
+                      {k: inv3[k] for k in names}, ok, data={"names": names})
 
 
 @register("singular_touchdown")
@@ -546,34 +512,25 @@ def derive_touchdown() -> Derivation:
              Equation("M t_A", sol["M_of_particular"], note="particular solution t_A"),
              Equation(r"M(z_A, \theta_A, \dot\theta_A)", sp.Matrix(sol["M_of_invariants"]).T),
              Equation(r"t_{TD}(x_0)", sol["general"], "(43)")]
-    f = Finding("eq. (43)", r"t_{TD} = t_A + \tau(z_A, \theta_A, \dot\theta_A)", latex_of(sol["general"]), finding_verdict(ok),
-                "Derived from (30) = 0 (M t_A = 1 and M annihilates the invariants: "
-                + ("established" if ok else "NOT established") + "); this condition on $t_{TD}$ (not (40)) is "
-                "necessary and sufficient.")
     return Derivation("singular_touchdown", "Touchdown time of globally singular policies", ("(43)",), tuple(steps),
-                      sol["general"], ok, (f,))
+                      sol["general"], ok)
 
 
 @register("singular_catalogue")
 def derive_catalogue() -> Derivation:
     """Classification of the paper's policies (44)-(49), (52), (53)."""
     steps, rows, ok = [], {}, True
-    expected = {"(44)": True, "(45)": True, "(46)": True, "(47)": True, "(52)": True}
     for label, model, pol in catalogue():
         res = classify_singular(model, pol)
         rows[label] = res
-        exp = expected.get(label, False)
-        if label.startswith("(53) k=0") or label.startswith("(53)"):
-            exp = False
-        ok = ok and (res.globally_singular == exp)
-        verdict = "globally singular" if res.globally_singular else "not globally singular"
+        status = "globally singular" if res.globally_singular else "not globally singular"
         extra = ""
         if res.counterexample:
             ce = res.counterexample
             extra = (f" Counterexample: det = {ce.get('det', '?')} at touchdown t = {ce['t']}" if ce.get("t_is_touchdown")
                      else f" Residual {ce['residual']} at t = {ce['t']} (placeholders {ce.get('placeholders', {})})")
         sens = res.sensing
-        steps.append(f"{label} {pol.name}: {verdict}; uses {sens['uses'] or 'no liftoff variable'}"
+        steps.append(f"{label} {pol.name}: {status}; uses {sens['uses'] or 'no liftoff variable'}"
                      f"{', apex detection' if sens['apex_detection'] else ''}; velocity sensing: "
                      f"{sens['velocity_sensing']}.{extra}")
         steps.append(Equation(r"L\phi", res.residual))
@@ -596,13 +553,7 @@ def derive_catalogue() -> Derivation:
     steps.append(Equation(r"\phi", odd))
     steps.append(Equation(r"L\phi", res_odd))
     steps.append(Equation(r"L\phi|_{t = t_{TD}}", on_td))
-    # the printed claim: every globally singular 2DoF policy senses zd0 (explicitly or via apex detection)
     sing_2d = [lab for lab, m, _ in catalogue() if m.dof == 2 and rows[lab].globally_singular]
-    needs_zd0 = bool(sing_2d) and all(rows[lab].sensing["velocity_sensing"] for lab in sing_2d)
-    findings = (Finding("Section 3.3.1", r"\phi = \Phi(t - t_A, z_A)\ \text{requires}\ \dot z_0\ \text{unless}\ \phi = \text{const}",
-                        r"\text{(44)-(47): singular; (49): not for any } k \text{ with } \omega \ne 0;\ (52)\ \text{singular};\ (53)\ \text{not}",
-                        finding_verdict(needs_zd0 and ok),
-                        "All globally singular catalogue policies either use zd0 explicitly ((45), via z_A) or need apex "
-                        "detection ((44), (46), (47): active after t_A = zd0); (52) uses thetad0."),)
     return Derivation("singular_catalogue", "Which of the paper's policies are globally singular",
-                      ("(44)", "(45)", "(46)", "(47)", "(49)", "(52)", "(53)"), tuple(steps), rows, ok, findings)
+                      ("(44)", "(45)", "(46)", "(47)", "(49)", "(52)", "(53)"), tuple(steps), rows, ok,
+                      data={"singular_2dof": sing_2d})

@@ -5,6 +5,9 @@ import pytest
 import sympy as sp
 from hypothesis import given, strategies as st
 
+from symfactor.proofs import findings_characteristics as fc
+from symfactor.proofs import printed
+from symfactor.proofs.findings import findings
 from symfactor.symbolic import characteristics as ch
 from symfactor.symbolic.derivation import get
 from symfactor.symbolic.flight_map import det_flight_map_direct, reduced_flow
@@ -21,7 +24,7 @@ def test_operator_coefficients_derived_from_det():
     op = ch.pde_operator(3).as_dict()
     assert op == {t: 1, z0: -zd0, zd0: 1, theta0: -thetad0, thetad0: 0}
     assert ch.pde_operator(2).as_dict() == {t: 1, z0: -zd0, zd0: 1}
-    f = {x.ref: x.verdict for x in get("singular_pde").findings}
+    f = {x.ref: x.verdict for x in findings("singular_pde")}
     assert f["eq. (40)"] == "typo" and f["eq. (40), necessity"] == "discrepancy"
 
 
@@ -105,12 +108,13 @@ def test_precision_is_restored():
 
 def test_verdicts_follow_the_computation(monkeypatch):
     """Negative controls: a changed printed/derived form changes the verdict (nothing typed in)."""
-    monkeypatch.setattr(ch, "_printed_40", ch._corrected_40)
-    assert {f.ref: f.verdict for f in ch.derive_pde().findings}["eq. (40)"] == "agrees"
-    monkeypatch.setattr(ch, "_printed_40", lambda: {t: 1, z0: 1, zd0: 0, theta0: 0, thetad0: 0})
-    monkeypatch.setattr(ch, "_corrected_40", lambda: {t: 1, z0: 2, zd0: 0, theta0: 0, thetad0: 0})
-    assert {f.ref: f.verdict for f in ch.derive_pde().findings}["eq. (40)"] == "discrepancy"
+    d = get("singular_pde")
+    monkeypatch.setattr(printed, "OPERATOR_40", printed.OPERATOR_40_OVERDOT)
+    assert {f.ref: f.verdict for f in fc.singular_pde(d)}["eq. (40)"] == "agrees"
+    monkeypatch.setattr(printed, "OPERATOR_40", {t: 1, z0: 1, zd0: 0, theta0: 0, thetad0: 0})
+    monkeypatch.setattr(printed, "OPERATOR_40_OVERDOT", {t: 1, z0: 2, zd0: 0, theta0: 0, thetad0: 0})
+    assert {f.ref: f.verdict for f in fc.singular_pde(d)}["eq. (40)"] == "discrepancy"
     real = ch.characteristic_invariants
     monkeypatch.setattr(ch, "characteristic_invariants", lambda dof: {**real(dof), "z_A": z0 + zd0**2})
     d = ch.derive_characteristics()
-    assert d.findings[0].verdict == "discrepancy" and not d.proved
+    assert fc.characteristics(d)[0].verdict == "discrepancy" and not d.proved
