@@ -14,6 +14,15 @@ Sub-subcommands (issue 2, command-line contract):
   has ``involution: false``), ``proof`` and ``evidence``.
 * ``derive latex --out DIR [--pdf]`` -- the standalone document of all derivations.
 
+``--model slip2d|slip3d`` (the default) runs the SLIP derivations above.  Any other ``--model``
+(a built-in or a model file PATH) goes through :mod:`symfactor.symbolic.hybrid_flight_map`: the
+touchdown map of the phase with a closed-form ``flow`` whose guard has a policy variable, with the
+policy in ``t`` and the phase's start state ``<name>0`` (and the model's parameters); ``--param``
+sets a model parameter (if it is one) or a policy parameter.  A model without such a phase
+(``lls``, ``oscillator``) gets exit 2 and one line saying why.  JSON keys as above (for ``det``,
+``det_at_symmetric_fixed_point`` is ``null``: it needs the SLIP's symmetric-fixed-point structure)
+plus ``model``, ``route`` (``"generic"``), ``touchdown_map`` and ``pde``.
+
 Policy expressions are parsed by the whitelist parser; a malformed or unsafe expression is a
 :class:`~symfactor.symbolic.errors.InvalidExpression` (exit status 2, one line), and so is a policy
 that is not real-valued once its parameters and the model's ``E0`` are substituted
@@ -94,12 +103,95 @@ def _inputs(args):
 TIME_LIMIT_DEFAULT, TIME_LIMIT_RANGE = 60.0, (1.0, 3600.0)
 
 
-def _limited(fn, what):
+_SLIP_MODELS = ("slip2d", "slip3d")
+_SLIP_OPTIONS = ("E0", "gamma", "I", "potential")
+
+
+def hybrid_inputs(args, *, need_reversor: bool = False):
+    """``(FlightPhase, policy expression)`` of ``--model M --policy EXPR --param ...`` for a model
+    that is not a built-in SLIP (:func:`symfactor.symbolic.hybrid_flight_map.flight_phase`).
+
+    ``--param NAME=VALUE`` sets the model parameter NAME if there is one, else a parameter of the
+    policy; the policy uses ``t``, the start-state symbols and the model's parameters (their
+    values).  SLIP options and ``--active-after apex`` are refused in one line.
+    """
+    from symfactor.proofs.cmd_hybrid import load_model
+    from symfactor.symbolic.expressions import expression_names, parse_constant, parse_expression
+    from symfactor.symbolic.hybrid_flight_map import flight_phase
+
+    for opt in _SLIP_OPTIONS:
+        if getattr(args, opt, None) is not None:
+            raise InvalidParameter(f"--{opt}", getattr(args, opt), f"no such option for --model {args.model} "
+                                   "(a SLIP option; model parameters go through --param NAME=VALUE)")
+    if getattr(args, "active_after", "liftoff") != "liftoff":
+        raise InvalidParameter("--active-after", args.active_after, f"liftoff for --model {args.model} (the generic "
+                               "route applies the policy from the start of the flight phase)")
+    model = load_model(args.model)
+    model_params, policy_params = {}, {}
+    names = {p.name for p in model.parameters}
+    for item in args.param or ():
+        if "=" not in item:
+            raise InvalidParameter("--param", item, "NAME=VALUE, e.g. k=1/6")
+        name, value = (x.strip() for x in item.split("=", 1))
+        target = model_params if name in names else policy_params
+        if name in model_params or name in policy_params:
+            raise InvalidParameter(name, item, "each --param NAME given once")
+        target[name] = parse_constant(value, name)
+    if model_params:
+        model = model.with_params(**model_params)
+    fp = flight_phase(model, need_reversor=need_reversor)
+    used = expression_names(args.policy, "policy")
+    for name, value in policy_params.items():
+        if name not in used:
+            raise InvalidParameter(name, str(value), f"a parameter of the policy or of the model {sorted(names)}; "
+                                                     "check the spelling")
+    values = {k: v for k, v in model.values.items() if k not in fp.variables}
+    values.update(policy_params)
+    expr = parse_expression(args.policy, fp.variables, values, what="policy")
+    check_real(expr, args.policy, "policy (with its parameters and the model's)")
+    return fp, expr
+
+
+def hybrid_det_json(fp, expr) -> dict:
+    """The ``derive det`` JSON object for a model through the generic route."""
+    from symfactor.symbolic.hybrid_flight_map import det_touchdown_map, general_determinant, touchdown_map
+    from symfactor.symbolic.latex import latex_of
+
+    det = det_touchdown_map(fp, expr)
+    hd = general_determinant(fp)
+    return {"det": sp.sstr(det), "det_at_symmetric_fixed_point": None,
+            "latex": r"\det D_xF = " + latex_of(det) + r"\Big|_{t = t_{TD}}",
+            "model": fp.model, "route": "generic", "phase": fp.phase.name, "guard": fp.guard.name,
+            "start": [s.name for s in fp.start], "touchdown_map": [sp.sstr(e) for e in touchdown_map(fp)],
+            "pde": hd.pde(),
+            "note": "det_at_symmetric_fixed_point needs the SLIP's symmetric-fixed-point structure "
+                    "(t_TD = 2 zd0); not derived for a general model"}
+
+
+def hybrid_singular_json(fp, expr) -> dict:
+    from symfactor.symbolic.hybrid_flight_map import classify_singular
+
+    return dict(classify_singular(fp, expr).to_json(), model=fp.model, route="generic")
+
+
+def hybrid_involution_json(fp, expr) -> dict:
+    from symfactor.symbolic.hybrid_flight_map import check_involution
+
+    return dict(check_involution(fp, expr).to_json(), model=fp.model, route="generic",
+                reversor=fp.reversor_name)
+
+
+def _limited(fn, what, generic=None, need_reversor=False):
     def run(args) -> int:
         lo, hi = TIME_LIMIT_RANGE
         seconds = args.time_limit
         if not (lo <= seconds <= hi):
             raise InvalidParameter("--time-limit", seconds, f"seconds in {lo:g}..{hi:g}")
+        if getattr(args, "model", "slip2d") not in _SLIP_MODELS:
+            fp, expr = hybrid_inputs(args, need_reversor=need_reversor)
+            with time_limit(seconds, f"derive {what}"):
+                obj = generic(fp, expr)
+            return _print(obj, args)
         model, policy = _inputs(args)
         with time_limit(seconds, f"derive {what}"):
             obj = fn(model, policy)
@@ -107,9 +199,9 @@ def _limited(fn, what):
     return run
 
 
-run_det = _limited(det_json, "det")
-run_singular = _limited(singular_json, "singular")
-run_involution = _limited(involution_json, "involution")
+run_det = _limited(det_json, "det", hybrid_det_json)
+run_singular = _limited(singular_json, "singular", hybrid_singular_json)
+run_involution = _limited(involution_json, "involution", hybrid_involution_json, need_reversor=True)
 
 
 def run_latex(args) -> int:

@@ -23,6 +23,7 @@ __all__ = [
     "NoTouchdown",
     "NoConvergence",
     "TimeLimitExceeded",
+    "NotApplicable",
 ]
 
 
@@ -126,3 +127,13 @@ class TimeLimitExceeded(SymfactorError, TimeoutError):
         self.option = option
         super().__init__(f"{what} did not finish within {seconds:g} s ({option}); expected a policy SymPy can "
                          f"differentiate and simplify within the limit: simplify it, or raise {option}")
+
+
+class NotApplicable(SymfactorError, ValueError):
+    """A computation the model's structure does not allow (e.g. a flight-map derivation for a model
+    without a closed-form flight flow); the message says why in one line."""
+
+    def __init__(self, model: str, reason: str):
+        self.model = model
+        self.reason = reason
+        super().__init__(f"model {model!r} {reason}")

@@ -9,12 +9,13 @@ names and unknown functions are refused with :class:`ModelFileError` naming the 
     doc = "..."
     [parameters.gamma]            # default (exact), optional lo, hi, unit, doc, positive
     default = "13"
-    [[phases]]                    # either state + field, or positions + velocities + energy
-    name = "stance"
+    [[phases]]                    # either state + field, or positions + velocities + energy;
+    name = "stance"               # optional flow = [...]: closed form x(t; x0), verified
     positions = ["y", "z"]
     velocities = ["yd", "zd"]
     energy = "(yd^2 + zd^2)/2 + z + gamma/2*(sqrt(y^2 + z^2) - 1)^2"
-    [[cycle]]                     # phase, guard, direction (+1/-1), optional reset, target, t_max
+    [[cycle]]                     # phase, guard, direction (+1/-1), optional reset, target, t_max,
+                                  # policy (a policy variable phi(t, x0) the guard uses)
     phase = "stance"
     guard = "y^2 + z^2 - 1"
     direction = 1
@@ -23,7 +24,10 @@ names and unknown functions are refused with :class:`ModelFileError` naming the 
     [[reversors]]                 # name, phase, map, kind ("reversal" | "equivariance")
 
 A phase given by its energy ``E = T(q, qd) + V(q)`` gets its field from the Lagrangian
-``L = T - V`` (``V = E`` at ``qd = 0``) by the Euler-Lagrange equations.
+``L = T - V`` (``V = E`` at ``qd = 0``) by the Euler-Lagrange equations.  A phase's ``flow``
+lists the closed-form solution in the elapsed time ``t`` and the state names (standing for the
+phase's initial state), e.g. ``flow = ["y + yd*t", "z + zd*t - t^2/2", "yd", "zd - t"]``; it is
+verified against the field when the model is built.
 """
 
 from __future__ import annotations
@@ -31,13 +35,14 @@ from __future__ import annotations
 import importlib.util
 import sys
 import tomllib
+from dataclasses import replace
 from pathlib import Path
 
 import sympy as sp
 
 from ..errors import InvalidExpression, InvalidModel, SymfactorError
 from ..expressions import CONSTANTS, FUNCTIONS, parse_expression
-from .hybrid import Guard, HybridModel, Parameter, Phase, Reversor, Section, Transition, real_symbols
+from .hybrid import FLOW_TIME, Guard, HybridModel, Parameter, Phase, Reversor, Section, Transition, real_symbols
 
 __all__ = ["ModelFileError", "load_model_file", "model_from_toml"]
 
@@ -61,8 +66,8 @@ MAX_STATE = 12
 
 _TOP = {"name", "doc", "parameters", "phases", "cycle", "sections", "reversors"}
 _PARAM = {"default", "lo", "hi", "unit", "doc", "positive"}
-_PHASE = {"name", "state", "field", "positions", "velocities", "energy", "invariants"}
-_CYCLE = {"phase", "guard", "guard_name", "direction", "reset", "target", "t_max"}
+_PHASE = {"name", "state", "field", "positions", "velocities", "energy", "invariants", "flow"}
+_CYCLE = {"phase", "guard", "guard_name", "direction", "reset", "target", "t_max", "policy"}
 _SECTION = {"name", "coordinates", "sigma", "pi", "post", "box", "symmetry", "symmetry_reversor", "doc"}
 _REVERSOR = {"name", "phase", "map", "kind", "doc"}
 
@@ -114,6 +119,19 @@ def _list(path, where, value, n=None):
     if n is not None and len(value) != n:
         raise ModelFileError(path, where, f"{len(value)} entries, expected {n}")
     return value
+
+
+def _with_flow(path, where, phase: Phase, spec, pnames) -> Phase:
+    """``phase`` with the closed-form ``flow`` of its table (parsed, then verified by :class:`Phase`)."""
+    if "t" in {str(s) for s in phase.state}:
+        raise ModelFileError(path, f"{where}.flow", "a state variable is named 't', the flow's time; rename it")
+    names = dict(pnames, t=FLOW_TIME, **{str(s): s for s in phase.state})
+    flow = tuple(_expr(path, f"{where}.flow[{j}]", e, names)
+                 for j, e in enumerate(_list(path, f"{where}.flow", spec, len(phase.state))))
+    try:
+        return replace(phase, flow=flow)
+    except InvalidModel as exc:
+        raise ModelFileError(path, f"{where}.flow", f"phase {phase.name!r}: {exc.detail}") from None
 
 
 def model_from_toml(text: str, path="<toml>") -> HybridModel:
@@ -171,6 +189,8 @@ def model_from_toml(text: str, path="<toml>") -> HybridModel:
                 phases[pn] = Phase.from_lagrangian(pn, L, q, qd, invariants=invs)
             except InvalidModel as exc:
                 raise ModelFileError(path, f"{where}.energy", f"phase {pn!r}: {exc.detail}") from None
+            if "flow" in spec:
+                phases[pn] = _with_flow(path, where, phases[pn], spec["flow"], pnames)
         else:
             if "state" not in spec or "field" not in spec:
                 raise ModelFileError(path, where, "give 'state' and 'field', or 'positions', 'velocities' and 'energy'")
@@ -182,6 +202,8 @@ def model_from_toml(text: str, path="<toml>") -> HybridModel:
                  for j, e in enumerate(_list(path, f"{where}.field", spec["field"], len(X)))]
             invs = {k: _expr(path, f"{where}.invariants.{k}", v, names) for k, v in inv_specs.items()}
             phases[pn] = Phase(pn, X, tuple(f), invariants=invs)
+            if "flow" in spec:
+                phases[pn] = _with_flow(path, where, phases[pn], spec["flow"], pnames)
     if not phases:
         raise ModelFileError(path, "phases", "at least one phase")
     cycle = []
@@ -194,7 +216,14 @@ def model_from_toml(text: str, path="<toml>") -> HybridModel:
             raise ModelFileError(path, f"{where}.phase", f"unknown phase {pn!r}; phases: {sorted(phases)}")
         ph = phases[pn]
         names = dict(pnames, **{str(s): s for s in ph.state})
-        g = _expr(path, f"{where}.guard", spec.get("guard"), names)
+        policy = None
+        if "policy" in spec:
+            policy = _name(path, f"{where}.policy", spec["policy"])
+            if policy in names:
+                raise ModelFileError(path, f"{where}.policy", f"received {policy!r}, already a parameter or a state "
+                                                             f"variable of phase {pn!r}; expected a new name")
+        gnames = dict(names, **({policy: sp.Symbol(policy, real=True)} if policy else {}))
+        g = _expr(path, f"{where}.guard", spec.get("guard"), gnames)
         direction = spec.get("direction", 1)
         if direction not in (1, -1) or isinstance(direction, bool):
             raise ModelFileError(path, f"{where}.direction", f"received {direction!r}, expected 1 or -1")
@@ -207,7 +236,7 @@ def model_from_toml(text: str, path="<toml>") -> HybridModel:
             reset = tuple(_expr(path, f"{where}.reset[{j}]", e, names)
                           for j, e in enumerate(_list(path, f"{where}.reset", spec["reset"], len(nxt.state))))
         t_max = _expr(path, f"{where}.t_max", spec.get("t_max", "100"), pnames)
-        guard = Guard(_text(path, f"{where}.guard_name", spec.get("guard_name", f"{pn} guard")), g, direction)
+        guard = Guard(_text(path, f"{where}.guard_name", spec.get("guard_name", f"{pn} guard")), g, direction, policy)
         cycle.append(Transition(pn, guard, reset, target, t_max))
     if not cycle:
         raise ModelFileError(path, "cycle", "at least one transition")

@@ -3,7 +3,8 @@
 slip2d and slip3d keep their own engine (:mod:`symfactor.numeric.return_map`); this view lists
 them next to the other models (``symfactor models``): stance (13) and flight (16) phases,
 liftoff ``zeta = 1`` upwards and touchdown ``z - cos(phi) = 0`` downwards with the leg angle
-``phi`` a policy variable (so the view is described, not run), the touchdown section (20)-(24)
+``phi = phi(t, x_LO)`` a policy variable of the guard (so the view is described, not run), the
+ballistic flight flow (17) in closed form (verified by :class:`Phase`), the touchdown section (20)-(24)
 and the reversor ``G_hat`` of (14), (18) on both phases.
 """
 
@@ -12,7 +13,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .hybrid import Guard, HybridModel, Parameter, Phase, Reversor, Section, Transition
-from .slip import SlipModel, y, z
+from .slip import SlipModel, t, y, z
 
 __all__ = ["slip_hybrid_view"]
 
@@ -25,7 +26,7 @@ def slip_hybrid_view(model: SlipModel) -> HybridModel:
     phi = sp.Symbol("phi", real=True)
     X = tuple(model.state)
     stance = Phase("stance", X, tuple(model.stance_field()), energy=model.energy())
-    flight = Phase("flight", X, tuple(model.flight_field()))
+    flight = Phase("flight", X, tuple(model.flight_field()), flow=tuple(model.flight_flow(t)))
     G = tuple(model.G_hat * sp.Matrix(X))
     params = tuple(Parameter(k, v, lo=0 if k in ("E0", "gamma", "I") else None, unit=_UNITS.get(k, ""),
                              doc=_DOCS.get(k, "pitch potential constant"), positive=k in ("E0", "gamma", "I"))
@@ -35,7 +36,7 @@ def slip_hybrid_view(model: SlipModel) -> HybridModel:
     return HybridModel(
         name=model.name or f"slip{model.dof}d", parameters=params, phases=(stance, flight),
         cycle=(Transition("stance", Guard("liftoff zeta = 1", y**2 + z**2 - 1, +1), target="flight"),
-               Transition("flight", Guard("touchdown z = cos(phi)", z - sp.cos(phi), -1))),
+               Transition("flight", Guard("touchdown z = cos(phi)", z - sp.cos(phi), -1, policy="phi"))),
         sections=(section,),
         reversors=(Reversor("G_hat (14)", "stance", G), Reversor("G_hat (18)", "flight", G)),
         policy=("phi",), doc=f"{model.dof}DoF SLIP (Section 2.4); run through its own engine",

@@ -1,0 +1,483 @@
+"""The touchdown map of any :class:`~symfactor.symbolic.models.hybrid.HybridModel` whose flight
+phase has a closed-form flow: its Jacobian determinant for any policy, the PDE of globally
+singular policies and the involution condition (Lemma 2), derived from the model's declarations.
+
+This is the model-generic form of what :mod:`symfactor.symbolic.flight_map` (eqs. (30), (31)),
+:mod:`symfactor.symbolic.characteristics` (PDE (40)) and :mod:`symfactor.symbolic.involution`
+(Lemma 2, Appendix A) derive for the SLIP; it reads everything from the model:
+
+* :func:`flight_phase` finds the transition whose phase declares a closed-form
+  :attr:`~symfactor.symbolic.models.hybrid.Phase.flow` ``x(t; x0)`` and whose guard
+  ``g(x, phi)`` uses a policy variable ``phi = phi(t, x0)``; ``x0`` (the phase's initial
+  state) gets the symbols ``<name>0`` (``z0``, ``zd0``, ...), the names a policy uses.  A model
+  without one raises :class:`~symfactor.symbolic.errors.NotApplicable` saying why.
+* :func:`general_determinant`: the touchdown map is :math:`F(x_0) = x(t_{TD}(x_0); x_0)` with
+  :math:`t_{TD}` defined implicitly by :math:`h(t, x_0) = g(x(t; x_0), \\phi(t, x_0)) = 0`.  By
+  the chain rule :math:`DF = \\partial_{x_0}x + \\dot x\\,\\nabla t_{TD}^\\top`; its determinant is
+  affine in :math:`\\nabla t_{TD}`, and the implicit function theorem
+  :math:`\\nabla t_{TD} = -\\nabla_{x_0}h/\\partial_t h` gives
+  :math:`\\det DF = N/\\partial_t h` at :math:`t = t_{TD}`.  ``N`` is linear in the partials of
+  the undefined policy: :math:`N = c\\,(L\\phi + b)` with :math:`L = \\partial_t + \\sum_v \\ell_v\\partial_{v}`
+  (normalised by the coefficient ``c`` of :math:`\\partial_t\\phi`).
+* :func:`det_touchdown_map` inserts a concrete policy; :func:`classify_singular` decides
+  :math:`L\\phi + b \\equiv 0` (globally singular, eq. (40)'s sufficient condition) or finds a
+  liftoff state whose computed touchdown has :math:`\\det DF \\ne 0`.
+* :func:`check_involution`: Lemma 2 for :math:`S = G\\circ F` with the phase's verified reversor
+  ``G``: :math:`h(G F(x_0), t_{TD}(x_0)) = 0` whenever :math:`h(x_0, t_{TD}) = 0`, decided
+  symbolically when the condition is identically zero (or equals :math:`\\pm h(x_0, t)`), else
+  tested at liftoff states with a computed touchdown (counterexample, numerical evidence, or
+  undecided), with :class:`~symfactor.symbolic.involution.InvolutionResult` as the result.
+
+For the SLIP view (:func:`~symfactor.symbolic.models.slip_view.slip_hybrid_view`) the determinant
+is taken on the full flight state ``(y, z, [theta,] yd, zd, [thetad])``; the horizontal
+coordinates decouple (block-triangular Jacobian), so for a policy of ``t, z0, zd0, theta0,
+thetad0`` it equals the reduced determinant of :mod:`symfactor.symbolic.flight_map` (tested).
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+
+import mpmath
+import sympy as sp
+
+from .errors import InvalidPolicy, NotApplicable
+from .models.hybrid import FLOW_TIME, Guard, HybridModel, Phase
+
+__all__ = ["FlightPhase", "flight_phase", "HybridDeterminant", "general_determinant", "insert_policy",
+           "det_touchdown_map", "touchdown_map", "HybridSingular", "classify_singular", "check_involution",
+           "touchdown_time"]
+
+t = FLOW_TIME
+
+
+# ----------------------------------------------------------------------------- structure
+@dataclass(frozen=True)
+class FlightPhase:
+    """The phase and guard a flight-map derivation works on (found by :func:`flight_phase`).
+
+    Attributes
+    ----------
+    model : str
+    phase : Phase
+        Declares the closed-form ``flow``.
+    guard : Guard
+        Ends the phase; uses the policy variable ``guard.policy``.
+    t_max : sympy.Expr
+        The transition's bound on the phase duration (parameters bound).
+    start : tuple of sympy.Symbol
+        ``x0``: one symbol ``<name>0`` per state variable.
+    flow : sympy.Matrix
+        ``x(t; x0)`` in ``t`` and ``start`` (parameters bound).
+    threshold : sympy.Expr
+        ``g(x(t; x0), phi)`` in ``t``, ``start`` and the policy symbol (parameters bound).
+    field_at_start : sympy.Matrix
+        The phase field at ``x0`` (parameters bound).
+    reversor : sympy.Matrix or None
+        A reversor of the phase (kind ``reversal``, verified for the bound parameters) acting on
+        ``start``; ``None`` without one.
+    reversor_name : str or None
+    """
+
+    model: str
+    phase: Phase
+    guard: Guard
+    t_max: sp.Expr
+    start: tuple
+    flow: sp.Matrix
+    threshold: sp.Expr
+    field_at_start: sp.Matrix
+    reversor: sp.Matrix | None
+    reversor_name: str | None
+
+    @property
+    def policy_symbol(self) -> sp.Symbol:
+        return self.guard.policy_symbol
+
+    @property
+    def variables(self) -> dict:
+        """Names a policy expression may use: ``t`` and the ``start`` symbols."""
+        return {"t": t, **{s.name: s for s in self.start}}
+
+    def apply_reversor(self, vec) -> sp.Matrix:
+        """``G(vec)`` for a vector in the order of ``start``."""
+        return self.reversor.subs(dict(zip(self.start, list(vec))), simultaneous=True)
+
+
+def flight_phase(model: HybridModel, *, need_reversor: bool = False) -> FlightPhase:
+    """The transition of ``model`` whose phase has a closed-form flow and whose guard has a policy
+    variable (the first such one in the cycle).
+
+    Raises
+    ------
+    NotApplicable
+        Saying why in one line: no phase with a closed-form flow, no guard with a policy variable
+        at the end of such a phase, a start-state name taken, or (``need_reversor``) no verified
+        reversal of that phase.
+    """
+    if not isinstance(model, HybridModel):
+        raise NotApplicable(type(model).__name__, "is not a HybridModel")
+    with_flow = [tr for tr in model.cycle if model.phase(tr.phase).flow is not None]
+    if not with_flow:
+        names = [ph.name for ph in model.phases]
+        raise NotApplicable(model.name, f"has no flight phase with a closed-form flow: its phases {names} declare no "
+                                        "`flow` (x(t; x0) in closed form), so the touchdown map and its determinant "
+                                        "cannot be derived symbolically")
+    chosen = [tr for tr in with_flow if tr.guard.policy is not None]
+    if not chosen:
+        tr = with_flow[0]
+        raise NotApplicable(model.name, f"has no policy variable in the guard {tr.guard.name!r} ending its closed-form "
+                                        f"phase {tr.phase!r}: declare the guard's policy variable (e.g. policy = "
+                                        "\"phi\" with phi(t, x0)) to derive the flight map for a policy")
+    tr = chosen[0]
+    ph = model.phase(tr.phase)
+    start = tuple(sp.Symbol(f"{s.name}0", real=True) for s in ph.state)
+    taken = {s.name for s in ph.state} | {p.name for p in model.parameters} | set(model.policy)
+    clash = [s.name for s in start if s.name in taken or s.name == "t"]
+    if clash:
+        raise NotApplicable(model.name, f"phase {ph.name!r}: the start-state name {clash[0]!r} (state name + '0') is "
+                                        "already a state, parameter or policy name; rename it")
+    subs = model.subs
+    to_start = dict(zip(ph.state, start))
+    flow = sp.Matrix([model.bind(e).subs(to_start, simultaneous=True) for e in ph.flow])
+    threshold = model.bind(tr.guard.function).subs(dict(zip(ph.state, flow)), simultaneous=True)
+    field0 = sp.Matrix([model.bind(e).subs(to_start, simultaneous=True) for e in ph.field])
+    G, gname = None, None
+    for r in model.verified_reversors():
+        if r.phase == ph.name and r.kind == "reversal" and r.holds:
+            G = sp.Matrix([sp.sympify(e).subs(subs).subs(to_start, simultaneous=True) for e in r.map])
+            gname = r.name
+            break
+    if need_reversor and G is None:
+        raise NotApplicable(model.name, f"has no time-reversal symmetry of its phase {ph.name!r} that holds for these "
+                                        "parameters (declare a reversor; it is verified), so Lemma 2 has no G to use")
+    return FlightPhase(model.name, ph, tr.guard, model.bind(tr.t_max), start, flow, threshold, field0, G, gname)
+
+
+# ----------------------------------------------------------------------------- determinant
+@dataclass(frozen=True)
+class HybridDeterminant:
+    """:math:`\\det DF` of the touchdown map for an arbitrary policy (:func:`general_determinant`).
+
+    Attributes
+    ----------
+    flight : FlightPhase
+    phi : sympy.Expr
+        The undefined policy ``phi(t, *start)``.
+    jacobian : sympy.Matrix
+        :math:`\\partial_{x_0}x + \\dot x\\,g^\\top` with gradient symbols ``g`` for
+        :math:`\\nabla t_{TD}`.
+    det_in_grad : sympy.Expr
+        Its determinant (affine in ``g``), the analogue of eq. (30).
+    grad : tuple of sympy.Symbol
+        The gradient symbols ``tTD_<start>``.
+    num, den : sympy.Expr
+        ``det = num/den`` at ``t = t_TD`` with ``den`` :math:`= \\partial_t h` (eq. (31) combined).
+    operator : tuple of (Symbol, Expr)
+        :math:`L = \\sum_w \\ell_w\\partial_w` over ``(t,) + start``, normalised so the
+        ``t``-coefficient is 1 when it is non-zero.
+    factor, inhomogeneous : sympy.Expr
+        ``num = factor * (L phi + inhomogeneous)``.
+    """
+
+    flight: FlightPhase
+    phi: sp.Expr
+    jacobian: sp.Matrix
+    det_in_grad: sp.Expr
+    grad: tuple
+    num: sp.Expr
+    den: sp.Expr
+    operator: tuple
+    factor: sp.Expr
+    inhomogeneous: sp.Expr
+
+    @property
+    def det(self) -> sp.Expr:
+        return self.num / self.den
+
+    def apply_operator(self, expr) -> sp.Expr:
+        """:math:`L\\,expr` (``expr`` in ``t`` and ``start``)."""
+        expr = sp.sympify(expr)
+        return sp.Add(*[c * sp.diff(expr, w) for w, c in self.operator]).doit()
+
+    def pde(self) -> str:
+        """The PDE of globally singular policies, ``L phi + b = 0``, as text."""
+        terms = [f"({sp.sstr(c)})*d{self.flight.guard.policy}/d{w}" for w, c in self.operator if c != 0]
+        if self.inhomogeneous != 0:
+            terms.append(f"({sp.sstr(self.inhomogeneous)})")
+        return " + ".join(terms) + " = 0"
+
+    def to_dict(self) -> dict:
+        return {"phase": self.flight.phase.name, "guard": self.flight.guard.name,
+                "policy_variable": self.flight.guard.policy, "start": [s.name for s in self.flight.start],
+                "det_in_grad_t_TD": sp.sstr(self.det_in_grad), "num": sp.sstr(self.num), "den": sp.sstr(self.den),
+                "operator": {w.name: sp.sstr(c) for w, c in self.operator}, "factor": sp.sstr(self.factor),
+                "inhomogeneous": sp.sstr(self.inhomogeneous), "pde": self.pde()}
+
+
+def _key(fp: FlightPhase):
+    return (fp.model, sp.srepr(fp.flow), sp.srepr(fp.threshold), fp.guard.policy)
+
+
+_DETERMINANTS: dict = {}
+
+
+def general_determinant(fp: FlightPhase) -> HybridDeterminant:
+    """Derive :math:`\\det DF` for an arbitrary policy (cached per flow and threshold).
+
+    Steps (SymPy): the Jacobian :math:`\\partial_{x_0}x(t; x_0) + \\dot x(t; x_0)\\,g^\\top`
+    with symbols ``g`` for :math:`\\nabla t_{TD}`; its determinant (Berkowitz) is affine in ``g``
+    (a rank-one update); :math:`g_v = -\\partial_v h/\\partial_t h` (implicit function theorem
+    on the threshold) gives ``num/den``; the coefficients of the policy's partials in ``num`` are
+    the operator of the PDE.
+
+    Raises
+    ------
+    NotApplicable
+        If the numerator is not linear in the policy's partials (it always is for a guard
+        ``g(x, phi)``; a failure means the derivation could not be brought to that form).
+    """
+    key = _key(fp)
+    hit = _DETERMINANTS.get(key)
+    if hit is not None:
+        return hit
+    X0 = fp.start
+    Phi = sp.Function(fp.guard.policy, real=True)(t, *X0)
+    h = fp.threshold.subs(fp.policy_symbol, Phi)
+    g = tuple(sp.Symbol(f"tTD_{v.name}", real=True) for v in X0)
+    J = fp.flow.jacobian(sp.Matrix(X0)) + sp.diff(fp.flow, t) * sp.Matrix([list(g)])
+    d = sp.expand(J.det(method="berkowitz"))
+    a0 = d.subs({gv: 0 for gv in g})
+    a = [sp.diff(d, gv) for gv in g]
+    if any(sp.diff(ai, gv) != 0 for ai in a for gv in g):  # pragma: no cover - rank one: affine in g
+        raise NotApplicable(fp.model, "touchdown-map determinant is not affine in grad t_TD")
+    den = sp.expand(sp.diff(h, t))
+    num = sp.expand(a0 * den - sum(ai * sp.diff(h, v) for ai, v in zip(a, X0)))
+    ws = (t,) + X0
+    coeffs = [(w, sp.expand(num.coeff(sp.Derivative(Phi, w)))) for w in ws]
+    rest = sp.expand(num - sum(c * sp.Derivative(Phi, w) for w, c in coeffs))
+    if any(rest.has(sp.Derivative(Phi, w)) for w in ws):
+        raise NotApplicable(fp.model, "touchdown-map determinant is not linear in the policy's partials")
+    factor = next((c for w, c in coeffs if c != 0), sp.Integer(1))
+    operator = tuple((w, sp.simplify(c / factor)) for w, c in coeffs)
+    inhom = sp.simplify(rest / factor)
+    out = HybridDeterminant(fp, Phi, J, d, g, num, den, operator, sp.factor(factor), inhom)
+    _DETERMINANTS[key] = out
+    return out
+
+
+def insert_policy(hd: HybridDeterminant, expr: sp.Expr, form: sp.Expr) -> sp.Expr:
+    """``form`` with the undefined policy and its partials replaced by those of ``expr``."""
+    reps = {sp.Derivative(hd.phi, w): sp.diff(expr, w) for w in (t,) + hd.flight.start}
+    return sp.sympify(form).subs(reps).subs(hd.phi, expr)
+
+
+def _check_policy(fp: FlightPhase, expr) -> sp.Expr:
+    expr = sp.sympify(expr)
+    extra = expr.free_symbols - set(fp.variables.values())
+    if extra:
+        raise InvalidPolicy(f"policy {sp.sstr(expr)} uses {sorted(map(str, extra))}; the flight phase "
+                            f"{fp.phase.name!r} of {fp.model} gives it {sorted(fp.variables)} (and the model parameters)")
+    return expr
+
+
+def det_touchdown_map(fp: FlightPhase, expr) -> sp.Expr:
+    """:math:`\\det DF` for the concrete policy ``expr(t, x0)`` (evaluate at ``t = t_TD(x0)``)."""
+    expr = _check_policy(fp, expr)
+    hd = general_determinant(fp)
+    return insert_policy(hd, expr, hd.num) / insert_policy(hd, expr, hd.den)
+
+
+def touchdown_map(fp: FlightPhase) -> sp.Matrix:
+    """:math:`F(x_0) = x(t_{TD}(x_0); x_0)` with :math:`t_{TD}` an undefined function of ``x0``."""
+    T = sp.Function("t_TD", real=True)(*fp.start)
+    return fp.flow.subs(t, T)
+
+
+# ----------------------------------------------------------------------------- numeric touchdown
+def _candidates(fp: FlightPhase, n: int = 16, seed: int = 2004) -> list[dict]:
+    """Deterministic rational start states, every coordinate in ``[1/10, 9/10]``."""
+    rng = random.Random(seed)
+    return [{s: sp.Rational(rng.randint(100, 900), 1000) for s in fp.start} for _ in range(n)]
+
+
+def touchdown_time(fp: FlightPhase, expr, state: dict, *, dps: int = 30, grid: int = 2000):
+    """First crossing ``t > 0`` of the threshold with the concrete policy, in the guard's direction.
+
+    A sign scan of :math:`h(t) = g(x(t; x_0), \\phi(t, x_0))` on ``(0, min(t_max, 20)]`` (the root
+    at ``t = 0`` is skipped: the scan starts just after it and needs the sign before a crossing,
+    ``h > 0`` for direction -1, ``h < 0`` for +1), refined by bisection (``mpmath.findroot``,
+    Anderson) at ``dps`` digits (scoped).
+
+    Returns
+    -------
+    mpf or None
+        ``None`` when there is no crossing in the window or ``h`` is not real on it.
+    """
+    h = fp.threshold.subs(fp.policy_symbol, expr).subs(state)
+    f = sp.lambdify(t, h, modules="mpmath")
+    with mpmath.mp.workdps(dps):
+        end = mpmath.mpf(min(float(fp.t_max), 20.0))
+        sgn = -fp.guard.direction
+
+        def val(x):
+            v = f(x)
+            if isinstance(v, mpmath.mpc):
+                if abs(v.imag) > mpmath.mpf(10) ** (-dps + 5):
+                    raise ValueError("not real")
+                v = v.real
+            return v
+
+        try:
+            a = end / (50 * grid)
+            fa = val(a)
+            if not sgn * fa > 0:
+                return None
+            for i in range(1, grid + 1):
+                b = end * i / grid
+                fb = val(b)
+                if not sgn * fb > 0:
+                    return +mpmath.findroot(val, (a, b), solver="anderson")
+                a, fa = b, fb
+        except (ValueError, ZeroDivisionError, TypeError):
+            return None
+    return None
+
+
+# ----------------------------------------------------------------------------- globally singular
+@dataclass(frozen=True)
+class HybridSingular:
+    """Outcome of :func:`classify_singular` (the JSON keys of ``derive singular``)."""
+
+    globally_singular: bool
+    residual: sp.Expr
+    counterexample: dict | None
+    proof: str
+    pde: str
+
+    def to_json(self) -> dict:
+        return {"globally_singular": self.globally_singular, "residual": sp.sstr(self.residual),
+                "counterexample": self.counterexample, "proof": self.proof, "pde": self.pde}
+
+
+def classify_singular(fp: FlightPhase, expr, *, dps: int = 30) -> HybridSingular:
+    """Is the touchdown map of the policy ``expr`` globally singular (:math:`\\det DF \\equiv 0`)?
+
+    The residual :math:`L\\phi + b` is simplified: identically zero is a proof (the sufficient
+    condition of the PDE, as eq. (40) for the SLIP; a vanishing ``factor`` is not used).
+    Otherwise, at rational start states (:func:`_candidates`) the touchdown time is computed
+    (:func:`touchdown_time`) and :math:`\\det DF` evaluated there: a non-zero value is a
+    counterexample.  Without any touchdown, a point where the residual is non-zero is reported
+    with ``t_is_touchdown: false``.
+    """
+    expr = _check_policy(fp, expr)
+    hd = general_determinant(fp)
+    residual = sp.simplify(hd.apply_operator(expr) + hd.inhomogeneous)
+    if residual == 0:
+        return HybridSingular(True, sp.Integer(0), None,
+                              "L phi + b simplifies to 0 identically, so det DF = factor (L phi + b) / dh/dt = 0 for "
+                              "every start state", hd.pde())
+    det = det_touchdown_map(fp, expr)
+    names = [s.name for s in fp.start]
+    with mpmath.mp.workdps(dps):
+        for state in _candidates(fp):
+            T = touchdown_time(fp, expr, state, dps=dps)
+            if T is None:
+                continue
+            vals = {**state, t: sp.Float(mpmath.nstr(T, dps), dps)}
+            d, r = sp.N(det.subs(vals), dps), sp.N(residual.subs(vals), dps)
+            if d.is_real and abs(d) > 1e-12:
+                return HybridSingular(False, residual, {
+                    **{n: str(state[s]) for n, s in zip(names, fp.start)}, "t": mpmath.nstr(T, 20),
+                    "t_is_touchdown": True, "residual": sp.sstr(sp.N(r, 15)), "det": sp.sstr(sp.N(d, 15))},
+                    "L phi + b is not identically zero; det DF != 0 at the counterexample's computed touchdown",
+                    hd.pde())
+        for state in _candidates(fp):
+            for tt in (sp.Rational(1, 2), sp.Rational(6, 5), sp.Integer(2)):
+                r = sp.N(residual.subs({**state, t: tt}), dps)
+                if r.is_real and abs(r) > 1e-12:
+                    return HybridSingular(False, residual, {
+                        **{n: str(state[s]) for n, s in zip(names, fp.start)}, "t": str(tt), "t_is_touchdown": False,
+                        "residual": sp.sstr(sp.N(r, 15))},
+                        "L phi + b is not identically zero (no touchdown found at the candidate states; the residual "
+                        "is non-zero at the point given)", hd.pde())
+    return HybridSingular(False, residual, None, "L phi + b is not shown to vanish and no point with a non-zero value "
+                                                 "was found: undecided", hd.pde())
+
+
+# ----------------------------------------------------------------------------- involution (Lemma 2)
+def check_involution(fp: FlightPhase, expr, *, dps: int = 30):
+    """Lemma 2 for :math:`S = G\\circ F` on the flight phase with the concrete policy ``expr``.
+
+    The condition is :math:`c(x_0, t) = h(G\\,x(t; x_0), t)` (``h`` the threshold with the
+    policy, ``G`` the phase's verified reversor), required to vanish at :math:`t = t_{TD}(x_0)`.
+    Proved when ``c`` simplifies to 0 or to :math:`\\pm h(x_0, t)` (then it vanishes wherever the
+    threshold does); otherwise evaluated at rational start states with a computed touchdown:
+    a residual above :math:`10^{-dps/2}` refutes it (counterexample), all below is numerical
+    evidence, none usable is undecided.  The generic route knows no side conditions of a
+    model's section (such as the SLIP's toe ahead of the hip); every start state with a
+    touchdown counts.
+
+    Returns
+    -------
+    symfactor.symbolic.involution.InvolutionResult
+    """
+    from .involution import InvolutionResult
+
+    if fp.reversor is None:
+        raise NotApplicable(fp.model, f"has no time-reversal symmetry of its phase {fp.phase.name!r} that holds for "
+                                      "these parameters, so Lemma 2 has no G to use")
+    expr = _check_policy(fp, expr)
+    X0 = list(fp.start)
+    h0 = fp.threshold.subs(fp.policy_symbol, expr)            # h(x0, t)
+    x1 = fp.apply_reversor(fp.flow)                           # G x(t; x0)
+
+    def h_at(x):
+        return h0.subs(dict(zip(X0, list(x))), simultaneous=True)
+
+    cond = h_at(x1)
+    simple = sp.simplify(cond)
+    for sign, how in ((0, "identically"), (1, "as -h(x0, t)"), (-1, "as h(x0, t)")):
+        if sp.simplify(simple + sign * h0) == 0:
+            return InvolutionResult(True, simple, None,
+                                    f"proved: the Lemma 2 condition h(G x(t; x0), t) vanishes {how}, so it is zero "
+                                    f"wherever the threshold is (G = {fp.reversor_name}).", True)
+    tol = mpmath.mpf(10) ** (-(dps // 2))
+    valid, worst, tried = 0, mpmath.mpf(0), 0
+    names = [s.name for s in fp.start]
+    cond_fn = sp.lambdify([t] + X0, cond, modules="mpmath")
+    with mpmath.mp.workdps(dps):
+        for state in _candidates(fp):
+            tried += 1
+            T = touchdown_time(fp, expr, state, dps=dps)
+            if T is None:
+                continue
+            try:
+                r = cond_fn(T, *[mpmath.mpf(state[s].p) / state[s].q for s in X0])
+            except (ValueError, ZeroDivisionError, TypeError):
+                continue
+            if isinstance(r, mpmath.mpc):
+                if abs(r.imag) > tol:
+                    continue
+                r = r.real
+            valid += 1
+            worst = max(worst, abs(r))
+            if abs(r) > tol:
+                ce = {**{n: str(state[s]) for n, s in zip(names, fp.start)}, "t_TD": mpmath.nstr(T, dps),
+                      "residual": mpmath.nstr(r, dps)}
+                return InvolutionResult(False, simple, ce,
+                                        f"refuted: at the start state {ce} the computed touchdown time (dps={dps}) does "
+                                        f"not solve the threshold at S(x0) = {fp.reversor_name} F(x0).", True,
+                                        {"tried": tried, "valid": valid, "tolerance": mpmath.nstr(tol, 3),
+                                         "max_abs_residual": mpmath.nstr(worst, 5)})
+        evidence = {"tried": tried, "valid": valid, "tolerance": mpmath.nstr(tol, 3),
+                    "max_abs_residual": mpmath.nstr(worst, 5) if valid else None}
+    if valid == 0:
+        return InvolutionResult(False, simple, None,
+                                f"undecided: the condition does not simplify to zero and none of the {tried} candidate "
+                                "start states has a touchdown in the window; nothing proved.", False, evidence)
+    return InvolutionResult(True, simple, None,
+                            f"numerical evidence only: the condition does not simplify to zero, but its residual is "
+                            f"below {mpmath.nstr(tol, 3)} at all {valid} of {tried} start states with a touchdown; "
+                            "not proved.", False, evidence)

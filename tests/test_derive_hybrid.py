@@ -1,0 +1,196 @@
+"""The generic flight-map route (symbolic/hybrid_flight_map.py) against the SLIP route and numerics.
+
+* the SLIP view (closed-form flow (17), guard z - cos(phi) with the policy variable phi) through
+  the generic route gives the same det D F and the same PDE residual as symbolic/flight_map.py and
+  symbolic/characteristics.py for (49) and (44) (differences simplified to 0; independent
+  derivations: reduced 2x2 vs full 4x4 / 6x6 state, gradient symbols vs undefined t_TD);
+* the determinant of a TOML SLIP variant (cubic spring) equals a finite-difference Jacobian of
+  its touchdown map computed here with an mpmath root of the threshold (independent numerics);
+* a wrong declared flow is refused; lls / oscillator answer in one line with exit 2.
+"""
+
+from pathlib import Path
+
+import mpmath
+import pytest
+import sympy as sp
+
+from symfactor.proofs import cli
+from symfactor.symbolic.errors import InvalidModel, NotApplicable
+from symfactor.symbolic.hybrid_flight_map import (check_involution, classify_singular, det_touchdown_map,
+                                                  flight_phase, general_determinant)
+from symfactor.symbolic.models import builtin_model, slip2d, slip3d, t, theta0, z0, zd0
+from symfactor.symbolic.models.hybrid import Phase, real_symbols
+from symfactor.symbolic.models.model_file import ModelFileError, load_model_file, model_from_toml
+from symfactor.symbolic.policy import constant_angle, rhex
+
+DATA = Path(__file__).resolve().parent / "data"
+CUBIC = DATA / "slip2d_cubic_policy.toml"
+POL49 = "14*t + k*acos(z0) + pi"
+
+
+def _run(capsys, argv):
+    code = cli.main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("name, policy", [
+    ("slip2d", rhex(14, sp.Rational(1, 2), sp.pi)), ("slip2d", rhex(14, 1, sp.pi)),
+    ("slip2d", constant_angle(sp.Rational(6, 5))), ("slip3d", rhex(14, 2, sp.pi))])
+def test_slip_view_det_equals_the_slip_route(name, policy):
+    from symfactor.symbolic.flight_map import det_flight_map
+
+    slip = slip2d() if name == "slip2d" else slip3d()
+    fp = flight_phase(builtin_model(name))
+    expr = policy.bound(slip)
+    assert sp.simplify(det_flight_map(slip, policy) - det_touchdown_map(fp, expr)) == 0
+
+
+@pytest.mark.parametrize("policy", [rhex(14, sp.Rational(1, 2), sp.pi), rhex(14, 1, sp.pi),
+                                    constant_angle(sp.Rational(6, 5))])
+def test_slip_view_pde_equals_the_slip_route(policy):
+    from symfactor.symbolic.characteristics import classify_singular as slip_classify
+
+    fp = flight_phase(builtin_model("slip2d"))
+    ours = classify_singular(fp, policy.bound(slip2d()))
+    theirs = slip_classify(slip2d(), policy)
+    assert ours.globally_singular == theirs.globally_singular
+    assert sp.simplify(ours.residual - theirs.residual) == 0
+    if not ours.globally_singular:  # the counterexample's det is non-zero at a computed touchdown
+        assert ours.counterexample["t_is_touchdown"] and abs(float(ours.counterexample["det"])) > 1e-12
+
+
+@pytest.mark.parametrize("name, dof", [("slip2d", 2), ("slip3d", 3)])
+def test_operator_is_eq40_plus_the_decoupled_horizontal_term(name, dof):
+    from symfactor.symbolic.characteristics import pde_operator
+
+    hd = general_determinant(flight_phase(builtin_model(name)))
+    op = {w.name: c for w, c in hd.operator}
+    for v, c in pde_operator(dof).coefficients:
+        assert sp.simplify(op[v.name] - c) == 0, v
+    assert sp.simplify(op["y0"] + sp.Symbol("yd0", real=True)) == 0 and op["yd0"] == 0
+    assert hd.inhomogeneous == 0
+    assert sp.simplify(hd.factor - sp.sin(hd.phi)) == 0
+
+
+def _touchdown(h, lo=mpmath.mpf("1e-6"), step=mpmath.mpf("0.01")):
+    """First downward root of h (an mpmath function of t) after lo, by a scan and findroot (test-own)."""
+    a = lo
+    while a < 20:
+        b = a + step
+        if h(a) > 0 >= h(b):
+            return mpmath.findroot(h, (a, b), solver="illinois")
+        a = b
+    raise AssertionError("no touchdown")
+
+
+def test_toml_cubic_variant_det_equals_finite_differences():
+    model = load_model_file(CUBIC)
+    fp = flight_phase(model)
+    assert "gamma3" in sp.sstr(model.phase("stance").field)  # a different leg spring law
+    k = sp.Rational(1, 2)
+    expr = 14 * t + k * sp.acos(z0) + sp.pi
+    det = det_touchdown_map(fp, expr)
+    x0 = [mpmath.mpf(v) for v in ("0.1", "0.9", "0.4", "0.5")]  # y0, z0, yd0, zd0
+    with mpmath.workdps(40):
+        def F(x):
+            y, zz, yd, zdd = x
+            T = _touchdown(lambda s: zz + zdd * s - s**2 / 2 - mpmath.cos(14 * s + mpmath.mpf(k) * mpmath.acos(zz) + mpmath.pi))
+            return [y + yd * T, zz + zdd * T - T**2 / 2, yd, zdd - T], T
+
+        eps = mpmath.mpf("1e-12")
+        cols = []
+        for j in range(4):
+            xp, xm = list(x0), list(x0)
+            xp[j] += eps
+            xm[j] -= eps
+            cols.append([(a - b) / (2 * eps) for a, b in zip(F(xp)[0], F(xm)[0])])
+        fd = mpmath.det(mpmath.matrix(cols).T)
+        T = F(x0)[1]
+        sym = sp.N(det.subs({t: sp.Float(str(T), 40), **{s: sp.Rational(str(v)) for s, v in zip(fp.start, x0)}}), 30)
+        assert abs(fd - mpmath.mpf(str(sym))) < mpmath.mpf("1e-15")
+        assert abs(fd - 1) > mpmath.mpf("1e-3")  # k != 1: not volume preserving, a non-trivial check
+
+
+def test_toml_cubic_variant_cli_det_is_the_slip_flight_det(capsys):
+    import json
+
+    from symfactor.symbolic.flight_map import det_flight_map
+
+    code, out, err = _run(capsys, ["derive", "det", "--model", str(CUBIC), "--policy", POL49, "--param", "k=1/2",
+                                   "--json"])
+    assert code == 0, err
+    obj = json.loads(out)
+    assert obj["route"] == "generic" and obj["det_at_symmetric_fixed_point"] is None
+    from symfactor.symbolic.expressions import parse_expression
+
+    names = {"t": t, "z0": z0, "zd0": zd0}
+    got = parse_expression(obj["det"], names)
+    # the flight-map determinant does not see the leg spring: the SLIP's for the same policy
+    assert sp.simplify(got - det_flight_map(slip2d(), rhex(14, sp.Rational(1, 2), sp.pi))) == 0
+
+
+def test_involution_generic_agrees_with_the_slip_route():
+    from symfactor.symbolic.involution import check_flight_involution
+
+    fp = flight_phase(load_model_file(CUBIC), need_reversor=True)
+    good = check_involution(fp, 14 * t + sp.acos(z0) + sp.pi)
+    bad = check_involution(fp, 14 * t + sp.acos(z0) / 2 + sp.pi)
+    assert good.involution and good.status == "numerical evidence" and good.evidence["valid"] > 0
+    assert not bad.involution and bad.status == "refuted" and bad.counterexample is not None
+    assert check_flight_involution(slip2d(), rhex(14, sp.Rational(1, 2), sp.pi)).status == "refuted"
+
+
+def test_singular_and_involution_cli(capsys):
+    import json
+
+    code, out, err = _run(capsys, ["derive", "singular", "--model", str(CUBIC), "--policy", "6/5", "--json"])
+    assert code == 0, err
+    assert json.loads(out)["globally_singular"] is True
+    code, out, err = _run(capsys, ["derive", "involution", "--model", str(CUBIC), "--policy", POL49, "--param",
+                                   "k=1/2", "--json"])
+    assert code == 0, err
+    assert json.loads(out)["status"] == "refuted"
+
+
+def test_wrong_declared_flow_is_refused(capsys, tmp_path):
+    x, v = real_symbols(["x", "v"])
+    with pytest.raises(InvalidModel, match="phases.osc.flow"):
+        Phase("osc", (x, v), (v, -x), flow=(x * sp.cos(t) + v * sp.sin(t), v * sp.cos(t) + x * sp.sin(t)))
+    with pytest.raises(InvalidModel, match="flow\\(0\\) = x0"):
+        Phase("osc", (x, v), (v, -x), flow=(x * sp.cos(t) + v * sp.sin(t) + 1, v * sp.cos(t) - x * sp.sin(t) - t))
+    ok = Phase("osc", (x, v), (v, -x), flow=(x * sp.cos(t) + v * sp.sin(t), v * sp.cos(t) - x * sp.sin(t)))
+    assert ok.flow is not None
+    bad = CUBIC.read_text().replace('"z + zd*t - t^2/2"', '"z + zd*t - t^2"')
+    with pytest.raises(ModelFileError, match="phases\\[1\\].flow"):
+        model_from_toml(bad, "bad.toml")
+    path = tmp_path / "bad.toml"
+    path.write_text(bad)
+    code, out, err = _run(capsys, ["derive", "det", "--model", str(path), "--policy", "t"])
+    assert code == 2 and out == "" and len(err.strip().splitlines()) == 1 and "phases[1].flow" in err
+
+
+@pytest.mark.parametrize("name", ["lls", "oscillator"])
+@pytest.mark.parametrize("what", ["det", "singular", "involution"])
+def test_models_without_a_closed_form_flight_answer_in_one_line(capsys, name, what):
+    code, out, err = _run(capsys, ["derive", what, "--model", name, "--policy", "t"])
+    assert code == 2 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and f"model '{name}' has no flight phase with a closed-form flow" in lines[0]
+
+
+def test_flow_without_policy_variable_says_why():
+    text = CUBIC.read_text().replace('guard = "z - cos(phi)"', 'guard = "z - cos(6/5)"').replace('policy = "phi"\n', "")
+    with pytest.raises(NotApplicable, match="has no policy variable in the guard 'touchdown'"):
+        flight_phase(model_from_toml(text, "nopolicy.toml"))
+
+
+def test_bad_policy_names_are_refused(capsys):
+    code, out, err = _run(capsys, ["derive", "det", "--model", str(CUBIC), "--policy", "theta0 + t"])
+    assert code == 2 and "theta0" in err and len(err.strip().splitlines()) == 1
+    code, out, err = _run(capsys, ["derive", "det", "--model", str(CUBIC), "--policy", "t", "--param", "kk=1"])
+    assert code == 2 and "kk" in err
+    code, out, err = _run(capsys, ["derive", "det", "--model", str(CUBIC), "--policy", "t", "--E0", "2"])
+    assert code == 2 and "--E0" in err
+    assert theta0 not in flight_phase(load_model_file(CUBIC)).variables.values()
