@@ -19,7 +19,8 @@ __all__ = [
     "eq30", "eq31", "TEX_30", "TEX_30_2DOF", "TEX_31", "TEX_33", "RELATION_SIGN", "tex_relation",
     "eigenvalues_dr2", "TEX_EIGENVALUES", "TEX_35", "eq50", "eq50_lower_bound", "TEX_50", "TEX_50_K",
     "TEX_APPENDIX_A_K1", "OPERATOR_40", "OPERATOR_40_OVERDOT", "TEX_40", "TEX_40_NECESSITY", "INVARIANTS_41_42",
-    "TEX_41_42", "TEX_43", "CATALOGUE_SINGULAR", "TEX_331",
+    "TEX_41_42", "TEX_43", "CATALOGUE_SINGULAR", "TEX_331", "G1_14", "TEX_14", "TEX_14_HYPOTHESIS", "PAIR_18",
+    "TEX_18_SET", "TEX_18",
 ]
 
 
@@ -106,3 +107,15 @@ TEX_43 = r"t_{TD} = t_A + \tau(z_A, \theta_A, \dot\theta_A)"
 #: Section 3.3.1's classification of the catalogue: globally singular (True) or not.
 CATALOGUE_SINGULAR = {"(44)": True, "(45)": True, "(46)": True, "(47)": True, "(52)": True}
 TEX_331 = r"\phi = \Phi(t - t_A, z_A)\ \text{requires}\ \dot z_0\ \text{unless}\ \phi = \text{const}"
+
+
+# ------------------------------------------------------------------ Section 2.4.2: eqs. (14), (18)
+#: The diagonal of (14), the stance time reversal G_1.
+G1_14 = (-1, 1, -1, 1, -1, 1)
+TEX_14 = r"\hat G_1 = \mathrm{diag}(-1, 1, -1, 1, -1, 1)"
+#: The text before (14) cites P3 for the symmetry.
+TEX_14_HYPOTHESIS = r"\text{``Using P3, } \hat f_1 \text{ admits (14)''}"
+#: (18) as printed, diag(-+1, 1, -+1, +-1, -1, +-1): the two sign patterns.
+PAIR_18 = frozenset({(-1, 1, -1, 1, -1, 1), (1, 1, 1, -1, -1, -1)})
+TEX_18_SET = r"\{\mathrm{diag}(\mp 1, 1, \mp 1, \pm 1, -1, \pm 1)\}"
+TEX_18 = r"\hat G_2^\mp = \mathrm{diag}(\mp 1, 1, \mp 1, \pm 1, -1, \pm 1)"

@@ -15,7 +15,8 @@ function by random concrete polynomials (an independent route guarding against a
 simplification).
 
 :func:`diagonal_time_reversals` solves (7) over all ``2**n`` diagonal sign matrices; the
-registered derivations compare the solution sets with what the paper prints in (14) and (18).
+registered derivations return the solution sets for the stance (13) and flight (16) fields
+(compared with the printed (14), (18) by :mod:`symfactor.proofs.findings_symmetry`).
 """
 
 from __future__ import annotations
@@ -28,14 +29,14 @@ from dataclasses import dataclass
 import mpmath
 import sympy as sp
 
-from .derivation import Derivation, Equation, Finding, identity_holds, register
+from .derivation import Derivation, Equation, identity_holds, register
 from .errors import InvalidParameter
-from .derivation import finding_verdict
 from .models import SlipModel, slip2d, slip3d, t, theta, y, z
 from .zero import simplify_residual
 
 __all__ = [
     "SymmetryCheck",
+    "diag_latex",
     "check_time_reversal",
     "check_flow_symmetry",
     "diagonal_time_reversals",
@@ -302,7 +303,8 @@ _RANGES3 = [(-0.7, 0.7), (0.5, 1.2), (-0.5, 0.5), (-1, 1), (-1, 1), (-1, 1)]
 _RANGES2 = [(-0.7, 0.7), (0.5, 1.2), (-1, 1), (-1, 1)]
 
 
-def _diag_latex(signs) -> str:
+def diag_latex(signs) -> str:
+    """``\\mathrm{diag}(1, -1, ...)`` for a tuple of signs."""
     return r"\mathrm{diag}(" + ", ".join("1" if s > 0 else "-1" for s in signs) + ")"
 
 
@@ -333,7 +335,7 @@ def derive_stance_symmetry() -> Derivation:
     # The full diagonal solution set for the stance field with a generic P2 potential.
     sols3 = diagonal_time_reversals(gen3.stance_field(), gen3.state, ranges=_RANGES3)
     steps.append("All diagonal involutions solving (7) for (13) with a generic P2 potential: $"
-                 + r",\ ".join(_diag_latex(s) for s in sols3) + "$.")
+                 + r",\ ".join(diag_latex(s) for s in sols3) + "$.")
     # P3 is not needed: a P2 potential that does not vanish on zeta = 1.
     p2_only = generic_stance_model(3, V=(y**2 + z**2) * (1 + theta**2) + z)
     p2_suffices = bool(check_time_reversal(p2_only.stance_field(), p2_only.state, G3, ranges=_RANGES3))
@@ -341,29 +343,11 @@ def derive_stance_symmetry() -> Derivation:
     p3_only = generic_stance_model(3, V=(sp.sqrt(y**2 + z**2) - 1) * (1 + y))
     p3_fails = not check_time_reversal(p3_only.stance_field(), p3_only.state, G3, ranges=_RANGES3).holds
     proved &= p3_fails
-    printed_pair = {(-1, 1, -1, 1, -1, 1), (1, 1, 1, -1, -1, -1)}  # (18) as printed: diag(∓1, 1, ∓1, ±1, −1, ±1)
-    proved &= set(sols3) == printed_pair
-    g1_holds = bool(c3) and bool(c2) and tuple(G3.diagonal()) == (-1, 1, -1, 1, -1, 1) and not cb.holds
-    findings = (
-        Finding("eq. (14)", r"\hat G_1 = \mathrm{diag}(-1, 1, -1, 1, -1, 1)",
-                r"\hat G_1 = \mathrm{diag}(-1, 1, -1, 1, -1, 1)", finding_verdict(g1_holds),
-                "Proved for a generic P2 potential (U undefined); fails for V + y z."),
-        Finding("Section 2.4.2, text before (14)", r"\text{``Using P3, } \hat f_1 \text{ admits (14)''}",
-                r"\text{(14) follows from P2 alone}",
-                # the text cites the wrong hypothesis when P2 alone suffices and P3 alone does not
-                finding_verdict(not (p2_suffices and p3_fails)),
-                "The symmetry (14) uses only P2: it holds for the P2 potential (y^2+z^2)(1+theta^2)+z, "
-                "which violates P3, and fails for the P3 potential (zeta-1)(1+y), which violates P2. "
-                "The text should cite P2."),
-        Finding("eqs. (14), (18)", r"\{\mathrm{diag}(\mp 1, 1, \mp 1, \pm 1, -1, \pm 1)\}",
-                r"\{" + r",\ ".join(_diag_latex(s) for s in sols3) + r"\}", finding_verdict(set(sols3) == printed_pair),
-                "For a generic P2 potential the stance field admits exactly two diagonal involutive "
-                "time reversals: (14) and the plain velocity reversal diag(1,1,1,-1,-1,-1) (valid for "
-                "every potential). This two-element set is exactly what (18) prints for the FLIGHT field, where the true set has four elements (see the flight derivation). Only (14) maps the liftoff side y > 0 to the touchdown side y < 0 "
-                "of the section (20), which is why it is the one used."),
-    )
+    data = {"holds_3dof": bool(c3), "holds_2dof": bool(c2), "holds_broken": bool(cb.holds),
+            "G1_diagonal": tuple(int(g) for g in G3.diagonal()), "solutions_3dof": tuple(sols3),
+            "p2_suffices": p2_suffices, "p3_fails": p3_fails}
     return Derivation("time_reversal_stance", "Time-reversal symmetry of the stance field",
-                      ("(7)", "(13)", "(14)"), tuple(steps), c3.residual, proved, findings)
+                      ("(7)", "(13)", "(14)"), tuple(steps), c3.residual, proved, data=data)
 
 
 @register("time_reversal_flight")
@@ -383,25 +367,14 @@ def derive_flight_symmetries() -> Derivation:
         Equation(r"D_xG\,\hat f_2 + \hat f_2\circ G", cond, "(7)"),
         "Hence $s_4 = -s_1$, $s_5 = -1$ (so $s_2 = 1$), $s_6 = -s_3$, with the pairs "
         "$(s_1, s_4)$ and $(s_3, s_6)$ chosen independently. Enumerating all 64 sign matrices:",
-        "$" + r",\ ".join(_diag_latex(v) for v in sols3) + "$ (3DoF); $"
-        + r",\ ".join(_diag_latex(v) for v in sols2) + "$ (2DoF).",
+        "$" + r",\ ".join(diag_latex(v) for v in sols3) + "$ (3DoF); $"
+        + r",\ ".join(diag_latex(v) for v in sols2) + "$ (2DoF).",
     ]
-    printed = {(-1, 1, -1, 1, -1, 1), (1, 1, 1, -1, -1, -1)}
-    derived = set(sols3)
-    expected_pattern = {(a, 1, b, -a, -1, -b) for a in (1, -1) for b in (1, -1)}
-    proved = derived == expected_pattern and printed <= derived and set(sols2) == {(1, 1, -1, -1), (-1, 1, 1, -1)}
-    findings = (
-        Finding("eq. (18)", r"\hat G_2^\mp = \mathrm{diag}(\mp 1, 1, \mp 1, \pm 1, -1, \pm 1)",
-                r"\mathrm{diag}(s_y, 1, s_\theta, -s_y, -1, -s_\theta),\ s_y, s_\theta\in\{\pm1\}",
-                finding_verdict(printed == derived),
-                "Solving (7) for the flight field gives FOUR diagonal involutive time reversals: the "
-                "y/ydot and theta/thetadot sign pairs are independent. (18) lists only the two with "
-                "s_y = s_theta; it misses diag(-1,1,1,1,-1,-1) and diag(1,1,-1,-1,-1,1). The z sign "
-                "must be +1 and the zdot sign -1 (gravity). The choice (14) = G_2^- is among them, so "
-                "the paper's later use is unaffected. In 2DoF the two printed ones are all."),
-    )
+    # the pattern read off the condition (7) above: s4 = -s1, s2 = 1, s5 = -1, s6 = -s3
+    pattern = {(a, 1, b, -a, -1, -b) for a in (1, -1) for b in (1, -1)}
+    proved = set(sols3) == pattern and set(sols2) == {(1, 1, -1, -1), (-1, 1, 1, -1)}
     return Derivation("time_reversal_flight", "Time-reversal symmetries of the flight field",
-                      ("(7)", "(16)", "(18)"), tuple(steps), tuple(sols3), proved, findings)
+                      ("(7)", "(16)", "(18)"), tuple(steps), tuple(sols3), proved)
 
 
 @register("flight_flow_symmetry")

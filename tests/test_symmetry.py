@@ -6,6 +6,7 @@ import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from symfactor.proofs.findings import findings
 from symfactor.symbolic.derivation import get
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models import slip2d, slip3d, t, theta, y, z
@@ -115,10 +116,10 @@ def test_theorem3_nonlinear_involution():
 def test_registered_derivations_are_proved_with_findings():
     for key in ("time_reversal_stance", "time_reversal_flight", "flight_flow_symmetry", "involution_jacobian"):
         assert get(key).proved, key
-    verdicts = [f.verdict for f in get("time_reversal_flight").findings]
+    verdicts = [f.verdict for f in findings("time_reversal_flight")]
     assert verdicts == ["discrepancy"]
     # the text before (14) cites P3 where P2 alone is needed: a substantive slip, computed
-    assert {f.verdict for f in get("time_reversal_stance").findings} == {"agrees", "discrepancy"}
+    assert {f.verdict for f in findings("time_reversal_stance")} == {"agrees", "discrepancy"}
 
 _coef = st.integers(-5, 5).map(lambda n: sp.Rational(n, 3))
 
