@@ -17,9 +17,9 @@ def _blocks():
 
 def test_tutorial_has_every_step():
     langs = [b[0] for b in _blocks()]
-    assert langs.count("toml") == 1 and langs.count("sh") >= 4 and langs.count("python") >= 2
+    assert langs.count("toml") >= 1 and langs.count("sh") >= 4 and langs.count("python") >= 2
     text = " ".join(b[2] for b in _blocks() if b[0] == "sh")
-    for cmd in ("models", "fixed-point", "--all", "--claims", "continuation"):
+    for cmd in ("models", "derive det", "fixed-point", "--all", "--claims", "continuation"):
         assert cmd in text
 
 
