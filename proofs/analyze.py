@@ -202,6 +202,8 @@ def phase_portrait(model: SlipModel, policy: Policy, result: dict, *, strides: i
 
     from symfactor.numeric.fast import FastReturnMap
 
+    from .portrait import draw
+
     if not result["fixed_points"]:
         return None, "no fixed point found: no phase portrait"
     xb = np.array([float(v) for v in result["fixed_points"][0]["x"]])
@@ -213,17 +215,13 @@ def phase_portrait(model: SlipModel, policy: Policy, result: dict, *, strides: i
     if n == 2:
         fig, ax = plt.subplots(figsize=(6.4, 5.4))
         axes = [ax]
-        pairs = [(0, 1, r"$z_0$", r"$\dot z_0$")]
+        pairs, names = [(0, 1)], [r"$z_0$", r"$\dot z_0$"]
     else:
         fig, axes = plt.subplots(1, 2, figsize=(10, 4.8))
-        pairs = [(2, 1, r"$\dot z_0$", r"$\theta_0$"), (2, 3, r"$\dot z_0$", r"$\dot\theta_0$")]
-    for ax, (i, j, xl, yl) in zip(axes, pairs):
-        for k, o in enumerate(orbs):
-            ax.plot(o.points[:, i], o.points[:, j], ".", ms=2.5, color=f"C{k % 10}")
-        ax.plot(xb[i], xb[j], "k+", ms=11, mew=1.6)
-        ax.set_xlabel(xl)
-        ax.set_ylabel(yl)
+        pairs, names = [(2, 1), (2, 3)], [r"$z_0$", r"$\theta_0$", r"$\dot z_0$", r"$\dot\theta_0$"]
     fp0 = result["fixed_points"][0]
+    for ax, (i, j) in zip(axes, pairs):
+        draw(ax, [{"points": o.points} for o in orbs], [fp0], i, j, names)
     fig.suptitle(f"phi = {result['policy']['bound']}\nfixed point {fp0['stability']}"
                  f" (spectral radius {float(fp0['spectral_radius']):.5f}); {strides} strides from {starts} starts", fontsize=8)
     fig.tight_layout()

@@ -10,7 +10,8 @@ Assembled from the other layers (nothing is re-derived here):
 * at each fixed point, the Section-2 claims (Definition 2, invariants, Theorems 1, 2, 4) --
   :func:`symfactor.proofs.generic_claims.generic_claims` (as ``models --claims``);
 * a phase portrait: iterates of the return map ``P`` (:class:`~symfactor.numeric.hybrid_map.HybridMap`)
-  from points near each fixed point, in the section coordinates (first two coordinates).
+  from points near each fixed point, in the section coordinates (first two coordinates), drawn
+  with the shared pieces of :mod:`symfactor.proofs.portrait`.
 
 :func:`write_hybrid_analysis` writes ``analysis.json``, ``analysis.md`` and
 ``phase_portrait.png/.pdf`` through an :class:`~symfactor.proofs.output.OutputDir`.
@@ -19,18 +20,14 @@ Assembled from the other layers (nothing is re-derived here):
 from __future__ import annotations
 
 import mpmath
-import numpy as np
 
 from symfactor.symbolic.errors import SymfactorError
 
 from .analyze import markdown_tail, write_result
+from .portrait import PORTRAIT_DPS, draw, iterate, near_starts, section_box
 
 __all__ = ["analyze_hybrid", "hybrid_phase_portrait", "hybrid_markdown", "print_hybrid_summary",
            "write_hybrid_analysis", "PORTRAIT_DPS"]
-
-#: Working precision of the phase-portrait iterates (a picture: 15 digits are plenty).
-PORTRAIT_DPS = 15
-
 
 def analyze_hybrid(model, *, dps: int = 20, guess=None, points: int = 9) -> dict:
     """Description, fixed points and their generic claims of ``model`` (a dict for ``analysis.json``)."""
@@ -63,7 +60,8 @@ def analyze_hybrid(model, *, dps: int = 20, guess=None, points: int = 9) -> dict
 
 def hybrid_phase_portrait(model, result: dict, *, strides: int = 40, starts: int = 3, radius: float = 0.02):
     """Orbits of ``P`` from ``starts`` points near each fixed point (offsets ``radius * k / starts``
-    along the first coordinate, relative to the section box's width when it has one).
+    along the first coordinate, relative to the section box's width when it has one), drawn by
+    :func:`symfactor.proofs.portrait.draw` (fixed points marked by stability class).
 
     Returns ``(figure, data)``, or ``(None, reason)`` without a fixed point.  An orbit that leaves
     the model's domain stops there (its status says where).
@@ -79,38 +77,13 @@ def hybrid_phase_portrait(model, result: dict, *, strides: int = 40, starts: int
         return None, "no fixed point found: no phase portrait"
     P = HybridMap(model, result["section"], PORTRAIT_DPS)
     names = result["coordinates"]
-    sec = model.section(result["section"])
-    width = 1.0
-    if sec.box is not None:
-        lo, hi = (float(model.bind(e)) for e in sec.box[0])
-        width = hi - lo
-    orbits = []
-    with mpmath.workdps(PORTRAIT_DPS):
-        for b, fp in enumerate(result["fixed_points"]):
-            xb = [mpmath.mpf(v) for v in fp["x"]]
-            for k in range(1, starts + 1):
-                x = list(xb)
-                x[0] += radius * width * k / starts
-                pts, status = [[float(v) for v in x]], "ok"
-                for s in range(strides):
-                    try:
-                        x = list(P(x).x)
-                    except SymfactorError as exc:
-                        status = f"stride {s + 1}: {type(exc).__name__}: {exc}"
-                        break
-                    pts.append([float(v) for v in x])
-                orbits.append({"fixed_point": b, "start": pts[0], "points": pts, "status": status})
+    box = section_box(model, result["section"])
+    width = 1.0 if box is None else float(box[1][0] - box[0][0])
+    orbits = [dict(fixed_point=b, **iterate(P, x, strides))
+              for b, fp in enumerate(result["fixed_points"]) for x in near_starts(fp["x"], starts, radius, width)]
     i, j = (0, 1) if len(names) > 1 else (0, 0)
     fig, ax = plt.subplots(figsize=(6.4, 5.4))
-    for k, o in enumerate(orbits):
-        p = np.array(o["points"])
-        ax.plot(p[:, i], p[:, j], ".", ms=3, color=f"C{k % 10}")
-    for fp in result["fixed_points"]:
-        ax.plot(float(fp["x"][i]), float(fp["x"][j]), "k+", ms=11, mew=1.6)
-        ax.annotate(fp["stability"], (float(fp["x"][i]), float(fp["x"][j])), fontsize=7,
-                    xytext=(4, 4), textcoords="offset points")
-    ax.set_xlabel(names[i])
-    ax.set_ylabel(names[j])
+    draw(ax, orbits, result["fixed_points"], i, j, names)
     ax.set_title(f"{model.name}: return map on section {result['section']!r}, {strides} strides from "
                  f"{starts} starts per fixed point", fontsize=8)
     fig.tight_layout()
