@@ -20,7 +20,8 @@ __all__ = [
     "eigenvalues_dr2", "TEX_EIGENVALUES", "TEX_35", "eq50", "eq50_lower_bound", "TEX_50", "TEX_50_K",
     "TEX_APPENDIX_A_K1", "OPERATOR_40", "OPERATOR_40_OVERDOT", "TEX_40", "TEX_40_NECESSITY", "INVARIANTS_41_42",
     "TEX_41_42", "TEX_43", "CATALOGUE_SINGULAR", "TEX_331", "G1_14", "TEX_14", "TEX_14_HYPOTHESIS", "PAIR_18",
-    "TEX_18_SET", "TEX_18",
+    "TEX_18_SET", "TEX_18", "TEX_28_SECOND_LINE", "EQ28_SECOND_LINE_EVALUABLE", "INTERVAL_APPENDIX_A",
+    "TEX_APPENDIX_A_INVERSION",
 ]
 
 
@@ -119,3 +120,12 @@ TEX_14_HYPOTHESIS = r"\text{``Using P3, } \hat f_1 \text{ admits (14)''}"
 PAIR_18 = frozenset({(-1, 1, -1, 1, -1, 1), (1, 1, 1, -1, -1, -1)})
 TEX_18_SET = r"\{\mathrm{diag}(\mp 1, 1, \mp 1, \pm 1, -1, \pm 1)\}"
 TEX_18 = r"\hat G_2^\mp = \mathrm{diag}(\mp 1, 1, \mp 1, \pm 1, -1, \pm 1)"
+
+
+# ------------------------------------------------------------------ Lemma 2, Appendix A
+TEX_28_SECOND_LINE = r"\zeta(\hat f_1^{t_1}(\hat x_0)\circ G\circ \hat f_1^{t_1}(\hat x_0))"
+#: Whether the printed second line of (28) has a value: it composes a point with a map, so no.
+EQ28_SECOND_LINE_EVALUABLE = False
+#: Appendix A: the interval in which the printed inversion of the cosine places phi(t_TD, x0).
+INTERVAL_APPENDIX_A = sp.Interval.open(3 * sp.pi / 2, 2 * sp.pi)
+TEX_APPENDIX_A_INVERSION = r"\phi(t_{TD}, x_0)\in((3/2)\pi, 2\pi)"

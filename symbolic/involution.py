@@ -33,10 +33,9 @@ from dataclasses import dataclass
 import mpmath
 import sympy as sp
 
-from .derivation import Derivation, Equation, Finding, identity_holds, register
+from .derivation import Derivation, Equation, identity_holds, register
 from .errors import InvalidParameter, InvalidPolicy
 from .expressions import exact_number
-from .derivation import finding_verdict
 from .models import SlipModel, slip2d, slip3d, t, theta0, thetad0, z0, zd0
 from .policy import Policy, alpha, rhex_family
 
@@ -668,20 +667,8 @@ def derive_stance_case() -> Derivation:
         Equation(r"f_1^t(\hat x_0)", flow, ""),
     ]
     proved = ok and ode_ok and inst_ok
-    # the printed second line applies zeta to "f(x0) o G o f(x0)": a point composed with a map, which has
-    # no value to compare (an interpretation of the notation, not a computation); the corrected reading
-    # zeta(f o G o f (x0)) is the chain proved above
-    printed_evaluable = False
     return Derivation("lemma2_stance", "Lemma 2 for the stance phase", ("Lemma 2", "(12)", "(15)", "(28)"),
-                      tuple(steps), chain[1][1], proved, (
-                          Finding("eq. (28), second line",
-                                  r"\zeta(\hat f_1^{t_1}(\hat x_0)\circ G\circ \hat f_1^{t_1}(\hat x_0))",
-                                  r"\zeta(\hat f_1^{t_1}\circ G\circ \hat f_1^{t_1}(\hat x_0))",
-                                  finding_verdict(printed_evaluable, proved),
-                                  "Printed form (paper or transcript). Interpretation of the notation: as printed "
-                                  "the first flow is evaluated at x0 and then composed with G o f, which has no "
-                                  "value; read as the map f^{t1} applied to G o f^{t1}(x0), the chain is the one "
-                                  f"proved above (proved: {proved})."),))
+                      tuple(steps), chain[1][1], proved)
 
 
 @register("lemma2_flight_family53")
@@ -703,10 +690,9 @@ def derive_family53() -> Derivation:
     phi1 = _phi_at(phi, m3, x1, T)
     gen = (z0 - sp.cos(phi1)).replace(sp.acos, lambda a: (2 * sp.pi * n - phi0) if a == ZT else sp.acos(a))
     ok = r1.status == "proved" and r1_2d.status == "proved" and rk.status == "refuted"
-    # the printed interval for phi(t_TD) lies in the derived condition sin(phi) < 0 (one winding, n = 1)
+    # where on one winding the toe is ahead of the hip: sin(phi(t_TD)) < 0
     ph = sp.Symbol("phi_TD", real=True)
     neg = sp.solveset(sp.sin(ph) < 0, ph, sp.Interval(0, 2 * sp.pi))
-    interval_ok = sp.Interval.open(3 * sp.pi / 2, 2 * sp.pi).is_subset(neg) is True
     steps = [
         Equation(r"\phi(t, x_0)", phi, "(53)"),
         Equation(r"G\circ f_2^{t_{TD}}(x_0)", sp.Matrix(x1).subs(ZT, flight_flow_reduced(m3, x0, T)[0]), "(55)"),
@@ -716,17 +702,9 @@ def derive_family53() -> Derivation:
                  note="identically zero with alpha(t) an undefined function (3DoF and 2DoF)"),
         f"k = 1/2 counterexample (alpha(t) = {sp.sstr(DEFAULT_ALPHA)}): {rk.counterexample}.",
     ]
-    findings = (
-        Finding("Appendix A, inversion of the cosine", r"\phi(t_{TD}, x_0)\in((3/2)\pi, 2\pi)",
-                r"\arccos z(t_{TD}) = 2\pi n - \phi(t_{TD}, x_0),\ \sin\phi(t_{TD}, x_0) < 0",
-                finding_verdict(interval_ok and r1.status == "proved"),
-                f"The printed interval lies in {{sin(phi) < 0}} = {sp.sstr(neg)} on [0, 2 pi]: {interval_ok}. "
-                "The k = 1 result needs only sin(phi) < 0 at touchdown (toe ahead of the hip, y < 0 "
-                "on the section (20)); the winding integer n cancels for k = 1. The paper's interval is "
-                "the case n = 1. For non-integer k the residual depends on n."),
-    )
     return Derivation("lemma2_flight_family53", "Lemma 2 for the RHex-like family (53)",
-                      ("Lemma 2", "(53)", "(54)", "(55)", "Appendix A"), tuple(steps), r1.condition, ok, findings)
+                      ("Lemma 2", "(53)", "(54)", "(55)", "Appendix A"), tuple(steps), r1.condition, ok,
+                      data={"sin_phi_negative": neg, "k1_proved": r1.status == "proved"})
 
 
 @register("lemma3")
