@@ -103,7 +103,6 @@ def _inputs(args):
 TIME_LIMIT_DEFAULT, TIME_LIMIT_RANGE = 60.0, (1.0, 3600.0)
 
 
-_SLIP_MODELS = ("slip2d", "slip3d")
 _SLIP_OPTIONS = ("E0", "gamma", "I", "potential")
 
 
@@ -187,7 +186,9 @@ def _limited(fn, what, generic=None, need_reversor=False):
         seconds = args.time_limit
         if not (lo <= seconds <= hi):
             raise InvalidParameter("--time-limit", seconds, f"seconds in {lo:g}..{hi:g}")
-        if getattr(args, "model", "slip2d") not in _SLIP_MODELS:
+        from symfactor.proofs.cmd_hybrid import is_hybrid
+
+        if is_hybrid(args):  # not a built-in SLIP: the generic route
             fp, expr = hybrid_inputs(args, need_reversor=need_reversor)
             with time_limit(seconds, f"derive {what}"):
                 obj = generic(fp, expr)
