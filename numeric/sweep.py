@@ -35,7 +35,7 @@ Arithmetic
 float64).
 
 Any HybridModel (:class:`HybridSweepSpec`: a built-in such as ``lls`` or a model file, rebuilt on
-each worker from its source): ``mpfr`` only, the scan and Newton of
+each worker from its source, or a HybridModel object, pickled by value to the workers): ``mpfr`` only, the scan and Newton of
 :mod:`symfactor.numeric.hybrid_fixed_point` (``scan`` + ``fixed_point_at``, as ``fixed_points``)
 at ``dps`` digits, warm-started from the neighbours' fixed points; the ``coordinate`` dimension is
 named by the section's coordinates and the branches are ordered by the first of them.
@@ -1050,8 +1050,8 @@ def sweep(model, policy: Policy | None, grid, *, arith: str | None = None, dps: 
     ----------
     model : SlipModel, HybridModel or str
         A SLIP model, or any HybridModel: a built-in one (``lls``), a model file path, or a
-        HybridModel object (built-in, or with ``source=PATH`` naming its model file: the
-        workers rebuild it from there).
+        HybridModel object (e.g. built in Python: pickled by value to the workers; with
+        ``source=PATH`` naming its model file the workers rebuild it from there instead).
     policy : Policy or None
         SLIP: parameters not on the grid must have values (``policy.params``).  HybridModel:
         ``None`` (a model's control law is part of the model).
