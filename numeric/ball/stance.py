@@ -24,6 +24,9 @@ equations ``Phi' = D f Phi`` are integrated in the same tape and
           \\nabla t = -\\nabla g\\,\\Phi / (\\nabla g \\cdot f),
 
 all in balls: for every ``x0`` in ``X0`` the true value lies in the returned ball.
+
+The scan and the Newton isolation are the generic ones of :mod:`.hybrid_flow` (any guard of any
+phase; here ``g = y^2 + z^2 - 1``, ``g' = 2 (y yd + z zd)``, direction ``+1``, start on the guard).
 """
 
 from __future__ import annotations
@@ -37,12 +40,11 @@ from flint import arb
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models import SlipModel, y, yd, z, zd
 
-from .arith import BallError, hull, to_ball, workprec
-from .taylor import BallTape, validated_step
+from .arith import BallError, to_ball, workprec
+from .hybrid_flow import validated_flow
+from .taylor import BallTape
 
 __all__ = ["BallStance", "ball_stance", "ball_flow", "ball_tapes", "order_for"]
-
-MAX_STEPS = 4000
 
 
 def order_for(prec: int) -> int:
@@ -111,14 +113,6 @@ def _gd(xs, I):
     return 2 * (xs[I[0]] * xs[I[2]] + xs[I[1]] * xs[I[3]])
 
 
-def _neg(b):
-    return b < 0  # Arb: True only when the whole ball is < 0
-
-
-def _pos(b):
-    return b > 0
-
-
 def _dyadic_step(hf: float) -> arb:
     k = max(int(hf * 2 ** 24), 1)
     return arb(k) * arb(2) ** -24
@@ -138,118 +132,18 @@ def _choose_h(coeffs, n, order):
     return min(rhos) * math.exp(-2.0 - 0.7 / (order - 1))
 
 
-def _newton(enc, a, b, I, comps):
-    """Interval Newton on ``g`` over ``[a, b]`` (g' > 0 there, g(a) < 0 < g(b))."""
-    T = hull(a, b)
-    contracted = False
-    for _ in range(80):
-        m = arb(T.mid())
-        gm = _g(enc.at(m, comps), I)
-        gdT = _gd(enc.at(T, comps), I)
-        if not _pos(gdT):
-            raise BallError("liftoff Newton", "g' not proved positive on the root interval")
-        N = m - gm / gdT
-        if T.contains_interior(N):
-            contracted = True
-        if not T.overlaps(N):
-            raise BallError("liftoff Newton", "Newton image misses the interval (no root: contradiction with the sign change)")
-        Tn = T.intersection(N)
-        if contracted and Tn.rad() > T.rad() / 2:
-            return Tn, contracted
-        T = Tn
-    return T, contracted
-
-
-def _scan(enc, I, comps, first, depth_max=40):
-    """``None`` if ``g < 0`` is proved on ``(0, h]`` of the step, else ``(T*, contracted)`` of the first root.
-
-    Raises BallError('ambiguous') when a piece cannot be decided (the caller shortens the step).
-    """
-    zero = arb(0)
-    stack = [(zero, enc.h, 0)]
-    while stack:
-        a, b, d = stack.pop()
-        T = hull(a, b)
-        xs = enc.at(T, comps)
-        if _neg(_g(xs, I)):
-            continue
-        gdT = _gd(xs, I)
-        at_zero = first and a == 0
-        if at_zero:
-            # g(0) = 0 exactly on the section: g(tau) = tau * q(tau), q in hull(g'([0, tau]))
-            if _neg(gdT):
-                continue
-        else:
-            ga = _g(enc.at(a, comps), I)
-            if _neg(gdT) and _neg(ga):
-                continue
-            if _pos(gdT) and _neg(ga):
-                gb = _g(enc.at(b, comps), I)
-                if _neg(gb):
-                    continue
-                if _pos(gb):
-                    return _newton(enc, a, b, I, comps)
-        if d >= depth_max:
-            raise BallError("ambiguous", f"liftoff sign undecided on a piece of width {float((b - a).mid()):.3g}")
-        m = (a + b) / 2
-        stack.append((m, b, d + 1))
-        stack.append((a, m, d + 1))
-    return None
-
-
 def _run(model, x0, prec, order, *, jacobian, t_end=None, t_max=None, remainder_factor=None):
+    """The validated flow of :func:`.hybrid_flow.validated_flow` with the liftoff event ``g`` (``+1``,
+    the start on the guard) or to the exact time ``t_end``."""
     ts, tv = ball_tapes(model)
-    bt = tv if jacobian else ts
     n = len(model.state)
     I = _idx(model)
-    comps = list(range(n))
     X = list(x0)
     if jacobian:
         X += [arb(1 if i == j else 0) for i in range(n) for j in range(n)]
-    t = arb(0)
-    steps = 0
-    first = t_end is None
-    tol = arb(2) ** (-(prec - 12))
-    while True:
-        if steps >= MAX_STEPS:
-            raise BallError("stance integration", f"{steps} steps without liftoff")
-        c = bt.series(X, order)
-        hf = _choose_h(c, n, order)
-        if t_end is not None:
-            rest = float((t_end - t).mid())
-            hf = min(hf, rest)
-        h = _dyadic_step(hf)
-        if t_end is not None and (t + h > t_end or hf == rest):
-            h = t_end - t
-        for _attempt in range(30):
-            try:
-                enc = validated_step(bt, X, h, order, coeffs=c, remainder_factor=remainder_factor)
-                big = max((r * h ** order).abs_upper() for r in enc.remainder[:n])
-                if big > tol and _attempt < 20 and remainder_factor is None:
-                    raise BallError("remainder", "too large")
-                if t_end is None:
-                    hit = _scan(enc, I, comps, first)
-                else:
-                    hit = None
-                break
-            except BallError:
-                h = _dyadic_step(float(h.mid()) * 0.6)
-                if t_end is not None and t + h > t_end:
-                    h = t_end - t
-        else:
-            raise BallError("stance step", f"no validated step at t = {float(t.mid()):.6g}")
-        steps += 1
-        first = False
-        if hit is not None:
-            T, contracted = hit
-            xe = enc.at(T)
-            return t + T, xe, steps, contracted
-        X = enc.end()
-        t = t + h
-        if t_end is not None and (t_end - t) == 0:
-            return t, X, steps, False
-        if t_max is not None and t > t_max:
-            raise BallError("no liftoff", f"the leg length did not return to 1 before t = {t_max}")
+    event = None if t_end is not None else (lambda xs: _g(xs, I), lambda xs: _gd(xs, I))
+    return validated_flow(tv if jacobian else ts, n, X, prec, order, event=event, start_on_guard=t_end is None,
+                          t_end=t_end, t_max=t_max, remainder_factor=remainder_factor, what="liftoff")
 
 
 def ball_stance(model: SlipModel, x0, *, prec: int = 128, order: int | None = None, jacobian: bool = False,
