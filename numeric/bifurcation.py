@@ -24,7 +24,7 @@ vanish in between) with opposite signs of :math:`\\det(J - I)` are a fold too (c
 first); its refinement starts from their midpoint.
 
 A :class:`~symfactor.numeric.sweep.HybridSweepSpec` atlas (any HybridModel) is refined the same
-way on :class:`~symfactor.numeric.hybrid_map.HybridMap` at ``dps + 10`` (its variational
+way on :class:`~symfactor.numeric.hybrid_map.HybridMap` at ``dps + FD_GUARD_DIGITS`` (10; its variational
 Jacobian for the ``x``-block).
 
 Refinement (:func:`refine`) solves the extended system
@@ -32,7 +32,8 @@ Refinement (:func:`refine`) solves the extended system
 .. math:: R(x; p) - x = 0, \\qquad c(D_xR(x; p)) = 0
 
 for ``(x, p)`` (``p`` the line's parameter) by Newton's method in MPFR
-(:class:`~symfactor.numeric.return_map.ReturnMap` at ``dps + 10`` digits; the exact ``D_xR``
+(:class:`~symfactor.numeric.return_map.ReturnMap` at ``dps + FD_GUARD_DIGITS`` = ``dps + 10`` digits, see
+:mod:`symfactor.numeric.precision`; the exact ``D_xR``
 for the ``x``-block, forward differences with step ``10**-((dps + 10) // 2)`` for the ``p``
 column and the indicator's row), until the residual is below ``10**-dps`` (the damped Newton of
 :mod:`symfactor.numeric.newton` at the one precision ``dps + 10``).  The
@@ -57,6 +58,7 @@ from mpmath import mp
 from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 
 from .newton import Ladder, newton
+from .precision import CONVERSION_GUARD_DIGITS, FD_GUARD_DIGITS, MAP_GUARD_DIGITS, Precision
 from .sweep import ATLAS, HybridSweepSpec, SweepSpec, _write_atomic, open_atlas
 
 __all__ = ["Crossing", "Bifurcation", "detect", "refine", "bifurcations", "write_bifurcations", "TYPES",
@@ -248,6 +250,10 @@ class Bifurcation:
     iterations : int
     dps : int
     message : str
+    precision : Precision or None
+        The precisions of the refinement: its maps asked for ``dps + FD_GUARD_DIGITS`` (and
+        working at that plus their own guard), Newton at ``dps + FD_GUARD_DIGITS + MAP_GUARD_DIGITS``;
+        None when no map was built.
     """
 
     crossing: Crossing
@@ -260,6 +266,7 @@ class Bifurcation:
     dps: int
     message: str = ""
     extra: dict = field(default_factory=dict)
+    precision: Precision | None = None
 
     def to_dict(self) -> dict:
         c = self.crossing
@@ -273,6 +280,7 @@ class Bifurcation:
             d["vanishing_branches"] = True
         if self.message:
             d["message"] = self.message
+        d["precision"] = None if self.precision is None else self.precision.to_dict()
         return d
 
 
@@ -289,7 +297,7 @@ def refine(spec: SweepSpec, crossing: Crossing, *, dps: int | None = None, max_i
     from .return_map import ReturnMap  # noqa: PLC0415
 
     dps = spec.dps if dps is None else dps
-    wp = dps + 10
+    wp = dps + FD_GUARD_DIGITS  # the maps are asked for wp digits: the forward differences lose half of them
     n = spec.n
     fixed = {}
     for a, i in zip(spec.axes, crossing.index):
@@ -363,9 +371,14 @@ def refine(spec: SweepSpec, crossing: Crossing, *, dps: int | None = None, max_i
                 E = sorted(E, key=lambda v: (-abs(v), float(mpmath.im(v))))
         params = {a.name: (mpmath.nstr(u[n], dps, strip_zeros=False) if a.name == crossing.axis else _decimal(a.exact(i), dps))
                   for a, i in zip(spec.axes, crossing.index)}
+        used = next(iter(maps.values()), None)  # the record states what the maps actually worked at
+        record = None if used is None else Precision(dps, map_guard=used.precision.working_dps - dps,
+                                                     newton_guard=wp + MAP_GUARD_DIGITS - dps,
+                                                     integrator_guard_bits=used.precision.integrator_guard_bits)
         return Bifurcation(crossing, params, tuple(mpmath.nstr(v, dps) for v in u[:n]),
                            tuple((mpmath.nstr(mpmath.re(v), dps), mpmath.nstr(mpmath.im(v), dps)) for v in E),
-                           mpmath.nstr(res, 5) if res is not None else "nan", bool(ok and inside), it, dps, msg)
+                           mpmath.nstr(res, 5) if res is not None else "nan", bool(ok and inside), it, dps, msg,
+                           precision=record)
 
 
 class _HybridR:
@@ -373,6 +386,7 @@ class _HybridR:
 
     def __init__(self, hmap):
         self.hmap = hmap
+        self.precision = hmap.precision
 
     def R(self, x, jacobian=True):
         return self.hmap(list(x), jacobian=jacobian)
@@ -380,8 +394,9 @@ class _HybridR:
 
 def _decimal(value: sp.Expr, dps: int) -> str:
     """An exact grid value as a decimal string with ``dps`` significant digits."""
-    with mp.workdps(dps + 5):
-        return mpmath.nstr(mpmath.mpf(sp.Float(value, dps + 5)), dps, strip_zeros=False)
+    g = dps + CONVERSION_GUARD_DIGITS
+    with mp.workdps(g):
+        return mpmath.nstr(mpmath.mpf(sp.Float(value, g)), dps, strip_zeros=False)
 
 
 def _refine_task(spec, crossing, dps):

@@ -41,6 +41,7 @@ from symfactor.symbolic.models import SlipModel, theta as TH_SYM, y as Y_SYM, z 
 from symfactor.symbolic.policy import Policy
 
 from ._util import check_dps, exact_constant, fmt_vector, mp_const
+from .precision import Precision
 from .flight import compile_policy, h2, to_mpf_vector, touchdown
 from .newton import newton
 from .roots import illinois
@@ -105,6 +106,9 @@ class FixedPoint:
     apex : tuple of mpf or None
         ``(height, forward_speed)`` at the apex of the flight after liftoff,
         ``z_LO + zd_LO^2 / 2`` and ``ydot_LO`` (model units); None when ``zd_LO <= 0`` (no apex).
+    precision : Precision or None
+        The precisions it was computed at (the return map's, :mod:`symfactor.numeric.precision`);
+        ``to_dict()["precision"]``.
     """
 
     x: tuple
@@ -129,6 +133,7 @@ class FixedPoint:
     tol: mpmath.mpf | None = None
     midstance: tuple | None = None
     apex: tuple | None = None
+    precision: Precision | None = None
 
     def __post_init__(self):
         if self.stability not in _CLASSES:
@@ -150,7 +155,8 @@ class FixedPoint:
 
         Keys: ``x``, ``coordinates``, ``residual``, ``iterations``, ``eigenvalues`` (``[re, im]``
         pairs), ``det``, ``stability`` (eigenvalue class), ``singular``, ``symmetric``,
-        ``symmetry_residual``, ``dps``, ``apex`` (``{"height", "forward_speed"}`` or None).
+        ``symmetry_residual``, ``dps``, ``apex`` (``{"height", "forward_speed"}`` or None),
+        ``precision`` (:meth:`Precision.to_dict`: requested and working digits, guards; or None).
         """
         d = self.dps
 
@@ -170,6 +176,7 @@ class FixedPoint:
             "symmetry_residual": None if self.symmetry_residual is None else mpmath.nstr(self.symmetry_residual, 5),
             "dps": d,
             "apex": None if self.apex is None else {"height": num(self.apex[0]), "forward_speed": num(self.apex[1])},
+            "precision": None if self.precision is None else self.precision.to_dict(),
         }
 
 
@@ -263,6 +270,13 @@ class _Family:
         self.cp = compile_policy(model, policy)
         self.dps = dps
         self.n = len(model.reduced)
+        #: the family's parameters (z_m[, thetad_m]) and their places in the full state
+        self.family = model.symmetric_family
+        self._family_index = [model.state.index(c) for c in self.family]
+        self._family_masses = tuple((k, m) for k, c in enumerate(self.family)
+                                    for v, m in zip(model.velocities, model.masses) if v == c)
+        self._iyd = model.state.index(model.velocities[0])
+        self.izd = model.reduced_pairs[0][1]
         V = model.V
         self._V = sp.lambdify((Y_SYM, Z_SYM, TH_SYM), V, modules="mpmath")
         from . import stance  # noqa: PLC0415
@@ -274,13 +288,17 @@ class _Family:
     def midstance_state(self, zm, thdm=0):
         E0, I = mp_const(self.model.E0), mp_const(self.model.I)
         zero = mpmath.mpf(0)
-        yd2 = 2 * (E0 - zm - self._V(zero, zm, zero)) - (I * thdm**2 if self.n == 4 else 0)
+        prm = (zm, thdm)[: len(self.family)]
+        yd2 = 2 * (E0 - zm - self._V(zero, zm, zero))
+        for k, m in self._family_masses:
+            yd2 -= mp_const(m) * prm[k] ** 2
         if not yd2 > 0:
             return None
-        yd = mpmath.sqrt(yd2)
-        if self.n == 2:
-            return (zero, zm, yd, zero)
-        return (zero, zm, zero, yd, zero, thdm)
+        full = [zero] * self.model.state_dim
+        for i, p in zip(self._family_index, prm):
+            full[i] = p
+        full[self._iyd] = mpmath.sqrt(yd2)
+        return tuple(full)
 
     def liftoff(self, zm, thdm=0):
         """Reduced liftoff state of the symmetric orbit, or None if there is none (memoised)."""
@@ -298,22 +316,18 @@ class _Family:
         except SymfactorError:
             return None
         X = st.x
-        if self.n == 2:
-            return (X[1], X[3])
-        return (X[1], X[2], X[4], X[5])
+        return tuple(X[i] for i in self.model.reduced_index)
 
     def conditions(self, lo):
         """Symmetric-flight conditions at a liftoff state: h2(lo, 2 zd0) [, theta0 + thetad0 zd0]."""
-        zd0 = lo[1] if self.n == 2 else lo[2]
+        zd0 = lo[self.izd]
         if not zd0 > 0:
             return None
         try:
             g1 = h2(self.cp, lo, 2 * zd0)
         except SymfactorError:
             return None
-        if self.n == 2:
-            return (g1,)
-        return (g1, lo[1] + lo[3] * zd0)
+        return (g1, *(lo[ip] + lo[iv] * zd0 for ip, iv in self.model.reduced_pairs[1:]))
 
     def z_range(self, thdm=0):
         """Interval of mid-stance heights with ydot^2 > 0 (scanned on a grid)."""
@@ -493,68 +507,64 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
                 "fixed point")
         lo_z, hi_z = rng
 
-        if fam.n == 2:
-            def g(zm):
-                lo = fam.liftoff(zm)
-                if lo is None:
-                    return None
-                c = fam.conditions(lo)
-                return None if c is None else c[0]
+        # the parameters besides z_m (thetad_m, 3DoF) solve the apex conditions
+        cache = {}
 
-            def params_of(zm):
-                return (zm,)
-        else:
-            cache = {}
+        def thd_for(zm, steps=30):
+            """Solve the apex-pitch condition theta0 + thetad0 zd0 = 0 for thetad_m (secant);
+            ``()`` when the family has no parameter besides ``z_m`` (2DoF)."""
+            if len(fam.family) == 1:
+                return ()
+            key = (mpmath.nstr(zm, dps), steps)
+            if key in cache:
+                return cache[key]
 
-            def thd_for(zm, steps=30):
-                """Solve the apex-pitch condition theta0 + thetad0 zd0 = 0 for thetad_m (secant)."""
-                key = (mpmath.nstr(zm, dps), steps)
-                if key in cache:
-                    return cache[key]
+            ip, iv = model.reduced_pairs[1]  # the pitch and its rate
 
-                def p(thd):
-                    lo = fam.liftoff(zm, thd)
-                    if lo is None or not lo[2] > 0:
-                        return None
-                    return lo[1] + lo[3] * lo[2]
-
-                sol = None
-                a, fa = mpmath.mpf(0), p(mpmath.mpf(0))
-                if fa is not None:
-                    # secant from 0 (the condition is nearly linear in thetad_m)
-                    b = mpmath.mpf("0.05")
-                    fb = p(b)
-                    for _ in range(steps):
-                        if fb is None or fb == fa:
-                            break
-                        c = b - fb * (b - a) / (fb - fa)
-                        a, fa = b, fb
-                        b, fb = c, p(c)
-                        if fb is not None and abs(fb) <= tol:
-                            break
-                    if fb is not None and (steps < 30 or abs(fb) <= tol):
-                        sol = b
-                cache[key] = sol
-                return sol
-
-            def g_scan(zm, steps=30):
-                thd = thd_for(zm, steps)
-                if thd is None:
-                    return None
+            def p(thd):
                 lo = fam.liftoff(zm, thd)
-                if lo is None:
+                if lo is None or not lo[fam.izd] > 0:
                     return None
-                c = fam.conditions(lo)
-                return None if c is None else c[0]
+                return lo[ip] + lo[iv] * lo[fam.izd]
 
-            def g(zm):
-                return g_scan(zm)
+            sol = None
+            a, fa = mpmath.mpf(0), p(mpmath.mpf(0))
+            if fa is not None:
+                # secant from 0 (the condition is nearly linear in thetad_m)
+                b = mpmath.mpf("0.05")
+                fb = p(b)
+                for _ in range(steps):
+                    if fb is None or fb == fa:
+                        break
+                    c = b - fb * (b - a) / (fb - fa)
+                    a, fa = b, fb
+                    b, fb = c, p(c)
+                    if fb is not None and abs(fb) <= tol:
+                        break
+                if fb is not None and (steps < 30 or abs(fb) <= tol):
+                    sol = (b,)
+            cache[key] = sol
+            return sol
 
-            def params_of(zm):
-                return (zm, thd_for(zm))
+        def g_scan(zm, steps=30):
+            thd = thd_for(zm, steps)
+            if thd is None:
+                return None
+            lo = fam.liftoff(zm, *thd)
+            if lo is None:
+                return None
+            c = fam.conditions(lo)
+            return None if c is None else c[0]
+
+        def g(zm):
+            return g_scan(zm)
+
+        def params_of(zm):
+            thd = thd_for(zm)
+            return None if thd is None else (zm, *thd)
 
         # the grid uses a coarse pitch solve (2 secant steps) for 3DoF; brackets are refined fully
-        g0 = g if fam.n == 2 else (lambda zm: g_scan(zm, 2))
+        g0 = (lambda zm: g_scan(zm, 2))
         seen = []
 
         count = [0]
@@ -577,18 +587,17 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             if limit is not None and len(out) >= limit:
                 break
             brackets += 1
-            if fam.n == 4:
-                fa, fb = g(a), g(b)
-                if fa is None or fb is None or (fa > 0) == (fb > 0):
-                    continue
+            fa, fb = g(a), g(b)  # the full pitch solve at the ends (the same values in 2DoF)
+            if fa is None or fb is None or (fa > 0) == (fb > 0):
+                continue
             zm = _secant_bisect(g, a, b, fa, fb, tol)
             if zm is None:
                 continue
             prm = params_of(zm)
-            lo = fam.liftoff(*prm)
+            lo = None if prm is None else fam.liftoff(*prm)
             if lo is None:
                 continue
-            zd0 = lo[1] if fam.n == 2 else lo[2]
+            zd0 = lo[fam.izd]
             try:
                 fl = touchdown(model, fam.cp, lo, dps=dps)
             except SymfactorError:
@@ -599,7 +608,7 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             if not fl.on_section:
                 rejected["off_section"] += 1
                 continue
-            x = (lo[0], -lo[1]) if fam.n == 2 else (lo[0], -lo[1], -lo[2], lo[3])
+            x = tuple(v if s == 1 else -v for v, s in zip(lo, model.G_signs))
             out.append((x, prm))
         if report is not None:
             report.update(min_abs_h2=min(seen) if seen else None, evaluated=len(seen), brackets=brackets,
@@ -626,7 +635,7 @@ def _newton(rm: ReturnMap, x, tol, max_iter):
         return maps[p]
 
     def evaluate(p, xx):
-        with mp.workdps(p + 8):
+        with mp.workdps(at(p).precision.working_dps):
             rr = at(p).R(xx, jacobian=True)
             FF = [rr.x[i] - xx[i] for i in range(n)]
         return FF, rr.jacobian - eye, rr
@@ -660,7 +669,8 @@ def _gait_apex(rm: ReturnMap, r1):
     """``(z_LO + zd_LO^2 / 2, ydot_LO)`` from the liftoff state of ``R1`` (None if ``zd_LO <= 0``)."""
     full = r1.stance.x  # (y, z, [theta,] yd, zd, [thetad]) at liftoff
     zl = full[1]
-    yd, zd = (full[2], full[3]) if rm.n == 2 else (full[3], full[4])
+    k = len(full) // 2  # velocities (yd, zd, ...) follow the positions (y, z, ...)
+    yd, zd = full[k], full[k + 1]
     if not zd > 0:
         return None
     return (zl + zd * zd / 2, yd)
@@ -691,7 +701,7 @@ def _quality(rm: ReturnMap, x, res, it, hist, r, dps, tol, tol_v, midstance, coo
         stability=stability, symmetric=bool(res2 is not None and sym_res <= tol_sym), dps=dps,
         coordinates=list(coordinates), R1_eigenvalues=tuple(E1), R1_jacobian=r1.jacobian,
         R2_jacobian=J2, singular=singular, symmetry_residual=sym_res, R1_residual=res1, R2_residual=res2,
-        symmetry_note=note, history=hist, tol=tol_v, midstance=midstance, apex=_gait_apex(rm, r1),
+        symmetry_note=note, history=hist, tol=tol_v, midstance=midstance, apex=_gait_apex(rm, r1), precision=rm.precision,
     )
 
 
@@ -704,7 +714,7 @@ def _check_common(dps, tol, max_iter, points, refine):
 
 
 def _polish(rm, model, x, dps, tol, tol_v, max_iter, midstance) -> FixedPoint:
-    with mp.workdps(dps + 8):
+    with mp.workdps(rm.precision.working_dps):
         tv = mpmath.mpf(10) ** (-dps) if tol_v is None else tol_v
         x, res, it, hist, r = _newton(rm, x, tv, max_iter)
         if not res <= tv:
@@ -764,7 +774,7 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
     _check_int(candidate, "candidate", 0, points, "candidate index")
     rm = ReturnMap(model, policy, dps=dps)
     midstance = None
-    with mp.workdps(dps + 8):
+    with mp.workdps(rm.precision.working_dps):
         if guess is None:
             info: dict = {}
             cands = symmetric_candidates(model, policy, points=points, dps=min(SCAN_DPS, dps), limit=candidate + 1,
@@ -800,7 +810,7 @@ def find_fixed_points(model: SlipModel, policy, *, dps: int = 30, tol=None, max_
     tol_v = _check_common(dps, tol, max_iter, points, refine)
     rm = ReturnMap(model, policy, dps=dps)
     info = {} if report is None else report
-    with mp.workdps(dps + 8):
+    with mp.workdps(rm.precision.working_dps):
         cands = symmetric_candidates(model, policy, points=points, dps=min(SCAN_DPS, dps), report=info, refine=refine,
                                      progress=progress)
         if not cands:

@@ -52,6 +52,7 @@ from symfactor.symbolic.models import SlipModel, t as T_SYM
 from symfactor.symbolic.policy import Policy
 
 from ._util import check_dps, fmt_vector
+from .precision import CONVERSION_GUARD_DIGITS, MAP_GUARD_DIGITS
 
 __all__ = [
     "FlightResult",
@@ -64,7 +65,9 @@ __all__ = [
     "to_mpf_vector",
 ]
 
-_GUARD = 8  # guard digits used internally
+#: The flight's one guard: it works at ``dps + MAP_GUARD_DIGITS`` (the map's guard, precision.py).  A
+#: return map calls it with its REQUESTED dps, so inside the map it runs at the map's working precision.
+_GUARD = MAP_GUARD_DIGITS
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -86,7 +89,7 @@ def to_mpf_vector(x, n: int, name: str = "x") -> tuple:
     for v in vals:
         try:
             if isinstance(v, sp.Basic):
-                v = sp.N(v, mp.dps + 5)
+                v = sp.N(v, mp.dps + CONVERSION_GUARD_DIGITS)
                 v = mpmath.mpf(str(v))
             else:
                 v = mpmath.mpf(v)
@@ -579,7 +582,9 @@ def touchdown(model: SlipModel, policy, x0, *, dps: int = 30, jacobian: bool = F
     x0 : sequence
         Reduced liftoff state ``(z0, zd0)`` or ``(z0, theta0, zd0, thetad0)`` (mpf, str, float).
     dps : int
-        Working precision (decimal digits).
+        Requested precision (decimal digits): the root is refined at ``dps + MAP_GUARD_DIGITS``
+        and checked against ``10^-dps`` (a return map passes its requested ``dps``, not its
+        working one, so the guard is not added twice).
     jacobian : bool
         Also return ``D F2(x0)`` and ``nabla t_TD`` (implicit-function theorem, Section 3.1.2).
 

@@ -21,6 +21,7 @@ from symfactor.symbolic.errors import InvalidParameter, NoConvergence
 from symfactor.symbolic.expressions import exact_number
 
 from .hybrid_fixed_point import fixed_points
+from .precision import MAP_GUARD_DIGITS
 from .roots import illinois
 
 __all__ = ["branch", "crossings", "stability_change", "StabilityChange"]
@@ -113,7 +114,7 @@ def stability_change(model, param: str, lo, hi, guess, *, dps: int = 20, tol=Non
     """
     tol = mpmath.mpf(10) ** (-min(12, dps - 4)) if tol is None else mpmath.mpf(tol)
 
-    with mp.workdps(dps + 8):
+    with mp.workdps(dps + MAP_GUARD_DIGITS):  # the bisection on the crossing function: Newton's guard
         def at(p, g):
             (fp,) = fixed_points(model.with_params(**{param: exact_number(p, param)}), dps=dps, guess=g)
             return fp, _crossing_function(fp)

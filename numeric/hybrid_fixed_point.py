@@ -28,6 +28,7 @@ from symfactor.symbolic.errors import InvalidParameter, NoConvergence, Symfactor
 from symfactor.symbolic.models.hybrid import HybridModel
 
 from ._util import check_dps
+from .precision import Precision
 from .fixed_point import classify
 from .hybrid_map import HybridMap
 from .newton import newton as ladder_newton
@@ -69,6 +70,9 @@ class HybridFixedPoint:
     coordinates : list of str
     model : str
     section : str
+    precision : Precision or None
+        The precisions it was computed at (the map's integrator at ``dps`` digits, Newton at
+        ``dps + MAP_GUARD_DIGITS``); ``to_dict()["precision"]``.
     """
 
     x: tuple
@@ -87,6 +91,7 @@ class HybridFixedPoint:
     coordinates: list
     model: str = ""
     section: str = ""
+    precision: Precision | None = None
 
     @property
     def spectral_radius(self):
@@ -107,6 +112,7 @@ class HybridFixedPoint:
             "det": s(self.det), "stability": self.stability, "symmetric": bool(self.symmetric), "dps": d,
             "singular": bool(self.singular), "moduli": [s(abs(v)) for v in self.eigenvalues],
             "times": [s(v) for v in self.times], "model": self.model, "section": self.section,
+            "precision": None if self.precision is None else self.precision.to_dict(),
         }
 
 
@@ -124,7 +130,7 @@ class NoFixedPointFound(NoConvergence):
 
 def _eval(hmap: HybridMap, x, jacobian=True):
     r = hmap(x, jacobian=jacobian)
-    with mp.workdps(hmap.dps + 8):
+    with mp.workdps(hmap.precision.newton_dps):
         F = [r.x[i] - mpmath.mpf(x[i]) for i in range(hmap.n)]
         return r, F, max(abs(v) for v in F)
 
@@ -238,7 +244,7 @@ def fixed_point_at(hmap: HybridMap, guess, *, tol=None, max_iter: int = 40) -> F
     """Polish ``guess`` to a fixed point of ``hmap`` and classify it."""
     dps = hmap.dps
     x, res, it, hist, r = newton(hmap, guess, tol=tol, max_iter=max_iter)
-    with mp.workdps(dps + 8):
+    with mp.workdps(hmap.precision.newton_dps):
         J = r.jacobian
         E, _ = mpmath.eig(J)
         det = mpmath.det(J)
@@ -251,7 +257,7 @@ def fixed_point_at(hmap: HybridMap, guess, *, tol=None, max_iter: int = 40) -> F
                                 eigenvalues=tuple(+v for v in E), det=+det, stability=stability,
                                 singular=bool(abs(det) <= tol_c), symmetric=symmetric, symmetry_defect=defect,
                                 times=r.times, history=hist, dps=dps, coordinates=list(hmap.coordinates),
-                                model=hmap.model.name, section=hmap.section.name)
+                                model=hmap.model.name, section=hmap.section.name, precision=hmap.precision)
 
 
 def fixed_points(model: HybridModel, *, section: str | None = None, dps: int = 30, guess=None, points: int = 9,

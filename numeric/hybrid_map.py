@@ -24,13 +24,11 @@ import sympy as sp
 from symfactor.symbolic.errors import InvalidParameter, InvalidState, NoConvergence
 from symfactor.symbolic.models.hybrid import HybridModel
 
-from ._util import check_dps
+from .precision import INTEGRATOR_GUARD_BITS, Precision, check_dps
 from .events import flow_to_guard
 from .taylor import cached_tape, compile_tape, mpfr_context, prec_bits, to_mpf, to_mpfr
 
-__all__ = ["HybridMap", "MapEvaluation", "GUARD_BITS"]
-
-GUARD_BITS = 24
+__all__ = ["HybridMap", "MapEvaluation"]
 
 
 @dataclass(frozen=True)
@@ -148,6 +146,8 @@ class HybridMap:
         check_dps(dps)
         self.model = model
         self.dps = dps
+        #: its precisions: the integrator asked for ``dps`` digits, Newton at ``dps + MAP_GUARD_DIGITS``
+        self.precision = Precision(dps, map_guard=0)
         self.section = model.section(section)
         sec = self.section
         C = list(sec.coordinates)
@@ -179,7 +179,9 @@ class HybridMap:
         if len(vals) != self.n:
             raise InvalidParameter("x0", x0, f"{self.n} numbers in the order {self.coordinates}")
         dps = self.dps
-        with mpfr_context(prec_bits(dps, GUARD_BITS)):
+        # the map's integrator is asked for dps digits (no digit guard: Precision(dps, map_guard=0));
+        # it carries INTEGRATOR_GUARD_BITS above them for the rounding over its steps
+        with mpfr_context(prec_bits(dps, INTEGRATOR_GUARD_BITS)):
             c = [to_mpfr(v, f"x0[{nm}]") for v, nm in zip(vals, self.coordinates)]
             state = list(self._sigma(c))
             if not all(gmpy2.is_finite(s) for s in state):

@@ -22,6 +22,8 @@ from mpmath import mp
 
 from symfactor.symbolic.errors import NoConvergence, SymfactorError
 
+from .precision import MAP_GUARD_DIGITS
+
 __all__ = ["Ladder", "NewtonResult", "newton"]
 
 
@@ -125,7 +127,7 @@ def newton(evaluate: Callable, x, *, dps: int, tol, max_iter: int, ladder: Ladde
         ``J`` is singular at an iterate.
     """
     full = dps
-    with mp.workdps(full + 8):
+    with mp.workdps(full + MAP_GUARD_DIGITS):  # updates and linear solves: the map's guard (precision.py)
         tol = mpmath.mpf(tol)
         x = tuple(mpmath.mpf(v) for v in x)
         n = len(x)

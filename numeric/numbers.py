@@ -16,17 +16,19 @@ import sympy as sp
 
 from symfactor.symbolic.errors import InvalidParameter
 
+from .precision import INTEGRATOR_GUARD_BITS, check_dps, digits_to_bits
+
 __all__ = ["KINDS", "prec_bits", "mpfr_context", "to_mpfr", "to_mpf", "horner", "namespace"]
 
 #: Number types the generated Python code of a tape runs on.
 KINDS = ("mpfr", "float")
 
 
-def prec_bits(dps: int, guard: int = 24) -> int:
-    """Working precision in bits for ``dps`` decimal digits plus ``guard`` guard bits."""
-    if isinstance(dps, bool) or not isinstance(dps, int) or dps < 5:
-        raise InvalidParameter("dps", dps, "an integer number of decimal digits >= 5")
-    return int(math.ceil(dps * math.log2(10))) + guard
+def prec_bits(dps: int, guard: int = INTEGRATOR_GUARD_BITS) -> int:
+    """Working precision in bits for ``dps`` decimal digits plus ``guard`` guard bits
+    (:func:`symfactor.numeric.precision.digits_to_bits`; any ``dps >= 5`` is accepted here, the
+    API's range is checked at the boundary)."""
+    return digits_to_bits(check_dps(dps, "dps", lo=5, hi=10**6), guard)
 
 
 def mpfr_context(prec: int):

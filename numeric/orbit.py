@@ -24,6 +24,7 @@ from symfactor.symbolic.models import SlipModel
 
 from ._util import check_dps, fmt_vector
 from .flight import to_mpf_vector
+from .precision import Precision
 from .return_map import ReturnMap
 
 __all__ = ["Orbit", "orbit", "iter_orbit", "MAX_STRIDES"]
@@ -48,6 +49,8 @@ class Orbit:
     dps : int
     fell_at : int or None
         Index of the stride that failed (1-based), if any.
+    precision : Precision or None
+        The precisions the strides were computed at (the return map's).
     """
 
     points: tuple
@@ -55,6 +58,14 @@ class Orbit:
     message: str
     dps: int = 30
     fell_at: int | None = None
+    precision: Precision | None = None
+
+    def to_dict(self) -> dict:
+        """The ``orbit`` JSON contract: ``points`` (decimal strings at ``dps``), ``status``, ``message``,
+        plus ``dps`` and ``precision`` (:meth:`Precision.to_dict`, or None)."""
+        return {"points": [[mpmath.nstr(v, self.dps) for v in p] for p in self.points], "status": self.status,
+                "message": self.message, "dps": self.dps,
+                "precision": None if self.precision is None else self.precision.to_dict()}
 
     @property
     def strides(self) -> int:
@@ -85,14 +96,14 @@ def iter_orbit(model: SlipModel, policy, x0, strides: int, *, dps: int = 30):
     check_dps(dps)
     _check_strides(strides)
     rm = ReturnMap(model, policy, dps=dps)
-    with mp.workdps(dps + 8):
+    with mp.workdps(rm.precision.working_dps):
         x = to_mpf_vector(x0, rm.n, "x0")
         # the start must be a valid touchdown state: raise for invalid input, not a "fall"
         rm.Sigma(x)
     points = [x]
     yield 0, x
     for k in range(1, strides + 1):
-        with mp.workdps(dps + 8):
+        with mp.workdps(rm.precision.working_dps):
             try:
                 r = rm.R(x)
                 if not r.flight.on_section:
@@ -104,12 +115,12 @@ def iter_orbit(model: SlipModel, policy, x0, strides: int, *, dps: int = 30):
                     raise InvalidState(f"COM at or below the ground at touchdown (z = {mpmath.nstr(r.x[0], 8)})")
             except _FALLS as exc:
                 msg = f"fell in stride {k} from x={fmt_vector(x)}: {exc}"
-                yield Orbit(points=tuple(points), status="fell", message=msg, dps=dps, fell_at=k)
+                yield Orbit(points=tuple(points), status="fell", message=msg, dps=dps, fell_at=k, precision=rm.precision)
                 return
         x = r.x
         points.append(x)
         yield k, x
-    yield Orbit(points=tuple(points), status="ok", message="", dps=dps)
+    yield Orbit(points=tuple(points), status="ok", message="", dps=dps, precision=rm.precision)
 
 
 def orbit(model: SlipModel, policy, x0, strides: int, *, dps: int = 30) -> Orbit:

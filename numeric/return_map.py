@@ -12,6 +12,12 @@ energy, ``V = 0`` on the section by P3), the projection :math:`\\Pi`, and the in
 ``diag(1, -1)``.  Jacobians follow from the chain rule:
 ``D R1 = Pi G_hat D F1_hat D Sigma`` (stance Jacobian with the event-time correction, from
 :func:`symfactor.numeric.stance.integrate_stance`) and ``D R2(x) = D F2(G x) G``.
+
+Precision (:mod:`symfactor.numeric.precision`): a map at ``dps`` works at ``dps + MAP_GUARD_DIGITS``
+(``self.precision.working_dps``); it asks the stance integrator for those working digits (the
+integrator adds only its own rounding bits) and the flight map for the requested ``dps`` (the flight
+adds the same ``MAP_GUARD_DIGITS`` itself, so it runs at the map's working precision, not 8 digits
+above it).
 """
 
 from __future__ import annotations
@@ -25,11 +31,11 @@ from symfactor.symbolic.errors import EnergyTooLow, InvalidParameter, InvalidSta
 from symfactor.symbolic.models import SlipModel
 
 from ._util import check_dps, fmt_vector, mp_const
+from .precision import Precision
 from .flight import FlightResult, compile_policy, to_mpf_vector, touchdown
 
 __all__ = ["MapResult", "StrideResult", "ApexResult", "ReturnMap", "mp_const"]
 
-_GUARD = 8
 
 
 @dataclass(frozen=True)
@@ -192,6 +198,8 @@ class ReturnMap:
         self.model = model
         self.policy = policy
         self.dps = dps
+        #: every evaluation works at ``precision.working_dps`` (``dps + MAP_GUARD_DIGITS``)
+        self.precision = Precision(dps)
         self.n = len(model.reduced)
         self.compiled = compile_policy(model, policy)
         self._E0 = model.E0
@@ -217,7 +225,7 @@ class ReturnMap:
     # ------------------------------------------------------------------ section maps
     def ydot_squared(self, x) -> mpmath.mpf:
         """``ydot^2 = 2 (E0 - z) - zd^2 [- I thetad^2]`` on the touchdown section (V = 0, P3)."""
-        with mp.workdps(self.dps + _GUARD):
+        with mp.workdps(self.precision.working_dps):
             x = self._vec(x)
             E0, _ = self._consts()
             val = 2 * (E0 - x[0])
@@ -236,7 +244,7 @@ class ReturnMap:
         EnergyTooLow
             ``ydot^2 < 0``.
         """
-        with mp.workdps(self.dps + _GUARD):
+        with mp.workdps(self.precision.working_dps):
             x = self._vec(x)
             z = x[0]
             if not (0 < z < 1):
@@ -257,7 +265,7 @@ class ReturnMap:
 
     def DSigma(self, x) -> mpmath.matrix:
         """Jacobian of :meth:`Sigma` (full state rows, reduced columns)."""
-        with mp.workdps(self.dps + _GUARD):
+        with mp.workdps(self.precision.working_dps):
             x = self._vec(x)
             xh = self.Sigma(x)
             z = x[0]
@@ -309,11 +317,11 @@ class ReturnMap:
         stance = _stance_module()
         if self._t_max is None:
             self._t_max = stance.default_t_max(self.model)  # computed once per map (symbolic work)
-        return stance.integrate_stance(self.model, xh, dps=self.dps + _GUARD, jacobian=jacobian, t_max=self._t_max)
+        return stance.integrate_stance(self.model, xh, dps=self.precision.working_dps, jacobian=jacobian, t_max=self._t_max)
 
     def R1(self, x, jacobian: bool = False) -> MapResult:
         """Stance factor ``R1 = Pi o G_hat o F1_hat o Sigma`` (24), an involution (Section 3.1.1)."""
-        with mp.workdps(self.dps + _GUARD):
+        with mp.workdps(self.precision.working_dps):
             x = self._vec(x)
             st = self.stance(x, jacobian=jacobian)
             xo = self.Pi(self.G_hat(st.x))
@@ -324,9 +332,9 @@ class ReturnMap:
 
     def R2(self, x, jacobian: bool = False) -> MapResult:
         """Flight factor ``R2 = F2 o G`` (24); ``D R2(x) = D F2(G x) G``."""
-        with mp.workdps(self.dps + _GUARD):
+        with mp.workdps(self.precision.working_dps):
             x = self._vec(x)
-            fl = touchdown(self.model, self.compiled, self.G(x), dps=self.dps + _GUARD, jacobian=jacobian)
+            fl = touchdown(self.model, self.compiled, self.G(x), dps=self.dps, jacobian=jacobian)
             J = fl.jacobian * self._G_matrix() if jacobian else None
             return MapResult(x=tuple(fl.x), jacobian=J, dps=self.dps, flight=fl)
 
@@ -340,7 +348,7 @@ class ReturnMap:
         NoLiftoff, NoTouchdown
             The runner does not complete the stride (falls).
         """
-        with mp.workdps(self.dps + _GUARD):
+        with mp.workdps(self.precision.working_dps):
             r1 = self.R1(x, jacobian=jacobian)
             r2 = self.R2(r1.x, jacobian=jacobian)
             J = r2.jacobian * r1.jacobian if jacobian else None
@@ -356,11 +364,11 @@ class ReturnMap:
         Uses no involution: liftoff by the stance integrator, flight by the full flow (17) with
         the touchdown time of the policy.  ``Pi`` of the result equals ``R(x)``.
         """
-        with mp.workdps(self.dps + _GUARD):
+        with mp.workdps(self.precision.working_dps):
             x = self._vec(x)
             st = self.stance(x)
             lo = tuple(st.x)
-            fl = touchdown(self.model, self.compiled, self.Pi(lo), dps=self.dps + _GUARD)
+            fl = touchdown(self.model, self.compiled, self.Pi(lo), dps=self.dps)
             tt = fl.t
             k = len(lo) // 2  # the full flow (17): positions q + qd t, z (index 1) also falls
             td = [lo[i] + lo[k + i] * tt for i in range(k)] + list(lo[k:])
@@ -384,7 +392,7 @@ class ReturnMap:
         InvalidState
             ``zd_LO <= 0``: the COM is not rising at liftoff and no apex follows (``t_apex = zd_LO``).
         """
-        with mp.workdps(self.dps + _GUARD):
+        with mp.workdps(self.precision.working_dps):
             x = self._vec(x)
             r1 = self.R1(x)
             full_lo = r1.stance.x  # full liftoff state (y, z, [theta,] yd, zd, [thetad])
@@ -407,7 +415,7 @@ class ReturnMap:
                 th_A, thd_A = lo[ip] + lo[iv] * zdl, lo[iv]
             u_A = None
             if flight:
-                fl = touchdown(self.model, self.compiled, lo, dps=self.dps + _GUARD)
+                fl = touchdown(self.model, self.compiled, lo, dps=self.dps)
                 u_A = fl.t - zdl
             return ApexResult(y_A=y_A, z_A=z_A, theta_A=th_A, thetad_A=thd_A, t_apex=zdl, yd_liftoff=yd_lo,
                               yd_touchdown=yd_td, y_A_printed=y_A_printed, u_A=u_A, liftoff=tuple(lo),

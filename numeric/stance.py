@@ -14,7 +14,9 @@ Order and step (Jorba & Zou 2005, Section 3.2): with a per-step tolerance
 and the step is :math:`h = e^{-2} e^{-0.7/(p-1)} \\min(\\rho_{p-1}, \\rho_p)` with
 :math:`\\rho_m = (\\max(1, \\|x_0\\|_\\infty) / \\|x_m\\|_\\infty)^{1/m}` from the last two
 coefficient norms of the state (not of the variational part, whose series has the same radius of
-convergence; so ``jacobian=True`` takes the same steps).  Arithmetic is done at ``ceil(dps log2 10) + 24`` bits.
+convergence; so ``jacobian=True`` takes the same steps).  Arithmetic is done at ``ceil(dps log2 10) + 24`` bits
+(``INTEGRATOR_GUARD_BITS`` of :mod:`symfactor.numeric.precision`; ``dps`` is the digits the caller asks
+of the integrator -- a return map asks for its working digits, and no digit guard is added here).
 
 Events (never missed inside a step): on every step the Taylor polynomial ``P(tau)`` of ``g`` is
 formed; the number of its roots in ``(0, h]`` is bounded by Descartes' rule of signs applied to
@@ -48,13 +50,12 @@ import sympy as sp
 from symfactor.symbolic.errors import InvalidParameter, InvalidState, NoConvergence, NoLiftoff
 from symfactor.symbolic.models import SlipModel, y, z
 
-from ._util import check_dps
+from .precision import INTEGRATOR_GUARD_BITS, TAYLOR_MARGIN_DIGITS, check_dps
 from .taylor import cached_tape, compile_tape, horner, mpfr_context, prec_bits, to_mpf, to_mpfr
 
 __all__ = ["Event", "LIFTOFF", "StanceResult", "integrate_stance", "stance_flow", "taylor_order", "default_t_max",
            "clear_cache"]
 
-GUARD_BITS = 24
 MAX_STEPS = 20000
 
 
@@ -119,8 +120,8 @@ class StanceResult:
 
 
 def taylor_order(dps: int) -> int:
-    """Jorba-Zou order for ``dps`` digits with a 4-digit margin: ``ceil(1.1513 (dps+4) + 1)``."""
-    return int(math.ceil(0.5 * math.log(10) * (dps + 4) + 1))
+    """Jorba-Zou order for ``dps`` digits with a ``TAYLOR_MARGIN_DIGITS`` (4) digit margin: ``ceil(1.1513 (dps+4) + 1)``."""
+    return int(math.ceil(0.5 * math.log(10) * (dps + TAYLOR_MARGIN_DIGITS) + 1))
 
 
 # ------------------------------------------------------------------------------ compilation
@@ -572,7 +573,7 @@ def integrate_stance(model: SlipModel, xhat0, *, dps: int = 30, jacobian: bool =
         raise InvalidParameter("t_max", t_max, "a positive number") from None
     if not (math.isfinite(tmax_f) and tmax_f > 0):
         raise InvalidParameter("t_max", t_max, "a positive finite number")
-    prec = prec_bits(dps, GUARD_BITS)
+    prec = prec_bits(dps, INTEGRATOR_GUARD_BITS)
     with mpfr_context(prec):
         x0 = _state_in(model, xhat0)
         # the same stance asked again (fixed-point searches, claims sharing a fixed point): the
@@ -637,7 +638,7 @@ def stance_flow(model: SlipModel, xhat0, time, *, dps: int = 30):
     if not isinstance(model, SlipModel):
         raise InvalidParameter("model", model, "a SlipModel")
     check_dps(dps)
-    prec = prec_bits(dps, GUARD_BITS)
+    prec = prec_bits(dps, INTEGRATOR_GUARD_BITS)
     with mpfr_context(prec):
         x0 = _state_in(model, xhat0)
         T = to_mpfr(time, "time")

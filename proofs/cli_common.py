@@ -15,6 +15,7 @@ import argparse
 import json
 import sys
 
+from symfactor.numeric.precision import check_dps as _check_dps
 from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 from symfactor.symbolic.expressions import (CONSTANTS, FUNCTIONS, MAX_DEPTH, MAX_LENGTH, MAX_LOG10, MAX_TOWER,
                                             check_real, expression_names, parse_constant, parse_expression,
@@ -162,13 +163,11 @@ def _check_all_used(args, params, policy_names: set[str] | None = None) -> None:
 
 
 def check_dps(dps, name: str = "--dps") -> int:
-    """Validate a working precision from the command line (``DPS_RANGE`` digits)."""
+    """Validate a working precision from the command line: :func:`symfactor.numeric.precision.check_dps`
+    with the command line's documented ``DPS_RANGE``."""
     lo, hi = DPS_RANGE
-    if isinstance(dps, bool) or not isinstance(dps, int) or not lo <= dps <= hi:
-        raise InvalidParameter(name, dps, f"an integer number of decimal digits between {lo} and {hi} (the command "
-                                          "line's limit, so that every command answers within seconds; the Python "
-                                          "API accepts more)")
-    return dps
+    return _check_dps(dps, name, lo=lo, hi=hi, note="the command line's limit, so that every command answers "
+                                                    "within seconds; the Python API accepts more")
 
 
 def check_count(value, name: str, lo: int, hi: int) -> int:

@@ -77,12 +77,8 @@ def si_json(fp, units: SlipUnits, E0) -> dict:
 
 
 def orbit_json(orb) -> dict:
-    """The JSON object of the ``orbit`` contract for an :class:`Orbit`."""
-    return {
-        "points": [[_num(v, orb.dps) for v in p] for p in orb.points],
-        "status": orb.status,
-        "message": orb.message,
-    }
+    """The JSON object of the ``orbit`` contract for an :class:`Orbit` (:meth:`Orbit.to_dict`)."""
+    return orb.to_dict()
 
 
 def _dps(args) -> int:

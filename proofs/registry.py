@@ -51,6 +51,8 @@ from typing import Any
 
 import mpmath
 
+from symfactor.numeric.precision import check_dps
+
 from .verdict import CLAIM_VERDICTS, EXPECTABLE, Verdict
 
 __all__ = [
@@ -258,8 +260,7 @@ class CheckContext:
     dps: int = 30
 
     def __post_init__(self):
-        if not isinstance(self.dps, int) or self.dps < 15:
-            raise ValueError(f"CheckContext.dps: received {self.dps!r}, expected an integer >= 15")
+        check_dps(self.dps, "CheckContext.dps", lo=15, note="the claims' default tolerance 10^-(dps-5) needs 10 digits")
 
     def cached(self, name: str, fn: Callable[..., Any], *args) -> Any:
         key = (name, args, self.dps)

@@ -21,8 +21,9 @@ def test_fixed_point_json_contract(capsys):
     assert code == 0, err
     obj = json.loads(out)
     assert set(obj) == {"x", "coordinates", "residual", "iterations", "eigenvalues", "det", "stability",
-                        "singular", "symmetric", "symmetry_residual", "dps", "apex"}
+                        "singular", "symmetric", "symmetry_residual", "dps", "apex", "precision"}
     assert obj["coordinates"] == ["z", "zd"] and obj["dps"] == 30 and obj["symmetric"] is True
+    assert obj["precision"]["dps"] == 30 and obj["precision"]["working_dps"] > 30  # what the map worked at
     assert obj["stability"] == "neutral" and obj["singular"] is False and isinstance(obj["iterations"], int)
     assert set(obj["apex"]) == {"height", "forward_speed"}
     assert all(isinstance(v, str) for v in obj["x"]) and len(obj["x"][0]) >= 30
@@ -46,7 +47,8 @@ def test_orbit_json_contract(capsys):
                                    "--dps", "20", "--json"])
     assert code == 0, err
     obj = json.loads(out)
-    assert set(obj) == {"points", "status", "message"}
+    assert set(obj) == {"points", "status", "message", "dps", "precision"}
+    assert obj["dps"] == 20 and obj["precision"]["dps"] == 20 and obj["precision"]["working_dps"] > 20
     assert obj["status"] == "ok" and len(obj["points"]) == 4 and obj["points"][0] == ["0.88", "-0.1"]
 
 
