@@ -78,9 +78,22 @@ SAME_POINT = 1e-7
 #: Mid-stance heights of the float64 scan (2DoF): FastReturnMap's default grid (200 points on
 #: [0.5, 0.999]) misses close root pairs near the low end (e.g. z_m ~ 0.509 for (49) at k = 3/4,
 #: omega = 14, found by the MPFR scan); this one is 4x finer and starts near 0.  The scan itself is
-#: :meth:`_Float64Point._scan_2d` (batched; FastReturnMap.symmetric_fixed_points refines each
-#: root with scalar calls).
+#: :meth:`_Float64Point._scan_2d` on :class:`_ScanCurve`, which refines this grid 4x more
+#: (:data:`SCAN_REFINE`), grades it towards the ends of the curve's domain (:data:`SCAN_EDGE`) and
+#: bisects it where the curve moves by more than :data:`SCAN_DX` between neighbours.
 SCAN_Z = np.linspace(0.005, 0.9995, 800)
+#: Each interval of :data:`SCAN_Z` is cut into this many (the curve is computed once per model).
+SCAN_REFINE = 4
+#: Where the mid-stance curve stops existing inside the scan range (``E0 - z_m - V = 0``: the curve
+#: has a square-root end, e.g. z_m ~ 0.5046 for E0 = 2.1, gamma = 13), ``points`` mid-stance
+#: heights ``z_end + width * s^2`` (s uniform in (0, 1]) are added on the curve's side.
+SCAN_EDGE = {"width": 0.02, "points": 200}
+#: The scan grid is bisected until neighbouring curve points differ by at most this (max-norm).
+SCAN_DX = 1e-3
+#: A scan root ``x`` is kept only if ``|R(x) - x|_inf <= SCAN_SCREEN``: larger means that the flight
+#: from ``G x`` touches down before the symmetric time ``2 zd0`` (the first-touchdown rule), so it
+#: is not a fixed point.  Genuine roots (refined on the curve to ~1e-12) sit many orders below.
+SCAN_SCREEN = 1e-3
 #: A warm start (a neighbour's fixed point) closer than this to a fixed point already found at the
 #: grid point is taken to continue that branch and is not iterated again.
 WARM_SKIP = 0.02
@@ -288,6 +301,13 @@ class HybridSweepSpec:
             raise InvalidParameter("model", type(model).__name__, "a HybridModel, a built-in name or a model file path")
         by_value = None
         if source is None:  # a HybridModel object: shipped to the workers by value (pickled)
+            import pickle  # noqa: PLC0415
+
+            try:
+                pickle.loads(pickle.dumps(model))
+            except Exception as exc:  # noqa: BLE001 - e.g. a SymPy Function class defined in a user's script
+                raise InvalidParameter("model", model.name, f"a HybridModel that pickles to the workers (or "
+                                       f"source=PATH of its model file): {type(exc).__name__}: {exc}") from None
             by_value, source = model, f"python:{model.name}"
         elif source not in BUILTIN_NAMES and not str(source).endswith((".toml", ".py")):
             raise InvalidParameter("source", source, "a built-in model name or a model file PATH (.toml or .py)")
@@ -467,6 +487,79 @@ def _marker(out: Path, cid) -> Path:
 
 
 # ============================================================================ solving one grid point
+class _ScanCurve:
+    """The footnote-12 mid-stance curve ``x(z_m)`` of one model on the scan grid (2DoF).
+
+    ``z`` is :data:`SCAN_Z` refined :data:`SCAN_REFINE` times, graded towards the ends of the curve's
+    domain (:data:`SCAN_EDGE`) and bisected where neighbouring points differ by more than
+    :data:`SCAN_DX`; ``x`` holds the curve there (:meth:`FastReturnMap.mid_stance_curve`, NaN where
+    it does not exist).  Between neighbouring finite points, :meth:`at` evaluates a cubic spline
+    through each run of finite points (scipy ``CubicSpline``): the scan refines its roots on it and
+    then integrates the exact curve once at the roots.
+    """
+
+    def __init__(self, fm):
+        from scipy.interpolate import CubicSpline  # noqa: PLC0415
+
+        z = np.linspace(SCAN_Z[0], SCAN_Z[-1], SCAN_REFINE * (SCAN_Z.size - 1) + 1)
+        x = fm.mid_stance_curve(z).x
+        z, x = self._grade_ends(fm, z, x)
+        z, x = self._bisect_steep(fm, z, x)
+        fin = np.isfinite(x).all(axis=1)
+        coef = np.full((4, z.size - 1, x.shape[1]), np.nan)
+        idx = np.flatnonzero(fin)
+        for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
+            if run.size >= 2:
+                coef[:, run[0]:run[-1]] = CubicSpline(z[run], x[run], axis=0).c
+        self.z, self.x, self.coef = z, x, coef
+        self.smooth = fin[:-1] & fin[1:]
+
+    @staticmethod
+    def _grade_ends(fm, z, x):
+        fin = np.isfinite(x[:, 0])
+        k = np.flatnonzero(fin[:-1] != fin[1:])
+        if k.size == 0:
+            return z, x
+        up = fin[k + 1]  # the curve exists above the edge
+        good, bad = np.where(up, z[k + 1], z[k]), np.where(up, z[k], z[k + 1])
+        for _ in range(60):  # bisection to the end of the domain, all edges at once
+            m = 0.5 * (good + bad)
+            if np.all((m == good) | (m == bad)):
+                break
+            okm = np.isfinite(fm.mid_stance_curve(m).x[:, 0])
+            good, bad = np.where(okm, m, good), np.where(okm, bad, m)
+        s = np.linspace(0.0, 1.0, SCAN_EDGE["points"] + 1) ** 2
+        extra = (good[:, None] + np.where(up, 1.0, -1.0)[:, None] * SCAN_EDGE["width"] * s[None, :]).ravel()
+        extra = extra[(extra > z[0]) & (extra < z[-1])]
+        extra = np.setdiff1d(extra, z)
+        if extra.size == 0:
+            return z, x
+        zz = np.concatenate([z, extra])
+        xx = np.concatenate([x, fm.mid_stance_curve(extra).x])
+        o = np.argsort(zz, kind="stable")
+        return zz[o], xx[o]
+
+    @staticmethod
+    def _bisect_steep(fm, z, x, rounds=16):
+        for _ in range(rounds):
+            fin = np.isfinite(x).all(axis=1)
+            steep = np.flatnonzero(fin[:-1] & fin[1:] & (np.max(np.abs(np.diff(x, axis=0)), axis=1) > SCAN_DX))
+            if steep.size == 0:
+                break
+            m = 0.5 * (z[steep] + z[steep + 1])
+            zz = np.concatenate([z, m])
+            xx = np.concatenate([x, fm.mid_stance_curve(m).x])
+            o = np.argsort(zz, kind="stable")
+            z, x = zz[o], xx[o]
+        return z, x
+
+    def at(self, i, zz) -> np.ndarray:
+        """The cubic of interval ``i[j]`` (``z[i[j]] <= zz[j] <= z[i[j] + 1]``) at ``zz[j]``."""
+        d = (zz - self.z[i])[:, None]
+        c = self.coef[:, i]
+        return ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
+
+
 class _Float64Point:
     """float64 fixed points at grid points, through FastReturnMap's public API.
 
@@ -481,6 +574,7 @@ class _Float64Point:
 
         self.spec = spec
         self._maps: dict = {}
+        self._curves: dict = {}
         self._compiled = None
         model = spec.model_at({})
         expr = spec.policy_expr
@@ -512,13 +606,17 @@ class _Float64Point:
 
         return NumericPolicy(phi, dphi_dt, dphi_dx0, self.spec.active_after, self.spec.policy_name)
 
+    def _model_key(self, values) -> tuple:
+        return tuple(sorted((k, str(v)) for k, v in values.items() if k in self.spec.model_params))
+
     def _map(self, values):
         from .fast import FastReturnMap  # noqa: PLC0415
 
-        mkey = tuple(sorted((k, str(v)) for k, v in values.items() if k in self.spec.model_params))
+        mkey = self._model_key(values)
         if mkey not in self._maps:
             if len(self._maps) > 16:
                 self._maps.clear()
+                self._curves.clear()
             self._maps[mkey] = self.spec.model_at(values)
         model = self._maps[mkey]
         if self._compiled is None:  # does the tape compiler take the policy? (then the flight runs in machine code)
@@ -549,50 +647,61 @@ class _Float64Point:
             found.append(f)
         return found
 
-    def _scan_2d(self, fm, values, xtol=1e-10, max_iter=60) -> list:
-        """Footnote 12 scan on the public :meth:`FastReturnMap.mid_stance_curve`, batched.
+    def _cond(self, X, pv) -> np.ndarray:
+        """The symmetric-flight condition ``h2(G x, 2 zd0)`` on rows ``X`` of the curve."""
+        z0, zd0 = X[:, 0], -X[:, 1]
+        T = 2.0 * zd0
+        with np.errstate(invalid="ignore"):
+            phi = np.broadcast_to(np.asarray(self._f(T, z0, zd0, *pv), dtype=float), T.shape)
+            return z0 + zd0 * T - 0.5 * T * T - np.cos(phi)
 
-        The symmetric-flight condition ``h2(G x, 2 zd0) = 0`` along the family of symmetric stance
-        orbits is evaluated on :data:`SCAN_Z` in one batch; every sign change is refined by the
-        Illinois method, all brackets at once (one batched stance integration per iteration),
-        to ``xtol`` in ``z_m``.  The roots are starting points only: each is polished by Newton on
-        the full map, whose first-touchdown rule rejects a root whose flight touches down earlier.
+    def _scan_2d(self, fm, values, ztol=1e-14, max_iter=60) -> list:
+        """Footnote 12 scan: the roots of the symmetric-flight condition along the mid-stance curve.
+
+        The curve depends on the model only, so it is computed once per model on the scan grid
+        (:class:`_ScanCurve`: :data:`SCAN_Z` refined, exact points and a piecewise cubic through
+        them).  At each grid point the condition ``h2(G x, 2 zd0) = 0`` is evaluated on the grid's
+        exact points; every sign change is refined by the Illinois method on the cubic (numpy, all
+        brackets at once, to ``ztol`` in ``z_m``), then the curve is integrated once at the roots.
+        A root whose return map ``R`` moves it by more than :data:`SCAN_SCREEN` (the flight from
+        it touches down before the symmetric time, or fails) is not a fixed point and is dropped;
+        the others are polished by Newton on the full map (:meth:`_newton`).
         """
         allv = {**self.spec.model_params, **self.spec.policy_params, **values}
         pv = tuple(float(allv[s.name]) for s in self._psyms)
-
-        def cond(X):
-            z0, zd0 = X[:, 0], -X[:, 1]
-            T = 2.0 * zd0
-            with np.errstate(invalid="ignore"):
-                phi = np.broadcast_to(np.asarray(self._f(T, z0, zd0, *pv), dtype=float), T.shape)
-                return z0 + zd0 * T - 0.5 * T * T - np.cos(phi)
-
-        c = fm.mid_stance_curve(SCAN_Z)
-        g = cond(c.x)
-        i = np.nonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (g[:-1] * g[1:] < 0))[0]
+        key = self._model_key(values)
+        curve = self._curves.get(key)
+        if curve is None:
+            curve = self._curves[key] = _ScanCurve(fm)
+        g = self._cond(curve.x, pv)
+        i = np.nonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (g[:-1] * g[1:] < 0) & curve.smooth)[0]
         if i.size == 0:
             return []
-        a, b, fa, fb = SCAN_Z[i].copy(), SCAN_Z[i + 1].copy(), g[i].copy(), g[i + 1].copy()
+        a, b, fa, fb = curve.z[i].copy(), curve.z[i + 1].copy(), g[i].copy(), g[i + 1].copy()
         side = np.zeros(i.size, dtype=int)
         for _ in range(max_iter):
-            with np.errstate(invalid="ignore", divide="ignore"):  # fb == fa: handled by `bad` below
+            with np.errstate(invalid="ignore", divide="ignore"):  # fb == fa: bisection below
                 m = b - fb * (b - a) / (fb - fa)
             bad = ~np.isfinite(m) | (m <= np.minimum(a, b)) | (m >= np.maximum(a, b))
             m = np.where(bad, 0.5 * (a + b), m)
-            cm = fm.mid_stance_curve(m)
-            f = cond(cm.x)
-            f = np.where(np.isfinite(f), f, 0.0)  # a failed orbit inside a bracket: stop there
+            f = self._cond(curve.at(i, m), pv)
+            f = np.where(np.isfinite(f), f, 0.0)
             same = f * fb > 0
             a_new = np.where(same, a, b)
             fa_new = np.where(same, np.where(side == -1, fa / 2, fa), fb)
             b, fb = m, f
             a, fa = a_new, fa_new
             side = np.where(same, -1, 1)
-            if np.all((np.abs(b - a) <= xtol) | (f == 0)):
+            if np.all((np.abs(b - a) <= ztol) | (f == 0)):
                 break
         cm = fm.mid_stance_curve(b)
-        return [cm.x[j] for j in range(len(b)) if cm.status[j] == "ok"]
+        ok = np.array([s == "ok" for s in cm.status])
+        if not ok.any():
+            return []
+        X = cm.x[ok]
+        r = fm.R_batch(X)
+        res = np.max(np.abs(r.x - X), axis=1)
+        return [X[j] for j in range(len(X)) if r.status[j] == "ok" and res[j] <= SCAN_SCREEN]
 
     @staticmethod
     def _newton(fm, x, tol=1e-13, max_iter=12):

@@ -125,3 +125,13 @@ def test_a_python_model_atlas_on_a_two_worker_local_cluster(tmp_path):
     other = kicked_oscillator(field_p=-q - c * p - q ** 3)
     with pytest.raises(InvalidParameter, match="--out"):
         sweep(other, None, grid, dps=20, out=tmp_path / "a", workers=1, processes=False, chunks=(2, 1))
+
+
+def test_a_model_that_does_not_pickle_is_refused_before_the_sweep():
+    class f(sp.Function):  # a class local to a function cannot be pickled to a worker
+        pass
+
+    m = kicked_oscillator(field_p=-q - c * p + f(q))
+    with pytest.raises(InvalidParameter, match="pickles to the workers"):
+        HybridSweepSpec.build(m, ["c=0:1:2"])
+    assert HybridSweepSpec.build(kicked_oscillator(), ["c=0:1:2"]).model == kicked_oscillator()
