@@ -21,7 +21,8 @@ __all__ = [
     "TEX_APPENDIX_A_K1", "OPERATOR_40", "OPERATOR_40_OVERDOT", "TEX_40", "TEX_40_NECESSITY", "INVARIANTS_41_42",
     "TEX_41_42", "TEX_43", "CATALOGUE_SINGULAR", "TEX_331", "G1_14", "TEX_14", "TEX_14_HYPOTHESIS", "PAIR_18",
     "TEX_18_SET", "TEX_18", "TEX_28_SECOND_LINE", "EQ28_SECOND_LINE_EVALUABLE", "INTERVAL_APPENDIX_A",
-    "TEX_APPENDIX_A_INVERSION",
+    "TEX_APPENDIX_A_INVERSION", "COEFFICIENT_51", "THETA_APEX_34", "THETA_REWRITE_34", "TEX_THETA_REWRITE_34",
+    "TEX_37_RATE",
 ]
 
 
@@ -129,3 +130,14 @@ EQ28_SECOND_LINE_EVALUABLE = False
 #: Appendix A: the interval in which the printed inversion of the cosine places phi(t_TD, x0).
 INTERVAL_APPENDIX_A = sp.Interval.open(3 * sp.pi / 2, 2 * sp.pi)
 TEX_APPENDIX_A_INVERSION = r"\phi(t_{TD}, x_0)\in((3/2)\pi, 2\pi)"
+
+
+# ------------------------------------------------------------------ Section 3.4: eqs. (37), (51)
+#: The coefficient of eq. (51) as printed: denominator (1 - z0)^(3/2) (the square is lost).
+COEFFICIENT_51 = (z0**2 - 1 + zd0**2 * z0) / (1 - z0) ** sp.Rational(3, 2)
+#: Section 3.4's rewriting of theta(t) as printed: theta0 + thetad0 z0 + thetad0 (t - z0) (overdots lost),
+#: as (apex value, its rewriting) -- the printed apex pitch theta0 + thetad0 z0.
+THETA_APEX_34 = theta0 + thetad0 * z0
+THETA_REWRITE_34 = THETA_APEX_34 + thetad0 * (t - z0)
+TEX_THETA_REWRITE_34 = r"\theta_0 + \dot\theta_0 z_0 + \dot\theta_0 (t - z_0)"
+TEX_37_RATE = r"\dot\phi_{B_0} = -\frac{\dot z_0}{\sqrt{1-z_0^2}} + \dot\theta_0"

@@ -21,8 +21,7 @@ from types import MappingProxyType
 
 import sympy as sp
 
-from .derivation import Derivation, Equation, Finding, identity_holds, register
-from .derivation import finding_verdict
+from .derivation import Derivation, Equation, identity_holds, register
 from .errors import InvalidParameter
 from .models import SlipModel, slip3d, t, theta0, thetad0, z0, zd0
 
@@ -34,14 +33,11 @@ __all__ = [
     "coefficient_counterexample",
     "kinematic_rate_variant",
     "phi_B0", "phid_B0",
-    "PRINTED_COEFFICIENT",
 ]
 
 #: Body-frame coordinates at liftoff (eq. (37)).
 phi_B0 = sp.Symbol("phi_B0", real=True)
 phid_B0 = sp.Symbol("phid_B0", real=True)
-#: The coefficient of eq. (51) as printed (transcribed from the paper).
-PRINTED_COEFFICIENT = (z0**2 - 1 + zd0**2 * z0) / (1 - z0) ** sp.Rational(3, 2)
 
 _VARS = (t, z0, theta0, zd0, thetad0)
 _RANGES = [(0.1, 1.5), (0.1, 0.95), (-0.5, 0.5), (-1, 1), (-1, 1)]
@@ -265,10 +261,6 @@ def derive_body_frame() -> Derivation:
     derived_coeff = (z0**2 - 1 + zd0**2 * z0) / (1 - z0**2) ** sp.Rational(3, 2)
     rng = [(0.1, 0.95), (-1, 1)]
     coeff_ok = identity_holds(coeff, derived_coeff, [z0, zd0], rng)
-    printed_ok = identity_holds(coeff, PRINTED_COEFFICIENT, [z0, zd0], rng)
-    ratio = (1 + z0) ** sp.Rational(3, 2)
-    # both sides positive for |z0| < 1: compare squares (simplify cannot take the 3/2 root)
-    ratio_ok = identity_holds((PRINTED_COEFFICIENT / derived_coeff) ** 2, (1 + z0) ** 3, [z0, zd0], rng)
     expected_L = {t: 1, zd0: 1, z0: -zd0, theta0: -thetad0, thetad0: 0}
     L_ok = all(sp.simplify(L.coefficients[v] - c) == 0 for v, c in expected_L.items())
     ce = coefficient_counterexample(coeff)
@@ -284,18 +276,15 @@ def derive_body_frame() -> Derivation:
     P2 = sp.Function("Phi_CB")(t, phi_B0)
     rest = sp.diff(P2, t) - phid_B0 * sp.diff(P2, phi_B0)
     consequence = sp.diff(rest, phid_B0)
-    # Lost overdot in the theta(t) rewriting of Section 3.4.
+    # theta(t) about the apex: theta_A + thetadot_A (t - t_A) with (42): t_A = zd0, theta_A = theta0 + thetad0 zd0
     th_ok = identity_holds(theta0 + thetad0 * t, (theta0 + thetad0 * zd0) + thetad0 * (t - zd0), [theta0, thetad0, zd0, t])
-    th_printed = identity_holds(theta0 + thetad0 * t, (theta0 + thetad0 * z0) + thetad0 * (t - z0), [theta0, thetad0, z0, t])
-    # ... but the rewriting is meant as theta_A + thetadot_A (t - t_A) with (42): t_A = zd0, theta_A = theta0 + thetad0 zd0
     theta_A = theta0 + thetad0 * zd0
-    th_apex_printed = identity_holds(theta0 + thetad0 * z0, theta_A, [theta0, thetad0, z0, zd0])
     th_apex_dotted = identity_holds(theta0 + thetad0 * zd0, theta_A, [theta0, thetad0, zd0])
     rate_is_37 = sp.simplify(geo["rate_difference"]) == 0
     kin = kinematic_rate_variant()
     kin_ok = abs(kin["det"]) > 1e-3
-    proved = (kin_ok and ratio_ok and geo["geometry_ok"] and L_ok and coeff_ok and (not printed_ok) and ce_ok and chain_ok
-              and pde["L_theta"] == 0 and sp.simplify(pde["L_phiB"] + CB[1]) == 0 and th_ok and th_printed)
+    proved = (kin_ok and geo["geometry_ok"] and L_ok and coeff_ok and ce_ok and chain_ok
+              and pde["L_theta"] == 0 and sp.simplify(pde["L_phiB"] + CB[1]) == 0 and th_ok)
     steps = [
         "Leg geometry at liftoff: $(y_0, z_0) = (\\sin a_0, \\cos a_0)$ with $y_0 = +\\sqrt{1-z_0^2}$, so "
         "$a_0 = \\arccos z_0$; body frame adds the pitch, eq. (36); the rate is $d/dt\\,\\arccos z(t)$.",
@@ -320,31 +309,8 @@ def derive_body_frame() -> Derivation:
         Equation(r"\partial_{\dot\phi_{B_0}}\left(\partial_t\phi_{C_B} - \dot\phi_{B_0}\partial_{\phi_{B_0}}\phi_{C_B}\right)",
                  consequence, "", note="hence d/dphi_B0 Phi_CB = 0 = d/dt Phi_CB: phi_CB is constant"),
     ]
-    findings = (
-        Finding("eq. (51), coefficient", sp.latex(PRINTED_COEFFICIENT),
-                sp.latex(derived_coeff), finding_verdict(printed_ok, coeff_ok and ratio_ok),
-                "Derived coefficient L(phid_B0) has denominator (1 - z0^2)^{3/2}; the printed "
-                "(1 - z0)^{3/2} lost the square (printed/derived = "
-                + sp.sstr(ratio) + "). The conclusion (phi_CB constant) is unaffected."),
-        Finding("Section 3.4, rewriting of theta(t)",
-                r"\theta_0 + \dot\theta_0 z_0 + \dot\theta_0 (t - z_0)",
-                r"\theta_0 + \dot\theta_0 \dot z_0 + \dot\theta_0 (t - \dot z_0) = \theta_A + \dot\theta_A (t - t_A)",
-                finding_verdict(th_printed and th_apex_printed, th_ok and th_apex_dotted),
-                "Lost overdots: t_A = zd0 (42). Both lines are identities in t, but only the dotted "
-                "form equals theta_A + thetadot_A (t - t_A)."),
-        Finding("eq. (37), second component", r"\dot\phi_{B_0} = -\frac{\dot z_0}{\sqrt{1-z_0^2}} + \dot\theta_0",
-                r"\dot\psi_0 + \dot\theta_0 = -\frac{\dot z_0}{\sqrt{1-z_0^2}} + \dot\theta_0 + \frac{z_0\dot\zeta_0}{\sqrt{1-z_0^2}}",
-                finding_verdict(rate_is_37),
-                "The text defines phidot_B0 as 'the leg's angular velocity at liftoff measured in the body "
-                "frame'; the verdict is computed by comparing (37) with that kinematic rate (their difference "
-                "simplifies to 0: " + str(rate_is_37) + "). "
-                "(37) is the rate of arccos z(t), i.e. the leg's angular velocity only while the leg "
-                "length is stationary. At SLIP liftoff the leg is extending (zetadot0 = y0 ydot0 + z0 zdot0 "
-                "> 0 in general), so the angular velocity of the leg about the toe at liftoff differs by "
-                "z0 zetadot0 / sqrt(1 - z0^2). (51) is derived for the output map (37) as defined; with the "
-                "kinematic rate K = z0 ydot0 - y0 zdot0 + thetadot0 instead, the conclusion (phi_CB "
-                "constant) still holds: at three liftoff states with equal (phi_B0, K) the rows "
-                f"(1, L phi_B0, L K) have determinant {float(kin['det']):.6g} != 0."),
-    )
     return Derivation("body_frame", "Body-frame sensing (Section 3.4)", ("(36)", "(37)", "(38)", "(40)", "(51)"),
-                      tuple(steps), coeff, proved, findings)
+                      tuple(steps), coeff, proved,
+                      data={"coefficient_closed_form": derived_coeff, "ranges": rng, "coefficient_ok": coeff_ok,
+                            "theta_A": theta_A, "theta_rewrite_ok": th_ok, "theta_apex_ok": th_apex_dotted,
+                            "rate_is_37": rate_is_37, "kinematic_det": kin["det"]})

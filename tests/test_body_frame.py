@@ -5,8 +5,9 @@ import pytest
 import sympy as sp
 
 from symfactor.numeric.flight import touchdown
-from symfactor.symbolic.body_frame import (PRINTED_COEFFICIENT, body_frame_pde, body_output_map,
-                                           coefficient_counterexample, singularity_operator)
+from symfactor.proofs.findings import findings
+from symfactor.proofs.printed import COEFFICIENT_51
+from symfactor.symbolic.body_frame import body_frame_pde, body_output_map, coefficient_counterexample, singularity_operator
 from symfactor.symbolic.derivation import get, identity_holds
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models import slip2d, slip3d, t, theta0, thetad0, z0, zd0
@@ -69,7 +70,7 @@ def test_eq51_coefficient_and_lost_square():
     pde = body_frame_pde()
     derived = (z0**2 - 1 + zd0**2 * z0) / (1 - z0**2) ** sp.Rational(3, 2)
     assert identity_holds(pde["coefficient"], derived, [z0, zd0], [(0.1, 0.95), (-1, 1)])
-    assert not identity_holds(pde["coefficient"], PRINTED_COEFFICIENT, [z0, zd0], [(0.1, 0.95), (-1, 1)])
+    assert not identity_holds(pde["coefficient"], COEFFICIENT_51, [z0, zd0], [(0.1, 0.95), (-1, 1)])
     assert pde["L_theta"] == 0
     assert sp.simplify(pde["L_phiB"] + pde["C_B"][1]) == 0 and pde["L_t"] == 1
 
@@ -88,7 +89,7 @@ def test_coefficient_not_a_function_of_body_coordinates():
 def test_derivation_records():
     d = get("body_frame")
     assert d.proved
-    assert [f.verdict for f in d.findings] == ["typo", "typo", "discrepancy"]
+    assert [f.verdict for f in findings("body_frame")] == ["typo", "typo", "discrepancy"]
 
 
 def test_conclusion_persists_with_kinematic_leg_rate():

@@ -118,13 +118,14 @@ def test_reachable_part_of_x_excludes_falling_liftoffs_and_infeasible_points():
 
 # ------------------------------------------------------------------------------ findings
 def test_body_frame_finding_verdicts_follow_the_checks(monkeypatch):
+    from symfactor.proofs import findings_body_frame as fb
+    from symfactor.proofs import printed
     from symfactor.symbolic import body_frame as bf
 
     d = bf.derive_body_frame()
-    assert [f.verdict for f in d.findings] == ["typo", "typo", "discrepancy"]
-    monkeypatch.setattr(bf, "PRINTED_COEFFICIENT", (z0**2 - 1 + zd0**2 * z0) / (1 - z0**2) ** sp.Rational(3, 2))
-    d2 = bf.derive_body_frame()
-    assert d2.findings[0].verdict == "agrees"  # the label is computed, not typed
+    assert [f.verdict for f in fb.body_frame(d)] == ["typo", "typo", "discrepancy"]
+    monkeypatch.setattr(printed, "COEFFICIENT_51", (z0**2 - 1 + zd0**2 * z0) / (1 - z0**2) ** sp.Rational(3, 2))
+    assert fb.body_frame(d)[0].verdict == "agrees"  # the label is computed, not typed
 
 
 def test_scaling_finding_is_computed_from_dimensions_and_geometry():
