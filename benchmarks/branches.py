@@ -38,7 +38,7 @@ SIZES = {2, 3, 4, 6}
 DIM_NAMES = {"n", "dim", "ndim", "N"}
 MODEL_NAMES = {"slip2d", "slip3d", "lls", "oscillator"}
 #: The model's shape data (``symbolic/models/slip.py``); compared with a literal it is a model branch.
-SHAPE_NAMES = {"section_dim", "state_dim", "symmetric_family", "_family", "reduced_pairs", "reduced_masses",
+SHAPE_NAMES = {"section_dim", "state_dim", "symmetric_family", "family", "_family", "reduced_pairs", "reduced_masses",
                "reduced_index", "configuration", "velocities", "masses", "G_signs", "G_hat_signs"}
 MODEL_TYPES = {"SlipModel", "HybridModel"}
 
