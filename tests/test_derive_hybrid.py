@@ -194,3 +194,12 @@ def test_bad_policy_names_are_refused(capsys):
     code, out, err = _run(capsys, ["derive", "det", "--model", str(CUBIC), "--policy", "t", "--E0", "2"])
     assert code == 2 and "--E0" in err
     assert theta0 not in flight_phase(load_model_file(CUBIC)).variables.values()
+
+
+def test_flow_and_guard_policy_survive_pickling():
+    import pickle
+
+    model = load_model_file(CUBIC)
+    copy = pickle.loads(pickle.dumps(model))
+    assert copy == model and copy.phase("flight").flow == model.phase("flight").flow
+    assert copy.cycle[-1].guard.policy == "phi" and copy.policy == ("phi",) and not copy.runnable
