@@ -30,7 +30,7 @@ __all__ = [
     "t", "y", "z", "theta", "yd", "zd", "thetad",
     "z0", "zd0", "theta0", "thetad0", "zeta", "psi",
     "SlipModel", "slip2d", "slip3d", "model_from_cli",
-    "DEFAULT_2D", "DEFAULT_3D", "MODEL_BOUNDS", "MODEL_CONSTANT_BOUND",
+    "DEFAULT_2D", "DEFAULT_3D", "BUILTIN_DEFAULTS", "MODEL_BOUNDS", "MODEL_CONSTANT_BOUND",
 ]
 
 # Time and state symbols.  All real; the leg length zeta is positive.
@@ -55,6 +55,9 @@ DEFAULT_3D = MappingProxyType(
         "c_pp": sp.Integer(0),
     }
 )
+
+#: The built-in models by command-line name, with their default constants.
+BUILTIN_DEFAULTS = MappingProxyType({"slip2d": DEFAULT_2D, "slip3d": DEFAULT_3D})
 
 _ZETA = sp.sqrt(y**2 + z**2)
 _PSI = sp.atan(y / z)
@@ -304,6 +307,19 @@ class SlipModel:
         parameter (2DoF, footnote 12) or two (3DoF).
         """
         return tuple(c for c, s in zip(self.state, self.G_hat_signs) if s == 1 and c != yd)
+
+    @property
+    def portrait(self) -> Mapping:
+        """Layout of a phase portrait around a fixed point: the offset ``step`` of the ``k``-th of
+        ``K`` starts (``x + step k / K``), the projected ``pairs`` of reduced coordinates, their
+        TeX ``names`` and the ``figsize`` (the 3DoF portrait shows ``(zd0, theta0)`` and
+        ``(zd0, thetad0)``)."""
+        if self.dof == 3:
+            return MappingProxyType({"step": (0.0, 0.002, 0.003, 0.01), "pairs": ((2, 1), (2, 3)),
+                                     "names": (r"$z_0$", r"$\theta_0$", r"$\dot z_0$", r"$\dot\theta_0$"),
+                                     "figsize": (10, 4.8)})
+        return MappingProxyType({"step": (0.01, 0.0), "pairs": ((0, 1),), "names": (r"$z_0$", r"$\dot z_0$"),
+                                 "figsize": (6.4, 5.4)})
 
     @property
     def label(self) -> str:
