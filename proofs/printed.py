@@ -22,7 +22,7 @@ __all__ = [
     "TEX_41_42", "TEX_43", "CATALOGUE_SINGULAR", "TEX_331", "G1_14", "TEX_14", "TEX_14_HYPOTHESIS", "PAIR_18",
     "TEX_18_SET", "TEX_18", "TEX_28_SECOND_LINE", "EQ28_SECOND_LINE_EVALUABLE", "INTERVAL_APPENDIX_A",
     "TEX_APPENDIX_A_INVERSION", "COEFFICIENT_51", "THETA_APEX_34", "THETA_REWRITE_34", "TEX_THETA_REWRITE_34",
-    "TEX_37_RATE",
+    "TEX_37_RATE", "y_a_appendix_b", "TEX_Y_A_APPENDIX_B", "TEX_56", "u_a_56",
 ]
 
 
@@ -141,3 +141,20 @@ THETA_APEX_34 = theta0 + thetad0 * z0
 THETA_REWRITE_34 = THETA_APEX_34 + thetad0 * (t - z0)
 TEX_THETA_REWRITE_34 = r"\theta_0 + \dot\theta_0 z_0 + \dot\theta_0 (t - z_0)"
 TEX_37_RATE = r"\dot\phi_{B_0} = -\frac{\dot z_0}{\sqrt{1-z_0^2}} + \dot\theta_0"
+
+
+# ------------------------------------------------------------------ Appendix B: T_A and (56)
+def y_a_appendix_b(z_td, zd_td, E, z_lo, zd_lo, sqrt=sp.sqrt):
+    """Appendix B's ``y_A = sqrt(1 - z_LO^2) + sqrt(2 (E0 - z) - zd^2) zd_LO`` as printed: with the
+    TOUCHDOWN ``(z, zd)`` (the argument of T_A) in the horizontal speed.  SymPy by default; pass
+    ``sqrt=mpmath.sqrt`` for numbers."""
+    return sqrt(1 - z_lo**2) + sqrt(2 * (E - z_td) - zd_td**2) * zd_lo
+
+
+TEX_Y_A_APPENDIX_B = r"y_A = \sqrt{1 - z_{LO}^2} + \sqrt{2(E_0 - z) - \dot z^2}\,\dot z_{LO}"
+TEX_56 = r"u_A(k) = u(k) - \dot z_{LO}(k)"
+
+
+def u_a_56(u, zd_lo):
+    """Eq. (56) as printed: ``u_A = u - zd_LO``."""
+    return u - zd_lo

@@ -8,9 +8,9 @@ liftoff, P3).  The flight flow (17) reaches the apex (:math:`\\dot z = 0`) after
 
 .. math:: z_A = z_{LO} + \\dot z_{LO}^2/2, \\qquad y_A = y_{LO} + \\dot y_{LO}\\,\\dot z_{LO}.
 
-:func:`apex_from_liftoff` derives these from the flow; :func:`printed_apex` is the paper's
-printed form, which uses the *touchdown* :math:`\\dot y`; :func:`apex_discrepancy_condition`
-gives the exact condition under which the two agree.  :func:`apex_time_relation` derives (56),
+:func:`apex_from_liftoff` derives these from the flow; :func:`apex_speed_condition` compares
+:math:`y_A` with the one computed from the *touchdown* :math:`\\dot y` and gives the exact
+condition under which the two agree.  :func:`apex_time_relation` derives (56),
 and :func:`apex_decoupling` shows that the apex maps :math:`A_z, A_y` do not depend on
 :math:`y_A(k)`.
 """
@@ -19,17 +19,15 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .derivation import Derivation, Equation, Finding, identity_holds, register
+from .derivation import Derivation, Equation, identity_holds, register
 from .errors import InvalidParameter
-from .derivation import finding_verdict
 from .models import SlipModel, slip2d, slip3d, t, y, yd, z, zd, theta, thetad
 
 __all__ = [
     "z_LO", "zd_LO", "thetad_LO", "u", "E0",
     "liftoff_lift",
     "apex_from_liftoff",
-    "printed_apex",
-    "apex_discrepancy_condition",
+    "apex_speed_condition",
     "apex_time_relation",
     "apex_decoupling",
 ]
@@ -93,20 +91,10 @@ def apex_from_liftoff(model: SlipModel | None = None, x_LO=None, dof: int = 2) -
     return out
 
 
-def printed_apex(z_td=z, zd_td=zd, E=E0) -> dict:
-    """Appendix B as printed: :math:`y_A = \\sqrt{1-z_{LO}^2} + \\sqrt{2(E_0 - z) - \\dot z^2}\\,\\dot z_{LO}`.
+def apex_speed_condition(dof: int = 2) -> dict:
+    """When does :math:`y_A` with the touchdown horizontal speed equal :math:`y_A` (liftoff speed)?
 
-    Here :math:`(z, \\dot z)` is the *touchdown* state (the argument of :math:`T_A`) and
-    :math:`(z_{LO}, \\dot z_{LO}) = G\\circ R_1(z, \\dot z)`.
-    """
-    return {"y_A": sp.sqrt(1 - z_LO**2) + sp.sqrt(2 * (E - z_td) - zd_td**2) * zd_LO,
-            "z_A": z_LO + zd_LO**2 / 2}
-
-
-def apex_discrepancy_condition(dof: int = 2) -> dict:
-    """When does the printed :math:`y_A` equal the derived one?
-
-    Derived minus printed is :math:`\\dot z_{LO}(\\dot y_{LO} - \\dot y_{TD})`; with both speeds
+    :math:`y_A(\\dot y_{LO}) - y_A(\\dot y_{TD}) = \\dot z_{LO}(\\dot y_{LO} - \\dot y_{TD})`; with both speeds
     positive it vanishes iff :math:`\\dot z_{LO} = 0` or :math:`\\dot y_{LO}^2 = \\dot y_{TD}^2`,
     i.e. (energy conservation, ``V = 0`` at both events)
 
@@ -119,7 +107,8 @@ def apex_discrepancy_condition(dof: int = 2) -> dict:
     Returns
     -------
     dict
-        ``"difference"`` (derived - printed), ``"condition"`` (expression that must vanish),
+        ``"difference"`` (liftoff-speed minus touchdown-speed ``y_A``), ``"condition"`` (expression
+        that must vanish),
         ``"factor_ok"`` (the factorisation identity holds), ``"symmetric_ok"`` (condition holds
         on a symmetric stance).
     """
@@ -140,14 +129,14 @@ def apex_discrepancy_condition(dof: int = 2) -> dict:
         syms = [z, zd, z_LO, zd_LO, E0]
         ranges = [(0.8, 0.95), (-0.5, -0.1), (0.8, 0.95), (0.1, 0.5), (2, 3)]
     derived = sp.sqrt(1 - z_LO**2) + yd_lo * zd_LO
-    printed = sp.sqrt(1 - z_LO**2) + yd_td * zd_LO
-    difference = derived - printed
+    with_touchdown_speed = sp.sqrt(1 - z_LO**2) + yd_td * zd_LO
+    difference = derived - with_touchdown_speed
     # (yd_lo - yd_td)(yd_lo + yd_td) = yd_lo^2 - yd_td^2 = 2 * cond
     factor_ok = identity_holds((yd_lo - yd_td) * (yd_lo + yd_td), 2 * cond, syms, ranges)
     symmetric_ok = sp.simplify(cond.subs(sym, simultaneous=True)) == 0 and \
         sp.simplify(difference.subs(sym, simultaneous=True)) == 0
     return {"difference": difference, "condition": cond, "factor_ok": factor_ok, "symmetric_ok": symmetric_ok,
-            "derived": derived, "printed": printed}
+            "derived": derived, "touchdown_speed": with_touchdown_speed}
 
 
 def apex_time_relation(model: SlipModel | None = None) -> dict:
@@ -205,10 +194,10 @@ def apex_decoupling() -> dict:
 
 @register("apex_sections")
 def derive_apex() -> Derivation:
-    """Appendix B: T_A, the printed y_A against the derived one, (56) and the decoupling."""
+    """Appendix B: T_A, y_A from the liftoff and from the touchdown speed, (56) and the decoupling."""
     ap = apex_from_liftoff()
-    cond2 = apex_discrepancy_condition(2)
-    cond3 = apex_discrepancy_condition(3)
+    cond2 = apex_speed_condition(2)
+    cond3 = apex_speed_condition(3)
     rel = apex_time_relation()
     rel3 = apex_time_relation(slip3d())
     dec = apex_decoupling()
@@ -219,15 +208,14 @@ def derive_apex() -> Derivation:
           and cond2["factor_ok"] and cond2["symmetric_ok"] and cond3["factor_ok"] and cond3["symmetric_ok"]
           and rel["flow_ok"] and rel3["flow_ok"] and sp.simplify(rel["u_A"] - (u - zd_LO)) == 0
           and dec["independent"])
-    printed_yA_holds = sp.simplify(cond2["difference"]) == 0  # the printed y_A equals the derived one identically
-    printed_56_holds = sp.simplify(rel["u_A"] - (u - zd_LO)) == 0 and rel["flow_ok"] and rel3["flow_ok"]
     steps = [
         "Liftoff state lifted with $y_{LO} = +\\sqrt{1-z_{LO}^2}$ and $\\dot y_{LO}$ from energy; "
         "apex where $\\dot z(t) = 0$ on the flow (17):",
         Equation("t_A", ap["t_A"], ""),
         Equation("z_A", ap["z_A"], "App. B"),
         Equation("y_A", ap["y_A"], "App. B", note="derived: the LIFTOFF horizontal speed"),
-        Equation(r"y_A^{\mathrm{derived}} - y_A^{\mathrm{printed}}", cond2["difference"], ""),
+        Equation(r"y_A(\dot y_{LO}) - y_A(\dot y_{TD})", cond2["difference"], "",
+                 note="minus the same formula with the touchdown horizontal speed"),
         "Vanishes (for $\\dot z_{LO} \\ne 0$) iff",
         Equation("0", cond2["condition"], "", note="2DoF; 3DoF adds I thetadot^2/2 on both sides"),
         "which holds on a symmetric stance $z_{LO} = z$, $\\dot z_{LO} = -\\dot z$.",
@@ -239,19 +227,6 @@ def derive_apex() -> Derivation:
         Equation(r"A_y(z_A(k), u_A(k))", dec["A_y"], "", note="rho_z, rho_zd: components of G o R_1 "
                  "(undefined); d/dy_A(k) of both vanish"),
     ]
-    findings = (
-        Finding("Appendix B, definition of T_A",
-                r"y_A = \sqrt{1 - z_{LO}^2} + \sqrt{2(E_0 - z) - \dot z^2}\,\dot z_{LO}",
-                r"y_A = \sqrt{1 - z_{LO}^2} + \sqrt{2(E_0 - z_{LO}) - \dot z_{LO}^2}\,\dot z_{LO}",
-                finding_verdict(printed_yA_holds),
-                "The apex is reached from LIFTOFF, so the horizontal speed is ydot_LO, not the touchdown "
-                "ydot = sqrt(2(E0 - z) - zdot^2). The two agree (zdot_LO != 0) iff z + zdot^2/2 = "
-                "z_LO + zdot_LO^2/2 (3DoF: plus I thetadot^2/2 on each side), which holds for a "
-                "symmetric stance (z_LO = z, zdot_LO = -zdot), in particular at a symmetric fixed "
-                "point, but not for a general touchdown state (the potential exchanges energy between "
-                "the horizontal and vertical motion during stance)."),
-        Finding("eq. (56)", r"u_A(k) = u(k) - \dot z_{LO}(k)", r"u_A = u - \dot z_{LO}", finding_verdict(printed_56_holds),
-                "Derived from the flight flow (17): the apex time after liftoff is zdot_LO."),
-    )
     return Derivation("apex_sections", "Apex and touchdown Poincare sections (Appendix B)",
-                      ("Appendix B", "(56)"), tuple(steps), ap, ok, findings)
+                      ("Appendix B", "(56)"), tuple(steps), ap, ok,
+                      data={"u_A": rel["u_A"], "flows_agree": rel["flow_ok"] and rel3["flow_ok"]})

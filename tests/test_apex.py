@@ -5,9 +5,10 @@ import sympy as sp
 
 from symfactor.numeric.return_map import ReturnMap
 from symfactor.numeric.stance import integrate_stance
-from symfactor.symbolic.apex import (E0, apex_decoupling, apex_discrepancy_condition,
-                                     apex_from_liftoff, apex_time_relation, printed_apex, u, z_LO,
-                                     zd_LO)
+from symfactor.proofs.findings import findings
+from symfactor.proofs.printed import y_a_appendix_b
+from symfactor.symbolic.apex import (E0, apex_decoupling, apex_from_liftoff, apex_speed_condition,
+                                     apex_time_relation, u, z_LO, zd_LO)
 from symfactor.symbolic.derivation import get
 from symfactor.symbolic.models import slip2d, slip3d, z, zd
 from symfactor.symbolic.policy import rhex
@@ -36,9 +37,9 @@ def test_printed_yA_differs_after_an_asymmetric_stance():
         zl, zdl = lo[1], lo[3]
         vals = {z: x[0], zd: x[1], z_LO: zl, zd_LO: zdl, E0: mpmath.mpf(21) / 10}
         num = lambda e: mpmath.mpf(str(sp.N(e.subs({k: sp.Float(str(v), 35) for k, v in vals.items()}), 30)))  # noqa: E731
-        cond = apex_discrepancy_condition(2)
+        cond = apex_speed_condition(2)
         derived = num(apex_from_liftoff(M2)["y_A"].subs(E0, sp.Rational(21, 10)))
-        printed = num(printed_apex(E=sp.Rational(21, 10))["y_A"])
+        printed = num(y_a_appendix_b(z, zd, sp.Rational(21, 10), z_LO, zd_LO))
         assert abs(num(cond["condition"])) > 1e-3 and abs(derived - printed) > 1e-3
         assert abs((derived - printed) - num(cond["difference"])) < mpmath.mpf(10) ** -20
         # The numeric layer's apex map (independent implementation) uses the liftoff speed.
@@ -49,9 +50,9 @@ def test_printed_yA_differs_after_an_asymmetric_stance():
 
 def test_condition_holds_on_symmetric_stance_only():
     for dof in (2, 3):
-        c = apex_discrepancy_condition(dof)
+        c = apex_speed_condition(dof)
         assert c["factor_ok"] and c["symmetric_ok"]
-    c = apex_discrepancy_condition(2)
+    c = apex_speed_condition(2)
     assert c["condition"].subs({z_LO: z + sp.Rational(1, 10), zd_LO: -zd}) != 0  # z_LO != z
 
 
@@ -71,4 +72,4 @@ def test_apex_maps_independent_of_yA():
 def test_derivation_record():
     d = get("apex_sections")
     assert d.proved
-    assert [f.verdict for f in d.findings] == ["discrepancy", "agrees"]
+    assert [f.verdict for f in findings("apex_sections")] == ["discrepancy", "agrees"]
