@@ -100,9 +100,9 @@ def test_honesty_shifted_box_fails(lls_gait):
 
 
 def test_honesty_wrong_claim_fails(lls_gait):
-    proof, _ = lls_gait("B")
-    p = prove_hybrid_fixed_point(lls(), center=proof.center, dps=30, claim="asymptotically stable")
-    assert p.verdict == "not proved" and p.existence and p.stability == "unstable"
+    proof, _ = lls_gait("A")
+    p = prove_hybrid_fixed_point(lls(), center=proof.center, dps=30, claim="unstable")
+    assert p.verdict == "not proved" and p.existence and p.stability == "asymptotically stable"
     assert "not the claimed" in p.reason
 
 
@@ -127,6 +127,28 @@ def test_start_on_the_guard_is_not_assumed(lls_gait):
             flow_to_guard(leg.bt, leg.bt_var, leg.event, leg.field, x0, prec=100, order=30, start_on_guard=False)
         fl = flow_to_guard(leg.bt, leg.bt_var, leg.event, leg.field, x0, prec=100, order=30, start_on_guard=True)
         assert fl.newton_contracted and fl.t > 0
+
+
+def test_lls_stance_flow_enclosure_contains_mpmath_odefun():
+    """The validated flow of the LLS stance field (its Taylor tape on balls, 100 bits) from a touchdown
+    state to t = 2^-7 contains mpmath.odefun's value (the SymPy field lambdified to mpmath, 36 digits)."""
+    import sympy as sp
+
+    from symfactor.numeric.ball.hybrid_flow import validated_flow
+
+    model = lls()
+    bm = BallHybridMap(model, prec=100)
+    leg = bm._legs[0]
+    field = sp.lambdify(list(model.first_phase.state), [model.bind(e) for e in model.first_phase.field], "mpmath")
+    sigma = sp.lambdify(list(model.section().coordinates), [model.bind(e) for e in model.section().sigma], "mpmath")
+    c = ["-0.179346155063", "1.364177114273"]
+    with workprec(100):
+        x0 = [row[0] for row in bm._sigma(*[arb(v) for v in c])]
+        _t, xs, steps, _ = validated_flow(leg.bt, 6, x0, 100, 25, t_end=arb(2) ** -7)
+    assert steps >= 2 and max(float(v.rad()) for v in xs) < 1e-25
+    with mpmath.workdps(36):
+        y = mpmath.odefun(lambda t, u: field(*u), 0, sigma(*[mpmath.mpf(v) for v in c]))(mpmath.mpf(2) ** -7)
+        assert all(_contains(b, v) for b, v in zip(xs, y)), [(b.str(30), v) for b, v in zip(xs, y)]
 
 
 def test_toml_slip_two_phases_contains_the_slip_engine_fixed_point():

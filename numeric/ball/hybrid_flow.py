@@ -157,6 +157,8 @@ def validated_flow(bt, n: int, X, prec: int, order: int, *, event=None, start_on
         All tape inputs at ``t = 0``.
     event : (callable, callable), optional
         ``sg`` and ``sgd`` of the guard (see :func:`scan_step`); ``None`` with ``t_end``.
+    t_end : arb, optional
+        Exact (radius 0, dyadic) end time of a flow without event.
     start_on_guard : bool
         ``sg(x0) = 0`` exactly for the starts meant (the ``t = 0`` root is then divided out).
 
@@ -175,6 +177,8 @@ def validated_flow(bt, n: int, X, prec: int, order: int, *, event=None, start_on
 
     if (event is None) == (t_end is None):
         raise ValueError("validated_flow: give an event or t_end")
+    if t_end is not None and not (t_end.is_exact() and t_end > 0):
+        raise BallError("flow time", f"t_end = {t_end} must be an exact positive (dyadic) ball")
     comps = list(range(n))
     X = list(X)
     t = arb(0)
