@@ -407,17 +407,96 @@ def classify_singular(fp: FlightPhase, expr, *, dps: int = 30) -> HybridSingular
 
 
 # ----------------------------------------------------------------------------- involution (Lemma 2)
+#: The integer of a periodic branch ``phi = B(x) + 2 pi n`` of the guard solved for the policy.
+BRANCH = sp.Symbol("n", integer=True)
+
+
+@dataclass(frozen=True)
+class Branch:
+    """A solution ``phi = expr + 2 pi n`` (``periodic``) of the guard ``g(x, phi) = 0`` and whether
+    the Lemma 2 condition vanishes identically on it (``holds``; ``None``: not eliminated)."""
+
+    expr: sp.Expr
+    periodic: bool
+    holds: bool | None
+    condition: sp.Expr | None
+
+    @property
+    def text(self) -> str:
+        return sp.sstr(self.expr) + (" + 2*pi*n" if self.periodic else "")
+
+
+def guard_branches(fp: FlightPhase, expr) -> tuple:
+    """Lemma 2 on each branch of the guard solved for the policy variable.
+
+    The touchdown state ``X = x(T; x0)`` gets symbols ``<name>_T``; everything is written in
+    ``(T, X)`` with ``x0 = x(-T; X)`` (the flow's group law) and ``G F(x0) = G X``.  On a branch
+    ``phi = B(X) (+ 2 pi n)`` the touchdown relation ``policy(T, x0) = B(X) + 2 pi n`` is solved
+    for a function application of ``X`` shared with the condition
+    ``c = g(x(T; G X), policy(T, G X))`` and substituted; ``holds`` when the result simplifies to 0.
+    The SLIP's Appendix-A argument is the branch ``2 pi n - acos(z)`` (the toe ahead of the hip).
+    """
+    psi = fp.policy_symbol
+    X0 = list(fp.start)
+    XT = [sp.Symbol(f"{s.name[:-1]}_T", real=True) for s in fp.start]
+    g_at = lambda x, ph: fp.threshold.subs(t, 0).subs(dict(zip(X0, list(x))), simultaneous=True).subs(psi, ph)  # noqa: E731
+    try:
+        sols = sp.solve(g_at(XT, psi), psi)
+    except (NotImplementedError, ValueError):
+        return ()
+    gx = g_at(XT, psi)
+    periodic = sp.simplify(gx.subs(psi, psi + 2 * sp.pi) - gx) == 0
+    x0_of = fp.flow.subs(t, -t).subs(dict(zip(X0, XT)), simultaneous=True)  # x0 = x(-T; X)
+    GX = fp.apply_reversor(XT)
+    p0 = expr.subs(dict(zip(X0, x0_of)), simultaneous=True)
+    p1 = expr.subs(dict(zip(X0, GX)), simultaneous=True)
+    cond = g_at(fp.flow.subs(dict(zip(X0, GX)), simultaneous=True), p1)
+    out = []
+    D = sp.Dummy("A")
+    for b in sols:
+        rel = p0 - b - (2 * sp.pi * BRANCH if periodic else 0)
+        atoms = [a for a in cond.atoms(sp.Function) if a.free_symbols & set(XT) and rel.has(a)]
+        holds, reduced = None, None
+        for a in atoms:
+            try:
+                sol_a = sp.solve(rel.subs(a, D), D)
+            except (NotImplementedError, ValueError):
+                continue
+            for v in sol_a:
+                c2 = sp.simplify(cond.subs(a, v))
+                reduced = c2
+                if c2 == 0:
+                    holds = True
+                    break
+            if holds:
+                break
+        if holds is None and reduced is not None:
+            holds = False
+        out.append(Branch(b, periodic, holds, reduced))
+    return tuple(out)
+
+
+def _on_branch(br: Branch, phi_value, x_T) -> bool:
+    """Does the computed touchdown angle lie on ``br`` (``phi - B(X)`` a multiple of ``2 pi``)?"""
+    b = complex(sp.N(br.expr.subs(x_T), 30))
+    k = (phi_value - b.real) / (2 * mpmath.pi)
+    close = abs(k - mpmath.nint(k)) < mpmath.mpf(10) ** -12 if br.periodic else abs(k) < mpmath.mpf(10) ** -12
+    return bool(close and abs(b.imag) < 1e-20)
+
+
 def check_involution(fp: FlightPhase, expr, *, dps: int = 30):
     """Lemma 2 for :math:`S = G\\circ F` on the flight phase with the concrete policy ``expr``.
 
     The condition is :math:`c(x_0, t) = h(G\\,x(t; x_0), t)` (``h`` the threshold with the
     policy, ``G`` the phase's verified reversor), required to vanish at :math:`t = t_{TD}(x_0)`.
     Proved when ``c`` simplifies to 0 or to :math:`\\pm h(x_0, t)` (then it vanishes wherever the
-    threshold does); otherwise evaluated at rational start states with a computed touchdown:
-    a residual above :math:`10^{-dps/2}` refutes it (counterexample), all below is numerical
-    evidence, none usable is undecided.  The generic route knows no side conditions of a
-    model's section (such as the SLIP's toe ahead of the hip); every start state with a
-    touchdown counts.
+    threshold does), or when it vanishes on every branch of the guard solved for the policy
+    (:func:`guard_branches`).  Otherwise it is evaluated at rational start states with a
+    computed touchdown: a residual above :math:`10^{-dps/2}` refutes it (counterexample); all
+    below is numerical evidence (with the branch each touchdown lies on, and the branches on
+    which the condition was shown to vanish symbolically); none usable is undecided.  The generic
+    route knows no side condition of a model's section (such as the SLIP's toe ahead of the
+    hip, which selects the branch); every start state with a touchdown counts.
 
     Returns
     -------
@@ -432,29 +511,45 @@ def check_involution(fp: FlightPhase, expr, *, dps: int = 30):
     X0 = list(fp.start)
     h0 = fp.threshold.subs(fp.policy_symbol, expr)            # h(x0, t)
     x1 = fp.apply_reversor(fp.flow)                           # G x(t; x0)
-
-    def h_at(x):
-        return h0.subs(dict(zip(X0, list(x))), simultaneous=True)
-
-    cond = h_at(x1)
+    cond = h0.subs(dict(zip(X0, list(x1))), simultaneous=True)
     simple = sp.simplify(cond)
     for sign, how in ((0, "identically"), (1, "as -h(x0, t)"), (-1, "as h(x0, t)")):
         if sp.simplify(simple + sign * h0) == 0:
             return InvolutionResult(True, simple, None,
                                     f"proved: the Lemma 2 condition h(G x(t; x0), t) vanishes {how}, so it is zero "
                                     f"wherever the threshold is (G = {fp.reversor_name}).", True)
+    branches = guard_branches(fp, expr)
+    branch_info = {br.text: br.holds for br in branches}
+    if branches and all(br.holds for br in branches):
+        return InvolutionResult(True, simple, None,
+                                f"proved: on every branch of the guard solved for {fp.guard.policy} "
+                                f"({', '.join(branch_info)}) the touchdown relation makes the Lemma 2 condition "
+                                f"vanish identically (G = {fp.reversor_name}).", True, {"branches": branch_info})
     tol = mpmath.mpf(10) ** (-(dps // 2))
     valid, worst, tried = 0, mpmath.mpf(0), 0
+    on_branch: dict = {}
     names = [s.name for s in fp.start]
     cond_fn = sp.lambdify([t] + X0, cond, modules="mpmath")
+    phi_fn = sp.lambdify([t] + X0, expr, modules="mpmath")
+    XT = [sp.Symbol(f"{s.name[:-1]}_T", real=True) for s in fp.start]
+    flow_fn = sp.lambdify([t] + X0, list(fp.flow), modules="mpmath")
+
+    def _evidence():
+        return {"tried": tried, "valid": valid, "tolerance": mpmath.nstr(tol, 3),
+                "max_abs_residual": mpmath.nstr(worst, 5) if valid else None,
+                "branches": branch_info, "touchdowns_on_branch": dict(on_branch)}
+
     with mpmath.mp.workdps(dps):
         for state in _candidates(fp):
             tried += 1
             T = touchdown_time(fp, expr, state, dps=dps)
             if T is None:
                 continue
+            xs = [mpmath.mpf(state[s].p) / state[s].q for s in X0]
             try:
-                r = cond_fn(T, *[mpmath.mpf(state[s].p) / state[s].q for s in X0])
+                r = cond_fn(T, *xs)
+                ph = mpmath.re(phi_fn(T, *xs))
+                xT = {sym: sp.Float(mpmath.nstr(v, dps), dps) for sym, v in zip(XT, flow_fn(T, *xs))}
             except (ValueError, ZeroDivisionError, TypeError):
                 continue
             if isinstance(r, mpmath.mpc):
@@ -463,21 +558,28 @@ def check_involution(fp: FlightPhase, expr, *, dps: int = 30):
                 r = r.real
             valid += 1
             worst = max(worst, abs(r))
+            for br in branches:
+                if _on_branch(br, ph, xT):
+                    on_branch[br.text] = on_branch.get(br.text, 0) + 1
             if abs(r) > tol:
                 ce = {**{n: str(state[s]) for n, s in zip(names, fp.start)}, "t_TD": mpmath.nstr(T, dps),
                       "residual": mpmath.nstr(r, dps)}
                 return InvolutionResult(False, simple, ce,
                                         f"refuted: at the start state {ce} the computed touchdown time (dps={dps}) does "
                                         f"not solve the threshold at S(x0) = {fp.reversor_name} F(x0).", True,
-                                        {"tried": tried, "valid": valid, "tolerance": mpmath.nstr(tol, 3),
-                                         "max_abs_residual": mpmath.nstr(worst, 5)})
-        evidence = {"tried": tried, "valid": valid, "tolerance": mpmath.nstr(tol, 3),
-                    "max_abs_residual": mpmath.nstr(worst, 5) if valid else None}
+                                        _evidence())
     if valid == 0:
         return InvolutionResult(False, simple, None,
                                 f"undecided: the condition does not simplify to zero and none of the {tried} candidate "
-                                "start states has a touchdown in the window; nothing proved.", False, evidence)
+                                "start states has a touchdown in the window; nothing proved.", False, _evidence())
+    proving = [b for b, ok in branch_info.items() if ok]
+    where = ""
+    if proving:
+        n_on = sum(on_branch.get(b, 0) for b in proving)
+        where = (f" Symbolically, the condition vanishes on the branch(es) {proving} of the guard solved for "
+                 f"{fp.guard.policy} (not on {[b for b, ok in branch_info.items() if not ok]}); {n_on} of the {valid} "
+                 "computed touchdowns lie on them.")
     return InvolutionResult(True, simple, None,
-                            f"numerical evidence only: the condition does not simplify to zero, but its residual is "
-                            f"below {mpmath.nstr(tol, 3)} at all {valid} of {tried} start states with a touchdown; "
-                            "not proved.", False, evidence)
+                            f"numerical evidence only: the condition does not simplify to zero on every branch, and "
+                            f"its residual is below {mpmath.nstr(tol, 3)} at all {valid} of {tried} start states with a "
+                            f"touchdown; not proved.{where}", False, _evidence())

@@ -138,6 +138,13 @@ def test_involution_generic_agrees_with_the_slip_route():
     good = check_involution(fp, 14 * t + sp.acos(z0) + sp.pi)
     bad = check_involution(fp, 14 * t + sp.acos(z0) / 2 + sp.pi)
     assert good.involution and good.status == "numerical evidence" and good.evidence["valid"] > 0
+    # Appendix A's branch: with phi(t_TD) = 2 pi n - acos(z(t_TD)) (toe ahead of the hip) the condition
+    # vanishes identically for k = 1, on the other branch it does not; k = 1/2 fails on both
+    toe_ahead = [b for b in good.evidence["branches"] if b.startswith("-acos")]
+    assert toe_ahead and all(good.evidence["branches"][b] for b in toe_ahead)
+    assert not all(good.evidence["branches"].values())
+    assert sum(good.evidence["touchdowns_on_branch"].get(b, 0) for b in toe_ahead) == good.evidence["valid"]
+    assert not any(bad.evidence["branches"].values())
     assert not bad.involution and bad.status == "refuted" and bad.counterexample is not None
     assert check_flight_involution(slip2d(), rhex(14, sp.Rational(1, 2), sp.pi)).status == "refuted"
 
