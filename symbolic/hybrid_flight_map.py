@@ -24,9 +24,12 @@ This is the model-generic form of what :mod:`symfactor.symbolic.flight_map` (eqs
   liftoff state whose computed touchdown has :math:`\\det DF \\ne 0`.
 * :func:`check_involution`: Lemma 2 for :math:`S = G\\circ F` with the phase's verified reversor
   ``G``: :math:`h(G F(x_0), t_{TD}(x_0)) = 0` whenever :math:`h(x_0, t_{TD}) = 0`, decided
-  symbolically when the condition is identically zero (or equals :math:`\\pm h(x_0, t)`), else
-  tested at liftoff states with a computed touchdown (counterexample, numerical evidence, or
-  undecided), with :class:`~symfactor.symbolic.involution.InvolutionResult` as the result.
+  symbolically when the condition is identically zero (or equals :math:`\\pm h(x_0, t)`) or
+  vanishes on every branch of the guard solved for the policy (:func:`guard_branches`: the
+  touchdown relation eliminates a function of the touchdown state, as Appendix A does with
+  :math:`\\arccos z(t_{TD}) = 2\\pi n - \\phi`), else tested at liftoff states with a computed
+  touchdown (counterexample, numerical evidence with the branch of each touchdown, or undecided),
+  with :class:`~symfactor.symbolic.involution.InvolutionResult` as the result.
 
 For the SLIP view (:func:`~symfactor.symbolic.models.slip_view.slip_hybrid_view`) the determinant
 is taken on the full flight state ``(y, z, [theta,] yd, zd, [thetad])``; the horizontal
@@ -47,7 +50,7 @@ from .models.hybrid import FLOW_TIME, Guard, HybridModel, Phase
 
 __all__ = ["FlightPhase", "flight_phase", "HybridDeterminant", "general_determinant", "insert_policy",
            "det_touchdown_map", "touchdown_map", "HybridSingular", "classify_singular", "check_involution",
-           "touchdown_time"]
+           "touchdown_time", "Branch", "guard_branches", "BRANCH"]
 
 t = FLOW_TIME
 
