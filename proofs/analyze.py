@@ -208,17 +208,13 @@ def phase_portrait(model: SlipModel, policy: Policy, result: dict, *, strides: i
         return None, "no fixed point found: no phase portrait"
     xb = np.array([float(v) for v in result["fixed_points"][0]["x"]])
     fm = FastReturnMap(model, policy)
-    n = len(xb)
-    scale = np.array([0.01, 0.03]) if n == 2 else np.array([0.0, 0.002, 0.003, 0.01])
-    X0 = [xb + scale * (i + 1) / starts * np.array([1.0, 0.0] if n == 2 else [0.0, 1.0, 1.0, 1.0]) for i in range(starts)]
+    layout = model.portrait  # the model's projections, start offsets and coordinate names
+    step = np.array(layout["step"])
+    X0 = [xb + step * (i + 1) / starts for i in range(starts)]
     orbs = [fm.orbit(x, strides) for x in X0]
-    if n == 2:
-        fig, ax = plt.subplots(figsize=(6.4, 5.4))
-        axes = [ax]
-        pairs, names = [(0, 1)], [r"$z_0$", r"$\dot z_0$"]
-    else:
-        fig, axes = plt.subplots(1, 2, figsize=(10, 4.8))
-        pairs, names = [(2, 1), (2, 3)], [r"$z_0$", r"$\theta_0$", r"$\dot z_0$", r"$\dot\theta_0$"]
+    pairs, names = list(layout["pairs"]), list(layout["names"])
+    fig, axes = plt.subplots(1, len(pairs), figsize=layout["figsize"], squeeze=False)
+    axes = list(axes[0])
     fp0 = result["fixed_points"][0]
     for ax, (i, j) in zip(axes, pairs):
         draw(ax, [{"points": o.points} for o in orbs], [fp0], i, j, names)

@@ -20,7 +20,8 @@ from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 from symfactor.symbolic.expressions import (CONSTANTS, FUNCTIONS, MAX_DEPTH, MAX_LENGTH, MAX_LOG10, MAX_TOWER,
                                             check_real, expression_names, parse_constant, parse_expression,
                                             parse_params)
-from symfactor.symbolic.models import DEFAULT_3D, MODEL_BOUNDS, MODEL_CONSTANT_BOUND, SlipModel, model_from_cli
+from symfactor.symbolic.models import (BUILTIN_DEFAULTS, DEFAULT_3D, MODEL_BOUNDS, MODEL_CONSTANT_BOUND, SlipModel,
+                                       model_from_cli)
 from symfactor.symbolic.policy import POLICY_VARIABLES, Policy
 
 __all__ = ["add_model_options", "add_policy_options", "model_from_args", "policy_from_args", "emit_json",
@@ -99,8 +100,8 @@ def _all_params(args) -> dict:
 
 def _model_param_names(args) -> set[str]:
     names = _names_in(getattr(args, "potential", None), "potential")
-    if getattr(args, "potential", None) is None and args.model == "slip3d":
-        names |= _PITCH_PARAMS
+    if getattr(args, "potential", None) is None:  # the default potential's constants (slip3d: the pitch's)
+        names |= set(BUILTIN_DEFAULTS.get(args.model, {})) - set(_MODEL_OPTIONS)
     return names
 
 

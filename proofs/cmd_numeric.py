@@ -38,6 +38,7 @@ from symfactor.numeric.fixed_point import (MAX_ITER_MAX, POINTS_MAX, POINTS_MIN,
                                            find_fixed_points)
 from symfactor.numeric.orbit import MAX_STRIDES, iter_orbit
 from symfactor.symbolic.errors import InvalidParameter
+from symfactor.symbolic.models import BUILTIN_DEFAULTS
 from symfactor.symbolic.units import STANDARD_GRAVITY, SlipUnits, attack_angle_policy_angle
 
 from .cli_common import (DPS_RANGE, add_model_options, add_policy_options, check_count, check_dps, emit_json, model_from_args,
@@ -67,7 +68,7 @@ def si_json(fp, units: SlipUnits, E0) -> dict:
         apex = {"apex_height_m": None, "forward_speed_m_s": None} if fp.apex is None else {
             "apex_height_m": _num(units.length_si(fp.apex[0]), d), "forward_speed_m_s": _num(units.speed_si(fp.apex[1]), d)}
         z = fp.x[0]
-        zd = fp.x[1] if len(fp.x) == 2 else fp.x[2]
+        zd = fp.x[list(fp.coordinates).index("zd")]
         touchdown = {"height_m": _num(units.length_si(z), d), "vertical_speed_m_s": _num(units.speed_si(zd), d)}
         return {**apex, "gamma": sp.sstr(units.gamma), "E0": sp.sstr(E0),
                 "gamma_decimal": _num(mpmath.mpf(str(sp.N(units.gamma, d + 5))), d),
@@ -94,9 +95,12 @@ def _si_setup(args):
     given = [o for o in _SI_OPTIONS if getattr(args, o, None) is not None]
     units = E0 = None
     if args.units == "si":
-        if args.model != "slip2d":
-            raise InvalidParameter("--units", "si", "--model slip2d with --units si (the SLIP; slip3d's pitch "
-                                   "constants are given in model units)")
+        # SI inputs give E0 and gamma; a model with further constants (slip3d: I and the pitch's) has them
+        # in model units only
+        others = sorted(set(BUILTIN_DEFAULTS.get(args.model, {"(not a SLIP)": 0})) - {"E0", "gamma"})
+        if others:
+            raise InvalidParameter("--units", "si", f"--model slip2d with --units si (the SLIP; {args.model}'s "
+                                   f"constants {', '.join(others)} are given in model units)")
         for opt in ("E0", "gamma"):
             if getattr(args, opt) is not None:
                 raise InvalidParameter(f"--{opt}", getattr(args, opt),
