@@ -86,11 +86,7 @@ def audit(key: str):
 
 def _load() -> None:
     for mod in AUDIT_MODULES:
-        try:
-            importlib.import_module(mod)
-        except ModuleNotFoundError as exc:  # TODO(H5): transition only
-            if exc.name != mod:
-                raise
+        importlib.import_module(mod)
 
 
 def findings(key: str) -> tuple[Finding, ...]:
@@ -99,7 +95,7 @@ def findings(key: str) -> tuple[Finding, ...]:
     if key not in _CACHE:
         d = get(key)
         fn = _AUDITS.get(key)
-        _CACHE[key] = tuple(fn(d)) if fn is not None else tuple(d.findings)  # TODO(H5): drop once all moved
+        _CACHE[key] = tuple(fn(d)) if fn is not None else ()
     return _CACHE[key]
 
 

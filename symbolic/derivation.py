@@ -1,11 +1,11 @@
-"""Derivations as data: steps, results, and findings against the printed paper.
+"""Derivations as data: steps, results and the identities that were established.
 
 Every symbolic result of :mod:`symfactor.symbolic` is returned as a :class:`Derivation`: a
-titled sequence of steps (text and labelled equations), the main SymPy result, whether the
-claimed identity was *proved* (``simplify(lhs - rhs) == 0`` and evaluation at random rational
-points), and a tuple of :class:`Finding` records comparing what the paper prints with what was
-derived.  The checker (``symfactor.proofs``) and the LaTeX export read these records; nothing
-is re-derived there.
+titled sequence of steps (text and equations labelled with the paper's equation numbers), the
+main SymPy result, whether every identity it asserts was *proved* (``simplify(lhs - rhs) == 0``
+and evaluation at random rational points), and ``data``, the further derived pieces.  This is
+mathematics only: comparing it with what the paper prints -- the findings and their verdicts --
+is the proofs layer's (:mod:`symfactor.proofs.findings`); nothing is re-derived there.
 
 Derivation functions register themselves with :func:`register`; :func:`all_derivations` runs
 them all (each once, cached).
@@ -23,15 +23,8 @@ from typing import Any
 import sympy as sp
 
 __all__ = [
-    "Equation", "Finding", "Derivation", "register", "all_derivations", "get", "all_findings",
-    "identity_holds", "VERDICTS", "DERIVATION_MODULES",
+    "Equation", "Derivation", "register", "all_derivations", "get", "identity_holds", "DERIVATION_MODULES",
 ]
-
-#: Verdicts of a :class:`Finding`.
-#: ``agrees``: printed form equals the derived one; ``typo``: a transcription/typesetting slip
-#: (lost overdot, square, sign) whose intended form is unambiguous; ``discrepancy``: the printed
-#: statement differs in substance (wrong range, incomplete solution set, different quantity).
-VERDICTS = ("agrees", "typo", "discrepancy")
 
 #: Modules whose import registers derivations (in document order).
 DERIVATION_MODULES = (
@@ -63,41 +56,6 @@ class Equation:
 
 
 @dataclass(frozen=True)
-class Finding:
-    """A comparison of a printed statement with the derived one.
-
-    Parameters
-    ----------
-    ref : str
-        Where in the paper, e.g. ``"eq. (30)"``.
-    printed : str
-        The statement as printed (LaTeX), read from the transcript.
-    derived : str
-        What symfactor derived (LaTeX).
-    verdict : {"agrees", "typo", "discrepancy"}
-    note : str
-        How and why they differ, and which reading the paper's figures and numbers support.
-    """
-
-    ref: str
-    printed: str
-    derived: str
-    verdict: str
-    note: str = ""
-
-    def __post_init__(self):
-        if self.verdict not in VERDICTS:
-            raise ValueError(f"Finding.verdict: received {self.verdict!r}, expected one of {VERDICTS}")
-
-
-def finding_verdict(printed_holds: bool, corrected_holds: bool | None = None) -> str:
-    """TODO(H5): transition shim while the findings move to symfactor.proofs.findings_*."""
-    if printed_holds:
-        return "agrees"
-    return "typo" if corrected_holds else "discrepancy"
-
-
-@dataclass(frozen=True)
 class Derivation:
     """A derivation of one of the paper's symbolic results.
 
@@ -115,10 +73,9 @@ class Derivation:
         The main result (a SymPy expression, matrix, set or dict of them).
     proved : bool
         Whether every identity asserted by this derivation was established.
-    findings : tuple of Finding
     data : dict
-        Derived pieces beyond ``result`` (expressions, symbols, sets, which identities hold) that
-        the audit layer (:mod:`symfactor.proofs.findings`) compares with the paper's printed forms.
+        Derived pieces beyond ``result`` (expressions, symbols, sets, which identities hold), for
+        the layers that read a derivation (the audit, :mod:`symfactor.proofs.findings`).
     seconds : float
         Time the derivation took (filled by :func:`all_derivations`).
     """
@@ -129,12 +86,11 @@ class Derivation:
     steps: tuple[Any, ...]
     result: Any = None
     proved: bool = True
-    findings: tuple[Finding, ...] = ()
     data: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
     seconds: float = field(default=0.0, compare=False)
 
     def latex(self) -> str:
-        """LaTeX for this derivation: a subsection with its steps and findings."""
+        """LaTeX for this derivation: a subsection with its steps."""
         from .latex import derivation_latex
 
         return derivation_latex(self)
@@ -181,11 +137,6 @@ def all_derivations() -> list[Derivation]:
     rank = {m: i for i, m in enumerate(DERIVATION_MODULES)}
     keys = sorted(_REGISTRY, key=lambda k: rank.get(_REGISTRY[k].__module__, len(rank)))  # stable sort
     return [get(k) for k in keys]
-
-
-def all_findings() -> list[tuple[str, Finding]]:
-    """``(derivation key, finding)`` for every finding of every derivation."""
-    return [(d.key, f) for d in all_derivations() for f in d.findings]
 
 
 def identity_holds(lhs, rhs, symbols: Sequence[sp.Symbol], ranges=None, *, points: int = 8,

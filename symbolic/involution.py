@@ -726,4 +726,4 @@ def derive_lemma3() -> Derivation:
         "Negative control: for the non-involution $S(u,v) = (u+v, v)$, $S'$ is not an involution either.",
     ]
     return Derivation("lemma3", "Lemma 3: F o G is an involution when G o F is", ("Lemma 3",),
-                      tuple(steps), Sp, ok, ())
+                      tuple(steps), Sp, ok)

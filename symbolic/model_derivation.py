@@ -12,8 +12,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .derivation import Derivation, Equation, Finding, identity_holds, register
-from .derivation import finding_verdict
+from .derivation import Derivation, Equation, identity_holds, register
 from .models import slip2d, slip3d, t, theta, thetad, y, yd, z, zd
 
 __all__ = ["hamiltonian_field", "slip_model_derivation"]
@@ -32,36 +31,6 @@ def hamiltonian_field(model) -> sp.Matrix:
         q, v, m = (y, z), (yd, zd), (1, 1)
     rows = list(v) + [-sp.diff(E, qi) / mi for qi, mi in zip(q, m)]
     return sp.Matrix(rows)
-
-
-def scaling_checks() -> dict:
-    """Dimension and geometry checks of the printed and the derived scalings of Sec. 2.4.1.
-
-    Dimensions as monomials in positive symbols ``L`` (length), ``T`` (time), ``g = L/T^2``
-    (dimensionless iff the monomial is 1): ``printed_thetad_dimensionless`` for
-    ``thetadot~ sqrt(zeta/zeta0)``, ``printed_zd_dimensionless`` for ``zdot~/sqrt(zeta0 g)``;
-    ``printed_z_geometric``: ``zeta/cos(psi)`` equals the polar ``z`` (``zeta = sqrt(y^2+z^2)``,
-    ``psi = arctan(y/z)``); ``derived_ok``: ``z~/zeta0`` and ``thetadot~ sqrt(zeta0/g)`` are
-    dimensionless.
-    """
-    length, time = sp.symbols("L T", positive=True)
-
-    def dimensionless(d):
-        return sp.simplify(d) == 1
-
-    g = length / time**2
-    half = sp.Rational(1, 2)
-    pr_thd = (1 / time) * (length / length) ** half
-    pr_zd = (length / time) / (length * g) ** half
-    de_z, de_thd = length / length, (1 / time) * (length / g) ** half
-    yy, zz = sp.symbols("y_c z_c", positive=True)
-    zeta, psi = sp.sqrt(yy**2 + zz**2), sp.atan(yy / zz)
-    z_geom = sp.simplify(zeta / sp.cos(psi) - zz) == 0
-    out = {"printed_thetad_dimensionless": dimensionless(pr_thd), "printed_zd_dimensionless": dimensionless(pr_zd),
-           "printed_thetad_dimension": str(pr_thd), "printed_z_geometric": z_geom,
-           "derived_ok": dimensionless(de_z) and dimensionless(de_thd) and dimensionless(pr_zd)}
-    out["printed_ok"] = out["printed_thetad_dimensionless"] and out["printed_z_geometric"]
-    return out
 
 
 @register("slip_model")
@@ -114,19 +83,5 @@ def slip_model_derivation() -> Derivation:
                  "the energy $E = E_0$ solved for the positive $\\dot y$ gives the lift of (23):")
     steps.append(Equation(r"\dot y = E_x^{-1}(E_0)", ydot, "(23)",
                           note=f"equals the model's Sigma: {sigma_ok}; Pi o Sigma = id: {pi_sigma}"))
-    scal = scaling_checks()
-    finding = Finding(
-        "Sec. 2.4.1 (dimensionless variables)",
-        r"z = \frac{\zeta}{\cos(\psi)},\ \dot{\theta} = \dot{\tilde\theta}\sqrt{\frac{\zeta}{\zeta_0}}",
-        r"z = \frac{\tilde z}{\tilde\zeta_0},\ \dot\theta = \dot{\tilde\theta}\sqrt{\tilde\zeta_0/\tilde g}",
-        finding_verdict(scal["printed_ok"], scal["derived_ok"]),
-        "Printed form (paper or transcript): the scalings of z and thetadot as read are "
-        f"inconsistent -- z = zeta/cos(psi) against the polar parametrisation z = zeta cos(psi) of the same "
-        f"paragraph: {scal['printed_z_geometric']}; thetadot~ sqrt(zeta/zeta0) dimensionless: "
-        f"{scal['printed_thetad_dimensionless']} (dimension {scal['printed_thetad_dimension']}); the zdot "
-        f"scaling zdot~/sqrt(zeta0 g) is dimensionless: {scal['printed_zd_dimensionless']}. Interpretation: the "
-        "intended scalings are the ones making every variable dimensionless with t = t~ sqrt(g/zeta0) "
-        f"(z~/zeta0, thetadot~ sqrt(zeta0/g); dimensionless: {scal['derived_ok']}), which is what the fields "
-        "(13), (16) above use (gravity = 1).")
     return Derivation("slip_model", "The SLIP model: fields, flow, energy and the section maps",
-                      ("(13)", "(16)", "(17)", "(20)", "(23)", "P1-P3"), tuple(steps), None, ok, (finding,))
+                      ("(13)", "(16)", "(17)", "(20)", "(23)", "P1-P3"), tuple(steps), None, ok)

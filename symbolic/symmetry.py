@@ -392,7 +392,7 @@ def derive_flight_flow_symmetry() -> Derivation:
     steps.append(Equation(r"\hat G\circ \hat f_2^t = \hat f_2^{-t}\circ \hat G", lhs, "(8)",
                           note="holds identically for every solution of (7) found above (2DoF and 3DoF)"))
     return Derivation("flight_flow_symmetry", "Flow form (8) of the flight time reversal",
-                      ("(8)", "(17)"), tuple(steps), lhs, ok, ())
+                      ("(8)", "(17)"), tuple(steps), lhs, ok)
 
 
 @register("involution_jacobian")
@@ -413,4 +413,4 @@ def derive_theorem3() -> Derivation:
         Equation(r"\det{}^2 D_xG(\bar x)", sp.Integer(1), "(10)"),
     ]
     return Derivation("involution_jacobian", "Involutions preserve volume at their fixed points",
-                      ("Theorem 3", "(9)", "(10)"), tuple(steps), det, ok, ())
+                      ("Theorem 3", "(9)", "(10)"), tuple(steps), det, ok)

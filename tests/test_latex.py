@@ -7,6 +7,7 @@ import re
 import shutil
 
 from symfactor.proofs import cli
+from symfactor.proofs.findings import all_findings
 from symfactor.symbolic.derivation import Equation, all_derivations
 
 
@@ -22,9 +23,8 @@ def test_latex_document_compiles_and_contains_every_label(tmp_path, monkeypatch,
     assert {"30", "31", "33", "40", "42", "43", "50"} <= labels
     tags = set(re.findall(r"\\tag\{([^}]*)\}", tex))
     assert labels <= tags, sorted(labels - tags)
-    for d in all_derivations():
-        for f in d.findings:
-            assert f.printed in tex
+    for _, f in all_findings():
+        assert f.printed in tex
 
 
 def test_pdf_text_contains_every_equation_label_and_section(tmp_path):

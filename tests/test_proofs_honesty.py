@@ -129,7 +129,7 @@ def test_body_frame_finding_verdicts_follow_the_checks(monkeypatch):
 
 
 def test_scaling_finding_is_computed_from_dimensions_and_geometry():
-    from symfactor.symbolic.model_derivation import scaling_checks
+    from symfactor.proofs.findings_model import scaling_checks
 
     s = scaling_checks()
     assert s["printed_thetad_dimensionless"] is False and s["printed_zd_dimensionless"] is True
