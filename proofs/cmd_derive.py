@@ -19,9 +19,11 @@ Sub-subcommands (issue 2, command-line contract):
 touchdown map of the phase with a closed-form ``flow`` whose guard has a policy variable, with the
 policy in ``t`` and the phase's start state ``<name>0`` (and the model's parameters); ``--param``
 sets a model parameter (if it is one) or a policy parameter.  A model without such a phase
-(``lls``, ``oscillator``) gets exit 2 and one line saying why.  JSON keys as above (for ``det``,
-``det_at_symmetric_fixed_point`` is ``null``: it needs the SLIP's symmetric-fixed-point structure)
-plus ``model``, ``route`` (``"generic"``), ``touchdown_map`` and ``pde``.
+(``lls``, ``oscillator``) gets exit 2 and one line saying why.  JSON keys as above plus ``model``,
+``route`` (``"generic"``), ``touchdown_map`` and ``pde``; for ``det``,
+``det_at_symmetric_fixed_point`` is an object ``{branch of the guard: det}`` at the start states
+with ``F(x0) = G x0`` (``null`` without a flight reversor; ``symmetric_touchdown`` gives the
+touchdown time there and the remaining conditions on ``x0``, or why there is none).
 
 Policy expressions are parsed by the whitelist parser; a malformed or unsafe expression is a
 :class:`~symfactor.symbolic.errors.InvalidExpression` (exit status 2, one line), and so is a policy
@@ -153,18 +155,23 @@ def hybrid_inputs(args, *, need_reversor: bool = False):
 
 def hybrid_det_json(fp, expr) -> dict:
     """The ``derive det`` JSON object for a model through the generic route."""
-    from symfactor.symbolic.hybrid_flight_map import det_touchdown_map, general_determinant, touchdown_map
+    from symfactor.symbolic.errors import NotApplicable
+    from symfactor.symbolic.hybrid_flight_map import (det_at_symmetric_touchdown, det_touchdown_map,
+                                                      general_determinant, touchdown_map)
     from symfactor.symbolic.latex import latex_of
 
     det = det_touchdown_map(fp, expr)
     hd = general_determinant(fp)
-    return {"det": sp.sstr(det), "det_at_symmetric_fixed_point": None,
+    try:
+        sym = det_at_symmetric_touchdown(fp, expr).to_dict()
+        at_fp = sym.pop("det")
+    except NotApplicable as exc:
+        sym, at_fp = {"why_not": str(exc)}, None
+    return {"det": sp.sstr(det), "det_at_symmetric_fixed_point": at_fp,
             "latex": r"\det D_xF = " + latex_of(det) + r"\Big|_{t = t_{TD}}",
             "model": fp.model, "route": "generic", "phase": fp.phase.name, "guard": fp.guard.name,
             "start": [s.name for s in fp.start], "touchdown_map": [sp.sstr(e) for e in touchdown_map(fp)],
-            "pde": hd.pde(),
-            "note": "det_at_symmetric_fixed_point needs the SLIP's symmetric-fixed-point structure "
-                    "(t_TD = 2 zd0); not derived for a general model"}
+            "pde": hd.pde(), "symmetric_touchdown": sym}
 
 
 def hybrid_singular_json(fp, expr) -> dict:

@@ -50,7 +50,8 @@ from .models.hybrid import FLOW_TIME, Guard, HybridModel, Phase
 
 __all__ = ["FlightPhase", "flight_phase", "HybridDeterminant", "general_determinant", "insert_policy",
            "det_touchdown_map", "touchdown_map", "HybridSingular", "classify_singular", "check_involution",
-           "touchdown_time", "Branch", "guard_branches", "BRANCH"]
+           "touchdown_time", "Branch", "guard_branches", "BRANCH", "SymmetricTouchdown",
+           "det_at_symmetric_touchdown"]
 
 t = FLOW_TIME
 
@@ -296,6 +297,80 @@ def touchdown_map(fp: FlightPhase) -> sp.Matrix:
     """:math:`F(x_0) = x(t_{TD}(x_0); x_0)` with :math:`t_{TD}` an undefined function of ``x0``."""
     T = sp.Function("t_TD", real=True)(*fp.start)
     return fp.flow.subs(t, T)
+
+
+@dataclass(frozen=True)
+class SymmetricTouchdown:
+    """:math:`\\det DF` at a start state whose touchdown is its own reversal, ``F(x0) = G x0``.
+
+    Attributes
+    ----------
+    time : sympy.Expr
+        The touchdown time there, solved from ``x(T; x0) = G x0`` (the non-zero solution satisfying
+        the most components identically; for the SLIP ``T = 2 zd0``).
+    constraints : tuple of sympy.Expr
+        Components of ``x(T; x0) - G x0`` that do not vanish identically at ``time``: conditions
+        on ``x0`` (for the SLIP the decoupled horizontal position, ``2 y0 + 2 yd0 zd0``).
+    values : tuple of (str, sympy.Expr)
+        ``(branch, det)`` for each branch ``phi = B(G x0) (+ 2 pi n)`` of the guard at the
+        touchdown state ``G x0`` (the branch is where the policy's angle lies; for the SLIP the
+        toe-ahead branch ``2 pi n - acos(z0)`` is the paper's (20)).
+    """
+
+    time: sp.Expr
+    constraints: tuple
+    values: tuple
+
+    def to_dict(self) -> dict:
+        return {"t_TD": sp.sstr(self.time), "constraints": [sp.sstr(c) for c in self.constraints],
+                "det": {b: sp.sstr(v) for b, v in self.values}}
+
+
+def det_at_symmetric_touchdown(fp: FlightPhase, expr) -> SymmetricTouchdown:
+    """:math:`\\det DF(x_0)` where ``F(x0) = G x0`` (a symmetric fixed point's liftoff state).
+
+    As :func:`symfactor.symbolic.flight_map.det_at_symmetric_fixed_point` does for the SLIP: the
+    touchdown time and the undifferentiated policy angle (its value on a branch of the guard at
+    the touchdown state ``G x0``) are substituted into the general ``num/den`` before the
+    policy's partials are inserted.
+
+    Raises
+    ------
+    NotApplicable
+        Without a verified reversor of the flight phase, or when ``x(T; x0) = G x0`` has no
+        non-zero solution ``T``.
+    """
+    if fp.reversor is None:
+        raise NotApplicable(fp.model, f"has no time-reversal symmetry of its phase {fp.phase.name!r} that holds for "
+                                      "these parameters, so there is no symmetric touchdown F(x0) = G x0")
+    expr = _check_policy(fp, expr)
+    hd = general_determinant(fp)
+    X0 = list(fp.start)
+    GX = fp.apply_reversor(sp.Matrix(X0))
+    eqs = [sp.expand(e) for e in fp.flow - GX]
+    cands = []
+    for e in eqs:
+        if e.has(t):
+            for T in sp.solve(e, t):
+                if T != 0 and T not in cands:
+                    cands.append(T)
+    if not cands:
+        raise NotApplicable(fp.model, "has no non-zero touchdown time T with x(T; x0) = G x0 (no symmetric touchdown)")
+    score = lambda T: (sum(sp.simplify(e.subs(t, T)) == 0 for e in eqs), -sp.count_ops(T))  # noqa: E731
+    T = max(cands, key=score)
+    constraints = tuple(c for c in (sp.simplify(e.subs(t, T)) for e in eqs) if c != 0)
+    psi = fp.policy_symbol
+    g_td = fp.threshold.subs(t, 0).subs(dict(zip(X0, list(GX))), simultaneous=True)
+    periodic = sp.simplify(g_td.subs(psi, psi + 2 * sp.pi) - g_td) == 0
+    reps = {sp.Derivative(hd.phi, w): sp.diff(expr, w) for w in (t,) + fp.start}
+    values = []
+    for b in sp.solve(g_td, psi):
+        angle = b + (2 * sp.pi * BRANCH if periodic else 0)
+        num = sp.sympify(hd.num).subs(reps).subs(hd.phi, angle).subs(t, T)
+        den = sp.sympify(hd.den).subs(reps).subs(hd.phi, angle).subs(t, T)
+        text = sp.sstr(b) + (" + 2*pi*n" if periodic else "")
+        values.append((text, sp.factor(sp.together(sp.simplify(num / den)))))
+    return SymmetricTouchdown(T, constraints, tuple(values))
 
 
 # ----------------------------------------------------------------------------- numeric touchdown

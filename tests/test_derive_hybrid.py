@@ -61,6 +61,27 @@ def test_slip_view_pde_equals_the_slip_route(policy):
         assert ours.counterexample["t_is_touchdown"] and abs(float(ours.counterexample["det"])) > 1e-12
 
 
+@pytest.mark.parametrize("name, policy", [
+    ("slip2d", rhex(14, sp.Rational(1, 2), sp.pi)), ("slip2d", rhex(14, sp.Rational(1, 6), sp.pi)),
+    ("slip2d", rhex(14, 1, sp.pi)), ("slip3d", rhex(14, 2, sp.pi))])
+def test_det_at_symmetric_touchdown_equals_the_slip_route(name, policy):
+    """F(x0) = G x0 solved for t_TD (here 2 zd0) and the guard's toe-ahead branch phi = 2 pi n - acos(z0):
+    the SLIP's det at a symmetric fixed point (liftoff coordinates), which substitutes t_TD = 2 zd0 and
+    sin(phi) = -sqrt(1 - z0^2) by hand."""
+    from symfactor.symbolic.flight_map import det_at_symmetric_fixed_point
+    from symfactor.symbolic.hybrid_flight_map import det_at_symmetric_touchdown
+
+    slip = slip2d() if name == "slip2d" else slip3d()
+    sym = det_at_symmetric_touchdown(flight_phase(builtin_model(name)), policy.bound(slip))
+    assert sp.simplify(sym.time - 2 * zd0) == 0
+    values = dict(sym.values)
+    (ahead,) = [v for b, v in values.items() if b.startswith("-acos")]
+    ref = det_at_symmetric_fixed_point(slip, policy, coordinates="liftoff")
+    assert sp.simplify(ahead - ref) == 0
+    (behind,) = [v for b, v in values.items() if not b.startswith("-acos")]
+    assert sp.simplify(behind - ref) != 0  # the other branch is a different number: the branch matters
+
+
 @pytest.mark.parametrize("name, dof", [("slip2d", 2), ("slip3d", 3)])
 def test_operator_is_eq40_plus_the_decoupled_horizontal_term(name, dof):
     from symfactor.symbolic.characteristics import pde_operator
@@ -122,7 +143,8 @@ def test_toml_cubic_variant_cli_det_is_the_slip_flight_det(capsys):
                                    "--json"])
     assert code == 0, err
     obj = json.loads(out)
-    assert obj["route"] == "generic" and obj["det_at_symmetric_fixed_point"] is None
+    assert obj["route"] == "generic" and obj["symmetric_touchdown"]["t_TD"] == "2*zd0"
+    assert len(obj["det_at_symmetric_fixed_point"]) == 2  # one value per branch of z = cos(phi)
     from symfactor.symbolic.expressions import parse_expression
 
     names = {"t": t, "z0": z0, "zd0": zd0}
