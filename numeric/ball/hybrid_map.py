@@ -108,8 +108,6 @@ class BallHybridMap:
 
     def __init__(self, model: HybridModel, section: str | None = None, *, prec: int = 140, order: int | None = None,
                  remainder_factor=None):
-        from symfactor.numeric.hybrid_map import _legs  # noqa: PLC0415 - the engine's compiled tapes
-
         if not isinstance(model, HybridModel):
             raise InvalidParameter("model", model, "a HybridModel")
         if not model.runnable:
@@ -119,50 +117,10 @@ class BallHybridMap:
         self.prec = prec
         self.order = order_for(prec) if order is None else order
         self.remainder_factor = None if remainder_factor is None else to_ball(remainder_factor, "remainder_factor")
-        sec = self.section
-        C = list(sec.coordinates)
-        self.n = len(C)
-        self.coordinates = sec.coordinate_names
-        sig = [model.bind(e) for e in sec.sigma]
-        last = list(model.final_phase.state)
-        pi = [model.bind(e) for e in sec.pi]
-        post = [model.bind(e) for e in (sec.post or C)]
-        self._sigma = compile_matrix([[e] for e in sig], C)
-        self._sigma_jac = compile_matrix(sp.Matrix(sig).jacobian(C), C)
-        self._pi = compile_matrix([[e] for e in pi], last)
-        self._pi_jac = compile_matrix(sp.Matrix(pi).jacobian(last), last)
-        self._post = compile_matrix([[e] for e in post], C)
-        self._post_jac = compile_matrix(sp.Matrix(post).jacobian(C), C)
-        tapes = _legs(model)
-        legs = []
-        start_map, start_map_raw = dict(zip(model.first_phase.state, sig)), dict(zip(model.first_phase.state, sec.sigma))
-        for i, tr in enumerate(model.cycle):
-            ph = model.phase(tr.phase)
-            X = list(ph.state)
-            f = [model.bind(e) for e in ph.field]
-            g = model.bind(tr.guard.function)
-            on = vanishes_identically(g.subs(start_map, simultaneous=True)) or vanishes_identically(
-                sp.sympify(tr.guard.function).subs(start_map_raw, simultaneous=True))
-            reset = reset_jac = None
-            if tr.reset is not None:
-                r = [model.bind(e) for e in tr.reset]
-                reset = compile_matrix([[e] for e in r], X)
-                reset_jac = compile_matrix(sp.Matrix(r).jacobian(X), X)
-                start_map = dict(zip(model.phase(tr.target or model.cycle[i + 1].phase).state, r)) if (
-                    tr.target or i + 1 < len(model.cycle)) else {}
-                start_map_raw = dict(zip(start_map, tr.reset))
-            else:
-                start_map, start_map_raw = {s: s for s in X}, {s: s for s in X}
-            fc = compile_matrix([[e] for e in f], X)
-            legs.append(_BallLeg(
-                n=len(X), bt=BallTape(tapes[i].tape), bt_var=BallTape(tapes[i].tape_var),
-                event=compile_event(g, f, X, tr.guard.direction, tr.guard.name),
-                field=lambda xs, fc=fc: [row[0] for row in fc(*xs)], reset=reset, reset_jac=reset_jac,
-                start_on_guard=bool(on), t_max=arb(sp.N(model.bind(sp.sympify(tr.t_max)), 20).__str__()),
-                name=tr.guard.name))
-        # a later phase starting on its guard after a reset: only when g_{i+1} o reset_i == 0
-        # (computed above for each leg from the previous leg's reset; the first from Sigma)
-        self._legs = tuple(legs)
+        self.n = len(self.section.coordinates)
+        self.coordinates = self.section.coordinate_names
+        (self._sigma, self._sigma_jac, self._pi, self._pi_jac, self._post, self._post_jac,
+         self._legs) = _compiled(model, self.section)
 
     @property
     def starts_on_guard(self) -> tuple:
@@ -205,3 +163,60 @@ class BallHybridMap:
             if not all(v.is_finite() for v in out):
                 raise BallError("section projection", "Pi not finite at the last state")
             return HybridBallMap(x=tuple(out), jacobian=J, flows=tuple(flows))
+
+
+_COMPILED: dict = {}
+
+
+def _compiled(model: HybridModel, sec):
+    """The ball functions of ``model`` on section ``sec`` (precision-independent closures; cached)."""
+    from symfactor.numeric.hybrid_map import _legs  # noqa: PLC0415 - the engine's compiled tapes
+
+    key = (model.key, sec.name)
+    hit = _COMPILED.get(key)
+    if hit is not None:
+        return hit
+    C = list(sec.coordinates)
+    sig = [model.bind(e) for e in sec.sigma]
+    last = list(model.final_phase.state)
+    pi_e = [model.bind(e) for e in sec.pi]
+    post_e = [model.bind(e) for e in (sec.post or C)]
+    sigma = compile_matrix([[e] for e in sig], C)
+    sigma_jac = compile_matrix(sp.Matrix(sig).jacobian(C), C)
+    pi_ = compile_matrix([[e] for e in pi_e], last)
+    pi_jac = compile_matrix(sp.Matrix(pi_e).jacobian(last), last)
+    post_ = compile_matrix([[e] for e in post_e], C)
+    post_jac = compile_matrix(sp.Matrix(post_e).jacobian(C), C)
+    tapes = _legs(model)
+    legs = []
+    start_map, start_map_raw = dict(zip(model.first_phase.state, sig)), dict(zip(model.first_phase.state, sec.sigma))
+    for i, tr in enumerate(model.cycle):
+        ph = model.phase(tr.phase)
+        X = list(ph.state)
+        f = [model.bind(e) for e in ph.field]
+        g = model.bind(tr.guard.function)
+        # the start of this phase in terms of the previous data: Sigma(c) for the first, reset(x) after
+        on = vanishes_identically(g.subs(start_map, simultaneous=True)) or vanishes_identically(
+            sp.sympify(tr.guard.function).subs(start_map_raw, simultaneous=True))
+        reset = reset_jac = None
+        if tr.reset is not None:
+            r = [model.bind(e) for e in tr.reset]
+            reset = compile_matrix([[e] for e in r], X)
+            reset_jac = compile_matrix(sp.Matrix(r).jacobian(X), X)
+            start_map = dict(zip(model.phase(tr.target or model.cycle[i + 1].phase).state, r)) if (
+                tr.target or i + 1 < len(model.cycle)) else {}
+            start_map_raw = dict(zip(start_map, tr.reset))
+        else:
+            start_map, start_map_raw = {s: s for s in X}, {s: s for s in X}
+        fc = compile_matrix([[e] for e in f], X)
+        legs.append(_BallLeg(
+            n=len(X), bt=BallTape(tapes[i].tape), bt_var=BallTape(tapes[i].tape_var),
+            event=compile_event(g, f, X, tr.guard.direction, tr.guard.name),
+            field=lambda xs, fc=fc: [row[0] for row in fc(*xs)], reset=reset, reset_jac=reset_jac,
+            start_on_guard=bool(on), t_max=arb(str(sp.N(model.bind(sp.sympify(tr.t_max)), 20))),
+            name=tr.guard.name))
+    hit = (sigma, sigma_jac, pi_, pi_jac, post_, post_jac, tuple(legs))
+    if len(_COMPILED) > 32:
+        _COMPILED.clear()
+    _COMPILED[key] = hit
+    return hit
