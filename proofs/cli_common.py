@@ -42,7 +42,7 @@ _PITCH_PARAMS = frozenset(k for k in DEFAULT_3D if k.startswith("c_"))
 
 
 def add_model_options(p: argparse.ArgumentParser, *, potential: bool = True) -> None:
-    p.add_argument("--model", default="slip2d", help="slip2d (default), slip3d; fixed-point also: a built-in (symfactor models) or a model file PATH")
+    p.add_argument("--model", default="slip2d", help="slip2d (default), slip3d; fixed-point and derive also: a built-in (symfactor models) or a model file PATH")
     (_, e_hi), (_, g_hi), (i_lo, i_hi) = (MODEL_BOUNDS[k] for k in ("E0", "gamma", "I"))
     p.add_argument("--E0", default=None, help=f"total energy (default 2.1; 0 < E0 <= {e_hi})")
     p.add_argument("--gamma", default=None,

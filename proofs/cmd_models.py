@@ -22,9 +22,10 @@ def _describe(d: dict) -> list[str]:
         out.append(f"  parameter  {p['name']:<8} = {p['value']:<14} range {rng:<22} {p['unit']}  {p['doc']}")
     for ph in d["phases"]:
         out.append(f"  phase      {ph['name']}: state {ph['state']} (from {ph['derived_from']}); "
-                   f"invariants {ph['invariants']}")
+                   f"invariants {ph['invariants']}" + ("; closed-form flow (verified)" if ph.get("flow") else ""))
     for tr in d["cycle"]:
-        out.append(f"  guard      {tr['guard']}: {tr['function']} crossed {'upwards' if tr['direction'] > 0 else 'downwards'}")
+        out.append(f"  guard      {tr['guard']}: {tr['function']} crossed {'upwards' if tr['direction'] > 0 else 'downwards'}"
+                   + (f"; policy variable {tr['policy']}(t, x0)" if tr.get("policy") else ""))
     for s in d["sections"]:
         out.append(f"  section    {s['name']}: coordinates {s['coordinates']}  {s['doc']}")
     for r in d["reversors"]:
