@@ -30,8 +30,13 @@ reason, and every result can say at what precision it was computed.
       ``10^-(wp // 2)``, which loses half the working digits; it asks its maps for
       ``dps + FD_GUARD_DIGITS`` digits (the maps then add their own ``MAP_GUARD_DIGITS``).
   ``CONVERSION_GUARD_DIGITS`` (10 digits)
-      An exact constant (SymPy) becomes an mpf through a decimal string of this many digits above
-      the current precision, so that the decimal rounding is far below the binary one.
+      An exact constant (SymPy) becomes an mpf (or an mpf a SymPy Float, or a value is converted
+      to SI units) through a decimal string of this many digits above the current precision, so
+      that the decimal rounding is far below the binary one.
+  ``REFERENCE_GUARD_DIGITS`` (10 digits)
+      A claim of ``symfactor check`` that builds its own reference value (a stance integrated for
+      a structural identity) computes it this many digits above the checked ``dps``, so that the
+      reference's own error is far below the claim's tolerance ``10^-(dps-5)``.
 
 * :class:`Precision` -- a frozen record of one computation's precisions (requested, map working,
   Newton, integrator bits, and the guards used); results put its :meth:`Precision.to_dict` in
@@ -55,7 +60,7 @@ from mpmath import mp
 from symfactor.symbolic.errors import InvalidParameter
 
 __all__ = ["DPS_MIN", "DPS_MAX", "MAP_GUARD_DIGITS", "INTEGRATOR_GUARD_BITS", "TAYLOR_MARGIN_DIGITS",
-           "FD_GUARD_DIGITS", "CONVERSION_GUARD_DIGITS", "check_dps", "digits_to_bits", "Precision"]
+           "FD_GUARD_DIGITS", "CONVERSION_GUARD_DIGITS", "REFERENCE_GUARD_DIGITS", "check_dps", "digits_to_bits", "Precision"]
 
 #: Range of a requested precision accepted by the Python API (decimal digits).
 DPS_MIN = 10
@@ -71,6 +76,8 @@ TAYLOR_MARGIN_DIGITS = 4
 FD_GUARD_DIGITS = 10
 #: Digits above the current precision of the decimal string through which an exact constant becomes an mpf.
 CONVERSION_GUARD_DIGITS = 10
+#: Digits above the checked ``dps`` at which a claim computes its own reference value.
+REFERENCE_GUARD_DIGITS = 10
 
 
 def check_dps(dps, name: str = "dps", *, lo: int = DPS_MIN, hi: int = DPS_MAX, note: str = "") -> int:

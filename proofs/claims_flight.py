@@ -11,6 +11,7 @@ from __future__ import annotations
 import mpmath
 import sympy as sp
 
+from symfactor.numeric.precision import CONVERSION_GUARD_DIGITS
 from symfactor.symbolic.models import t, theta0, thetad0, z0, zd0
 from symfactor.symbolic.policy import Policy, rhex_family
 
@@ -75,7 +76,8 @@ def _eq29(ctx):
     worst = mpmath.mpf(0)
     for x0 in _liftoffs(2, 3, 29):
         fl = touchdown(model2(), pol, x0, dps=ctx.dps)
-        const = Policy(sp.Float(mpmath.nstr(fl.phi, ctx.dps + 10), ctx.dps + 10), {}, "apex", "phi(x0) constant")
+        g = ctx.dps + CONVERSION_GUARD_DIGITS
+        const = Policy(sp.Float(mpmath.nstr(fl.phi, g), g), {}, "apex", "phi(x0) constant")
         fl2 = touchdown(model2(), const, x0, dps=ctx.dps)
         worst = max(worst, abs(fl2.t - fl.t))
     t_ = tol(ctx, 8)

@@ -8,6 +8,7 @@ from __future__ import annotations
 import mpmath
 import sympy as sp
 
+from symfactor.numeric.precision import CONVERSION_GUARD_DIGITS, REFERENCE_GUARD_DIGITS
 from symfactor.symbolic.errors import InvalidModel
 from symfactor.symbolic.models import SlipModel, slip2d, slip3d, t, theta, thetad, y, yd, z, zd, zeta
 
@@ -48,12 +49,13 @@ def r1_fixed_point_from_midstance(model, z_mid, dps):
     (y = 0, zdot = 0), integrate to liftoff, reflect with G_hat: the touchdown state."""
     from symfactor.numeric.stance import integrate_stance
 
-    with mpmath.mp.workdps(dps + 10):
+    ref = dps + REFERENCE_GUARD_DIGITS
+    with mpmath.mp.workdps(ref):
         zm = mpmath.mpf(z_mid)
         V = sp.lambdify((y, z), model.V, "mpmath")
-        yd2 = 2 * (mpmath.mpf(sp.N(model.E0, dps + 10)) - zm - V(0, zm))
+        yd2 = 2 * (mpmath.mpf(sp.N(model.E0, ref + CONVERSION_GUARD_DIGITS)) - zm - V(0, zm))
         xm = (mpmath.mpf(0), zm, mpmath.sqrt(yd2), mpmath.mpf(0))
-        lo = integrate_stance(model, xm, dps=dps + 10).x
+        lo = integrate_stance(model, xm, dps=ref).x
         td = (-lo[0], lo[1], lo[2], -lo[3])
         return (td[1], td[3])
 
@@ -127,9 +129,9 @@ def _eq13(ctx):
         out.append((m.dof, diff == sp.zeros(*diff.shape), div))
     fp = fixed_point(ctx, "1")
     zb, zdb = fp.x
-    with mpmath.mp.workdps(ctx.dps + 5):
+    with mpmath.mp.workdps(ctx.dps + REFERENCE_GUARD_DIGITS):
         x0 = (-mpmath.sqrt(1 - zb**2), zb, mpmath.sqrt(2 * (mpmath.mpf(21) / 10 - zb) - zdb**2), zdb)
-        st = integrate_stance(model2(), x0, dps=ctx.dps + 5, jacobian=True)
+        st = integrate_stance(model2(), x0, dps=ctx.dps + REFERENCE_GUARD_DIGITS, jacobian=True)
         det_stm = mpmath.det(st.stm)
         det_F = mpmath.det(st.jacobian)
         Ef = sp.lambdify(model2().state, model2().energy(), "mpmath")(*st.x)

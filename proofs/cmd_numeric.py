@@ -37,6 +37,7 @@ import sympy as sp
 from symfactor.numeric.fixed_point import (MAX_ITER_MAX, POINTS_MAX, POINTS_MIN, REFINE_MAX, find_fixed_point,
                                            find_fixed_points)
 from symfactor.numeric.orbit import MAX_STRIDES, iter_orbit
+from symfactor.numeric.precision import CONVERSION_GUARD_DIGITS
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models import BUILTIN_DEFAULTS
 from symfactor.symbolic.units import STANDARD_GRAVITY, SlipUnits, attack_angle_policy_angle
@@ -64,16 +65,17 @@ def fixed_point_json(fp, units: SlipUnits | None = None, E0=None) -> dict:
 def si_json(fp, units: SlipUnits, E0) -> dict:
     """The ``si`` object: the gait's apex in SI units and the dimensionless constants used."""
     d = fp.dps
-    with mpmath.workdps(d + 5):
+    g = d + CONVERSION_GUARD_DIGITS
+    with mpmath.workdps(g):
         apex = {"apex_height_m": None, "forward_speed_m_s": None} if fp.apex is None else {
             "apex_height_m": _num(units.length_si(fp.apex[0]), d), "forward_speed_m_s": _num(units.speed_si(fp.apex[1]), d)}
         z = fp.x[0]
         zd = fp.x[list(fp.coordinates).index("zd")]
         touchdown = {"height_m": _num(units.length_si(z), d), "vertical_speed_m_s": _num(units.speed_si(zd), d)}
         return {**apex, "gamma": sp.sstr(units.gamma), "E0": sp.sstr(E0),
-                "gamma_decimal": _num(mpmath.mpf(str(sp.N(units.gamma, d + 5))), d),
-                "E0_decimal": _num(mpmath.mpf(str(sp.N(E0, d + 5))), d),
-                "touchdown": touchdown, "energy_J": _num(units.energy_si(mpmath.mpf(str(sp.N(E0, d + 5)))), d),
+                "gamma_decimal": _num(mpmath.mpf(str(sp.N(units.gamma, g))), d),
+                "E0_decimal": _num(mpmath.mpf(str(sp.N(E0, g))), d),
+                "touchdown": touchdown, "energy_J": _num(units.energy_si(mpmath.mpf(str(sp.N(E0, g)))), d),
                 "units": units.to_dict()}
 
 
