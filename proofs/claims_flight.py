@@ -12,7 +12,7 @@ import mpmath
 import sympy as sp
 
 from symfactor.numeric.precision import CONVERSION_GUARD_DIGITS
-from symfactor.symbolic.models import t, theta0, thetad0, z0, zd0
+from symfactor.symbolic.models import t
 from symfactor.symbolic.policy import Policy, rhex_family
 
 from .claims_shared import (K_PRINTED, K_VALUES, OMEGA, fixed_point, from_derivation, model2, model3,
@@ -28,12 +28,12 @@ def policy53_3d(k="1/2"):
     return rhex_family(sp.Rational(k), profile=14 * t + sp.pi)
 
 
-_LIFTOFF_2D = ((0.877, 0.0764), (0.02, 0.03))
-_LIFTOFF_3D = ((0.877, 0.01, 0.08, -0.05), (0.01, 0.005, 0.02, 0.05))
+#: Sample regions (centre, radius) of reduced liftoff states, by the model's section size.
+_LIFTOFF = {2: ((0.877, 0.0764), (0.02, 0.03)), 4: ((0.877, 0.01, 0.08, -0.05), (0.01, 0.005, 0.02, 0.05))}
 
 
-def _liftoffs(dof, n, seed):
-    c, r = _LIFTOFF_2D if dof == 2 else _LIFTOFF_3D
+def _liftoffs(model, n, seed):
+    c, r = _LIFTOFF[model.section_dim]
     return points_near(c, r, n, seed=seed)
 
 
@@ -44,21 +44,19 @@ def flight_det_cross_check(model, policy, dps, n=3, seed=21):
     from symfactor.symbolic.flight_map import det_flight_map
 
     dsym = det_flight_map(model, policy)
-    args = (t, z0, theta0, zd0, thetad0) if model.dof == 3 else (t, z0, zd0)
-    fsym = sp.lambdify(args, dsym, "mpmath")
+    fsym = sp.lambdify((t, *model.liftoff), dsym, "mpmath")
+    izd = model.reduced_pairs[0][1]
     w_corr = w_sym = mpmath.mpf(0)
     w_printed = mpmath.mpf("inf")
     rows = []
-    for x0 in _liftoffs(model.dof, n, seed):
+    for x0 in _liftoffs(model, n, seed):
         fl = touchdown(model, policy, x0, dps=dps, jacobian=True)
         d_num = mpmath.det(fl.jacobian)
         g = fl.grad_t
-        if model.dof == 2:
-            corr = 1 - g[1] + x0[1] * g[0]
-            printed = 1 - g[0] + x0[1] * g[0]
-        else:  # (z0, theta0, zd0, thetad0)
-            corr = 1 - g[2] + x0[2] * g[0] + x0[3] * g[1]
-            printed = 1 - g[0] + x0[2] * g[0] + x0[3] * g[1]
+        # (30): 1 - d_{zd0} t + sum over positions q of qd0 d_{q0} t; printed with d_{z0} t first
+        corr, printed = 1 - g[izd], 1 - g[0]
+        for ip, iv in model.reduced_pairs:
+            corr, printed = corr + x0[iv] * g[ip], printed + x0[iv] * g[ip]
         d_sym = fsym(fl.t, *x0)
         w_corr = max(w_corr, abs(corr - d_num))
         w_sym = max(w_sym, abs(d_sym - d_num))
@@ -74,7 +72,7 @@ def _eq29(ctx):
 
     pol = rhex_policy("1")
     worst = mpmath.mpf(0)
-    for x0 in _liftoffs(2, 3, 29):
+    for x0 in _liftoffs(model2(), 3, 29):
         fl = touchdown(model2(), pol, x0, dps=ctx.dps)
         g = ctx.dps + CONVERSION_GUARD_DIGITS
         const = Policy(sp.Float(mpmath.nstr(fl.phi, g), g), {}, "apex", "phi(x0) constant")
@@ -136,7 +134,7 @@ def _eq32(ctx):
     worst = mpmath.mpf(0)
     for m, pol, sign in ((model2(), rhex_policy("1/6"), -1), (model3(), policy53_3d(), 1)):
         rm = ReturnMap(m, pol, dps=ctx.dps)
-        for x0 in _liftoffs(m.dof, 2, 41):
+        for x0 in _liftoffs(m, 2, 41):
             x = rm.G(x0)  # a touchdown-coordinate point whose G-image is the liftoff x0
             r2 = rm.R2(x, jacobian=True)
             worst = max(worst, abs(mpmath.det(r2.jacobian) - sign * mpmath.det(r2.flight.jacobian)))

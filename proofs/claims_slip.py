@@ -40,8 +40,11 @@ def stance_symmetry_check(model):
     from symfactor.symbolic.symmetry import check_time_reversal
 
     return check_time_reversal(model.stance_field(), model.state, model.G_hat,
-                               ranges=[(-0.6, 0.6), (0.6, 1.0), (-0.4, 0.4), (0.5, 1.5), (-1, 1), (-1, 1)][: len(model.state)]
-                               if model.dof == 3 else [(-0.6, 0.6), (0.6, 1.0), (0.5, 1.5), (-1, 1)])
+                               ranges=[_STANCE_RANGES[c] for c in model.state])
+
+
+#: Sample ranges of the stance-state coordinates (COM behind/ahead of the toe, leg compressed).
+_STANCE_RANGES = {y: (-0.6, 0.6), z: (0.6, 1.0), theta: (-0.4, 0.4), yd: (0.5, 1.5), zd: (-1, 1), thetad: (-1, 1)}
 
 
 def r1_fixed_point_from_midstance(model, z_mid, dps):
@@ -95,10 +98,11 @@ def check_R1_involution(model, dps, *, points=4, z_mid="0.82", label="") -> Clai
 def _p123(ctx):
     ok_models = [slip2d(), slip3d(), other_p2_model()]
     refused = {}
-    for cond, pot, dof in (("P2", "gamma/2*(zeta-1)**2 + y*z*(zeta-1)", 2), ("P3", "gamma/2*(zeta-1)**2 + 1/10", 2),
-                           ("P2", "gamma/2*(zeta-1)**2*(1 + theta*z)", 3)):
+    for cond, pot, build in (("P2", "gamma/2*(zeta-1)**2 + y*z*(zeta-1)", slip2d),
+                             ("P3", "gamma/2*(zeta-1)**2 + 1/10", slip2d),
+                             ("P2", "gamma/2*(zeta-1)**2*(1 + theta*z)", slip3d)):
         try:
-            (slip2d if dof == 2 else slip3d)(potential=pot)
+            build(potential=pot)
             refused[pot] = None
         except InvalidModel as exc:
             refused[pot] = exc.condition if exc.condition == cond else f"{exc.condition} (expected {cond})"
@@ -117,13 +121,9 @@ def _eq13(ctx):
     out = []
     for m in (model2(), model3()):
         E = m.energy()
-        if m.dof == 3:
-            q, pm = (y, z, theta), (yd, zd, m.I * thetad)
-            dq = [sp.diff(E, v) for v in (yd, zd)] + [sp.diff(E, thetad) / m.I]
-            dp = [-sp.diff(E, v) for v in q]
-            ham = sp.Matrix(dq + [dp[0], dp[1], dp[2] / m.I])
-        else:
-            ham = sp.Matrix([sp.diff(E, yd), sp.diff(E, zd), -sp.diff(E, y), -sp.diff(E, z)])
+        # Hamilton's equations in (q, qdot): qdot = dE/dp, M qddot = -dE/dq, with p = M qdot
+        ham = sp.Matrix([sp.diff(E, v) / mass for v, mass in zip(m.velocities, m.masses)]
+                        + [-sp.diff(E, q) / mass for q, mass in zip(m.configuration, m.masses)])
         diff = sp.simplify(ham - m.stance_field())
         div = sp.simplify(sum(sp.diff(m.stance_field()[i], m.state[i]) for i in range(len(m.state))))
         out.append((m.dof, diff == sp.zeros(*diff.shape), div))
