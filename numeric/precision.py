@@ -33,10 +33,11 @@ reason, and every result can say at what precision it was computed.
       An exact constant (SymPy) becomes an mpf (or an mpf a SymPy Float, or a value is converted
       to SI units) through a decimal string of this many digits above the current precision, so
       that the decimal rounding is far below the binary one.
-  ``REFERENCE_GUARD_DIGITS`` (10 digits)
+  ``REFERENCE_GUARD_DIGITS`` (5 digits)
       A claim of ``symfactor check`` that builds its own reference value (a stance integrated for
-      a structural identity) computes it this many digits above the checked ``dps``, so that the
-      reference's own error is far below the claim's tolerance ``10^-(dps-5)``.
+      a structural identity: an R1 fixed point, a time-reversed flow) computes it this many digits
+      above the checked ``dps``: its own error (``~10^-(dps+4)``) is then nine digits below the
+      claims' tolerance ``10^-(dps-5)``.
 
 * :class:`Precision` -- a frozen record of one computation's precisions (requested, map working,
   Newton, integrator bits, and the guards used); results put its :meth:`Precision.to_dict` in
@@ -77,7 +78,7 @@ FD_GUARD_DIGITS = 10
 #: Digits above the current precision of the decimal string through which an exact constant becomes an mpf.
 CONVERSION_GUARD_DIGITS = 10
 #: Digits above the checked ``dps`` at which a claim computes its own reference value.
-REFERENCE_GUARD_DIGITS = 10
+REFERENCE_GUARD_DIGITS = 5
 
 
 def check_dps(dps, name: str = "dps", *, lo: int = DPS_MIN, hi: int = DPS_MAX, note: str = "") -> int:

@@ -239,8 +239,8 @@ def _sigma_pi(ctx):
     rm = ReturnMap(model2(), rhex_policy("1"), dps=ctx.dps)
     worst = mpmath.mpf(0)
     for x in points_near(fp.x, (0.01, 0.05), 3, seed=9):
-        with mpmath.mp.workdps(ctx.dps + 5):
-            st = integrate_stance(model2(), rm.Sigma(x), dps=ctx.dps + 5)
+        with mpmath.mp.workdps(ctx.dps + REFERENCE_GUARD_DIGITS):
+            st = integrate_stance(model2(), rm.Sigma(x), dps=ctx.dps + REFERENCE_GUARD_DIGITS)
             lo_hat = rm.G_hat(st.x)
             lifted = rm.Sigma(rm.Pi(lo_hat))
             worst = max(worst, maxabs(lifted, lo_hat))
@@ -298,18 +298,18 @@ def _thm2_slip(ctx):
 
     fp = fixed_point(ctx, "1")
     m = model2()
-    with mpmath.mp.workdps(ctx.dps + 5):
+    with mpmath.mp.workdps(ctx.dps + REFERENCE_GUARD_DIGITS):
         zb, zdb = fp.x
         xh = (-mpmath.sqrt(1 - zb**2), zb, mpmath.sqrt(2 * (mpmath.mpf(21) / 10 - zb) - zdb**2), zdb)
-        t1 = integrate_stance(m, xh, dps=ctx.dps + 5).t
+        t1 = integrate_stance(m, xh, dps=ctx.dps + REFERENCE_GUARD_DIGITS).t
         G = [int(v) for v in m.G_hat.diagonal()]
         worst = mpmath.mpf(0)
         for i in (1, 3, 5):
             s = t1 * i / 6
-            a = [g * v for g, v in zip(G, stance_flow(m, xh, s, dps=ctx.dps + 5))]
-            b = stance_flow(m, xh, t1 - s, dps=ctx.dps + 5)
+            a = [g * v for g, v in zip(G, stance_flow(m, xh, s, dps=ctx.dps + REFERENCE_GUARD_DIGITS))]
+            b = stance_flow(m, xh, t1 - s, dps=ctx.dps + REFERENCE_GUARD_DIGITS)
             worst = max(worst, maxabs(a, b))
-        mid = stance_flow(m, xh, t1 / 2, dps=ctx.dps + 5)
+        mid = stance_flow(m, xh, t1 / 2, dps=ctx.dps + REFERENCE_GUARD_DIGITS)
     t_ = tol(ctx)
     note = (f"touchdown state Σ(x̄) = {nstr(xh, 10)}, stance time t1 = {nstr(t1, 15)}; max |Ĝ f^s(x̂) − f^(t1−s)(x̂)| at "
             f"s = t1/6, t1/2, 5t1/6: {mpmath.nstr(worst, 3)}; at mid-stance y = {mpmath.nstr(mid[0], 3)}, ż = {mpmath.nstr(mid[3], 3)} "
@@ -327,14 +327,14 @@ def _lemma1_slip(ctx):
     m = model2()
     fp = fixed_point(ctx, "1")
     dt = dss = mpmath.mpf(0)
-    with mpmath.mp.workdps(ctx.dps + 5):
+    with mpmath.mp.workdps(ctx.dps + REFERENCE_GUARD_DIGITS):
         for x in points_near(fp.x, (0.02, 0.1), 3, seed=77):
             z_, zd_ = x
             xh = (-mpmath.sqrt(1 - z_**2), z_, mpmath.sqrt(2 * (mpmath.mpf(21) / 10 - z_) - zd_**2), zd_)
-            s1 = integrate_stance(m, xh, dps=ctx.dps + 5)
+            s1 = integrate_stance(m, xh, dps=ctx.dps + REFERENCE_GUARD_DIGITS)
             G = [int(v) for v in m.G_hat.diagonal()]
             y1 = [g * v for g, v in zip(G, s1.x)]
-            s2 = integrate_stance(m, y1, dps=ctx.dps + 5)
+            s2 = integrate_stance(m, y1, dps=ctx.dps + REFERENCE_GUARD_DIGITS)
             back = [g * v for g, v in zip(G, s2.x)]
             dt = max(dt, abs(s2.t - s1.t))
             dss = max(dss, maxabs(back, xh))
