@@ -126,9 +126,8 @@ class ApexResult:
     toe).  By energy conservation ``ydot_LO = sqrt(2 (E0 - z_LO) - zd_LO^2 [- I thetad_LO^2])``
     when ``ydot_LO > 0``, and ``y_LO = sqrt(1 - z_LO^2)`` when the COM lifts off ahead of the toe
     (the paper's form); after a short stance ("bounce") ``y_LO = -sqrt(1 - z_LO^2) < 0``.  The
-    paper prints ``sqrt(1 - z_LO^2) + sqrt(2 (E0 - z) - zd^2) zd_LO`` with the TOUCHDOWN ``(z, zd)``;
-    ``y_A_printed`` evaluates that formula literally (it agrees with ``y_A`` at symmetric fixed
-    points).
+    fore-aft speed at the TOUCHDOWN state ``x``, ``yd_touchdown``, equals ``yd_liftoff`` only for an
+    energy-symmetric stance (e.g. at a symmetric fixed point).
 
     Attributes
     ----------
@@ -137,11 +136,9 @@ class ApexResult:
     t_apex : mpf
         Apex time after liftoff, ``zd_LO``.
     yd_liftoff, yd_touchdown : mpf
-        The two fore-aft speeds (liftoff, integrated: correct; touchdown: the printed formula's).
+        The fore-aft speeds at liftoff (integrated) and at the touchdown state ``x`` (by energy).
     y_liftoff : mpf
         Fore-aft COM position relative to the stance toe at liftoff (``< 0`` after a bounce).
-    y_A_printed : mpf
-        ``y_A`` with the printed formula.
     u_A : mpf or None
         Apex-to-touchdown time ``t_TD - zd_LO`` (eq. (56)), when the flight could be computed.
     liftoff : tuple of mpf
@@ -156,7 +153,6 @@ class ApexResult:
     t_apex: mpmath.mpf
     yd_liftoff: mpmath.mpf
     yd_touchdown: mpmath.mpf
-    y_A_printed: mpmath.mpf
     u_A: mpmath.mpf | None
     liftoff: tuple
     dps: int
@@ -408,7 +404,6 @@ class ReturnMap:
             yd_lo = full_lo[self._iyd]
             yd_td = mpmath.sqrt(self.ydot_squared(x))
             y_A = y_lo + yd_lo * zdl
-            y_A_printed = mpmath.sqrt(1 - zl * zl) + yd_td * zdl  # the printed formula, literally
             z_A = zl + zdl**2 / 2
             th_A = thd_A = None
             for ip, iv in self.model.reduced_pairs[1:]:  # the pitch (3DoF) at the apex
@@ -418,5 +413,5 @@ class ReturnMap:
                 fl = touchdown(self.model, self.compiled, lo, dps=self.dps)
                 u_A = fl.t - zdl
             return ApexResult(y_A=y_A, z_A=z_A, theta_A=th_A, thetad_A=thd_A, t_apex=zdl, yd_liftoff=yd_lo,
-                              yd_touchdown=yd_td, y_A_printed=y_A_printed, u_A=u_A, liftoff=tuple(lo),
+                              yd_touchdown=yd_td, u_A=u_A, liftoff=tuple(lo),
                               y_liftoff=y_lo, dps=self.dps)

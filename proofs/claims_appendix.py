@@ -11,6 +11,7 @@ import sympy as sp
 from symfactor.symbolic.models import t
 from symfactor.symbolic.policy import rhex_family
 
+from . import printed
 from .claims_shared import fixed_point, from_derivation, maxabs, model2, model3, points_near, return_map, rhex_policy, tol
 from .interval_claims import interval_proof, symmetric, upgrade
 from .registry import ClaimResult, claim, nstr
@@ -127,11 +128,13 @@ def _appB(ctx):
     a = rm.apex(x, flight=False)
     fp = fixed_point(ctx, "1")
     b = rm.apex(fp.x, flight=False)
+    a_printed, b_printed = (printed.y_a_appendix_b_speed(r_.yd_touchdown, r_.liftoff[0], r_.t_apex, mpmath.sqrt)
+                            for r_ in (a, b))
     note = (r.note + f" Numerically at the non-symmetric touchdown state x = (0.9, −0.5): ẏ_LO = {nstr(a.yd_liftoff, 12)}, "
             f"touchdown ẏ = {nstr(a.yd_touchdown, 12)}; y_A (liftoff ẏ, correct) = {nstr(a.y_A, 12)} vs printed formula "
-            f"{nstr(a.y_A_printed, 12)}; at the symmetric fixed point they coincide: |Δ| = {mpmath.nstr(abs(b.y_A - b.y_A_printed), 3)}.")
-    verdict = r.verdict if abs(a.y_A - a.y_A_printed) > mpmath.mpf("1e-6") else "refuted"
-    return ClaimResult(verdict, r.paper_value, r.computed_value, nstr(abs(a.y_A - a.y_A_printed), 12), None, note)
+            f"{nstr(a_printed, 12)}; at the symmetric fixed point they coincide: |Δ| = {mpmath.nstr(abs(b.y_A - b_printed), 3)}.")
+    verdict = r.verdict if abs(a.y_A - a_printed) > mpmath.mpf("1e-6") else "refuted"
+    return ClaimResult(verdict, r.paper_value, r.computed_value, nstr(abs(a.y_A - a_printed), 12), None, note)
 
 
 @claim("appB.eq56", "eq. (56), Appendix B", "u_A = u − ż_LO: apex-to-touchdown time = flight time − liftoff vertical speed", "symbolic", expect="proved")

@@ -22,7 +22,7 @@ __all__ = [
     "TEX_41_42", "TEX_43", "CATALOGUE_SINGULAR", "TEX_331", "G1_14", "TEX_14", "TEX_14_HYPOTHESIS", "PAIR_18",
     "TEX_18_SET", "TEX_18", "TEX_28_SECOND_LINE", "EQ28_SECOND_LINE_EVALUABLE", "INTERVAL_APPENDIX_A",
     "TEX_APPENDIX_A_INVERSION", "COEFFICIENT_51", "THETA_APEX_34", "THETA_REWRITE_34", "TEX_THETA_REWRITE_34",
-    "TEX_37_RATE", "y_a_appendix_b", "TEX_Y_A_APPENDIX_B", "TEX_56", "u_a_56",
+    "TEX_37_RATE", "y_a_appendix_b", "y_a_appendix_b_speed", "TEX_Y_A_APPENDIX_B", "TEX_56", "u_a_56",
 ]
 
 
@@ -148,7 +148,13 @@ def y_a_appendix_b(z_td, zd_td, E, z_lo, zd_lo, sqrt=sp.sqrt):
     """Appendix B's ``y_A = sqrt(1 - z_LO^2) + sqrt(2 (E0 - z) - zd^2) zd_LO`` as printed: with the
     TOUCHDOWN ``(z, zd)`` (the argument of T_A) in the horizontal speed.  SymPy by default; pass
     ``sqrt=mpmath.sqrt`` for numbers."""
-    return sqrt(1 - z_lo**2) + sqrt(2 * (E - z_td) - zd_td**2) * zd_lo
+    return y_a_appendix_b_speed(sqrt(2 * (E - z_td) - zd_td**2), z_lo, zd_lo, sqrt)
+
+
+def y_a_appendix_b_speed(yd_td, z_lo, zd_lo, sqrt=sp.sqrt):
+    """The printed ``y_A`` of Appendix B given the touchdown fore-aft speed ``yd_td`` (any model:
+    ``ApexResult.yd_touchdown``)."""
+    return sqrt(1 - z_lo**2) + yd_td * zd_lo
 
 
 TEX_Y_A_APPENDIX_B = r"y_A = \sqrt{1 - z_{LO}^2} + \sqrt{2(E_0 - z) - \dot z^2}\,\dot z_{LO}"

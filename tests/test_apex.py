@@ -6,7 +6,7 @@ import sympy as sp
 from symfactor.numeric.return_map import ReturnMap
 from symfactor.numeric.stance import integrate_stance
 from symfactor.proofs.findings import findings
-from symfactor.proofs.printed import y_a_appendix_b
+from symfactor.proofs.printed import y_a_appendix_b, y_a_appendix_b_speed
 from symfactor.symbolic.apex import (E0, apex_decoupling, apex_from_liftoff, apex_speed_condition,
                                      apex_time_relation, u, z_LO, zd_LO)
 from symfactor.symbolic.derivation import get
@@ -45,7 +45,7 @@ def test_printed_yA_differs_after_an_asymmetric_stance():
         # The numeric layer's apex map (independent implementation) uses the liftoff speed.
         ap = ReturnMap(M2, rhex(14, 1, sp.pi), dps=30).apex(x)
         assert abs(ap.y_A - derived) < mpmath.mpf(10) ** -20
-        assert abs(ap.y_A_printed - printed) < mpmath.mpf(10) ** -20
+        assert abs(y_a_appendix_b_speed(ap.yd_touchdown, ap.liftoff[0], ap.t_apex, mpmath.sqrt) - printed) < mpmath.mpf(10) ** -20
 
 
 def test_condition_holds_on_symmetric_stance_only():

@@ -6,6 +6,7 @@ import sympy as sp
 from hypothesis import example, given, settings, strategies as st
 
 from symfactor.numeric.return_map import ReturnMap
+from symfactor.proofs.printed import y_a_appendix_b_speed
 from symfactor.symbolic.errors import EnergyTooLow, InvalidParameter, InvalidState
 from symfactor.symbolic.models import slip2d, slip3d, t
 from symfactor.symbolic.policy import rhex, rhex_family
@@ -207,7 +208,7 @@ def test_apex_map_uses_liftoff_speed_and_differs_from_printed_formula():
         assert abs(a.y_A - (y_lo + yd_lo * zd_lo)) < mpmath.mpf(10) ** -28
         assert abs(a.z_A - (z_lo + zd_lo * zd_lo - zd_lo**2 / 2)) < mpmath.mpf(10) ** -28
         assert abs(a.u_A - (s.t_flight - zd_lo)) < mpmath.mpf(10) ** -28  # eq. (56)
-        assert abs(a.y_A_printed - a.y_A) > mpmath.mpf("1e-3")  # the printed formula is off here
+        assert abs(y_a_appendix_b_speed(a.yd_touchdown, z_lo, zd_lo, mpmath.sqrt) - a.y_A) > mpmath.mpf("1e-3")  # printed: off
 
 
 def test_apex_printed_and_correct_agree_at_symmetric_fixed_point():
@@ -215,7 +216,8 @@ def test_apex_printed_and_correct_agree_at_symmetric_fixed_point():
 
     fp = find_fixed_point(M2, rhex(14, 1, sp.pi), guess=XBAR_APPROX, dps=30)
     a = RM2.apex(fp.x)
-    assert abs(a.y_A_printed - a.y_A) < mpmath.mpf(10) ** -27
+    with mpmath.workdps(30):
+        assert abs(y_a_appendix_b_speed(a.yd_touchdown, a.liftoff[0], a.t_apex, mpmath.sqrt) - a.y_A) < mpmath.mpf(10) ** -27
 
 
 def test_apex_after_a_bounce_uses_the_liftoff_position_behind_the_toe():
