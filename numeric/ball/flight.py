@@ -213,7 +213,7 @@ def ball_touchdown(model: SlipModel, policy, x0, *, jacobian: bool = False) -> B
     X0 = [to_ball(v, "x0") for v in x0]
     if len(X0) != bp.n:
         raise InvalidParameter("x0", x0, f"{bp.n} balls (reduced liftoff state)")
-    zd0 = X0[2] if bp.n == 4 else X0[1]
+    zd0 = X0[model.reduced_pairs[0][1]]
     start = arb(0)
     if bp.active_after == "apex":
         if zd0 > 0:
