@@ -12,6 +12,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
+from symfactor.numeric.precision import CONVERSION_GUARD_DIGITS
 from symfactor.symbolic.errors import SymfactorError
 from symfactor.symbolic.policy import body_constant
 
@@ -91,7 +92,7 @@ def _fig2a(ctx):
         except SymfactorError:
             pass
     beta = pol.params["beta"]   # the touchdown angle (44) of the panel, from the vertical: z = cos β
-    zt = mpmath.mpf(sp.N(sp.cos(beta), ctx.dps + 10))
+    zt = mpmath.mpf(sp.N(sp.cos(beta), ctx.dps + CONVERSION_GUARD_DIGITS))
     spread = max(abs(v - zt) for v in zs) if zs else mpmath.mpf("inf")
     note = r.note + (f" Image heights z = {', '.join(nstr(v, 12) for v in zs)}; cos β for the panel's β = {beta}: "
                      f"{nstr(zt, 12)}; max |z − cos β| = {mpmath.nstr(spread, 3)} "

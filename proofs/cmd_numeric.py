@@ -155,7 +155,7 @@ def _model(args, units: SlipUnits | None, E0):
 
 def _print_si(units: SlipUnits, E0, dps: int) -> None:
     def n(v):
-        return mpmath.nstr(mpmath.mpf(str(sp.N(v, dps + 5))), 10)
+        return mpmath.nstr(mpmath.mpf(str(sp.N(v, dps + CONVERSION_GUARD_DIGITS))), 10)
 
     print("SI -> model (lengths / l0, time / sqrt(l0/g), energy / (m g l0), potential zero at the ground)")
     print(f"  gamma = k l0 / (m g)   = {sp.sstr(units.gamma)} = {n(units.gamma)}")
@@ -223,7 +223,7 @@ def _x_si(units: SlipUnits | None, x, dps: int):
     """``[z in m, zd in m/s]`` of a slip2d touchdown state (None without ``--units si``)."""
     if units is None:
         return None
-    with mpmath.workdps(dps + 5):
+    with mpmath.workdps(dps + CONVERSION_GUARD_DIGITS):
         return [_num(units.length_si(x[0]), dps), _num(units.speed_si(x[1]), dps)]
 
 
@@ -233,7 +233,8 @@ def _x0_from_si(units: SlipUnits, parts: list[str], dps: int) -> list[str]:
 
     Z = exact_number(parts[0], "--x0")
     VZ = exact_number(parts[1], "--x0")
-    return [str(sp.N(Z / units.leg_length, dps + 10)), str(sp.N(VZ / units.speed_unit, dps + 10))]
+    g = dps + CONVERSION_GUARD_DIGITS
+    return [str(sp.N(Z / units.leg_length, g)), str(sp.N(VZ / units.speed_unit, g))]
 
 
 def run_orbit(args) -> int:
