@@ -30,6 +30,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
+from symfactor.numeric.precision import CONVERSION_GUARD_DIGITS
 from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 from symfactor.symbolic.models import SlipModel
 from symfactor.symbolic.policy import Policy
@@ -49,7 +50,8 @@ def _closed_form_at(model: SlipModel, expr, x, dps: int):
     coordinates) at the numerical fixed point ``x`` (decimal strings); None if not a real number."""
     if expr is None:
         return None
-    subs = dict(zip(model.reduced, [sp.Float(mpmath.nstr(v, dps + 5), dps + 5) for v in x]))
+    g = dps + CONVERSION_GUARD_DIGITS
+    subs = dict(zip(model.reduced, [sp.Float(mpmath.nstr(v, g), g) for v in x]))
     val = sp.N(expr.subs(subs), dps)
     if not val.is_number:
         return None

@@ -232,3 +232,21 @@ def test_flow_and_guard_policy_survive_pickling():
     copy = pickle.loads(pickle.dumps(model))
     assert copy == model and copy.phase("flight").flow == model.phase("flight").flow
     assert copy.cycle[-1].guard.policy == "phi" and copy.policy == ("phi",) and not copy.runnable
+
+
+@pytest.mark.parametrize("old, new, field", [
+    ('flow = ["y + yd*t", "z + zd*t - t^2/2", "yd", "zd - t"]', 'flow = ["y + yd*t", "yd", "zd - t"]', "phases[1].flow"),
+    ('flow = ["y + yd*t", "z + zd*t - t^2/2", "yd", "zd - t"]', 'flow = ["y + yd*s", "z + zd*t - t^2/2", "yd", "zd - t"]',
+     "phases[1].flow[0]"),
+    ('flow = ["y + yd*t", "z + zd*t - t^2/2", "yd", "zd - t"]', 'flow = ["y + yd*t", "z + zd*t - t^2/2", "yd", "__import__"]',
+     "phases[1].flow[3]"),
+    ('policy = "phi"', 'policy = "gamma"', "cycle[1].policy"),
+    ('policy = "phi"', 'policy = "__class__"', "cycle[1].policy"),
+    ('guard = "z - cos(phi)"', 'guard = "z - cos(psi)"', "cycle[1].guard"),
+])
+def test_bad_flow_or_policy_fields_are_named(old, new, field):
+    text = CUBIC.read_text()
+    assert text.count(old) == 1
+    with pytest.raises(ModelFileError) as info:
+        model_from_toml(text.replace(old, new), "bad.toml")
+    assert info.value.field == field
