@@ -4,7 +4,7 @@ Every symbolic result of :mod:`symfactor.symbolic` is returned as a :class:`Deri
 titled sequence of steps (text and equations labelled with the paper's equation numbers), the
 main SymPy result, whether every identity it asserts was *proved* (``simplify(lhs - rhs) == 0``
 and evaluation at random rational points), and ``data``, the further derived pieces.  This is
-mathematics only: comparing it with what the paper prints -- the findings and their verdicts --
+mathematics only: comparing it with the paper's text and formulas -- the audit --
 is the proofs layer's (:mod:`symfactor.proofs.findings`); nothing is re-derived there.
 
 Derivation functions register themselves with :func:`register`; :func:`all_derivations` runs

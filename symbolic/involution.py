@@ -245,13 +245,13 @@ class InvolutionResult:
         Liftoff state (``z0``, ...), ``t_TD``, ``residual`` (decimal strings at ``dps``), the
         touchdown residual and the concrete ``alpha`` used, if any; None unless refuted.
     proof : str
-        How the verdict was reached (or why no verdict was reached).
+        How the status was reached (or why none was).
     proved : bool
-        True when the verdict is established: a symbolic identity (involution) or a numerical
+        True when the status is established: a symbolic identity (involution) or a numerical
         counterexample (refutation, residual far above the tolerance).  False for numerical
         evidence only and for an undecided check.
     evidence : dict or None
-        The numerical search behind a non-symbolic verdict: ``tried`` and ``valid`` candidate
+        The numerical search behind a non-symbolic status: ``tried`` and ``valid`` candidate
         counts, ``rejected`` (reason -> count), ``tolerance`` and ``max_abs_residual`` over the
         valid candidates (decimal strings); None for a symbolic proof.
 

@@ -2,8 +2,8 @@
 
 :func:`derivation_latex` typesets one derivation's steps and equations (the mathematics);
 :func:`latex_of` is ``sympy.latex`` with the paper's symbol names; :func:`compile_pdf` compiles
-a document with ``pdflatex``.  The document itself -- preamble, the findings against the printed
-paper after each derivation, writing it into a user directory -- is the proofs layer's
+a document with ``pdflatex``.  The document itself -- preamble, the comparison with the paper
+after each derivation, writing it into a user directory -- is the proofs layer's
 (:mod:`symfactor.proofs.latex_document`).
 """
 

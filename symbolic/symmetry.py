@@ -16,7 +16,7 @@ simplification).
 
 :func:`diagonal_time_reversals` solves (7) over all ``2**n`` diagonal sign matrices; the
 registered derivations return the solution sets for the stance (13) and flight (16) fields
-(compared with the printed (14), (18) by :mod:`symfactor.proofs.findings_symmetry`).
+(compared with the paper's (14), (18) by :mod:`symfactor.proofs.findings_symmetry`).
 """
 
 from __future__ import annotations
