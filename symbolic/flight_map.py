@@ -33,7 +33,7 @@ from .errors import InvalidParameter, InvalidPolicy
 from .expressions import exact_number
 from .latex import latex_of
 from .models import SlipModel, slip2d, slip3d, t, theta, theta0, thetad, thetad0, z, z0, zd, zd0
-from .policy import Policy, rhex
+from .policy import POLICY_VARIABLES, Policy, rhex
 
 __all__ = [
     "phi", "t_TD", "liftoff_symbols", "reduced_flow", "general_determinant", "GeneralDeterminant",
@@ -188,8 +188,10 @@ def policy_expression(model: SlipModel, policy: Policy, *, keep_symbolic: bool =
     values = dict(policy.params)
     values.setdefault("E0", model.E0)
     expr = policy.expr.subs({s: values[s.name] for s in policy.parameter_symbols if s.name in values})
-    if model.dof == 2 and expr.free_symbols & {theta0, thetad0}:
-        raise InvalidPolicy(f"policy {policy.name or policy.expr} uses theta0/thetad0 but the 2DoF model has no pitch")
+    absent = set(POLICY_VARIABLES.values()) - {t, *model.liftoff}  # liftoff coordinates the model lacks
+    if expr.free_symbols & absent:
+        raise InvalidPolicy(f"policy {policy.name or policy.expr} uses {'/'.join(sorted(map(str, absent)))} but the "
+                            f"{model.dof}DoF model has no pitch")
     return expr
 
 

@@ -116,8 +116,10 @@ class Policy:
                 f"policy {self.name or self.expr}: no value for parameter(s) {missing}; "
                 "give them with --param NAME=VALUE"
             )
-        if model is not None and model.dof == 2 and expr.free_symbols & {theta0, thetad0}:
-            raise InvalidPolicy(f"policy {self.name or self.expr} uses theta0/thetad0 but the 2DoF model has no pitch")
+        absent = set() if model is None else set(POLICY_VARIABLES.values()) - {t, *model.liftoff}
+        if expr.free_symbols & absent:
+            raise InvalidPolicy(f"policy {self.name or self.expr} uses {'/'.join(sorted(map(str, absent)))} but the "
+                                f"{model.dof}DoF model has no pitch")
         return expr
 
     def with_params(self, **values) -> "Policy":
