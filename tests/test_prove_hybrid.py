@@ -198,3 +198,17 @@ def test_cli_prove_model_bad_input_is_one_line_exit_2(capsys, argv, needle):
     assert main(["prove", "--model", "lls", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and needle in err and "Traceback" not in err
+
+
+def test_integer_power_of_a_ball_centred_at_zero_is_finite():
+    """python-flint's ``arb ** 3`` is nan for a ball with midpoint exactly 0; the compiled power is a
+    ball containing every value (the hardening-spring field (r - 1)^3 at liftoff, r = 1)."""
+    import sympy as sp
+
+    from symfactor.numeric.ball.arith import compile_expr
+
+    x = sp.Symbol("x", real=True)
+    with workprec(80):
+        for expr, lo, hi in (((x - 1) ** 3, -1e-30, 1e-30), ((x - 1) ** 4, 0, 1e-40)):
+            v = compile_expr(expr, [x])(arb(1, arb(10) ** -10))
+            assert v.is_finite() and v.contains(arb(lo)) and v.contains(arb(hi)), (expr, v)

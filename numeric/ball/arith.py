@@ -146,15 +146,28 @@ _UNARY = {
 }
 
 
+def _ipow(base: arb, k: int) -> arb:
+    """``base^k`` for an integer ``k >= 0`` by repeated squaring (python-flint 0.9's ``arb ** int`` is
+    ``nan`` for a ball whose midpoint is exactly 0, e.g. ``sqrt(y^2 + z^2) - 1`` on the liftoff surface)."""
+    out = arb(1)
+    while k:
+        if k & 1:
+            out = out * base
+        k >>= 1
+        if k:
+            base = base * base
+    return out
+
+
 def _pow(base: arb, e: sp.Expr):
     if e.is_Integer:
         k = int(e)
         if k >= 0:
-            return base ** k
-        return 1 / base ** (-k)
+            return _ipow(base, k)
+        return 1 / _ipow(base, -k)
     if e.is_Rational and e.q == 2:
         root = base.sqrt()
-        return root ** int(e.p) if e.p > 0 else 1 / root ** int(-e.p)
+        return _ipow(root, int(e.p)) if e.p > 0 else 1 / _ipow(root, int(-e.p))
     return None
 
 
