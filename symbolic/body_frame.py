@@ -23,7 +23,7 @@ import sympy as sp
 
 from .derivation import Derivation, Equation, identity_holds, register
 from .errors import InvalidParameter
-from .models import SlipModel, slip3d, t, theta0, thetad0, z0, zd0
+from .models import SlipModel, slip3d, t, theta, theta0, thetad0, z0, zd0
 
 __all__ = [
     "LinearOperator",
@@ -73,7 +73,7 @@ class LinearOperator:
 
 
 def body_output_map(model: SlipModel | None = None):
-    if model is not None and model.dof != 3:
+    if model is not None and theta not in model.state:
         raise InvalidParameter("model", f"slip{model.dof}d", "the 3DoF model (body frame needs pitch)")
     return dict(_body_output_map())
 

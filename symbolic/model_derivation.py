@@ -25,10 +25,7 @@ def hamiltonian_field(model) -> sp.Matrix:
     this is eq. (13) derived rather than typed (Theorem 1, eq. (5), in velocity coordinates).
     """
     E = model.energy()
-    if model.dof == 3:
-        q, v, m = (y, z, theta), (yd, zd, thetad), (1, 1, model.I)
-    else:
-        q, v, m = (y, z), (yd, zd), (1, 1)
+    q, v, m = model.configuration, model.velocities, model.masses
     rows = list(v) + [-sp.diff(E, qi) / mi for qi, mi in zip(q, m)]
     return sp.Matrix(rows)
 
@@ -38,10 +35,11 @@ def slip_model_derivation() -> Derivation:
     """Section 2.4: eqs. (13), (16), (17), the energy and (20), (23) for the 2DoF and 3DoF models."""
     steps: list = []
     ok = True
-    ranges6 = [(-0.6, 0.6), (0.6, 1.1), (-0.4, 0.4), (0.5, 1.5), (-1.0, 1.0), (-1.0, 1.0)]
+    ranges6 = dict(zip((y, z, theta, yd, zd, thetad),
+                       [(-0.6, 0.6), (0.6, 1.1), (-0.4, 0.4), (0.5, 1.5), (-1.0, 1.0), (-1.0, 1.0)]))
     for model, label in ((slip2d(), "2DoF"), (slip3d(), "3DoF")):
         state = model.state
-        rng = ranges6 if model.dof == 3 else [ranges6[i] for i in (0, 1, 3, 4)]
+        rng = [ranges6[c] for c in state]
         f1 = model.stance_field()
         H = hamiltonian_field(model)
         same = identity_holds(f1, H, state, rng, points=4)
