@@ -40,7 +40,7 @@ thetad0`` it equals the reduced determinant of :mod:`symfactor.symbolic.flight_m
 from __future__ import annotations
 
 import random
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mpmath
 import sympy as sp
@@ -82,6 +82,8 @@ class FlightPhase:
         A reversor of the phase (kind ``reversal``, verified for the bound parameters) acting on
         ``start``; ``None`` without one.
     reversor_name : str or None
+    parameters : dict
+        The model's parameter symbols and their bound values (substituted into a policy).
     """
 
     model: str
@@ -94,6 +96,7 @@ class FlightPhase:
     field_at_start: sp.Matrix
     reversor: sp.Matrix | None
     reversor_name: str | None
+    parameters: dict = field(default_factory=dict, compare=False)
 
     @property
     def policy_symbol(self) -> sp.Symbol:
@@ -156,7 +159,8 @@ def flight_phase(model: HybridModel, *, need_reversor: bool = False) -> FlightPh
     if need_reversor and G is None:
         raise NotApplicable(model.name, f"has no time-reversal symmetry of its phase {ph.name!r} that holds for these "
                                         "parameters (declare a reversor; it is verified), so Lemma 2 has no G to use")
-    return FlightPhase(model.name, ph, tr.guard, model.bind(tr.t_max), start, flow, threshold, field0, G, gname)
+    return FlightPhase(model.name, ph, tr.guard, model.bind(tr.t_max), start, flow, threshold, field0, G, gname,
+                       dict(subs))
 
 
 # ----------------------------------------------------------------------------- determinant
@@ -278,7 +282,8 @@ def insert_policy(hd: HybridDeterminant, expr: sp.Expr, form: sp.Expr) -> sp.Exp
 
 
 def _check_policy(fp: FlightPhase, expr) -> sp.Expr:
-    expr = sp.sympify(expr)
+    """``expr`` with the model's parameters bound; refused if it uses other names than the policy's."""
+    expr = sp.sympify(expr).subs(fp.parameters)
     extra = expr.free_symbols - set(fp.variables.values())
     if extra:
         raise InvalidPolicy(f"policy {sp.sstr(expr)} uses {sorted(map(str, extra))}; the flight phase "
