@@ -96,8 +96,10 @@ def prove_hybrid_fixed_point(model: HybridModel, *, section: str | None = None, 
     Raises
     ------
     InvalidParameter
-        Bad input (not a runnable HybridModel, an unknown section or claim, a centre of the wrong
-        length, a guess without convergence is NOT an error: the verdict says "not proved").
+        Bad input: not a runnable HybridModel, an unknown section or claim, a centre of the wrong
+        length, no guess while the scan finds several fixed points (or the section has no scan
+        box).  A guess from which the MPFR Newton does not converge is not an error: the verdict
+        is "not proved" with that reason, as for every failed certificate.
     """
     if not isinstance(model, HybridModel):
         raise InvalidParameter("model", model, "a HybridModel (lls, oscillator, a model file)")
