@@ -31,7 +31,7 @@ import sympy as sp
 
 from .derivation import Derivation, Equation, identity_holds, register
 from .errors import InvalidParameter
-from .models import SlipModel, slip2d, slip3d, t, theta, y, z
+from .models import SlipModel, generic_slip, p2_configuration, slip2d, slip3d, t, theta, y, z
 from .zero import simplify_residual
 
 __all__ = [
@@ -281,9 +281,8 @@ def generic_p2_potential(dof: int = 3, U: sp.Function = _U) -> sp.Expr:
     Every P2 potential has this form (take ``U = V/2``), so a proof with ``U`` undefined covers
     all of them.
     """
-    if dof == 3:
-        return U(y, z, theta) + U(-y, z, -theta)
-    return U(y, z) + U(-y, z)
+    q, mirrored = p2_configuration(dof)
+    return U(*q) + U(*mirrored)
 
 
 def generic_stance_model(dof: int = 3, V: sp.Expr | None = None) -> SlipModel:
@@ -292,11 +291,7 @@ def generic_stance_model(dof: int = 3, V: sp.Expr | None = None) -> SlipModel:
     Used to apply the model's own eq. (13) to a generic potential; P1-P3 validation is skipped
     (``check=False``) because validation needs a concrete potential.
     """
-    V = generic_p2_potential(dof) if V is None else V
-    params = {"E0": sp.Rational(21, 10)}
-    if dof == 3:
-        params["I"] = sp.Rational(489, 1000)
-    return SlipModel(dof, V_r=sp.Integer(1), V_p=V, params=params, name=f"generic{dof}d", check=False)
+    return generic_slip(dof, generic_p2_potential(dof) if V is None else V)
 
 
 _RANGES3 = [(-0.7, 0.7), (0.5, 1.2), (-0.5, 0.5), (-1, 1), (-1, 1), (-1, 1)]

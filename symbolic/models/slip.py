@@ -29,7 +29,7 @@ from ..expressions import exact_number, parse_expression, safe_sympify
 __all__ = [
     "t", "y", "z", "theta", "yd", "zd", "thetad",
     "z0", "zd0", "theta0", "thetad0", "zeta", "psi",
-    "SlipModel", "slip2d", "slip3d", "model_from_cli",
+    "SlipModel", "slip2d", "slip3d", "model_from_cli", "p2_configuration", "generic_slip",
     "DEFAULT_2D", "DEFAULT_3D", "BUILTIN_DEFAULTS", "MODEL_BOUNDS", "MODEL_CONSTANT_BOUND",
 ]
 
@@ -445,6 +445,24 @@ def _potential_expr(potential, params) -> sp.Expr:
             parse_expression(potential, base, values, what="potential (with its parameter values)")
         return expr
     return safe_sympify(potential, "potential")
+
+
+def p2_configuration(dof: int) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Expr, ...]]:
+    """The configuration ``(y, z[, theta])`` of the ``dof`` model and its P2 mirror image ``(-y, z[, -theta])``."""
+    q = (y, z, theta) if dof == 3 else (y, z)
+    return q, tuple(c.subs({y: -y, theta: -theta}, simultaneous=True) for c in q)
+
+
+def generic_slip(dof: int, V: sp.Expr, name: str | None = None) -> SlipModel:
+    """A ``dof`` SLIP with a symbolic (possibly undefined-function) potential ``V``, unchecked.
+
+    P1-P3 validation is skipped (``check=False``) because it needs a concrete potential; the
+    constants are the paper's ``E0 = 2.1`` (and ``I = 0.489`` with pitch).
+    """
+    params = {"E0": sp.Rational(21, 10)}
+    if dof == 3:
+        params["I"] = sp.Rational(489, 1000)
+    return SlipModel(dof, V_r=sp.Integer(1), V_p=V, params=params, name=name or f"generic{dof}d", check=False)
 
 
 def model_from_cli(model: str, E0=None, gamma=None, I=None, potential=None, params=None) -> SlipModel:
