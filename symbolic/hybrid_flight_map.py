@@ -21,7 +21,9 @@ This is the model-generic form of what :mod:`symfactor.symbolic.flight_map` (eqs
   (normalised by the coefficient ``c`` of :math:`\\partial_t\\phi`).
 * :func:`det_touchdown_map` inserts a concrete policy; :func:`classify_singular` decides
   :math:`L\\phi + b \\equiv 0` (globally singular, eq. (40)'s sufficient condition) or finds a
-  liftoff state whose computed touchdown has :math:`\\det DF \\ne 0`.
+  liftoff state whose computed touchdown has :math:`\\det DF \\ne 0`;
+  :func:`characteristic_invariants` solves the PDE's characteristics (``dsolve``): for the SLIP
+  view the apex coordinates (41)-(42).
 * :func:`check_involution`: Lemma 2 for :math:`S = G\\circ F` with the phase's verified reversor
   ``G``: :math:`h(G F(x_0), t_{TD}(x_0)) = 0` whenever :math:`h(x_0, t_{TD}) = 0`, decided
   symbolically when the condition is identically zero (or equals :math:`\\pm h(x_0, t)`) or
@@ -50,7 +52,7 @@ from .models.hybrid import FLOW_TIME, Guard, HybridModel, Phase
 
 __all__ = ["FlightPhase", "flight_phase", "HybridDeterminant", "general_determinant", "insert_policy",
            "det_touchdown_map", "touchdown_map", "HybridSingular", "classify_singular", "check_involution",
-           "touchdown_time", "Branch", "guard_branches", "BRANCH", "SymmetricTouchdown",
+           "touchdown_time", "characteristic_invariants", "Branch", "guard_branches", "BRANCH", "SymmetricTouchdown",
            "det_at_symmetric_touchdown"]
 
 t = FLOW_TIME
@@ -428,6 +430,57 @@ def touchdown_time(fp: FlightPhase, expr, state: dict, *, dps: int = 30, grid: i
     return None
 
 
+# ----------------------------------------------------------------------------- characteristics
+_INVARIANTS: dict = {}
+
+
+def characteristic_invariants(hd: HybridDeterminant) -> dict:
+    """Invariants of the homogeneous operator :math:`L` by the method of characteristics.
+
+    The characteristic system :math:`dw/ds = \\ell_w` is solved with ``sympy.dsolve``, equations
+    in an order in which each right-hand side depends only on solved components (as
+    :func:`symfactor.symbolic.characteristics.characteristic_invariants` does for the SLIP).  The
+    parameter ``s`` is eliminated by moving along the characteristic to where a start variable
+    with a constant non-zero coefficient vanishes (for the SLIP ``zd0``: the apex), else to
+    ``t = 0``.  A policy :math:`\\Phi(\\text{invariants})` solves :math:`L\\phi = 0`.
+
+    Returns
+    -------
+    dict
+        ``{"eliminated": name, "invariants": {name: expr}}`` (each invariant named after the
+        variable it is the value of), or ``{}`` when the system is not triangular, the equation
+        for ``s`` has no unique solution or the operator is inhomogeneous.
+    """
+    key = id(hd)
+    if key in _INVARIANTS:
+        return _INVARIANTS[key]
+    out: dict = {}
+    op = {w: c for w, c in hd.operator}
+    if hd.inhomogeneous == 0 and all(c.free_symbols <= set(op) for c in op.values()):
+        sv = sp.Symbol("s", real=True)
+        funcs = {w: sp.Function(f"{w.name}_c", real=True)(sv) for w in op}
+        solved: dict = {}
+        pending = list(op)
+        while pending:
+            for w in pending:
+                if op[w].free_symbols <= set(solved):
+                    sol = sp.dsolve(sp.Eq(funcs[w].diff(sv), op[w].subs(solved)), funcs[w], ics={funcs[w].subs(sv, 0): w})
+                    solved[w] = sp.expand(sol.rhs)
+                    pending.remove(w)
+                    break
+            else:
+                break
+        if not pending:
+            pick = next((w for w in hd.flight.start if op[w].is_number and op[w] != 0), t if op[t] != 0 else None)
+            if pick is not None:
+                roots = sp.solve(sp.Eq(solved[pick], 0), sv)
+                if len(roots) == 1:
+                    inv = {w.name: sp.expand(solved[w].subs(sv, roots[0])) for w in op if w != pick}
+                    out = {"eliminated": pick.name, "invariants": inv}
+    _INVARIANTS[key] = out
+    return out
+
+
 # ----------------------------------------------------------------------------- globally singular
 @dataclass(frozen=True)
 class HybridSingular:
@@ -438,13 +491,27 @@ class HybridSingular:
     counterexample: dict | None
     proof: str
     pde: str
+    invariants: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
+        inv = self.invariants
         return {"globally_singular": self.globally_singular, "residual": sp.sstr(self.residual),
-                "counterexample": self.counterexample, "proof": self.proof, "pde": self.pde}
+                "counterexample": self.counterexample, "proof": self.proof, "pde": self.pde,
+                "characteristic_invariants": ({"eliminated": inv["eliminated"],
+                                               "invariants": {k: sp.sstr(v) for k, v in inv["invariants"].items()}}
+                                              if inv else None)}
 
 
 def classify_singular(fp: FlightPhase, expr, *, dps: int = 30) -> HybridSingular:
+    """Is the touchdown map of the policy ``expr`` globally singular?  (:func:`_classify_singular`,
+    with the :func:`characteristic_invariants` of the operator attached.)"""
+    from dataclasses import replace
+
+    out = _classify_singular(fp, expr, dps=dps)
+    return replace(out, invariants=characteristic_invariants(general_determinant(fp)))
+
+
+def _classify_singular(fp: FlightPhase, expr, *, dps: int = 30) -> HybridSingular:
     """Is the touchdown map of the policy ``expr`` globally singular (:math:`\\det DF \\equiv 0`)?
 
     The residual :math:`L\\phi + b` is simplified: identically zero is a proof (the sufficient

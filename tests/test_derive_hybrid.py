@@ -250,3 +250,21 @@ def test_bad_flow_or_policy_fields_are_named(old, new, field):
     with pytest.raises(ModelFileError) as info:
         model_from_toml(text.replace(old, new), "bad.toml")
     assert info.value.field == field
+
+
+def test_characteristic_invariants_are_the_apex_coordinates():
+    """dsolve on the generic operator: the SLIP's (41)-(42) apex coordinates (characteristics.py's own
+    dsolve on the reduced operator), plus the decoupled y_A = y0 + yd0 zd0 and yd0; each annihilated by L."""
+    from symfactor.symbolic.characteristics import characteristic_invariants as slip_invariants
+    from symfactor.symbolic.hybrid_flight_map import characteristic_invariants
+
+    hd = general_determinant(flight_phase(builtin_model("slip3d")))
+    ours = characteristic_invariants(hd)
+    assert ours["eliminated"] == "zd0"
+    inv = ours["invariants"]
+    ref = slip_invariants(3)
+    for mine, theirs in (("t", "t - t_A"), ("z0", "z_A"), ("theta0", "theta_A"), ("thetad0", "thetad_A")):
+        assert sp.simplify(inv[mine] - ref[theirs]) == 0, mine
+    for e in inv.values():
+        assert sp.simplify(hd.apply_operator(e)) == 0
+    assert len(inv) == len(hd.operator) - 1
