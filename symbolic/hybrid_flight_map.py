@@ -451,7 +451,7 @@ def characteristic_invariants(hd: HybridDeterminant) -> dict:
         variable it is the value of), or ``{}`` when the system is not triangular, the equation
         for ``s`` has no unique solution or the operator is inhomogeneous.
     """
-    key = id(hd)
+    key = _key(hd.flight)
     if key in _INVARIANTS:
         return _INVARIANTS[key]
     out: dict = {}
