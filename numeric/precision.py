@@ -29,6 +29,11 @@ reason, and every result can say at what precision it was computed.
       The bifurcation refinement differentiates by forward differences with step
       ``10^-(wp // 2)``, which loses half the working digits; it asks its maps for
       ``dps + FD_GUARD_DIGITS`` digits (the maps then add their own ``MAP_GUARD_DIGITS``).
+  ``BALL_GUARD_BITS`` (40 bits, ~12 digits)
+      The ball-arithmetic proofs (:mod:`symfactor.numeric.ball`) enclose ``R(c)`` at the box
+      centre at ``ceil(dps log2 10) + 40`` bits (:func:`ball_bits`): that enclosure decides the
+      Krawczyk offset, so it must be far tighter than the box (radius ``~10^-(dps-10)``) after the
+      radius growth over the stance's steps.
   ``CONVERSION_GUARD_DIGITS`` (10 digits)
       An exact constant (SymPy) becomes an mpf (or an mpf a SymPy Float, or a value is converted
       to SI units) through a decimal string of this many digits above the current precision, so
@@ -61,7 +66,8 @@ from mpmath import mp
 from symfactor.symbolic.errors import InvalidParameter
 
 __all__ = ["DPS_MIN", "DPS_MAX", "MAP_GUARD_DIGITS", "INTEGRATOR_GUARD_BITS", "TAYLOR_MARGIN_DIGITS",
-           "FD_GUARD_DIGITS", "CONVERSION_GUARD_DIGITS", "REFERENCE_GUARD_DIGITS", "check_dps", "digits_to_bits", "Precision"]
+           "FD_GUARD_DIGITS", "BALL_GUARD_BITS", "CONVERSION_GUARD_DIGITS", "REFERENCE_GUARD_DIGITS", "check_dps",
+           "digits_to_bits", "ball_bits", "Precision"]
 
 #: Range of a requested precision accepted by the Python API (decimal digits).
 DPS_MIN = 10
@@ -75,6 +81,8 @@ INTEGRATOR_GUARD_BITS = 24
 TAYLOR_MARGIN_DIGITS = 4
 #: Digits the forward-difference bifurcation refinement asks of its maps above ``dps``.
 FD_GUARD_DIGITS = 10
+#: Arb bits above the centre's digits for the enclosure of ``R`` at a proof's box centre.
+BALL_GUARD_BITS = 40
 #: Digits above the current precision of the decimal string through which an exact constant becomes an mpf.
 CONVERSION_GUARD_DIGITS = 10
 #: Digits above the checked ``dps`` at which a claim computes its own reference value.
@@ -115,6 +123,11 @@ def check_dps(dps, name: str = "dps", *, lo: int = DPS_MIN, hi: int = DPS_MAX, n
 def digits_to_bits(digits: int, guard_bits: int = INTEGRATOR_GUARD_BITS) -> int:
     """``ceil(digits log2 10) + guard_bits``: the MPFR precision carrying ``digits`` decimal digits."""
     return int(math.ceil(digits * math.log2(10))) + guard_bits
+
+
+def ball_bits(dps: int) -> int:
+    """Arb bits of a ball proof's centre enclosure for an MPFR centre of ``dps`` digits (``BALL_GUARD_BITS`` above)."""
+    return digits_to_bits(dps, BALL_GUARD_BITS)
 
 
 @dataclass(frozen=True)

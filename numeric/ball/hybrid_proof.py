@@ -21,7 +21,6 @@ engine's Taylor tape computing the recurrences of the SymPy field it is compiled
 
 from __future__ import annotations
 
-import math
 import time
 
 import sympy as sp
@@ -30,6 +29,7 @@ from flint import arb
 from symfactor.symbolic.errors import InvalidParameter, InvalidState, NoConvergence, NoLiftoff, SymfactorError
 from symfactor.symbolic.models.hybrid import HybridModel
 
+from ..precision import CONVERSION_GUARD_DIGITS, ball_bits
 from .arith import BallError, to_ball, workprec
 from .hybrid_map import BallHybridMap
 from .krawczyk import krawczyk
@@ -74,7 +74,7 @@ def prove_hybrid_fixed_point(model: HybridModel, *, section: str | None = None, 
         Start of the MPFR Newton that finds the centre (default: the section's scan, which must
         find exactly one fixed point; use :func:`prove_hybrid_fixed_points` for all).
     dps : int
-        Digits of the MPFR centre; Arb precision ``ceil(dps log2 10) + 40`` bits.
+        Digits of the MPFR centre; Arb precision ``ceil(dps log2 10) + 40`` bits (:func:`~symfactor.numeric.precision.ball_bits`).
     radius : number, optional
         Box radius (largest power of two not above it; default
         :func:`~.proof.default_radius`, ``<= 1e-20`` at dps 30).
@@ -112,7 +112,7 @@ def prove_hybrid_fixed_point(model: HybridModel, *, section: str | None = None, 
     check_dps(dps)
     sec = model.section(section)
     n = len(sec.coordinates)
-    prec = int(math.ceil(dps * math.log2(10))) + 40 if prec is None else prec
+    prec = ball_bits(dps) if prec is None else prec
     jprec = min(prec, jacobian_prec_for(dps)) if jacobian_prec is None else jacobian_prec
     r = dyadic_radius(default_radius(dps) if radius is None else radius)
     params = {k: sp.sstr(v) for k, v in model.values.items()}
@@ -138,7 +138,7 @@ def prove_hybrid_fixed_point(model: HybridModel, *, section: str | None = None, 
         if len(c) != n:
             raise InvalidParameter("center", center, f"{n} numbers {sec.coordinate_names}")
         c = [arb(v.mid()) for v in c]
-        center_txt = tuple(v.str(dps + 10, radius=False) for v in c)
+        center_txt = tuple(v.str(dps + CONVERSION_GUARD_DIGITS, radius=False) for v in c)
 
         def stmt(stab):
             return (f"P = post o Pi o cycle o Sigma of {model!r} on section '{sec.name}' ({', '.join(sec.coordinate_names)}) "

@@ -54,6 +54,7 @@ from flint import acb, acb_mat, arb
 from symfactor.symbolic.errors import InvalidParameter, NoConvergence, SymfactorError
 from symfactor.symbolic.models import SlipModel
 
+from ..precision import CONVERSION_GUARD_DIGITS, ball_bits
 from .arith import BallError, to_ball, workprec
 from .krawczyk import KrawczykResult, krawczyk
 from .return_map import BallReturnMap
@@ -265,7 +266,8 @@ def prove_fixed_point(model: SlipModel, policy=None, *, guess=None, dps: int = 3
     guess : sequence, optional
         Starting point of the MPFR fixed-point search (default: the symmetric-orbit scan).
     dps : int
-        Digits of the MPFR centre; the Arb precision is ``ceil(dps log2 10) + 40`` bits.
+        Digits of the MPFR centre; the Arb precision is ``ceil(dps log2 10) + 40`` bits
+        (:func:`symfactor.numeric.precision.ball_bits`).
     radius : number, optional
         Box radius; the largest power of two not above it is used.  Default
         :func:`default_radius`: ``10^-(dps-10)`` from dps 30 on (so ``<= 1e-20`` at dps 30),
@@ -321,7 +323,7 @@ def prove_fixed_point(model: SlipModel, policy=None, *, guess=None, dps: int = 3
 
     if not isinstance(policy, Policy):
         raise InvalidParameter("policy", policy, "a SymPy Policy (a callable policy has no expression to enclose)")
-    prec = int(math.ceil(dps * math.log2(10))) + 40 if prec is None else prec
+    prec = ball_bits(dps) if prec is None else prec
     jprec = min(prec, jacobian_prec_for(dps)) if jacobian_prec is None else jacobian_prec
     n = len(model.reduced)
     t_center = time.perf_counter()
@@ -354,7 +356,7 @@ def prove_fixed_point(model: SlipModel, policy=None, *, guess=None, dps: int = 3
         if len(c) != n:
             raise InvalidParameter("center", center, f"{n} numbers {model.coordinate_names}")
         c = [arb(v.mid()) for v in c]
-        center_txt = tuple(v.str(dps + 10, radius=False) for v in c)
+        center_txt = tuple(v.str(dps + CONVERSION_GUARD_DIGITS, radius=False) for v in c)
         brm = BallReturnMap(model, policy, prec=prec, order=order, remainder_factor=remainder_factor)
         brj = brm if jprec == prec else BallReturnMap(model, policy, prec=jprec, order=order,
                                                       remainder_factor=remainder_factor)
