@@ -21,7 +21,7 @@ import sympy as sp
 
 from .derivation import Derivation, Equation, identity_holds, register
 from .errors import InvalidParameter
-from .models import SlipModel, slip2d, slip3d, t, y, yd, z, zd, theta, thetad
+from .models import SlipModel, slip2d, slip3d, slip_of_dof, t, y, yd, z, zd, theta, thetad
 
 __all__ = [
     "z_LO", "zd_LO", "thetad_LO", "u", "E0",
@@ -48,20 +48,18 @@ def liftoff_lift(model: SlipModel | None = None, x_LO=None, dof: int = 2) -> sp.
     The mirror of :math:`\\Sigma` (23) on the liftoff side (:math:`y > 0`).  ``x_LO`` is
     ``(z_LO, zd_LO)`` (2DoF) or ``(z_LO, theta_LO, zd_LO, thetad_LO)`` (3DoF); default symbols.
     """
-    dof = model.dof if model is not None else dof
+    m = model if model is not None else slip_of_dof(dof)  # the layout of the reduced and full states
     E = _energy(model)
-    I = model.I if model is not None and dof == 3 else sp.Symbol("I", positive=True)  # noqa: E741
+    I = model.I if model is not None else sp.Symbol("I", positive=True)  # noqa: E741
     if x_LO is None:
-        x_LO = (z_LO, sp.Symbol("theta_LO", real=True), zd_LO, thetad_LO) if dof == 3 else (z_LO, zd_LO)
+        x_LO = tuple(sp.Symbol(f"{c}_LO", real=True) for c in m.reduced)
     x_LO = list(x_LO)
-    if len(x_LO) != (4 if dof == 3 else 2):
-        raise InvalidParameter("x_LO", x_LO, f"{4 if dof == 3 else 2} reduced liftoff coordinates")
-    if dof == 3:
-        Z, TH, ZD, THD = x_LO
-        YD = sp.sqrt(2 * (E - Z) - ZD**2 - I * THD**2)
-        return sp.Matrix([sp.sqrt(1 - Z**2), Z, TH, YD, ZD, THD])
-    Z, ZD = x_LO
-    return sp.Matrix([sp.sqrt(1 - Z**2), Z, sp.sqrt(2 * (E - Z) - ZD**2), ZD])
+    if len(x_LO) != m.section_dim:
+        raise InvalidParameter("x_LO", x_LO, f"{m.section_dim} reduced liftoff coordinates")
+    xs = dict(zip(m.reduced, x_LO))
+    xs[y] = sp.sqrt(1 - xs[z] ** 2)
+    xs[yd] = sp.sqrt(m.ydot_squared(x_LO, E0=E, I=I))
+    return sp.Matrix([xs[c] for c in m.state])
 
 
 def apex_from_liftoff(model: SlipModel | None = None, x_LO=None, dof: int = 2) -> dict:
@@ -74,7 +72,7 @@ def apex_from_liftoff(model: SlipModel | None = None, x_LO=None, dof: int = 2) -
     dict
         ``"t_A"``, ``"y_A"``, ``"z_A"`` (and ``"theta_A"``, ``"thetad_A"`` for 3DoF), ``"yd_A"``.
     """
-    m = model or (slip3d() if dof == 3 else slip2d())
+    m = model or slip_of_dof(dof)
     start = liftoff_lift(model, x_LO, dof=m.dof)
     flow = m.flight_flow(t, start)
     zd_index = m.state.index(zd)
@@ -85,9 +83,9 @@ def apex_from_liftoff(model: SlipModel | None = None, x_LO=None, dof: int = 2) -
     at = flow.subs(t, tA)
     out = {"t_A": tA, "y_A": at[m.state.index(y)], "z_A": sp.expand(at[m.state.index(z)]),
            "yd_A": at[m.state.index(yd)]}
-    if m.dof == 3:
-        out["theta_A"] = sp.expand(at[m.state.index(theta)])
-        out["thetad_A"] = at[m.state.index(thetad)]
+    for c in m.reduced:  # the pitch and its rate (3DoF)
+        if c not in (z, zd):
+            out[f"{c}_A"] = sp.expand(at[m.state.index(c)]) if c in m.configuration else at[m.state.index(c)]
     return out
 
 
@@ -113,21 +111,21 @@ def apex_speed_condition(dof: int = 2) -> dict:
         on a symmetric stance).
     """
     I = sp.Symbol("I", positive=True)  # noqa: E741
-    th_td = sp.Symbol("thetad_TD", real=True)
-    if dof == 3:
-        yd_lo = sp.sqrt(2 * (E0 - z_LO) - zd_LO**2 - I * thetad_LO**2)
-        yd_td = sp.sqrt(2 * (E0 - z) - zd**2 - I * th_td**2)
-        cond = (z + zd**2 / 2 + I * th_td**2 / 2) - (z_LO + zd_LO**2 / 2 + I * thetad_LO**2 / 2)
-        sym = {z_LO: z, zd_LO: -zd, thetad_LO: th_td}
-        syms = [z, zd, z_LO, zd_LO, thetad_LO, th_td, E0, I]
-        ranges = [(0.8, 0.95), (-0.5, -0.1), (0.8, 0.95), (0.1, 0.5), (-0.3, 0.3), (-0.3, 0.3), (2, 3), (0.3, 0.6)]
-    else:
-        yd_lo = sp.sqrt(2 * (E0 - z_LO) - zd_LO**2)
-        yd_td = sp.sqrt(2 * (E0 - z) - zd**2)
-        cond = (z + zd**2 / 2) - (z_LO + zd_LO**2 / 2)
-        sym = {z_LO: z, zd_LO: -zd}
-        syms = [z, zd, z_LO, zd_LO, E0]
-        ranges = [(0.8, 0.95), (-0.5, -0.1), (0.8, 0.95), (0.1, 0.5), (2, 3)]
+    m = slip_of_dof(dof)
+    # liftoff coordinates z_LO, zd_LO[, thetad_LO]; touchdown z, zd[, thetad_TD]
+    lo = {c: sp.Symbol(f"{c}_LO", real=True) for c in m.reduced}
+    td = {c: c if c in (z, zd) else sp.Symbol(f"{c}_TD", real=True) for c in m.reduced}
+    yd_lo2 = m.ydot_squared([lo[c] for c in m.reduced], E0=E0, I=I)
+    yd_td2 = m.ydot_squared([td[c] for c in m.reduced], E0=E0, I=I)
+    yd_lo, yd_td = sp.sqrt(yd_lo2), sp.sqrt(yd_td2)
+    cond = (yd_lo2 - yd_td2) / 2  # the energy z + zd^2/2 (+ I thetad^2/2) at touchdown minus at liftoff
+    sym = {lo[c]: s * td[c] for c, s in zip(m.reduced, m.G_signs)}  # a symmetric stance: x_LO = G x
+    # sample ranges of every symbol that can occur (touchdown falling, liftoff rising)
+    box = {z: (0.8, 0.95), zd: (-0.5, -0.1), z_LO: (0.8, 0.95), zd_LO: (0.1, 0.5), thetad_LO: (-0.3, 0.3),
+           sp.Symbol("thetad_TD", real=True): (-0.3, 0.3), E0: (2, 3), I: (0.3, 0.6)}
+    free = yd_lo2.free_symbols | yd_td2.free_symbols
+    syms = [s for s in box if s in free]
+    ranges = [box[s] for s in syms]
     derived = sp.sqrt(1 - z_LO**2) + yd_lo * zd_LO
     with_touchdown_speed = sp.sqrt(1 - z_LO**2) + yd_td * zd_LO
     difference = derived - with_touchdown_speed

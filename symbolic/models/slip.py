@@ -29,7 +29,7 @@ from ..expressions import exact_number, parse_expression, safe_sympify
 __all__ = [
     "t", "y", "z", "theta", "yd", "zd", "thetad",
     "z0", "zd0", "theta0", "thetad0", "zeta", "psi",
-    "SlipModel", "slip2d", "slip3d", "model_from_cli", "p2_configuration", "generic_slip",
+    "SlipModel", "slip2d", "slip3d", "model_from_cli", "p2_configuration", "generic_slip", "slip_of_dof",
     "DEFAULT_2D", "DEFAULT_3D", "BUILTIN_DEFAULTS", "MODEL_BOUNDS", "MODEL_CONSTANT_BOUND",
 ]
 
@@ -369,12 +369,15 @@ class SlipModel:
         return sp.diag(1, -1, -1, 1) if self.dof == 3 else sp.diag(1, -1)
 
     # ------------------------------------------------------------------ section maps
-    def ydot_squared(self, x=None) -> sp.Expr:
-        """``ydot^2`` from energy conservation on the touchdown section (V = 0 there, P3)."""
+    def ydot_squared(self, x=None, *, E0=None, I=None) -> sp.Expr:  # noqa: E741
+        """``ydot^2`` from energy conservation on the touchdown section (V = 0 there, P3).
+
+        ``E0``/``I`` replace the model's constants (e.g. by symbols, for a model-free derivation).
+        """
         x = dict(zip(self.reduced, x)) if x is not None else {v: v for v in self.reduced}
-        val = 2 * (self.E0 - x[z]) - x[zd] ** 2
+        val = 2 * ((self.E0 if E0 is None else E0) - x[z]) - x[zd] ** 2
         if self.dof == 3:
-            val -= self.I * x[thetad] ** 2
+            val -= (self.I if I is None else I) * x[thetad] ** 2
         return val
 
     def Sigma(self, x=None) -> sp.Matrix:
@@ -445,6 +448,13 @@ def _potential_expr(potential, params) -> sp.Expr:
             parse_expression(potential, base, values, what="potential (with its parameter values)")
         return expr
     return safe_sympify(potential, "potential")
+
+
+def slip_of_dof(dof: int) -> SlipModel:
+    """The paper's model with ``dof`` degrees of freedom (its layout serves model-free derivations)."""
+    if dof not in (2, 3):
+        raise InvalidParameter("dof", dof, "2 (slip2d) or 3 (slip3d)")
+    return slip3d() if dof == 3 else slip2d()
 
 
 def p2_configuration(dof: int) -> tuple[tuple[sp.Symbol, ...], tuple[sp.Expr, ...]]:
