@@ -15,6 +15,7 @@ from . import printed
 from .claims_shared import fixed_point, from_derivation, maxabs, model2, model3, points_near, return_map, rhex_policy, tol
 from .interval_claims import interval_proof, symmetric, upgrade
 from .registry import ClaimResult, claim, nstr
+from .verdict import Verdict
 
 __all__ = ["check_R2_involution", "check_reversible", "composition_of_involutions"]
 
@@ -29,7 +30,7 @@ def check_R2_involution(model, policy, dps, center, radius, n=3, label="") -> Cl
         worst = max(worst, maxabs(rm.R2(rm.R2(x).x).x, x))
     t_ = mpmath.mpf(10) ** (-(dps - 6))
     note = f"{label}: max |R2(R2(x)) − x| = {mpmath.nstr(worst, 3)} over {n} touchdown states near {nstr(center, 6)}."
-    return ClaimResult("confirmed" if worst < t_ else "refuted", "R2∘R2 = id", f"max defect {mpmath.nstr(worst, 3)}",
+    return ClaimResult(Verdict.CONFIRMED if worst < t_ else Verdict.REFUTED, "R2∘R2 = id", f"max defect {mpmath.nstr(worst, 3)}",
                        mpmath.nstr(worst, 3), nstr(t_), note)
 
 
@@ -59,27 +60,27 @@ def composition_of_involutions():
 
 # ------------------------------------------------------------------------------ Appendix A
 @claim("appA.family53-lemma2", "Appendix A; eqs. (53)–(55); Lemma 2",
-       "for (53) with k = 1 and α(t) arbitrary, t_TD(x0) solves the threshold equation at S2(x0) (R2 an involution)", "symbolic", expect="proved")
+       "for (53) with k = 1 and α(t) arbitrary, t_TD(x0) solves the threshold equation at S2(x0) (R2 an involution)", "symbolic", expect=Verdict.PROVED)
 def _appA(ctx):
     return from_derivation("lemma2_flight_family53")
 
 
 @claim("appA.rhex49-involution", "Appendix A; Sec. 3.1.2; policy (49)",
-       "R2 is an involution for (49) with k = 1 (Lemma 2 symbolically, R2∘R2 = id numerically)", "symbolic", expect="proved")
+       "R2 is an involution for (49) with k = 1 (Lemma 2 symbolically, R2∘R2 = id numerically)", "symbolic", expect=Verdict.PROVED)
 def _appA_49(ctx):
     from symfactor.symbolic.involution import check_flight_involution
 
     r = check_flight_involution(model2(), rhex_policy("1"))
     fp = fixed_point(ctx, "1")
     num = check_R2_involution(model2(), rhex_policy("1"), ctx.dps, fp.x, (0.01, 0.03), label="2DoF (49) k = 1")
-    ok = r.involution and num.verdict == "confirmed"
+    ok = r.involution and num.verdict == Verdict.CONFIRMED
     note = f"check_flight_involution: involution = {r.involution}, condition {sp.sstr(r.condition)}; {r.proof[:300]} " + num.note
-    return ClaimResult("proved" if ok and r.proved else ("confirmed" if ok else "refuted"), "R2 involution for k = 1",
+    return ClaimResult(Verdict.PROVED if ok and r.proved else (Verdict.CONFIRMED if ok else Verdict.REFUTED), "R2 involution for k = 1",
                        num.computed_value, num.abs_difference, num.tolerance, note)
 
 
 @claim("appA.family53-3dof-numeric", "Appendix A; Lemma 3 (R2 = F2∘G)",
-       "3DoF, (53) with k = 1 and α(t) = 14t + π: R2∘R2 = id at random touchdown states", "numeric", expect="confirmed")
+       "3DoF, (53) with k = 1 and α(t) = 14t + π: R2∘R2 = id at random touchdown states", "numeric", expect=Verdict.CONFIRMED)
 def _appA_3d(ctx):
     pol = rhex_family(1, profile=14 * t + sp.pi)
     return check_R2_involution(model3(), pol, ctx.dps, (0.877, -0.01, -0.08, -0.05), (0.005, 0.005, 0.02, 0.05),
@@ -88,7 +89,7 @@ def _appA_3d(ctx):
 
 @claim("appA.k-ne-1", "Appendix A — negative control (k ≠ 1)",
        "for k = 2 the Lemma-2 condition fails (counterexample) and R2∘R2 ≠ id; |det D_xR2(x̄)| ≠ 1", "counterexample",
-       expect="refuted")
+       expect=Verdict.REFUTED)
 def _appA_bad(ctx):
     from symfactor.symbolic.involution import check_flight_involution
 
@@ -99,13 +100,13 @@ def _appA_bad(ctx):
     note = (f"check_flight_involution: involution = {r.involution}, counterexample {r.counterexample}. " + num.note +
             f" At the symmetric fixed point (still a fixed point of R2): |det D_xR2(x̄)| = {nstr(d2, 20)} ≠ 1, so the conclusion of "
             "Theorem 4 fails once Lemma 2's hypothesis does.")
-    bad = (not r.involution) and num.verdict == "refuted"
-    return ClaimResult("refuted" if bad else "confirmed", "R2 involution (Theorem 4 for R2)", f"|det D_xR2(x̄)| = {nstr(d2, 15)}",
+    bad = (not r.involution) and num.verdict == Verdict.REFUTED
+    return ClaimResult(Verdict.REFUTED if bad else Verdict.CONFIRMED, "R2 involution (Theorem 4 for R2)", f"|det D_xR2(x̄)| = {nstr(d2, 15)}",
                        mpmath.nstr(abs(d2 - 1), 6), num.tolerance, note)
 
 
 @claim("appA.touchdown-angle", "Appendix A (inversion of the cosine)",
-       "the leg recirculates once: φ(t_TD, x0) ∈ (3π/2, 2π) at the fixed points", "numeric", expect="confirmed")
+       "the leg recirculates once: φ(t_TD, x0) ∈ (3π/2, 2π) at the fixed points", "numeric", expect=Verdict.CONFIRMED)
 def _appA_angle(ctx):
     lines, ok = [], True
     for k in ("1/6", "1", "33/10"):
@@ -114,13 +115,13 @@ def _appA_angle(ctx):
         ok &= 3 * mpmath.pi / 2 < ph < 2 * mpmath.pi
         lines.append(f"k = {k}: φ(t_TD) mod 2π = {nstr(ph, 12)}")
     r = from_derivation("lemma2_flight_family53", refs=("inversion",))
-    return ClaimResult("confirmed" if ok else "refuted", "(3π/2, 2π)", "; ".join(lines), None, None,
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "(3π/2, 2π)", "; ".join(lines), None, None,
                        "; ".join(lines) + ". " + r.note)
 
 
 # ------------------------------------------------------------------------------ Appendix B
 @claim("appB.T_A", "Appendix B, definition of T_A",
-       "y_A = √(1 − z_LO²) + √(2(E0 − z) − ż²)·ż_LO (printed with the touchdown ẏ)", "symbolic", expect="discrepancy")
+       "y_A = √(1 − z_LO²) + √(2(E0 − z) − ż²)·ż_LO (printed with the touchdown ẏ)", "symbolic", expect=Verdict.DISCREPANCY)
 def _appB(ctx):
     r = from_derivation("apex_sections", refs=("T_A",))
     rm = return_map(ctx, "1")
@@ -128,16 +129,17 @@ def _appB(ctx):
     a = rm.apex(x, flight=False)
     fp = fixed_point(ctx, "1")
     b = rm.apex(fp.x, flight=False)
-    a_printed, b_printed = (printed.y_a_appendix_b_speed(r_.yd_touchdown, r_.liftoff[0], r_.t_apex, mpmath.sqrt)
-                            for r_ in (a, b))
+    with mpmath.workdps(rm.precision.working_dps):  # the map's own working digits, as y_A
+        a_printed, b_printed = (printed.y_a_appendix_b_speed(r_.yd_touchdown, r_.liftoff[0], r_.t_apex, mpmath.sqrt)
+                                for r_ in (a, b))
     note = (r.note + f" Numerically at the non-symmetric touchdown state x = (0.9, −0.5): ẏ_LO = {nstr(a.yd_liftoff, 12)}, "
             f"touchdown ẏ = {nstr(a.yd_touchdown, 12)}; y_A (liftoff ẏ, correct) = {nstr(a.y_A, 12)} vs printed formula "
             f"{nstr(a_printed, 12)}; at the symmetric fixed point they coincide: |Δ| = {mpmath.nstr(abs(b.y_A - b_printed), 3)}.")
-    verdict = r.verdict if abs(a.y_A - a_printed) > mpmath.mpf("1e-6") else "refuted"
+    verdict = r.verdict if abs(a.y_A - a_printed) > mpmath.mpf("1e-6") else Verdict.REFUTED
     return ClaimResult(verdict, r.paper_value, r.computed_value, nstr(abs(a.y_A - a_printed), 12), None, note)
 
 
-@claim("appB.eq56", "eq. (56), Appendix B", "u_A = u − ż_LO: apex-to-touchdown time = flight time − liftoff vertical speed", "symbolic", expect="proved")
+@claim("appB.eq56", "eq. (56), Appendix B", "u_A = u − ż_LO: apex-to-touchdown time = flight time − liftoff vertical speed", "symbolic", expect=Verdict.PROVED)
 def _eq56(ctx):
     r = from_derivation("apex_sections", refs=("(56)",))
     rm = return_map(ctx, "1")
@@ -148,12 +150,12 @@ def _eq56(ctx):
     dev = abs(a.u_A - (fl.t - zd_lo))
     # and the apex is where zdot vanishes: zd(t_A) = zd_LO - t_A = 0
     note = r.note + f" Numerically at x = (0.88, −0.1): u = {nstr(fl.t, 15)}, ż_LO = {nstr(zd_lo, 15)}, u_A = {nstr(a.u_A, 15)}."
-    verdict = r.verdict if dev < tol(ctx) else "refuted"
+    verdict = r.verdict if dev < tol(ctx) else Verdict.REFUTED
     return ClaimResult(verdict, "u_A = u − ż_LO", f"|u_A − (u − ż_LO)| = {mpmath.nstr(dev, 3)}", mpmath.nstr(dev, 3),
                        nstr(tol(ctx)), note)
 
 
-@claim("appB.decoupling", "Appendix B (A_z, A_y)", "z_A(k+1) does not depend on y_A(k): the apex map decouples", "numeric", expect="confirmed")
+@claim("appB.decoupling", "Appendix B (A_z, A_y)", "z_A(k+1) does not depend on y_A(k): the apex map decouples", "numeric", expect=Verdict.CONFIRMED)
 def _appB_dec(ctx):
     from symfactor.symbolic.apex import apex_decoupling
 
@@ -189,14 +191,14 @@ def _appB_dec(ctx):
             f"touchdown x = {nstr(tds[0][1], 12)} for both; next apex (z_A, y_A) = {nstr(nxt[0], 15)} vs {nstr(nxt[1], 15)}, "
             f"max |Δ| = {mpmath.nstr(dev, 3)}. So A_z and A_y depend on (z_A(k), u_A(k)) only; y_A(k) can enter only "
             "through the feedback u_A(k).")
-    return ClaimResult("confirmed" if ok else "refuted", "A_z, A_y independent of y_A(k)",
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "A_z, A_y independent of y_A(k)",
                        f"∂(z, ż, A_z, A_y)/∂y_A = {sp.sstr(dx_dy)}; numeric max |Δ(z_A, y_A)(k+1)| = {mpmath.nstr(dev, 3)}",
                        mpmath.nstr(dev, 3), nstr(t_), note)
 
 
 # ------------------------------------------------------------------------------ Appendix C
 @claim("appC.def4-type11", "Definition 4; Theorem 5(c); Appendix C2",
-       "R1 is an involution of type (1, 1) at x̄: eigenvalues of D_xR1(x̄) are +1 and −1 (printed ≈ 1, −1)", "numeric", expect="confirmed")
+       "R1 is an involution of type (1, 1) at x̄: eigenvalues of D_xR1(x̄) are +1 and −1 (printed ≈ 1, −1)", "numeric", expect=Verdict.CONFIRMED)
 def _def4(ctx):
     fp = fixed_point(ctx, "1")
     ev = sorted((mpmath.re(e) for e in fp.R1_eigenvalues), reverse=True)
@@ -205,21 +207,21 @@ def _def4(ctx):
     dev = max(abs(ev[0] - 1), abs(ev[1] + 1), abs(cp[1]), abs(cp[2] + 1))
     note = (f"D_xR1(x̄) at the k = 1 fixed point: eigenvalues {nstr(ev[0])}, {nstr(ev[1])}; characteristic polynomial "
             f"λ² + ({nstr(cp[1], 5)})λ + ({nstr(cp[2], 8)}) = (λ − 1)(λ + 1) = (−1)²(λ + 1)¹(λ − 1)¹: type (1, 1).")
-    return ClaimResult("confirmed" if dev < tol(ctx) else "refuted", "≈ 1, −1", f"{nstr(ev[0])}, {nstr(ev[1])}",
+    return ClaimResult(Verdict.CONFIRMED if dev < tol(ctx) else Verdict.REFUTED, "≈ 1, −1", f"{nstr(ev[0])}, {nstr(ev[1])}",
                        mpmath.nstr(dev, 3), nstr(tol(ctx)), note)
 
 
 @claim("appC.lemma4-symbolic", "Lemma 4; Definition 5",
-       "the composition R = R2∘R1 of two involutions is reversible w.r.t. each: R1∘R∘R1∘R = id = R2∘R∘R2∘R", "symbolic", expect="proved")
+       "the composition R = R2∘R1 of two involutions is reversible w.r.t. each: R1∘R∘R1∘R = id = R2∘R∘R2∘R", "symbolic", expect=Verdict.PROVED)
 def _lemma4_sym(ctx):
     ok, R = composition_of_involutions()
-    return ClaimResult("proved" if ok else "refuted", "R1 R R1 R = id = R2 R R2 R", f"R = {sp.sstr(list(R))}", None, None,
+    return ClaimResult(Verdict.PROVED if ok else Verdict.REFUTED, "R1 R R1 R = id = R2 R R2 R", f"R = {sp.sstr(list(R))}", None, None,
                        "R1(x, y) = (y, x), R2(x, y) = (x, x² − y): both involutions, and both reversibility identities "
                        "simplify to the identity map.")
 
 
 @claim("appC.lemma4-slip", "Lemma 4; Definitions 5–6; Appendix C2",
-       "for (49) with k = 1 the SLIP return map is reversible w.r.t. R1 and R2 near x̄", "numeric", expect="confirmed")
+       "for (49) with k = 1 the SLIP return map is reversible w.r.t. R1 and R2 near x̄", "numeric", expect=Verdict.CONFIRMED)
 def _lemma4(ctx):
     fp = fixed_point(ctx, "1")
     w1, w2 = check_reversible(return_map(ctx, "1"), fp.x, ctx.dps)
@@ -227,26 +229,26 @@ def _lemma4(ctx):
     ok = w1 < t_ and w2 < t_
     note = (f"max |R(R1(R(x))) − R1(x)| = {mpmath.nstr(w1, 3)} and max |R(R2(R(x))) − R2(x)| = {mpmath.nstr(w2, 3)} at 3 points "
             "near x̄ (equivalent to R1∘R∘R1∘R = id and R2∘R∘R2∘R = id since R1, R2 are involutions).")
-    return ClaimResult("confirmed" if ok else "refuted", "R1 R R1 R = id = R2 R R2 R", f"max defects {mpmath.nstr(w1, 3)}, {mpmath.nstr(w2, 3)}",
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "R1 R R1 R = id = R2 R R2 R", f"max defects {mpmath.nstr(w1, 3)}, {mpmath.nstr(w2, 3)}",
                        mpmath.nstr(max(w1, w2), 3), nstr(t_), note)
 
 
 @claim("appC.lemma4-slip.k2", "Lemma 4 — negative control (k = 2: R2 no involution)",
-       "for k = 2, R is not reversible w.r.t. R2", "counterexample", expect="refuted")
+       "for k = 2, R is not reversible w.r.t. R2", "counterexample", expect=Verdict.REFUTED)
 def _lemma4_bad(ctx):
     fp = fixed_point(ctx, "2")
     w1, w2 = check_reversible(return_map(ctx, "2"), fp.x, ctx.dps)
     t_ = tol(ctx, 6)
     note = (f"k = 2: max |R(R1(R(x))) − R1(x)| = {mpmath.nstr(w1, 3)} (R1 still an involution, so reversibility w.r.t. R1 persists "
             f"only if R2 is one too) and max |R(R2(R(x))) − R2(x)| = {mpmath.nstr(w2, 3)}.")
-    return ClaimResult("confirmed" if w2 < t_ else "refuted", "R2 R R2 R = id", f"max defect {mpmath.nstr(w2, 3)}",
+    return ClaimResult(Verdict.CONFIRMED if w2 < t_ else Verdict.REFUTED, "R2 R R2 R = id", f"max defect {mpmath.nstr(w2, 3)}",
                        mpmath.nstr(w2, 3), nstr(t_), note)
 
 
-@claim("appC.def6-symmetric", "Definition 6; Sec. 2.3", "x̄ is a symmetric fixed point: fixed by R, R1 and R2", "numeric", expect="proved")
+@claim("appC.def6-symmetric", "Definition 6; Sec. 2.3", "x̄ is a symmetric fixed point: fixed by R, R1 and R2", "numeric", expect=Verdict.PROVED)
 def _def6(ctx):
     fp = fixed_point(ctx, "1")
-    res = ClaimResult("confirmed" if fp.symmetric else "refuted", "R(x̄) = R1(x̄) = R2(x̄) = x̄",
+    res = ClaimResult(Verdict.CONFIRMED if fp.symmetric else Verdict.REFUTED, "R(x̄) = R1(x̄) = R2(x̄) = x̄",
                        f"symmetry residual {mpmath.nstr(fp.symmetry_residual, 3)}, R residual {mpmath.nstr(fp.residual, 3)}",
                        mpmath.nstr(fp.symmetry_residual, 3), nstr(tol(ctx)),
                        f"k = 1 fixed point {nstr(fp.x, 15)}: Newton residual {mpmath.nstr(fp.residual, 3)} after "
@@ -258,7 +260,7 @@ def _def6(ctx):
 
 
 @claim("thm5.eigenvalues", "Theorem 5 hypotheses; Appendix C2",
-       "at the k = 1 fixed point λ1, λ̄1 ∈ S¹ \\ {−1, 1} (distinct), R, R1 analytic there (transversal events)", "numeric", expect="proved")
+       "at the k = 1 fixed point λ1, λ̄1 ∈ S¹ \\ {−1, 1} (distinct), R, R1 analytic there (transversal events)", "numeric", expect=Verdict.PROVED)
 def _thm5(ctx):
     fp = fixed_point(ctx, "1")
     lam = fp.eigenvalues[0]
@@ -274,7 +276,7 @@ def _thm5(ctx):
     note = (f"λ1 = {nstr(lam)}, |λ1| − 1 = {mpmath.nstr(mod - 1, 3)}, arg λ1/2π = {nstr(mpmath.arg(lam) / (2 * mpmath.pi), 12)} "
             f"(not 0, 1/2: λ ≠ ±1; λ1 ≠ λ̄1). Analyticity: dζ/dt at liftoff = {nstr(dzeta, 12)} ≠ 0; dh2/dt at touchdown = "
             f"{nstr(dh2, 12)} ≠ 0 (implicit-function theorem). The non-degeneracy (R ∈ Ψ_l*) is, as the paper says, assumed.")
-    res = ClaimResult("confirmed" if ok else "refuted", "λ1 ∈ S¹ \\ {±1}", f"|λ1| = {nstr(mod)}", mpmath.nstr(abs(mod - 1), 3),
+    res = ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "λ1 ∈ S¹ \\ {±1}", f"|λ1| = {nstr(mod)}", mpmath.nstr(abs(mod - 1), 3),
                       nstr(tol(ctx)), note)
     return upgrade(res, [interval_proof(ctx, "fig3a.k=1", fp.x)],
                    "k = 1: R has exactly one fixed point in the box; det DR = 1 exactly (involution factorisation) and "

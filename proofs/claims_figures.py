@@ -19,6 +19,7 @@ from symfactor.symbolic.policy import body_constant
 from .claims_shared import K_PRINTED, K_VALUES, fixed_point, model2, model3, return_map, rhex_policy, tol
 from .interval_claims import interval_proof, nonreal_pair, upgrade
 from .registry import ClaimResult, claim, nstr
+from .verdict import Verdict
 
 __all__ = ["rank_on_region", "fig5_fixed_point", "FIG5_BETA", "orbit_summary"]
 
@@ -58,7 +59,7 @@ def _fig2(panel, ctx):
         note += (f"Singular values of D_xR at dps {ctx.dps}: " + "; ".join(lines) +
                  (f" ({skipped} sample point(s) skipped: the runner does not complete the stride)" if skipped else "") + ".")
         ok = len(sv) >= 2 and worst < t_
-        return ClaimResult("confirmed" if ok else "refuted", "image one-dimensional (rank D_xR = 1)",
+        return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "image one-dimensional (rank D_xR = 1)",
                            f"max σ2/σ1 = {mpmath.nstr(worst, 3)}", mpmath.nstr(worst, 3), nstr(t_), note)
     from symfactor.proofs.figures import fig2_data
 
@@ -72,12 +73,12 @@ def _fig2(panel, ctx):
              f"{spread:.2e} of one target point (two-step deadbeat); after one stride they lie on the one-dimensional image "
              f"(spread of the image along the level sets {max(d['image_spread']):.1e}).") if ratios and spread is not None else \
         " no data."
-    return ClaimResult("confirmed" if ok else "refuted", "rank 1; R∘R(X) = {x̄} (two-step deadbeat)",
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "rank 1; R∘R(X) = {x̄} (two-step deadbeat)",
                        f"max σ2/σ1 = {max(ratios):.2e}; spread after two strides {spread:.2e}" if ratios and spread is not None
                        else None, f"{spread:.2e}" if spread is not None else None, "1e-5 (double precision)", note)
 
 
-@claim("fig2a.rank", "Fig. 2(a); eq. (44)", "constant touchdown angle: D_xR has rank 1 on X, the image is a vertical line", "numeric", expect="confirmed")
+@claim("fig2a.rank", "Fig. 2(a); eq. (44)", "constant touchdown angle: D_xR has rank 1 on X, the image is a vertical line", "numeric", expect=Verdict.CONFIRMED)
 def _fig2a(ctx):
     r = _fig2("a", ctx)
     from symfactor.proofs.figures import _fig2_policy
@@ -97,28 +98,28 @@ def _fig2a(ctx):
     note = r.note + (f" Image heights z = {', '.join(nstr(v, 12) for v in zs)}; cos β for the panel's β = {beta}: "
                      f"{nstr(zt, 12)}; max |z − cos β| = {mpmath.nstr(spread, 3)} "
                      f"({'a vertical line z = cos β' if spread < tol(ctx) else 'NOT a vertical line at z = cos β'}).")
-    verdict = r.verdict if spread < tol(ctx) else "refuted"
+    verdict = r.verdict if spread < tol(ctx) else Verdict.REFUTED
     return ClaimResult(verdict, r.paper_value, r.computed_value, r.abs_difference, r.tolerance, note)
 
 
-@claim("fig2b.rank", "Fig. 2(b); eq. (45)", "Raibert controller: D_xR has rank 1 on X (one-dimensional image)", "numeric", expect="confirmed")
+@claim("fig2b.rank", "Fig. 2(b); eq. (45)", "Raibert controller: D_xR has rank 1 on X (one-dimensional image)", "numeric", expect=Verdict.CONFIRMED)
 def _fig2b(ctx):
     return _fig2("b", ctx)
 
 
-@claim("fig2c.rank", "Fig. 2(c); eq. (46)", "leg retraction: D_xR has rank 1 on X (one-dimensional image)", "numeric", expect="confirmed")
+@claim("fig2c.rank", "Fig. 2(c); eq. (46)", "leg retraction: D_xR has rank 1 on X (one-dimensional image)", "numeric", expect=Verdict.CONFIRMED)
 def _fig2c(ctx):
     return _fig2("c", ctx)
 
 
 @claim("fig2d.two-step-deadbeat", "Fig. 2(d); eq. (47); footnote 13",
-       "optimized self-stabilization: rank 1 and two-step deadbeat — R(X) is a curve, R∘R(X) one point", "numeric", expect="confirmed")
+       "optimized self-stabilization: rank 1 and two-step deadbeat — R(X) is a curve, R∘R(X) one point", "numeric", expect=Verdict.CONFIRMED)
 def _fig2d(ctx):
     return _fig2("d", ctx)
 
 
 @claim("fig2.fixed-point-curve", "Fig. 2 caption; footnote 12; Definition 6",
-       "the symmetric fixed points of R lie on the curve of R1 fixed points (mid-stance on Fix Ĝ)", "numeric", expect="confirmed")
+       "the symmetric fixed points of R lie on the curve of R1 fixed points (mid-stance on Fix Ĝ)", "numeric", expect=Verdict.CONFIRMED)
 def _fig2_curve(ctx):
     from .claims_slip import r1_fixed_point_from_midstance
 
@@ -137,12 +138,12 @@ def _fig2_curve(ctx):
                                                ctx.dps)
             lines.append(f"k = 1 from its mid-stance height: curve point {nstr(xm, 10)}")
     note = "Every fixed point found is a fixed point of both factors (symmetric, Definition 6): " + "; ".join(lines) + "."
-    return ClaimResult("confirmed" if worst < tol(ctx) else "refuted", "x̄ ∈ Fix R1 ∩ Fix R2", f"max defect {mpmath.nstr(worst, 3)}",
+    return ClaimResult(Verdict.CONFIRMED if worst < tol(ctx) else Verdict.REFUTED, "x̄ ∈ Fix R1 ∩ Fix R2", f"max defect {mpmath.nstr(worst, 3)}",
                        mpmath.nstr(worst, 3), nstr(tol(ctx)), note)
 
 
 @claim("fig3a.det-vs-eq50", "Fig. 3(a); eq. (50); Sec. 3.3.2 (agreement < 1e−7)",
-       "numerical |det D_xR(x̄)| equals the closed form (50) at the numerical x̄ for k ∈ {1/6, 0.5, 1, 2, 3.3}", "numeric", expect="confirmed")
+       "numerical |det D_xR(x̄)| equals the closed form (50) at the numerical x̄ for k ∈ {1/6, 0.5, 1, 2, 3.3}", "numeric", expect=Verdict.CONFIRMED)
 def _fig3a(ctx):
     from symfactor.symbolic.flight_map import eq50
 
@@ -161,7 +162,7 @@ def _fig3a(ctx):
     ok = worst < need
     note = (f"At dps {ctx.dps}: " + "; ".join(lines) + f". Agreement ≥ {mpmath.nstr(min(digits), 4)} significant digits for every k "
             "(required ≥ 25 at dps 30); the paper reports < 1e−7, which is merely its integration accuracy.")
-    return ClaimResult("confirmed" if ok else "refuted", "< 1e-7",
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "< 1e-7",
                        "; ".join(f"{K_PRINTED[k]}: {nstr(abs(fixed_point(ctx, k).det), 16)}" for k in K_VALUES),
                        mpmath.nstr(worst, 3), f"1e-{ctx.dps - 5} (≥ {ctx.dps - 5} digits)", note)
 
@@ -202,7 +203,7 @@ def _spiral(ctx, k: str, label: str, strides: int, outward: bool):
             f"scaled distance to x̄ (max over 30-stride windows) {s['env_first']:.3e} → {s['env_last']:.3e}; mean rotation "
             f"{abs(s['rotation_per_stride']):.4f} turns/stride (arg λ/2π = {abs(math.atan2(lam.imag, lam.real)) / (2 * math.pi):.4f}); "
             f"|λ| = {abs(lam):.6f} (predicted factor over the orbit |λ|^n = {abs(lam) ** s['n']:.2e}).")
-    res = ClaimResult("confirmed" if ok else "refuted", "spirals out" if outward else "spirals in", f"envelope ×{ratio:.2f}",
+    res = ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "spirals out" if outward else "spirals in", f"envelope ×{ratio:.2f}",
                       None, None, note)
     where, how = ("outside", "spiral away") if outward else ("inside", "spiral in")
     return upgrade(res, [interval_proof(ctx, f"fig3a.k={k}", fixed_point(ctx, k).x)],
@@ -211,12 +212,12 @@ def _spiral(ctx, k: str, label: str, strides: int, outward: bool):
                    require=nonreal_pair)
 
 
-@claim("fig3b.spiral-out", "Fig. 3(b); Sec. 3.3.2", "k = 3.3: iterates spiral away from the fixed point (unstable)", "numeric", expect="proved")
+@claim("fig3b.spiral-out", "Fig. 3(b); Sec. 3.3.2", "k = 3.3: iterates spiral away from the fixed point (unstable)", "numeric", expect=Verdict.PROVED)
 def _fig3b(ctx):
     return _spiral(ctx, "33/10", "3.3", 200, outward=True)
 
 
-@claim("fig3c.spiral-in", "Fig. 3(c); Sec. 3.3.2", "k = 1/6: iterates spiral towards the fixed point (asymptotically stable)", "numeric", expect="proved")
+@claim("fig3c.spiral-in", "Fig. 3(c); Sec. 3.3.2", "k = 1/6: iterates spiral towards the fixed point (asymptotically stable)", "numeric", expect=Verdict.PROVED)
 def _fig3c(ctx):
     return _spiral(ctx, "1/6", "1/6", 300, outward=False)
 
@@ -238,7 +239,7 @@ def _small_denominators(rots, summaries, q_max=12):
 
 
 @claim("fig3d.invariant-curves", "Fig. 3(d); Sec. 3.3.2; Theorem 5(a)",
-       "k = 1: iterates stay on closed invariant curves around x̄ (neutral stability), rotating quasi-periodically", "numeric", expect="confirmed")
+       "k = 1: iterates stay on closed invariant curves around x̄ (neutral stability), rotating quasi-periodically", "numeric", expect=Verdict.CONFIRMED)
 def _fig3d(ctx):
     d = _orbit(ctx, "1", 600, ((0.01, 0.0), (0.025, 0.0)))
     ss = orbit_summary(d)
@@ -277,12 +278,12 @@ def _fig3d(ctx):
             f"{abs(math.atan2(lam.imag, lam.real)) / (2 * math.pi):.6f}); they differ between the two curves by "
             f"{abs(rots[0] - rots[1]):.2e} (amplitude dependence, as for KAM curves). " + _small_denominators(rots, ss) +
             inv_txt + lin_txt)
-    return ClaimResult("confirmed" if ok else "refuted", "closed invariant curves", f"rotation numbers {', '.join(f'{r:.5f}' for r in rots)}",
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "closed invariant curves", f"rotation numbers {', '.join(f'{r:.5f}' for r in rots)}",
                        None, None, note)
 
 
 @claim("fig4.det-contour", "Fig. 4 caption; Sec. 3.3.2",
-       "k = 1: |det D_xR| = 1 at x̄ but ≠ 1 away from it (area not preserved)", "numeric", expect="confirmed")
+       "k = 1: |det D_xR| = 1 at x̄ but ≠ 1 away from it (area not preserved)", "numeric", expect=Verdict.CONFIRMED)
 def _fig4(ctx):
     fp = fixed_point(ctx, "1")
     rm = return_map(ctx, "1")
@@ -299,7 +300,7 @@ def _fig4(ctx):
                   "along these axes")
     note = (f"At x̄ = {nstr(fp.x, 12)}: ||det D_xR| − 1| = {mpmath.nstr(at, 3)}. Away from x̄: " +
             "; ".join(f"x̄ + {o}: |det| − 1 = {mpmath.nstr(v, 6)}" for o, v in devs) + f" ({cross}).")
-    return ClaimResult("confirmed" if ok else "refuted", "|det| = 1 only on a contour through x̄",
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "|det| = 1 only on a contour through x̄",
                        f"||det|−1| at x̄ {mpmath.nstr(at, 3)}; off x̄ up to {mpmath.nstr(max(abs(v) for _, v in devs), 4)}",
                        mpmath.nstr(at, 3), nstr(tol(ctx)), note)
 
@@ -319,12 +320,12 @@ def fig5_fixed_point(ctx, reading):
 
 
 @claim("fig5.stable-3dof", "Fig. 5 caption (β = 1.0562); eq. (52); Sec. 3.4",
-       "3DoF SLIP with c_θθ = 400, c_θψ = −12, c_ψψ = 0, E0 = 2.1, γ = 13.25, I = 0.489, β = 1.0562: asymptotically stable fixed point", "numeric", expect="proved")
+       "3DoF SLIP with c_θθ = 400, c_θψ = −12, c_ψψ = 0, E0 = 2.1, γ = 13.25, I = 0.489, β = 1.0562: asymptotically stable fixed point", "numeric", expect=Verdict.PROVED)
 def _fig5(ctx):
     hor = fig5_fixed_point(ctx, "horizontal")
     ver = fig5_fixed_point(ctx, "vertical")
     if isinstance(hor, Exception):
-        return ClaimResult("refuted", "asymptotically stable", f"no fixed point: {hor}", None, None, "horizontal reading failed")
+        return ClaimResult(Verdict.REFUTED, "asymptotically stable", f"no fixed point: {hor}", None, None, "horizontal reading failed")
     rho = max(abs(e) for e in hor.eigenvalues)
     fl = None
     try:
@@ -357,7 +358,7 @@ def _fig5(ctx):
             f"(singular: {hor.singular}, det D_xR ≡ 0 since (52) is globally singular, Sec. 3.4; eigenvalue class "
             f"'{hor.stability}')." + sym_txt + data_txt + f" β read from the vertical as (19) measures φ: {ver_txt}. "
             "So only the horizontal reading reproduces the caption.")
-    res = ClaimResult("confirmed" if ok else "refuted", "asymptotically stable fixed point",
+    res = ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "asymptotically stable fixed point",
                       f"spectral radius {nstr(rho, 12)} (horizontal reading of β)", None, None, note)
     return upgrade(res, [interval_proof(ctx, "fig5.3dof", hor.x)],
                    "β read from the horizontal: R has exactly one fixed point in the box and every eigenvalue of DR "
@@ -366,7 +367,7 @@ def _fig5(ctx):
 
 
 @claim("fig5.z0-function", "Fig. 5 caption",
-       "because of the rank-deficient leg placement, z0 = cos(θ0 + π/2 − β) on the section", "symbolic", expect="proved")
+       "because of the rank-deficient leg placement, z0 = cos(θ0 + π/2 − β) on the section", "symbolic", expect=Verdict.PROVED)
 def _fig5_z0(ctx):
     th, b = sp.symbols("theta_TD beta", real=True)
     phi_td = 2 * sp.pi - (sp.pi / 2 - b) - th  # (52), beta from the horizontal, at touchdown
@@ -396,6 +397,6 @@ def _fig5_z0(ctx):
             f"{start_dev:.3e}; every image R^n(x0), n ≥ 1, lies on it to {image_dev:.2e} (required ≤ 1e-10): the image of R "
             f"is the curve, i.e. the rank deficiency. Identity {ok}, fixed point {fp_ok}, orbit {orbit_ok}.")
     good = ok and fp_ok and orbit_ok
-    return ClaimResult("proved" if good else "refuted", "z0 = cos(θ0 + π/2 − β)",
+    return ClaimResult(Verdict.PROVED if good else Verdict.REFUTED, "z0 = cos(θ0 + π/2 − β)",
                        f"identity holds; on R(X) to {image_dev:.1e} (β from the horizontal)" if good else
                        "does not hold (see note)", None, None, note)

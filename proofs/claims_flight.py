@@ -19,6 +19,7 @@ from .claims_shared import (K_PRINTED, K_VALUES, OMEGA, fixed_point, from_deriva
                             points_near, return_map, rhex_policy, tol)
 from .interval_claims import interval_proof, nonreal_pair, upgrade
 from .registry import ClaimResult, claim, nstr
+from .verdict import Verdict
 
 __all__ = ["flight_det_cross_check", "policy53_3d"]
 
@@ -66,7 +67,7 @@ def flight_det_cross_check(model, policy, dps, n=3, seed=21):
 
 
 @claim("eq29.flight-time-invariance", "eq. (29), Sec. 3.1.2",
-       "only the touchdown time matters: a state-dependent constant angle φ(x0) = φ(t2(x0), x0) gives the same flight", "numeric", expect="confirmed")
+       "only the touchdown time matters: a state-dependent constant angle φ(x0) = φ(t2(x0), x0) gives the same flight", "numeric", expect=Verdict.CONFIRMED)
 def _eq29(ctx):
     from symfactor.numeric.flight import touchdown
 
@@ -81,12 +82,12 @@ def _eq29(ctx):
     t_ = tol(ctx, 8)
     note = (f"policy (49) k = 1 vs the constant angle φ' = φ(t_TD(x0), x0) held from apex (the toe clear before): "
             f"max |t_TD − t'_TD| = {mpmath.nstr(worst, 3)} over 3 liftoff states.")
-    return ClaimResult("confirmed" if worst < t_ else "refuted", "t_TD unchanged", f"max |Δt| = {mpmath.nstr(worst, 3)}",
+    return ClaimResult(Verdict.CONFIRMED if worst < t_ else Verdict.REFUTED, "t_TD unchanged", f"max |Δt| = {mpmath.nstr(worst, 3)}",
                        mpmath.nstr(worst, 3), nstr(t_), note)
 
 
 @claim("eq30.det-tTD", "eq. (30)",
-       "det D_xF2 = 1 − ∂_{ż0}t_TD + ż0∂_{z0}t_TD + θ̇0∂_{θ0}t_TD (printed first term ∂_{z0}: lost overdot)", "symbolic", expect="proved")
+       "det D_xF2 = 1 − ∂_{ż0}t_TD + ż0∂_{z0}t_TD + θ̇0∂_{θ0}t_TD (printed first term ∂_{z0}: lost overdot)", "symbolic", expect=Verdict.PROVED)
 def _eq30(ctx):
     r = from_derivation("flight_det", refs=("(30)",))
     lines = []
@@ -99,13 +100,13 @@ def _eq30(ctx):
     note = r.note + " Numeric cross-check (implicit-function Jacobian of the flight map): " + "; ".join(lines) + "."
     # the printed first term lost its overdot (a transcription slip, reported by the derivation's
     # finding and in the note above); the claim is judged on the derived (30) against the numerics
-    verdict = r.verdict if worst_c < tol(ctx) else "refuted"
+    verdict = r.verdict if worst_c < tol(ctx) else Verdict.REFUTED
     return ClaimResult(verdict, r.paper_value or "1 − ∂_{z0}t + ż0∂_{z0}t + θ̇0∂_{θ0}t",
                        r.computed_value, mpmath.nstr(worst_c, 3), nstr(tol(ctx)), note)
 
 
 @claim("eq31-33.det-formula", "eqs. (31), (33)",
-       "det D_xF2 = 1 + Δnum/Δden at t = t_TD in terms of the partials of φ (3DoF (31), 2DoF (33))", "symbolic", expect="proved")
+       "det D_xF2 = 1 + Δnum/Δden at t = t_TD in terms of the partials of φ (3DoF (31), 2DoF (33))", "symbolic", expect=Verdict.PROVED)
 def _eq31(ctx):
     r2 = from_derivation("flight_det_2d", refs=("(33)",))
     r3 = from_derivation("flight_det", refs=("(31)",))
@@ -117,8 +118,8 @@ def _eq31(ctx):
         worst = max(worst, ws)
         lines.append(f"{name}: symbolic det at t_TD vs numeric det DF2: max diff {mpmath.nstr(ws, 3)} "
                      f"(e.g. det = {nstr(rows[0][2], 15)} at x0 = {nstr(rows[0][0], 6)})")
-    bad = [r for r in (r2, r3) if r.verdict != "proved"]
-    verdict = "refuted" if worst > tol(ctx) else ("discrepancy" if bad else "proved")
+    bad = [r for r in (r2, r3) if r.verdict != Verdict.PROVED]
+    verdict = Verdict.REFUTED if worst > tol(ctx) else (Verdict.DISCREPANCY if bad else Verdict.PROVED)
     note = r3.note + " " + r2.note + " Numeric cross-check: " + "; ".join(lines) + "."
     return ClaimResult(verdict, "; ".join(filter(None, (r3.paper_value, r2.paper_value))),
                        "; ".join(filter(None, (r3.computed_value, r2.computed_value))), mpmath.nstr(worst, 3),
@@ -126,7 +127,7 @@ def _eq31(ctx):
 
 
 @claim("eq32-34.det-R2-F2", "eqs. (32), (34)",
-       "det D_xR2(x) = det D_xF2(Gx) (3DoF, det G = 1) and = −det D_xF2(Gx) (2DoF, det G = −1)", "symbolic", expect="proved")
+       "det D_xR2(x) = det D_xF2(Gx) (3DoF, det G = 1) and = −det D_xF2(Gx) (2DoF, det G = −1)", "symbolic", expect=Verdict.PROVED)
 def _eq32(ctx):
     from symfactor.numeric.return_map import ReturnMap
 
@@ -139,12 +140,12 @@ def _eq32(ctx):
             r2 = rm.R2(x, jacobian=True)
             worst = max(worst, abs(mpmath.det(r2.jacobian) - sign * mpmath.det(r2.flight.jacobian)))
     note = r.note + f" Numerically: max |det DR2(x) ∓ det DF2(Gx)| = {mpmath.nstr(worst, 3)} (2DoF sign −, 3DoF sign +)."
-    verdict = r.verdict if worst < tol(ctx) else "refuted"
+    verdict = r.verdict if worst < tol(ctx) else Verdict.REFUTED
     return ClaimResult(verdict, r.paper_value, r.computed_value, mpmath.nstr(worst, 3), nstr(tol(ctx)), note)
 
 
 @claim("sec3.1.2.R2-eigenvalues", "Sec. 3.1.2 (text after (31) and (33))",
-       "at a fixed point of F2∘G the eigenvalues of D R2 are {1, −det D_xF2(Gx̄)} (2DoF) / {1, 1, −1, −det} (3DoF)", "numeric", expect="confirmed")
+       "at a fixed point of F2∘G the eigenvalues of D R2 are {1, −det D_xF2(Gx̄)} (2DoF) / {1, 1, −1, −det} (3DoF)", "numeric", expect=Verdict.CONFIRMED)
 def _r2_eig(ctx):
     r = from_derivation("flight_det_relations", refs=("eigenvalues",))
     lines, worst = [], mpmath.mpf(0)
@@ -156,13 +157,13 @@ def _r2_eig(ctx):
         worst = max(worst, abs(ev[0] - 1), abs(ev[1] + dF))
         lines.append(f"k = {K_PRINTED[k]}: eig D R2(x̄) = {nstr(ev[0], 12)}, {nstr(ev[1], 12)}; −det DF2(Gx̄) = {nstr(-dF, 12)}")
     note = r.note + " Numerically (2DoF, policy (49)): " + "; ".join(lines) + "."
-    verdict = ("confirmed" if r.verdict == "proved" else r.verdict) if worst < tol(ctx) else "refuted"
+    verdict = (Verdict.CONFIRMED if r.verdict == Verdict.PROVED else r.verdict) if worst < tol(ctx) else Verdict.REFUTED
     return ClaimResult(verdict, "{1, −det D_x(F2∘G(x̄))}", "{1, −det D_xF2(Gx̄)} = {1, det D_xR2(x̄)}",
                        mpmath.nstr(worst, 3), nstr(tol(ctx)), note)
 
 
 @claim("sec3.1.2.symmetric-flight", "Sec. 3.1.2 (text after (31))",
-       "at a symmetric fixed point t_TD = 2ż0 and sin φ(t_TD) = −√(1 − z̄0²) (and θ(t_TD) = −θ̄0 in 3DoF)", "numeric", expect="confirmed")
+       "at a symmetric fixed point t_TD = 2ż0 and sin φ(t_TD) = −√(1 − z̄0²) (and θ(t_TD) = −θ̄0 in 3DoF)", "numeric", expect=Verdict.CONFIRMED)
 def _sym_flight(ctx):
     lines, worst = [], mpmath.mpf(0)
     for k in K_VALUES:
@@ -173,12 +174,12 @@ def _sym_flight(ctx):
         worst = max(worst, d1, d2)
         lines.append(f"k = {K_PRINTED[k]}: t_TD − 2ż0 = {mpmath.nstr(fl.t - 2 * zd_, 3)}, sin φ + √(1−z0²) = {mpmath.nstr(d2, 3)}")
     note = "; ".join(lines) + ". (3DoF: see the Fig. 5 claim, where θ(t_TD) = −θ0 is checked at its fixed point.)"
-    return ClaimResult("confirmed" if worst < tol(ctx) else "refuted", "t_TD = 2ż0, sin φ = −√(1−z0²)",
+    return ClaimResult(Verdict.CONFIRMED if worst < tol(ctx) else Verdict.REFUTED, "t_TD = 2ż0, sin φ = −√(1−z0²)",
                        f"max defect {mpmath.nstr(worst, 3)}", mpmath.nstr(worst, 3), nstr(tol(ctx)), note)
 
 
 @claim("eq35.det-factorisation", "eq. (35)",
-       "|det D_xR(x̄)| = |det D_xR2(x̄)|·|det D_xR1(x̄)| with |det D_xR1(x̄)| = 1 at a symmetric fixed point", "numeric", expect="confirmed")
+       "|det D_xR(x̄)| = |det D_xR2(x̄)|·|det D_xR1(x̄)| with |det D_xR1(x̄)| = 1 at a symmetric fixed point", "numeric", expect=Verdict.CONFIRMED)
 def _eq35(ctx):
     r = from_derivation("det_factorisation")
     lines, worst = [], mpmath.mpf(0)
@@ -189,13 +190,13 @@ def _eq35(ctx):
         worst = max(worst, abs(abs(fp.det) - abs(d2)), abs(abs(d1) - 1))
         lines.append(f"k = {K_PRINTED[k]}: |det DR| = {nstr(abs(fp.det), 20)}, |det DR2| = {nstr(abs(d2), 20)}, det DR1 = {nstr(d1, 8)}")
     note = r.note + " Numerically: " + "; ".join(lines) + "."
-    verdict = ("confirmed" if r.verdict == "proved" else r.verdict) if worst < tol(ctx) else "refuted"
+    verdict = (Verdict.CONFIRMED if r.verdict == Verdict.PROVED else r.verdict) if worst < tol(ctx) else Verdict.REFUTED
     return ClaimResult(verdict, "|det DR| = |det DR2|, |det DR1| = 1", f"max defect {mpmath.nstr(worst, 3)}",
                        mpmath.nstr(worst, 3), nstr(tol(ctx)), note)
 
 
 @claim("eq50.closed-form", "eq. (50)",
-       "for policy (49): |det D_xR(x̄)| = |1 + (−ż̄(k−1))/(−ż̄ + ω√(1−z̄²))|", "symbolic", expect="proved")
+       "for policy (49): |det D_xR(x̄)| = |1 + (−ż̄(k−1))/(−ż̄ + ω√(1−z̄²))|", "symbolic", expect=Verdict.PROVED)
 def _eq50(ctx):
     return from_derivation("rhex_det", refs=("eq. (50)",), exact=True)
 
@@ -228,7 +229,7 @@ def _five_k_readings(ctx) -> str:
 
 
 @claim("eq50.k-intervals", "eq. (50), case distinction",
-       "|det| < 1 for ω√(1−z̄²)/ż̄ < k < 1, = 1 for k = 1, > 1 for k > 1", "symbolic", expect="discrepancy")
+       "|det| < 1 for ω√(1−z̄²)/ż̄ < k < 1, = 1 for k = 1, > 1 for k > 1", "symbolic", expect=Verdict.DISCREPANCY)
 def _eq50_k(ctx):
     from symfactor.symbolic.flight_map import k_intervals
 
@@ -249,7 +250,7 @@ def _eq50_k(ctx):
 
 
 @claim("sec3.3.2.stability-classes", "Sec. 3.3.2; Sec. 3.1.3",
-       "complex-conjugate eigenvalues at the five k, so |det| decides: k = 1/6, 0.5 stable, k = 1 neutral, k = 2, 3.3 unstable", "numeric", expect="proved")
+       "complex-conjugate eigenvalues at the five k, so |det| decides: k = 1/6, 0.5 stable, k = 1 neutral, k = 2, 3.3 unstable", "numeric", expect=Verdict.PROVED)
 def _classes(ctx):
     expected = {"1/6": "asymptotically stable", "1/2": "asymptotically stable", "1": "neutral", "2": "unstable",
                 "33/10": "unstable"}
@@ -264,7 +265,7 @@ def _classes(ctx):
         computed.append(f"{K_PRINTED[k]}: {fp.stability}")  # the eigenvalue class, not the printed one
         lines.append(f"k = {K_PRINTED[k]}: λ = {nstr(ev[0], 10)}, {nstr(ev[1], 10)}; |det| = {nstr(abs(fp.det), 12)} → "
                      f"{by_det}; eigenvalue class {fp.stability}")
-    res = ClaimResult("confirmed" if ok else "refuted", "; ".join(f"{K_PRINTED[k]}: {expected[k]}" for k in K_VALUES),
+    res = ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "; ".join(f"{K_PRINTED[k]}: {expected[k]}" for k in K_VALUES),
                       "; ".join(computed), None, None, "; ".join(lines) + ".")
     proofs = [interval_proof(ctx, f"fig3a.k={k}", fixed_point(ctx, k).x) for k in K_VALUES]
     return upgrade(res, proofs, "at each of the five k, R has exactly one fixed point in the box and DR there has a "
@@ -273,7 +274,7 @@ def _classes(ctx):
 
 
 @claim("fn7.eigenvalues-do-not-factor", "Footnote 7; Sec. 3.1.3",
-       "eigenvalues of R = R2∘R1 do not factor into those of R1 and R2, so |det| alone is only necessary (2DoF complex pair: sufficient)", "numeric", expect="confirmed")
+       "eigenvalues of R = R2∘R1 do not factor into those of R1 and R2, so |det| alone is only necessary (2DoF complex pair: sufficient)", "numeric", expect=Verdict.CONFIRMED)
 def _fn7(ctx):
     lines, ok = [], True
     for k in ("1/6", "33/10"):
@@ -287,5 +288,5 @@ def _fn7(ctx):
         lines.append(f"k = {K_PRINTED[k]}: eig DR = {nstr(e[0], 10)}, {nstr(e[1], 10)}; eig DR1 = ±1, eig DR2 = "
                      f"{', '.join(nstr(v, 10) for v in e2)}; products λ1λ2 ∈ {{{', '.join(prods)}}} (real) ≠ eig DR; "
                      f"|λ|² = {nstr(abs(e[0]) ** 2, 15)} = |det DR| = {nstr(abs(fp.det), 15)}")
-    return ClaimResult("confirmed" if ok else "refuted", "eigenvalues do not factorize", "complex pair, |λ|² = |det|", None, None,
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "eigenvalues do not factorize", "complex pair, |λ|² = |det|", None, None,
                        "; ".join(lines) + ". Hence in 2DoF with complex eigenvalues |det| decides stability (Sec. 3.3.2).")

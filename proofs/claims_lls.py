@@ -32,6 +32,7 @@ from symfactor.symbolic.models.hybrid import check_symmetry
 from symfactor.symbolic.models.lls import LLS_STATE, lls, lls_lagrangian
 
 from .registry import ClaimResult, claim, nstr
+from .verdict import Verdict
 
 __all__ = ["diagonal_reversors", "gait_reversal_offsets"]
 
@@ -82,7 +83,7 @@ def _fp(ctx, dval, guess, dps=None):
 
 @claim("lls.stance.lagrangian", f"{GROUP}: stance equations",
        "the stance field derived from the Lagrangian (Euler-Lagrange) is Newton-Euler for a leg force along the leg",
-       "symbolic", expect="proved")
+       "symbolic", expect=Verdict.PROVED)
 def _lagrangian(ctx):
     x, y, theta = LLS_STATE[:3]
     L, eta = lls_lagrangian()
@@ -95,7 +96,7 @@ def _lagrangian(ctx):
     syms = sorted(set().union(*(sp.sympify(e).free_symbols for e in field)), key=str)
     ranges = [(0.1, 0.9)] * len(syms)
     ok = identity_holds(sp.Matrix(field[3:]), sp.Matrix(newton), syms, ranges)
-    return ClaimResult("proved" if ok else "refuted", None, "M qdd = -grad V with M = diag(m, m, I)", None, None,
+    return ClaimResult(Verdict.PROVED if ok else Verdict.REFUTED, None, "M qdd = -grad V with M = diag(m, m, I)", None, None,
                        "Euler-Lagrange equations of L = m|c'|^2/2 + I theta'^2/2 - k(eta - eta0)^2/2, eta = |c + d e(theta)|"
                        " (foot at the origin), against F = -k(eta - eta0)(h - f)/eta and the clockwise torque (h - c) x F;"
                        " simplify and 8 rational points, parameters symbolic.")
@@ -103,38 +104,38 @@ def _lagrangian(ctx):
 
 @claim("lls.invariants", f"{GROUP}: invariants of stance",
        "energy (Legendre transform) and angular momentum about the foot (Noether, rotation about the foot) are conserved",
-       "symbolic", expect="proved")
+       "symbolic", expect=Verdict.PROVED)
 def _invariants(ctx):
     ph = lls().phases[0]
     checks = ph.check_invariants()
     ok = all(checks.values())
     J = ph.invariants["angular momentum about the foot"]
-    return ClaimResult("proved" if ok else "refuted", None, f"J = {sp.sstr(J)}", None, None,
+    return ClaimResult(Verdict.PROVED if ok else Verdict.REFUTED, None, f"J = {sp.sstr(J)}", None, None,
                        f"Lie derivatives along the stance field vanish with all parameters symbolic: {checks}.")
 
 
 @claim("lls.stance.reversors", f"{GROUP}: time-reversal symmetries of the stance field",
        "for d != 0 the diagonal time reversals of the stance field are exactly T (velocities) and the mirror reversal "
-       "x -> -x; at d = 0 there are eight", "symbolic", expect="proved")
+       "x -> -x; at d = 0 there are eight", "symbolic", expect=Verdict.PROVED)
 def _reversors(ctx):
     gen = ctx.cached("lls-diag", lambda: diagonal_reversors(lls()))
     zero = ctx.cached("lls-diag0", lambda: diagonal_reversors(lls(d=0)))
     want = {(1, 1, 1, -1, -1, -1), (-1, 1, -1, 1, -1, 1)}
     ok = set(gen) == want and len(zero) == 8 and want <= set(zero)
-    return ClaimResult("proved" if ok else "refuted", None, f"d = -0.0025: {gen}; d = 0: {len(zero)}", None, None,
+    return ClaimResult(Verdict.PROVED if ok else Verdict.REFUTED, None, f"d = -0.0025: {gen}; d = 0: {len(zero)}", None, None,
                        "all 64 sign matrices on (x, y, theta, xd, yd, thetad) decided (exact expansion of eq. (7), "
                        f"refutation at random rational points). d = 0 adds {sorted(set(zero) - set(gen))}.")
 
 
 @claim("lls.gait-reversal.d", f"{GROUP}: reflection-plus-reversal of the gait",
        "the heading-preserving reflection-plus-reversal (x, -y, -theta, -xd, yd, thetad) is a symmetry of the stance "
-       "exactly when d = 0, and then the gait's stance orbit is symmetric under it", "symbolic", expect="proved")
+       "exactly when d = 0, and then the gait's stance orbit is symmetric under it", "symbolic", expect=Verdict.PROVED)
 def _gait_reversal(ctx):
     cands, ok, generic = ctx.cached("lls-gait-d", lambda: gait_reversal_offsets((1, -1, -1, -1, 1, 1)))
     fp = _fp(ctx, "0", _STABLE_GUESS_D0)
     sym_ok = fp.symmetric
     good = cands == [0] and ok and not generic and sym_ok
-    return ClaimResult("proved" if good else "refuted", None, f"d in {cands}", None, None,
+    return ClaimResult(Verdict.PROVED if good else Verdict.REFUTED, None, f"d in {cands}", None, None,
                        f"roots in d of the residual of (7) at a rational state: {cands}; each decided exactly "
                        f"({'holds' if ok else 'fails'}); generic d: {'holds' if generic else 'fails'}. At d = 0 the gait "
                        f"(delta, omega) = {nstr(fp.x, 12)} is symmetric: liftoff leg at pi + beta, heading -delta, same "
@@ -144,7 +145,7 @@ def _gait_reversal(ctx):
 
 @claim("lls.thm1.liouville", f"{GROUP}: Theorem 1 carries over",
        "the stance flow preserves volume at fixed time: det Phi(t) = 1 (Hamiltonian stance)", "numeric",
-       expect="confirmed")
+       expect=Verdict.CONFIRMED)
 def _liouville(ctx):
     dps = min(ctx.dps, 30)
     model = lls()
@@ -159,19 +160,19 @@ def _liouville(ctx):
             det = mpmath.det(Phi)
             tol = mpmath.mpf(10) ** (-(dps - 6))
             ok = abs(det - 1) <= tol
-            return ClaimResult("confirmed" if ok else "refuted", "det Phi = 1", nstr(det, dps), nstr(abs(det - 1), 3),
+            return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "det Phi = 1", nstr(det, dps), nstr(abs(det - 1), 3),
                                nstr(tol, 3), "state-transition matrix of the stance field (variational equations) at the "
                                "liftoff time from touchdown (delta, omega) = (-0.2, 1.5).")
 
 
 @claim("lls.thm4.point-liouville", f"{GROUP}: Theorem 4 does not carry over",
-       "|det DP| = 1 at the symmetric gait (d = 0) of the LLS step map P = M o F", "counterexample", expect="refuted")
+       "|det DP| = 1 at the symmetric gait (d = 0) of the LLS step map P = M o F", "counterexample", expect=Verdict.REFUTED)
 def _point_liouville(ctx):
     fp = _fp(ctx, "0", _STABLE_GUESS_D0)
     det = fp.det
     tol = mpmath.mpf(10) ** (-(fp.dps - 5))
     ok = abs(abs(det) - 1) <= tol
-    return ClaimResult("confirmed" if ok else "refuted", "|det DP| = 1", nstr(det, 15), nstr(abs(abs(det) - 1), 5),
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "|det DP| = 1", nstr(det, 15), nstr(abs(abs(det) - 1), 5),
                        nstr(tol, 3),
                        f"symmetric gait at d = 0: (delta, omega) = {nstr(fp.x, 12)}, eigenvalues "
                        f"{[mpmath.nstr(e, 12) for e in fp.eigenvalues]}. Theorem 4 needs P = R2 o R1 with involutions; "
@@ -182,7 +183,7 @@ def _point_liouville(ctx):
 
 @claim("lls.lemma1.factorisation", f"{GROUP}: Lemma 1 does not carry over",
        "S = G_s o F with the section reversal G_s: (delta, omega) -> (-delta, omega) is an involution (d = 0)",
-       "counterexample", expect="refuted")
+       "counterexample", expect=Verdict.REFUTED)
 def _factorisation(ctx):
     dps = min(ctx.dps, 30)
     model = lls(d=0)
@@ -196,14 +197,14 @@ def _factorisation(ctx):
         x = (mpmath.mpf("-0.2"), mpmath.mpf("0.8"))
         defect = max(abs(a - b) for a, b in zip(S(S(x)), x))
         tol = mpmath.mpf(10) ** (-(dps - 5))
-        return ClaimResult("confirmed" if defect <= tol else "refuted", "S o S = id", nstr(defect, 6), nstr(defect, 6),
+        return ClaimResult(Verdict.CONFIRMED if defect <= tol else Verdict.REFUTED, "S o S = id", nstr(defect, 6), nstr(defect, 6),
                            nstr(tol, 3), "at (delta, omega) = (-0.2, 0.8): the reversed stance from G_s(F(x)) starts "
                            "with a freshly placed foot, not the reflected liftoff foot, so it does not retrace the orbit.")
 
 
 @claim("lls.energy-eigenvalue", f"{GROUP}: the 3-D map",
        "the step map in (v, delta, omega) has the eigenvalue 1 (conserved energy); its other eigenvalues are those of "
-       "the map at fixed energy", "numeric", expect="confirmed")
+       "the map at fixed energy", "numeric", expect=Verdict.CONFIRMED)
 def _energy_eig(ctx):
     fp = _fp(ctx, "-0.0025", _STABLE_GUESS)
     dps = fp.dps
@@ -218,13 +219,13 @@ def _energy_eig(ctx):
         ref = sorted(fp.eigenvalues, key=lambda e: float(mpmath.re(e)))
         diff = max([abs(one - 1)] + [abs(a - b) for a, b in zip(rest, ref)])
         tol = mpmath.mpf(10) ** (-(dps - 8))
-        return ClaimResult("confirmed" if diff <= tol else "refuted", "eigenvalue 1", nstr(one, 12), nstr(diff, 3),
+        return ClaimResult(Verdict.CONFIRMED if diff <= tol else Verdict.REFUTED, "eigenvalue 1", nstr(one, 12), nstr(diff, 3),
                            nstr(tol, 3), f"3-D eigenvalues {[mpmath.nstr(e, 12) for e in E]}; 2-D {[mpmath.nstr(e, 12) for e in ref]}.")
 
 
 @claim("lls.d0.eigenvalue-minus-one", f"{GROUP}: d = 0",
        "at d = 0 the stance exerts no torque, omega is conserved in stance, and -1 is an exact eigenvalue of DP",
-       "symbolic", expect="proved")
+       "symbolic", expect=Verdict.PROVED)
 def _d0(ctx):
     model = lls(d=0)
     f = model.phases[0].field
@@ -232,14 +233,14 @@ def _d0(ctx):
     fp = _fp(ctx, "0", _STABLE_GUESS_D0)
     J = fp.jacobian
     ok = thdd == 0 and abs(J[1, 0]) <= mpmath.mpf(10) ** (-(fp.dps - 5)) and abs(J[1, 1] + 1) <= mpmath.mpf(10) ** (-(fp.dps - 5))
-    return ClaimResult("proved" if ok else "refuted", None, f"thetadd = {thdd}", None, None,
+    return ClaimResult(Verdict.PROVED if ok else Verdict.REFUTED, None, f"thetadd = {thdd}", None, None,
                        "theta'' = 0 identically at d = 0, so omega' = -omega under P = M o F: the row (0, -1) of DP "
                        f"(computed {nstr(J[1, 0], 5)}, {nstr(J[1, 1], 12)}) gives the eigenvalue -1 for every d = 0 gait.")
 
 
 @claim("lls.stability-change", f"{GROUP}: stability against the hip offset d",
        "the stable gait is asymptotically stable for d < 0 (hip behind the COM) and unstable for d > 0; at d = 0 an "
-       "eigenvalue crosses -1 (flip)", "numeric", expect="confirmed")
+       "eigenvalue crosses -1 (flip)", "numeric", expect=Verdict.CONFIRMED)
 def _stability(ctx):
     lo = _fp(ctx, "-1/1000000", _STABLE_GUESS_D0, 20)
     hi = _fp(ctx, "1/1000000", lo.x, 20)
@@ -248,7 +249,7 @@ def _stability(ctx):
     ok = (lo.stability == "asymptotically stable" and hi.stability == "unstable"
           and abs(crit_lo) < 1 < abs(crit_hi) and abs(crit_lo + 1) < mpmath.mpf("1e-3")
           and abs(mpmath.im(crit_lo)) < mpmath.mpf("1e-10") and abs(mpmath.im(crit_hi)) < mpmath.mpf("1e-10"))
-    return ClaimResult("confirmed" if ok else "refuted", "change at d = 0", f"rho - 1 = {mpmath.nstr(lo.spectral_radius - 1, 5)}"
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "change at d = 0", f"rho - 1 = {mpmath.nstr(lo.spectral_radius - 1, 5)}"
                        f" at d = -1e-6, {mpmath.nstr(hi.spectral_radius - 1, 5)} at d = 1e-6", None, None,
                        f"critical eigenvalues {mpmath.nstr(crit_lo, 12)} and {mpmath.nstr(crit_hi, 12)} (real, through -1). "
                        "The sign change of rho - 1 between d = -1e-6 and d = 1e-6 brackets the flip; this claim does not refine it "

@@ -13,6 +13,7 @@ import sympy as sp
 
 from .claims_shared import fixed_point, model2, return_map, rhex_policy
 from .registry import ClaimResult, claim, compare_printed, nstr
+from .verdict import Verdict
 
 __all__ = ["dzeta_readings", "dh2_readings", "apex_height_range"]
 
@@ -27,27 +28,27 @@ def _xbar_claim(ctx, where):
     fp = fixed_point(ctx, "1")
     a = compare_printed(_XBAR_PRINTED[0], fp.x[0])
     b = compare_printed(_XBAR_PRINTED[1], fp.x[1])
-    ok = a.verdict == b.verdict == "confirmed"
-    return ClaimResult("confirmed" if ok else "discrepancy", "(0.8772, −0.0764)", nstr(fp.x),
+    ok = a.verdict == b.verdict == Verdict.CONFIRMED
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.DISCREPANCY, "(0.8772, −0.0764)", nstr(fp.x),
                        f"({a.abs_difference}, {b.abs_difference})", "half a unit of the 4th decimal",
                        f"{where}: symmetric fixed point of R for (49), k = 1, ω = 14, α_A = π, E0 = 2.1, γ = 13, by Newton at "
                        f"dps {ctx.dps} (residual {mpmath.nstr(fp.residual, 3)}); rounds to the printed digits: {ok}.")
 
 
 @claim("num.xbar.appC", "Appendix C2 and Fig. 4 caption (x̄ ≈ (0.8772, −0.0764))",
-       "the k = 1 fixed point is x̄ ≈ (0.8772, −0.0764) (printed twice, the same number)", "numeric", expect="confirmed")
+       "the k = 1 fixed point is x̄ ≈ (0.8772, −0.0764) (printed twice, the same number)", "numeric", expect=Verdict.CONFIRMED)
 def _xbar_c(ctx):
     return _xbar_claim(ctx, "Appendix C2 and the Fig. 4 caption")
 
 
-@claim("num.lambda1", "Appendix C2 (λ1 = −0.6956 + i0.7185)", "the eigenvalue of D_xR(x̄) for k = 1 is λ1 = −0.6956 + i0.7185", "numeric", expect="confirmed")
+@claim("num.lambda1", "Appendix C2 (λ1 = −0.6956 + i0.7185)", "the eigenvalue of D_xR(x̄) for k = 1 is λ1 = −0.6956 + i0.7185", "numeric", expect=Verdict.CONFIRMED)
 def _lambda(ctx):
     fp = fixed_point(ctx, "1")
     lam = max(fp.eigenvalues, key=lambda e: mpmath.im(e))
     a = compare_printed("-0.6956", mpmath.re(lam))
     b = compare_printed("0.7185", mpmath.im(lam))
-    ok = a.verdict == b.verdict == "confirmed"
-    return ClaimResult("confirmed" if ok else "discrepancy", "−0.6956 + 0.7185i", nstr(lam),
+    ok = a.verdict == b.verdict == Verdict.CONFIRMED
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.DISCREPANCY, "−0.6956 + 0.7185i", nstr(lam),
                        f"({a.abs_difference}, {b.abs_difference})", "half a unit of the 4th decimal",
                        f"eigenvalues of D_xR(x̄) = D_xR2(x̄)·D_xR1(x̄) at dps {ctx.dps}: {', '.join(nstr(e) for e in fp.eigenvalues)}; "
                        f"|λ1| = {nstr(abs(lam))}.")
@@ -87,9 +88,9 @@ def _readings_claim(ctx, printed, readings_fn, what, fp_note):
     true_name, true_val = rows[0] if what == "dzeta" else rows[1]
     listing = "; ".join(f"{n} = {nstr(v, 12)}" for n, v in rows)
     if hits and hits[0] == true_name:
-        verdict, expl = "confirmed", ""
+        verdict, expl = Verdict.CONFIRMED, ""
     else:
-        verdict = "discrepancy"
+        verdict = Verdict.DISCREPANCY
         expl = (" The printed digits are reproduced only by: " + (", ".join(hits) if hits else "none of the readings") + ". ")
     note = (fp_note(dict(rows)) if callable(fp_note) else fp_note) + " Readings: " + listing + "." + expl
     return ClaimResult(verdict, printed, nstr(true_val), mpmath.nstr(abs(true_val - p), 6),
@@ -110,7 +111,7 @@ def _at(rows, name, label):
 
 
 @claim("num.dzeta-0.6829", "Appendix C2 (dζ/dt = ȳẏ̄ + z̄ż̄ ≈ 0.6829)",
-       "the liftoff event is transversal: d/dt ζ(f̂1^t(x̄)) at t1 = ȳẏ̄ + z̄ż̄ ≈ 0.6829 ≠ 0", "numeric", expect="discrepancy")
+       "the liftoff event is transversal: d/dt ζ(f̂1^t(x̄)) at t1 = ȳẏ̄ + z̄ż̄ ≈ 0.6829 ≠ 0", "numeric", expect=Verdict.DISCREPANCY)
 def _dzeta(ctx):
     def note(rows):
         lo, td = _at(rows, _LO, _EXACT), _at(rows, _TD, _EXACT)
@@ -123,7 +124,7 @@ def _dzeta(ctx):
 
 
 @claim("num.dh2-6.6551", "Appendix C2 (d/dt h2(G(x̄), t) ≈ −6.6551)",
-       "the touchdown event is transversal: d/dt h2(G(x̄), t) at t_TD = −ż̄ + ω sin(ω(−2ż̄) + arccos z̄ + π) ≈ −6.6551 ≠ 0", "numeric", expect="discrepancy")
+       "the touchdown event is transversal: d/dt h2(G(x̄), t) at t_TD = −ż̄ + ω sin(ω(−2ż̄) + arccos z̄ + π) ≈ −6.6551 ≠ 0", "numeric", expect=Verdict.DISCREPANCY)
 def _dh2(ctx):
     rm = return_map(ctx, "1")
     fl = rm.R2(fixed_point(ctx, "1").x).flight
@@ -194,7 +195,7 @@ def min_feasible_energy():
 
 @claim("num.fig2-region", "Sec. 3.3.1 / Fig. 2 (X = [0.8, 0.99] × [−1.5, −0.1], z_A ∈ [0.92, 1.8])",
        "every apex level of the caption's range z_A ∈ [0.92, 1.8] has an inverse image in the part of X reachable at E0 = 2.1",
-       "numeric", expect="confirmed")
+       "numeric", expect=Verdict.CONFIRMED)
 def _fig2_region(ctx):
     from .figures import ZA_RANGE
 
@@ -222,7 +223,7 @@ def _fig2_region(ctx):
             + f"; {r['in_range']} of the {r['reachable']} reachable points have z_A inside the caption's range. The "
             f"reachable range is wider than the caption's, so the caption's end points are the levels chosen for display, "
             f"not a computed bound; only their attainability is a checkable statement.")
-    return ClaimResult("confirmed" if attained else "discrepancy",
+    return ClaimResult(Verdict.CONFIRMED if attained else Verdict.DISCREPANCY,
                        "X = [0.8, 0.99] × [−1.5, −0.1]; z_A ∈ [0.92, 1.8]",
                        f"all {n_lv} levels of [0.92, 1.8] reached" if attained else f"{len(empty)} of {n_lv} levels not reached",
                        None, None, note)

@@ -21,6 +21,7 @@ from symfactor.numeric.hybrid_map import HybridMap, _legs
 from symfactor.numeric.taylor import mpfr_context, prec_bits, to_mpf, to_mpfr
 
 from .registry import ClaimResult, nstr
+from .verdict import Verdict
 
 __all__ = ["generic_claims"]
 
@@ -50,26 +51,26 @@ def generic_claims(model, fp) -> list[tuple[str, str, ClaimResult]]:
     out = []
     for r in model.verified_reversors():
         out.append(("Definition 2, eq. (7)", f"{r.name} is a {r.kind} of phase {r.phase!r}",
-                    ClaimResult("proved" if r.holds else "refuted", None, str(r.holds), None, None,
+                    ClaimResult(Verdict.PROVED if r.holds else Verdict.REFUTED, None, str(r.holds), None, None,
                                 "decided by exact expansion, random rational points and simplify")))
     for ph in model.phases:
         for name, ok in ph.check_invariants(model.subs).items():
             out.append(("invariants", f"{name} is conserved in phase {ph.name!r}",
-                        ClaimResult("proved" if ok else "refuted", None, str(ok), None, None, "Lie derivative")))
+                        ClaimResult(Verdict.PROVED if ok else Verdict.REFUTED, None, str(ok), None, None, "Lie derivative")))
     with mpmath.mp.workdps(fp.dps):
         tol = mpmath.mpf(10) ** (-(fp.dps - 6))
         for name, det in _phase_dets(model, fp):
             ok = abs(det - 1) <= tol
             out.append(("Theorem 1", f"the flow up to {name!r} preserves volume at fixed time (det Phi = 1)",
-                        ClaimResult("confirmed" if ok else "refuted", "1", nstr(det, 12), nstr(abs(det - 1), 3),
+                        ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "1", nstr(det, 12), nstr(abs(det - 1), 3),
                                     nstr(tol, 3), "variational equations along the periodic orbit")))
         out.append(("Theorem 2; Definition 3", "the fixed point lies on a symmetric orbit",
-                    ClaimResult("confirmed" if fp.symmetric else "refuted", None, str(fp.symmetric), None, None,
+                    ClaimResult(Verdict.CONFIRMED if fp.symmetric else Verdict.REFUTED, None, str(fp.symmetric), None, None,
                                 "section symmetry test (its reversor must hold)" if fp.symmetry_defect is not None
                                 else "the model declares no symmetry test")))
         if fp.symmetric:
             ok = abs(abs(fp.det) - 1) <= tol
             out.append(("Theorem 4", "|det DP| = 1 at the symmetric fixed point",
-                        ClaimResult("confirmed" if ok else "refuted", "1", nstr(fp.det, 12),
+                        ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "1", nstr(fp.det, 12),
                                     nstr(abs(abs(fp.det) - 1), 3), nstr(tol, 3), "variational Jacobian of P")))
     return out
