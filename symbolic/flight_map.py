@@ -32,7 +32,7 @@ from .derivation import Derivation, Equation, identity_holds, register
 from .errors import InvalidParameter, InvalidPolicy
 from .expressions import exact_number
 from .latex import latex_of
-from .models import SlipModel, slip2d, slip3d, t, theta, theta0, thetad, thetad0, z, z0, zd, zd0
+from .models import SlipModel, slip2d, slip3d, slip_of_dof, t, theta, theta0, thetad, thetad0, z, z0, zd, zd0
 from .policy import POLICY_VARIABLES, Policy, rhex
 
 __all__ = [
@@ -50,14 +50,12 @@ t_TD = sp.Function("t_TD", real=True)
 
 def liftoff_symbols(dof: int) -> tuple[sp.Symbol, ...]:
     """Liftoff-state symbols in reduced-coordinate order: ``(z0, theta0, zd0, thetad0)`` or ``(z0, zd0)``."""
-    if dof not in (2, 3):
-        raise InvalidParameter("dof", dof, "2 or 3")
-    return (z0, theta0, zd0, thetad0) if dof == 3 else (z0, zd0)
+    return _default_model(dof).liftoff
 
 
 @lru_cache(maxsize=None)
 def _default_model(dof: int) -> SlipModel:
-    return slip3d() if dof == 3 else slip2d()
+    return slip_of_dof(dof)
 
 
 def reduced_flow(dof: int, time) -> sp.Matrix:
@@ -468,9 +466,9 @@ def _form_30(dof: int) -> sp.Expr:
     """Eq. (30) as derived: ``1 - d_{zd0} t_TD + zd0 d_{z0} t_TD (+ thetad0 d_{theta0} t_TD)``."""
     X = liftoff_symbols(dof)
     d = {v: sp.Derivative(t_TD(*X), v) for v in X}
-    out = 1 - d[zd0] + zd0 * d[z0]
-    if dof == 3:
-        out += thetad0 * d[theta0]
+    out = 1 - d[zd0]
+    for ip, iv in _default_model(dof).reduced_pairs:  # + qd0 d_{q0} t_TD for each position q
+        out += X[iv] * d[X[ip]]
     return out
 
 
@@ -484,9 +482,10 @@ def _form_31(gd: GeneralDeterminant):
     """``(Delta num, Delta den)`` of eq. (31) as derived, in the policy's partials."""
     S = sp.sin(gd.phi)
     p = gd.partial
-    inner = p(zd0) - zd0 * p(z0)
-    if gd.dof == 3:
-        inner -= thetad0 * p(theta0)
+    X = liftoff_symbols(gd.dof)
+    inner = p(zd0)
+    for ip, iv in _default_model(gd.dof).reduced_pairs:  # - qd0 d_{q0} phi for each position q
+        inner -= X[iv] * p(X[ip])
     return S * inner + t - zd0, S * p(t) - t + zd0
 
 
