@@ -454,6 +454,35 @@ def _potential(model: SlipModel):
     return f
 
 
+def _shape_data(model: SlipModel) -> dict:
+    """:class:`FastReturnMap`'s attributes that depend on the model's shape only, cached per model."""
+    import weakref
+
+    hit = _SHAPES.get(id(model))
+    if hit is not None and hit[0]() is model:
+        return hit[1]
+    G = np.diag(np.array(model.G_signs, dtype=float))
+    fam = model.symmetric_family
+    d = {"dof": model.dof, "n": model.section_dim, "N": model.state_dim, "E0": float(model.E0), "I": float(model.I),
+         "_G": G, "_gsign": np.ascontiguousarray(np.diag(G)),
+         "_Ghat_signs": np.array(model.G_hat_signs, dtype=float),
+         # index of zd in the reduced state, and of (y, yd) in the full state
+         "_izd": model.reduced.index(zd_sym), "_iyd": model.state.index(yd_sym), "_pi": list(model.reduced_index),
+         # (index, mass) of the reduced velocities; (position, velocity) pairs of the reduced state
+         "_masses": tuple((i, float(m)) for i, m in model.reduced_masses), "_pairs": model.reduced_pairs,
+         # the symmetric-orbit family: its coordinates' indices in the full state, and their masses
+         "_family": [model.state.index(c) for c in fam],
+         "_family_masses": tuple((k, float(m)) for k, c in enumerate(fam)
+                                 for v, m in zip(model.velocities, model.masses) if v == c)}
+    if len(_SHAPES) > 64:
+        _SHAPES.clear()
+    _SHAPES[id(model)] = (weakref.ref(model), d)
+    return d
+
+
+_SHAPES: dict = {}
+
+
 def _flight_error(code, x0, info, name, active_after):
     """The library exception for a flight kernel status code (:mod:`.float_flight`)."""
     x0 = [float(v) for v in x0]
@@ -527,27 +556,9 @@ class FastReturnMap:
         self.model = model
         self.policy = policy
         self._npol = npol
-        self.dof = model.dof
-        self.n = model.section_dim
-        self.N = model.state_dim
-        self.E0 = float(model.E0)
-        self.I = float(model.I)
         self._stance = float_stance_model(model)
-        self._G = np.diag(np.array(model.G_signs, dtype=float))
-        self._gsign = np.ascontiguousarray(np.diag(self._G))
-        self._Ghat_signs = np.array(model.G_hat_signs, dtype=float)
-        # index of zd in the reduced state, and of (y, yd) in the full state
-        self._izd = model.reduced.index(zd_sym)
-        self._iyd = model.state.index(yd_sym)
-        self._pi = list(model.reduced_index)
-        # (index, mass) of the reduced velocities; (position, velocity) pairs of the reduced state
-        self._masses = tuple((i, float(m)) for i, m in model.reduced_masses)
-        self._pairs = model.reduced_pairs
-        # the symmetric-orbit family: its coordinates' indices in the full state, and their masses
-        fam = model.symmetric_family
-        self._family = [model.state.index(c) for c in fam]
-        self._family_masses = tuple((k, float(m)) for k, c in enumerate(fam)
-                                    for v, m in zip(model.velocities, model.masses) if v == c)
+        # the model's shape data (SymPy matrices behind them: cached per model, a sweep builds a map per grid point)
+        self.__dict__.update(_shape_data(model))
 
     def __repr__(self) -> str:
         return f"FastReturnMap({self.model!r}, {self._flight.name if self._npol is None else self._npol.name})"

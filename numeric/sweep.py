@@ -487,6 +487,10 @@ def _marker(out: Path, cid) -> Path:
 
 
 # ============================================================================ solving one grid point
+def _inside(v, lo, hi) -> np.ndarray:
+    return np.isfinite(v) & (v > lo) & (v < hi)
+
+
 class _ScanCurve:
     """The footnote-12 mid-stance curve ``x(z_m)`` of one model on the scan grid (2DoF).
 
@@ -512,7 +516,6 @@ class _ScanCurve:
             if run.size >= 2:
                 coef[:, run[0]:run[-1]] = CubicSpline(z[run], x[run], axis=0).c
         self.z, self.x, self.coef = z, x, coef
-        self.smooth = fin[:-1] & fin[1:]
 
     @staticmethod
     def _grade_ends(fm, z, x):
@@ -637,14 +640,15 @@ class _Float64Point:
             except SymfactorError:
                 roots = []
         found = []
-        for k, guess in enumerate(list(roots) + list(warm)):
-            near = WARM_SKIP if k >= len(roots) else SAME_POINT
-            if any(np.max(np.abs(np.asarray(guess) - f["x"])) < near for f in found):
+        for f in self._newton(fm, roots) if len(roots) else []:  # the scan's roots: one batch
+            if f is not None and not any(np.max(np.abs(f["x"] - g["x"])) < SAME_POINT for g in found):
+                found.append(f)
+        for guess in warm:  # then each warm start in turn, unless it continues a branch already found
+            if any(np.max(np.abs(np.asarray(guess) - f["x"])) < WARM_SKIP for f in found):
                 continue
-            f = self._newton(fm, np.asarray(guess, dtype=float))
-            if f is None or any(np.max(np.abs(f["x"] - g["x"])) < SAME_POINT for g in found):
-                continue
-            found.append(f)
+            f = self._newton(fm, [guess])[0]
+            if f is not None and not any(np.max(np.abs(f["x"] - g["x"])) < SAME_POINT for g in found):
+                found.append(f)
         return found
 
     def _cond(self, X, pv) -> np.ndarray:
@@ -655,16 +659,17 @@ class _Float64Point:
             phi = np.broadcast_to(np.asarray(self._f(T, z0, zd0, *pv), dtype=float), T.shape)
             return z0 + zd0 * T - 0.5 * T * T - np.cos(phi)
 
-    def _scan_2d(self, fm, values, ztol=1e-14, max_iter=60) -> list:
+    def _scan_2d(self, fm, values, ztol=1e-12, max_iter=60) -> list:
         """Footnote 12 scan: the roots of the symmetric-flight condition along the mid-stance curve.
 
         The curve depends on the model only, so it is computed once per model on the scan grid
         (:class:`_ScanCurve`: :data:`SCAN_Z` refined, exact points and a piecewise cubic through
         them).  At each grid point the condition ``h2(G x, 2 zd0) = 0`` is evaluated on the grid's
-        exact points; every sign change is refined by the Illinois method on the cubic (numpy, all
-        brackets at once, to ``ztol`` in ``z_m``), then the curve is integrated once at the roots.
-        A root whose return map ``R`` moves it by more than :data:`SCAN_SCREEN` (the flight from
-        it touches down before the symmetric time, or fails) is not a fixed point and is dropped;
+        exact points; every sign change is refined on the cubic by the secant method kept inside the
+        bracket (regula falsi or bisection where the secant leaves it; numpy, all brackets at once)
+        until the step is below ``ztol`` in ``z_m``, then the curve is integrated once at the roots.
+        A root that the flight ``R2`` moves by more than :data:`SCAN_SCREEN` (the flight from ``G x``
+        touches down before the symmetric time, or fails) is not a fixed point and is dropped;
         the others are polished by Newton on the full map (:meth:`_newton`).
         """
         allv = {**self.spec.model_params, **self.spec.policy_params, **values}
@@ -674,68 +679,98 @@ class _Float64Point:
         if curve is None:
             curve = self._curves[key] = _ScanCurve(fm)
         g = self._cond(curve.x, pv)
-        i = np.nonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (g[:-1] * g[1:] < 0) & curve.smooth)[0]
+        i = np.nonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (g[:-1] * g[1:] < 0))[0]
         if i.size == 0:
             return []
-        a, b, fa, fb = curve.z[i].copy(), curve.z[i + 1].copy(), g[i].copy(), g[i + 1].copy()
-        side = np.zeros(i.size, dtype=int)
-        for _ in range(max_iter):
-            with np.errstate(invalid="ignore", divide="ignore"):  # fb == fa: bisection below
-                m = b - fb * (b - a) / (fb - fa)
-            bad = ~np.isfinite(m) | (m <= np.minimum(a, b)) | (m >= np.maximum(a, b))
-            m = np.where(bad, 0.5 * (a + b), m)
+        lo, hi, flo, fhi = curve.z[i].copy(), curve.z[i + 1].copy(), g[i].copy(), g[i + 1].copy()
+        p, fp, q, fq = lo.copy(), flo.copy(), hi.copy(), fhi.copy()
+        root = np.full(i.size, np.nan)
+        active = np.ones(i.size, dtype=bool)
+        for _ in range(max_iter):  # secant from the last two iterates, kept inside the bracket [lo, hi]
+            with np.errstate(invalid="ignore", divide="ignore"):  # fq == fp: the fallbacks below
+                sec = q - fq * (q - p) / (fq - fp)
+                rf = lo - flo * (hi - lo) / (fhi - flo)
+            done = active & ((np.abs(sec - q) <= ztol) | (fq == 0))
+            root[done] = np.where(np.isfinite(sec[done]) & (fq[done] != 0), sec[done], q[done])
+            active &= ~done
+            if not active.any():
+                break
+            m = np.where(_inside(sec, lo, hi), sec, np.where(_inside(rf, lo, hi), rf, 0.5 * (lo + hi)))
+            m = np.where(active, m, q)
             f = self._cond(curve.at(i, m), pv)
             f = np.where(np.isfinite(f), f, 0.0)
-            same = f * fb > 0
-            a_new = np.where(same, a, b)
-            fa_new = np.where(same, np.where(side == -1, fa / 2, fa), fb)
-            b, fb = m, f
-            a, fa = a_new, fa_new
-            side = np.where(same, -1, 1)
-            if np.all((np.abs(b - a) <= ztol) | (f == 0)):
-                break
+            left = f * flo > 0
+            lo, flo = np.where(left, m, lo), np.where(left, f, flo)
+            hi, fhi = np.where(left, hi, m), np.where(left, fhi, f)
+            p, fp = np.where(active, q, p), np.where(active, fq, fp)
+            q, fq = m, f
+        b = np.where(np.isnan(root), q, root)
         cm = fm.mid_stance_curve(b)
         ok = np.array([s == "ok" for s in cm.status])
         if not ok.any():
             return []
         X = cm.x[ok]
-        r = fm.R_batch(X)
+        r = fm.R2_batch(X)  # R1(x) = x on the curve (a symmetric stance), so R(x) - x = R2(x) - x
         res = np.max(np.abs(r.x - X), axis=1)
         return [X[j] for j in range(len(X)) if r.status[j] == "ok" and res[j] <= SCAN_SCREEN]
 
     @staticmethod
-    def _newton(fm, x, tol=1e-13, max_iter=12):
-        """Newton on ``R(x) = x`` with the exact Jacobian of ``FastReturnMap.R`` (a warm start:
-        no line search; a step longer than 0.25 in the max-norm is a jump to another branch and
-        is refused).  Returns the fixed point's record or None."""
+    def _newton(fm, X, tol=1e-13, max_iter=12) -> list:
+        """Newton on ``R(x) = x`` from each row of ``X``, all rows at once (one
+        :meth:`FastReturnMap.R_batch` with the exact Jacobian per iteration; a warm start: no line
+        search; a step longer than 0.25 in the max-norm is a jump to another branch and is
+        refused).  Returns, per row, the fixed point's record or None."""
         from .fixed_point import classify  # noqa: PLC0415
 
-        eye = np.eye(len(x))
-        try:
-            for _ in range(max_iter):
-                r = fm.R(x, jacobian=True)
-                F = r.x - x
-                res = float(np.max(np.abs(F)))
-                if not np.isfinite(res):
-                    return None
-                if res <= tol:
-                    break
-                dx = np.linalg.solve(r.jacobian - eye, -F)
+        X = np.array(X, dtype=float, ndmin=2)
+        B, n = X.shape
+        eye = np.eye(n)
+        active, ok = np.ones(B, dtype=bool), np.zeros(B, dtype=bool)
+        res, J = np.full(B, np.inf), np.full((B, n, n), np.nan)
+        for _ in range(max_iter):
+            idx = np.flatnonzero(active)
+            if idx.size == 0:
+                break
+            try:
+                r = fm.R_batch(X[idx], jacobian=True)
+            except SymfactorError:
+                active[idx] = False
+                break
+            F = r.x - X[idx]
+            rs = np.max(np.abs(F), axis=1)
+            good = np.array([st == "ok" for st in r.status]) & np.isfinite(rs)
+            active[idx[~good]] = False
+            res[idx[good]], J[idx[good]] = rs[good], r.jacobian[good]
+            conv = good & (rs <= tol)
+            ok[idx[conv]] = True
+            active[idx[conv]] = False
+            for j in np.flatnonzero(good & ~conv):
+                b = idx[j]
+                try:
+                    dx = np.linalg.solve(J[b] - eye, -F[j])
+                except np.linalg.LinAlgError:
+                    active[b] = False
+                    continue
                 if not np.all(np.isfinite(dx)) or np.max(np.abs(dx)) > 0.25:
-                    return None
-                x = x + dx
-            else:
-                if res > FLOAT_TOL:
-                    return None
-            J = r.jacobian
-            sym = bool(np.max(np.abs(fm.R1(x).x - x)) < 1e-9)
-        except (SymfactorError, np.linalg.LinAlgError):
-            return None
-        ev = np.linalg.eigvals(J).astype(complex)
-        det = float(np.linalg.det(J))
-        stab, singular = classify(list(ev), det, FLOAT_CLASS_TOL)
-        return {"x": np.asarray(x, dtype=float), "eigenvalues": ev, "abs_det": abs(det), "stability": stab,
-                "singular": bool(singular), "symmetric": sym, "residual": res, "converged": bool(res <= FLOAT_TOL)}
+                    active[b] = False
+                    continue
+                X[b] = X[b] + dx
+        ok |= active & (res <= FLOAT_TOL)  # iterations used up: accepted at FLOAT_TOL
+        out = [None] * B
+        idx = np.flatnonzero(ok)
+        if idx.size == 0:
+            return out
+        r1 = fm.R1_batch(X[idx])
+        for j, b in enumerate(idx):
+            if r1.status[j] != "ok":
+                continue
+            ev = np.linalg.eigvals(J[b]).astype(complex)
+            det = float(np.linalg.det(J[b]))
+            stab, singular = classify(list(ev), det, FLOAT_CLASS_TOL)
+            out[b] = {"x": X[b].copy(), "eigenvalues": ev, "abs_det": abs(det), "stability": stab,
+                      "singular": bool(singular), "symmetric": bool(np.max(np.abs(r1.x[j] - X[b])) < 1e-9),
+                      "residual": float(res[b]), "converged": bool(res[b] <= FLOAT_TOL)}
+        return out
 
 
 class _MpfrPoint:
