@@ -157,17 +157,26 @@ def characteristic_invariants(dof: int) -> dict:
     s_star = sp.solve(sp.Eq(curve[zd0], 0), s)[0]
     at_apex = {v: sp.expand(curve[v].subs(s, s_star)) for v in op}
     out = {"t - t_A": at_apex[t], "z_A": at_apex[z0]}
-    if dof == 3:
-        out["theta_A"] = at_apex[theta0]
-        out["thetad_A"] = at_apex[thetad0]
+    for v in _pitch_symbols(dof):  # theta_A, thetad_A (3DoF)
+        out[_apex_key(v)] = at_apex[v]
     out["solution"] = solved
     out["s_elim"] = s_star
     return out
 
 
+def _pitch_symbols(dof: int) -> list:
+    """The liftoff symbols besides ``z0, zd0`` (``theta0, thetad0`` in 3DoF)."""
+    return [v for v in liftoff_symbols(dof) if v not in (z0, zd0)]
+
+
+def _apex_key(v) -> str:
+    """``theta0 -> "theta_A"``: the apex value of a liftoff coordinate."""
+    return f"{v.name[:-1]}_A"
+
+
 def _invariants(dof: int) -> list:
     inv = characteristic_invariants(dof)
-    keys = ["t - t_A", "z_A"] + (["theta_A", "thetad_A"] if dof == 3 else [])
+    keys = ["t - t_A", "z_A"] + [_apex_key(v) for v in _pitch_symbols(dof)]
     return [inv[k] for k in keys]
 
 
@@ -275,12 +284,12 @@ _STATES_2D = [(sp.Rational(9, 10), sp.Rational(1, 2)), (sp.Rational(4, 5), sp.Ra
               (sp.Rational(19, 20), sp.Rational(7, 10)), (sp.Rational(17, 20), sp.Rational(1, 5))]
 
 
+_PITCH_STATE = {theta0: sp.Rational(1, 20), thetad0: sp.Rational(1, 10)}
+
+
 def _candidate_states(dof: int):
     for zz, vv in _STATES_2D:
-        if dof == 2:
-            yield {z0: zz, zd0: vv}
-        else:
-            yield {z0: zz, zd0: vv, theta0: sp.Rational(1, 20), thetad0: sp.Rational(1, 10)}
+        yield {z0: zz, zd0: vv, **{v: _PITCH_STATE[v] for v in _pitch_symbols(dof)}}
 
 
 def _touchdown(h_fn, t_start, *, t_max=6, steps=600):
