@@ -23,9 +23,19 @@ Methods:
 (:func:`symfactor.numeric.fixed_point.find_fixed_point`, 30 digits) at three ``k``.
 
 ``--atlas N`` also times an ``N x N`` atlas of (49) over ``k in [0, 3.5] x omega in [8, 20]``
-(``E0 = 2.1``, ``gamma = 13``) on a LocalCluster of ``--workers`` workers (no refinement).
+(``E0 = 2.1``, ``gamma = 13``) on a LocalCluster of ``--workers`` workers (no refinement), with
+the structural scan at every grid point (``--scan-every 1``, the default), and prints its
+fixed-point count beside a ``--compare M`` x ``M`` atlas (default 50) computed twice: with the
+full scan and with the sparse ``--scan-every 100`` (the count the sparse scan loses).  Wall and
+CPU seconds (this process and its worker processes, user + system) are reported.
 
-    python3 benchmarks/sweep.py [--points 40] [--slow-points 6] [--atlas 200 [--scan-every N]] [--workers 2] [--json]
+``--versus REV`` (slow: serial) solves the ``M x M`` grid in this process with the per-point
+solver of this tree and with the one of git revision ``REV`` (``numeric/sweep.py`` loaded from
+history), and compares the two sets of fixed points (matched within 1e-8) and the CPU time per
+grid point.
+
+    python3 benchmarks/sweep.py [--points 40] [--slow-points 6] [--atlas 200 [--scan-every N] [--compare 50]]
+                                [--versus REV] [--workers 2] [--json]
 """
 
 from __future__ import annotations
@@ -213,16 +223,90 @@ def _digits(results, reference):
     return round(-math.log10(worst), 1) if worst > 0 else 16.0
 
 
+def _children_cpu() -> float:
+    """User + system CPU seconds of this process's finished children and of its live descendants."""
+    import os  # noqa: PLC0415
+
+    import psutil  # noqa: PLC0415 -- a dask[distributed] dependency
+
+    t = os.times()
+    total = t.children_user + t.children_system
+    for child in psutil.Process().children(recursive=True):
+        try:
+            c = child.cpu_times()
+            total += c.user + c.system
+        except psutil.Error:
+            pass
+    return total
+
+
 def _atlas(n, workers, scan_every):
+    """An ``n x n`` atlas of (49): ``(wall seconds, CPU seconds of the workers, fixed points)``."""
+    from dask.distributed import Client, LocalCluster  # noqa: PLC0415
+
     from symfactor.numeric.sweep import sweep  # noqa: PLC0415
 
     with tempfile.TemporaryDirectory(prefix="symfactor-atlas-bench-") as d:
-        t0 = time.perf_counter()
-        ds = sweep(slip2d(), rhex(None, None, sp.pi), [f"k=0:7/2:{n}", f"omega=8:20:{n}"], out=d, workers=workers,
-                   chunks=(max(1, n // 10), max(1, n // 10)), scan_every=scan_every)
-        seconds = time.perf_counter() - t0
+        t0, cpu0 = time.perf_counter(), _children_cpu()
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=40)
+        client = Client(cluster)
+        try:
+            ds = sweep(slip2d(), rhex(None, None, sp.pi), [f"k=0:7/2:{n}", f"omega=8:20:{n}"], out=d, client=client,
+                       chunks=(max(1, n // 10), max(1, n // 10)), scan_every=scan_every)
+            seconds = time.perf_counter() - t0
+            cpu = _children_cpu() - cpu0
+        finally:
+            client.close()
+            cluster.close()
         found = int(ds["n_fixed_points"].sum().compute())
-    return seconds, found
+    return seconds, cpu, found
+
+
+def _load_sweep(rev):
+    """``numeric/sweep.py`` of git revision ``rev`` as a module of the installed package."""
+    src = subprocess.run(["git", "-C", str(ROOT), "show", f"{rev}:numeric/sweep.py"], capture_output=True, text=True,
+                         check=True).stdout
+    name = f"symfactor.numeric._sweep_{rev.replace('~', '_').replace('^', '_')}"
+    path = Path(tempfile.mkdtemp(prefix="symfactor-bench-")) / "sweep_rev.py"
+    path.write_text(src)
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _serial_points(module, n):
+    """All fixed points of the ``n x n`` atlas grid by ``module``'s solver in this process (the
+    chunks of :func:`_atlas`, in order): ``(CPU seconds per grid point, {(i, j): [x, ...]})``."""
+    spec = module.SweepSpec.build(slip2d(), rhex(None, None, sp.pi), [f"k=0:7/2:{n}", f"omega=8:20:{n}"],
+                                  out="/nonexistent", chunks=(max(1, n // 10), max(1, n // 10)), max_branches=64)
+    module._solve_block(spec, module._chunk_slices(spec, module.chunk_ids(spec)[0]))  # compile, build caches
+    points = {}
+    t0 = time.process_time()
+    for cid in module.chunk_ids(spec):
+        sl = module._chunk_slices(spec, cid)
+        blk, _ = module._solve_block(spec, sl)
+        for loc in np.ndindex(*blk["n_fixed_points"].shape):
+            g = tuple(s.start + i for s, i in zip(sl, loc))
+            points[g] = [blk["x"][loc + (b,)] for b in range(int(blk["n_fixed_points"][loc]))]
+    return (time.process_time() - t0) / (n * n), points
+
+
+def _versus(rev, n):
+    """This tree's atlas solver against revision ``rev``'s on the ``n x n`` grid (serial)."""
+    here = importlib.import_module("symfactor.numeric.sweep")
+    t_new, new = _serial_points(here, n)
+    t_old, old = _serial_points(_load_sweep(rev), n)
+
+    def unmatched(a, b):
+        return sum(1 for g, xs in a.items() for x in xs
+                   if not any(np.max(np.abs(x - y)) <= 1e-8 for y in b.get(g, [])))
+
+    return {"grid": f"{n} x {n}", "revision": rev, "fixed_points": sum(map(len, new.values())),
+            "fixed_points_revision": sum(map(len, old.values())), "lost": unmatched(old, new),
+            "new": unmatched(new, old), "ms_per_point": 1e3 * t_new, "ms_per_point_revision": 1e3 * t_old}
 
 
 def main(argv=None):
@@ -232,6 +316,9 @@ def main(argv=None):
     ap.add_argument("--atlas", type=int, default=0, help="also time an N x N atlas of (49) (0: skip)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--scan-every", type=int, default=1, help="atlas: structural scan at every N-th point of a chunk")
+    ap.add_argument("--compare", type=int, default=50, help="atlas: also an MxM atlas, full vs sparse scan (0: skip)")
+    ap.add_argument("--versus", default=None, metavar="REV",
+                    help="serial: this tree's atlas solver vs git revision REV's on the --compare grid")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
 
@@ -269,9 +356,16 @@ def main(argv=None):
                  "per_second_per_worker": len(res) / sec, "digits": _digits(res, reference)})
     report = {"workload": f"policy (49), omega={OMEGA}, E0={E0}, gamma={GAMMA}, k in [0.6, 1.4]", "rows": rows}
     if args.atlas:
-        sec, found = _atlas(args.atlas, args.workers, args.scan_every)
+        sec, cpu, found = _atlas(args.atlas, args.workers, args.scan_every)
         report["atlas"] = {"grid": f"{args.atlas} x {args.atlas}", "workers": args.workers, "seconds": sec,
-                           "fixed_points": found, "scan_every": args.scan_every}
+                           "cpu_seconds": cpu, "fixed_points": found, "scan_every": args.scan_every}
+        if args.compare:
+            m = args.compare
+            full, sparse = (_atlas(m, args.workers, every) for every in (1, 100))
+            report["compare"] = {"grid": f"{m} x {m}", "full_scan": {"seconds": full[0], "fixed_points": full[2]},
+                                 "scan_every_100": {"seconds": sparse[0], "fixed_points": sparse[2]}}
+    if args.versus:
+        report["versus"] = _versus(args.versus, args.compare or 50)
     if args.json:
         json.dump(report, sys.stdout, indent=2)
         print()
@@ -284,7 +378,17 @@ def main(argv=None):
     if args.atlas:
         a = report["atlas"]
         print(f"atlas {a['grid']} of (49) on {a['workers']} workers (scan every {a['scan_every']}): "
-              f"{a['seconds']:.1f} s, {a['fixed_points']} fixed points")
+              f"{a['seconds']:.1f} s wall, {a['cpu_seconds']:.1f} s CPU, {a['fixed_points']} fixed points")
+        if "compare" in report:
+            c = report["compare"]
+            print(f"atlas {c['grid']}: full scan {c['full_scan']['fixed_points']} fixed points "
+                  f"({c['full_scan']['seconds']:.1f} s), scan every 100 {c['scan_every_100']['fixed_points']} "
+                  f"({c['scan_every_100']['seconds']:.1f} s)")
+    if "versus" in report:
+        v = report["versus"]
+        print(f"serial {v['grid']}: this tree {v['fixed_points']} fixed points, {v['ms_per_point']:.2f} ms CPU per "
+              f"grid point; revision {v['revision']} {v['fixed_points_revision']}, {v['ms_per_point_revision']:.2f} ms; "
+              f"lost {v['lost']}, new {v['new']} (matched within 1e-8)")
     return 0
 
 
