@@ -27,6 +27,7 @@ only be an involution if
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -208,11 +209,12 @@ def linear_spring_stance_flow(gamma: sp.Expr = sp.Integer(13)):
 def flight_flow_reduced(model: SlipModel, x0=None, time: sp.Expr = t) -> sp.Matrix:
     """Reduced flight flow (17) on :math:`x = (z, \\theta, \\dot z, \\dot\\theta)` or :math:`(z,\\dot z)`."""
     x0 = list(x0) if x0 is not None else list(model.liftoff)
-    if model.dof == 3:
-        Z, TH, ZD, THD = x0
-        return sp.Matrix([Z + ZD * time - time**2 / 2, TH + THD * time, ZD - time, THD])
-    Z, ZD = x0
-    return sp.Matrix([Z + ZD * time - time**2 / 2, ZD - time])
+    x = list(x0)
+    for ip, iv in model.reduced_pairs:  # positions q0 + qd0 t; gravity on z, whose rate falls
+        x[ip] = x0[ip] + x0[iv] * time
+    izd = model.reduced_pairs[0][1]
+    x[0], x[izd] = x[0] - time**2 / 2, x0[izd] - time
+    return sp.Matrix(x)
 
 
 def _phi_at(phi: sp.Expr, model: SlipModel, x, time) -> sp.Expr:
@@ -375,11 +377,11 @@ def solve_touchdown(model: SlipModel, policy_expr: sp.Expr, x0, *, active_after:
 
 
 def _candidates(model: SlipModel):
-    zs = ["0.9", "0.85", "0.95", "0.8"]
-    zds = ["0.3", "0.6", "0.1", "1.0"]
-    if model.dof == 2:
-        return [(a, b) for a in zs for b in zds]
-    return [(a, th, b, thd) for a in zs for b in zds for th in ("0.05", "-0.1") for thd in ("0.2", "-0.3")]
+    values = {z0: ["0.9", "0.85", "0.95", "0.8"], zd0: ["0.3", "0.6", "0.1", "1.0"],
+              theta0: ("0.05", "-0.1"), thetad0: ("0.2", "-0.3")}
+    order = [s for s in values if s in model.liftoff]  # the grid's nesting: z0, zd0, then the pitch
+    return [tuple(dict(zip(order, p))[s] for s in model.liftoff)
+            for p in itertools.product(*(values[s] for s in order))]
 
 
 def check_flight_involution(model: SlipModel, policy: Policy, *, dps: int = 30, alpha_profile=None,
@@ -580,22 +582,23 @@ def _span(model: SlipModel, cands) -> str:
 def _reorder_to_reduced(model, cand):
     """Liftoff tuple (model.liftoff order) -> reduced order (z, theta, zd, thetad)."""
     d = dict(zip(model.liftoff, cand))
-    return [d[z0], d[theta0], d[zd0], d[thetad0]] if model.dof == 3 else [d[z0], d[zd0]]
+    return [d[s] for s in model.liftoff]  # model.liftoff is in the reduced order
 
 
 def _flow_numeric(model, xs, T):
-    d = dict(zip(model.liftoff, xs))
-    out = {z0: d[z0] + d[zd0] * T - T**2 / 2, zd0: d[zd0] - T}
-    if model.dof == 3:
-        out[theta0] = d[theta0] + d[thetad0] * T
-        out[thetad0] = d[thetad0]
-    return [out[s] for s in model.liftoff]
+    L = model.liftoff
+    d = dict(zip(L, xs))
+    out = dict(d)
+    for ip, iv in model.reduced_pairs:  # positions q0 + qd0 T
+        out[L[ip]] = d[L[ip]] + d[L[iv]] * T
+    out[z0], out[zd0] = out[z0] - T**2 / 2, d[zd0] - T
+    return [out[s] for s in L]
 
 
 def _G_diag(model):
     # G on the liftoff ordering (z0, theta0, zd0, thetad0) / (z0, zd0): z -> z, theta -> -theta,
     # zd -> -zd, thetad -> thetad.
-    return (1, -1, -1, 1) if model.dof == 3 else (1, -1)
+    return model.G_signs
 
 
 # ----------------------------------------------------------------------------- Lemma 3
