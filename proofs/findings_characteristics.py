@@ -71,6 +71,20 @@ def singular_touchdown(d: Derivation) -> tuple[Finding, ...]:
                     "necessary and sufficient."),)
 
 
+def _classification_latex(rows: dict) -> str:
+    """``\\text{globally singular: (44), ...; not: (49) } k \\in \\{...\\}, ...`` from the computed rows."""
+    groups: dict[bool, dict[str, list[str]]] = {True: {}, False: {}}
+    for label, res in rows.items():
+        base, _, param = label.partition(" k=")
+        groups[bool(res.globally_singular)].setdefault(base, []).append(param)
+
+    def part(g):
+        return ",\\ ".join(rf"\text{{{b}}}" + (rf"\ k \in \{{{', '.join(ps)}\}}" if any(ps) else "")
+                           for b, ps in g.items()) or r"\text{none}"
+
+    return r"\text{globally singular: }" + part(groups[True]) + r";\quad \text{not: }" + part(groups[False])
+
+
 @audit("singular_catalogue")
 def singular_catalogue(d: Derivation) -> tuple[Finding, ...]:
     """Section 3.3.1: the printed classification and 'requires zd0' vs the derived classification."""
@@ -78,8 +92,7 @@ def singular_catalogue(d: Derivation) -> tuple[Finding, ...]:
     as_printed = all(res.globally_singular == printed.CATALOGUE_SINGULAR.get(label, False) for label, res in rows.items())
     sing_2d = d.data["singular_2dof"]
     needs_zd0 = bool(sing_2d) and all(rows[lab].sensing["velocity_sensing"] for lab in sing_2d)
-    return (Finding("Section 3.3.1", printed.TEX_331,
-                    r"\text{(44)-(47): singular; (49): not for any } k \text{ with } \omega \ne 0;\ (52)\ \text{singular};\ (53)\ \text{not}",
+    return (Finding("Section 3.3.1", printed.TEX_331, _classification_latex(rows),
                     finding_verdict(needs_zd0 and d.proved and as_printed),
                     "All globally singular catalogue policies either use zd0 explicitly ((45), via z_A) or need apex "
                     "detection ((44), (46), (47): active after t_A = zd0); (52) uses thetad0."),)

@@ -118,3 +118,15 @@ def test_verdicts_follow_the_computation(monkeypatch):
     monkeypatch.setattr(ch, "characteristic_invariants", lambda dof: {**real(dof), "z_A": z0 + zd0**2})
     d = ch.derive_characteristics()
     assert fc.characteristics(d)[0].verdict == "discrepancy" and not d.proved
+
+
+def test_catalogue_finding_text_is_computed_from_the_classification():
+    """The derived side of the Section 3.3.1 finding lists what classify_singular found, not a typed label."""
+    from types import SimpleNamespace as NS
+
+    text = fc._classification_latex({"(44)": NS(globally_singular=True), "(49) k=1": NS(globally_singular=False),
+                                     "(49) k=2": NS(globally_singular=True)})
+    assert text.index("(44)") < text.index("not") and r"k \in \{2\}" in text and r"k \in \{1\}" in text
+    f = findings("singular_catalogue")[0]
+    rows = get("singular_catalogue").result
+    assert f.derived == fc._classification_latex(rows) and "(52)" in f.derived.split("not")[0]
