@@ -13,7 +13,7 @@ from __future__ import annotations
 import sympy as sp
 
 from symfactor.symbolic.flight_map import liftoff_symbols, t_TD
-from symfactor.symbolic.models import t, theta0, thetad0, z, z0, zd, zd0
+from symfactor.symbolic.models import slip_of_dof, t, theta0, thetad0, z, z0, zd, zd0
 
 __all__ = [
     "eq30", "eq31", "TEX_30", "TEX_30_2DOF", "TEX_31", "TEX_33", "RELATION_SIGN", "tex_relation",
@@ -32,9 +32,9 @@ def eq30(dof: int) -> sp.Expr:
     (the first partial is with respect to ``z0``: the overdot is lost)."""
     X = liftoff_symbols(dof)
     T = t_TD(*X)
-    out = 1 - sp.Derivative(T, z0) + zd0 * sp.Derivative(T, z0)
-    if dof == 3:
-        out += thetad0 * sp.Derivative(T, theta0)
+    out = 1 - sp.Derivative(T, z0)
+    for ip, iv in slip_of_dof(dof).reduced_pairs:  # + qd0 d_{q0} t_TD for each position q
+        out += X[iv] * sp.Derivative(T, X[ip])
     return out
 
 
@@ -43,9 +43,10 @@ def eq31(gd) -> tuple[sp.Expr, sp.Expr]:
     :class:`~symfactor.symbolic.flight_map.GeneralDeterminant` ``gd`` (first partial w.r.t. ``z0``)."""
     S = sp.sin(gd.phi)
     p = gd.partial
-    inner = p(z0) - zd0 * p(z0)
-    if gd.dof == 3:
-        inner -= thetad0 * p(theta0)
+    X = liftoff_symbols(gd.dof)
+    inner = p(z0)
+    for ip, iv in slip_of_dof(gd.dof).reduced_pairs:  # - qd0 d_{q0} phi for each position q
+        inner -= X[iv] * p(X[ip])
     return S * inner + t - zd0, S * p(t) - t + zd0
 
 
