@@ -12,10 +12,9 @@ With lengths in units of ``l0`` (``z = Z / l0``), time in units of ``T = sqrt(l0
           \\qquad \\gamma = k l_0 / (m g), \\qquad E_0 = E / (m g l_0),
 
 which is the model's Lagrangian ``(yd^2 + zd^2)/2 - z - gamma/2 (zeta - 1)^2`` with gravity's
-zero at the ground (derived here; the transcript of Sec. 2.4.1 prints the length, time and speed
-scalings with ``l0 = zeta_0``, ``E0 = E~ / (m~ g~ zeta~_0)`` in Sec. 3.3.2 and ``I = I~ / (m zeta_0^2)``,
-but garbles ``z`` and ``thetadot``: ``z = zeta / cos(psi)`` for ``z~ / zeta~_0`` and ``sqrt(zeta /
-zeta_0)`` for ``sqrt(zeta~_0 / g~)``).  An apex state (height ``H``, forward speed ``V``, vertical
+zero at the ground (derived here, with ``l0 = zeta_0``, ``E0 = E~ / (m~ g~ zeta~_0)`` and
+``I = I~ / (m zeta_0^2)``; how this compares with the scalings of Sec. 2.4.1 is the audit's,
+:mod:`symfactor.proofs.findings_model`).  An apex state (height ``H``, forward speed ``V``, vertical
 speed 0, leg unloaded) has ``E0 = H / l0 + V^2 / (2 g l0)``.
 
 Every value is an exact SymPy number (user strings through the whitelist parser), so the
