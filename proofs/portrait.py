@@ -170,7 +170,7 @@ def model_portrait(model, *, section: str | None = None, dps: int = 20, per_axis
         raise InvalidParameter("--model", model.name, f"a return map that can be iterated: P of section {sec.name!r} "
                                f"failed at the first stride from every start ({orbits[0]['status']})")
     names = sec.coordinate_names
-    pairs = [(0, 1)] if len(names) == 2 else list(itertools.combinations(range(len(names)), 2))[:MAX_PANELS]
+    pairs = list(itertools.combinations(range(len(names)), 2))[:MAX_PANELS]  # [(0, 1)] for a 2-D section
     params = {k: str(v) for k, v in model.values.items()}
     caption = (f"{model.name}: return map P on section {sec.name!r} ({', '.join(names)}), "
                f"{strides} strides of {len(orbits)} orbits ({len(starts) - near * len(fps)} from a grid over the scan "
