@@ -5,7 +5,7 @@ A *model branch* is an ``if``/``elif``/``while``/conditional expression/comprehe
 
 * mentions the model's degrees of freedom (``dof``);
 * compares a name with a built-in model's name (``"slip2d"``, ``"slip3d"``, ``"lls"``,
-  ``"oscillator"``);
+  ``"oscillator"``), also as membership in a literal tuple/list/set of them;
 * compares a length/dimension-like value (``n``, ``self.n``, ``dim``, ``N``, ``len(...)``, ``x.shape[k]``) for
   equality with a literal state size (2, 3, 4, 6);
 * compares one of the model's shape data (``section_dim``, ``state_dim``, ``symmetric_family``,
@@ -79,7 +79,9 @@ def _mentions_model(test: ast.AST) -> bool:
             return True
         if isinstance(node, ast.Compare):
             parts = [node.left, *node.comparators]
-            if any(isinstance(p, ast.Constant) and p.value in MODEL_NAMES for p in parts):
+            consts = [e for p in parts for e in ((p,) if isinstance(p, ast.Constant) else
+                                                    p.elts if isinstance(p, (ast.Tuple, ast.List, ast.Set)) else ())]
+            if any(isinstance(e, ast.Constant) and e.value in MODEL_NAMES for e in consts):  # == "slip3d", in ("slip2d", ...)
                 return True
             numbers = [p for p in parts if _is_number(p)]
             if numbers and any(_names(p) & SHAPE_NAMES for p in parts if not _is_number(p)):

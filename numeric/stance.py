@@ -40,6 +40,7 @@ event-time correction is
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -227,8 +228,14 @@ def _var_tape(model: SlipModel, comp: _Compiled):
 
 def default_t_max(model: SlipModel) -> float:
     """Ten linear-spring periods ``2 pi / sqrt(k)``, ``k = d^2 V/dz^2`` at ``y = 0, z = 1`` (100 if k <= 0)."""
-    subs = {s: 0 for s in model.state if s != z}
-    k = sp.diff(model.V, z, 2).subs(subs).subs(z, 1)
+    return _t_max_of(model.V, tuple(model.state))
+
+
+@functools.cache
+def _t_max_of(V: sp.Expr, state: tuple) -> float:
+    """:func:`default_t_max` for the potential ``V`` in the coordinates ``state`` (derived once per run)."""
+    subs = {s: 0 for s in state if s != z}
+    k = sp.diff(V, z, 2).subs(subs).subs(z, 1)
     try:
         kf = float(sp.N(k, 20))
     except (TypeError, ValueError):

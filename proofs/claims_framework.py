@@ -27,6 +27,7 @@ theorem, cross-checked against central finite differences at doubled precision.
 
 from __future__ import annotations
 
+import functools
 import random
 from dataclasses import dataclass
 
@@ -44,6 +45,16 @@ __all__ = ["ThresholdOscillator", "toy", "check_reversibility", "check_lemma2", 
 
 
 # ============================================================================ the toy system
+@functools.cache
+def _engine(k: str, damping: str, shear: str, c0: str, c1: str, dps: int):
+    """The threshold oscillator's HybridMap, built once per parameters and precision (a pure construction)."""
+    from symfactor.numeric.hybrid_map import HybridMap
+    from symfactor.symbolic.models.oscillator import threshold_oscillator
+
+    model = threshold_oscillator(k=k, damping=damping, shear=shear, c0=c0, c1=c1)
+    return HybridMap(model, dps=dps)
+
+
 @dataclass(frozen=True)
 class ThresholdOscillator:
     """A two-dimensional hybrid system of our own (not a SLIP) for the Section-2 theorems.
@@ -153,11 +164,7 @@ class ThresholdOscillator:
     def engine(self):
         """The general engine on this system: :func:`symfactor.symbolic.models.oscillator.threshold_oscillator`
         through :class:`symfactor.numeric.hybrid_map.HybridMap` (Taylor flow, rigorous first root), at ``mp.dps``."""
-        from symfactor.numeric.hybrid_map import HybridMap
-        from symfactor.symbolic.models.oscillator import threshold_oscillator
-
-        model = threshold_oscillator(k=self.k, damping=self.damping, shear=self.shear, c0=self.c0, c1=self.c1)
-        return HybridMap(model, dps=max(mpmath.mp.dps, 10))
+        return _engine(self.k, self.damping, self.shear, self.c0, self.c1, max(mpmath.mp.dps, 10))
 
     def S(self, x0):
         """``S = G o F`` by the general engine."""

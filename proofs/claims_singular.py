@@ -8,6 +8,7 @@ from __future__ import annotations
 import mpmath
 import sympy as sp
 
+from symfactor.symbolic.zero import is_zero
 from symfactor.symbolic.models import t, z0, zd0
 from symfactor.symbolic.policy import (apex_clock, body_constant, constant_angle, leg_retraction, raibert, rhex,
                                        rhex_family)
@@ -198,11 +199,11 @@ def _eq44(ctx):
     c_touch = sp.simplify(sp.cos(2 * sp.pi - beta))
     derived = [sp.simplify(r.subs(c, c_touch)) for r in roots]
     printed = [zd0 - sp.sqrt(zd0**2 + 2 * (z0 - sp.sin(beta))), zd0 + sp.sqrt(zd0**2 + 2 * (z0 - sp.sin(beta)))]
-    same = all(any(sp.simplify(p - d) == 0 for d in derived) for p in printed)
+    same = all(any(is_zero(p - d) for d in derived) for p in printed)
     # the horizontal reading: phi = 2 pi - (pi/2 - beta) gives touchdown height sin(beta)
     c_h = sp.simplify(sp.cos(2 * sp.pi - (sp.pi / 2 - beta)))
     hor = [sp.simplify(r.subs(c, c_h)) for r in roots]
-    same_h = all(any(sp.simplify(p - d) == 0 for d in hor) for p in printed)
+    same_h = all(any(is_zero(p - d) for d in hor) for p in printed)
     b = mpmath.mpf("1.0562")
     note = ("Solving z0 + ż0 t − t²/2 = cos φ with (44) φ = 2π − β (β from the vertical, as (19) measures φ) gives the "
             f"touchdown height cos β and the interval {sp.sstr(derived)}; the printed interval uses sin β "

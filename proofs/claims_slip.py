@@ -5,6 +5,8 @@ P2-violating negative control.
 
 from __future__ import annotations
 
+import functools
+
 import mpmath
 import sympy as sp
 
@@ -20,6 +22,7 @@ __all__ = ["check_R1_involution", "r1_fixed_point_from_midstance", "stance_symme
 
 
 # ------------------------------------------------------------------------------ models used
+@functools.cache
 def other_p2_model():
     """A second P2/P3 potential (not the radial spring): ``V = gamma/2 (zeta-1)^2 (1 + 3 psi^2)``."""
     return slip2d(potential="gamma/2*(zeta-1)**2*(1 + 3*psi**2)", name="slip2d-psi2")

@@ -31,6 +31,7 @@ from .derivation import Derivation, Equation, identity_holds, register
 from .flight_map import display, general_determinant, liftoff_symbols, policy_expression, reduced_flow
 from .latex import latex_of
 from .models import SlipModel, slip2d, slip3d, t, theta0, thetad0, z0, zd0
+from .zero import simplify_residual
 from .policy import (Policy, apex_clock, body_constant, constant_angle, leg_retraction, raibert, rhex,
                      rhex_family)
 
@@ -337,7 +338,7 @@ def classify_singular(model: SlipModel, policy: Policy, *, dps: int = 30) -> Sin
     """
     expr = policy_expression(model, policy)
     op = pde_operator(model.dof)
-    residual = sp.simplify(op(expr))
+    residual = simplify_residual(op(expr))  # 0 by expand/cancel when they suffice, else simplify
     sensing = _sensing(model, policy, expr)
     if residual == 0:
         return SingularResult(True, sp.Integer(0), None,

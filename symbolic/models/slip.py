@@ -25,6 +25,7 @@ import sympy as sp
 
 from ..errors import InvalidModel, InvalidParameter
 from ..expressions import exact_number, parse_expression, safe_sympify
+from ..zero import is_zero
 
 __all__ = [
     "t", "y", "z", "theta", "yd", "zd", "thetad",
@@ -78,7 +79,7 @@ def _is_zero(expr: sp.Expr, symbols, ranges, *, seed: int = 2004, points: int = 
         val = sp.N(expr.subs(subs), 30)
         if not val.is_number or abs(complex(val)) > 1e-20:
             return False
-    return sp.simplify(expr) == 0
+    return is_zero(expr)
 
 
 #: Sanity bounds of the dimensionless model constants (inclusive), chosen so that every numeric
@@ -213,7 +214,7 @@ class SlipModel:
     def validate(self) -> None:
         """Check P1-P3 (Section 2.4.1); raise :class:`InvalidModel` naming the failed one."""
         Vr1 = self._bind(self.V_r).subs(zeta, 1)
-        if sp.simplify(Vr1) != 0:
+        if not is_zero(Vr1):
             raise InvalidModel("P3", f"V_r(1) = {sp.simplify(Vr1)} != 0 for V_r = {self.V_r}")
         V = self.V
         if self.dof == 2 and theta in V.free_symbols:
