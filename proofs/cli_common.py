@@ -137,11 +137,11 @@ def _cli_E0(args):
     import sympy as sp
 
     from symfactor.symbolic.expressions import exact_number
-    from symfactor.symbolic.models import DEFAULT_2D
 
     text = getattr(args, "E0", None)
     if text is None:
-        return DEFAULT_2D["E0"] if getattr(args, "model", "slip2d") in ("slip2d", "slip3d") else sp.Symbol("E0", real=True)
+        # the built-in model's default E0, else a symbol
+        return BUILTIN_DEFAULTS.get(getattr(args, "model", "slip2d"), {}).get("E0", sp.Symbol("E0", real=True))
     try:
         return exact_number(text, "--E0")
     except SymfactorError:
