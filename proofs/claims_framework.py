@@ -38,6 +38,7 @@ from symfactor.symbolic.derivation import identity_holds
 from symfactor.symbolic.errors import InvalidParameter, NoConvergence, NoTouchdown
 
 from .registry import ClaimResult, claim, nstr
+from .verdict import Verdict
 
 __all__ = ["ThresholdOscillator", "toy", "check_reversibility", "check_lemma2", "check_lemma1",
            "check_theorem2", "check_involution_det", "check_theorem4", "check_lemma3",
@@ -277,9 +278,9 @@ def check_reversibility(system: ThresholdOscillator) -> ClaimResult:
             f"(7): D_x G f + f(Gx) = {sp.sstr(list(res7))} (simplify and 8 rational points); "
             f"(8): max |G f^t(x) - f^-t(G x)| = {mpmath.nstr(worst, 3)} over 6 points x 2 times.")
     if ok7 and ok8:
-        return ClaimResult("proved", "D_xG·f = −f∘G ⟺ G∘f^t = f^−t∘G", "both hold; (7) residual 0",
+        return ClaimResult(Verdict.PROVED, "D_xG·f = −f∘G ⟺ G∘f^t = f^−t∘G", "both hold; (7) residual 0",
                            mpmath.nstr(worst, 3), nstr(_tol()), note)
-    return ClaimResult("refuted", "D_xG·f = −f∘G ⟺ G∘f^t = f^−t∘G",
+    return ClaimResult(Verdict.REFUTED, "D_xG·f = −f∘G ⟺ G∘f^t = f^−t∘G",
                        f"(7) residual {sp.sstr(list(res7))}; (8) defect {mpmath.nstr(worst, 6)}",
                        mpmath.nstr(worst, 6), nstr(_tol()),
                        note + " The equivalence (7)⟺(8) is seen in that both fail together.")
@@ -315,11 +316,11 @@ def check_lemma2(system: ThresholdOscillator) -> ClaimResult:
              "Damped field: no closed-form residual; numeric only. ") +
             f"Numeric max |h(S(x0), t(x0))| over 5 points near the fixed-point family = {mpmath.nstr(worst, 3)}.")
     if worst < _tol() and (sym is None or sym == 0):
-        return ClaimResult("proved" if sym is not None else "confirmed", "h(G∘f^t(x0), t(x0)) = 0 ∀ x0",
+        return ClaimResult(Verdict.PROVED if sym is not None else Verdict.CONFIRMED, "h(G∘f^t(x0), t(x0)) = 0 ∀ x0",
                            "0" if sym is not None else mpmath.nstr(worst, 3), mpmath.nstr(worst, 3),
                            nstr(_tol()), note)
     x, t1 = at
-    return ClaimResult("refuted", "h(G∘f^t(x0), t(x0)) = 0 ∀ x0",
+    return ClaimResult(Verdict.REFUTED, "h(G∘f^t(x0), t(x0)) = 0 ∀ x0",
                        f"counterexample x0 = {nstr(x, 12)}, t = {nstr(t1, 12)}: residual {nstr(worst, 12)}",
                        mpmath.nstr(worst, 6), nstr(_tol()), note)
 
@@ -334,12 +335,12 @@ def check_lemma1(system: ThresholdOscillator) -> ClaimResult:
     note = (f"threshold oscillator k = {system.k}, a = {system.shear}, c = {system.damping}: max |t(S(x0)) − t(x0)| = {mpmath.nstr(dt, 3)}, "
             f"max |S(S(x0)) − x0| = {mpmath.nstr(dss, 3)} over 5 points near the fixed-point family.")
     if dt < _tol() and dss < _tol():
-        return ClaimResult("confirmed", "t∘S = t ⇒ S∘S = id", f"|t∘S − t| ≤ {mpmath.nstr(dt, 3)}, |S∘S − id| ≤ {mpmath.nstr(dss, 3)}",
+        return ClaimResult(Verdict.CONFIRMED, "t∘S = t ⇒ S∘S = id", f"|t∘S − t| ≤ {mpmath.nstr(dt, 3)}, |S∘S − id| ≤ {mpmath.nstr(dss, 3)}",
                            mpmath.nstr(dss, 3), nstr(_tol()), note)
     if dt >= _tol() and dss >= _tol():
-        return ClaimResult("refuted", "S∘S = id", f"|S∘S − id| = {mpmath.nstr(dss, 6)} (t∘S ≠ t as well)",
+        return ClaimResult(Verdict.REFUTED, "S∘S = id", f"|S∘S − id| = {mpmath.nstr(dss, 6)} (t∘S ≠ t as well)",
                            mpmath.nstr(dss, 6), nstr(_tol()), note + " The hypothesis t∘S = t fails and so does the conclusion.")
-    return ClaimResult("refuted", "t∘S = t ⇒ S∘S = id", f"|t∘S − t| = {mpmath.nstr(dt, 6)}, |S∘S − id| = {mpmath.nstr(dss, 6)}",
+    return ClaimResult(Verdict.REFUTED, "t∘S = t ⇒ S∘S = id", f"|t∘S − t| = {mpmath.nstr(dt, 6)}, |S∘S − id| = {mpmath.nstr(dss, 6)}",
                        mpmath.nstr(dss, 6), nstr(_tol()), note + " Hypothesis and conclusion disagree: the lemma is contradicted.")
 
 
@@ -356,7 +357,7 @@ def check_theorem2(system: ThresholdOscillator) -> ClaimResult:
         worst = max(worst, abs(a[0] - b[0]), abs(a[1] - b[1]))
     note = (f"threshold oscillator k = {system.k}: fixed point x̄ = {nstr(x, 12)} (residual {mpmath.nstr(res, 3)}), "
             f"t(x̄) = {nstr(t1, 12)}; max |G f^s(x̄) − f^(t−s)(x̄)| over 11 times s ∈ [0, t] = {mpmath.nstr(worst, 3)}.")
-    verdict = "confirmed" if worst < _tol() else "refuted"
+    verdict = Verdict.CONFIRMED if worst < _tol() else Verdict.REFUTED
     return ClaimResult(verdict, "G∘f^s(x̄) = f^(t̄−s)(x̄), s ∈ [0, t̄]", f"max defect {mpmath.nstr(worst, 6)}",
                        mpmath.nstr(worst, 3), nstr(_tol()), note)
 
@@ -389,8 +390,8 @@ def check_involution_det(system: ThresholdOscillator) -> ClaimResult:
             f"|DS(x̄)·DS(x̄) − 1| = {mpmath.nstr(sq, 3)} (eq. (10)); det DS(x̄) = {nstr(d, 15)}.")
     dev = abs(d**2 - 1)
     if dev < _tol(8) and sq < _tol(8):
-        return ClaimResult("confirmed", "det² D_xS(x̄) = 1", f"det = {nstr(d)}", mpmath.nstr(dev, 3), nstr(_tol(8)), note)
-    return ClaimResult("refuted", "det² D_xS(x̄) = 1", f"det = {nstr(d)}", mpmath.nstr(dev, 6), nstr(_tol(8)),
+        return ClaimResult(Verdict.CONFIRMED, "det² D_xS(x̄) = 1", f"det = {nstr(d)}", mpmath.nstr(dev, 3), nstr(_tol(8)), note)
+    return ClaimResult(Verdict.REFUTED, "det² D_xS(x̄) = 1", f"det = {nstr(d)}", mpmath.nstr(dev, 6), nstr(_tol(8)),
                        note + " S is not an involution here, and det² ≠ 1.")
 
 
@@ -405,8 +406,8 @@ def check_theorem4(system: ThresholdOscillator) -> ClaimResult:
             f"fixed point x̄ = {nstr(x, 12)} (|S(x̄) − x̄| = {mpmath.nstr(res, 3)}); det DS(x̄) = {nstr(d, 20)}; "
             f"eigenvalues {', '.join(nstr(e, 10) for e in eig)}.")
     if dev < _tol(8):
-        return ClaimResult("confirmed", "|det D_xS(x̄)| = 1", nstr(abs(d)), mpmath.nstr(dev, 3), nstr(_tol(8)), note)
-    return ClaimResult("refuted", "|det D_xS(x̄)| = 1", nstr(abs(d)), mpmath.nstr(dev, 6), nstr(_tol(8)),
+        return ClaimResult(Verdict.CONFIRMED, "|det D_xS(x̄)| = 1", nstr(abs(d)), mpmath.nstr(dev, 3), nstr(_tol(8)), note)
+    return ClaimResult(Verdict.REFUTED, "|det D_xS(x̄)| = 1", nstr(abs(d)), mpmath.nstr(dev, 6), nstr(_tol(8)),
                        note + " A hypothesis of Theorem 4 is broken in this system, and the conclusion fails.")
 
 
@@ -422,7 +423,7 @@ def check_lemma3(system: ThresholdOscillator) -> ClaimResult:
     note = (f"threshold oscillator k = {system.k}: max |S∘S − id| = {mpmath.nstr(worst_s, 3)}, "
             f"max |S'∘S' − id| = {mpmath.nstr(worst_sp, 3)} (S' = F∘G at G-images of 5 points).")
     ok = worst_s < _tol() and worst_sp < _tol()
-    return ClaimResult("confirmed" if ok else "refuted", "S∘S = id ⇒ S'∘S' = id",
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "S∘S = id ⇒ S'∘S' = id",
                        f"|S'∘S' − id| ≤ {mpmath.nstr(worst_sp, 3)}", mpmath.nstr(worst_sp, 3), nstr(_tol()), note)
 
 
@@ -450,7 +451,7 @@ def check_liouville_flow(system: ThresholdOscillator) -> ClaimResult:
     if route > _tol():
         raise NoConvergence("det Φ(t) vs exp(t tr A)", route, _tol(), 1, "the matrix exponential is inaccurate")
     ok = flow_ok and thr_ok
-    return ClaimResult("confirmed" if ok else "refuted", "det D f^t = 1; det DF ≠ 1 for state-dependent thresholds",
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "det D f^t = 1; det DF ≠ 1 for state-dependent thresholds",
                        f"|det Φ − 1| ≤ {mpmath.nstr(worst_phi, 3)}; det DF = {nstr(dF, 12)}",
                        mpmath.nstr(worst_phi, 3), nstr(_tol()), note)
 
@@ -463,101 +464,101 @@ _DAMPED = dict(k="1", damping="0.2")
 
 
 @claim("def2.eq7-8.toy", "Definition 2, eqs. (7)-(8)",
-       "G is a time-reversal symmetry: D_xG·f = −f∘G, equivalently G∘f^t = f^−t∘G (own hybrid system)", "symbolic", expect="proved")
+       "G is a time-reversal symmetry: D_xG·f = −f∘G, equivalently G∘f^t = f^−t∘G (own hybrid system)", "symbolic", expect=Verdict.PROVED)
 def _def2_toy(ctx):
     return check_reversibility(toy(**_GOOD))
 
 
 @claim("def2.eq7-8.toy-sheared", "Definition 2, eqs. (7)-(8) — negative control",
        "a sheared Hamiltonian field is not reversible under G = diag(1,−1): (7) and (8) both fail", "counterexample",
-       expect="refuted")
+       expect=Verdict.REFUTED)
 def _def2_toy_bad(ctx):  # noqa: D401 - the sheared (Hamiltonian, non-reversible) field
     return check_reversibility(toy(**_BAD_FIELD))
 
 
 @claim("thm1.liouville", "Theorem 1, eqs. (5)-(6); Definition 1; Sec. 2.2",
-       "Hamiltonian flows preserve volume at fixed time; a state-dependent threshold breaks it", "numeric", expect="confirmed")
+       "Hamiltonian flows preserve volume at fixed time; a state-dependent threshold breaks it", "numeric", expect=Verdict.CONFIRMED)
 def _thm1(ctx):
     return check_liouville_flow(toy(**_GOOD))
 
 
 @claim("thm1.liouville.toy-damped", "Theorem 1, eqs. (5)-(6) — negative control (Hamiltonian structure broken)",
-       "a damped (non-Hamiltonian) flow does not preserve volume: det Φ(t) ≠ 1", "counterexample", expect="refuted")
+       "a damped (non-Hamiltonian) flow does not preserve volume: det Φ(t) ≠ 1", "counterexample", expect=Verdict.REFUTED)
 def _thm1_bad(ctx):
     return check_liouville_flow(toy(**_DAMPED))
 
 
 @claim("thm2.symmetric-orbit.toy", "Theorem 2; Definition 3",
-       "a fixed point of S = G∘F lies on a symmetric (G-invariant) orbit (own hybrid system)", "numeric", expect="confirmed")
+       "a fixed point of S = G∘F lies on a symmetric (G-invariant) orbit (own hybrid system)", "numeric", expect=Verdict.CONFIRMED)
 def _thm2(ctx):
     return check_theorem2(toy(**_GOOD))
 
 
 @claim("thm3.involution-det.symbolic", "Theorem 3, eqs. (9)-(10)",
-       "an involution has det D_xG = ±1 at its fixed points (nonlinear involution (x, x² − y))", "symbolic", expect="proved")
+       "an involution has det D_xG = ±1 at its fixed points (nonlinear involution (x, x² − y))", "symbolic", expect=Verdict.PROVED)
 def _thm3_sym(ctx):
     ok, det_fix, sq = nonlinear_involution_det()
     note = ("G(x, y) = (x, x² − y): G∘G = id and eq. (9) DG(G(x))·DG(x) = 1 proved (simplify + rational points); "
             f"on the fixed set y = x²/2, det DG = {sp.sstr(det_fix)}, det² = {sp.sstr(sq)}.")
-    return ClaimResult("proved" if ok and sq == 1 else "refuted", "det² D_xG(x̄) = 1", f"det = {sp.sstr(det_fix)}",
+    return ClaimResult(Verdict.PROVED if ok and sq == 1 else Verdict.REFUTED, "det² D_xG(x̄) = 1", f"det = {sp.sstr(det_fix)}",
                        None, None, note)
 
 
 @claim("thm3.involution-det.toy", "Theorem 3, eqs. (9)-(10)",
-       "det² D_xS(x̄) = 1 at a fixed point of the involution S = G∘F (own hybrid system)", "numeric", expect="confirmed")
+       "det² D_xS(x̄) = 1 at a fixed point of the involution S = G∘F (own hybrid system)", "numeric", expect=Verdict.CONFIRMED)
 def _thm3_toy(ctx):
     return check_involution_det(toy(**_GOOD))
 
 
-@claim("lemma1.toy", "Lemma 1, eq. (11)", "if t∘S = t then S = G∘F is an involution (own hybrid system)", "numeric", expect="confirmed")
+@claim("lemma1.toy", "Lemma 1, eq. (11)", "if t∘S = t then S = G∘F is an involution (own hybrid system)", "numeric", expect=Verdict.CONFIRMED)
 def _lemma1(ctx):
     return check_lemma1(toy(**_GOOD))
 
 
 @claim("lemma2.toy", "Lemma 2, eq. (12)",
-       "h(G∘f^t(x0), t(x0)) = 0 for the threshold h_1 = q(t) + q0 − c(t) (own hybrid system)", "symbolic", expect="proved")
+       "h(G∘f^t(x0), t(x0)) = 0 for the threshold h_1 = q(t) + q0 − c(t) (own hybrid system)", "symbolic", expect=Verdict.PROVED)
 def _lemma2(ctx):
     return check_lemma2(toy(**_GOOD))
 
 
 @claim("lemma2.toy-k", "Lemma 2, eq. (12) — negative control",
        "a threshold gain k ≠ 1 breaks the Lemma-2 condition (counterexample point)", "counterexample",
-       expect="refuted")
+       expect=Verdict.REFUTED)
 def _lemma2_bad(ctx):
     return check_lemma2(toy(**_BAD_K))
 
 
 @claim("lemma1.toy-k", "Lemma 1, eq. (11) — negative control",
-       "with k ≠ 1, t∘S ≠ t and S is not an involution", "counterexample", expect="refuted")
+       "with k ≠ 1, t∘S ≠ t and S is not an involution", "counterexample", expect=Verdict.REFUTED)
 def _lemma1_bad(ctx):
     return check_lemma1(toy(**_BAD_K))
 
 
 @claim("thm4.point-liouville.toy", "Theorem 4",
-       "|det D_xS(x̄)| = 1 at a fixed point of S = G∘F when t is S-invariant (own hybrid system)", "numeric", expect="confirmed")
+       "|det D_xS(x̄)| = 1 at a fixed point of S = G∘F when t is S-invariant (own hybrid system)", "numeric", expect=Verdict.CONFIRMED)
 def _thm4(ctx):
     return check_theorem4(toy(**_GOOD))
 
 
 @claim("thm4.point-liouville.toy-k", "Theorem 4 — negative control (Lemma 2 broken)",
-       "threshold gain k ≠ 1: |det D_xS(x̄)| ≠ 1 at the fixed point", "counterexample", expect="refuted")
+       "threshold gain k ≠ 1: |det D_xS(x̄)| ≠ 1 at the fixed point", "counterexample", expect=Verdict.REFUTED)
 def _thm4_bad_k(ctx):
     return check_theorem4(toy(**_BAD_K))
 
 
 @claim("lemma1.toy-sheared", "Lemma 1, eq. (11) — negative control (eq. (7) broken)",
        "non-reversible (sheared, still Hamiltonian) field: t∘S ≠ t and S = G∘F is no involution", "counterexample",
-       expect="refuted")
+       expect=Verdict.REFUTED)
 def _lemma1_bad_field(ctx):
     return check_lemma1(toy(**_BAD_FIELD))
 
 
 @claim("thm3.involution-det.toy-k", "Theorem 3, eq. (10) — negative control",
-       "S = G∘F with k ≠ 1 is not an involution: det² D_xS(x̄) ≠ 1", "counterexample", expect="refuted")
+       "S = G∘F with k ≠ 1 is not an involution: det² D_xS(x̄) ≠ 1", "counterexample", expect=Verdict.REFUTED)
 def _thm3_bad(ctx):
     return check_involution_det(toy(**_BAD_K))
 
 
-@claim("lemma3.toy", "Lemma 3", "S = G∘F an involution ⇒ S' = F∘G an involution (own hybrid system)", "numeric", expect="confirmed")
+@claim("lemma3.toy", "Lemma 3", "S = G∘F an involution ⇒ S' = F∘G an involution (own hybrid system)", "numeric", expect=Verdict.CONFIRMED)
 def _lemma3(ctx):
     return check_lemma3(toy(**_GOOD))

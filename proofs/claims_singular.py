@@ -15,6 +15,7 @@ from symfactor.symbolic.policy import (apex_clock, body_constant, constant_angle
 
 from .claims_shared import from_derivation, model2, model3, tol
 from .registry import ClaimResult, claim, nstr
+from .verdict import Verdict
 
 __all__ = ["classify", "deadbeat_policies", "check_det_identically_zero", "zd0_free_only_if_constant"]
 
@@ -65,18 +66,18 @@ _X_POINTS = [(mpmath.mpf(a), mpmath.mpf(b)) for a, b in (("0.9", "-0.3"), ("0.95
 
 
 @claim("eq40.pde", "eq. (40), Sec. 3.2.3",
-       "det D_xF2 ≡ 0 ⟺ ∂_tφ + ∂_{ż0}φ − ż0∂_{z0}φ − θ̇0∂_{θ0}φ = 0 (printed ∂_{z0}: lost overdot)", "symbolic", expect="discrepancy")
+       "det D_xF2 ≡ 0 ⟺ ∂_tφ + ∂_{ż0}φ − ż0∂_{z0}φ − θ̇0∂_{θ0}φ = 0 (printed ∂_{z0}: lost overdot)", "symbolic", expect=Verdict.DISCREPANCY)
 def _eq40(ctx):
     return from_derivation("singular_pde")
 
 
 @claim("eq41-42.invariants", "eqs. (41)–(42)",
-       "the characteristics give the apex coordinates t − t_A, z_A = z0 + ż0²/2, θ_A = θ0 + θ̇0ż0, θ̇_A (t_A = ż0)", "symbolic", expect="proved")
+       "the characteristics give the apex coordinates t − t_A, z_A = z0 + ż0²/2, θ_A = θ0 + θ̇0ż0, θ̇_A (t_A = ż0)", "symbolic", expect=Verdict.PROVED)
 def _eq41(ctx):
     return from_derivation("characteristics")
 
 
-@claim("eq43.touchdown-time", "eq. (43)", "a globally singular policy has t_TD = t_A + τ(z_A, θ_A, θ̇_A)", "symbolic", expect="proved")
+@claim("eq43.touchdown-time", "eq. (43)", "a globally singular policy has t_TD = t_A + τ(z_A, θ_A, θ̇_A)", "symbolic", expect=Verdict.PROVED)
 def _eq43(ctx):
     return from_derivation("singular_touchdown")
 
@@ -97,7 +98,7 @@ def _catalogue():
 
 
 @claim("sec3.3.1.classification", "Sec. 3.3.1–3.4; eqs. (44)–(47), (49), (52), (53)",
-       "(44)–(47) and (52) are globally singular (det D_xF2 ≡ 0); (49) and (53) are not", "symbolic", expect="proved")
+       "(44)–(47) and (52) are globally singular (det D_xF2 ≡ 0); (49) and (53) are not", "symbolic", expect=Verdict.PROVED)
 def _classification(ctx):
     lines, ok = [], True
     for lab, m, pol in _catalogue():
@@ -106,7 +107,7 @@ def _classification(ctx):
         ok &= good
         detail = "residual Lφ ≡ 0" if r.globally_singular else f"Lφ = {sp.sstr(r.residual)[:80]}; counterexample {r.counterexample}"
         lines.append(f"{lab}: {'singular' if r.globally_singular else 'not singular'} ({detail})")
-    return ClaimResult("proved" if ok else "refuted", "(44)–(47), (52) singular; (49), (53) not",
+    return ClaimResult(Verdict.PROVED if ok else Verdict.REFUTED, "(44)–(47), (52) singular; (49), (53) not",
                        "as stated" if ok else "differs (see note)", None, None,
                        "classify_singular (PDE (40) applied to φ, simplified; counterexample point when non-zero): "
                        + "; ".join(lines) + ".")
@@ -143,7 +144,7 @@ def zd0_free_only_if_constant():
 
 
 @claim("sec3.3.1.velocity-sensing", "Sec. 3.3.1; Sec. 1.3 contribution 2(a)",
-       "every globally singular 2DoF policy needs vertical-velocity sensing (through t_A = ż0 or z_A), unless φ is constant", "symbolic", expect="proved")
+       "every globally singular 2DoF policy needs vertical-velocity sensing (through t_A = ż0 or z_A), unless φ is constant", "symbolic", expect=Verdict.PROVED)
 def _velocity(ctx):
     g = zd0_free_only_if_constant()
     Pu, Pv = sp.symbols("Phi_u Phi_v")
@@ -169,14 +170,14 @@ def _velocity(ctx):
             f"t_A = ż0 or z_A = z0 + ż0²/2). Proof holds: {general}. Examples (sensing flags of classify_singular, consistent: "
             f"{examples_ok}): " + "; ".join(lines) + ". (44) is constant but active only after apex: its enforcement needs "
             "t_A = ż0 (S1(ii)), as the paper says.")
-    verdict = "proved" if general and examples_ok else "refuted"
+    verdict = Verdict.PROVED if general and examples_ok else Verdict.REFUTED
     return ClaimResult(verdict, "velocity sensing needed unless φ is constant",
                        "∂φ/∂ż0 ≡ 0 ⟹ (Φ_u, Φ_v) = (0, 0): Φ constant" if general else "general proof failed (see note)",
                        None, None, note)
 
 
 @claim("sec3.2.2.deadbeat-det0", "Sec. 3.2.2, eq. (39)",
-       "deadbeat (and the singular policies of Sec. 3.3.1) have det D_xR ≡ 0 on the section, not only at x̄", "numeric", expect="confirmed")
+       "deadbeat (and the singular policies of Sec. 3.3.1) have det D_xR ≡ 0 on the section, not only at x̄", "numeric", expect=Verdict.CONFIRMED)
 def _deadbeat(ctx):
     lines, worst = [], mpmath.mpf(0)
     for lab, pol in deadbeat_policies():
@@ -186,12 +187,12 @@ def _deadbeat(ctx):
     extra = " (The two-step deadbeat profile of Fig. 2(d) is checked in the Fig. 2(d) claim.)"
     t_ = tol(ctx, 8)
     note = "Relative |det D_xR|/‖D_xR‖ at dps " + str(ctx.dps) + ": " + "; ".join(lines) + "." + extra
-    return ClaimResult("confirmed" if worst < t_ else "refuted", "det D_xR ≡ 0", f"max relative |det| {mpmath.nstr(worst, 3)}",
+    return ClaimResult(Verdict.CONFIRMED if worst < t_ else Verdict.REFUTED, "det D_xR ≡ 0", f"max relative |det| {mpmath.nstr(worst, 3)}",
                        mpmath.nstr(worst, 3), nstr(t_), note)
 
 
 @claim("eq44.touchdown-height", "eq. (44) with (19); Sec. 3.3.1 interval; Fig. 5 caption",
-       "with φ = 2π − β the COM is above the touchdown height sin β on (ż0 ∓ √(ż0² + 2(z0 − sin β)))", "symbolic", expect="discrepancy")
+       "with φ = 2π − β the COM is above the touchdown height sin β on (ż0 ∓ √(ż0² + 2(z0 − sin β)))", "symbolic", expect=Verdict.DISCREPANCY)
 def _eq44(ctx):
     beta, c, tt = sp.symbols("beta c tt", real=True)
     flow_z = z0 + zd0 * tt - tt**2 / 2
@@ -213,13 +214,13 @@ def _eq44(ctx):
             f"touchdown height sin β = {mpmath.nstr(mpmath.sin(b), 6)} vs cos β = {mpmath.nstr(mpmath.cos(b), 6)} (see the Fig. 5 "
             "claim). So the paper means β from the horizontal in the text and the caption, while (44)/(52) written with (19) "
             "are from the vertical: an internal inconsistency of conventions.")
-    verdict = "discrepancy" if (not same and same_h) else ("proved" if same else "refuted")
+    verdict = Verdict.DISCREPANCY if (not same and same_h) else (Verdict.PROVED if same else Verdict.REFUTED)
     return ClaimResult(verdict, "(ż0 ∓ √(ż0² + 2(z0 − sin β))) [height sin β]",
                        "(ż0 ∓ √(ż0² + 2(z0 − cos β))) [height cos β, by (19)]", None, None, note)
 
 
 @claim("eq45.raibert-ydot", "eq. (45), Sec. 3.3.1",
-       "ẏ0 = √(2(E − z_A)) on the liftoff section, so Raibert's policy (45) is of the form (41)", "symbolic", expect="proved")
+       "ẏ0 = √(2(E − z_A)) on the liftoff section, so Raibert's policy (45) is of the form (41)", "symbolic", expect=Verdict.PROVED)
 def _eq45(ctx):
     m = model2()
     yd2 = m.ydot_squared([z0, zd0])  # 2 (E0 - z0) - zd0^2 on zeta = 1 (V = 0, P3)
@@ -228,28 +229,28 @@ def _eq45(ctx):
     r = classify(m, raibert(sp.Rational(3, 4), sp.Rational(1, 20), sp.Rational(5, 4)))
     note = (f"On ζ = 1 (V = 0 by P3) energy gives ẏ0² = {sp.sstr(yd2)} = 2(E0 − z_A) with z_A = z0 + ż0²/2: {ok}. "
             f"Hence (45) depends on x0 only through z_A and is globally singular: {r.globally_singular}.")
-    return ClaimResult("proved" if ok and r.globally_singular else "refuted", "ẏ0 = √(2(E − z_A))", "identity holds",
+    return ClaimResult(Verdict.PROVED if ok and r.globally_singular else Verdict.REFUTED, "ẏ0 = √(2(E − z_A))", "identity holds",
                        None, None, note)
 
 
-@claim("eq48.apex-threshold", "eq. (48)", "h2 = z(t) − cos Φ(t − t_A, z_A) = z_A − (t − t_A)²/2 − cos Φ(t − t_A, z_A)", "symbolic", expect="proved")
+@claim("eq48.apex-threshold", "eq. (48)", "h2 = z(t) − cos Φ(t − t_A, z_A) = z_A − (t − t_A)²/2 − cos Φ(t − t_A, z_A)", "symbolic", expect=Verdict.PROVED)
 def _eq48(ctx):
     lhs = z0 + zd0 * t - t**2 / 2
     rhs = (z0 + zd0**2 / 2) - (t - zd0) ** 2 / 2
     ok = sp.expand(lhs - rhs) == 0
-    return ClaimResult("proved" if ok else "refuted", "z(t) = z_A − (t − t_A)²/2", "identity holds" if ok else "fails",
+    return ClaimResult(Verdict.PROVED if ok else Verdict.REFUTED, "z(t) = z_A − (t − t_A)²/2", "identity holds" if ok else "fails",
                        None, None, "Flight flow (17): z0 + ż0 t − t²/2 − (z_A − (t − ż0)²/2) expands to 0 with t_A = ż0.")
 
 
 @claim("eq51.body-frame", "eqs. (37), (51), Sec. 3.4",
-       "in body coordinates (t, φ_B0, φ̇_B0) the PDE (40) has the coefficient (z0² − 1 + ż0²z0)/(1 − z0)^{3/2}; singular ⇒ φ_CB const", "symbolic", expect="proved")
+       "in body coordinates (t, φ_B0, φ̇_B0) the PDE (40) has the coefficient (z0² − 1 + ż0²z0)/(1 − z0)^{3/2}; singular ⇒ φ_CB const", "symbolic", expect=Verdict.PROVED)
 def _eq51(ctx):
     # (37)'s second component has its own claim (eq37.body-frame-output)
     return from_derivation("body_frame", refs=("eq. (51)", "Section 3.4"))
 
 
 @claim("eq37.body-frame-output", "eqs. (36)–(38), Sec. 3.2.1",
-       "the body-frame output map C_B(x0) = (arccos z0 + θ0, −ż0/√(1 − z0²) + θ̇0): leg angle and angular rate at liftoff", "symbolic", expect="discrepancy")
+       "the body-frame output map C_B(x0) = (arccos z0 + θ0, −ż0/√(1 − z0²) + θ̇0): leg angle and angular rate at liftoff", "symbolic", expect=Verdict.DISCREPANCY)
 def _eq37(ctx):
     return from_derivation("body_frame", refs=("(37)",))
 
@@ -294,7 +295,7 @@ def reparametrised_apex_clock(model, policy):
 
 
 @claim("sec3.3.1.apex-clock", "Sec. 3.3.1 (sensory requirements of globally singular control; eqs. (29), (48))",
-       "a singular policy Φ(t − t_A, z_A) can be replaced by an apex clock Φ̂(t − t_A) giving the same flights (sensing t_A only)", "numeric", expect="confirmed")
+       "a singular policy Φ(t − t_A, z_A) can be replaced by an apex clock Φ̂(t − t_A) giving the same flights (sensing t_A only)", "numeric", expect=Verdict.CONFIRMED)
 def _apex_clock(ctx):
     from symfactor.numeric.flight import touchdown
 
@@ -313,12 +314,12 @@ def _apex_clock(ctx):
     note = ("Raibert (45) with t_s = 1, k_y = 1/20, ẏ* = 5/4 (our choice) needs z_A (position and velocity at liftoff); "
             "Δt_A(z_A) from (48) and the clock Φ̂(s) = Φ(Δt_A⁻¹(s)) (inverse by root finding, exact chain-rule derivatives) "
             "need only t_A and a clock: " + "; ".join(lines) + f"; max difference of flight time and touchdown state {mpmath.nstr(worst, 3)}.")
-    return ClaimResult("confirmed" if worst < t_ else "refuted", "same flight time, sensing t_A only",
+    return ClaimResult(Verdict.CONFIRMED if worst < t_ else Verdict.REFUTED, "same flight time, sensing t_A only",
                        f"max difference {mpmath.nstr(worst, 3)}", mpmath.nstr(worst, 3), nstr(t_), note)
 
 
 @claim("sec3.4.no-deadbeat", "Sec. 3.4 (eq. (52); contribution 2(b))",
-       "with body-frame sensing the only singular policy (52) has one design parameter β, fewer than the free coordinates of R's image: no deadbeat to a chosen target", "symbolic", expect="confirmed")
+       "with body-frame sensing the only singular policy (52) has one design parameter β, fewer than the free coordinates of R's image: no deadbeat to a chosen target", "symbolic", expect=Verdict.CONFIRMED)
 def _no_deadbeat(ctx):
     from symfactor.symbolic.policy import POLICY_VARIABLES
 
@@ -345,6 +346,6 @@ def _no_deadbeat(ctx):
             f"{image_coords}-dimensional (z0 tied to θ0 by the touchdown condition). A target fixed point has "
             f"{image_coords} coordinates on it, which {len(params)} parameter(s) cannot place: the fixed points form a "
             f"{len(params)}-parameter family, so deadbeat control to a prescribed target is excluded, as the paper argues by counting.")
-    return ClaimResult("confirmed" if ok else "refuted", "1 parameter < 3 target coordinates",
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "1 parameter < 3 target coordinates",
                        f"{len(params)} parameter(s) {params}; rank D_xR(x̄) = {rank} of {section_dim}", None,
                        nstr(rank_tol, 6), note)

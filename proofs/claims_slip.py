@@ -16,6 +16,7 @@ from symfactor.symbolic.models import SlipModel, slip2d, slip3d, t, theta, theta
 
 from .claims_shared import fixed_point, from_derivation, maxabs, model2, model3, points_near, rhex_policy, tol
 from .registry import ClaimResult, claim, nstr
+from .verdict import Verdict
 
 __all__ = ["check_R1_involution", "r1_fixed_point_from_midstance", "stance_symmetry_check",
            "other_p2_model", "p2_broken_model"]
@@ -88,16 +89,16 @@ def check_R1_involution(model, dps, *, points=4, z_mid="0.82", label="") -> Clai
             f"det DR1(x̄) = {nstr(d, 20)}, eigenvalues {', '.join(nstr(e, 12) for e in ev)}.")
     ok = worst < t_ and fix_res < t_ and abs(abs(d) - 1) < t_
     if ok:
-        return ClaimResult("confirmed", "R1∘R1 = id; |det D_xR1(x̄)| = 1", f"|det| = {nstr(abs(d))}",
+        return ClaimResult(Verdict.CONFIRMED, "R1∘R1 = id; |det D_xR1(x̄)| = 1", f"|det| = {nstr(abs(d))}",
                            mpmath.nstr(abs(abs(d) - 1), 3), nstr(t_), note)
-    return ClaimResult("refuted", "R1∘R1 = id; |det D_xR1(x̄)| = 1",
+    return ClaimResult(Verdict.REFUTED, "R1∘R1 = id; |det D_xR1(x̄)| = 1",
                        f"|R1∘R1 − id| = {mpmath.nstr(worst, 6)}; |det| = {nstr(abs(d), 15)}",
                        mpmath.nstr(max(worst, abs(abs(d) - 1)), 6), nstr(t_), note)
 
 
 # ------------------------------------------------------------------------------ claims
 @claim("p1-p3.models", "Sec. 2.4.1, P1–P3",
-       "the example potentials satisfy P1–P3; a potential violating P2 or P3 is refused", "symbolic", expect="proved")
+       "the example potentials satisfy P1–P3; a potential violating P2 or P3 is refused", "symbolic", expect=Verdict.PROVED)
 def _p123(ctx):
     ok_models = [slip2d(), slip3d(), other_p2_model()]
     refused = {}
@@ -112,12 +113,12 @@ def _p123(ctx):
     bad = {k: v for k, v in refused.items() if v is None or "expected" in str(v)}
     note = ("Built and validated: " + "; ".join(repr(m) for m in ok_models) + ". Refused: " +
             "; ".join(f"V = {k} → violates {v}" for k, v in refused.items()) + ".")
-    return ClaimResult("refuted" if bad else "proved", "P1–P3", f"{len(ok_models)} valid models, {len(refused) - len(bad)} refused",
+    return ClaimResult(Verdict.REFUTED if bad else Verdict.PROVED, "P1–P3", f"{len(ok_models)} valid models, {len(refused) - len(bad)} refused",
                        None, None, note)
 
 
 @claim("eq13.hamiltonian", "eq. (13); Theorem 1",
-       "the stance field is Hamiltonian (energy form), so its fixed-time flow preserves volume", "symbolic", expect="proved")
+       "the stance field is Hamiltonian (energy form), so its fixed-time flow preserves volume", "symbolic", expect=Verdict.PROVED)
 def _eq13(ctx):
     from symfactor.numeric.stance import integrate_stance
 
@@ -144,12 +145,12 @@ def _eq13(ctx):
             f"{', '.join(sp.sstr(d) for _, _, d in out)}). Numerically along the k = 1 fixed-point stance: "
             f"det Φ(t1) = {nstr(det_stm)} (fixed-time flow, Liouville), while det D F̂1 = det(Φ + f ∇t) = {nstr(det_F, 15)} "
             f"(= 0: F̂1 maps onto the 3-dimensional liftoff surface ζ = 1, so its 4×4 Jacobian is singular — the reduced R1 is what Sec. 3.1.1 is about); energy at liftoff − E0 = {mpmath.nstr(Ef - mpmath.mpf(21) / 10, 3)}.")
-    return ClaimResult("proved" if ok else "refuted", "f̂1 = J ∇E; det Φ = 1", f"det Φ(t1) = {nstr(det_stm)}",
+    return ClaimResult(Verdict.PROVED if ok else Verdict.REFUTED, "f̂1 = J ∇E; det Φ = 1", f"det Φ(t1) = {nstr(det_stm)}",
                        mpmath.nstr(dev, 3), nstr(tol(ctx)), note)
 
 
 @claim("eq14.stance-symmetry", "eq. (14); Definition 2, eq. (7)",
-       "Ĝ1 = diag(−1,1,−1,1,−1,1) is a time-reversal symmetry of the stance field for every P2 potential", "symbolic", expect="discrepancy")
+       "Ĝ1 = diag(−1,1,−1,1,−1,1) is a time-reversal symmetry of the stance field for every P2 potential", "symbolic", expect=Verdict.DISCREPANCY)
 def _eq14(ctx):
     r = from_derivation("time_reversal_stance", refs=("(14)",))
     extra = []
@@ -157,23 +158,23 @@ def _eq14(ctx):
         c = stance_symmetry_check(m)
         extra.append(f"{m.name}: (7) {'holds' if c.holds else 'FAILS'}")
     note = r.note + " Concrete models: " + "; ".join(extra) + "."
-    verdict = r.verdict if all("holds" in e for e in extra) else "refuted"
+    verdict = r.verdict if all("holds" in e for e in extra) else Verdict.REFUTED
     return ClaimResult(verdict, r.paper_value, r.computed_value, None, None, note)
 
 
 @claim("eq14.stance-symmetry.P2-broken", "eq. (14) — negative control (P2 broken)",
        "for V = γ/2(ζ−1)²(1 + ψ/2), which violates P2, Ĝ1 is not a time-reversal symmetry", "counterexample",
-       expect="refuted")
+       expect=Verdict.REFUTED)
 def _eq14_bad(ctx):
     c = stance_symmetry_check(p2_broken_model())
     note = (f"residual of (7): {sp.sstr([sp.simplify(e) for e in c.residual])[:300]}; counterexample "
             f"{c.counterexample}.")
-    return ClaimResult("proved" if c.holds else "refuted", "D_xĜ f̂1 = −f̂1∘Ĝ", "fails" if not c.holds else "holds",
+    return ClaimResult(Verdict.PROVED if c.holds else Verdict.REFUTED, "D_xĜ f̂1 = −f̂1∘Ĝ", "fails" if not c.holds else "holds",
                        None, None, note)
 
 
 @claim("eq8.stance-flow", "eq. (8) for the stance flow; eq. (14)",
-       "Ĝ∘f̂1^t = f̂1^−t∘Ĝ for the integrated stance flow (2DoF and 3DoF, random states and times)", "numeric", expect="confirmed")
+       "Ĝ∘f̂1^t = f̂1^−t∘Ĝ for the integrated stance flow (2DoF and 3DoF, random states and times)", "numeric", expect=Verdict.CONFIRMED)
 def _eq8_stance(ctx):
     from symfactor.numeric.stance import stance_flow
 
@@ -189,51 +190,51 @@ def _eq8_stance(ctx):
                 cases += 1
     t_ = tol(ctx)
     note = f"max |Ĝ f̂1^t(x) − f̂1^−t(Ĝx)| = {mpmath.nstr(worst, 3)} over {cases} (state, time) pairs, Taylor integrator at dps {ctx.dps}."
-    return ClaimResult("confirmed" if worst < t_ else "refuted", "Ĝ∘f^t = f^−t∘Ĝ", f"max defect {mpmath.nstr(worst, 3)}",
+    return ClaimResult(Verdict.CONFIRMED if worst < t_ else Verdict.REFUTED, "Ĝ∘f^t = f^−t∘Ĝ", f"max defect {mpmath.nstr(worst, 3)}",
                        mpmath.nstr(worst, 3), nstr(t_), note)
 
 
-@claim("eq15.zeta-invariant", "eq. (15)", "ζ∘Ĝ1 = ζ, so h1(x̂0, t) = ζ(f̂1^t x̂0) − ζ(x̂0) is Ĝ-compatible", "symbolic", expect="proved")
+@claim("eq15.zeta-invariant", "eq. (15)", "ζ∘Ĝ1 = ζ, so h1(x̂0, t) = ζ(f̂1^t x̂0) − ζ(x̂0) is Ĝ-compatible", "symbolic", expect=Verdict.PROVED)
 def _eq15(ctx):
     ok = True
     for m in (model2(), model3()):
         zeta_x = sp.sqrt(y**2 + z**2)
         Gx = m.G_hat * sp.Matrix(m.state)
         ok &= sp.simplify(zeta_x.subs(dict(zip(m.state, Gx)), simultaneous=True) - zeta_x) == 0
-    return ClaimResult("proved" if ok else "refuted", "ζ∘Ĝ = ζ", "ζ(Ĝx̂) − ζ(x̂) = 0", None, None,
+    return ClaimResult(Verdict.PROVED if ok else Verdict.REFUTED, "ζ∘Ĝ = ζ", "ζ(Ĝx̂) − ζ(x̂) = 0", None, None,
                        "ζ = √(y² + z²) and Ĝ flips the sign of y only among (y, z) (2DoF and 3DoF).")
 
 
-@claim("eq16-17.flight-flow", "eqs. (16)–(17)", "the closed-form flight flow (17) solves the flight field (16)", "symbolic", expect="proved")
+@claim("eq16-17.flight-flow", "eqs. (16)–(17)", "the closed-form flight flow (17) solves the flight field (16)", "symbolic", expect=Verdict.PROVED)
 def _eq17(ctx):
     ok = True
     for m in (model2(), model3()):
         flow = m.flight_flow(t)
         d = sp.simplify(flow.diff(t) - m.flight_field().subs(dict(zip(m.state, flow)), simultaneous=True))
         ok &= d == sp.zeros(*d.shape) and sp.simplify(flow.subs(t, 0) - sp.Matrix(m.state)) == sp.zeros(*d.shape)
-    return ClaimResult("proved" if ok else "refuted", "(17) solves (16)", "d/dt f^t = f(f^t), f^0 = id", None, None,
+    return ClaimResult(Verdict.PROVED if ok else Verdict.REFUTED, "(17) solves (16)", "d/dt f^t = f(f^t), f^0 = id", None, None,
                        "Checked symbolically for the 2DoF and 3DoF flight fields.")
 
 
 @claim("sec2.4.model-derivation", "Sec. 2.4.1–2.4.3; eqs. (13), (16), (17), (23)",
-       "the dimensionless SLIP fields follow from the energy (P1) and the section lift Σ from E = E0", "symbolic", expect="proved")
+       "the dimensionless SLIP fields follow from the energy (P1) and the section lift Σ from E = E0", "symbolic", expect=Verdict.PROVED)
 def _model_derivation(ctx):
     return from_derivation("slip_model")
 
 
 @claim("eq18.flight-symmetries", "eq. (18); eq. (7)",
-       "the diagonal involutive time reversals of the flight field are Ĝ2∓ = diag(∓1, 1, ∓1, ±1, −1, ±1)", "symbolic", expect="discrepancy")
+       "the diagonal involutive time reversals of the flight field are Ĝ2∓ = diag(∓1, 1, ∓1, ±1, −1, ±1)", "symbolic", expect=Verdict.DISCREPANCY)
 def _eq18(ctx):
     return from_derivation("time_reversal_flight")
 
 
-@claim("eq8.flight-flow", "eq. (8) for the flight flow (17)", "Ĝ∘f̂2^t = f̂2^−t∘Ĝ in closed form", "symbolic", expect="proved")
+@claim("eq8.flight-flow", "eq. (8) for the flight flow (17)", "Ĝ∘f̂2^t = f̂2^−t∘Ĝ in closed form", "symbolic", expect=Verdict.PROVED)
 def _eq8_flight(ctx):
     return from_derivation("flight_flow_symmetry")
 
 
 @claim("eq20-24.sigma-pi", "eqs. (20)–(24), Sec. 2.4.3",
-       "Σ∘Π = id on the range of Ĝ∘F̂1∘Σ: the reflected liftoff has y1 = −√(1 − z1²) and ẏ1 from energy", "numeric", expect="confirmed")
+       "Σ∘Π = id on the range of Ĝ∘F̂1∘Σ: the reflected liftoff has y1 = −√(1 − z1²) and ẏ1 from energy", "numeric", expect=Verdict.CONFIRMED)
 def _sigma_pi(ctx):
     from symfactor.numeric.return_map import ReturnMap
     from symfactor.numeric.stance import integrate_stance
@@ -249,12 +250,12 @@ def _sigma_pi(ctx):
             worst = max(worst, maxabs(lifted, lo_hat))
     t_ = tol(ctx)
     note = f"max |Σ(Π(Ĝ F̂1 Σ(x))) − Ĝ F̂1 Σ(x)| = {mpmath.nstr(worst, 3)} over 3 touchdown states near the k = 1 fixed point."
-    return ClaimResult("confirmed" if worst < t_ else "refuted", "Σ∘Π = id on range", f"max defect {mpmath.nstr(worst, 3)}",
+    return ClaimResult(Verdict.CONFIRMED if worst < t_ else Verdict.REFUTED, "Σ∘Π = id on range", f"max defect {mpmath.nstr(worst, 3)}",
                        mpmath.nstr(worst, 3), nstr(t_), note)
 
 
 @claim("eq21-24.factorisation", "eqs. (21)–(24)",
-       "R = Π∘F̂2∘Ĝ∘Ĝ∘F̂1∘Σ factors as R2∘R1 with R2 = F2∘G, R1 = Π∘Ĝ∘F̂1∘Σ", "numeric", expect="confirmed")
+       "R = Π∘F̂2∘Ĝ∘Ĝ∘F̂1∘Σ factors as R2∘R1 with R2 = F2∘G, R1 = Π∘Ĝ∘F̂1∘Σ", "numeric", expect=Verdict.CONFIRMED)
 def _factor(ctx):
     from .claims_shared import return_map
 
@@ -266,36 +267,36 @@ def _factor(ctx):
     t_ = tol(ctx)
     note = (f"full stride Ŝ (21) with the unreflected stance and flight flows vs R2(R1(x)): max difference "
             f"{mpmath.nstr(worst, 3)} over 3 states near the k = 1 fixed point (policy (49)).")
-    return ClaimResult("confirmed" if worst < t_ else "refuted", "Π Ŝ Σ = R2∘R1", f"max difference {mpmath.nstr(worst, 3)}",
+    return ClaimResult(Verdict.CONFIRMED if worst < t_ else Verdict.REFUTED, "Π Ŝ Σ = R2∘R1", f"max difference {mpmath.nstr(worst, 3)}",
                        mpmath.nstr(worst, 3), nstr(t_), note)
 
 
 @claim("eq28.stance-lemma2", "eq. (28); Lemma 2; eq. (15)",
-       "the stance threshold satisfies Lemma 2: h1(Ĝ f̂1^t1 x̂0, t1) = −h1(x̂0, t1)", "symbolic", expect="proved")
+       "the stance threshold satisfies Lemma 2: h1(Ĝ f̂1^t1 x̂0, t1) = −h1(x̂0, t1)", "symbolic", expect=Verdict.PROVED)
 def _eq28(ctx):
     return from_derivation("lemma2_stance")
 
 
 @claim("sec3.1.1.R1-involution", "Sec. 3.1.1; Theorem 4 (stance)",
-       "R1 is an involution and |det D_xR1(x̄)| = 1 at its fixed point (radial spring of Sec. 3.3.2)", "numeric", expect="confirmed")
+       "R1 is an involution and |det D_xR1(x̄)| = 1 at its fixed point (radial spring of Sec. 3.3.2)", "numeric", expect=Verdict.CONFIRMED)
 def _r1(ctx):
     return check_R1_involution(model2(), ctx.dps)
 
 
 @claim("sec3.1.1.R1-involution.other-potential", "Sec. 3.1.1; Theorem 4 (stance), another P2 potential",
-       "R1 is an involution with |det D_xR1(x̄)| = 1 for V = γ/2(ζ−1)²(1 + 3ψ²) too (P1–P3 only)", "numeric", expect="confirmed")
+       "R1 is an involution with |det D_xR1(x̄)| = 1 for V = γ/2(ζ−1)²(1 + 3ψ²) too (P1–P3 only)", "numeric", expect=Verdict.CONFIRMED)
 def _r1_other(ctx):
     return check_R1_involution(other_p2_model(), ctx.dps, z_mid="0.84")
 
 
 @claim("sec3.1.1.R1-involution.P2-broken", "Sec. 3.1.1 — negative control (P2 broken)",
-       "for V = γ/2(ζ−1)²(1 + ψ/2), violating P2, R1 is not an involution", "counterexample", expect="refuted")
+       "for V = γ/2(ζ−1)²(1 + ψ/2), violating P2, R1 is not an involution", "counterexample", expect=Verdict.REFUTED)
 def _r1_bad(ctx):
     return check_R1_involution(p2_broken_model(), ctx.dps, points=2)
 
 
 @claim("thm2.symmetric-orbit.slip", "Theorem 2; Definition 3 (SLIP stance); footnote 12",
-       "the stance orbit through the k = 1 fixed point is symmetric: Ĝ f̂1^s(x̂) = f̂1^(t1−s)(x̂), through Fix Ĝ at t1/2", "numeric", expect="confirmed")
+       "the stance orbit through the k = 1 fixed point is symmetric: Ĝ f̂1^s(x̂) = f̂1^(t1−s)(x̂), through Fix Ĝ at t1/2", "numeric", expect=Verdict.CONFIRMED)
 def _thm2_slip(ctx):
     from symfactor.numeric.stance import integrate_stance, stance_flow
 
@@ -318,12 +319,12 @@ def _thm2_slip(ctx):
             f"s = t1/6, t1/2, 5t1/6: {mpmath.nstr(worst, 3)}; at mid-stance y = {mpmath.nstr(mid[0], 3)}, ż = {mpmath.nstr(mid[3], 3)} "
             "(a point of Fix Ĝ = {y = 0, ż = 0}).")
     ok = worst < t_ and abs(mid[0]) < t_ and abs(mid[3]) < t_
-    return ClaimResult("confirmed" if ok else "refuted", "symmetric orbit", f"max defect {mpmath.nstr(worst, 3)}",
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "symmetric orbit", f"max defect {mpmath.nstr(worst, 3)}",
                        mpmath.nstr(worst, 3), nstr(t_), note)
 
 
 @claim("lemma1.slip-stance", "Lemma 1, eq. (11) (SLIP stance); Sec. 3.1.1",
-       "the stance time is Ŝ1-invariant, t1∘Ŝ1 = t1, hence Ŝ1∘Ŝ1 = id (random touchdown states)", "numeric", expect="confirmed")
+       "the stance time is Ŝ1-invariant, t1∘Ŝ1 = t1, hence Ŝ1∘Ŝ1 = id (random touchdown states)", "numeric", expect=Verdict.CONFIRMED)
 def _lemma1_slip(ctx):
     from symfactor.numeric.stance import integrate_stance
 
@@ -345,5 +346,5 @@ def _lemma1_slip(ctx):
     note = (f"Ŝ1 = Ĝ∘F̂1 on the full state: max |t1(Ŝ1(x̂)) − t1(x̂)| = {mpmath.nstr(dt, 3)}, max |Ŝ1(Ŝ1(x̂)) − x̂| = "
             f"{mpmath.nstr(dss, 3)} over 3 touchdown states near the k = 1 fixed point.")
     ok = dt < t_ and dss < t_
-    return ClaimResult("confirmed" if ok else "refuted", "t1∘Ŝ1 = t1 ⇒ Ŝ1∘Ŝ1 = id", f"|Δt| ≤ {mpmath.nstr(dt, 3)}",
+    return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "t1∘Ŝ1 = t1 ⇒ Ŝ1∘Ŝ1 = id", f"|Δt| ≤ {mpmath.nstr(dt, 3)}",
                        mpmath.nstr(dss, 3), nstr(t_), note)
