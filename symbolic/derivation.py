@@ -141,7 +141,10 @@ def all_derivations() -> list[Derivation]:
 
 def identity_holds(lhs, rhs, symbols: Sequence[sp.Symbol], ranges=None, *, points: int = 8,
                    seed: int = 2004, tol: float = 1e-25, simplify: bool = True) -> bool:
-    """Establish ``lhs == rhs``: ``simplify(lhs - rhs) == 0`` **and** at random rational points.
+    """Establish ``lhs == rhs``: ``lhs - rhs`` is exactly zero **and** vanishes at random rational points.
+
+    The exact test is :func:`symfactor.symbolic.zero.is_zero` (``expand``, ``cancel``, then
+    ``simplify``: the cheapest exact rewriting that reaches ``0``).
 
     The numerical evaluation (the expression compiled once, 45 digits; :func:`_evaluator`) at
     ``points`` random rational points drawn from
