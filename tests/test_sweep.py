@@ -19,7 +19,7 @@ from symfactor.numeric.fixed_point import find_fixed_point, symmetric_candidates
 from symfactor.numeric.sweep import (ATLAS, MARKERS, SweepSpec, _prepare, _solve_block, _chunk_slices,
                                      chunk_ids, open_atlas, parse_grid, run_sweep, sweep)
 from symfactor.proofs.cli import main
-from symfactor.symbolic.errors import InvalidParameter
+from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 from symfactor.symbolic.models import slip2d, slip3d
 from symfactor.symbolic.policy import body_constant, constant_angle, rhex
 
@@ -187,3 +187,54 @@ def test_mpfr_arithmetic_sweep_agrees_with_float64(tmp_path, client):
     np.testing.assert_allclose(m["abs_det"].values, f["abs_det"].values, rtol=1e-8)
     assert (m["stability"].values == f["stability"].values).all()
     assert np.nanmax(m["residual"].values) < 1e-18
+
+
+def test_scan_finds_the_fixed_points_at_the_square_root_end_of_the_curve(tmp_path, client):
+    """(49) at k = 20/7, omega = 884/49: two symmetric fixed points (touchdown z ~ 0.9983, 0.9967) lie
+    where the mid-stance curve ends (E0 - z_m - V -> 0 at z_m ~ 0.5046; x(z_m) has a square-root
+    end there, which the former 800-point scan stepped over).  Independent route, written here: the
+    curve at 200 000 mid-stance heights, the symmetric-flight condition z0 = cos(phi(2 zd0)) with
+    the policy typed in numpy, every sign change solved by scipy brentq on the exact curve, kept
+    where the flight returns to the same state.  That set equals the atlas's symmetric fixed points,
+    and each atlas point is confirmed by a single MPFR fixed-point run (30 digits) started from it."""
+    from scipy.optimize import brentq
+
+    from symfactor.numeric.fast import FastReturnMap
+
+    k, omega = sp.Rational(20, 7), sp.Rational(884, 49)
+    ds = sweep(slip2d(), rhex(None, None, sp.pi), [f"k={k}:{k}:1", f"omega={omega}:{omega}:1"], out=tmp_path,
+               client=client).load()
+    conv = ds["converged"].values[0, 0]
+    X = ds["x"].values[0, 0][conv]
+    assert ds["symmetric"].values[0, 0][conv].all()
+    model = slip2d()  # E0 = 21/10, gamma = 13
+    fm = FastReturnMap(model, rhex(omega, k, sp.pi))
+    kf, wf = float(k), float(omega)
+
+    def cond(x):
+        z0, zd0 = x[..., 0], -x[..., 1]
+        return z0 - np.cos(wf * 2 * zd0 + kf * np.arccos(z0) + np.pi)
+
+    zm = np.linspace(0.005, 0.9995, 200_001)
+    g = cond(fm.mid_stance_curve(zm).x)
+    ref = []
+    for i in np.flatnonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (g[:-1] * g[1:] < 0)):
+        r = brentq(lambda s: float(cond(fm.mid_stance_curve([s]).x[0])), zm[i], zm[i + 1], xtol=1e-15)
+        x = fm.mid_stance_curve([r]).x[0]
+        try:
+            back = fm.R2(x).x
+        except SymfactorError:
+            continue
+        if np.max(np.abs(back - x)) < 1e-8:  # the first touchdown is the symmetric one
+            ref.append(x)
+    ref = np.array(ref)
+    assert np.sum(ref[:, 0] > 0.995) >= 2  # the brute-force scan sees the points at the curve's end
+    assert len(X) == len(ref)
+    for x in ref:
+        assert np.min(np.max(np.abs(X - x), axis=1)) < 1e-8
+    pol = rhex(omega, k, sp.pi)
+    for j in range(len(X)):
+        fp = find_fixed_point(model, pol, guess=[repr(float(v)) for v in X[j]], dps=30)
+        assert np.max(np.abs(np.array([float(v) for v in fp.x]) - X[j])) < 1e-9
+        assert str(ds["stability"].values[0, 0][conv][j]) == fp.stability
+        assert abs(abs(float(fp.det)) - float(ds["abs_det"].values[0, 0][conv][j])) < 1e-8 * max(1.0, abs(float(fp.det)))
