@@ -78,12 +78,10 @@ SAME_POINT = 1e-7
 #: Mid-stance heights of the float64 scan (2DoF): FastReturnMap's default grid (200 points on
 #: [0.5, 0.999]) misses close root pairs near the low end (e.g. z_m ~ 0.509 for (49) at k = 3/4,
 #: omega = 14, found by the MPFR scan); this one is 4x finer and starts near 0.  The scan itself is
-#: :meth:`_Float64Point._scan_2d` on :class:`_ScanCurve`, which refines this grid 4x more
-#: (:data:`SCAN_REFINE`), grades it towards the ends of the curve's domain (:data:`SCAN_EDGE`) and
-#: bisects it where the curve moves by more than :data:`SCAN_DX` between neighbours.
+#: :meth:`_Float64Point._scan_2d` on :class:`_ScanCurve`, which grades this grid towards the ends of
+#: the curve's domain (:data:`SCAN_EDGE`) and bisects it where the curve moves by more than
+#: :data:`SCAN_DX` between neighbours (the curve is computed once per model).
 SCAN_Z = np.linspace(0.005, 0.9995, 800)
-#: Each interval of :data:`SCAN_Z` is cut into this many (the curve is computed once per model).
-SCAN_REFINE = 4
 #: Where the mid-stance curve stops existing inside the scan range (``E0 - z_m - V = 0``: the curve
 #: has a square-root end, e.g. z_m ~ 0.5046 for E0 = 2.1, gamma = 13), ``points`` mid-stance
 #: heights ``z_end + width * s^2`` (s uniform in (0, 1]) are added on the curve's side.
@@ -94,6 +92,9 @@ SCAN_DX = 1e-3
 #: from ``G x`` touches down before the symmetric time ``2 zd0`` (the first-touchdown rule), so it
 #: is not a fixed point.  Genuine roots (refined on the curve to ~1e-12) sit many orders below.
 SCAN_SCREEN = 1e-3
+#: Models (and their scan curves, ~0.25 MB each) kept per worker: at least a chunk's length along
+#: a model-parameter axis, so a chunk builds each of its curves once.
+CURVES_KEPT = 64
 #: A warm start (a neighbour's fixed point) closer than this to a fixed point already found at the
 #: grid point is taken to continue that branch and is not iterated again.
 WARM_SKIP = 0.02
@@ -494,8 +495,7 @@ def _inside(v, lo, hi) -> np.ndarray:
 class _ScanCurve:
     """The footnote-12 mid-stance curve ``x(z_m)`` of one model on the scan grid (2DoF).
 
-    ``z`` is :data:`SCAN_Z` refined :data:`SCAN_REFINE` times, graded towards the ends of the curve's
-    domain (:data:`SCAN_EDGE`) and bisected where neighbouring points differ by more than
+    ``z`` is :data:`SCAN_Z`, graded towards the ends of the curve's domain (:data:`SCAN_EDGE`) and bisected where neighbouring points differ by more than
     :data:`SCAN_DX`; ``x`` holds the curve there (:meth:`FastReturnMap.mid_stance_curve`, NaN where
     it does not exist).  Between neighbouring finite points, :meth:`at` evaluates a cubic spline
     through each run of finite points (scipy ``CubicSpline``): the scan refines its roots on it and
@@ -505,7 +505,7 @@ class _ScanCurve:
     def __init__(self, fm):
         from scipy.interpolate import CubicSpline  # noqa: PLC0415
 
-        z = np.linspace(SCAN_Z[0], SCAN_Z[-1], SCAN_REFINE * (SCAN_Z.size - 1) + 1)
+        z = SCAN_Z
         x = fm.mid_stance_curve(z).x
         z, x = self._grade_ends(fm, z, x)
         z, x = self._bisect_steep(fm, z, x)
@@ -617,9 +617,8 @@ class _Float64Point:
 
         mkey = self._model_key(values)
         if mkey not in self._maps:
-            if len(self._maps) > 16:
-                self._maps.clear()
-                self._curves.clear()
+            if len(self._maps) >= CURVES_KEPT:
+                del self._maps[next(iter(self._maps))]
             self._maps[mkey] = self.spec.model_at(values)
         model = self._maps[mkey]
         if self._compiled is None:  # does the tape compiler take the policy? (then the flight runs in machine code)
@@ -663,8 +662,8 @@ class _Float64Point:
         """Footnote 12 scan: the roots of the symmetric-flight condition along the mid-stance curve.
 
         The curve depends on the model only, so it is computed once per model on the scan grid
-        (:class:`_ScanCurve`: :data:`SCAN_Z` refined, exact points and a piecewise cubic through
-        them).  At each grid point the condition ``h2(G x, 2 zd0) = 0`` is evaluated on the grid's
+        (:class:`_ScanCurve`: :data:`SCAN_Z` graded and refined where the curve is steep, exact
+        points and a piecewise cubic through them).  At each grid point the condition ``h2(G x, 2 zd0) = 0`` is evaluated on the grid's
         exact points; every sign change is refined on the cubic by the secant method kept inside the
         bracket (regula falsi or bisection where the secant leaves it; numpy, all brackets at once)
         until the step is below ``ztol`` in ``z_m``, then the curve is integrated once at the roots.
@@ -677,6 +676,8 @@ class _Float64Point:
         key = self._model_key(values)
         curve = self._curves.get(key)
         if curve is None:
+            if len(self._curves) >= CURVES_KEPT:  # the oldest goes (a chunk walks its models in order)
+                del self._curves[next(iter(self._curves))]
             curve = self._curves[key] = _ScanCurve(fm)
         g = self._cond(curve.x, pv)
         i = np.nonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (g[:-1] * g[1:] < 0))[0]
