@@ -32,6 +32,7 @@ def test_G_is_an_involution(z, zd):
 
 @settings(max_examples=10)
 @given(z=st.floats(0.7, 0.97), zd=st.floats(-0.9, 0.6))
+@example(z=0.96875, zd=0.5)  # the leg lengthens at touchdown: refused
 @example(z=0.9375, zd=0.5)  # a 0.05-long "bounce" stance ending with the COM still behind the toe
 def test_R1_is_an_involution_2dof(z, zd):
     """Section 3.1.1: R1 o R1 = id at random touchdown states (R1 from stance integration).
@@ -41,6 +42,11 @@ def test_R1_is_an_involution_2dof(z, zd):
     """
     with mpmath.workdps(38):
         x = (mpmath.mpf(z), mpmath.mpf(zd))
+        y0, z0, yd0, zd0 = RM2.Sigma(x)
+        if y0 * yd0 + z0 * zd0 >= 0:  # the leg lengthens at touchdown: no stance, R1 undefined
+            with pytest.raises(InvalidState, match="not compressing"):
+                RM2.R1(x)
+            return
         once = RM2.R1(x)
         back = RM2.R1(once.x).x
         if once.lifts_back:
