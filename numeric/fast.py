@@ -51,7 +51,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import sympy as sp
-from scipy.optimize import brentq
 
 from symfactor.symbolic.errors import (
     EnergyTooLow,
@@ -833,6 +832,8 @@ class FastReturnMap:
         else:
             if h[i - 1] <= 0.0:  # touching at the start of the window: root strictly inside
                 a = a + 1e-12 * max(1.0, abs(a))
+            from scipy.optimize import brentq  # noqa: PLC0415 - imported only when this Python fallback runs (slow import)
+
             tt = brentq(lambda s: float(h2(s)), a, b, xtol=1e-15, rtol=8.9e-16, maxiter=200)
         # Newton polish
         for _ in range(3):
@@ -1116,6 +1117,8 @@ class FastReturnMap:
                     c = self.mid_stance_curve([zz])
                     _raise(c.status[0])
                     return cond(c.x[0])
+                from scipy.optimize import brentq  # noqa: PLC0415
+
                 zr = brentq(g, zm[i], zm[i + 1], xtol=1e-15)
                 xr = self.mid_stance_curve([zr]).x[0]
                 try:
