@@ -132,6 +132,9 @@ def singularity_operator(model: SlipModel | None = None) -> tuple[LinearOperator
         and the determinant as derived (a function of the derivatives of :math:`\\Phi`).
     """
     model = model or slip3d()
+    key = repr(model)  # derived once per model and run: (51) and the kinematic-rate variant both need it
+    if key in _OPERATORS:
+        return _OPERATORS[key]
     x0 = list(model.liftoff)
     Phi = sp.Function("Phi")(t, *x0)
     from .involution import flight_flow_reduced
@@ -154,7 +157,11 @@ def singularity_operator(model: SlipModel | None = None) -> tuple[LinearOperator
     # Normalise so that the coefficient of d/dt is 1.
     ct = coeffs[t]
     coeffs = {v: sp.simplify(c / ct) for v, c in coeffs.items()}
-    return LinearOperator(coeffs), det
+    _OPERATORS[key] = (LinearOperator(coeffs), det)
+    return _OPERATORS[key]
+
+
+_OPERATORS: dict[str, tuple] = {}
 
 
 def body_frame_pde(model: SlipModel | None = None) -> dict:
