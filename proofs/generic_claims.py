@@ -249,7 +249,7 @@ def _factor_rows(model, fp, i, rev, R, why):
         if fix > tol:
             rows.append(("Theorem 3", f"the fixed point's start of {label} is a fixed point of S with {G} "
                                       "(the hypothesis of Theorem 3)",
-                         ClaimResult(Verdict.REFUTED, None, f"|S(xbar) - xbar| = {nstr(fix, 6)}", nstr(fix, 6), nstr(tol, 3),
+                         ClaimResult(Verdict.REFUTED, None, f"|S(xbar) - xbar| = {nstr(fix, 12)}", nstr(fix, 12), nstr(tol, 3),
                                      f"on the observed variables {[str(s) for s in obs]}{ign}: S(xbar) = "
                                      f"{nstr([sbar.end[j] for j in io], 10)}, xbar = {nstr([xbar[j] for j in io], 10)}")))
             return rows
