@@ -495,20 +495,23 @@ def _inside(v, lo, hi) -> np.ndarray:
 class _ScanCurve:
     """The footnote-12 mid-stance curve ``x(z_m)`` of one model on the scan grid (2DoF).
 
-    ``z`` is :data:`SCAN_Z`, graded towards the ends of the curve's domain (:data:`SCAN_EDGE`) and bisected where neighbouring points differ by more than
-    :data:`SCAN_DX`; ``x`` holds the curve there (:meth:`FastReturnMap.mid_stance_curve`, NaN where
+    ``z`` is :data:`SCAN_Z`, graded towards the ends of the curve's domain (:data:`SCAN_EDGE`) and,
+    with ``bisect``, bisected where neighbouring points differ by more than :data:`SCAN_DX` (a
+    build of ~3000 stance integrations instead of ~1000, which pays back in Newton iterations from
+    the finer cubic's roots when the curve serves several grid points); ``x`` holds the curve there (:meth:`FastReturnMap.mid_stance_curve`, NaN where
     it does not exist).  Between neighbouring finite points, :meth:`at` evaluates a cubic spline
     through each run of finite points (scipy ``CubicSpline``): the scan refines its roots on it and
     then integrates the exact curve once at the roots.
     """
 
-    def __init__(self, fm):
+    def __init__(self, fm, bisect: bool = True):
         from scipy.interpolate import CubicSpline  # noqa: PLC0415
 
         z = SCAN_Z
         x = fm.mid_stance_curve(z).x
         z, x = self._grade_ends(fm, z, x)
-        z, x = self._bisect_steep(fm, z, x)
+        if bisect:
+            z, x = self._bisect_steep(fm, z, x)
         fin = np.isfinite(x).all(axis=1)
         coef = np.full((4, z.size - 1, x.shape[1]), np.nan)
         idx = np.flatnonzero(fin)
@@ -525,10 +528,10 @@ class _ScanCurve:
             return z, x
         up = fin[k + 1]  # the curve exists above the edge
         good, bad = np.where(up, z[k + 1], z[k]), np.where(up, z[k], z[k + 1])
-        for _ in range(60):  # bisection to the end of the domain, all edges at once
-            m = 0.5 * (good + bad)
-            if np.all((m == good) | (m == bad)):
+        for _ in range(60):  # bisection to the end of the domain (to 1e-11), all edges at once
+            if np.all(np.abs(good - bad) <= 1e-11):
                 break
+            m = 0.5 * (good + bad)
             okm = np.isfinite(fm.mid_stance_curve(m).x[:, 0])
             good, bad = np.where(okm, m, good), np.where(okm, bad, m)
         s = np.linspace(0.0, 1.0, SCAN_EDGE["points"] + 1) ** 2
@@ -579,6 +582,9 @@ class _Float64Point:
         self._maps: dict = {}
         self._curves: dict = {}
         self._compiled = None
+        # grid points of a chunk that share one model (its extent along the policy-parameter axes)
+        self._points_per_model = int(np.prod([c for a, c in zip(spec.axes, spec.chunks)
+                                              if a.name not in spec.model_params]))
         model = spec.model_at({})
         expr = spec.policy_expr
         self._psyms = sorted((s for s in expr.free_symbols if s.name in set(spec.policy_params) | {a.name for a in spec.axes}
@@ -678,7 +684,7 @@ class _Float64Point:
         if curve is None:
             if len(self._curves) >= CURVES_KEPT:  # the oldest goes (a chunk walks its models in order)
                 del self._curves[next(iter(self._curves))]
-            curve = self._curves[key] = _ScanCurve(fm)
+            curve = self._curves[key] = _ScanCurve(fm, bisect=self._points_per_model > 1)
         g = self._cond(curve.x, pv)
         i = np.nonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (g[:-1] * g[1:] < 0))[0]
         if i.size == 0:
