@@ -28,8 +28,9 @@ distance (:mod:`symfactor.numeric.bifurcation`).
 
 Arithmetic
 ----------
-``float64``: :class:`symfactor.numeric.fast.FastReturnMap` (public API only: the scan
-``symmetric_fixed_points`` / ``symmetric_fixed_points_3d`` and Newton ``fixed_point``).
+``float64``: :class:`symfactor.numeric.fast.FastReturnMap` (public API only): the 2DoF scan on
+``mid_stance_curve`` (computed once per model, :class:`_ScanCurve`) screened by ``R2_batch``, the
+3DoF scan ``symmetric_fixed_points_3d``, and Newton on ``R_batch`` with the exact Jacobian.
 ``mpfr``: :func:`symfactor.numeric.fixed_point.symmetric_candidates` and
 :func:`~symfactor.numeric.fixed_point.find_fixed_point` at ``dps`` digits (values stored as
 float64).
