@@ -23,14 +23,13 @@ from __future__ import annotations
 import mpmath
 import sympy as sp
 
-from symfactor.numeric.events import flow_to_guard
 from symfactor.numeric.hybrid_fixed_point import fixed_points
-from symfactor.numeric.hybrid_map import HybridMap, _legs
-from symfactor.numeric.taylor import mpfr_context, prec_bits, to_mpf, to_mpfr
+from symfactor.numeric.hybrid_map import HybridMap
 from symfactor.symbolic.derivation import identity_holds
 from symfactor.symbolic.models.hybrid import check_symmetry
 from symfactor.symbolic.models.lls import LLS_STATE, lls, lls_lagrangian
 
+from .generic_claims import phase_dets
 from .registry import ClaimResult, claim, nstr
 from .verdict import Verdict
 
@@ -148,21 +147,13 @@ def _gait_reversal(ctx):
        expect=Verdict.CONFIRMED)
 def _liouville(ctx):
     dps = min(ctx.dps, 30)
-    model = lls()
-    P = HybridMap(model, dps=dps)
-    leg = _legs(model)[0]
-    with mpfr_context(prec_bits(dps)):
-        x0 = list(P._sigma([to_mpfr("-0.2"), to_mpfr("1.5")]))
-        start = x0 + [to_mpfr(1 if i == j else 0) for i in range(6) for j in range(6)]
-        _t, st, _ = flow_to_guard(leg.tape_var, 6, start, +1, dps, t_max=leg.t_max)
-        with mpmath.mp.workdps(dps):
-            Phi = mpmath.matrix([[to_mpf(st[6 + 6 * i + j]) for j in range(6)] for i in range(6)])
-            det = mpmath.det(Phi)
-            tol = mpmath.mpf(10) ** (-(dps - 6))
-            ok = abs(det - 1) <= tol
-            return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "det Phi = 1", nstr(det, dps), nstr(abs(det - 1), 3),
-                               nstr(tol, 3), "state-transition matrix of the stance field (variational equations) at the "
-                               "liftoff time from touchdown (delta, omega) = (-0.2, 1.5).")
+    ((_name, det),) = phase_dets(lls(), ("-0.2", "1.5"), None, dps)  # the generic Theorem 1, off the orbit
+    with mpmath.mp.workdps(dps):
+        tol = mpmath.mpf(10) ** (-(dps - 6))
+        ok = abs(det - 1) <= tol
+        return ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "det Phi = 1", nstr(det, dps), nstr(abs(det - 1), 3),
+                           nstr(tol, 3), "state-transition matrix of the stance field (variational equations) at the "
+                           "liftoff time from touchdown (delta, omega) = (-0.2, 1.5).")
 
 
 @claim("lls.thm4.point-liouville", f"{GROUP}: Theorem 4 does not carry over",
