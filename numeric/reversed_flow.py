@@ -152,6 +152,9 @@ class ReversedFlow:
         self.hmap = HybridMap(model, section, dps)
         self.legs = _legs(model)
         self.leg = self.legs[leg]
+        if self.leg.tape is None:
+            raise InvalidParameter("leg", leg, f"a leg with a state guard (guard {tr.guard.name!r} depends on a policy "
+                                               "phi(t, x0), not on the state alone)")
         ph = model.phase(tr.phase)
         X = list(ph.state)
         self.n = len(X)

@@ -7,7 +7,7 @@ Assembled from the other layers (nothing is re-derived here):
 * every fixed point the scan finds, with eigenvalues, ``det DP``, stability class and the
   symmetry test -- :func:`symfactor.numeric.hybrid_fixed_point.fixed_points` (as
   ``fixed-point --all``);
-* at each fixed point, the Section-2 claims (Definition 2, invariants, Theorems 1, 2, 4) --
+* at each fixed point, the Section-2 claims (Definition 2, invariants, Theorems 1-4, Lemmas 1-3) --
   :func:`symfactor.proofs.generic_claims.generic_claims` (as ``models --claims``);
 * a phase portrait: iterates of the return map ``P`` (:class:`~symfactor.numeric.hybrid_map.HybridMap`)
   from points near each fixed point, in the section coordinates (first two coordinates), drawn

@@ -79,7 +79,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--model", default=None, help="describe one model: a built-in name or a model file PATH")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE", help="model parameter value")
     p.add_argument("--claims", action="store_true",
-                   help="with --model: the Section-2 claims (Definition 2, Theorems 1, 2, 4, invariants) at a fixed point")
+                   help="with --model: the Section-2 claims (Definition 2, invariants, Theorems 1-4, Lemmas 1-3) at a fixed point")
     p.add_argument("--guess", default=None, help="with --claims: start of Newton (default: the scan's first fixed point)")
     p.add_argument("--dps", type=int, default=30, help=f"with --claims: working precision (default 30) ({DPS_RANGE[0]}..{DPS_RANGE[1]} digits on the command line)")
     p.add_argument("--json", action="store_true", help="print JSON")

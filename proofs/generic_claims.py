@@ -153,6 +153,11 @@ def factor_claims(model, fp, i: int) -> list[tuple[str, str, ClaimResult]]:
                  ClaimResult(Verdict.REFUTED, None, str({r.name: r.holds for r in declared}), None, None,
                              "no declared reversal of this phase holds for these parameters"
                              if declared else "the model declares no reversal of this phase"))]
+    if tr.guard.policy is not None:
+        return [(_REF_FACTOR, f"{label} has a guard in its state alone (S = G o F from the integrated flow)",
+                 ClaimResult(Verdict.REFUTED, None, f"policy guard {tr.guard.policy}(t, x0)", None, None,
+                             "the guard depends on a policy variable; S for a policy guard is not formed here "
+                             "(symfactor derive involution decides Lemma 2 for closed-form flights)"))]
     R, why = restart_exprs(model, i)
     if R is None:
         return [(_REF_FACTOR, f"the starts of {label} are restarted after G (S maps starts to starts)",
