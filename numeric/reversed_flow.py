@@ -266,6 +266,13 @@ class ReversedFlow:
             with mpmath.mp.workdps(self.dps):
                 return FlowResult(to_mpf(t), self._out(out), None, self.dps)
 
+    def guard(self, x):
+        """The leg's guard ``g(x)`` (``h(x, 0)``)."""
+        with self._ctx():
+            (g,) = self._g(self._in(x))
+            with mpmath.mp.workdps(self.dps):
+                return to_mpf(g)
+
     def h(self, x, time):
         """The threshold function ``h(x, time) = g(f^time(x))`` (integration to the fixed time)."""
         with self._ctx():

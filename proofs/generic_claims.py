@@ -225,15 +225,20 @@ def _factor_rows(model, fp, i, rev, R, why):
         mem = memory_variables(model, i)
         strong_txt = (f"the stronger form h(S x0, t) = h(x0, t0 - t) at t = t0/4, t0/2, 3t0/4 (first two starts): "
                       f"max defect {nstr(strong, 3)} ({'holds' if strong <= tol else 'fails'})")
-        if not mem and _guard_invariant(model, i, rev):
+        on_guard = max(abs(rf.guard(x0)) for x0, _B in starts)
+        if not mem and on_guard <= tol and _guard_invariant(model, i, rev):
             rows.append(("Lemma 2", f"h(S(x0), t(x0)) = 0 (eq. (12)) for {label} with {G}",
                          ClaimResult(Verdict.PROVED, None, "g o G = g", None, None,
                                      "the guard g has no memory variables and g o G = g (decided symbolically); with eq. (8) "
-                                     "h(S x0, t) = g(f^t(G F x0)) = g(G f^(t0-t) x0) = h(x0, t0 - t) for all t, so (12). "
+                                     "h(S x0, t) = g(f^t(G F x0)) = g(G f^(t0-t) x0) = h(x0, t0 - t) for all t, so (12) "
+                                     "h(S x0, t0) = g(x0) = 0 for starts on the guard surface (the section's starts are: "
+                                     f"max |g(x0)| = {nstr(on_guard, 3)}). "
                                      f"Numerically: max |h(S x0, t0)| = {nstr(l12, 3)}; {strong_txt}.")))
         else:
             ok2 = l12 <= tol
-            reason = (f"memory variables {[str(s) for s in mem]} in the guard" if mem else "g o G != g")
+            reason = (f"memory variables {[str(s) for s in mem]} in the guard" if mem else
+                      f"the starts are off the guard surface, max |g(x0)| = {nstr(on_guard, 3)}" if on_guard > tol
+                      else "g o G != g")
             rows.append(("Lemma 2", f"h(S(x0), t(x0)) = 0 (eq. (12)) for {label} with {G}",
                          ClaimResult(Verdict.CONFIRMED if ok2 else Verdict.REFUTED, "0", f"max |h(S x0, t0)| = {nstr(l12, 3)}",
                                      nstr(l12, 3), nstr(tol, 3),
