@@ -258,3 +258,25 @@ def test_cli_models_claims_json_lists_the_new_claims(capsys):
     assert {"Definition 2, eq. (7)", "invariants", "Theorem 1", "Theorem 2; Definition 3", "Lemma 1", "Lemma 2",
             "Lemma 3", "Theorem 3"} <= refs
     assert all(set(c) == {"ref", "statement", "verdict", "computed", "note"} for c in out["claims"])
+
+
+def test_lemma2_is_eq12_at_t0_not_the_reflected_threshold_for_all_t(slip):
+    """The paper's Lemma 2 is h(S x0, t0) = 0 (eq. (12)); the stronger h(S x0, t) = h(x0, t0 - t)
+    fails for the clock policy (49) at k = 1 although (12) and Lemma 1 hold: closed form here."""
+    model, fp, claims = slip("1")
+    r = _rows(claims, "Lemma 2", "flight")[0]
+    assert r.verdict == "confirmed" and "(fails)" in r.note
+    rev = [g for g in model.verified_reversors() if g.phase == "flight"][0]
+    rf = ReversedFlow(model, 1, rev, restart_exprs(model, 1)[0], dps=DPS)
+    with mpmath.workdps(DPS):
+        v = {k: mpmath.mpf(sp.N(val, 40)) for k, val in model.values.items()}
+        x, _ = rf.start(fp.x)
+        z0, zd0 = x[1], x[3]
+        t0, (z1, zd1) = _flight_S(model, z0, zd0)
+
+        def h(z, zd, t):  # threshold of a flight started at (z, zd) with the clock at 0 and z0 = z
+            return z + zd * t - t**2 / 2 - mpmath.cos(v["omega"] * t + v["kk"] * mpmath.acos(z) + v["alpha_A"])
+
+        assert abs(h(z1, zd1, t0)) < 1e-25  # eq. (12)
+        assert abs(h(z1, zd1, t0 / 4) - h(z0, zd0, 3 * t0 / 4)) > 0.1  # the stronger form fails
+        assert abs(rf.h(rf.S(x).end, t0 / 4) - h(z1, zd1, t0 / 4)) < 1e-25  # the engine's h, same number
