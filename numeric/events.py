@@ -1,6 +1,11 @@
 """Guard events of any phase: Taylor integration to the first crossing, with the root at t = 0 skipped.
 
-One function, :func:`flow_to_guard`, integrates an ODE tape (compiled by
+Two entry points: :func:`flow_to_guard` for an integrated phase and :func:`closed_form_to_guard`
+for a phase with a declared closed-form flow (the guard composed with the flow and the policy is
+a scalar function of the elapsed time; its first root is the certified one of
+:func:`symfactor.numeric.first_root.first_root`).
+
+:func:`flow_to_guard` integrates an ODE tape (compiled by
 :func:`symfactor.numeric.taylor.compile_tape` with the guard as auxiliary output) from ``x0``
 until the guard ``g`` crosses zero in ``direction`` (+1: from below; -1: from above).  It uses
 the machinery of :mod:`symfactor.numeric.stance` (Jorba-Zou order and step, Descartes bound on
@@ -23,7 +28,7 @@ from symfactor.symbolic.errors import InvalidState, NoLiftoff
 
 from .stance import MAX_STEPS, _advance, _finite, _step_size, divide_out_start_root, event_in_step, taylor_order
 
-__all__ = ["flow_to_guard"]
+__all__ = ["flow_to_guard", "closed_form_to_guard"]
 
 
 def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, what: str = "guard"):
@@ -93,3 +98,62 @@ def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, w
         t = t + h
         if t >= t_max:
             raise NoLiftoff(t_max, [float(v) for v in state[:n]], f"{what}: no crossing")
+
+
+def closed_form_to_guard(h_expr, time, state, x0, direction: int, dps: int, *, t_max: float, what: str = "guard"):
+    """First ``direction``-crossing of ``h(t; x0)`` for a phase with a closed-form flow.
+
+    ``h_expr`` is the guard composed with the flow and the bound policy,
+    ``g(flow(t, x0), phi(t, x0))``, a SymPy expression in ``time`` and the ``state`` symbols
+    (standing for the phase's initial state ``x0``).  Its first root on ``(0, t_max]`` is found by
+    :func:`symfactor.numeric.first_root.first_root_of_expression` (interval-certified where the
+    expression has an interval extension; the root at ``t = 0`` of a start on the surface divided
+    out), with the sign rule of :func:`flow_to_guard`: ``direction * h(0)`` must be negative, or
+    zero to working precision with ``h`` moving towards the event.  Since ``h`` keeps the sign
+    ``-direction`` up to its first root, that root is a crossing in ``direction``.
+
+    Parameters
+    ----------
+    h_expr : sympy.Expr
+    time : sympy.Symbol
+    state : sequence of sympy.Symbol
+    x0 : sequence of mpf
+        The initial state (at least ``dps`` digits).
+    direction : {+1, -1}
+    dps : int
+        Working digits of the root.
+    t_max : float
+        End of the search window; :class:`NoLiftoff` without a crossing before it.
+
+    Returns
+    -------
+    FirstRoot
+        ``t`` the event time, ``residual`` and ``slope`` (``h`` and ``dh/dt`` there).
+
+    Raises
+    ------
+    InvalidState
+        ``direction * h(0) > 0`` (already past the guard), a start on the surface moving the wrong
+        way, or a tangential event (``dh/dt = 0``).
+    NoLiftoff
+        No crossing in ``(0, t_max]``.
+    """
+    import mpmath
+
+    from .first_root import first_root_of_expression
+
+    with mpmath.mp.workdps(dps):
+        fr = first_root_of_expression(h_expr, time, 0, t_max, dps=dps, params=dict(zip(state, x0)))
+        surface = mpmath.mpf(10) ** (-(dps - 4))  # first_root's rule for a root at the start
+        g0 = direction * fr.start_value
+        if g0 > surface:
+            raise InvalidState(f"{what}: the start {[float(v) for v in x0]} is already past the guard "
+                               f"(direction*g = {float(g0):.3e} > 0); expected a state before the event surface")
+        if abs(g0) <= surface and fr.start_sign != -direction:
+            raise InvalidState(f"{what}: the start is on the guard surface but does not move towards the event "
+                               f"(sign of d/dt direction*g just after it: {direction * fr.start_sign})")
+        if not fr.found:
+            raise NoLiftoff(t_max, [float(v) for v in x0], f"{what}: no crossing")
+        if fr.slope == 0:
+            raise InvalidState(f"{what}: tangential event (dh/dt = 0) at t = {float(fr.t)}")
+        return fr

@@ -261,8 +261,10 @@ def fixed_point_at(hmap: HybridMap, guess, *, tol=None, max_iter: int = 40) -> F
 
 
 def fixed_points(model: HybridModel, *, section: str | None = None, dps: int = 30, guess=None, points: int = 9,
-                 report: dict | None = None) -> list:
+                 report: dict | None = None, policy=None) -> list:
     """Every fixed point the scan finds (or the one from ``guess``), polished at ``dps``.
+
+    ``policy`` binds the model's policy variables (see :class:`HybridMap`).
 
     Raises
     ------
@@ -270,7 +272,7 @@ def fixed_points(model: HybridModel, *, section: str | None = None, dps: int = 3
         The scan found none.
     """
     check_dps(dps)
-    hmap = HybridMap(model, section, dps)
+    hmap = HybridMap(model, section, dps, policy=policy)
     if guess is not None:
         return [fixed_point_at(hmap, guess)]
     info: dict = {} if report is None else report

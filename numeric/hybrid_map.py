@@ -11,6 +11,20 @@ section maps are compiled once per model and parameter values into Taylor tapes
           \\nabla t_i = -\\frac{\\nabla g_i\\,\\Phi_i}{\\nabla g_i \\cdot f_i}.
 
 Every event is verified by re-evaluating the guard at the returned state.
+
+**Closed-form phases and policies.**  A phase with a declared :attr:`Phase.flow` is not
+integrated: its guard is composed with the flow, ``h(t; x0) = g(flow(t, x0), phi(t, x0))``, and
+its first root found by :func:`symfactor.numeric.events.closed_form_to_guard` (the certified
+first root of :mod:`symfactor.numeric.first_root`).  A guard's policy variable ``phi(t, x0)``
+(:attr:`Guard.policy`; the time since the phase began and its initial state) is bound by
+``HybridMap(..., policy=...)``: a :class:`symfactor.symbolic.policy.Policy` (or the
+:class:`~symfactor.numeric.flight.CompiledPolicy` of ``compile_policy``, whose bound expression
+is used) in ``t`` and the initial-state symbols ``<name>0`` of the phase's state (the SLIP's
+``z0, zd0, theta0, thetad0``).  The event time's gradient then carries the policy's dependence on
+``x0`` (implicit-function theorem on ``h(t, x0) = 0``):
+
+.. math:: \\nabla t = -\\frac{\\partial_{x_0} h}{\\partial_t h}, \\qquad
+          D x(t(x_0); x_0) = \\partial_{x_0}\\mathrm{flow} + \\partial_t\\mathrm{flow}\\,\\nabla t .
 """
 
 from __future__ import annotations
@@ -21,11 +35,11 @@ import gmpy2
 import mpmath
 import sympy as sp
 
-from symfactor.symbolic.errors import InvalidParameter, InvalidState, NoConvergence
-from symfactor.symbolic.models.hybrid import HybridModel
+from symfactor.symbolic.errors import InvalidModel, InvalidParameter, InvalidPolicy, InvalidState, NoConvergence
+from symfactor.symbolic.models.hybrid import FLOW_TIME, HybridModel
 
 from .precision import INTEGRATOR_GUARD_BITS, Precision, check_dps
-from .events import flow_to_guard
+from .events import closed_form_to_guard, flow_to_guard
 from .taylor import cached_tape, compile_tape, mpfr_context, prec_bits, to_mpf, to_mpfr
 
 __all__ = ["HybridMap", "MapEvaluation"]
@@ -81,9 +95,101 @@ class _Leg:
     direction: int
     t_max: float
     name: str
+    #: closed-form phase: the guard composed with the flow and the policy, ``h(t; x0)``, and the
+    #: tapes on ``(t, *x0)`` of ``(flow, h)`` and ``(flow, d flow/dt, d flow/dx0, h, dh/dt, dh/dx0)``
+    h_expr: object = None
+    closed: object = None
+    closed_jac: object = None
+    state: tuple = ()
 
 
-def _compile_leg(model: HybridModel, i: int) -> _Leg:
+def _policy_expr(model: HybridModel, name: str, policy) -> sp.Expr:
+    """The bound expression ``phi(t, x0)`` of a policy for the model's policy variable ``name``.
+
+    The policy is bound by :class:`symfactor.symbolic.policy.Policy` (its parameters, then the
+    model's parameter values for those it leaves open, e.g. ``E0``) and checked like
+    :func:`symfactor.numeric.flight.compile_policy` does; a ``CompiledPolicy`` brings its bound
+    expression.
+    """
+    from sympy.core.function import AppliedUndef
+
+    from symfactor.symbolic.policy import Policy
+
+    from .flight import CompiledPolicy, _check_defined_at_start
+
+    where = f"policy[{name}]"
+    if isinstance(policy, CompiledPolicy):
+        if policy.expr is None:
+            raise InvalidParameter(where, policy.name, "a policy given by an expression (the generic engine composes "
+                                   "it with the guard); a CallablePolicy has none")
+        expr, active, label = policy.expr, policy.active_after, policy.name
+    elif isinstance(policy, Policy):
+        starts = {sp.Symbol(f"{s}0", real=True) for tr in model.cycle if tr.guard.policy == name
+                  for s in model.phase(tr.phase).state}  # the start state of the guard's phase: variables
+        open_ = {s.name: model.values[s.name] for s in policy.parameter_symbols
+                 if s.name not in policy.params and s.name in model.values and s not in starts}
+        policy = policy.with_params(**open_) if open_ else policy
+        expr, active, label = policy.bound(None, starts), policy.active_after, policy.name or sp.sstr(policy.expr)
+        _check_defined_at_start(policy, expr)
+    else:
+        raise InvalidParameter(where, policy, "a symfactor Policy or CompiledPolicy")
+    if active != "liftoff":
+        raise InvalidParameter(where, f"{label} (active after {active})",
+                               "a policy active from the start of its phase (active_after='liftoff')")
+    if expr.atoms(AppliedUndef):
+        raise InvalidPolicy(f"policy {label}: contains undefined function(s) "
+                            f"{sorted(map(str, expr.atoms(AppliedUndef)))}; give a concrete profile")
+    return expr
+
+
+def _bind_policies(model: HybridModel, policy) -> tuple:
+    """``((name, expr), ...)``: each of the model's policy variables with its bound expression."""
+    if policy is None:
+        given = {}
+    elif isinstance(policy, dict) or hasattr(policy, "keys"):
+        given = dict(policy)
+    elif len(model.policy) == 1:
+        given = {model.policy[0]: policy}
+    else:
+        raise InvalidParameter("policy", policy, f"a mapping from the policy variables {list(model.policy)} of "
+                               f"model {model.name} to policies")
+    unknown = sorted(set(given) - set(model.policy))
+    if unknown:
+        raise InvalidParameter("policy", unknown[0], f"a policy variable of model {model.name}: {list(model.policy)}")
+    missing = [p for p in model.policy if p not in given]
+    if missing:
+        raise InvalidParameter("model", model.name, f"a model with its policy variables {list(model.policy)} bound "
+                               f"(policy=...); unbound: {missing}")
+    return tuple((p, _policy_expr(model, p, given[p])) for p in model.policy)
+
+
+def _composed_guard(model: HybridModel, i: int, policies: tuple) -> sp.Expr:
+    """``h(t; x0) = g(flow(t, x0), phi(t, x0))`` of leg ``i``, in :data:`FLOW_TIME` and the phase's
+    state symbols (standing for the initial state)."""
+    tr = model.cycle[i]
+    ph = model.phase(tr.phase)
+    X = list(ph.state)
+    g = model.bind(tr.guard.function)
+    if ph.flow is None:
+        raise InvalidModel(f"phases.{ph.name}.flow", f"the guard {tr.guard.name!r} uses the policy variable "
+                           f"{tr.guard.policy!r}; the generic engine needs the phase's closed-form flow for it")
+    h = g.subs(dict(zip(X, [model.bind(e) for e in ph.flow])), simultaneous=True)
+    if tr.guard.policy is not None:
+        bound = dict(policies)
+        if tr.guard.policy not in bound:
+            raise InvalidParameter("policy", None, f"a policy for the variable {tr.guard.policy!r} of guard "
+                                   f"{tr.guard.name!r} (HybridMap(..., policy=...))")
+        expr = bound[tr.guard.policy]
+        start = {sp.Symbol(f"{s}0", real=True): s for s in X}
+        extra = expr.free_symbols - set(start) - {FLOW_TIME}
+        if extra:
+            raise InvalidPolicy(f"policy for {tr.guard.policy!r}: unknown variables {sorted(map(str, extra))}; expected "
+                                f"t and the start state of phase {ph.name!r}: {sorted(map(str, start))}")
+        h = h.subs(tr.guard.policy_symbol, expr.subs(start, simultaneous=True))
+    return h
+
+
+def _compile_leg(model: HybridModel, i: int, policies: tuple = ()) -> _Leg:
     tr = model.cycle[i]
     ph = model.phase(tr.phase)
     X = list(ph.state)
@@ -101,20 +207,36 @@ def _compile_leg(model: HybridModel, i: int) -> _Leg:
                 rhs.append(sum((J[a, c] * P[c][b] for c in range(n) if J[a, c] != 0), sp.Integer(0)))
         return compile_tape(rhs, X + [P[a][b] for a in range(n) for b in range(n)], mode="ode", aux=[g])
 
+    closed = {}
+    if ph.flow is not None or tr.guard.policy is not None:
+        h = _composed_guard(model, i, policies)
+        flow = [model.bind(e) for e in ph.flow]
+        T = FLOW_TIME
+        ckey = key + ("closed", sp.srepr(h))
+
+        def closed_jac():
+            outs = flow + [sp.diff(e, T) for e in flow] + _jac_exprs(flow, X) + [h, sp.diff(h, T)]
+            return compile_tape(outs + [sp.diff(h, s) for s in X], [T] + X, mode="map")
+
+        closed = dict(h_expr=h, state=tuple(X),
+                      closed=cached_tape(ckey, lambda: compile_tape(flow + [h], [T] + X, mode="map")),
+                      closed_jac=cached_tape(ckey + ("jac",), closed_jac))
     reset = reset_jac = None
     if tr.reset is not None:
         r = [model.bind(e) for e in tr.reset]
         reset = cached_tape(key + ("reset",), lambda: compile_tape(r, X, mode="map"))
         reset_jac = cached_tape(key + ("reset-jac",), lambda: compile_tape(_jac_exprs(r, X), X, mode="map"))
     t_max = float(sp.N(model.bind(sp.sympify(tr.t_max)), 20))
+    state_guard = tr.guard.policy is None  # a policy guard is a function of (t, x0), not of the state: no ODE tape
     return _Leg(
         n=n,
-        tape=cached_tape(key + ("ode",), lambda: compile_tape(f, X, mode="ode", aux=[g])),
-        tape_var=cached_tape(key + ("ode+var",), var),
+        tape=cached_tape(key + ("ode",), lambda: compile_tape(f, X, mode="ode", aux=[g])) if state_guard else None,
+        tape_var=cached_tape(key + ("ode+var",), var) if state_guard else None,
         field=cached_tape(key + ("field",), lambda: compile_tape(f, X, mode="map")),
-        grad=cached_tape(key + ("grad",), lambda: compile_tape([sp.diff(g, s) for s in X], X, mode="map")),
-        guard=cached_tape(key + ("guard",), lambda: compile_tape([g], X, mode="map")),
-        reset=reset, reset_jac=reset_jac, direction=tr.guard.direction, t_max=t_max, name=tr.guard.name,
+        grad=cached_tape(key + ("grad",), lambda: compile_tape([sp.diff(g, s) for s in X], X, mode="map"))
+        if state_guard else None,
+        guard=cached_tape(key + ("guard",), lambda: compile_tape([g], X, mode="map")) if state_guard else None,
+        reset=reset, reset_jac=reset_jac, direction=tr.guard.direction, t_max=t_max, name=tr.guard.name, **closed,
     )
 
 
@@ -132,18 +254,25 @@ class HybridMap:
     Parameters
     ----------
     model : HybridModel
-        With every policy variable bound (``model.runnable``).
     section : str, optional
         Name of the section (default: the model's first).
     dps : int
+    policy : Policy or CompiledPolicy or mapping, optional
+        Binds the model's policy variables (required when it has any): one policy for a model with
+        one policy variable, else ``{name: policy}``.  The policy is an expression in ``t`` (the
+        time since its phase began) and ``<name>0`` for the phase's initial state (see the module
+        docstring); it must hold from the phase's start (``active_after="liftoff"``).
     """
 
-    def __init__(self, model: HybridModel, section: str | None = None, dps: int = 30):
+    def __init__(self, model: HybridModel, section: str | None = None, dps: int = 30, policy=None):
         if not isinstance(model, HybridModel):
             raise InvalidParameter("model", model, "a HybridModel")
-        if not model.runnable:
-            raise InvalidParameter("model", model.name, f"a model with its policy variables {list(model.policy)} bound")
+        if not model.policy and policy is not None:
+            raise InvalidParameter("policy", policy, f"None: model {model.name} has no policy variables")
         check_dps(dps)
+        #: the policies as given (for :meth:`at`) and ``((name, bound expression), ...)``
+        self.policy = policy
+        self.policies = _bind_policies(model, policy)
         self.model = model
         self.dps = dps
         #: its precisions: the integrator asked for ``dps`` digits, Newton at ``dps + MAP_GUARD_DIGITS``
@@ -163,12 +292,12 @@ class HybridMap:
         self._pi_jac = cached_tape(key + ("pi-jac",), lambda: compile_tape(_jac_exprs(pi, last), last, mode="map"))
         self._post = cached_tape(key + ("post",), lambda: compile_tape(post, C, mode="map"))
         self._post_jac = cached_tape(key + ("post-jac",), lambda: compile_tape(_jac_exprs(post, C), C, mode="map"))
-        self._legs = _legs(model)
+        self._legs = _legs(model, self.policies)
         self.coordinates = sec.coordinate_names
 
     def at(self, dps: int) -> "HybridMap":
         """The same map at another precision (tapes are shared)."""
-        return HybridMap(self.model, self.section.name, dps)
+        return HybridMap(self.model, self.section.name, dps, policy=self.policy)
 
     def __call__(self, x0, *, jacobian: bool = False) -> MapEvaluation:
         """Evaluate ``P(x0)`` (and ``DP(x0)``)."""
@@ -191,6 +320,19 @@ class HybridMap:
             times, residuals, states = [], [], []
             for leg in self._legs:
                 n = leg.n
+                if leg.closed is not None:
+                    te, xe, D, res = _closed_leg(leg, state, dps, jacobian)
+                    times.append(te)
+                    residuals.append(res)
+                    states.append(tuple(xe))
+                    if jacobian:
+                        J = _matmul(D, J)
+                    state = xe
+                    if leg.reset is not None:
+                        if jacobian:
+                            J = _matmul(_mat(leg.reset_jac(state), len(leg.reset.outputs), n), J)
+                        state = list(leg.reset(state))
+                    continue
                 if jacobian:
                     start = state + [gmpy2.mpfr(1 if a == b else 0) for a in range(n) for b in range(n)]
                     te, st, _ = flow_to_guard(leg.tape_var, n, start, leg.direction, dps, t_max=leg.t_max, what=leg.name)
@@ -238,14 +380,38 @@ class HybridMap:
                 states=tuple(tuple(to_mpf(v) for v in s) for s in states), dps=dps)
 
 
+def _closed_leg(leg: _Leg, state, dps: int, jacobian: bool):
+    """A closed-form phase from ``state``: ``(t, x(t), D, h(t))`` with ``D = d x(t(x0); x0) / d x0``
+    (``None`` without ``jacobian``); inside the map's gmpy2 context."""
+    n = leg.n
+    wd = int(gmpy2.get_context().precision * 0.30103)  # the context's digits: dps + the integrator's guard
+    with mpmath.mp.workdps(wd):
+        fr = closed_form_to_guard(leg.h_expr, FLOW_TIME, leg.state, [to_mpf(v) for v in state], leg.direction, wd,
+                                  t_max=leg.t_max, what=leg.name)
+        te = to_mpfr(fr.t)
+    args = [te] + list(state)
+    if not jacobian:
+        out = leg.closed(args)
+        return te, list(out[:n]), None, out[n]
+    out = leg.closed_jac(args)
+    xe, ft, Fx = out[:n], out[n:2 * n], _mat(out[2 * n:2 * n + n * n], n, n)
+    k = 2 * n + n * n
+    h, ht, hx = out[k], out[k + 1], out[k + 2:k + 2 + n]
+    if ht == 0:
+        raise InvalidState(f"{leg.name}: tangential event (dh/dt = 0)")
+    grad_t = [-v / ht for v in hx]  # implicit-function theorem on h(t, x0) = 0, the policy's x0 included
+    D = [[Fx[a][b] + ft[a] * grad_t[b] for b in range(n)] for a in range(n)]
+    return te, list(xe), D, h
+
+
 _LEGS: dict = {}
 
 
-def _legs(model: HybridModel):
-    key = model.key
+def _legs(model: HybridModel, policies: tuple = ()):
+    key = (model.key, tuple((p, sp.srepr(e)) for p, e in policies))
     hit = _LEGS.get(key)
     if hit is None:
-        hit = tuple(_compile_leg(model, i) for i in range(len(model.cycle)))
+        hit = tuple(_compile_leg(model, i, policies) for i in range(len(model.cycle)))
         if len(_LEGS) > 64:
             _LEGS.clear()
         _LEGS[key] = hit

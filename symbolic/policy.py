@@ -97,8 +97,12 @@ class Policy:
         """Free symbols of ``expr`` that are not policy variables."""
         return {s for s in self.expr.free_symbols if s not in set(POLICY_VARIABLES.values())}
 
-    def bound(self, model=None) -> sp.Expr:
+    def bound(self, model=None, variables=()) -> sp.Expr:
         """``expr`` with parameter values (and the model's ``E0``) substituted.
+
+        ``variables``: further symbols that are variables, not parameters (the start state of a
+        phase of a :class:`~symfactor.symbolic.models.hybrid.HybridModel` other than the SLIP's,
+        e.g. ``q0`` for a state ``q``); they stay in the result.
 
         Raises
         ------
@@ -108,9 +112,10 @@ class Policy:
         values = dict(self.params)
         if model is not None:
             values.setdefault("E0", model.E0)
-        subs = {s: values[s.name] for s in self.parameter_symbols if s.name in values}
+        free = set(variables)
+        subs = {s: values[s.name] for s in self.parameter_symbols if s.name in values and s not in free}
         expr = self.expr.subs(subs)
-        missing = sorted(s.name for s in expr.free_symbols if s not in set(POLICY_VARIABLES.values()))
+        missing = sorted(s.name for s in expr.free_symbols if s not in set(POLICY_VARIABLES.values()) | free)
         if missing:
             raise InvalidPolicy(
                 f"policy {self.name or self.expr}: no value for parameter(s) {missing}; "

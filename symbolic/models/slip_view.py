@@ -1,11 +1,14 @@
 """A :class:`~symfactor.symbolic.models.hybrid.HybridModel` view of a :class:`SlipModel`.
 
-slip2d and slip3d keep their own engine (:mod:`symfactor.numeric.return_map`); this view lists
-them next to the other models (``symfactor models``): stance (13) and flight (16) phases,
-liftoff ``zeta = 1`` upwards and touchdown ``z - cos(phi) = 0`` downwards with the leg angle
-``phi = phi(t, x_LO)`` a policy variable of the guard (so the view is described, not run), the
-ballistic flight flow (17) in closed form (verified by :class:`Phase`), the touchdown section (20)-(24)
-and the reversor ``G_hat`` of (14), (18) on both phases.
+slip2d and slip3d have their own engine (:mod:`symfactor.numeric.return_map`); this view lists
+them next to the other models (``symfactor models``) and runs them through the general engine
+(``HybridMap(slip_hybrid_view(m), policy=...)``, :mod:`symfactor.numeric.hybrid_map`): stance (13)
+and flight (16) phases, liftoff ``zeta = 1`` upwards and touchdown ``z - cos(phi) = 0`` downwards
+with the leg angle ``phi = phi(t, x_LO)`` a policy variable of the guard (bound by the map's
+``policy``, an expression in ``t`` and ``z0, zd0[, theta0, thetad0]``), the ballistic flight flow
+(17) in closed form (verified by :class:`Phase`; the general engine evaluates it instead of
+integrating), the touchdown section (20)-(24) and the reversor ``G_hat`` of (14), (18) on both
+phases.  ``tests/test_hybrid_slip.py`` compares the two engines.
 """
 
 from __future__ import annotations
@@ -39,5 +42,5 @@ def slip_hybrid_view(model: SlipModel) -> HybridModel:
                Transition("flight", Guard("touchdown z = cos(phi)", z - sp.cos(phi), -1, policy="phi"))),
         sections=(section,),
         reversors=(Reversor("G_hat (14)", "stance", G), Reversor("G_hat (18)", "flight", G)),
-        policy=("phi",), doc=f"{model.dof}DoF SLIP (Section 2.4); run through its own engine",
+        policy=("phi",), doc=f"{model.dof}DoF SLIP (Section 2.4); its own engine, or HybridMap(..., policy=...)",
     )
