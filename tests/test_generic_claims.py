@@ -280,3 +280,27 @@ def test_lemma2_is_eq12_at_t0_not_the_reflected_threshold_for_all_t(slip):
         assert abs(h(z1, zd1, t0)) < 1e-25  # eq. (12)
         assert abs(h(z1, zd1, t0 / 4) - h(z0, zd0, 3 * t0 / 4)) > 0.1  # the stronger form fails
         assert abs(rf.h(rf.S(x).end, t0 / 4) - h(z1, zd1, t0 / 4)) < 1e-25  # the engine's h, same number
+
+
+def test_slip_stance_theorem3_section_det_against_finite_differences_of_S(slip):
+    """det of DS on the section's starts (variational, restricted by B^+ DS B) against central
+    differences of c -> (z, zd) of S(Sigma(c)) (S maps a touchdown state to a touchdown state)."""
+    model, fp, claims = slip("1/2")
+    rev = [r for r in model.verified_reversors() if r.phase == "stance"][0]
+    rf = ReversedFlow(model, 0, rev, restart_exprs(model, 0)[0], dps=DPS)
+    with mpmath.workdps(DPS):
+        h = mpmath.mpf("1e-9")
+
+        def S_hat(c):
+            s = rf.S(rf.start(c)[0]).end
+            return s[1], s[3]
+
+        cols = []
+        for j in range(2):
+            e = [h if k == j else 0 for k in range(2)]
+            up = S_hat([a + b for a, b in zip(fp.x, e)])
+            dn = S_hat([a - b for a, b in zip(fp.x, e)])
+            cols.append([(a - b) / (2 * h) for a, b in zip(up, dn)])
+        det_fd = cols[0][0] * cols[1][1] - cols[1][0] * cols[0][1]
+        det = mpmath.mpf(_rows(claims, "Theorem 3 (section)", "stance")[0].computed_value)
+        assert abs(det - det_fd) < 1e-12 and abs(det + 1) < 1e-20
