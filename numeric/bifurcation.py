@@ -96,9 +96,7 @@ def _indicator_mp(kind: str, J, sign=1):
         return mpmath.det(J + mpmath.eye(n))
     if kind == "abs-det-one":
         return mpmath.det(J) - sign
-    if kind == "neimark-sacker":
-        if n == 2:
-            return mpmath.det(J) - 1
+    if kind == "neimark-sacker":  # |lambda|^2 - 1 = lambda conj(lambda) - 1 of the widest non-real pair
         E, _ = mpmath.eig(J)
         cpx = [v for v in E if abs(mpmath.im(v)) > mpmath.mpf(10) ** (-(mp.dps // 2))]
         if not cpx:

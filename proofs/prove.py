@@ -31,7 +31,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 from symfactor.numeric.ball.arith import workprec
-from symfactor.numeric.ball.proof import FixedPointProof, _det, _eigs_2x2, prove_fixed_point
+from symfactor.numeric.ball.proof import FixedPointProof, _det, prove_fixed_point
+from symfactor.numeric.ball.roots import charpoly_eigenvalues
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models import slip2d, slip3d
 from symfactor.symbolic.policy import body_constant, rhex
@@ -79,9 +80,9 @@ def _det_misleads(proof: FixedPointProof, J) -> tuple[bool, str]:
     """``|det DR| < 1`` and a real eigenvalue ``< -1``, both from enclosures over the box."""
     with workprec(proof.prec):
         d = _det(J)
-        eig = _eigs_2x2(J)
+        eig = charpoly_eigenvalues(J)
         if eig is None or not all(e.imag == 0 for e in eig):
-            return False, "real eigenvalues not proved (discriminant enclosure not > 0)"
+            return False, "real eigenvalues not proved (the characteristic polynomial's roots not isolated as real)"
         low = min(eig, key=lambda e: float(e.real.mid())).real
         ok = bool(abs(d) < 1 and low < -1)
         pm = lambda b: f"{b.mid().str(12, radius=False)} +/- {float(b.rad()):.1e}"  # noqa: E731

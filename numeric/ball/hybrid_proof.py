@@ -33,8 +33,9 @@ from ..precision import CONVERSION_GUARD_DIGITS, ball_bits
 from .arith import BallError, to_ball, workprec
 from .hybrid_map import BallHybridMap
 from .krawczyk import krawczyk
-from .proof import (STABILITY_CLASSES, FixedPointProof, _classify, _det, _eigen_enclosures, _eigs_2x2, _result, _s,
+from .proof import (STABILITY_CLASSES, FixedPointProof, _classify, _det, _eigen_enclosures, _result, _s,
                     default_radius, dyadic_radius, jacobian_prec_for, spectral_radius_bound)
+from .roots import charpoly_eigenvalues
 
 __all__ = ["prove_hybrid_fixed_point", "prove_hybrid_fixed_points", "POLICY_LABEL"]
 
@@ -178,11 +179,11 @@ def prove_hybrid_fixed_point(model: HybridModel, *, section: str | None = None, 
         det = _det(DP)
         details["singular"] = bool(det.contains(0))
         eigs = _eigen_enclosures(DP)
-        if eigs is None and n == 2:
-            eigs = _eigs_2x2(DP)
+        if eigs is None:  # the second route: the roots of the characteristic polynomial
+            eigs = charpoly_eigenvalues(DP)
         if eigs is None:
             eigs, stability = [], "undecided"
-            details["eigen"] = "eigenvalues not isolated by acb_mat.eig"
+            details["eigen"] = "eigenvalues not isolated by acb_mat.eig nor as roots of the characteristic polynomial"
         else:
             rho = spectral_radius_bound(DP)
             details["spectral_radius_bound"] = None if rho is None else f"{float(arb(rho.upper())):.12f}"

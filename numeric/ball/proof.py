@@ -11,13 +11,14 @@ section, by the Krawczyk operator (:mod:`.krawczyk`).  ``K(X)`` inside ``X`` giv
 and uniqueness in ``X`` directly; no symmetry is assumed for this part.
 
 Stability from rigorous enclosures of the eigenvalues of ``DR`` over ``X`` (which contains
-``DR(x*)``), by ``acb_mat.eig`` (and, for n = 2, also from the trace and determinant):
+``DR(x*)``), by ``acb_mat.eig`` (or, where it does not isolate them, as the roots of the
+characteristic polynomial, :func:`.roots.charpoly_eigenvalues`):
 
 * all ``|lambda| < 1`` proved, AND the independent bound ``rho(A) <= ||V^-1 A V||_inf < 1`` for
   every ``A`` in the ball ``DR(X)`` (``V`` approximate eigenvectors, :func:`spectral_radius_bound`):
   **asymptotically stable**;
 * some ``|lambda| > 1`` proved: **unstable**;
-* otherwise, for n = 2, **linearly neutral (elliptic)** is proved from the factorisation when
+* otherwise **linearly neutral (elliptic)** is proved from the factorisation when
 
   1. ``R2`` is an involution (symbolic Lemma 2 certificate of
      :func:`symfactor.symbolic.involution.check_flight_involution`, e.g. policy (49) with
@@ -28,8 +29,12 @@ Stability from rigorous enclosures of the eigenvalues of ``DR`` over ``X`` (whic
      hence ``R1(x*) = x*`` and ``R2(x*) = x*``;
   3. then ``DR1(x*)^2 = I`` and ``DR2(x*)^2 = I``, so both determinants are ``+-1``; their
      enclosures exclude ``+1``, so both equal ``-1`` and ``det DR(x*) = 1`` EXACTLY;
-  4. the enclosure of ``tr DR`` gives ``tr^2 - 4 < 0``: a non-real pair ``lambda, conj(lambda)``
-     with ``|lambda|^2 = det = 1``.
+  4. by 2., ``DR1(x*) DR(x*) DR1(x*) = DR(x*)^-1``: with 3. the characteristic polynomial of
+     ``DR(x*)`` (even degree ``n = 2m``) is self-reciprocal, ``lambda^-m p(lambda) = q(mu)`` with
+     ``mu = lambda + 1/lambda``; the ``m`` roots of ``q`` proved real, simple and with
+     ``mu^2 - 4 < 0`` give ``n`` distinct non-real eigenvalues on the unit circle
+     (:func:`.roots.unit_circle_spectrum`).  For ``n = 2`` this is ``tr^2 - 4 < 0``: a non-real
+     pair ``lambda, conj(lambda)`` with ``|lambda|^2 = det = 1``.
 
   Nothing beyond linear neutrality is claimed (no KAM statement).
 
@@ -49,7 +54,7 @@ from dataclasses import dataclass, field
 
 import mpmath
 import sympy as sp
-from flint import acb, acb_mat, arb
+from flint import acb, acb_mat, arb, arb_mat
 
 from symfactor.symbolic.errors import InvalidParameter, NoConvergence, SymfactorError
 from symfactor.symbolic.models import SlipModel
@@ -58,6 +63,7 @@ from ..precision import CONVERSION_GUARD_DIGITS, ball_bits
 from .arith import BallError, to_ball, workprec
 from .krawczyk import KrawczykResult, krawczyk
 from .return_map import BallReturnMap
+from .roots import charpoly_eigenvalues, unit_circle_spectrum
 
 __all__ = ["FixedPointProof", "prove_fixed_point", "STABILITY_CLASSES", "dyadic_radius", "default_radius", "jacobian_prec_for"]
 
@@ -231,10 +237,7 @@ def spectral_radius_bound(J):
 
 
 def _det(J):
-    if len(J) == 2:
-        return J[0][0] * J[1][1] - J[0][1] * J[1][0]
-    from flint import arb_mat
-
+    """Enclosure of ``det J`` for the ball matrix ``J`` (``arb_mat.det``)."""
     return arb_mat(J).det()
 
 
@@ -390,18 +393,18 @@ def prove_fixed_point(model: SlipModel, policy=None, *, guess=None, dps: int = 3
         det = _det(DR)
         details["singular"] = bool(det.contains(0))
         eigs = _eigen_enclosures(DR)
-        if eigs is None and n == 2:
-            eigs = _eigs_2x2(DR)
+        if eigs is None:  # the second route: the roots of the characteristic polynomial
+            eigs = charpoly_eigenvalues(DR)
         if eigs is None:
             eigs = []
             stability = "undecided"
-            details["eigen"] = "eigenvalues not isolated by acb_mat.eig"
+            details["eigen"] = "eigenvalues not isolated by acb_mat.eig nor as roots of the characteristic polynomial"
         else:
             rho = spectral_radius_bound(DR)
             details["spectral_radius_bound"] = None if rho is None else f"{float(arb(rho.upper())):.12f}"
             stability = _classify(eigs, rho)
         neutral_reason = ""
-        if existence and stability == "undecided" and n == 2:
+        if existence and stability == "undecided":
             stability, neutral_reason, extra = _neutral(model, policy, brj, c, rc, rb, dps, neutral_radius)
             neutral_eigs = extra.pop("_eigs", None)
             details.update(extra)
@@ -435,19 +438,6 @@ def _result(model, pol, params, statement, ok, stability, claim, center, r, eigs
                            claim=claim, center=center, radius=r, eigenvalues=list(eigs), det=det, reason=reason,
                            seconds=time.perf_counter() - t0, center_seconds=cs, dps=dps, prec=prec, details=details,
                            jacobian=jacobian)
-
-
-def _eigs_2x2(J):
-    tr = _trace(J)
-    dt = _det(J)
-    disc = tr * tr / 4 - dt
-    if disc > 0:
-        s = disc.sqrt()
-        return [acb(tr / 2 + s), acb(tr / 2 - s)]
-    if disc < 0:
-        s = (-disc).sqrt()
-        return [acb(tr / 2, s), acb(tr / 2, -s)]
-    return None
 
 
 def _neutral(model, policy, brm, c, rc, rb, dps, neutral_radius):
@@ -493,18 +483,23 @@ def _neutral(model, policy, brm, c, rc, rb, dps, neutral_radius):
     if d1.contains(1) or d2.contains(1) or not d1.contains(-1) or not d2.contains(-1):
         return "undecided", "det DR1 or det DR2 not isolated at -1", extra
     tr = _trace(rb.jacobian)
-    disc = tr * tr - 4
     extra["trace"] = [_s(tr, dps), f"{float(tr.rad()):.3e}"]
-    extra["discriminant"] = [_s(disc, dps), f"{float(disc.rad()):.3e}"]
-    if not disc < 0:
-        return "undecided", "tr^2 - 4 < 0 not proved", extra
-    s = (4 - tr * tr).sqrt() / 2
-    extra["_eigs"] = [acb(tr / 2, s), acb(tr / 2, -s)]
+    # det DR(x*) = 1 and DR1 DR DR1 = DR^-1 (R1 R R1 = R^-1 at the symmetric x*): the spectrum is
+    # self-reciprocal, and unit_circle_spectrum proves it on the unit circle (for n = 2: tr^2 - 4 < 0)
+    eigs, mus, disc = unit_circle_spectrum(rb.jacobian)
+    if eigs is None:
+        return "undecided", mus, extra
+    worst = max(disc, key=lambda b: float(b.mid()))
+    extra["discriminant"] = [_s(worst, dps), f"{float(worst.rad()):.3e}"]
+    extra["chebyshev_roots"] = [[_s(v, dps), f"{float(v.rad()):.3e}"] for v in mus]
+    extra["_eigs"] = eigs
     return ("linearly neutral (elliptic)",
             "R1, R2 involutions (stance time reversal; Lemma 2 for the flight policy, proved symbolically); the fixed "
             f"point is symmetric (unique in X' of radius {float(rp):.2e} which contains R1(X)); det DR1 = det DR2 = -1 "
-            f"(enclosures {_pm(d1)}, {_pm(d2)} exclude +1), so det DR(x*) = 1 exactly; tr^2 - 4 in "
-            f"{_pm(disc)} < 0: a non-real pair on the unit circle", extra)
+            f"(enclosures {_pm(d1)}, {_pm(d2)} exclude +1), so det DR(x*) = 1 exactly and the spectrum is "
+            "self-reciprocal (DR1 DR DR1 = DR^-1); mu = lambda + 1/lambda real with mu^2 - 4 in "
+            f"{', '.join(_pm(v) for v in disc)} < 0: {len(eigs)} distinct non-real eigenvalues on the unit circle",
+            extra)
 
 
 def _pm(b: arb) -> str:
