@@ -14,16 +14,13 @@ The touchdown event is the FIRST ``t > 0`` with
 (for ``active_after="apex"`` policies the first root after the apex time
 ``t_A = max(0, zd0)``; before it the toe is held clear of the ground, as the paper assumes for
 (44), (46), (47)).  Event rule: the search runs over ``(t_start, t_fall]`` with ``t_fall`` the
-instant the COM would reach ``z = 0``.  For SymPy policies the first crossing is bracketed
-RIGOROUSLY with interval arithmetic (``mpmath.iv``): cells are visited left to right, a cell whose
-enclosure of ``h2`` (natural and mean-value form) excludes 0 has no root, a cell whose enclosure
-of ``dh2/dt`` excludes 0 is monotone and has a root iff its end values differ in sign, other cells
-are bisected.  For callables (or expressions without an interval extension) a double-precision
-grid whose spacing is adapted to the policy's angular rate is used, each cell also tested with
-the cubic Hermite interpolant of ``h2`` and ``dh2/dt`` (possible double crossings are
-subdivided) -- a heuristic, stated as such.  The root is then refined by safeguarded Newton in
-mpmath to working precision and its residual verified.  A root exactly at the starting instant is skipped by rule: only a
-sign change strictly after it counts, and ``h2 = 0`` at liftoff with the toe moving down is
+instant the COM would reach ``z = 0``; the first root is found by the one first-root service,
+:func:`symfactor.numeric.first_root.first_root` (an interval-certified bracket for SymPy policies,
+whose enclosures of ``h2`` and ``dh2/dt`` this module builds from the policy's interval version; a
+double-precision scan with a spacing adapted to the policy's angular rate for callables, a
+heuristic, stated as such; safeguarded Newton to working precision), and its residual is
+verified here.  A root exactly at the starting instant is skipped by rule: only a sign change
+strictly after it counts, and ``h2 = 0`` at liftoff with the toe moving down is
 refused as "toe below ground".
 
 The Jacobian of ``F2(x0) = f_2^{t(x0)}(x0)`` follows from the implicit-function theorem:
@@ -52,6 +49,7 @@ from symfactor.symbolic.models import SlipModel, t as T_SYM
 from symfactor.symbolic.policy import Policy
 
 from ._util import check_dps, fmt_vector
+from .first_root import IV_NAMESPACE, first_root
 from .precision import CONVERSION_GUARD_DIGITS, MAP_GUARD_DIGITS
 
 __all__ = [
@@ -293,36 +291,11 @@ def _check_defined_at_start(policy, expr) -> None:
 _IV = mpmath.iv
 
 
-def _iv_monotone(f, increasing: bool):
-    """Interval extension of a monotone real function (outward-rounded by a relative 2^-45)."""
-
-    def ext(x):
-        x = _IV.mpf(x)
-        with mp.workprec(80):
-            lo, hi = f(mpmath.mpf(x.a)), f(mpmath.mpf(x.b))
-            if isinstance(lo, mpmath.mpc) or isinstance(hi, mpmath.mpc):
-                raise ValueError("outside the domain")
-            if not increasing:
-                lo, hi = hi, lo
-            pad = mpmath.mpf(2) ** -45
-            return _IV.mpf([lo - pad * (1 + abs(lo)), hi + pad * (1 + abs(hi))])
-
-    return ext
-
-
-_IV_NAMESPACE = {
-    "mpf": _IV.mpf, "pi": _IV.pi, "e": _IV.e, "E": _IV.e,
-    "cos": _IV.cos, "sin": _IV.sin, "tan": _IV.tan, "exp": _IV.exp, "log": _IV.log, "sqrt": _IV.sqrt,
-    "acos": _iv_monotone(mpmath.acos, False), "asin": _iv_monotone(mpmath.asin, True),
-    "atan": _iv_monotone(mpmath.atan, True),
-}
-
-
 def _interval_functions(args, expr, d_t, n):
     """Interval versions of phi and d phi/dt, or (None, None) if the expression has no extension."""
     try:
-        f = sp.lambdify(args, expr, modules=[_IV_NAMESPACE, "mpmath"])
-        g = sp.lambdify(args, d_t, modules=[_IV_NAMESPACE, "mpmath"])
+        f = sp.lambdify(args, expr, modules=[IV_NAMESPACE, "mpmath"])
+        g = sp.lambdify(args, d_t, modules=[IV_NAMESPACE, "mpmath"])
         probe = [_IV.mpf([0.1, 0.2])] + [_IV.mpf(0.5)] * n
         for fn in (f, g):
             v = fn(*probe)
@@ -430,36 +403,11 @@ def _float_h(cp, x0f, tt):
     return h, dh, rate
 
 
-def _hermite_may_cross(a, b, ha, hb, da, db) -> bool:
-    """Could a function with these end values/slopes cross zero twice inside (a, b)?
-
-    Uses the cubic Hermite interpolant sampled densely plus a slope-bound test.
-    """
-    L = b - a
-    # slope-bound: if |h| at both ends exceeds what the larger end slope can undo, no crossing
-    m = max(abs(da), abs(db))
-    for i in range(1, 16):
-        s = i / 16.0
-        h00 = 2 * s**3 - 3 * s**2 + 1
-        h10 = s**3 - 2 * s**2 + s
-        h01 = -2 * s**3 + 3 * s**2
-        h11 = s**3 - s**2
-        v = h00 * ha + h10 * L * da + h01 * hb + h11 * L * db
-        if (v > 0) != (ha > 0):
-            return True
-    # the end slopes point towards zero from both sides and the values are small: suspicious
-    if (ha > 0) == (hb > 0):
-        toward = (da < 0 if ha > 0 else da > 0) and (db > 0 if hb > 0 else db < 0)
-        if toward and min(abs(ha), abs(hb)) < m * L:
-            return True
-    return False
-
-
-def _bracket(cp, x0, t_start: float, t_end: float):
-    """First sign change of h2 on (t_start, t_end] in double precision: (a, b) or None."""
-    x0f = tuple(float(v) for v in x0)
+def _scan_step(cp, x0f, t_start: float, t_end: float) -> float:
+    """Spacing of the double-precision fallback scan, adapted to the policy's angular rate: at most
+    ``span/200``, ``0.05/omega`` and ``0.02`` (``omega`` = the larger of ``max_rate`` and the rate
+    probed at 65 instants)."""
     samples = 64
-    # probe the angular rate to size the grid
     rates = []
     for i in range(samples + 1):
         tt = t_start + (t_end - t_start) * i / samples
@@ -469,105 +417,32 @@ def _bracket(cp, x0, t_start: float, t_end: float):
             rates.append(0.0)
     omega = max([cp.max_rate or 0.0] + rates)
     span = t_end - t_start
-    dt = min(span / 200.0, 0.05 / max(omega, 1e-9), 0.02)
-    n = max(int(math.ceil(span / dt)), 1)
-    dt = span / n
+    return min(span / 200.0, 0.05 / max(omega, 1e-9), 0.02)
 
-    def ev(tt):
+
+def _h2_functions(cp, x0):
+    """``h2`` of (19) for :func:`~symfactor.numeric.first_root.first_root`: mpmath, interval
+    (``None`` without an interval version of the policy) and double-precision scan functions."""
+    h = lambda tt: h2(cp, x0, tt)  # noqa: E731
+    dh = lambda tt: _dh2_dt(cp, x0, tt)  # noqa: E731
+    h_iv = dh_iv = None
+    if cp.phi_iv is not None:
+        X = [_IV.mpf(v) for v in x0]
+        zi, zdi = _split(X)
+        h_iv = lambda T: zi + zdi * T - T * T / 2 - _IV.cos(cp.phi_iv(T, *X))  # noqa: E731
+        dh_iv = lambda T: zdi - T + _IV.sin(cp.phi_iv(T, *X)) * cp.dphi_dt_iv(T, *X)  # noqa: E731
+    x0f = tuple(float(v) for v in x0)
+
+    def scan(tt):
         try:
-            return _float_h(cp, x0f, tt)
+            return _float_h(cp, x0f, tt)[:2]
         except (ValueError, OverflowError, ZeroDivisionError):
             raise InvalidPolicy(
                 f"policy {cp.name}: cannot be evaluated at t={tt:.6g} for liftoff state "
                 f"{[f'{v:.6g}' for v in x0f]} (outside the domain of a function in it)"
             ) from None
 
-    a = t_start
-    ha, da, _ = ev(a)
-    if ha == 0.0:
-        # a root exactly at the start instant is skipped by rule; the sign just after it decides
-        ha = da if da != 0.0 else 0.0
-    for i in range(1, n + 1):
-        b = t_start + i * dt if i < n else t_end
-        hb, db, _ = ev(b)
-        if hb == 0.0 or (hb > 0) != (ha > 0):
-            return a, b
-        if _hermite_may_cross(a, b, ha, hb, da, db):
-            # subdivide this cell finely
-            m = 64
-            aa, haa = a, ha
-            for j in range(1, m + 1):
-                bb = a + (b - a) * j / m
-                hbb, _, _ = ev(bb)
-                if hbb == 0.0 or (hbb > 0) != (haa > 0):
-                    return aa, bb
-                aa, haa = bb, hbb
-        a, ha, da = b, hb, db
-    return None
-
-
-
-def _interval_bracket(cp, x0, t_start, t_end, max_cells: int = 4000):
-    """First sign change of h2 on (t_start, t_end] by interval enclosures (rigorous), or None.
-
-    Cells are processed left to right.  A cell whose enclosure of ``h2`` excludes 0 holds no
-    root; a cell where the enclosure of ``dh2/dt`` excludes 0 is monotone, so it holds a root iff
-    the end values differ in sign (the first such cell is returned); other cells are bisected.
-    Below a width of ``1e-13`` a cell without sign change is a tangency (no crossing).
-    Returns ``"undecided"`` when ``max_cells`` is exceeded.
-    """
-    X = [_IV.mpf(v) for v in x0]
-    z0, zd0 = _split(X)
-
-    def H(T):
-        return z0 + zd0 * T - T * T / 2 - _IV.cos(cp.phi_iv(T, *X))
-
-    def D(T):
-        return zd0 - T + _IV.sin(cp.phi_iv(T, *X)) * cp.dphi_dt_iv(T, *X)
-
-    def sign(T):
-        e = H(T)
-        return 1 if e.a > 0 else (-1 if e.b < 0 else 0)
-
-    a, b = mpmath.mpf(t_start), mpmath.mpf(t_end)
-    s_a = sign(_IV.mpf(a))
-    if s_a == 0:
-        # a root at the start instant is skipped by rule: find delta with dh2/dt > 0 on [a, a + delta]
-        delta = (b - a) / 64
-        for _ in range(60):
-            if D(_IV.mpf([a, a + delta])).a > 0:
-                break
-            delta /= 2
-        else:
-            return "undecided"
-        a = a + delta
-    stack = [(a, b)]
-    cells = 0
-    while stack:
-        lo, hi = stack.pop()
-        cells += 1
-        if cells > max_cells:
-            return "undecided"
-        T = _IV.mpf([lo, hi])
-        d = D(T)
-        mid = (lo + hi) / 2
-        e = H(T)
-        # mean-value form h2(T) in h2(mid) + D(T) (T - mid), intersected with the natural enclosure
-        e_mv = H(_IV.mpf(mid)) + d * (T - mid)
-        if max(e.a, e_mv.a) > 0 or min(e.b, e_mv.b) < 0:
-            continue
-        s_lo, s_hi = sign(_IV.mpf(lo)), sign(_IV.mpf(hi))
-        if d.a > 0 or d.b < 0:
-            if s_lo != s_hi:
-                return lo, hi
-            continue
-        if hi - lo < mpmath.mpf("1e-13") * max(1, abs(hi)):
-            if s_lo != s_hi:
-                return lo, hi
-            continue
-        stack.append((mid, hi))
-        stack.append((lo, mid))
-    return None
+    return h, dh, h_iv, dh_iv, scan, x0f
 
 
 # ----------------------------------------------------------------------------- touchdown
@@ -644,27 +519,17 @@ def touchdown(model: SlipModel, policy, x0, *, dps: int = 30, jacobian: bool = F
                     f"(h2 = 0, dh2/dt = {mpmath.nstr(slope, 8)} <= 0) for x0={fmt_vector(x0)}",
                     t_max=t_fall, state=x0,
                 )
-        br = "undecided"
-        if cp.phi_iv is not None:
-            with mp.workdps(20):
-                try:
-                    br = _interval_bracket(cp, x0, t_start, t_fall)
-                except (ValueError, ZeroDivisionError, TypeError, ArithmeticError):
-                    br = "undecided"  # e.g. a domain edge inside the flight interval
-        if br == "undecided":
-            br = _bracket(cp, x0, float(t_start), float(t_fall))
-        if br is None:
+        h, dh, h_iv, dh_iv, scan, x0f = _h2_functions(cp, x0)
+        fr = first_root(h, dh, t_start, t_fall, dps=dps + _GUARD, h_iv=h_iv, dh_iv=dh_iv, scan=scan,
+                        step=lambda: _scan_step(cp, x0f, float(t_start), float(t_fall)), start_tol=scale_tol)
+        if not fr.found:
             raise NoTouchdown(
                 f"policy {cp.name}: the toe never reaches the ground before the COM would hit it "
                 f"(t in ({mpmath.nstr(t_start, 8)}, {mpmath.nstr(t_fall, 8)}]) for liftoff state x0={fmt_vector(x0)}",
                 t_max=t_fall, state=x0,
             )
-        a, b = (mpmath.mpf(v) for v in br)
-        b = min(b, t_fall)
-        tt = _refine(cp, x0, a, b, dps)
-        res = h2(cp, x0, tt)
+        tt, res, dh = fr.t, fr.residual, fr.slope
         ph = cp.angle(tt, x0)
-        dh = _dh2_dt(cp, x0, tt)
         tol = mpmath.mpf(10) ** (-dps) * max(1, abs(dh) * max(1, abs(tt)))
         if not abs(res) <= tol:
             raise NoConvergence("touchdown time (h2 = 0)", mpmath.nstr(res, 5), mpmath.nstr(tol, 5))
@@ -692,36 +557,3 @@ def touchdown(model: SlipModel, policy, x0, *, dps: int = 30, jacobian: bool = F
         return FlightResult(t=tt, x=tuple(xt), jacobian=jac, grad_t=grad, residual=res, dps=dps,
                             x0=x0, phi=ph, dh2_dt=dh, t_start=t_start)
 
-
-def _refine(cp, x0, a, b, dps):
-    """Safeguarded Newton (bisection fallback) for h2 = 0 on the bracket [a, b]."""
-    ha = h2(cp, x0, a)
-    hb = h2(cp, x0, b)
-    if ha == 0 and a > 0:
-        return a
-    if hb == 0:
-        return b
-    if abs(ha) <= mpmath.mpf(10) ** (-(dps + _GUARD) + 4):
-        # root at the start instant: move a slightly inside (bracket's sign is that just after)
-        ha = _dh2_dt(cp, x0, a) * (b - a) * mpmath.mpf("1e-300")
-    tt = (a + b) / 2
-    eps = mpmath.mpf(10) ** (-(dps + _GUARD - 2))
-    for it in range(200):
-        h = h2(cp, x0, tt)
-        if h == 0:
-            return tt
-        if (h > 0) == (ha > 0):
-            a, ha = tt, h
-        else:
-            b, hb = tt, h
-        d = _dh2_dt(cp, x0, tt)
-        new = tt - h / d if d != 0 else (a + b) / 2
-        if not (a < new < b):
-            new = (a + b) / 2
-        step = abs(new - tt)
-        tt = new
-        if step <= eps * max(1, abs(tt)):
-            return tt
-        if b - a <= eps * max(1, abs(tt)):
-            return (a + b) / 2
-    raise NoConvergence("touchdown time refinement", mpmath.nstr(h2(cp, x0, tt), 5), mpmath.nstr(eps, 5), 200)

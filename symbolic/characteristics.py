@@ -293,20 +293,12 @@ def _candidate_states(dof: int):
         yield {z0: zz, zd0: vv, **{v: _PITCH_STATE[v] for v in _pitch_symbols(dof)}}
 
 
-def _touchdown(h_fn, t_start, *, t_max=6, steps=600):
-    """First root of ``h_fn`` on ``(t_start, t_max]`` by a sign scan and bisection (mpmath)."""
-    a = mpmath.mpf(t_start) + mpmath.mpf("1e-9")
-    dt = (mpmath.mpf(t_max) - a) / steps
-    fa = h_fn(a)
-    for i in range(1, steps + 1):
-        b = a + dt
-        fb = h_fn(b)
-        if fa == 0:
-            return a
-        if fa * fb < 0:
-            return mpmath.findroot(h_fn, (a, b), solver="anderson")
-        a, fa = b, fb
-    return None
+def _touchdown(h2, state, t_start, *, dps, t_max=6):
+    """First root of ``h2`` (the state substituted) on ``(t_start, t_max]``, or None: the one
+    first-root service (:func:`symfactor.numeric.first_root.first_root_of_expression`)."""
+    from symfactor.numeric.first_root import first_root_of_expression  # the one numeric service
+
+    return first_root_of_expression(h2, t, t_start, t_max, dps=dps, params=state).t
 
 
 def classify_singular(model: SlipModel, policy: Policy, *, dps: int = 30) -> SingularResult:
@@ -363,7 +355,7 @@ def _counterexample(model, policy, expr, residual, dps):
                 h_fn = sp.lambdify(t, hs, modules="mpmath")
                 t_start = state[zd0] if policy.active_after == "apex" else 0
                 try:
-                    T = _touchdown(h_fn, t_start)
+                    T = _touchdown(h2, state, t_start, dps=dps)
                 except (ValueError, ZeroDivisionError, TypeError):
                     T = None
                 if T is None:

@@ -24,6 +24,7 @@ __all__ = [
     "NoConvergence",
     "TimeLimitExceeded",
     "NotApplicable",
+    "NotReal",
 ]
 
 
@@ -137,3 +138,14 @@ class NotApplicable(SymfactorError, ValueError):
         self.model = model
         self.reason = reason
         super().__init__(f"model {model!r} {reason}")
+
+
+class NotReal(SymfactorError, ValueError):
+    """A function of time that must be real (a guard, a threshold) is complex at an instant, e.g.
+    ``acos`` of a number beyond ``[-1, 1]`` (raised by the first-root service, numeric/first_root.py)."""
+
+    def __init__(self, t, value):
+        self.t = t
+        self.value = value
+        super().__init__(f"h(t) is not real at t={t}: received {value}, expected a real value on the whole "
+                         "search window")

@@ -387,47 +387,28 @@ def _candidates(fp: FlightPhase, n: int = 16, seed: int = 2004) -> list[dict]:
     return [{s: sp.Rational(rng.randint(100, 900), 1000) for s in fp.start} for _ in range(n)]
 
 
-def touchdown_time(fp: FlightPhase, expr, state: dict, *, dps: int = 30, grid: int = 2000):
+def touchdown_time(fp: FlightPhase, expr, state: dict, *, dps: int = 30):
     """First crossing ``t > 0`` of the threshold with the concrete policy, in the guard's direction.
 
-    A sign scan of :math:`h(t) = g(x(t; x_0), \\phi(t, x_0))` on ``(0, min(t_max, 20)]`` (the root
-    at ``t = 0`` is skipped: the scan starts just after it and needs the sign before a crossing,
-    ``h > 0`` for direction -1, ``h < 0`` for +1), refined by bisection (``mpmath.findroot``,
-    Anderson) at ``dps`` digits (scoped).
+    The first root of :math:`h(t) = g(x(t; x_0), \\phi(t, x_0))` on ``(0, min(t_max, 20)]`` by the
+    one first-root service (:func:`symfactor.numeric.first_root.first_root_of_expression`:
+    interval-certified bracket, Newton at ``dps`` digits, scoped).  A root at ``t = 0`` is divided
+    out; ``h`` must have the sign before a crossing just after the start (``h > 0`` for
+    direction -1, ``h < 0`` for +1).
 
     Returns
     -------
     mpf or None
         ``None`` when there is no crossing in the window or ``h`` is not real on it.
     """
-    h = fp.threshold.subs(fp.policy_symbol, expr).subs(state)
-    f = sp.lambdify(t, h, modules="mpmath")
-    with mpmath.mp.workdps(dps):
-        end = mpmath.mpf(min(float(fp.t_max), 20.0))
-        sgn = -fp.guard.direction
+    from symfactor.numeric.first_root import first_root_of_expression  # the one numeric service
 
-        def val(x):
-            v = f(x)
-            if isinstance(v, mpmath.mpc):
-                if abs(v.imag) > mpmath.mpf(10) ** (-dps + 5):
-                    raise ValueError("not real")
-                v = v.real
-            return v
-
-        try:
-            a = end / (50 * grid)
-            fa = val(a)
-            if not sgn * fa > 0:
-                return None
-            for i in range(1, grid + 1):
-                b = end * i / grid
-                fb = val(b)
-                if not sgn * fb > 0:
-                    return +mpmath.findroot(val, (a, b), solver="anderson")
-                a, fa = b, fb
-        except (ValueError, ZeroDivisionError, TypeError):
-            return None
-    return None
+    h = fp.threshold.subs(fp.policy_symbol, expr)
+    end = min(float(fp.t_max), 20.0)
+    try:
+        return first_root_of_expression(h, t, 0, end, dps=dps, params=state, expect_sign=-fp.guard.direction).t
+    except (ValueError, ZeroDivisionError, TypeError):  # NotReal is a ValueError
+        return None
 
 
 # ----------------------------------------------------------------------------- characteristics

@@ -35,7 +35,7 @@ import mpmath
 import sympy as sp
 
 from .derivation import Derivation, Equation, identity_holds, register
-from .errors import InvalidParameter, InvalidPolicy
+from .errors import InvalidParameter, InvalidPolicy, NotReal
 from .expressions import exact_number
 from .models import SlipModel, slip2d, slip3d, t, theta0, thetad0, z0, zd0
 from .policy import Policy, alpha, rhex_family
@@ -318,53 +318,39 @@ REJECTIONS = {
 }
 
 
-def _touchdown_search(model: SlipModel, policy_expr: sp.Expr, x0, *, active_after: str, dps: int, grid: int):
+def _touchdown_search(model: SlipModel, policy_expr: sp.Expr, x0, *, active_after: str, dps: int):
     """:func:`solve_touchdown` with the reason (a key of :data:`REJECTIONS`) when there is none."""
-    f = sp.lambdify((t,) + tuple(model.liftoff), policy_expr, modules="mpmath")
+    from symfactor.numeric.first_root import first_root_of_expression  # the one numeric service
+
+    h = model.liftoff[0] + zd0 * t - t**2 / 2 - sp.cos(policy_expr)  # h2 of (19) on the flight flow (17)
     with mpmath.mp.workdps(dps + 10):
         xs = [mpmath.mpf(v) for v in x0]
         zz, zzd = xs[0], xs[model.liftoff.index(zd0)]
-
-        class _NotReal(Exception):
-            pass
-
-        def h(tt):
-            value = zz + zzd * tt - tt**2 / 2 - mpmath.cos(f(tt, *xs))
-            if isinstance(value, mpmath.mpc):
-                if value.imag != 0:
-                    raise _NotReal
-                value = value.real
-            return value
-
-        start = mpmath.mpf(0)
         at_apex = active_after == "apex" and zzd > 0
-        if at_apex:
-            start = zzd
+        start = zzd if at_apex else mpmath.mpf(0)
         t_end = zzd + mpmath.sqrt(zzd**2 + 2 * (zz + 1))
         try:
-            prev_t = start + (t_end - start) / (10 * grid)
-            prev = h(prev_t)
-            if prev <= 0:
-                return None, ("toe_below_ground_apex" if at_apex else "toe_below_ground")
-            for i in range(1, grid + 1):
-                ti = start + (t_end - start) * i / grid
-                hi = h(ti)
-                if hi <= 0:
-                    root = mpmath.findroot(h, (prev_t, ti), solver="anderson")
-                    return (+root, mpmath.re(mpmath.sin(f(root, *xs)))), None
-                prev_t = ti
-        except _NotReal:
+            fr = first_root_of_expression(h, t, start, t_end, dps=dps + 10, params=dict(zip(model.liftoff, xs)),
+                                          expect_sign=1)
+        except NotReal:
             return None, "not_real"
-        return None, "no_touchdown"
+        if fr.start_sign <= 0:
+            return None, ("toe_below_ground_apex" if at_apex else "toe_below_ground")
+        if not fr.found:
+            return None, "no_touchdown"
+        f = sp.lambdify((t,) + tuple(model.liftoff), policy_expr, modules="mpmath")
+        return (fr.t, mpmath.re(mpmath.sin(f(fr.t, *xs)))), None
 
 
 def solve_touchdown(model: SlipModel, policy_expr: sp.Expr, x0, *, active_after: str = "liftoff",
-                    dps: int = 30, grid: int = 400):
+                    dps: int = 30):
     """First touchdown :math:`t_{TD} > 0` of eq. (19), :math:`z(t) = \\cos\\phi(t, x_0)`, in mpmath.
 
     The toe must be above the ground at the start (liftoff, or apex ``t_A = zd0`` for
-    ``active_after="apex"``); the first sign change of :math:`h_2` on a grid up to the time the
-    body would reach ``z = -1`` is refined by ``mpmath.findroot`` (Anderson, bracketing).
+    ``active_after="apex"``); the first root of :math:`h_2` up to the time the body would reach
+    ``z = -1`` is the one first-root service's
+    (:func:`symfactor.numeric.first_root.first_root_of_expression`: interval-certified bracket,
+    the root at the start divided out, Newton at ``dps + 10`` digits).
 
     Returns
     -------
@@ -372,7 +358,7 @@ def solve_touchdown(model: SlipModel, policy_expr: sp.Expr, x0, *, active_after:
         ``(t_TD, sin(phi(t_TD)))``, or None when no touchdown exists (toe starts below ground
         or never reaches it).
     """
-    found, _ = _touchdown_search(model, policy_expr, x0, active_after=active_after, dps=dps, grid=grid)
+    found, _ = _touchdown_search(model, policy_expr, x0, active_after=active_after, dps=dps)
     return found
 
 
@@ -501,7 +487,7 @@ def check_flight_involution(model: SlipModel, policy: Policy, *, dps: int = 30, 
         if ydot2 <= 0:
             rejected["energy"] = rejected.get("energy", 0) + 1
             continue
-        td, why = _touchdown_search(model, phi_num, cand, active_after=policy.active_after, dps=dps, grid=400)
+        td, why = _touchdown_search(model, phi_num, cand, active_after=policy.active_after, dps=dps)
         if td is None:
             rejected[why] = rejected.get(why, 0) + 1
             continue
@@ -548,7 +534,7 @@ def check_flight_involution(model: SlipModel, policy: Policy, *, dps: int = 30, 
         hint = ""
         if policy.active_after == "liftoff" and set(rejected) == {"toe_below_ground"}:
             n_apex = sum(1 for c in cands
-                         if _touchdown_search(model, phi_num, c, active_after="apex", dps=dps, grid=400)[0] is not None)
+                         if _touchdown_search(model, phi_num, c, active_after="apex", dps=dps)[0] is not None)
             if n_apex:
                 hint = (f" Acting only after apex (active_after='apex', command line --active-after apex) the toe "
                         f"would reach the ground at {n_apex} of them.")

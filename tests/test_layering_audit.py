@@ -5,6 +5,10 @@ An AST scan of every module of the two packages: none imports the proofs layer (
 verdict of the paper's audit (identifiers, attribute names, keyword arguments, dictionary keys and
 non-docstring string literals).  The paper's printed forms live in ``proofs/printed.py`` and the
 comparisons in ``proofs/findings_*.py``; the scan would catch one moving back.
+
+Layering of the first-root service (issue 9): ``symbolic/`` reaches ``numeric/`` only through
+``symfactor.numeric.first_root.first_root_of_expression``, imported inside a function, and that
+module imports no module of the numeric engine.
 """
 
 from __future__ import annotations
@@ -103,6 +107,65 @@ def test_the_scan_can_fail():
     assert len(_audit_names(tree)) >= 3
     # a relative import one level deeper resolves too: symbolic/models -> ...proofs
     assert _proofs_imports(ast.parse("from ...proofs import cli"), ["symfactor", "symbolic", "models"])
+
+
+#: The symbolic layer's one way into the numeric layer: the first-root service, imported inside a
+#: function (numeric/first_root.py owns it and imports no module of the numeric engine).
+NUMERIC_ENTRY = ("symfactor.numeric.first_root", "first_root_of_expression")
+
+
+def _numeric_imports(tree, package: list[str]) -> list[tuple[str, str | None, bool, int]]:
+    """``(module, name, at_import_time, line)`` of every ``symfactor.numeric`` import (relative resolved)."""
+    found = []
+
+    def visit(node, in_function):
+        for child in ast.iter_child_nodes(node):
+            inner = in_function or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda))
+            if isinstance(child, ast.Import):
+                found.extend((a.name, None, not in_function, child.lineno) for a in child.names)
+            elif isinstance(child, ast.ImportFrom):
+                base = package[: len(package) - child.level + 1] if child.level else []
+                mod = ".".join(base + ([child.module] if child.module else []))
+                found.extend((mod, a.name, not in_function, child.lineno) for a in child.names)
+            visit(child, inner)
+
+    visit(tree, False)
+    return [(m, n, top, line) for m, n, top, line in found
+            if m == "symfactor.numeric" or m.startswith("symfactor.numeric.")
+            or (m == "symfactor" and n == "numeric")]
+
+
+def _entry_violations(tree, package) -> list[str]:
+    return [f"line {line}: {m}{'' if n is None else ' ' + n}{' at import time' if top else ''}"
+            for m, n, top, line in _numeric_imports(tree, package) if top or (m, n) != NUMERIC_ENTRY]
+
+
+@pytest.mark.parametrize("path", [p for p in _modules() if p.values[0].is_relative_to(PACKAGES["symbolic"])])
+def test_symbolic_reaches_numeric_only_through_the_first_root_entry_point(path):
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    bad = _entry_violations(tree, _package_of(path))
+    assert not bad, f"{path} reaches the numeric layer other than through {'.'.join(NUMERIC_ENTRY)}: {bad}"
+
+
+def test_the_first_root_service_imports_no_numeric_engine_module():
+    path = PACKAGES["numeric"] / "first_root.py"
+    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+    assert not _numeric_imports(tree, _package_of(path))
+    mods = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    mods |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    assert {m for m in mods if m and m.startswith("symfactor")} == {"symfactor.symbolic.errors"}
+
+
+def test_the_entry_point_scan_can_fail():
+    """Negative control: an engine import, a second name, a top-level import of the entry point and
+    a relative import are caught; the one entry point inside a function is not."""
+    src = ("from symfactor.numeric.first_root import first_root_of_expression\n"
+           "def f():\n    from symfactor.numeric.flight import touchdown\n"
+           "    from ..numeric.first_root import first_root\n    import symfactor.numeric.stance\n"
+           "    from symfactor import numeric\n"
+           "def g():\n    from symfactor.numeric.first_root import first_root_of_expression\n")
+    bad = _entry_violations(ast.parse(src), ["symfactor", "symbolic"])
+    assert len(bad) == 5 and "at import time" in bad[0] and all("line 8" not in b for b in bad)
 
 
 def test_every_audit_is_registered_for_an_existing_derivation():
