@@ -304,3 +304,33 @@ def test_slip_stance_theorem3_section_det_against_finite_differences_of_S(slip):
         det_fd = cols[0][0] * cols[1][1] - cols[1][0] * cols[0][1]
         det = mpmath.mpf(_rows(claims, "Theorem 3 (section)", "stance")[0].computed_value)
         assert abs(det - det_fd) < 1e-12 and abs(det + 1) < 1e-20
+
+
+def test_hypothesis_rows_without_a_reversal_or_without_a_restart():
+    plain = model_from_toml((DATA / "slip2d.toml").read_text())  # declares no reversors
+    for i in (0, 1):
+        ((ref, st, r),) = factor_claims(plain, None, i)
+        assert r.verdict == "refuted" and "has a verified time reversal" in st and "declares no reversal" in r.note
+    clocked = model_from_toml('''
+name = "clocked"
+[[phases]]
+name = "p"
+state = ["q", "p", "s"]
+field = ["p", "-q", "1"]
+[[cycle]]
+phase = "p"
+guard = "q + s - 2"
+[[sections]]
+name = "start"
+coordinates = ["a", "b"]
+sigma = ["a", "1", "a + b"]
+pi = ["q", "p"]
+[[reversors]]
+name = "G"
+phase = "p"
+map = ["q", "-p", "-s"]
+''')
+    R, why = restart_exprs(clocked, 0)
+    assert R is None and "memory variable s" in why
+    ((_, st, r),) = factor_claims(clocked, None, 0)
+    assert r.verdict == "refuted" and "restarted" in st and r.note == why
