@@ -334,3 +334,16 @@ map = ["q", "-p", "-s"]
     assert R is None and "memory variable s" in why
     ((_, st, r),) = factor_claims(clocked, None, 0)
     assert r.verdict == "refuted" and "restarted" in st and r.note == why
+
+
+def test_flight_theorem3_det_at_two_precisions():
+    """The k = 1/2 flight's det DS (a non-involution, |det| != 1) at dps 20 and 40 agrees to the 12 digits printed."""
+    dets = []
+    for dps in (20, 40):
+        model = _slip("1/2")
+        (fp,) = fixed_points(model, dps=dps, guess=GUESS["1/2"])
+        with mpmath.workdps(dps):
+            dets.append(mpmath.mpf(_rows(factor_claims(model, fp, 1), "Theorem 3", "flight")[0].computed_value))
+    with mpmath.workdps(40):
+        assert abs(dets[0] - dets[1]) < 1e-11  # the row prints 12 digits
+        assert abs(abs(dets[1]) - 1) > 1e-3
