@@ -9,6 +9,7 @@ import sympy as sp
 from symfactor.symbolic.derivation import Derivation, identity_holds
 from symfactor.symbolic.flight_map import display
 from symfactor.symbolic.latex import latex_of
+from symfactor.symbolic.models import slip_of_dof
 
 from . import printed
 from .findings import Finding, audit, checked_sentence
@@ -17,82 +18,93 @@ from .verdict import finding_verdict
 __all__: list[str] = []
 
 
-def _general(d: Derivation, dof: int) -> tuple[Finding, ...]:
+#: The paper prints det D_xF_2 differently per model (keyed by the model's label): eq. (30) and (31)
+#: for 3DoF, the restriction of (30) and (33) for 2DoF.  Per model: (ref, printed TeX, note) of
+#: (30), the same of (31)/(33), and how the derived (31)/(33) is shown (the printed form's shape).
+DET_F2_FORMS = {
+    "slip3d": (
+        ("eq. (30)", printed.TEX_30, "The derived determinant has $-\\partial_{\\dot z_0} t_{TD}$ as its first term; "
+         "the printed $-\\partial_{z_0} t_{TD}$ lost the overdot. "),
+        ("eq. (31)", printed.TEX_31, "First term of the bracket in $\\Delta^{num}$ is $\\partial_{\\dot z_0}\\phi$ "
+         "(lost overdot). "),
+        lambda num, den: (r"\Delta_2^{1\,\mathrm{num}} = " + latex_of(display(num))
+                          + r",\quad \Delta_2^{1\,\mathrm{den}} = " + latex_of(display(den))),
+    ),
+    "slip2d": (
+        ("eq. (30), 2DoF", printed.TEX_30_2DOF, "2DoF restriction. "),
+        ("eq. (33)", printed.TEX_33, "Same lost overdot as in (31): the first partial in the numerator is "
+         "$\\partial_{\\dot z_0}\\phi$. "),
+        lambda num, den: r"\det D_xF_2 = " + latex_of(display(1 + num / den)),
+    ),
+}
+
+#: Section 3.1.2's printed eigenvalue set of D_xR_2 per model: (ref, what the derived set equals when it
+#: matches, the note before and after the mismatch remark).
+EIGENVALUE_FINDINGS = {
+    "slip3d": ("Section 3.1.2, eigenvalues (3DoF)",
+               r" = \{1, 1, -1, -\det D_xF_2(G\bar x)\} = \{1, 1, -1, -\det D_xR_2(\bar x)\}",
+               "Derived from the factored characteristic polynomial",
+               "; only $t_{TD} = 2\\dot z_0$ is used. By (32) both readings of the printed notation coincide."),
+    "slip2d": ("Section 3.1.2, eigenvalues (2DoF)",
+               r" = \{1, -\det D_xF_2(G\bar x)\} = \{1, \det D_xR_2(\bar x)\}",
+               "Derived",
+               ". Agrees when the printed $D_x(F_2\\circ G(\\bar x))$ is read as $D_xF_2$ at $G(\\bar x)$, the "
+               "notation of (50); read as $D_x(F_2\\circ G)(\\bar x) = D_xR_2(\\bar x)$ the sign would be wrong, "
+               "since by (34) $\\det D_xR_2 = -\\det D_xF_2(G\\bar x)$ in 2DoF and the eigenvalues must multiply to "
+               "$\\det D_xR_2(\\bar x)$."),
+}
+
+
+def _general(d: Derivation, label: str) -> tuple[Finding, ...]:
     D = d.data
     gd, gp, ph, syms = D["general"], D["grad_placeholders"], D["placeholders"], D["symbols"]
     ok_30, ok_31, num_c, den_c = D["ok_30"], D["ok_31"], D["num_31"], D["den_31"]
-    printed_30_equal = identity_holds(D["det_30"], printed.eq30(dof).subs(gp), list(gp.values()) + list(gd.variables))
+    printed_30_equal = identity_holds(D["det_30"], printed.eq30(gd.dof).subs(gp), list(gp.values()) + list(gd.variables))
     num_p, den_p = printed.eq31(gd)
     printed_31_equal = (identity_holds(gd.num.subs(ph), num_p.subs(ph), syms)
                         and identity_holds(gd.den.subs(ph), den_p.subs(ph), syms))
-    form_30 = latex_of(display(D["form_30"]))
-    if dof == 3:
-        return (
-            Finding("eq. (30)", printed.TEX_30, form_30, finding_verdict(printed_30_equal, ok_30),
-                    "The derived determinant has $-\\partial_{\\dot z_0} t_{TD}$ as its first term; the printed "
-                    "$-\\partial_{z_0} t_{TD}$ lost the overdot. " + checked_sentence(printed_30_equal, ok_30)),
-            Finding("eq. (31)", printed.TEX_31, r"\Delta_2^{1\,\mathrm{num}} = " + latex_of(display(num_c)) +
-                    r",\quad \Delta_2^{1\,\mathrm{den}} = " + latex_of(display(den_c)),
-                    finding_verdict(printed_31_equal, ok_31),
-                    "First term of the bracket in $\\Delta^{num}$ is $\\partial_{\\dot z_0}\\phi$ (lost overdot). "
-                    + checked_sentence(printed_31_equal, ok_31)),
-        )
+    (ref30, tex30, note30), (ref31, tex31, note31), shown_31 = DET_F2_FORMS[label]
     return (
-        Finding("eq. (30), 2DoF", printed.TEX_30_2DOF, form_30, finding_verdict(printed_30_equal, ok_30),
-                "2DoF restriction. " + checked_sentence(printed_30_equal, ok_30)),
-        Finding("eq. (33)", printed.TEX_33, r"\det D_xF_2 = " + latex_of(display(1 + num_c / den_c)),
-                finding_verdict(printed_31_equal, ok_31),
-                "Same lost overdot as in (31): the first partial in the numerator is "
-                "$\\partial_{\\dot z_0}\\phi$. " + checked_sentence(printed_31_equal, ok_31)),
+        Finding(ref30, tex30, latex_of(display(D["form_30"])), finding_verdict(printed_30_equal, ok_30),
+                note30 + checked_sentence(printed_30_equal, ok_30)),
+        Finding(ref31, tex31, shown_31(num_c, den_c), finding_verdict(printed_31_equal, ok_31),
+                note31 + checked_sentence(printed_31_equal, ok_31)),
     )
 
 
 @audit("flight_det")
 def flight_det(d: Derivation) -> tuple[Finding, ...]:
     """Eqs. (30), (31) (3DoF) as printed vs derived."""
-    return _general(d, 3)
+    return _general(d, "slip3d")
 
 
 @audit("flight_det_2d")
 def flight_det_2d(d: Derivation) -> tuple[Finding, ...]:
     """Eqs. (30), (33) (2DoF) as printed vs derived."""
-    return _general(d, 2)
+    return _general(d, "slip2d")
 
 
 @audit("flight_det_relations")
 def flight_det_relations(d: Derivation) -> tuple[Finding, ...]:
     """Eqs. (32), (34) and the eigenvalue sets of Section 3.1.2 as printed vs derived."""
     out = []
-    for dof, label in ((3, "(32)"), (2, "(34)")):
-        D = d.data[dof]
+    for dof, D in d.data.items():
+        model = slip_of_dof(dof).label
+        label, sign_printed = printed.RELATION[model]
         A, detG, det_R2, got, detF = D["A"], D["det_G"], D["det_R2"], D["eigenvalues"], D["det_F"]
-        printed_ok = sp.expand(det_R2 - printed.RELATION_SIGN[dof] * A.det(method="berkowitz")) == 0
+        printed_ok = sp.expand(det_R2 - sign_printed * A.det(method="berkowitz")) == 0
         sign = "" if detG == 1 else ("-" if detG == -1 else latex_of(detG) + r"\,")
-        out.append(Finding(f"eq. {label}", printed.tex_relation(dof), r"\det D_xR_2(x) = " + sign
+        out.append(Finding(f"eq. {label}", printed.tex_relation(model), r"\det D_xR_2(x) = " + sign
                            + r"\det D_xF_2(Gx),\ \det G = " + latex_of(detG), finding_verdict(printed_ok),
                            f"{dof}DoF, G = diag{D['G_diagonal']}; the printed sign "
                            + ("is" if printed_ok else "is NOT") + " reproduced by det(D_xF_2(Gx) G)."))
-        want = printed.eigenvalues_dr2(dof, detF)
+        want = printed.eigenvalues_dr2(model, detF)
         match = (sorted(map(sp.expand, got), key=sp.default_sort_key)
                  == sorted(map(sp.expand, want), key=sp.default_sort_key))
         spec = r"\{" + ", ".join(latex_of(g) for g in got) + r"\}"
-        if dof == 3:
-            out.append(Finding(
-                "Section 3.1.2, eigenvalues (3DoF)", printed.TEX_EIGENVALUES[3],
-                spec + (r" = \{1, 1, -1, -\det D_xF_2(G\bar x)\} = \{1, 1, -1, -\det D_xR_2(\bar x)\}" if match else ""),
-                finding_verdict(match),
-                "Derived from the factored characteristic polynomial" + ("" if match else " (MISMATCH with the printed set)")
-                + "; only $t_{TD} = 2\\dot z_0$ is used. By (32) both readings of the printed notation coincide."))
-        else:
-            out.append(Finding(
-                "Section 3.1.2, eigenvalues (2DoF)", printed.TEX_EIGENVALUES[2],
-                spec + (r" = \{1, -\det D_xF_2(G\bar x)\} = \{1, \det D_xR_2(\bar x)\}" if match else ""),
-                finding_verdict(match),
-                "Derived" + ("" if match else " (MISMATCH with the printed set)") + ". Agrees when the printed "
-                "$D_x(F_2\\circ G(\\bar x))$ is read as $D_xF_2$ at $G(\\bar x)$, the notation of (50); read as "
-                "$D_x(F_2\\circ G)(\\bar x) = D_xR_2(\\bar x)$ the sign would be wrong, since by (34) "
-                "$\\det D_xR_2 = -\\det D_xF_2(G\\bar x)$ in 2DoF and the eigenvalues must multiply to "
-                "$\\det D_xR_2(\\bar x)$."))
+        ref, equals, head, tail = EIGENVALUE_FINDINGS[model]
+        out.append(Finding(ref, printed.TEX_EIGENVALUES[model], spec + (equals if match else ""), finding_verdict(match),
+                           head + ("" if match else " (MISMATCH with the printed set)") + tail))
     return tuple(out)
 
 

@@ -16,8 +16,8 @@ from symfactor.symbolic.flight_map import liftoff_symbols, t_TD
 from symfactor.symbolic.models import slip_of_dof, t, theta0, thetad0, z, z0, zd, zd0
 
 __all__ = [
-    "eq30", "eq31", "TEX_30", "TEX_30_2DOF", "TEX_31", "TEX_33", "RELATION_SIGN", "tex_relation",
-    "eigenvalues_dr2", "TEX_EIGENVALUES", "TEX_35", "eq50", "eq50_lower_bound", "TEX_50", "TEX_50_K",
+    "eq30", "eq31", "TEX_30", "TEX_30_2DOF", "TEX_31", "TEX_33", "RELATION", "TEX_RELATION",
+    "tex_relation", "EIGENVALUES_DR2", "eigenvalues_dr2", "TEX_EIGENVALUES", "TEX_35", "eq50", "eq50_lower_bound", "TEX_50", "TEX_50_K",
     "TEX_APPENDIX_A_K1", "OPERATOR_40", "OPERATOR_40_OVERDOT", "TEX_40", "TEX_40_NECESSITY", "INVARIANTS_41_42",
     "TEX_41_42", "TEX_43", "CATALOGUE_SINGULAR", "TEX_331", "G1_14", "TEX_14", "TEX_14_HYPOTHESIS", "PAIR_18",
     "TEX_18_SET", "TEX_18", "TEX_28_SECOND_LINE", "EQ28_SECOND_LINE_EVALUABLE", "INTERVAL_APPENDIX_A",
@@ -59,22 +59,30 @@ TEX_31 = (r"\Delta_2^{1\,\mathrm{num}} = \sin\phi\,(\partial_{z_0}\phi - \dot z_
 TEX_33 = (r"\det(D_xF_2(x_0)) = 1 + \frac{\sin\phi\,(\partial_{z_0}\phi - \dot z_0\partial_{z_0}\phi)"
           r" + t - \dot z_0}{\sin\phi\,\partial_t\phi - t + \dot z_0}\Big|_{t=t_{TD}}")
 
-#: The sign of eqs. (32) (3DoF: det DR2 = det DF2(Gx)) and (34) (2DoF: det DR2 = -det DF2(Gx)).
-RELATION_SIGN = {3: 1, 2: -1}
+#: What the paper prints per model (keyed by the model's label): the relation of ``det D_xR_2`` to
+#: ``det D_xF_2(Gx)`` (eq. (32) for 3DoF, (34) for 2DoF) as ``(equation, sign)``.
+RELATION = {"slip3d": ("(32)", 1), "slip2d": ("(34)", -1)}
+TEX_RELATION = {"slip3d": r"\det(D_xR_2(x)) = \det(D_xF_2(G(x)))", "slip2d": r"\det(D_xR_2(x)) = -\det(D_xF_2(G(x)))"}
 
 
-def tex_relation(dof: int) -> str:
-    """Eq. (32) (``dof = 3``) or (34) (``dof = 2``) as printed."""
-    return r"\det(D_xR_2(x)) = " + ("" if RELATION_SIGN[dof] == 1 else "-") + r"\det(D_xF_2(G(x)))"
+def tex_relation(label: str) -> str:
+    """Eq. (32) (``slip3d``) or (34) (``slip2d``) as printed."""
+    return TEX_RELATION[label]
 
 
-def eigenvalues_dr2(dof: int, det_f) -> list:
-    """Section 3.1.2: the printed eigenvalues of ``D_xR_2`` at a fixed point, with
-    ``det(D_x(F_2 o G(xbar)))`` read as ``det D_xF_2(G xbar) = det_f``."""
-    return [1, 1, -1, -det_f] if dof == 3 else [1, -det_f]
+#: Section 3.1.2: the printed eigenvalues of ``D_xR_2`` at a fixed point per model, as a function of
+#: ``det(D_x(F_2 o G(xbar)))`` read as ``det D_xF_2(G xbar) = det_f``.
+EIGENVALUES_DR2 = {"slip3d": lambda det_f: [1, 1, -1, -det_f], "slip2d": lambda det_f: [1, -det_f]}
 
 
-TEX_EIGENVALUES = {3: r"\{1, 1, -1, -\det(D_x(F_2\circ G(\bar x)))\}", 2: r"\{1, -\det(D_x(F_2\circ G(\bar x)))\}"}
+def eigenvalues_dr2(label: str, det_f) -> list:
+    """Section 3.1.2: the printed eigenvalues of ``D_xR_2`` at a fixed point of the model ``label``,
+    with ``det(D_x(F_2 o G(xbar)))`` read as ``det D_xF_2(G xbar) = det_f``."""
+    return EIGENVALUES_DR2[label](det_f)
+
+
+TEX_EIGENVALUES = {"slip3d": r"\{1, 1, -1, -\det(D_x(F_2\circ G(\bar x)))\}",
+                   "slip2d": r"\{1, -\det(D_x(F_2\circ G(\bar x)))\}"}
 TEX_35 = r"|\det(D_xR(\bar x))| = |\det(D_xR_2(R_1(\bar x)))|\,|\det(D_xR_1(\bar x))| = |\det(D_xR_2(\bar x))|"
 
 
