@@ -254,6 +254,9 @@ def _factor_rows(model, fp, i, rev, R, why):
                                       "S is an involution there (Lemma 1) but S' is not: contradicts Lemma 3") if ok1 else
                                      "S is not an involution there either (Lemma 1): the hypothesis of Lemma 3 fails"))))
         # Theorem 3
+        rest = [j for j in range(len(X)) if j not in io]
+        if rest and max(abs(sbar.jacobian[a, b]) for a in io for b in rest) > tol:
+            io, obs, ignored = list(range(len(X))), tuple(X), []  # G or R mixes them in: keep every variable
         fix = max(abs(sbar.end[j] - xbar[j]) for j in io)
         ign = f"; ignored (influence neither the event nor the exit): {ignored}" if ignored else ""
         if fix > tol:
