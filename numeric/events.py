@@ -16,6 +16,12 @@ Sign rule and the root at ``t = 0``: ``direction * g(x0)`` must be negative, or 
 precision (``|g(x0)| <= 10^-(dps-3)``: the start lies on the guard surface, e.g. a touchdown state
 on the liftoff surface); then the first step uses ``P(tau)/tau`` (the factor ``tau`` divided out
 exactly; once more for a grazing start) whose value at 0 must be negative.
+
+Domain: a phase may declare expressions that stay positive along it (:attr:`Phase.domain`, e.g. the
+SLIP's COM height ``z``); they are the tape's further auxiliary outputs (``aux[1:]``), and a phase
+that reaches ``domain_i = 0`` before its event is refused with :class:`InvalidState` -- the same
+positivity test of each step's Taylor polynomial as the SLIP stance's ``z > 0``
+(:func:`symfactor.numeric.stance._positive_on`).
 """
 
 from __future__ import annotations
@@ -26,7 +32,8 @@ import gmpy2
 
 from symfactor.symbolic.errors import InvalidState, NoLiftoff
 
-from .stance import MAX_STEPS, _advance, _finite, _step_size, divide_out_start_root, event_in_step, taylor_order
+from .stance import (MAX_STEPS, _advance, _finite, _positive_on, _step_size, divide_out_start_root, event_in_step,
+                     taylor_order)
 
 __all__ = ["flow_to_guard", "closed_form_to_guard"]
 
@@ -38,7 +45,7 @@ def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, w
     ----------
     tape : Tape
         ``"ode"`` tape; inputs are the state (first ``n``) and possibly variational entries;
-        ``aux[0]`` is the guard.
+        ``aux[0]`` is the guard, ``aux[1:]`` the phase's domain functions (kept positive).
     n : int
         Size of the state whose series control the step (variational entries follow it).
     x0 : list of mpfr
@@ -56,8 +63,8 @@ def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, w
     Raises
     ------
     InvalidState
-        ``direction * g(x0) > 0`` (already past the guard), a non-finite field, or a start on the
-        surface moving the wrong way.
+        ``direction * g(x0) > 0`` (already past the guard), a non-finite field, a start on the
+        surface moving the wrong way, or a domain function not positive before the event.
     NoLiftoff
         No crossing before ``t_max`` (or the step size collapsed).
     """
@@ -75,7 +82,7 @@ def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, w
     while True:
         if steps >= MAX_STEPS:
             raise NoLiftoff(t_max, [float(v) for v in state[:n]], f"{what}: step size collapsed after {steps} steps")
-        series, (gser,) = tape.series_aux(state, order)
+        series, (gser, *domain) = tape.series_aux(state, order)
         if not _finite(series):
             raise InvalidState(f"{what}: the field is not finite at state {[float(v) for v in state[:n]]}")
         h = gmpy2.mpfr(_step_size(series[:n], order, max(t_max - float(t), 1e-300)))
@@ -92,6 +99,10 @@ def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, w
             raise InvalidState(f"{what}: guard crossed without detection at t = {float(t)}")
         first = False
         h, tau = event_in_step(poly, h, t)
+        for k, c in enumerate(domain):
+            if not _positive_on(c, h if tau is None else tau):
+                raise InvalidState(f"{what}: the phase leaves its domain (domain function {k} reaches 0) near "
+                                   f"t = {float(t)} from state {[float(v) for v in state[:n]]}")
         if tau is not None:
             return t + tau, _advance(series, tau), steps
         state = _advance(series, h)
@@ -100,7 +111,8 @@ def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, w
             raise NoLiftoff(t_max, [float(v) for v in state[:n]], f"{what}: no crossing")
 
 
-def closed_form_to_guard(h_expr, time, state, x0, direction: int, dps: int, *, t_max: float, what: str = "guard"):
+def closed_form_to_guard(h_expr, time, state, x0, direction: int, dps: int, *, t_max: float, what: str = "guard",
+                         domain=()):
     """First ``direction``-crossing of ``h(t; x0)`` for a phase with a closed-form flow.
 
     ``h_expr`` is the guard composed with the flow and the bound policy,
@@ -124,6 +136,9 @@ def closed_form_to_guard(h_expr, time, state, x0, direction: int, dps: int, *, t
         Working digits of the root.
     t_max : float
         End of the search window; :class:`NoLiftoff` without a crossing before it.
+    domain : sequence of sympy.Expr
+        The phase's domain functions composed with the flow, ``d_i(t; x0)``: positive at the start
+        and without a root before the event (each checked by the same first-root search).
 
     Returns
     -------
@@ -134,7 +149,8 @@ def closed_form_to_guard(h_expr, time, state, x0, direction: int, dps: int, *, t
     ------
     InvalidState
         ``direction * h(0) > 0`` (already past the guard), a start on the surface moving the wrong
-        way, or a tangential event (``dh/dt = 0``).
+        way, a tangential event (``dh/dt = 0``) or a domain function that is not positive up to the
+        event.
     NoLiftoff
         No crossing in ``(0, t_max]``.
     """
@@ -156,4 +172,10 @@ def closed_form_to_guard(h_expr, time, state, x0, direction: int, dps: int, *, t
             raise NoLiftoff(t_max, [float(v) for v in x0], f"{what}: no crossing")
         if fr.slope == 0:
             raise InvalidState(f"{what}: tangential event (dh/dt = 0) at t = {float(fr.t)}")
+        for k, d in enumerate(domain):
+            dr = first_root_of_expression(d, time, 0, fr.t, dps=dps, params=dict(zip(state, x0)))
+            if not dr.start_value > surface or (dr.found and dr.t < fr.t):
+                where = "at the start" if not dr.start_value > surface else f"at t = {float(dr.t)}"
+                raise InvalidState(f"{what}: the phase leaves its domain (domain function {k}, {d}, reaches 0 {where}, "
+                                   f"before the event at t = {float(fr.t)}) from state {[float(v) for v in x0]}")
         return fr

@@ -101,6 +101,8 @@ class _Leg:
     closed: object = None
     closed_jac: object = None
     state: tuple = ()
+    #: closed-form phase: its domain functions composed with the flow, ``d_i(t; x0)``
+    domain: tuple = ()
 
 
 def _policy_expr(model: HybridModel, name: str, policy) -> sp.Expr:
@@ -196,6 +198,7 @@ def _compile_leg(model: HybridModel, i: int, policies: tuple = ()) -> _Leg:
     n = len(X)
     f = [model.bind(e) for e in ph.field]
     g = model.bind(tr.guard.function)
+    dom = [model.bind(e) for e in ph.domain]
     key = (model.key, "leg", i)
 
     def var():
@@ -205,7 +208,7 @@ def _compile_leg(model: HybridModel, i: int, policies: tuple = ()) -> _Leg:
         for a in range(n):
             for b in range(n):
                 rhs.append(sum((J[a, c] * P[c][b] for c in range(n) if J[a, c] != 0), sp.Integer(0)))
-        return compile_tape(rhs, X + [P[a][b] for a in range(n) for b in range(n)], mode="ode", aux=[g])
+        return compile_tape(rhs, X + [P[a][b] for a in range(n) for b in range(n)], mode="ode", aux=[g, *dom])
 
     closed = {}
     if ph.flow is not None or tr.guard.policy is not None:
@@ -218,7 +221,8 @@ def _compile_leg(model: HybridModel, i: int, policies: tuple = ()) -> _Leg:
             outs = flow + [sp.diff(e, T) for e in flow] + _jac_exprs(flow, X) + [h, sp.diff(h, T)]
             return compile_tape(outs + [sp.diff(h, s) for s in X], [T] + X, mode="map")
 
-        closed = dict(h_expr=h, state=tuple(X),
+        at_flow = dict(zip(X, flow))
+        closed = dict(h_expr=h, state=tuple(X), domain=tuple(d.subs(at_flow, simultaneous=True) for d in dom),
                       closed=cached_tape(ckey, lambda: compile_tape(flow + [h], [T] + X, mode="map")),
                       closed_jac=cached_tape(ckey + ("jac",), closed_jac))
     reset = reset_jac = None
@@ -230,7 +234,7 @@ def _compile_leg(model: HybridModel, i: int, policies: tuple = ()) -> _Leg:
     state_guard = tr.guard.policy is None  # a policy guard is a function of (t, x0), not of the state: no ODE tape
     return _Leg(
         n=n,
-        tape=cached_tape(key + ("ode",), lambda: compile_tape(f, X, mode="ode", aux=[g])) if state_guard else None,
+        tape=cached_tape(key + ("ode",), lambda: compile_tape(f, X, mode="ode", aux=[g, *dom])) if state_guard else None,
         tape_var=cached_tape(key + ("ode+var",), var) if state_guard else None,
         field=cached_tape(key + ("field",), lambda: compile_tape(f, X, mode="map")),
         grad=cached_tape(key + ("grad",), lambda: compile_tape([sp.diff(g, s) for s in X], X, mode="map"))
@@ -387,7 +391,7 @@ def _closed_leg(leg: _Leg, state, dps: int, jacobian: bool):
     wd = int(gmpy2.get_context().precision * 0.30103)  # the context's digits: dps + the integrator's guard
     with mpmath.mp.workdps(wd):
         fr = closed_form_to_guard(leg.h_expr, FLOW_TIME, leg.state, [to_mpf(v) for v in state], leg.direction, wd,
-                                  t_max=leg.t_max, what=leg.name)
+                                  t_max=leg.t_max, what=leg.name, domain=leg.domain)
         te = to_mpfr(fr.t)
     args = [te] + list(state)
     if not jacobian:

@@ -18,16 +18,20 @@ the generic map's variational Jacobian against central finite differences of the
 
 from __future__ import annotations
 
+from decimal import Decimal
+
 import mpmath
 import pytest
 import sympy as sp
+from hypothesis import example, given
+from hypothesis import strategies as st
 
 from symfactor.numeric.flight import CallablePolicy, compile_policy
 from symfactor.numeric.fixed_point import find_fixed_point
 from symfactor.numeric.hybrid_fixed_point import fixed_points
 from symfactor.numeric.hybrid_map import HybridMap, _legs
 from symfactor.numeric.return_map import ReturnMap
-from symfactor.symbolic.errors import InvalidParameter, InvalidPolicy
+from symfactor.symbolic.errors import InvalidParameter, InvalidPolicy, SymfactorError
 from symfactor.symbolic.models import slip2d, slip3d
 from symfactor.symbolic.models.hybrid import FLOW_TIME, Guard, HybridModel, Phase, Section, Transition, real_symbols
 from symfactor.symbolic.models.oscillator import threshold_oscillator
@@ -198,3 +202,39 @@ def test_oscillator_integrated_closed_form_and_policy_routes_agree(x):
         te = mpmath.findroot(lambda t: q0 * mpmath.cos(t) + p0 * mpmath.sin(t) - mpmath.mpf(3) / 5 - t / 2 + q0,
                              ref.times[0])
         assert abs(te - viapol.times[0]) < tol
+
+
+# ----------------------------------------------------------------------------- both engines, anywhere on the section
+_MAPS: dict = {}
+
+
+def _pair(k):
+    if k not in _MAPS:
+        pol = rhex(14, k, sp.pi)
+        _MAPS[k] = (HybridMap(V2, dps=20, policy=pol), ReturnMap(M2, pol, dps=20))
+    return _MAPS[k]
+
+
+@given(k=st.sampled_from([sp.Rational(1, 2), sp.Integer(1), sp.Integer(2)]),
+       z=st.decimals("0.3", "0.999", places=4), zd=st.decimals("-1.5", "1.5", places=4))
+@example(k=sp.Rational(1, 2), z=Decimal("0.8328"), zd=Decimal("-1.4937"))  # touchdown only after the COM hit the ground
+@example(k=sp.Rational(1, 2), z=Decimal("0.4629"), zd=Decimal("-0.8074"))  # z reaches 0 during stance
+def test_view_and_slip_engine_agree_or_both_refuse(k, z, zd):
+    """Over the section (z, zd) in [0.3, 0.999] x [-1.5, 1.5]: both engines give the same R (dps 20),
+    or both refuse the point (a fall, a stance that does not start, a toe below ground, ...).  The
+    examples are points where the view without its domain z > 0 gave a number the SLIP engine
+    refuses."""
+    H, R = _pair(k)
+    x = (str(z), str(zd))
+    try:
+        a = H(x).x
+    except SymfactorError:
+        a = None
+    try:
+        b = R.R(x).x
+    except SymfactorError:
+        b = None
+    assert (a is None) == (b is None), (x, a, b)
+    if a is not None:
+        with mpmath.workdps(20):
+            assert _max_diff(a, b) < mpmath.mpf(10) ** -17

@@ -275,6 +275,10 @@ class Phase(_ByValue):
         parameters.  Verified by :func:`check_flow` when the phase is built, for all parameter
         values: ``flow(0) = x0`` and ``d/dt flow = field(flow)``; otherwise :class:`InvalidModel`
         naming the phase.  ``None``: no closed form (the phase is integrated).
+    domain : tuple of sympy.Expr
+        Expressions in the state and parameters that stay positive along the phase (e.g. the SLIP's
+        COM height ``z > 0``); the engine refuses a phase that reaches ``domain_i = 0`` before its
+        event (a fall, not a stride).  Empty: no constraint.
     """
 
     name: str
@@ -284,8 +288,10 @@ class Phase(_ByValue):
     invariants: Mapping = field(default_factory=dict)
     lagrangian: sp.Expr | None = None
     flow: tuple | None = None
+    domain: tuple = ()
 
     def __post_init__(self):
+        object.__setattr__(self, "domain", _tuple_expr(self.domain, f"phases.{self.name}.domain"))
         state = tuple(self.state)
         if not all(isinstance(s, sp.Symbol) for s in state) or len(set(state)) != len(state):
             raise InvalidModel(f"phases.{self.name}.state", "distinct SymPy symbols expected")
@@ -522,6 +528,8 @@ class HybridModel(_ByValue):
         for ph in self.phases:
             for e in ph.field:
                 _check_symbols(e, set(ph.state) | pnames, f"phases.{ph.name}.field")
+            for e in ph.domain:
+                _check_symbols(e, set(ph.state) | pnames, f"phases.{ph.name}.domain")
             for e in ph.flow or ():
                 _check_symbols(e, set(ph.state) | {p.symbol for p in self.parameters} | {FLOW_TIME},
                                f"phases.{ph.name}.flow")
@@ -539,7 +547,7 @@ class HybridModel(_ByValue):
                 _check_symbols(e, set(last.state) | pnames, f"sections.{sec.name}.pi")
         object.__setattr__(self, "key", (
             self.name, tuple(sorted((k, sp.srepr(v)) for k, v in vals.items())),
-            tuple((ph.name, tuple(map(sp.srepr, ph.field))) for ph in self.phases),
+            tuple((ph.name, tuple(map(sp.srepr, ph.field)), tuple(map(sp.srepr, ph.domain))) for ph in self.phases),
             tuple((tr.phase, sp.srepr(tr.guard.function), tr.guard.direction,
                    None if tr.reset is None else tuple(map(sp.srepr, tr.reset)), str(tr.t_max)) for tr in self.cycle),
             tuple((s.name, tuple(map(sp.srepr, s.sigma + s.pi + (s.post or ())))) for s in self.sections)))
@@ -655,7 +663,8 @@ class HybridModel(_ByValue):
             "phases": [{"name": ph.name, "state": [str(s) for s in ph.state],
                         "derived_from": "lagrangian" if ph.lagrangian is not None else "field",
                         "invariants": sorted(ph.invariants),
-                        "flow": None if ph.flow is None else [sp.sstr(e) for e in ph.flow]} for ph in self.phases],
+                        "flow": None if ph.flow is None else [sp.sstr(e) for e in ph.flow],
+                        "domain": [sp.sstr(e) for e in ph.domain]} for ph in self.phases],
             "cycle": [{"phase": tr.phase, "guard": tr.guard.name, "function": sp.sstr(tr.guard.function),
                        "direction": tr.guard.direction, "reset": tr.reset is not None,
                        "policy": tr.guard.policy} for tr in self.cycle],

@@ -28,8 +28,10 @@ def slip_hybrid_view(model: SlipModel) -> HybridModel:
     """The SLIP as a HybridModel description (parameters, phases, guards, section, reversors)."""
     phi = sp.Symbol("phi", real=True)
     X = tuple(model.state)
-    stance = Phase("stance", X, tuple(model.stance_field()), energy=model.energy())
-    flight = Phase("flight", X, tuple(model.flight_field()), flow=tuple(model.flight_flow(t)))
+    # the COM stays above the ground (z > 0) in both phases: the SLIP engine refuses a stance whose z
+    # reaches 0 and a touchdown after the COM would hit the ground (flight.py's t_fall)
+    stance = Phase("stance", X, tuple(model.stance_field()), energy=model.energy(), domain=(z,))
+    flight = Phase("flight", X, tuple(model.flight_field()), flow=tuple(model.flight_flow(t)), domain=(z,))
     G = tuple(model.G_hat * sp.Matrix(X))
     params = tuple(Parameter(k, v, lo=0 if k in ("E0", "gamma", "I") else None, unit=_UNITS.get(k, ""),
                              doc=_DOCS.get(k, "pitch potential constant"), positive=k in ("E0", "gamma", "I"))
