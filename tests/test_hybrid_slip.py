@@ -238,3 +238,71 @@ def test_view_and_slip_engine_agree_or_both_refuse(k, z, zd):
     if a is not None:
         with mpmath.workdps(20):
             assert _max_diff(a, b) < mpmath.mpf(10) ** -17
+
+
+# ----------------------------------------------------------------------------- a user's TOML SLIP
+_TOML_SLIP = """
+name = "slip2d-toml"
+[parameters.gamma]
+default = "13"
+positive = true
+[parameters.E0]
+default = "21/10"
+positive = true
+
+[[phases]]
+name = "stance"
+positions = ["y", "z"]
+velocities = ["yd", "zd"]
+energy = "(yd^2 + zd^2)/2 + z + gamma/2*(sqrt(y^2 + z^2) - 1)^2"
+domain = ["z"]
+
+[[phases]]
+name = "flight"
+state = ["y", "z", "yd", "zd"]
+field = ["yd", "zd", "0", "-1"]
+flow = ["y + yd*t", "z + zd*t - t^2/2", "yd", "zd - t"]
+domain = ["z"]
+
+[[cycle]]
+phase = "stance"
+guard = "y^2 + z^2 - 1"
+direction = 1
+target = "flight"
+
+[[cycle]]
+phase = "flight"
+guard = "z - cos(phi)"
+policy = "phi"
+direction = -1
+
+[[sections]]
+name = "touchdown"
+coordinates = ["zt", "zdt"]
+sigma = ["-sqrt(1 - zt^2)", "zt", "sqrt(2*(E0 - zt) - zdt^2)", "zdt"]
+pi = ["z", "zd"]
+"""
+
+
+def test_toml_slip_with_policy_equals_the_slip_engine():
+    """A SLIP written by a user as TOML (stance field derived from its energy, flight flow and the
+    domain z > 0 declared, the leg angle a policy variable) in the general engine equals slip2d in
+    the SLIP engine, R and DR, for (49) k = 1."""
+    from symfactor.symbolic.models.model_file import model_from_toml
+
+    from symfactor.symbolic.models.model_file import ModelFileError
+
+    model = model_from_toml(_TOML_SLIP)
+    assert [ph.domain for ph in model.phases] == [(sp.Symbol("z", real=True),)] * 2
+    with pytest.raises(ModelFileError, match=r"phases\[1\]\.domain"):
+        model_from_toml(_TOML_SLIP.replace('domain = ["z"]\n\n[[cycle]]', 'domain = "z"\n\n[[cycle]]'))
+    with pytest.raises(ModelFileError, match="unknown name"):
+        model_from_toml(_TOML_SLIP.replace('domain = ["z"]\n\n[[cycle]]', 'domain = ["w"]\n\n[[cycle]]'))
+    pol = rhex(14, 1, sp.pi)
+    x = POINTS_2D[1]
+    e = HybridMap(model, dps=DPS, policy=pol)(x, jacobian=True)
+    r = ReturnMap(M2, pol, dps=DPS).R(x, jacobian=True)
+    with mpmath.workdps(DPS):
+        tol = mpmath.mpf(10) ** -(DPS - 3)
+        assert _max_diff(e.x, r.x) < tol
+        assert _max_mat_diff(e.jacobian, r.jacobian) < tol * 10

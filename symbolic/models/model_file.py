@@ -10,7 +10,8 @@ names and unknown functions are refused with :class:`ModelFileError` naming the 
     [parameters.gamma]            # default (exact), optional lo, hi, unit, doc, positive
     default = "13"
     [[phases]]                    # either state + field, or positions + velocities + energy;
-    name = "stance"               # optional flow = [...]: closed form x(t; x0), verified
+    name = "stance"               # optional flow = [...]: closed form x(t; x0), verified;
+                                  # optional domain = ["z"]: kept positive along the phase
     positions = ["y", "z"]
     velocities = ["yd", "zd"]
     energy = "(yd^2 + zd^2)/2 + z + gamma/2*(sqrt(y^2 + z^2) - 1)^2"
@@ -66,7 +67,7 @@ MAX_STATE = 12
 
 _TOP = {"name", "doc", "parameters", "phases", "cycle", "sections", "reversors"}
 _PARAM = {"default", "lo", "hi", "unit", "doc", "positive"}
-_PHASE = {"name", "state", "field", "positions", "velocities", "energy", "invariants", "flow"}
+_PHASE = {"name", "state", "field", "positions", "velocities", "energy", "invariants", "flow", "domain"}
 _CYCLE = {"phase", "guard", "guard_name", "direction", "reset", "target", "t_max", "policy"}
 _SECTION = {"name", "coordinates", "sigma", "pi", "post", "box", "symmetry", "symmetry_reversor", "doc"}
 _REVERSOR = {"name", "phase", "map", "kind", "doc"}
@@ -204,6 +205,11 @@ def model_from_toml(text: str, path="<toml>") -> HybridModel:
             phases[pn] = Phase(pn, X, tuple(f), invariants=invs)
             if "flow" in spec:
                 phases[pn] = _with_flow(path, where, phases[pn], spec["flow"], pnames)
+        if "domain" in spec:
+            names = dict(pnames, **{str(s): s for s in phases[pn].state})
+            dom = _list(path, f"{where}.domain", spec["domain"])
+            phases[pn] = replace(phases[pn], domain=tuple(_expr(path, f"{where}.domain[{j}]", e, names)
+                                                          for j, e in enumerate(dom)))
     if not phases:
         raise ModelFileError(path, "phases", "at least one phase")
     cycle = []
