@@ -306,3 +306,17 @@ def test_toml_slip_with_policy_equals_the_slip_engine():
         tol = mpmath.mpf(10) ** -(DPS - 3)
         assert _max_diff(e.x, r.x) < tol
         assert _max_mat_diff(e.jacobian, r.jacobian) < tol * 10
+
+
+def test_view_fixed_point_equals_find_fixed_point_52():
+    """slip3d with (52): the generic engine's Newton from a rounded start vs the SLIP engine's fixed point
+    (dps 20; the Fig. 5 point of tests/test_numeric_fixed_point.py, singular and asymptotically stable)."""
+    dps = 20
+    ref = find_fixed_point(M3, P52, guess=POINTS_3D[0], dps=dps)
+    (hp,) = fixed_points(V3, dps=dps, policy=P52, guess=("0.87", "0", "-0.13", "-0.02"))
+    with mpmath.workdps(dps):
+        tol = mpmath.mpf(10) ** -(dps - 3)
+        assert _max_diff(hp.x, ref.x) < tol
+        assert _max_mat_diff(hp.jacobian, ref.jacobian) < tol * 10
+        assert abs(hp.det - ref.det) < tol * 10
+    assert hp.stability == ref.stability == "asymptotically stable" and hp.singular == ref.singular is True
