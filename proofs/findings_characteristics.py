@@ -90,7 +90,7 @@ def singular_catalogue(d: Derivation) -> tuple[Finding, ...]:
     """Section 3.3.1: the printed classification and 'requires zd0' vs the derived classification."""
     rows = d.result
     as_printed = all(res.globally_singular == printed.CATALOGUE_SINGULAR.get(label, False) for label, res in rows.items())
-    sing_2d = d.data["singular_2dof"]
+    sing_2d = d.data["singular_by_model"].get("slip2d", [])  # the paper's statement is about the 2DoF SLIP
     needs_zd0 = bool(sing_2d) and all(rows[lab].sensing["velocity_sensing"] for lab in sing_2d)
     return (Finding("Section 3.3.1", printed.TEX_331, _classification_latex(rows),
                     finding_verdict(needs_zd0 and d.proved and as_printed),

@@ -397,9 +397,19 @@ def _sensing(model: SlipModel, policy: Policy, expr) -> dict:
         "velocity_sensing": bool(velocity) or apex,
         "note": ("apex detection needs t_A = zd0 (S1(ii))" if apex else "feedback taken at liftoff (S1(i))")
         + ("; zd0 is sensed explicitly (S3(ii): a velocity)" if velocity else "")
-        + ("; a globally singular 2DoF policy is Phi(t - t_A, z_A), and both arguments need zd0 unless "
-           "Phi is constant (Section 3.3.1)" if model.dof == 2 else ""),
+        + _singular_form_note(model),
     }
+
+
+def _singular_form_note(model: SlipModel) -> str:
+    """Section 3.3.1: a globally singular policy is a function of the apex invariants (41), (42) of
+    the model's layout; where every one of them involves ``zd0`` (the 2DoF layout: ``t - t_A``,
+    ``z_A``; not the 3DoF one, whose ``thetad_A = thetad0``), such a policy needs ``zd0``."""
+    inv = {k: v for k, v in characteristic_invariants(model.dof).items() if k not in ("solution", "s_elim")}
+    if not all(zd0 in v.free_symbols for v in inv.values()):
+        return ""
+    return (f"; a globally singular {model.dof}DoF policy is Phi({', '.join(inv)}), and each argument needs zd0 "
+            "unless Phi is constant (Section 3.3.1)")
 
 
 # ------------------------------------------------------------------------------ catalogue
@@ -454,7 +464,7 @@ def _singular_but_not_pde_example(beta=sp.Rational(6, 5)):
 def derive_pde() -> Derivation:
     """Eq. (40) from :math:`\\det D_xF_2 = 0`."""
     steps, ok = [], True
-    for dof in (3, 2):
+    for dof, label in ((3, "(40)"), (2, "")):  # the paper numbers the 3DoF operator (40)
         gd = general_determinant(dof)
         op = pde_operator(dof)
         Lphi = op(gd.phi)
@@ -462,7 +472,7 @@ def derive_pde() -> Derivation:
                                    [t, *gd.variables, *gd.placeholders().values()])
         steps += [f"{dof}DoF: $\\det D_xF_2 = (\\Delta^{{num}} + \\Delta^{{den}})/\\Delta^{{den}}$ with numerator",
                   Equation(r"\Delta^{num} + \Delta^{den}", display(gd.combined_num)),
-                  Equation(r"\sin\phi\cdot L\phi,\quad L", op.latex(), "(40)" if dof == 3 else "")]
+                  Equation(r"\sin\phi\cdot L\phi,\quad L", op.latex(), label)]
     odd, res_odd, on_td, _ = _singular_but_not_pde_example()
     not_necessary = res_odd != 0 and on_td == 0  # singular, yet (40) fails off the touchdown set
     steps.append("Hence $\\det D_xF_2 = 0$ with $\\sin\\phi \\neq 0$ at touchdown iff $L\\phi = 0$ at $t = t_{TD}$; "
@@ -555,7 +565,10 @@ def derive_catalogue() -> Derivation:
     steps.append(Equation(r"\phi", odd))
     steps.append(Equation(r"L\phi", res_odd))
     steps.append(Equation(r"L\phi|_{t = t_{TD}}", on_td))
-    sing_2d = [lab for lab, m, _ in catalogue() if m.dof == 2 and rows[lab].globally_singular]
+    singular: dict[str, list[str]] = {}  # the globally singular policies per model label
+    for lab, m, _ in catalogue():
+        if rows[lab].globally_singular:
+            singular.setdefault(m.label, []).append(lab)
     return Derivation("singular_catalogue", "Which of the paper's policies are globally singular",
                       ("(44)", "(45)", "(46)", "(47)", "(49)", "(52)", "(53)"), tuple(steps), rows, ok,
-                      data={"singular_2dof": sing_2d})
+                      data={"singular_by_model": singular})

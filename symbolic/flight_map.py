@@ -489,7 +489,9 @@ def _form_31(gd: GeneralDeterminant):
     return S * inner + t - zd0, S * p(t) - t + zd0
 
 
-def _general_derivation(dof: int, key: str) -> Derivation:
+def _general_derivation(dof: int, key: str, title: str, refs: tuple[str, str]) -> Derivation:
+    """The derivation ``key`` of det D_xF2 for the ``dof`` layout; ``refs`` are the equations it
+    reproduces (the paper numbers the Delta form (31) for 3DoF and (33) for 2DoF)."""
     gd = general_determinant(dof)
     X = gd.variables
     gp = _grad_placeholders(dof)
@@ -518,19 +520,12 @@ def _general_derivation(dof: int, key: str) -> Derivation:
         steps.append(Equation(latex_of(display(sp.Derivative(t_TD(*X), v))), display(gd.grad_t[v])))
     steps += [
         "Substituting and writing the result as $1 + \\Delta^{num}/\\Delta^{den}$ with "
-        "$\\Delta^{den} = \\partial_t h_2$ (eq. (31)), evaluated at $t = t_{TD}$:",
-        Equation(r"\Delta_2^{1\,\mathrm{num}}", display(gd.num), "(31)"),
+        f"$\\Delta^{{den}} = \\partial_t h_2$ (eq. {refs[1]}), evaluated at $t = t_{{TD}}$:",
+        Equation(r"\Delta_2^{1\,\mathrm{num}}", display(gd.num), refs[1]),
         Equation(r"\Delta_2^{1\,\mathrm{den}}", display(gd.den)),
         "Over a common denominator the determinant is $\\sin\\phi\\,L\\phi/\\Delta^{den}$ with",
         Equation(r"L\phi", display(L_phi), note="the operator of the PDE (40), see the characteristics section"),
     ]
-    if dof == 3:
-        title = "Flight-map Jacobian determinant for an arbitrary policy (3DoF)"
-        refs = ("(30)", "(31)")
-    else:
-        title = "Flight-map Jacobian determinant, 2DoF form"
-        refs = ("(30)", "(33)")
-        steps[7] = Equation(r"\Delta_2^{1\,\mathrm{num}}", display(gd.num), "(33)")
     proved = ok_30 and ok_31 and ok_comb
     data = {"general": gd, "grad_placeholders": gp, "placeholders": ph, "symbols": syms, "det_30": d30,
             "form_30": _form_30(dof), "num_31": num_c, "den_31": den_c, "ok_30": ok_30, "ok_31": ok_31}
@@ -540,13 +535,14 @@ def _general_derivation(dof: int, key: str) -> Derivation:
 @register("flight_det")
 def derive_flight_det() -> Derivation:
     """Eqs. (30), (31): :math:`\\det D_xF_2` for an arbitrary policy, 3DoF SLIP."""
-    return _general_derivation(3, "flight_det")
+    return _general_derivation(3, "flight_det", "Flight-map Jacobian determinant for an arbitrary policy (3DoF)",
+                               ("(30)", "(31)"))
 
 
 @register("flight_det_2d")
 def derive_flight_det_2d() -> Derivation:
     """Eq. (33): the 2DoF form of :math:`\\det D_xF_2`."""
-    return _general_derivation(2, "flight_det_2d")
+    return _general_derivation(2, "flight_det_2d", "Flight-map Jacobian determinant, 2DoF form", ("(30)", "(33)"))
 
 
 @register("flight_det_relations")
