@@ -231,18 +231,9 @@ def compile_policy(model: SlipModel, policy) -> CompiledPolicy:
     hit = _CACHE.get(key)
     if hit is not None:
         return hit
-    expr = policy.bound(model)
-    if expr.atoms(AppliedUndef):
-        raise InvalidPolicy(
-            f"policy {policy.name or policy.expr}: contains undefined function(s) "
-            f"{sorted(map(str, expr.atoms(AppliedUndef)))}; give a concrete profile"
-        )
+    expr = bound_expression(policy, model.liftoff, model=model)
     args = (T_SYM, *model.liftoff)
     # model.liftoff is ordered like model.reduced: (z0, theta0, zd0, thetad0) or (z0, zd0)
-    extra = expr.free_symbols - set(args)
-    if extra:
-        raise InvalidPolicy(f"policy {policy.name or policy.expr}: unknown variables {sorted(map(str, extra))}")
-    _check_defined_at_start(policy, expr)
     d_t = sp.diff(expr, T_SYM)
     d_x = [sp.diff(expr, s) for s in model.liftoff]
     phi = sp.lambdify(args, expr, modules="mpmath")
@@ -265,6 +256,33 @@ def compile_policy(model: SlipModel, policy) -> CompiledPolicy:
     _CACHE[key] = cp
     return cp
 
+
+
+def bound_expression(policy: Policy, variables, *, model=None) -> sp.Expr:
+    """The bound and checked expression ``phi(t, x0)`` of a symbolic policy (the one binding step).
+
+    :meth:`Policy.bound` substitutes the parameters (and ``model``'s ``E0``; ``variables`` stay
+    free); then refused: undefined functions, free symbols other than ``t`` and ``variables``, and
+    a singular value at the start of the search (:func:`_check_defined_at_start`).  Used by
+    :func:`compile_policy` (``variables`` the SLIP's liftoff state) and by the general engine
+    (:mod:`symfactor.numeric.hybrid_map`: the start state of the guard's phase).
+
+    Raises
+    ------
+    InvalidPolicy
+    """
+    variables = tuple(variables)
+    expr = policy.bound(model, variables)
+    if expr.atoms(AppliedUndef):
+        raise InvalidPolicy(
+            f"policy {policy.name or policy.expr}: contains undefined function(s) "
+            f"{sorted(map(str, expr.atoms(AppliedUndef)))}; give a concrete profile"
+        )
+    extra = expr.free_symbols - {T_SYM, *variables}
+    if extra:
+        raise InvalidPolicy(f"policy {policy.name or policy.expr}: unknown variables {sorted(map(str, extra))}")
+    _check_defined_at_start(policy, expr)
+    return expr
 
 
 def _check_defined_at_start(policy, expr) -> None:

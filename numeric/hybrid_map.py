@@ -108,40 +108,32 @@ class _Leg:
 def _policy_expr(model: HybridModel, name: str, policy) -> sp.Expr:
     """The bound expression ``phi(t, x0)`` of a policy for the model's policy variable ``name``.
 
-    The policy is bound by :class:`symfactor.symbolic.policy.Policy` (its parameters, then the
-    model's parameter values for those it leaves open, e.g. ``E0``) and checked like
-    :func:`symfactor.numeric.flight.compile_policy` does; a ``CompiledPolicy`` brings its bound
-    expression.
+    A :class:`symfactor.symbolic.policy.Policy` is bound by
+    :func:`symfactor.numeric.flight.bound_expression`, the binding step of ``compile_policy``
+    (its parameters, then the model's parameter values for those it leaves open, e.g. ``E0``; the
+    variables are ``t`` and the start state ``<name>0`` of the guard's phase); a
+    ``CompiledPolicy`` brings the expression ``compile_policy`` bound.
     """
-    from sympy.core.function import AppliedUndef
-
     from symfactor.symbolic.policy import Policy
 
-    from .flight import CompiledPolicy, _check_defined_at_start
+    from .flight import CompiledPolicy, bound_expression
 
     where = f"policy[{name}]"
+    if not isinstance(policy, (CompiledPolicy, Policy)):
+        raise InvalidParameter(where, policy, "a symfactor Policy or CompiledPolicy")
+    if policy.active_after != "liftoff":
+        raise InvalidParameter(where, f"{policy.name} (active after {policy.active_after})",
+                               "a policy active from the start of its phase (active_after='liftoff')")
     if isinstance(policy, CompiledPolicy):
         if policy.expr is None:
             raise InvalidParameter(where, policy.name, "a policy given by an expression (the generic engine composes "
                                    "it with the guard); a CallablePolicy has none")
-        expr, active, label = policy.expr, policy.active_after, policy.name
-    elif isinstance(policy, Policy):
-        starts = {sp.Symbol(f"{s}0", real=True) for tr in model.cycle if tr.guard.policy == name
-                  for s in model.phase(tr.phase).state}  # the start state of the guard's phase: variables
-        open_ = {s.name: model.values[s.name] for s in policy.parameter_symbols
-                 if s.name not in policy.params and s.name in model.values and s not in starts}
-        policy = policy.with_params(**open_) if open_ else policy
-        expr, active, label = policy.bound(None, starts), policy.active_after, policy.name or sp.sstr(policy.expr)
-        _check_defined_at_start(policy, expr)
-    else:
-        raise InvalidParameter(where, policy, "a symfactor Policy or CompiledPolicy")
-    if active != "liftoff":
-        raise InvalidParameter(where, f"{label} (active after {active})",
-                               "a policy active from the start of its phase (active_after='liftoff')")
-    if expr.atoms(AppliedUndef):
-        raise InvalidPolicy(f"policy {label}: contains undefined function(s) "
-                            f"{sorted(map(str, expr.atoms(AppliedUndef)))}; give a concrete profile")
-    return expr
+        return policy.expr
+    starts = {sp.Symbol(f"{s}0", real=True) for tr in model.cycle if tr.guard.policy == name
+              for s in model.phase(tr.phase).state}  # the start state of the guard's phase: variables
+    open_ = {s.name: model.values[s.name] for s in policy.parameter_symbols
+             if s.name not in policy.params and s.name in model.values and s not in starts}
+    return bound_expression(policy.with_params(**open_) if open_ else policy, starts)
 
 
 def _bind_policies(model: HybridModel, policy) -> tuple:
