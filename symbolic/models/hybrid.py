@@ -25,8 +25,10 @@ needs and nothing about how it is integrated:
   equivariances ``D G f = f o G`` of a phase field, declared, then decided by
   :meth:`HybridModel.verified_reversors` with :func:`symfactor.symbolic.symmetry.check_time_reversal`
   (the verdict is computed for the bound parameter values, never typed in);
-* its **policy variables** (names a control law binds; a model with unbound ones is listed but
-  not run).
+* its **policy variables** (names a control law binds; the engine runs the model once they are
+  bound, ``HybridMap(model, policy=...)``);
+* per phase, a **domain** (:attr:`Phase.domain`): expressions kept positive along it (the SLIP's
+  ``z > 0``); reaching 0 before the event is a fall, refused by the engine.
 
 Expressions are SymPy expressions in the declared state and parameter symbols (user text goes
 through :func:`symfactor.symbolic.expressions.parse_expression`).  Nothing here is numeric.
