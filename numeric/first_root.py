@@ -346,6 +346,10 @@ def _refine(h, dh, a, b, dps):
         else:
             b, hb = tt, v
         d = dh(tt)
+        if d != 0 and abs(v / d) <= eps * max(1, abs(tt)):
+            # a converged Newton step: tt is the root to working precision, even when the rounded
+            # step lands on the bracket's end (which would otherwise restart a bisection from afar)
+            return tt - v / d if a <= tt - v / d <= b else tt
         new = tt - v / d if d != 0 else (a + b) / 2
         if not (a < new < b):
             new = (a + b) / 2

@@ -146,3 +146,16 @@ def test_complex_h_and_bad_window_are_refused():
     with pytest.raises(InvalidParameter, match="dps"):
         first_root_of_expression(t - 1, t, 0, 2, dps=3)
     assert math.isclose(float(first_root_of_expression(t - 1, t, 0, 2, dps=20).t), 1.0)
+
+
+def test_refinement_reaches_working_precision_two_precisions():
+    """A convex approach: Newton iterates stay on one side and the last rounded step lands on the
+    bracket's end.  The dps 30 root must agree with the dps 60 one to ~1e-29 (an early version of
+    the refinement restarted a bisection there and stopped 1e-28 off)."""
+    h2 = z0 + zd0 * t - t**2 / 2 - sp.cos(3 * (t - zd0) ** 2 + 2 + t)
+    params = {z0: sp.Rational(9, 10), zd0: sp.Rational(1, 2)}
+    lo = first_root_of_expression(h2, t, sp.Rational(1, 2), 6, dps=30, params=params)
+    hi = first_root_of_expression(h2, t, sp.Rational(1, 2), 6, dps=60, params=params)
+    with mpmath.workdps(60):
+        assert abs(lo.t - hi.t) < mpmath.mpf(10) ** -29 * abs(hi.t)
+        assert abs(lo.residual) < mpmath.mpf(10) ** -29
