@@ -21,7 +21,7 @@ still Hamiltonian, but eq. (7) fails; controls of Definition 2 and Lemma 1) and 
 (not Hamiltonian, ``det Phi(t) = exp(-c t) != 1``; control of Theorem 1).
 
 Everything about the toy is computed here: closed-form/expm flow, first root of the threshold
-by bracketing and refinement to working precision, exact Jacobian by the implicit-function
+(the engine's first-root service on the closed-form flow), exact Jacobian by the implicit-function
 theorem, cross-checked against central finite differences at doubled precision.
 """
 
@@ -138,26 +138,18 @@ class ThresholdOscillator:
         return self.flow(x0, t)[0] + mpmath.mpf(self.k) * x0[0] - mpmath.mpf(self.c0) - mpmath.mpf(self.c1) * t
 
     def time(self, x0, t_max=12):
-        """First root ``t > 0`` of the threshold equation, to working precision."""
+        """First root ``t > 0`` of the threshold equation, to working precision, by the engine's one
+        first-root service (:func:`symfactor.numeric.first_root.first_root`) on the closed-form flow."""
+        from symfactor.numeric.first_root import first_root
+
         x0 = tuple(mpmath.mpf(v) for v in x0)
-        h = lambda s: self.h(x0, s)  # noqa: E731
-        step = mpmath.mpf("0.01")
-        a, ha = mpmath.mpf(10) ** (-(mpmath.mp.dps // 2)), None
-        ha = h(a)
-        s = a
-        while s < t_max:
-            b = s + step
-            hb = h(b)
-            if ha == 0:
-                return a
-            if ha * hb < 0:
-                root = mpmath.findroot(h, (s, b), solver="anderson")
-                if abs(h(root)) > mpmath.mpf(10) ** (-(mpmath.mp.dps - 3)) or not (s <= root <= b):
-                    root = mpmath.findroot(h, (s, b), solver="bisect")
-                return root
-            s, ha = b, hb
-        raise NoTouchdown(f"threshold oscillator: h_k(x0, t) has no root in (0, {t_max}] for x0 = {nstr(x0, 8)}",
-                          t_max, x0)
+        c1 = mpmath.mpf(self.c1)
+        root = first_root(lambda s: self.h(x0, s), lambda s: self.field(self.flow(x0, s))[0] - c1,
+                          0, t_max, dps=mpmath.mp.dps, step=0.01)
+        if root.t is None:
+            raise NoTouchdown(f"threshold oscillator: h_k(x0, t) has no root in (0, {t_max}] for x0 = {nstr(x0, 8)}",
+                              t_max, x0)
+        return root.t
 
     def F(self, x0):
         return self.flow(x0, self.time(x0))
