@@ -27,8 +27,9 @@ characteristic polynomial, :func:`.roots.charpoly_eigenvalues`):
   2. ``x*`` is symmetric: ``R1 R R1 = R1 R2 = R^{-1}``, so ``R1(x*)`` is a fixed point of
      ``R``; ``R1(X)`` lies in a larger box ``X'`` on which Krawczyk proves uniqueness too,
      hence ``R1(x*) = x*`` and ``R2(x*) = x*``;
-  3. then ``DR1(x*)^2 = I`` and ``DR2(x*)^2 = I``, so both determinants are ``+-1``; their
-     enclosures exclude ``+1``, so both equal ``-1`` and ``det DR(x*) = 1`` EXACTLY;
+  3. then ``DR1(x*)^2 = I`` and ``DR2(x*)^2 = I``, so both determinants are ``+-1``; each
+     enclosure excludes one of the two values, and the two signs are equal, so
+     ``det DR(x*) = 1`` EXACTLY (for the 2DoF SLIP both are ``-1``);
   4. by 2., ``DR1(x*) DR(x*) DR1(x*) = DR(x*)^-1``: with 3. the characteristic polynomial of
      ``DR(x*)`` (even degree ``n = 2m``) is self-reciprocal, ``lambda^-m p(lambda) = q(mu)`` with
      ``mu = lambda + 1/lambda``; the ``m`` roots of ``q`` proved real, simple and with
@@ -480,8 +481,9 @@ def _neutral(model, policy, brm, c, rc, rb, dps, neutral_radius):
     d2 = _det(rb.factors[1].jacobian)
     extra["det_DR1"] = [_s(d1, dps), f"{float(d1.rad()):.3e}"]
     extra["det_DR2"] = [_s(d2, dps), f"{float(d2.rad()):.3e}"]
-    if d1.contains(1) or d2.contains(1) or not d1.contains(-1) or not d2.contains(-1):
-        return "undecided", "det DR1 or det DR2 not isolated at -1", extra
+    s1, s2 = _unit_sign(d1), _unit_sign(d2)
+    if s1 is None or s1 != s2:
+        return "undecided", "det DR1, det DR2 not isolated at the same value +1 or -1", extra
     tr = _trace(rb.jacobian)
     extra["trace"] = [_s(tr, dps), f"{float(tr.rad()):.3e}"]
     # det DR(x*) = 1 and DR1 DR DR1 = DR^-1 (R1 R R1 = R^-1 at the symmetric x*): the spectrum is
@@ -495,11 +497,17 @@ def _neutral(model, policy, brm, c, rc, rb, dps, neutral_radius):
     extra["_eigs"] = eigs
     return ("linearly neutral (elliptic)",
             "R1, R2 involutions (stance time reversal; Lemma 2 for the flight policy, proved symbolically); the fixed "
-            f"point is symmetric (unique in X' of radius {float(rp):.2e} which contains R1(X)); det DR1 = det DR2 = -1 "
-            f"(enclosures {_pm(d1)}, {_pm(d2)} exclude +1), so det DR(x*) = 1 exactly and the spectrum is "
+            f"point is symmetric (unique in X' of radius {float(rp):.2e} which contains R1(X)); "
+            f"det DR1 = det DR2 = {s1:+d} (enclosures {_pm(d1)}, {_pm(d2)} exclude {-s1:+d}), so det DR(x*) = 1 exactly and the spectrum is "
             "self-reciprocal (DR1 DR DR1 = DR^-1); mu = lambda + 1/lambda real with mu^2 - 4 in "
             f"{', '.join(_pm(v) for v in disc)} < 0: {len(eigs)} distinct non-real eigenvalues on the unit circle",
             extra)
+
+
+def _unit_sign(d: arb):
+    """``+1`` or ``-1`` if the enclosure ``d`` of a number known to be ``+-1`` excludes the other value, else None."""
+    plus, minus = bool(d.contains(1)), bool(d.contains(-1))
+    return None if plus == minus else (1 if plus else -1)
 
 
 def _pm(b: arb) -> str:
