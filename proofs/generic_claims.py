@@ -80,7 +80,7 @@ def generic_claims(model, fp) -> list[tuple[str, str, ClaimResult]]:
     """``[(ref, statement, ClaimResult)]`` for ``model`` and its fixed point ``fp``."""
     out = []
     for r in model.verified_reversors():
-        out.append(("Definition 2, eq. (7)", f"{r.name} is a {r.kind} of phase {r.phase!r}",
+        out.append(("Definition 2, eq. (7)", f"{r.name} is {'an' if r.kind[:1] in 'aeiou' else 'a'} {r.kind} of phase {r.phase!r}",
                     ClaimResult(Verdict.PROVED if r.holds else Verdict.REFUTED, None, str(r.holds), None, None,
                                 "decided by exact expansion, random rational points and simplify")))
     for ph in model.phases:
