@@ -163,14 +163,18 @@ def _print_si(units: SlipUnits, E0, dps: int) -> None:
     print(f"  time unit sqrt(l0/g) = {n(units.time_unit)} s, speed unit sqrt(g l0) = {n(units.speed_unit)} m/s")
 
 
+def _slip_setup(args):
+    """``(units, E0, model, policy, dps)`` of a SLIP command, validated in this order (SI options first)."""
+    units, E0 = _si_setup(args)
+    model = _model(args, units, E0)
+    return units, E0, model, policy_from_args(args), _dps(args)
+
+
 def run_fixed_point(args) -> int:
     from .cmd_hybrid import is_hybrid, run_fixed_point as run_hybrid  # non-SLIP models: proofs/cmd_hybrid.py
     if is_hybrid(args):
         return run_hybrid(args)
-    units, E0 = _si_setup(args)
-    model = _model(args, units, E0)
-    policy = policy_from_args(args)
-    dps = _dps(args)
+    units, E0, model, policy, dps = _slip_setup(args)
     n = len(model.reduced)
     check_count(args.scan_points, "--scan-points", POINTS_MIN, POINTS_MAX)
     check_count(args.refine, "--refine", 0, REFINE_MAX)
@@ -241,10 +245,7 @@ def run_orbit(args) -> int:
     from .cmd_hybrid import is_hybrid, run_orbit as run_hybrid  # non-SLIP models: proofs/cmd_hybrid.py
     if is_hybrid(args):
         return run_hybrid(args)
-    units, E0 = _si_setup(args)
-    model = _model(args, units, E0)
-    policy = policy_from_args(args)
-    dps = _dps(args)
+    units, E0, model, policy, dps = _slip_setup(args)
     n = len(model.reduced)
     check_count(args.strides, "--strides", 0, MAX_STRIDES)
     if args.json and args.jsonl:
