@@ -142,6 +142,39 @@ class _Forms:
         return text if len(vals) == 1 else f"({text})"
 
 
+def _neg_terms(terms):
+    return [(-s, kd, t) for s, kd, t in terms]
+
+
+def _place(i, terms, inline, forms, store):
+    """Node ``i``'s coefficient: inlined into its consumer (``forms``) or materialised by ``store``."""
+    if inline:
+        forms[i] = terms
+    else:
+        store(i, terms)
+
+
+def _fuse_linear(op, forms, inline, elem, lst, store) -> bool:
+    """Order ``k >= 1`` of an ``add``, ``sub``, ``neg`` or ``cadd`` node (both generators).
+
+    The node's terms are its arguments' (negated where it subtracts; a constant shifts only
+    coefficient 0); they are placed by :func:`_place`.  Returns False for any other kind.
+    """
+    i, k = op.out, op.kind
+    a = op.args[0] if op.args else None
+    if k in ("add", "sub"):
+        t = forms[a] + (forms[op.args[1]] if k == "add" else _neg_terms(forms[op.args[1]]))
+    elif k == "neg":
+        t = _neg_terms(forms[a])
+    elif k == "cadd":
+        t = list(forms[a])
+        inline = lst[i] == 0 and (elem[i] == 1 or len(t) == 1 and t[0][1] == "val")
+    else:
+        return False
+    _place(i, t, inline, forms, store)
+    return True
+
+
 def _emit_source(b, outputs, mode: str, aux=()) -> str:
     """Straight-line Python source for the tape (see module docstring for the recurrences).
 
@@ -234,7 +267,7 @@ def _emit_source(b, outputs, mode: str, aux=()) -> str:
             for i in range(n_in):
                 lines.append(f"v{i}.append(x{i}[k])")
 
-        def store(op, terms, scale=None):
+        def store(i, terms, scale=None):
             """Materialise ``terms`` (times ``scale``, a name with a negated twin ``n<scale>``)."""
             text, neg = F.value(terms)
             if scale is None:
@@ -243,11 +276,8 @@ def _emit_source(b, outputs, mode: str, aux=()) -> str:
                 expr = f"{text} * {'n' + scale if neg else scale}"
             lines.extend(F.pre)
             F.pre.clear()
-            lines.append(f"{V(op.out)}.append({expr})")
-            forms[op.out] = [(1, "val", f"{V(op.out)}[k]")]
-
-        def neg_terms(terms):
-            return [(-s, kd, t) for s, kd, t in terms]
+            lines.append(f"{V(i)}.append({expr})")
+            forms[i] = [(1, "val", f"{V(i)}[k]")]
 
         for op in b.ops:
             if keep is not None and op.out not in keep:
@@ -257,63 +287,40 @@ def _emit_source(b, outputs, mode: str, aux=()) -> str:
             a = op.args[0] if op.args else None
             A = V(a) if a is not None else None
             inline = lst[i] == 0 and elem[i] == 1
+            if _fuse_linear(op, forms, inline, elem, lst, store):
+                continue
             if k == "const":
                 lines.append(f"{V(i)}.append(zero)")
                 forms[i] = [(1, "val", "zero")]
                 if lst[i] == 0:
                     forms[i] = []
                     lines.pop()
-            elif k in ("add", "sub"):
-                t = forms[a] + (forms[op.args[1]] if k == "add" else neg_terms(forms[op.args[1]]))
-                if inline:
-                    forms[i] = t
-                else:
-                    store(op, t)
-            elif k == "neg":
-                t = neg_terms(forms[a])
-                if inline:
-                    forms[i] = t
-                else:
-                    store(op, t)
-            elif k == "cadd":  # the constant only shifts coefficient 0
-                t = list(forms[a])
-                if lst[i] == 0 and (elem[i] == 1 or all(kd == "val" for _s, kd, _t in t) and len(t) == 1):
-                    forms[i] = t
-                else:
-                    store(op, t)
             elif k == "cmul":
                 t = forms[a]
                 if inline and len(t) == 1 and t[0][1] == "val":
                     forms[i] = [(t[0][0], "val", f"{t[0][2]} * K{op.const}")]
                 else:
-                    store(op, t, scale=f"c{i}")
+                    store(i, t, scale=f"c{i}")
             elif k == "mul" and op.args[0] == op.args[1]:
                 # (a^2)_k = 2 sum_{j < k/2} a_j a_{k-j} + [k even] a_{k/2}^2
                 t = [(1, "gen2", f"map(mul, {A}, {A}[k:k - h_:-1])")]
                 if not odd:
                     t.append((1, "val", f"{A}[h_] * {A}[h_]"))
-                if inline:
-                    forms[i] = t
-                else:
-                    store(op, t)
+                _place(i, t, inline, forms, store)
             elif k == "mul":
-                t = [(1, "gen", f"map(mul, {A}, reversed({V(op.args[1])}))")]
-                if inline:
-                    forms[i] = t
-                else:
-                    store(op, t)
+                _place(i, [(1, "gen", f"map(mul, {A}, reversed({V(op.args[1])}))")], inline, forms, store)
             elif k == "recip":
-                store(op, [(-1, "gen", f"map(mul, {A}[1:], reversed({V(i)}))")], scale=f"r{i}")
+                store(i, [(-1, "gen", f"map(mul, {A}[1:], reversed({V(i)}))")], scale=f"r{i}")
             elif k == "div":
                 t = forms[a] + [(-1, "gen", f"map(mul, {V(op.args[1])}[1:], reversed({V(i)}))")]
-                store(op, t, scale=f"r{i}")
+                store(i, t, scale=f"r{i}")
             elif k == "sqrt":
                 # sum_{j=1}^{k-1} v_j v_{k-j} = 2 sum_{j=1}^{h-1} v_j v_{k-j} + [k even] v_h^2, h = (k+1)>>1
                 o = V(i)
                 t = list(forms[a]) + [(-1, "gen2", f"map(mul, {o}[1:h_], {o}[k - 1:k - h_:-1])")]
                 if not odd:
                     t.append((-1, "val", f"{o}[h_] * {o}[h_]"))
-                store(op, t, scale=f"r{i}")
+                store(i, t, scale=f"r{i}")
             elif k == "pow":
                 o = V(i)
                 lines.append(f"{o}.append(fsum([(K{op.const} * j - k + j) * {A}[j] * {o}[k - j] for j in range(1, k + 1)]) / (N[k] * {A}[0]))")
@@ -497,37 +504,18 @@ def _emit_unrolled(b, outputs, mode: str, aux, order: int) -> str:
             out.append(f"{C(i, k)} = {expr}")
             forms[i] = [(1, "val", C(i, k))]
 
-        def negt(terms):
-            return [(-s, kd, t) for s, kd, t in terms]
-
         for op in b.ops:
             if keep is not None and op.out not in keep:
                 continue  # the last order of an ODE tape only feeds the auxiliary outputs
             i, kd = op.out, op.kind
             a = op.args[0] if op.args else None
             inline = lst[i] == 0 and elem[i] == 1
+            if _fuse_linear(op, forms, inline, elem, lst, store):
+                continue
             if kd == "const":
                 forms[i] = []
                 if lst[i]:
                     out.append(f"{C(i, k)} = zero")
-            elif kd in ("add", "sub"):
-                t = forms[a] + (forms[op.args[1]] if kd == "add" else negt(forms[op.args[1]]))
-                if inline:
-                    forms[i] = t
-                else:
-                    store(i, t)
-            elif kd == "neg":
-                t = negt(forms[a])
-                if inline:
-                    forms[i] = t
-                else:
-                    store(i, t)
-            elif kd == "cadd":
-                t = list(forms[a])
-                if lst[i] == 0 and (elem[i] == 1 or len(t) == 1 and t[0][1] == "val"):
-                    forms[i] = t
-                else:
-                    store(i, t)
             elif kd == "cmul":
                 t = forms[a]
                 if inline and len(t) == 1 and t[0][1] == "val":
@@ -543,16 +531,9 @@ def _emit_unrolled(b, outputs, mode: str, aux, order: int) -> str:
                 t = [(1, "gen2", conv(a, a, 0, h - 1, k))]
                 if not odd and not zero(a, h):
                     t.append((1, "val", f"{C(a, h)} * {C(a, h)}"))
-                if inline:
-                    forms[i] = t
-                else:
-                    store(i, t)
+                _place(i, t, inline, forms, store)
             elif kd == "mul":
-                t = [(1, "gen", conv(a, op.args[1], 0, k, k))]
-                if inline:
-                    forms[i] = t
-                else:
-                    store(i, t)
+                _place(i, [(1, "gen", conv(a, op.args[1], 0, k, k))], inline, forms, store)
             elif kd == "recip":
                 store(i, [(-1, "gen", conv(a, i, 1, k, k))], scale=f"r{i}")
             elif kd == "div":
