@@ -702,6 +702,16 @@ def _caption_box(fig, text):
     fig.text(0.01, 0.01, "\n".join(textwrap.wrap(text, 130)), fontsize=6.5, va="bottom", ha="left")
 
 
+def _finish_z_plane(fig, ax, title, caption):
+    """Axes labels ``(z_0, zd_0)``, title, legend and caption box of a touchdown-section plot."""
+    ax.set_xlabel(r"$z_0$")
+    ax.set_ylabel(r"$\dot z_0$")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=8)
+    _caption_box(fig, caption)
+    return fig
+
+
 def plot_fig2(d, ax=None):
     plt = _plt()
     import matplotlib as mpl
@@ -768,12 +778,7 @@ def plot_fig3_orbit(d):
         p = np.array(pts)
         ax.plot(p[:, 0], p[:, 1], ".", ms=2.5, color=f"C{i}")
     ax.plot(*d["x_bar"], "k+", ms=10, mew=1.5, label=r"$\bar x$")
-    ax.set_xlabel(r"$z_0$")
-    ax.set_ylabel(r"$\dot z_0$")
-    ax.set_title(f"Fig. {d['figure'][3:4]}({d['figure'][4:]}) k = {d['k']}", fontsize=10)
-    ax.legend(fontsize=8)
-    _caption_box(fig, d["caption"])
-    return fig
+    return _finish_z_plane(fig, ax, f"Fig. {d['figure'][3:4]}({d['figure'][4:]}) k = {d['k']}", d["caption"])
 
 
 def plot_fig4(d):
@@ -785,12 +790,7 @@ def plot_fig4(d):
     ax.clabel(cs, fontsize=6, fmt="%.3f")
     ax.contour(d["z"], d["zd"], det, levels=[1.0], colors="k", linewidths=2.2)
     ax.plot(*d["x_bar"], "r*", ms=12, label=r"$\bar x$")
-    ax.set_xlabel(r"$z_0$")
-    ax.set_ylabel(r"$\dot z_0$")
-    ax.set_title(r"Fig. 4: $|\det D_xR(x)|$, k = 1 (bold: $|\det| = 1$)", fontsize=10)
-    ax.legend(fontsize=8)
-    _caption_box(fig, d["caption"])
-    return fig
+    return _finish_z_plane(fig, ax, r"Fig. 4: $|\det D_xR(x)|$, k = 1 (bold: $|\det| = 1$)", d["caption"])
 
 
 def plot_fig5(d):
