@@ -196,9 +196,14 @@ def run_main(monkeypatch):
     print(f"\nfuzz: {stats}")
 
 
-@settings(max_examples=DERIVE_EXAMPLES, deadline=None, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much,
-                                 HealthCheck.function_scoped_fixture])
+def _fuzz_settings(examples: int):
+    """Hypothesis settings of a fuzz test: ``examples`` runs, no deadline or database, slow draws allowed."""
+    return settings(max_examples=examples, deadline=None, database=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much,
+                                           HealthCheck.function_scoped_fixture])
+
+
+@_fuzz_settings(DERIVE_EXAMPLES)
 @given(data=st.data())
 def test_fuzz_derive_det(run_main, data):
     run, stats = run_main
@@ -206,9 +211,7 @@ def test_fuzz_derive_det(run_main, data):
     run(["derive", "det", *data.draw(_options(policy), label="options"), "--json"])
 
 
-@settings(max_examples=HOSTILE_EXAMPLES, deadline=None, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much,
-                                 HealthCheck.function_scoped_fixture])
+@_fuzz_settings(HOSTILE_EXAMPLES)
 @given(data=st.data())
 def test_fuzz_derive_det_hostile(run_main, data):
     """The hostile classes weighted up (each refused early, so many more examples fit the budget)."""
@@ -225,9 +228,7 @@ NUMERIC_POLICY = st.one_of(
 )
 
 
-@settings(max_examples=NUMERIC_EXAMPLES, deadline=None, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large, HealthCheck.filter_too_much,
-                                 HealthCheck.function_scoped_fixture])
+@_fuzz_settings(NUMERIC_EXAMPLES)
 @given(data=st.data())
 def test_fuzz_numeric(run_main, data):
     run, stats = run_main
