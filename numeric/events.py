@@ -26,13 +26,11 @@ positivity test of each step's Taylor polynomial as the SLIP stance's ``z > 0``
 
 from __future__ import annotations
 
-import math
-
 import gmpy2
 
 from symfactor.symbolic.errors import InvalidState, NoLiftoff
 
-from .stance import (MAX_STEPS, _advance, _finite, _positive_on, _step_size, divide_out_start_root, event_in_step,
+from .stance import (MAX_STEPS, _advance, _finite, _positive_on, _step_size, event_in_step, event_polynomial,
                      taylor_order)
 
 __all__ = ["flow_to_guard", "closed_form_to_guard"]
@@ -87,16 +85,12 @@ def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, w
             raise InvalidState(f"{what}: the field is not finite at state {[float(v) for v in state[:n]]}")
         h = gmpy2.mpfr(_step_size(series[:n], order, max(t_max - float(t), 1e-300)))
         steps += 1
-        poly = [direction * c for c in gser]
-        if first and on_surface:
-            poly, divided = divide_out_start_root(poly, tol_surface)
-            if not poly[0] < 0:
-                raise InvalidState(
-                    f"{what}: the start is on the guard surface but moves away from it the wrong way "
-                    f"(first non-vanishing derivative of direction*g, order {divided}: "
-                    f"{float(poly[0]) * math.factorial(divided):.3e} >= 0)")
-        elif not poly[0] < 0:
-            raise InvalidState(f"{what}: guard crossed without detection at t = {float(t)}")
+        poly = event_polynomial(
+            [direction * c for c in gser], first and on_surface, tol_surface,
+            wrong_way=lambda divided, d: (f"{what}: the start is on the guard surface but moves away from it the wrong "
+                                          f"way (first non-vanishing derivative of direction*g, order {divided}: "
+                                          f"{d:.3e} >= 0)"),
+            crossed=lambda: f"{what}: guard crossed without detection at t = {float(t)}")
         first = False
         h, tau = event_in_step(poly, h, t)
         for k, c in enumerate(domain):

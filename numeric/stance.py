@@ -415,6 +415,25 @@ def divide_out_start_root(poly, tol):
     return poly, divided
 
 
+def event_polynomial(gser, on_surface: bool, tol, *, wrong_way, crossed):
+    """A step's event polynomial (the Taylor polynomial of ``g``, negative at 0), checked.
+
+    ``on_surface``: the first step of a start on the event surface; its root at ``tau = 0`` is
+    removed by :func:`divide_out_start_root`.  A polynomial that is not negative at 0 is refused
+    with :class:`InvalidState`: the message ``wrong_way(divided, derivative)`` for a start moving
+    off the surface the wrong way (order and value of the first non-vanishing derivative), else
+    ``crossed()`` (the event surface was passed undetected).
+    """
+    if on_surface:
+        poly, divided = divide_out_start_root(gser, tol)
+        if not poly[0] < 0:
+            raise InvalidState(wrong_way(divided, float(poly[0]) * math.factorial(divided)))
+        return poly
+    if not gser[0] < 0:
+        raise InvalidState(crossed())
+    return gser
+
+
 def event_in_step(poly, h, t):
     """First upward root of ``poly`` (negative at 0) in the step ``[0, h]``, or a shorter step.
 
@@ -493,21 +512,16 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
             h = h * sign
         steps += 1
         if t_end is None:
-            if first and on_section:
-                # the root at t = 0 is removed by rule: divide P by tau (and again by tau for a
-                # grazing touchdown whose radial velocity vanishes to working precision, so that
-                # compression is decided by the next derivative)
-                poly, divided = divide_out_start_root(gser, tol_section)
-                if not poly[0] < 0:
-                    raise InvalidState(
-                        f"touchdown state {[float(v) for v in x0]} is on zeta = 1 but not compressing: "
-                        f"the first non-vanishing derivative of zeta^2 - 1 (order {divided}) is "
-                        f"{float(poly[0]) * math.factorial(divided)} >= 0; expected < 0 "
-                        "(d(zeta^2)/dt = 2(y yd + z zd) < 0 at touchdown)")
-            else:
-                poly = gser
-                if not poly[0] < 0:
-                    raise InvalidState(f"leg length zeta >= 1 at t = {float(t)} inside stance (state {[float(v) for v in state[:n]]})")
+            # the root at t = 0 is removed by rule: divide P by tau (and again by tau for a
+            # grazing touchdown whose radial velocity vanishes to working precision, so that
+            # compression is decided by the next derivative)
+            poly = event_polynomial(
+                gser, first and on_section, tol_section,
+                wrong_way=lambda divided, d: (
+                    f"touchdown state {[float(v) for v in x0]} is on zeta = 1 but not compressing: "
+                    f"the first non-vanishing derivative of zeta^2 - 1 (order {divided}) is "
+                    f"{d} >= 0; expected < 0 (d(zeta^2)/dt = 2(y yd + z zd) < 0 at touchdown)"),
+                crossed=lambda: f"leg length zeta >= 1 at t = {float(t)} inside stance (state {[float(v) for v in state[:n]]})")
             first = False
             h, tau = event_in_step(poly, h, t)
             if tau is not None:
