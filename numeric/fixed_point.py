@@ -30,6 +30,7 @@ Limits (API and CLI): ``points`` in ``[POINTS_MIN, POINTS_MAX]``, ``refine`` in
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import mpmath
@@ -284,6 +285,25 @@ class _Family:
         self._stance = stance
         self._t_max = stance.default_t_max(model)
         self._memo: dict = {}
+        self._float_memo: dict = {}
+
+    def liftoff_float(self, zm, thdm=0):
+        """Reduced liftoff state of the symmetric orbit by the float64 compiled core
+        (:func:`symfactor.numeric.fast.stance_float64`, the same stance tapes), as mpf, or None
+        if there is none (memoised).  Used only to locate brackets."""
+        from .fast import stance_float64  # noqa: PLC0415  (numba: loaded only by a float scan)
+
+        key = (float(zm), float(thdm))
+        if key not in self._float_memo:
+            xh, lo = self.midstance_state(zm, thdm), None
+            if xh is not None:
+                try:
+                    _t, X, _ = stance_float64(self.model, [float(v) for v in xh], t_max=float(self._t_max))
+                    lo = tuple(mpmath.mpf(float(X[i])) for i in self.model.reduced_index)
+                except SymfactorError:
+                    pass
+            self._float_memo[key] = lo
+        return self._float_memo[key]
 
     def midstance_state(self, zm, thdm=0):
         E0, I = mp_const(self.model.E0), mp_const(self.model.I)
@@ -388,8 +408,13 @@ def check_refine(refine, name: str = "refine") -> int:
     return refine
 
 
-def _adaptive_brackets(g, grid, values, depth_max: int, budget: int, stats: dict):
+def _adaptive_brackets(g, grid, value, depth_max: int, budget: int, stats: dict):
     """Sign-change brackets of ``g`` on ``grid`` (decreasing), refined where roots may hide.
+
+    ``value(i)`` is ``g(grid[i])``, memoised by the caller and asked for lazily: a cell needs
+    only its own ends and its neighbours' (for ``L``), so a caller that stops after the first
+    brackets never evaluates the rest of the grid.  The brackets and their order are those of
+    an eager scan: every decision about a cell uses the same values either way.
 
     A cell ``[a, b]`` (width ``h``) whose end values have the same sign is bisected when
     ``|g(a)| + |g(b)| <= L h``: a Lipschitz-``L`` function must come at least that close to zero
@@ -399,15 +424,19 @@ def _adaptive_brackets(g, grid, values, depth_max: int, budget: int, stats: dict
     at most ``depth_max``; at most ``budget`` extra evaluations are spent (cells are visited from
     the highest mid-stance height down).  Yields ``(a, g(a), b, g(b))`` in that order.
     """
-    def slope(i):
-        if 0 <= i < len(grid) - 1 and values[i] is not None and values[i + 1] is not None:
-            width = abs(grid[i + 1] - grid[i])
-            return abs(values[i + 1] - values[i]) / width if width else None
-        return None
+    slopes: dict = {}
 
-    slopes = [slope(i) for i in range(len(grid) - 1)]
-    known = [v for v in slopes if v is not None]
-    global_L = 2 * max(known) if known else mpmath.mpf(0)
+    def slope(i):
+        if i not in slopes:
+            slopes[i] = None
+            if 0 <= i < len(grid) - 1 and value(i) is not None and value(i + 1) is not None:
+                width = abs(grid[i + 1] - grid[i])
+                slopes[i] = abs(value(i + 1) - value(i)) / width if width else None
+        return slopes[i]
+
+    def global_L():  # needed only by a cell without a neighbouring slope: then the whole grid is evaluated
+        known = [v for v in (slope(i) for i in range(len(grid) - 1)) if v is not None]
+        return 2 * max(known) if known else mpmath.mpf(0)
 
     def walk(a, fa, b, fb, L, depth):
         if fa is None and fb is None:
@@ -432,13 +461,16 @@ def _adaptive_brackets(g, grid, values, depth_max: int, budget: int, stats: dict
         yield from walk(m, fm, b, fb, L, depth + 1)
 
     for i in range(len(grid) - 1):
-        near = [v for v in slopes[max(i - 1, 0):i + 2] if v is not None]
-        L = 2 * max(near) if near else global_L
-        yield from walk(grid[i], values[i], grid[i + 1], values[i + 1], L, 0)
+        if value(i) is None and value(i + 1) is None:
+            continue  # no orbit at either end: walk() would yield nothing, whatever L
+        near = [v for v in (slope(j) for j in range(max(i - 1, 0), min(i + 2, len(grid) - 1))) if v is not None]
+        L = 2 * max(near) if near else global_L()
+        yield from walk(grid[i], value(i), grid[i + 1], value(i + 1), L, 0)
 
 
 def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int = SCAN_DPS, limit: int | None = None,
-                         report: dict | None = None, refine: int = 6, budget: int | None = None, progress=None):
+                         report: dict | None = None, refine: int = 6, budget: int | None = None, progress=None,
+                         locate: str = "float64"):
     """Candidate symmetric fixed points from the family of symmetric stance orbits.
 
     Scans the mid-stance height ``z_m`` (for 3DoF solving the apex-pitch condition for
@@ -468,6 +500,12 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
         Extra evaluations allowed by the refinement (``0 <= budget <= 64 * POINTS_MAX``).
     progress : callable, optional
         Called as ``progress(done, at_most)`` after each scanned orbit (``at_most = points + budget``).
+    locate : {"float64", "mpfr"}
+        Arithmetic of the grid and refinement orbits of a two-parameter family (3DoF), which
+        only locate brackets: ``"float64"`` integrates them on the compiled double-precision
+        core (:func:`symfactor.numeric.fast.stance_float64`), ``"mpfr"`` at ``dps`` digits.
+        Either way each bracket's ends are re-evaluated and its root solved at ``dps`` digits.
+        A one-parameter family (2DoF) is always scanned at ``dps``.
 
     Returns
     -------
@@ -476,8 +514,8 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
     Raises
     ------
     InvalidParameter
-        Bad ``points``, ``refine``, ``budget``, ``limit`` or ``dps``, or ``E0`` too low for any
-        symmetric stance orbit (``ydot^2 < 0`` at every mid-stance height).
+        Bad ``points``, ``refine``, ``budget``, ``limit``, ``locate`` or ``dps``, or ``E0`` too low
+        for any symmetric stance orbit (``ydot^2 < 0`` at every mid-stance height).
     """
     check_points(points)
     check_refine(refine)
@@ -488,6 +526,8 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
         raise InvalidParameter("budget", budget, f"an integer number of evaluations between 0 and {64 * POINTS_MAX}")
     if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 1):
         raise InvalidParameter("limit", limit, "None or a positive integer number of candidates")
+    if locate not in ("float64", "mpfr"):
+        raise InvalidParameter("locate", locate, "'float64' or 'mpfr' (the arithmetic of the locating scan)")
     fam = _Family(model, policy, dps)
     out = []
     with mp.workdps(dps):
@@ -510,19 +550,19 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
         # the parameters besides z_m (thetad_m, 3DoF) solve the apex conditions
         cache = {}
 
-        def thd_for(zm, steps=30):
-            """Solve the apex-pitch condition theta0 + thetad0 zd0 = 0 for thetad_m (secant);
-            ``()`` when the family has no parameter besides ``z_m`` (2DoF)."""
+        def thd_for(zm, steps=30, lift=fam.liftoff):
+            """Solve the apex-pitch condition theta0 + thetad0 zd0 = 0 for thetad_m (secant) on the
+            liftoffs ``lift``; ``()`` when the family has no parameter besides ``z_m`` (2DoF)."""
             if len(fam.family) == 1:
                 return ()
-            key = (mpmath.nstr(zm, dps), steps)
+            key = (mpmath.nstr(zm, dps), steps, lift == fam.liftoff)
             if key in cache:
                 return cache[key]
 
             ip, iv = model.reduced_pairs[1]  # the pitch and its rate
 
             def p(thd):
-                lo = fam.liftoff(zm, thd)
+                lo = lift(zm, thd)
                 if lo is None or not lo[fam.izd] > 0:
                     return None
                 return lo[ip] + lo[iv] * lo[fam.izd]
@@ -546,11 +586,11 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             cache[key] = sol
             return sol
 
-        def g_scan(zm, steps=30):
-            thd = thd_for(zm, steps)
+        def g_scan(zm, steps=30, lift=fam.liftoff):
+            thd = thd_for(zm, steps, lift)
             if thd is None:
                 return None
-            lo = fam.liftoff(zm, *thd)
+            lo = lift(zm, *thd)
             if lo is None:
                 return None
             c = fam.conditions(lo)
@@ -563,8 +603,12 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             thd = thd_for(zm)
             return None if thd is None else (zm, *thd)
 
-        # the grid uses a coarse pitch solve (2 secant steps) for 3DoF; brackets are refined fully
-        g0 = (lambda zm: g_scan(zm, 2))
+        # the grid uses a coarse pitch solve (2 secant steps) for 3DoF; brackets are refined fully.
+        # A surface's grid only locates brackets: its liftoffs run on the float64 compiled core
+        # when it serves the policy (the signs and sizes of g agree with MPFR's to ~1e-12; every
+        # bracket's ends are then re-evaluated and its root solved at dps digits, as before)
+        lift0 = fam.liftoff_float if len(fam.family) > 1 and locate == "float64" else fam.liftoff
+        g0 = (lambda zm: g_scan(zm, 2, lift0))
         seen = []
 
         count = [0]
@@ -579,11 +623,17 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             return v
 
         grid = [hi_z - (hi_z - lo_z) * mpmath.mpf(i) / (points - 1) for i in range(points)]
-        values = [g_grid(v) for v in grid]
+        values: dict = {}
+
+        def value(i):  # the grid is evaluated lazily, from the top: a limited scan stops early
+            if i not in values:
+                values[i] = g_grid(grid[i])
+            return values[i]
+
         stats = {"refined": 0}
         brackets = 0
         rejected = {"earlier_touchdown": 0, "off_section": 0}
-        for a, fa, b, fb in _adaptive_brackets(g_grid, grid, values, refine, budget, stats):
+        for a, fa, b, fb in _adaptive_brackets(g_grid, grid, value, refine, budget, stats):
             if limit is not None and len(out) >= limit:
                 break
             brackets += 1
@@ -610,17 +660,19 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
                 continue
             x = tuple(v if s == 1 else -v for v, s in zip(lo, model.G_signs))
             out.append((x, prm))
+            if limit is not None and len(out) >= limit:
+                break  # the rest of the grid is never evaluated
         if report is not None:
             report.update(min_abs_h2=min(seen) if seen else None, evaluated=len(seen), brackets=brackets,
-                          scanned=points + stats["refined"], refined=stats["refined"], **rejected)
+                          scanned=count[0], refined=stats["refined"], **rejected)
     out.sort(key=lambda c: -c[1][0])
     return out
 
 
 # ----------------------------------------------------------------------------- Newton
-def _newton(rm: ReturnMap, x, tol, max_iter):
+def _newton(rm: ReturnMap, x, tol, max_iter, residual_hint=None):
     """Damped Newton on R(x) - x with the precision ladder of :func:`symfactor.numeric.newton.newton`;
-    returns (x, res, iterations, history, R result).
+    returns (x, res, iterations, history, R result).  ``residual_hint``: see ``newton``.
 
     The last evaluations, and the returned residual and Jacobian, are always at the full working
     precision of ``rm``.
@@ -640,7 +692,8 @@ def _newton(rm: ReturnMap, x, tol, max_iter):
             FF = [rr.x[i] - xx[i] for i in range(n)]
         return FF, rr.jacobian - eye, rr
 
-    nr = newton(evaluate, x, dps=rm.dps, tol=tol, max_iter=max_iter, singular="D R - I is singular (an eigenvalue 1)")
+    nr = newton(evaluate, x, dps=rm.dps, tol=tol, max_iter=max_iter, singular="D R - I is singular (an eigenvalue 1)",
+                residual_hint=residual_hint)
     return nr.x, nr.residual, nr.iterations, nr.history, nr.evaluation
 
 
@@ -713,10 +766,16 @@ def _check_common(dps, tol, max_iter, points, refine):
     return _check_tol(tol)
 
 
-def _polish(rm, model, x, dps, tol, tol_v, max_iter, midstance) -> FixedPoint:
+def _scan_tolerance(dps: int):
+    """The tolerance :func:`symmetric_candidates` solves its conditions to at ``min(SCAN_DPS, dps)``
+    digits: a scan candidate's expected residual, the Newton ladder's ``residual_hint``."""
+    return mpmath.mpf(10) ** (-(min(SCAN_DPS, dps) - 6))
+
+
+def _polish(rm, model, x, dps, tol, tol_v, max_iter, midstance, residual_hint=None) -> FixedPoint:
     with mp.workdps(rm.precision.working_dps):
         tv = mpmath.mpf(10) ** (-dps) if tol_v is None else tol_v
-        x, res, it, hist, r = _newton(rm, x, tv, max_iter)
+        x, res, it, hist, r = _newton(rm, x, tv, max_iter, residual_hint)
         if not res <= tv:
             raise NoConvergence("fixed-point Newton on R(x) - x", mpmath.nstr(res, 5), mpmath.nstr(tv, 5), it,
                                 "try another --guess or a higher --dps")
@@ -782,9 +841,10 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
             if len(cands) <= candidate:
                 raise NoSymmetricFixedPoint(policy, info, len(cands), candidate)
             x, midstance = cands[candidate]
+            hint = _scan_tolerance(dps)
         else:
-            x = to_mpf_vector(guess, rm.n, "guess")
-        return _polish(rm, model, x, dps, tol, tol_v, max_iter, midstance)
+            x, hint = to_mpf_vector(guess, rm.n, "guess"), None
+        return _polish(rm, model, x, dps, tol, tol_v, max_iter, midstance, hint)
 
 
 def find_fixed_points(model: SlipModel, policy, *, dps: int = 30, tol=None, max_iter: int = 30, points: int = 40,
@@ -819,7 +879,7 @@ def find_fixed_points(model: SlipModel, policy, *, dps: int = 30, tol=None, max_
         same = mpmath.mpf(10) ** (-(dps // 2))
         for i, (x, mid) in enumerate(cands):
             try:
-                fp = _polish(rm, model, x, dps, tol, tol_v, max_iter, mid)
+                fp = _polish(rm, model, x, dps, tol, tol_v, max_iter, mid, _scan_tolerance(dps))
             except SymfactorError as exc:
                 failures.append(f"candidate {i} (scan point {fmt_vector(x)}): {type(exc).__name__}: {exc}")
                 continue

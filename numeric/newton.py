@@ -91,7 +91,7 @@ class NewtonResult:
 
 
 def newton(evaluate: Callable, x, *, dps: int, tol, max_iter: int, ladder: Ladder = Ladder(),
-           singular: str = "the Jacobian is singular", steps: int = 12) -> NewtonResult:
+           singular: str = "the Jacobian is singular", steps: int = 12, residual_hint=None) -> NewtonResult:
     """Damped Newton on ``F(x) = 0`` with rising precision.
 
     Parameters
@@ -114,6 +114,12 @@ def newton(evaluate: Callable, x, *, dps: int, tol, max_iter: int, ladder: Ladde
         Hint of the NoConvergence raised when ``J`` is singular.
     steps : int
         Step halvings of the line search.
+    residual_hint : mpf, optional
+        What the caller expects ``|F(x)|_inf`` at the start to be (e.g. the tolerance the guess
+        was solved to).  A rung whose floor the hint already meets is skipped: the ladder would
+        evaluate there only to find the residual at the floor and raise the precision without
+        a step, so the iterates are the same and one evaluation is saved.  A wrong hint costs
+        time only (the final evaluations are at ``dps`` either way).
 
     Returns
     -------
@@ -137,6 +143,8 @@ def newton(evaluate: Callable, x, *, dps: int, tol, max_iter: int, ladder: Ladde
             return F, J, out, max(abs(v) for v in F)
 
         p = ladder.first(full)
+        while residual_hint is not None and ladder.at_floor(p, full, mpmath.mpf(residual_hint)):
+            p = ladder.raised(p, full)
         F, J, out, res = ev(p, x)
         history, it = [], 0
         while True:
