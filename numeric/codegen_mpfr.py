@@ -175,6 +175,60 @@ def _fuse_linear(op, forms, inline, elem, lst, store) -> bool:
     return True
 
 
+def _order0(op, arg, out):
+    """``(value, extra)`` of node ``op.out`` at order 0 (both generators; ``sincos`` is theirs).
+
+    ``arg(j)`` is the text of argument ``j``'s order-0 coefficient and ``out`` that of the node's
+    own; ``extra`` (or None) precomputes the scale of the node's orders ``k >= 1`` and its negated
+    twin (``c``/``nc`` for a constant factor, ``r``/``nr`` for a reciprocal).
+    """
+    k, i = op.kind, op.out
+    a = arg(0) if op.args else None
+    b = arg(1) if len(op.args) > 1 else None
+    K = f"K{op.const}"
+    if k == "const":
+        return K, None
+    if k in ("add", "sub", "mul", "div"):
+        value = f"{a} {dict(add='+', sub='-', mul='*', div='/')[k]} {b}"
+        return value, (f"r{i} = 1 / {b}; nr{i} = -r{i}" if k == "div" else None)
+    if k == "neg":
+        return f"-{a}", None
+    if k == "cadd":
+        return f"{a} + {K}", None
+    if k == "cmul":
+        return f"{a} * {K}", f"c{i} = {K}; nc{i} = -{K}"
+    if k == "recip":
+        return f"1 / {a}", f"r{i} = {out}; nr{i} = -r{i}"
+    if k == "sqrt":
+        return f"sqrt({a})", f"r{i} = 1 / (2 * {out}); nr{i} = -r{i}"
+    if k == "pow":
+        return f"{a} ** {K}", None
+    if k == "dlist":
+        return "zero", None
+    if k in ("exp", "log", "atan"):
+        return f"{k}({a})", None
+    if k == "asin":
+        return (f"K_halfpi - asin({a})" if op.param == -1 else f"asin({a})"), None
+    raise AssertionError(k)  # pragma: no cover - builder emits only these kinds and sincos
+
+
+def _preamble(b, mode: str, coeff0):
+    """Head of a generated ``run``: the constants unpacked, then every input's coefficient 0.
+
+    ``coeff0(i, x)`` is the statement binding input ``i``'s coefficient 0 to the text ``x``
+    (``"map"`` tapes receive series: input ``i`` is bound to ``x<i>`` first).
+    """
+    lines = ["def run(x, order, K):", "    N, NN = ints(order + 2)"]
+    lines += [f"    K{ci} = K[{ci}]" for ci in range(len(b.constants))]
+    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
+        lines.append("    K_halfpi = K[-1]")
+    n_in = len(b.inputs)
+    if mode == "ode":
+        return lines + ["    " + coeff0(i, f"x[{i}]") for i in range(n_in)]
+    lines += [f"    x{i} = x[{i}]" for i in range(n_in)]
+    return lines + ["    " + coeff0(i, f"x{i}[0]") for i in range(n_in)]
+
+
 def _emit_source(b, outputs, mode: str, aux=()) -> str:
     """Straight-line Python source for the tape (see module docstring for the recurrences).
 
@@ -189,71 +243,22 @@ def _emit_source(b, outputs, mode: str, aux=()) -> str:
     V = lambda i: f"v{i}"  # noqa: E731
     n_in = len(b.inputs)
     elem, lst = _use_counts(b, outputs, mode, aux)
-    head = ["def run(x, order, K):", "    N, NN = ints(order + 2)"]
-    for ci in range(len(b.constants)):
-        head.append(f"    K{ci} = K[{ci}]")
-    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
-        head.append("    K_halfpi = K[-1]")
+    head = _preamble(b, mode, lambda i, x: f"v{i} = [{x}]")
     body0 = []
-    if mode == "ode":
-        for i in range(n_in):
-            head.append(f"    v{i} = [x[{i}]]")
-    else:
-        for i in range(n_in):
-            head.append(f"    x{i} = x[{i}]")
-            head.append(f"    v{i} = [x{i}[0]]")
     # ---------------------------------------------------------------- order 0 (unchanged recurrences)
     for op in b.ops:
         o = V(op.out)
-        a = V(op.args[0]) if op.args else None
-        bb = V(op.args[1]) if len(op.args) > 1 else None
-        k = op.kind
-        if k == "const":
-            body0.append(f"{o} = [K{op.const}]")
-        elif k == "add":
-            body0.append(f"{o} = [{a}[0] + {bb}[0]]")
-        elif k == "sub":
-            body0.append(f"{o} = [{a}[0] - {bb}[0]]")
-        elif k == "neg":
-            body0.append(f"{o} = [-{a}[0]]")
-        elif k == "cadd":
-            body0.append(f"{o} = [{a}[0] + K{op.const}]")
-        elif k == "cmul":
-            body0.append(f"{o} = [{a}[0] * K{op.const}]")
-            body0.append(f"c{op.out} = K{op.const}; nc{op.out} = -K{op.const}")
-        elif k == "mul":
-            body0.append(f"{o} = [{a}[0] * {bb}[0]]")
-        elif k == "recip":
-            body0.append(f"{o} = [1 / {a}[0]]")
-            body0.append(f"r{op.out} = {o}[0]; nr{op.out} = -r{op.out}")
-        elif k == "div":
-            body0.append(f"{o} = [{a}[0] / {bb}[0]]")
-            body0.append(f"r{op.out} = 1 / {bb}[0]; nr{op.out} = -r{op.out}")
-        elif k == "sqrt":
-            body0.append(f"{o} = [sqrt({a}[0])]")
-            body0.append(f"r{op.out} = 1 / (2 * {o}[0]); nr{op.out} = -r{op.out}")
-        elif k == "pow":
-            body0.append(f"{o} = [{a}[0] ** K{op.const}]")
-        elif k == "dlist":
-            body0.append(f"{o} = [zero]")
-        elif k == "exp":
-            body0.append(f"{o} = [exp({a}[0])]")
-        elif k == "sincos":
+        if op.kind == "sincos":
             c = V(op.out + 1)
-            body0.append(f"{o}, {c} = sin_cos({a}[0])")
+            body0.append(f"{o}, {c} = sin_cos({V(op.args[0])}[0])")
             body0.append(f"{o} = [{o}]; {c} = [{c}]")
-        elif k == "log":
-            body0.append(f"{o} = [log({a}[0])]")
+            continue
+        v0, extra = _order0(op, lambda j: f"{V(op.args[j])}[0]", f"{o}[0]")
+        body0.append(f"{o} = [{v0}]")
+        if extra:
+            body0.append(extra)
+        if op.kind in ("log", "atan", "asin"):
             body0.append(f"w{op.out} = [zero]")
-        elif k in ("atan", "asin"):
-            fn = "atan" if k == "atan" else "asin"
-            if k == "asin" and op.param == -1:
-                body0.append(f"{o} = [K_halfpi - asin({a}[0])]")
-            else:
-                body0.append(f"{o} = [{fn}({a}[0])]")
-            body0.append(f"w{op.out} = [zero]")
-        else:  # pragma: no cover - builder emits only the kinds above
-            raise AssertionError(k)
 
     # ---------------------------------------------------------------- orders k >= 1
     aux_keep = _needed(b, aux) if mode == "ode" else None
@@ -435,17 +440,7 @@ def _emit_unrolled(b, outputs, mode: str, aux, order: int) -> str:
             return items[0]
         return "fsum([" + ", ".join(items) + "])"
 
-    lines = ["def run(x, order, K):", "    N, NN = ints(order + 2)"]
-    for ci in range(len(b.constants)):
-        lines.append(f"    K{ci} = K[{ci}]")
-    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
-        lines.append("    K_halfpi = K[-1]")
-    if mode == "ode":
-        for i in range(n_in):
-            lines.append(f"    {C(i, 0)} = x[{i}]")
-    else:
-        for i in range(n_in):
-            lines.append(f"    x{i} = x[{i}]")
+    lines = _preamble(b, mode, lambda i, x: f"{C(i, 0)} = {x}")
     tmp = [0]
 
     def value(terms, pre):
@@ -583,52 +578,13 @@ def _emit_unrolled(b, outputs, mode: str, aux, order: int) -> str:
 
     # order 0
     for op in b.ops:
-        i, kd = op.out, op.kind
-        o = C(i, 0)
-        a = C(op.args[0], 0) if op.args else None
-        bb = C(op.args[1], 0) if len(op.args) > 1 else None
-        if kd == "const":
-            s = f"{o} = K{op.const}"
-        elif kd == "add":
-            s = f"{o} = {a} + {bb}"
-        elif kd == "sub":
-            s = f"{o} = {a} - {bb}"
-        elif kd == "neg":
-            s = f"{o} = -{a}"
-        elif kd == "cadd":
-            s = f"{o} = {a} + K{op.const}"
-        elif kd == "cmul":
-            s = f"{o} = {a} * K{op.const}; c{i} = K{op.const}; nc{i} = -K{op.const}"
-        elif kd == "mul":
-            s = f"{o} = {a} * {bb}"
-        elif kd == "recip":
-            s = f"{o} = 1 / {a}; r{i} = {o}; nr{i} = -{o}"
-        elif kd == "div":
-            s = f"{o} = {a} / {bb}; r{i} = 1 / {bb}; nr{i} = -r{i}"
-        elif kd == "sqrt":
-            s = f"{o} = sqrt({a}); r{i} = 1 / (2 * {o}); nr{i} = -r{i}"
-        elif kd == "pow":
-            s = f"{o} = {a} ** K{op.const}"
-        elif kd == "dlist":
-            s = f"{o} = zero"
-        elif kd == "exp":
-            s = f"{o} = exp({a})"
-        elif kd == "sincos":
-            s = f"{o}, {C(i + 1, 0)} = sin_cos({a})"
-        elif kd == "log":
-            s = f"{o} = log({a})"
-        elif kd in ("atan", "asin"):
-            if kd == "asin" and op.param == -1:
-                s = f"{o} = K_halfpi - asin({a})"
-            else:
-                s = f"{o} = {'atan' if kd == 'atan' else 'asin'}({a})"
-        else:  # pragma: no cover
-            raise AssertionError(kd)
+        i, o = op.out, C(op.out, 0)
+        if op.kind == "sincos":
+            s = f"{o}, {C(i + 1, 0)} = sin_cos({C(op.args[0], 0)})"
+        else:
+            v0, extra = _order0(op, lambda j: C(op.args[j], 0), o)
+            s = f"{o} = {v0}" + (f"; {extra}" if extra else "")
         lines.append("    " + s)
-    if mode == "map":
-        # inputs' coefficient 0 must exist before the ops: insert after the x-unpacking lines
-        idx = next(j for j, ln in enumerate(lines) if ln.startswith(f"    x{n_in - 1} = ")) + 1
-        lines[idx:idx] = [f"    {C(i, 0)} = x{i}[0]" for i in range(n_in)]
     if mode == "ode":
         for j, oi in enumerate(outputs):
             lines.append(f"    {C(j, 1)} = {C(oi, 0)}")
