@@ -25,8 +25,9 @@ equations ``Phi' = D f Phi`` are integrated in the same tape and
 
 all in balls: for every ``x0`` in ``X0`` the true value lies in the returned ball.
 
-The scan and the Newton isolation are the generic ones of :mod:`.hybrid_flow` (any guard of any
-phase; here ``g = y^2 + z^2 - 1``, ``g' = 2 (y yd + z zd)``, direction ``+1``, start on the guard).
+The flow to the guard (scan, Newton isolation, ``D\hat F_1``) is the generic one of
+:func:`.hybrid_flow.flow_to_guard` (any guard of any phase; here ``g = y^2 + z^2 - 1``,
+``g' = 2 (y yd + z zd)``, direction ``+1``, start on the guard).
 """
 
 from __future__ import annotations
@@ -40,8 +41,8 @@ from flint import arb
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models import SlipModel, y, yd, z, zd
 
-from .arith import BallError, to_ball, workprec
-from .hybrid_flow import validated_flow
+from .arith import to_ball, workprec
+from .hybrid_flow import BallEvent, flow_to_guard, validated_flow
 from .taylor import BallTape
 
 __all__ = ["BallStance", "ball_stance", "ball_flow", "ball_tapes", "order_for"]
@@ -132,18 +133,18 @@ def _choose_h(coeffs, n, order):
     return min(rhos) * math.exp(-2.0 - 0.7 / (order - 1))
 
 
-def _run(model, x0, prec, order, *, jacobian, t_end=None, t_max=None, remainder_factor=None):
-    """The validated flow of :func:`.hybrid_flow.validated_flow` with the liftoff event ``g`` (``+1``,
-    the start on the guard) or to the exact time ``t_end``."""
-    ts, tv = ball_tapes(model)
-    n = len(model.state)
+def _liftoff_event(model) -> BallEvent:
+    """The liftoff guard ``g = y^2 + z^2 - 1`` crossed upwards, with ``g'`` and ``grad g``."""
     I = _idx(model)
-    X = list(x0)
-    if jacobian:
-        X += [arb(1 if i == j else 0) for i in range(n) for j in range(n)]
-    event = None if t_end is not None else (lambda xs: _g(xs, I), lambda xs: _gd(xs, I))
-    return validated_flow(tv if jacobian else ts, n, X, prec, order, event=event, start_on_guard=t_end is None,
-                          t_end=t_end, t_max=t_max, remainder_factor=remainder_factor, what="liftoff")
+    n = len(model.state)
+
+    def grad(xs):
+        dg = [arb(0)] * n
+        dg[I[0]] = 2 * xs[I[0]]
+        dg[I[1]] = 2 * xs[I[1]]
+        return dg
+
+    return BallEvent(sg=lambda xs: _g(xs, I), sgd=lambda xs: _gd(xs, I), grad=grad, direction=1, name="liftoff")
 
 
 def ball_stance(model: SlipModel, x0, *, prec: int = 128, order: int | None = None, jacobian: bool = False,
@@ -182,27 +183,11 @@ def ball_stance(model: SlipModel, x0, *, prec: int = 128, order: int | None = No
             raise InvalidParameter("x0", [v.str(10) for v in X0], "touchdown states on the section zeta = 1 "
                                    "(y^2 + z^2 - 1 must contain 0; lift with Sigma)")
         rf = None if remainder_factor is None else to_ball(remainder_factor)
-        te, st, steps, contracted = _run(model, X0, prec, order, jacobian=jacobian, t_max=t_max, remainder_factor=rf)
-        xe = st[:n]
-        r0 = max(float(v.rad()) for v in X0)
-        growth = max(float(v.rad()) for v in xe) / r0 if r0 > 0 else float("nan")
-        stm = jac = gt = None
-        if jacobian:
-            ts, _tv = ball_tapes(model)
-            f = ts.field(xe)
-            I = _idx(model)
-            dg = [arb(0)] * n
-            dg[I[0]] = 2 * xe[I[0]]
-            dg[I[1]] = 2 * xe[I[1]]
-            Phi = [[st[n + i * n + j] for j in range(n)] for i in range(n)]
-            denom = sum((dg[k] * f[k] for k in range(n)), arb(0))
-            if not denom > 0:
-                raise BallError("liftoff transversality", f"grad g . f = {denom} not proved > 0")
-            gt = [-sum((dg[k] * Phi[k][j] for k in range(n)), arb(0)) / denom for j in range(n)]
-            jac = [[Phi[i][j] + f[i] * gt[j] for j in range(n)] for i in range(n)]
-            stm = Phi
-        return BallStance(t=te, x=tuple(xe), stm=stm, jacobian=jac, grad_t=gt, steps=steps,
-                          newton_contracted=contracted, growth=growth, prec=flint.ctx.prec)
+        ts, tv = ball_tapes(model)
+        pf = flow_to_guard(ts, tv, _liftoff_event(model), ts.field, X0, prec=prec, order=order, jacobian=jacobian,
+                           start_on_guard=True, t_max=t_max, remainder_factor=rf)
+        return BallStance(t=pf.t, x=pf.x, stm=pf.stm, jacobian=pf.jacobian, grad_t=pf.grad_t, steps=pf.steps,
+                          newton_contracted=pf.newton_contracted, growth=pf.growth, prec=flint.ctx.prec)
 
 
 def ball_flow(model: SlipModel, x0, time, *, prec: int = 128, order: int | None = None):
@@ -215,5 +200,6 @@ def ball_flow(model: SlipModel, x0, time, *, prec: int = 128, order: int | None 
         T = to_ball(time, "time")
         if not T > 0:
             raise InvalidParameter("time", time, "a positive time")
-        _t, st, _s, _c = _run(model, X0, prec, order, jacobian=False, t_end=T)
+        _t, st, _s, _c = validated_flow(ball_tapes(model)[0], len(model.state), X0, prec, order, event=None,
+                                        start_on_guard=False, t_end=T, what="liftoff")
         return tuple(st)
