@@ -25,7 +25,7 @@ equations ``Phi' = D f Phi`` are integrated in the same tape and
 
 all in balls: for every ``x0`` in ``X0`` the true value lies in the returned ball.
 
-The flow to the guard (scan, Newton isolation, ``D\hat F_1``) is the generic one of
+The flow to the guard (scan, Newton isolation, ``D\\hat F_1``) is the generic one of
 :func:`.hybrid_flow.flow_to_guard` (any guard of any phase; here ``g = y^2 + z^2 - 1``,
 ``g' = 2 (y yd + z zd)``, direction ``+1``, start on the guard).
 """
