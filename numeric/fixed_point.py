@@ -470,7 +470,7 @@ def _adaptive_brackets(g, grid, value, depth_max: int, budget: int, stats: dict)
 
 def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int = SCAN_DPS, limit: int | None = None,
                          report: dict | None = None, refine: int = 6, budget: int | None = None, progress=None,
-                         locate: str = "float64"):
+                         locate: str = "mpfr"):
     """Candidate symmetric fixed points from the family of symmetric stance orbits.
 
     Scans the mid-stance height ``z_m`` (for 3DoF solving the apex-pitch condition for
@@ -500,12 +500,15 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
         Extra evaluations allowed by the refinement (``0 <= budget <= 64 * POINTS_MAX``).
     progress : callable, optional
         Called as ``progress(done, at_most)`` after each scanned orbit (``at_most = points + budget``).
-    locate : {"float64", "mpfr"}
-        Arithmetic of the grid and refinement orbits of a two-parameter family (3DoF), which
-        only locate brackets: ``"float64"`` integrates them on the compiled double-precision
-        core (:func:`symfactor.numeric.fast.stance_float64`), ``"mpfr"`` at ``dps`` digits.
-        Either way each bracket's ends are re-evaluated and its root solved at ``dps`` digits.
-        A one-parameter family (2DoF) is always scanned at ``dps``.
+    locate : {"mpfr", "float64"}
+        Arithmetic of the grid and refinement orbits, which only locate brackets: ``"mpfr"`` at
+        ``dps`` digits, ``"float64"`` on the compiled double-precision core
+        (:func:`symfactor.numeric.fast.stance_float64`; its values agree with MPFR's to about
+        ``1e-12``, so the same cells are refined and bracketed).  Either way each bracket's ends
+        are re-evaluated and its root solved at ``dps`` digits.  ``"float64"`` pays when the
+        float64 core of the model is compiled anyway (numba: about 1.4 s to load from the cache,
+        15-25 s to compile into an empty one) and the scan is long (the 3DoF pitch solve costs
+        several stance orbits per height).
 
     Returns
     -------
@@ -604,10 +607,10 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             return None if thd is None else (zm, *thd)
 
         # the grid uses a coarse pitch solve (2 secant steps) for 3DoF; brackets are refined fully.
-        # A surface's grid only locates brackets: its liftoffs run on the float64 compiled core
-        # when it serves the policy (the signs and sizes of g agree with MPFR's to ~1e-12; every
-        # bracket's ends are then re-evaluated and its root solved at dps digits, as before)
-        lift0 = fam.liftoff_float if len(fam.family) > 1 and locate == "float64" else fam.liftoff
+        # The grid only locates brackets: with locate="float64" its liftoffs run on the float64
+        # core (g agrees with MPFR's to ~1e-12; every bracket's ends are then re-evaluated and its
+        # root solved at dps digits, as before)
+        lift0 = fam.liftoff_float if locate == "float64" else fam.liftoff
         g0 = (lambda zm: g_scan(zm, 2, lift0))
         seen = []
 
@@ -783,7 +786,8 @@ def _polish(rm, model, x, dps, tol, tol_v, max_iter, midstance, residual_hint=No
 
 
 def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol=None, max_iter: int = 30,
-                     candidate: int = 0, points: int = 40, refine: int = 6, progress=None) -> FixedPoint:
+                     candidate: int = 0, points: int = 40, refine: int = 6, progress=None,
+                     locate: str = "mpfr") -> FixedPoint:
     """Symmetric fixed point of ``R = R2 o R1`` by structure-based guess and full Newton.
 
     Parameters
@@ -808,6 +812,8 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
         Depth of the adaptive scan refinement, ``0..REFINE_MAX`` (0: uniform grid only).
     progress : callable, optional
         ``progress(done, at_most)`` after each scanned orbit (see :func:`symmetric_candidates`).
+    locate : {"mpfr", "float64"}
+        Arithmetic of the scan's locating orbits (see :func:`symmetric_candidates`).
 
     Returns
     -------
@@ -837,7 +843,7 @@ def find_fixed_point(model: SlipModel, policy, *, guess=None, dps: int = 30, tol
         if guess is None:
             info: dict = {}
             cands = symmetric_candidates(model, policy, points=points, dps=min(SCAN_DPS, dps), limit=candidate + 1,
-                                         report=info, refine=refine, progress=progress)
+                                         report=info, refine=refine, progress=progress, locate=locate)
             if len(cands) <= candidate:
                 raise NoSymmetricFixedPoint(policy, info, len(cands), candidate)
             x, midstance = cands[candidate]

@@ -312,7 +312,9 @@ def fig5_fixed_point(ctx, reading):
 
     def run(rd):
         try:
-            return find_fixed_point(model3(), body_constant(beta), dps=ctx.dps)
+            # the scan locates on the float64 core, which fig5.stable-3dof loads anyway (fig5_data);
+            # the fixed point is solved and polished at ctx.dps as with an MPFR scan
+            return find_fixed_point(model3(), body_constant(beta), dps=ctx.dps, locate="float64")
         except SymfactorError as exc:
             return exc
 
