@@ -33,7 +33,7 @@ The flow to the guard (scan, Newton isolation, ``D\\hat F_1``) is the generic on
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import flint
 from flint import arb
@@ -42,7 +42,7 @@ from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models import SlipModel, y, yd, z, zd
 
 from .arith import to_ball, workprec
-from .hybrid_flow import BallEvent, flow_to_guard, validated_flow
+from .hybrid_flow import BallEvent, BallPhaseFlow, flow_to_guard, validated_flow
 from .taylor import BallTape
 
 __all__ = ["BallStance", "ball_stance", "ball_flow", "ball_tapes", "order_for"]
@@ -69,35 +69,19 @@ def ball_tapes(model: SlipModel):
 
 
 @dataclass(frozen=True)
-class BallStance:
+class BallStance(BallPhaseFlow):
     """Enclosure of the stance map ``F1_hat`` over a ball of touchdown states.
+
+    The :class:`~.hybrid_flow.BallPhaseFlow` of the stance phase to liftoff (``t`` contains
+    ``t_LO(x0)`` for every ``x0`` in the input ball, ``jacobian`` is ``D F1_hat = Phi + f grad t``,
+    ``start_on_guard`` is True), with the precision it was computed at.
 
     Attributes
     ----------
-    t : arb
-        Liftoff time (contains ``t_LO(x0)`` for every ``x0`` in the input ball).
-    x : tuple of arb
-        Full liftoff state.
-    stm, jacobian : list of lists of arb or None
-        ``Phi(t_LO)`` and ``D F1_hat = Phi + f grad t``.
-    grad_t : list of arb or None
-    steps : int
-    newton_contracted : bool
-        The interval Newton operator mapped a time interval into its interior (uniqueness).
-    growth : float
-        Largest state radius at liftoff divided by the largest initial radius (wrapping measure;
-        ``nan`` for a point start).
     prec : int
+        Arb precision in bits.
     """
 
-    t: arb
-    x: tuple
-    stm: list | None
-    jacobian: list | None
-    grad_t: list | None
-    steps: int
-    newton_contracted: bool
-    growth: float
     prec: int
 
 
@@ -186,8 +170,7 @@ def ball_stance(model: SlipModel, x0, *, prec: int = 128, order: int | None = No
         ts, tv = ball_tapes(model)
         pf = flow_to_guard(ts, tv, _liftoff_event(model), ts.field, X0, prec=prec, order=order, jacobian=jacobian,
                            start_on_guard=True, t_max=t_max, remainder_factor=rf)
-        return BallStance(t=pf.t, x=pf.x, stm=pf.stm, jacobian=pf.jacobian, grad_t=pf.grad_t, steps=pf.steps,
-                          newton_contracted=pf.newton_contracted, growth=pf.growth, prec=flint.ctx.prec)
+        return BallStance(**{f.name: getattr(pf, f.name) for f in fields(pf)}, prec=flint.ctx.prec)
 
 
 def ball_flow(model: SlipModel, x0, time, *, prec: int = 128, order: int | None = None):
