@@ -254,20 +254,30 @@ def markdown(result: dict) -> str:
               f"- condition: `{s['condition']}`"]
     if s.get("involution_counterexample"):
         lines.append(f"- counterexample: `{s['involution_counterexample']}`")
-    lines += ["", f"## Fixed points (dps {result['dps']})", ""]
+    lines += fixed_points_section(result, 8, lambda f, ev: [
+        f"- x = ({', '.join(f['x'])}) in ({', '.join(f['coordinates'])}); symmetric: {f['symmetric']}; "
+        f"residual {f['residual']} after {f['iterations']} Newton iterations",
+        f"- eigenvalues: {ev}",
+        f"- det D_xR(x_bar) = {f['det']}; closed form |det D_xF_2(G x_bar)| = {f['det_closed_form']} "
+        f"(|difference| {f['abs_difference']})",
+        f"- stability (eigenvalue class): **{f['stability']}**; singular (det = 0): {f['singular']}",
+        ""])
+    return "\n".join(lines + markdown_tail(result))
+
+
+def fixed_points_section(result: dict, digits: int, body) -> list[str]:
+    """The ``## Fixed points`` section of an ``analysis.md``: a ``### Fixed point i`` heading per point.
+
+    ``body(f, eigenvalues)`` gives the lines of the point ``f`` under its heading; ``eigenvalues``
+    is its eigenvalue list as text, to ``digits`` significant digits.
+    """
+    lines = ["", f"## Fixed points (dps {result['dps']})", ""]
     if not result["fixed_points"]:
         lines.append("No fixed point found.")
     for i, f in enumerate(result["fixed_points"]):
-        ev = ", ".join(f"{float(a):.8g}{float(b):+.8g}i" for a, b in f["eigenvalues"])
-        lines += [f"### Fixed point {i + 1}", "",
-                  f"- x = ({', '.join(f['x'])}) in ({', '.join(f['coordinates'])}); symmetric: {f['symmetric']}; "
-                  f"residual {f['residual']} after {f['iterations']} Newton iterations",
-                  f"- eigenvalues: {ev}",
-                  f"- det D_xR(x_bar) = {f['det']}; closed form |det D_xF_2(G x_bar)| = {f['det_closed_form']} "
-                  f"(|difference| {f['abs_difference']})",
-                  f"- stability (eigenvalue class): **{f['stability']}**; singular (det = 0): {f['singular']}",
-                  ""]
-    return "\n".join(lines + markdown_tail(result))
+        ev = ", ".join(f"{float(a):.{digits}g}{float(b):+.{digits}g}i" for a, b in f["eigenvalues"])
+        lines += [f"### Fixed point {i + 1}", ""] + body(f, ev)
+    return lines
 
 
 def markdown_tail(result: dict) -> list[str]:

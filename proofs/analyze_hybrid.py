@@ -23,7 +23,7 @@ import mpmath
 
 from symfactor.symbolic.errors import SymfactorError
 
-from .analyze import markdown_tail, write_result
+from .analyze import fixed_points_section, markdown_tail, write_result
 from .portrait import PORTRAIT_DPS, draw, iterate, near_starts, section_box
 
 __all__ = ["analyze_hybrid", "hybrid_phase_portrait", "hybrid_markdown", "print_hybrid_summary",
@@ -98,19 +98,14 @@ def hybrid_markdown(result: dict) -> str:
              f"- section `{result['section']}`: coordinates ({', '.join(result['coordinates'])})", "",
              "## Reversors (Definition 2), decided for these parameters", ""]
     lines += [f"- {r['name']} ({r['kind']} of phase {r['phase']!r}): **{r['holds']}**" for r in result["reversors"]]
-    lines += ["", f"## Fixed points (dps {result['dps']})", ""]
-    if not result["fixed_points"]:
-        lines.append("No fixed point found.")
-    for n, f in enumerate(result["fixed_points"]):
-        ev = ", ".join(f"{float(a):.10g}{float(b):+.10g}i" for a, b in f["eigenvalues"])
-        lines += [f"### Fixed point {n + 1}", "",
-                  f"- x = ({', '.join(f['x'])}); symmetric: {f['symmetric']}; residual {f['residual']} after "
-                  f"{f['iterations']} Newton iterations",
-                  f"- eigenvalues: {ev} (moduli {', '.join(m[:12] for m in f['moduli'])})",
-                  f"- det DP = {f['det']}; stability: **{f['stability']}**", "",
-                  "| claim | statement | verdict | computed |", "|---|---|---|---|"]
-        lines += [f"| {c['ref']} | {c['statement']} | {c['verdict']} | {c['computed']} |" for c in f["claims"]]
-        lines.append("")
+    lines += fixed_points_section(result, 10, lambda f, ev: [
+        f"- x = ({', '.join(f['x'])}); symmetric: {f['symmetric']}; residual {f['residual']} after "
+        f"{f['iterations']} Newton iterations",
+        f"- eigenvalues: {ev} (moduli {', '.join(m[:12] for m in f['moduli'])})",
+        f"- det DP = {f['det']}; stability: **{f['stability']}**", "",
+        "| claim | statement | verdict | computed |", "|---|---|---|---|",
+        *(f"| {c['ref']} | {c['statement']} | {c['verdict']} | {c['computed']} |" for c in f["claims"]),
+        ""])
     return "\n".join(lines + markdown_tail(result))
 
 
