@@ -54,6 +54,10 @@ __all__ = ["FixedPoint", "NoSymmetricFixedPoint", "find_fixed_point", "find_fixe
 
 SCAN_DPS = 20
 """Default precision of the scan of :func:`symmetric_candidates` (the polish uses the full ``dps``)."""
+#: The scan solves its conditions to ``10^-(dps - SCAN_TOL_GUARD)`` at its ``dps`` digits (one
+#: place for the scan and the Newton ladder's hint; 3 saves the 3DoF polish one evaluation but
+#: costs the 2DoF scans as much in secant steps, measured).
+SCAN_TOL_GUARD = 6
 _CLASSES = ("asymptotically stable", "neutral", "unstable")
 
 #: Scan grid sizes accepted (each grid point is one stance integration; 2000 take ~25 s in 2DoF).
@@ -351,10 +355,10 @@ class _Family:
 
     def z_range(self, thdm=0):
         """Interval of mid-stance heights with ydot^2 > 0 (scanned on a grid)."""
-        ok = [zm for zm in self._z_grid() if self.midstance_state(zm, thdm) is not None]
-        if not ok:
+        lowest = next((zm for zm in self._z_grid() if self.midstance_state(zm, thdm) is not None), None)
+        if lowest is None:
             return None
-        return ok[0], mpmath.mpf(399) / 400
+        return lowest, mpmath.mpf(399) / 400
 
     @staticmethod
     def _z_grid():
@@ -534,7 +538,7 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
     fam = _Family(model, policy, dps)
     out = []
     with mp.workdps(dps):
-        tol = mpmath.mpf(10) ** (-(dps - 6))
+        tol = mpmath.mpf(10) ** (-(dps - SCAN_TOL_GUARD))
         rng = fam.z_range()
         if rng is None:
             e_min = fam.min_midstance_energy()
@@ -772,7 +776,7 @@ def _check_common(dps, tol, max_iter, points, refine):
 def _scan_tolerance(dps: int):
     """The tolerance :func:`symmetric_candidates` solves its conditions to at ``min(SCAN_DPS, dps)``
     digits: a scan candidate's expected residual, the Newton ladder's ``residual_hint``."""
-    return mpmath.mpf(10) ** (-(min(SCAN_DPS, dps) - 6))
+    return mpmath.mpf(10) ** (-(min(SCAN_DPS, dps) - SCAN_TOL_GUARD))
 
 
 def _polish(rm, model, x, dps, tol, tol_v, max_iter, midstance, residual_hint=None) -> FixedPoint:

@@ -274,11 +274,15 @@ def reparametrised_apex_clock(model, policy):
 
     z_lo = mpmath.mpf("0.5")  # Delta^2 = g is increasing on [z_lo, E0); below Delta(z_lo) no touchdown occurs
 
+    roots: dict = {}  # z(s) by (s, precision): phi_hat and dphi_hat ask at the same s
+
     def z_of(s):
         s = mpmath.mpf(s)
-        if s * s <= f_g(z_lo):
-            return None
-        return mpmath.findroot(lambda zz: f_g(zz) - s * s, (z_lo, E0 - mpmath.mpf("1e-12")), solver="illinois")
+        key = (s, mpmath.mp.prec)
+        if key not in roots:
+            roots[key] = None if s * s <= f_g(z_lo) else mpmath.findroot(
+                lambda zz: f_g(zz) - s * s, (z_lo, E0 - mpmath.mpf("1e-12")), solver="illinois")
+        return roots[key]
 
     def phi_hat(s):
         zz = z_of(s)
