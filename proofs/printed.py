@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from symfactor.symbolic.flight_map import liftoff_symbols, t_TD
+from symfactor.symbolic.flight_map import form_31, liftoff_symbols, t_TD
 from symfactor.symbolic.models import slip_of_dof, t, theta0, thetad0, z, z0, zd, zd0
 
 __all__ = [
@@ -40,14 +40,9 @@ def eq30(dof: int) -> sp.Expr:
 
 def eq31(gd) -> tuple[sp.Expr, sp.Expr]:
     """``(Delta num, Delta den)`` of eq. (31) (and (33)) as printed, for the
-    :class:`~symfactor.symbolic.flight_map.GeneralDeterminant` ``gd`` (first partial w.r.t. ``z0``)."""
-    S = sp.sin(gd.phi)
-    p = gd.partial
-    X = liftoff_symbols(gd.dof)
-    inner = p(z0)
-    for ip, iv in slip_of_dof(gd.dof).reduced_pairs:  # - qd0 d_{q0} phi for each position q
-        inner -= X[iv] * p(X[ip])
-    return S * inner + t - zd0, S * p(t) - t + zd0
+    :class:`~symfactor.symbolic.flight_map.GeneralDeterminant` ``gd``: the derived form with the
+    first partial taken with respect to ``z0`` instead of ``zd0``."""
+    return form_31(gd, first=z0)
 
 
 TEX_30 = (r"\det(D_xF_2(x_0)) = 1 - \partial_{z_0} t_{TD}(x_0) + \dot z_0\,\partial_{z_0} t_{TD}(x_0)"

@@ -36,7 +36,7 @@ from .models import SlipModel, slip2d, slip3d, slip_of_dof, t, theta, theta0, th
 from .policy import POLICY_VARIABLES, Policy, rhex
 
 __all__ = [
-    "phi", "t_TD", "liftoff_symbols", "reduced_flow", "general_determinant", "GeneralDeterminant",
+    "phi", "t_TD", "liftoff_symbols", "reduced_flow", "general_determinant", "GeneralDeterminant", "form_31",
     "det_flight_map", "det_flight_map_direct", "det_at_symmetric_fixed_point", "policy_expression",
     "to_touchdown_coordinates", "eq50", "eq50_expression", "k_intervals", "k_intervals_at",
     "eigenvalues_at_fixed_point", "display",
@@ -478,12 +478,15 @@ def _grad_placeholders(dof: int):
     return {sp.Derivative(T, v): sp.Symbol(f"tTD_{v.name}", real=True) for v in X}
 
 
-def _form_31(gd: GeneralDeterminant):
-    """``(Delta num, Delta den)`` of eq. (31) as derived, in the policy's partials."""
+def form_31(gd: GeneralDeterminant, first=zd0):
+    """``(Delta num, Delta den)`` of eq. (31) in the policy's partials.
+
+    As derived, the first partial is with respect to ``first = zd0``; the proofs layer passes
+    ``first=z0`` for the form as printed (its overdot lost)."""
     S = sp.sin(gd.phi)
     p = gd.partial
     X = liftoff_symbols(gd.dof)
-    inner = p(zd0)
+    inner = p(first)
     for ip, iv in _default_model(gd.dof).reduced_pairs:  # - qd0 d_{q0} phi for each position q
         inner -= X[iv] * p(X[ip])
     return S * inner + t - zd0, S * p(t) - t + zd0
@@ -501,7 +504,7 @@ def _general_derivation(dof: int, key: str, title: str, refs: tuple[str, str]) -
     ok_30 = identity_holds(d30, _form_30(dof).subs(gp), gsyms + list(X))
     # (31)
     ph, syms = _placeholder_symbols(gd)
-    num_c, den_c = _form_31(gd)
+    num_c, den_c = form_31(gd)
     ok_31 = (identity_holds(gd.num.subs(ph), num_c.subs(ph), syms)
              and identity_holds(gd.den.subs(ph), den_c.subs(ph), syms))
     # combined numerator = sin(phi) * L phi
