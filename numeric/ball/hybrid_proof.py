@@ -29,12 +29,12 @@ from flint import arb
 from symfactor.symbolic.errors import InvalidParameter, InvalidState, NoConvergence, NoLiftoff, SymfactorError
 from symfactor.symbolic.models.hybrid import HybridModel
 
-from ..precision import CONVERSION_GUARD_DIGITS, ball_bits
-from .arith import BallError, to_ball, workprec
+from ..precision import ball_bits
+from .arith import BallError, workprec
 from .hybrid_map import BallHybridMap
 from .krawczyk import krawczyk
 from .proof import (STABILITY_CLASSES, FixedPointProof, _classify, _det, _eigen_enclosures, _result, _s,
-                    default_radius, dyadic_radius, jacobian_prec_for, spectral_radius_bound)
+                    centre_balls, default_radius, dyadic_radius, jacobian_prec_for, spectral_radius_bound)
 from .roots import charpoly_eigenvalues
 
 __all__ = ["prove_hybrid_fixed_point", "prove_hybrid_fixed_points", "POLICY_LABEL"]
@@ -135,11 +135,7 @@ def prove_hybrid_fixed_point(model: HybridModel, *, section: str | None = None, 
         center_seconds = time.perf_counter() - t_c
     t0 = time.perf_counter()
     with workprec(prec):
-        c = [to_ball(v, "center") for v in center]
-        if len(c) != n:
-            raise InvalidParameter("center", center, f"{n} numbers {sec.coordinate_names}")
-        c = [arb(v.mid()) for v in c]
-        center_txt = tuple(v.str(dps + CONVERSION_GUARD_DIGITS, radius=False) for v in c)
+        c, center_txt = centre_balls(center, sec.coordinate_names, dps)
 
         def stmt(stab):
             return (f"P = post o Pi o cycle o Sigma of {model!r} on section '{sec.name}' ({', '.join(sec.coordinate_names)}) "

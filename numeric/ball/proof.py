@@ -71,6 +71,16 @@ __all__ = ["FixedPointProof", "prove_fixed_point", "STABILITY_CLASSES", "dyadic_
 STABILITY_CLASSES = ("asymptotically stable", "unstable", "linearly neutral (elliptic)", "undecided")
 
 
+
+def centre_balls(center, names, dps: int) -> tuple[list, tuple]:
+    """The box centre as exact balls (the midpoints of the converted numbers, radius 0) and its
+    decimal text, at the current ``workprec``; ``names`` are the coordinates it must match."""
+    c = [to_ball(v, "center") for v in center]
+    if len(c) != len(names):
+        raise InvalidParameter("center", center, f"{len(names)} numbers {tuple(names)}")
+    c = [arb(v.mid()) for v in c]
+    return c, tuple(v.str(dps + CONVERSION_GUARD_DIGITS, radius=False) for v in c)
+
 def dyadic_radius(r) -> arb:
     """The largest power of two ``<= r`` (an exact radius not above the requested one).
 
@@ -356,11 +366,7 @@ def prove_fixed_point(model: SlipModel, policy=None, *, guess=None, dps: int = 3
     stability = "undecided"
     existence = False
     with workprec(prec):
-        c = [to_ball(v, "center") for v in center]
-        if len(c) != n:
-            raise InvalidParameter("center", center, f"{n} numbers {model.coordinate_names}")
-        c = [arb(v.mid()) for v in c]
-        center_txt = tuple(v.str(dps + CONVERSION_GUARD_DIGITS, radius=False) for v in c)
+        c, center_txt = centre_balls(center, model.coordinate_names, dps)
         brm = BallReturnMap(model, policy, prec=prec, order=order, remainder_factor=remainder_factor)
         brj = brm if jprec == prec else BallReturnMap(model, policy, prec=jprec, order=order,
                                                       remainder_factor=remainder_factor)
