@@ -163,8 +163,48 @@ def parse_grid(text: str) -> GridAxis:
 
 
 # ============================================================================ the specification
+def _grid_axes(grid) -> tuple:
+    """The grid's axes, each parameter once."""
+    axes = tuple(_as_axes(grid))
+    names = [a.name for a in axes]
+    if len(set(names)) != len(names):
+        raise InvalidParameter("grid", names, "each grid parameter once")
+    return axes
+
+
+def _check_options(dps, max_branches, scan_every) -> None:
+    """The options both sweep specifications share, validated once."""
+    check_dps(dps, "dps")
+    if isinstance(max_branches, bool) or not isinstance(max_branches, int) or not 1 <= max_branches <= 64:
+        raise InvalidParameter("max_branches", max_branches, "an integer between 1 and 64")
+    if isinstance(scan_every, bool) or not isinstance(scan_every, int) or scan_every < 1:
+        raise InvalidParameter("scan_every", scan_every, "a positive integer (1: scan at every grid point)")
+
+
+def _chunk_lengths(axes, chunks, default_2d: int, default_1d: int) -> tuple:
+    """Chunk lengths per axis: the given ones (one number for all axes, or one per axis), else the defaults."""
+    if chunks is None:
+        return tuple(max(1, min(a.n, default_2d if len(axes) > 1 else default_1d)) for a in axes)
+    chunks = tuple(int(c) for c in (chunks if np.iterable(chunks) else [chunks] * len(axes)))
+    if len(chunks) != len(axes) or any(c < 1 for c in chunks):
+        raise InvalidParameter("chunks", chunks, f"{len(axes)} positive chunk lengths")
+    return chunks
+
+
+class _Grid:
+    """What both specifications derive from their axes and section coordinates."""
+
+    @property
+    def shape(self) -> tuple:
+        return tuple(a.n for a in self.axes)
+
+    @property
+    def n(self) -> int:
+        return len(self.coordinates)
+
+
 @dataclass(frozen=True)
-class SweepSpec:
+class SweepSpec(_Grid):
     """Everything a worker needs to compute a chunk (picklable: plain SymPy objects and dicts).
 
     The model and policy are rebuilt on the worker from their parts (a
@@ -197,10 +237,8 @@ class SweepSpec:
             raise InvalidParameter("model", type(model).__name__, "a SlipModel (slip2d(), slip3d(), ...)")
         if not isinstance(policy, Policy):
             raise InvalidParameter("policy", type(policy).__name__, "a Policy (symbolic.policy)")
-        axes = tuple(_as_axes(grid))
+        axes = _grid_axes(grid)
         names = [a.name for a in axes]
-        if len(set(names)) != len(names):
-            raise InvalidParameter("grid", names, "each grid parameter once")
         pol_names = {s.name for s in policy.parameter_symbols}
         for a in axes:
             if a.name not in pol_names and a.name not in model.params:
@@ -208,17 +246,8 @@ class SweepSpec:
                                        f"model {sorted(model.params)}")
         if arith not in ("float64", "mpfr"):
             raise InvalidParameter("arith", arith, "'float64' or 'mpfr'")
-        check_dps(dps, "dps")
-        if isinstance(max_branches, bool) or not isinstance(max_branches, int) or not 1 <= max_branches <= 64:
-            raise InvalidParameter("max_branches", max_branches, "an integer between 1 and 64")
-        if isinstance(scan_every, bool) or not isinstance(scan_every, int) or scan_every < 1:
-            raise InvalidParameter("scan_every", scan_every, "a positive integer (1: scan at every grid point)")
-        if chunks is None:
-            chunks = tuple(max(1, min(a.n, 8 if len(axes) > 1 else 32)) for a in axes)
-        else:
-            chunks = tuple(int(c) for c in (chunks if np.iterable(chunks) else [chunks] * len(axes)))
-            if len(chunks) != len(axes) or any(c < 1 for c in chunks):
-                raise InvalidParameter("chunks", chunks, f"{len(axes)} positive chunk lengths")
+        _check_options(dps, max_branches, scan_every)
+        chunks = _chunk_lengths(axes, chunks, 8, 32)
         missing = sorted(s.name for s in policy.parameter_symbols
                          if s.name not in policy.params and s.name not in names and s.name != "E0")
         if missing:
@@ -230,14 +259,6 @@ class SweepSpec:
                    tuple(model.coordinate_names), scan_every)
 
     # -------------------------------------------------------------- views
-    @property
-    def shape(self) -> tuple:
-        return tuple(a.n for a in self.axes)
-
-    @property
-    def n(self) -> int:
-        return 2 if self.dof == 2 else 4
-
     def model_at(self, values: dict) -> SlipModel:
         p = dict(self.model_params)
         p.update({k: v for k, v in values.items() if k in self.model_params})
@@ -264,7 +285,7 @@ class SweepSpec:
 
 
 @dataclass(frozen=True)
-class HybridSweepSpec:
+class HybridSweepSpec(_Grid):
     """A sweep of any :class:`~symfactor.symbolic.models.hybrid.HybridModel` (picklable).
 
     The worker rebuilds the model from its ``source`` (a built-in name or a model file path) and
@@ -318,41 +339,21 @@ class HybridSweepSpec:
         if arith != "mpfr":
             raise InvalidParameter("arith", arith, "'mpfr' (a HybridModel runs on the MPFR engine; the float64 core "
                                    "is SLIP-only)")
-        axes = tuple(_as_axes(grid))
-        names = [a.name for a in axes]
-        if len(set(names)) != len(names):
-            raise InvalidParameter("grid", names, "each grid parameter once")
+        axes = _grid_axes(grid)
         params = {p.name: p for p in model.parameters}
         for a in axes:
             if a.name not in params:
                 raise InvalidParameter("grid", a.name, f"a parameter of the model {model.name}: {sorted(params)}")
             for v in (a.start, a.stop):
                 params[a.name].validate(v)
-        check_dps(dps, "dps")
-        if isinstance(max_branches, bool) or not isinstance(max_branches, int) or not 1 <= max_branches <= 64:
-            raise InvalidParameter("max_branches", max_branches, "an integer between 1 and 64")
-        if isinstance(scan_every, bool) or not isinstance(scan_every, int) or scan_every < 1:
-            raise InvalidParameter("scan_every", scan_every, "a positive integer (1: scan at every grid point)")
+        _check_options(dps, max_branches, scan_every)
         if isinstance(scan_points, bool) or not isinstance(scan_points, int) or not 3 <= scan_points <= 12:
             raise InvalidParameter("scan_points", scan_points, "an integer between 3 and 12")
-        if chunks is None:
-            chunks = tuple(max(1, min(a.n, 4 if len(axes) > 1 else 8)) for a in axes)
-        else:
-            chunks = tuple(int(c) for c in (chunks if np.iterable(chunks) else [chunks] * len(axes)))
-            if len(chunks) != len(axes) or any(c < 1 for c in chunks):
-                raise InvalidParameter("chunks", chunks, f"{len(axes)} positive chunk lengths")
+        chunks = _chunk_lengths(axes, chunks, 4, 8)
         sec = model.section(section)
         values = {k: sp.sstr(v) for k, v in model.values.items()}
         return cls(str(source), model.name, values, sec.name, axes, chunks, arith, dps, max_branches, str(out),
                    tuple(sec.coordinate_names), scan_every, scan_points, by_value)
-
-    @property
-    def shape(self) -> tuple:
-        return tuple(a.n for a in self.axes)
-
-    @property
-    def n(self) -> int:
-        return len(self.coordinates)
 
     def model_at(self, values: dict):
         """The model with the fixed values and the grid point's ``values`` (exact)."""
