@@ -242,6 +242,7 @@ def test_flow_and_guard_policy_survive_pickling():
      "phases[1].flow[3]"),
     ('policy = "phi"', 'policy = "gamma"', "cycle[1].policy"),
     ('policy = "phi"', 'policy = "__class__"', "cycle[1].policy"),
+    ('policy = "phi"', 'policy = "t"', "cycle[1].policy"),  # the policy's time argument (det was zoo*(...))
     ('guard = "z - cos(phi)"', 'guard = "z - cos(psi)"', "cycle[1].guard"),
 ])
 def test_bad_flow_or_policy_fields_are_named(old, new, field):

@@ -156,8 +156,9 @@ class Guard(_ByValue):
         if self.direction not in (+1, -1):
             raise InvalidModel(f"guards.{self.name}.direction", f"received {self.direction!r}, expected +1 or -1")
         if self.policy is not None and (not isinstance(self.policy, str) or not self.policy.isidentifier()
-                                        or self.policy.startswith("_")):
-            raise InvalidModel(f"guards.{self.name}.policy", f"received {self.policy!r}, expected a plain identifier")
+                                        or self.policy.startswith("_") or self.policy == FLOW_TIME.name):
+            raise InvalidModel(f"guards.{self.name}.policy", f"received {self.policy!r}, expected a plain identifier "
+                                                             f"other than {FLOW_TIME.name!r} (the policy's time argument)")
         (f,) = _tuple_expr([self.function], f"guards.{self.name}.function")
         object.__setattr__(self, "function", f)
 

@@ -225,9 +225,9 @@ def model_from_toml(text: str, path="<toml>") -> HybridModel:
         policy = None
         if "policy" in spec:
             policy = _name(path, f"{where}.policy", spec["policy"])
-            if policy in names:
-                raise ModelFileError(path, f"{where}.policy", f"received {policy!r}, already a parameter or a state "
-                                                             f"variable of phase {pn!r}; expected a new name")
+            if policy in names or policy == "t":
+                raise ModelFileError(path, f"{where}.policy", f"received {policy!r}, already a parameter, a state "
+                                                             f"variable of phase {pn!r} or the time 't'; expected a new name")
         gnames = dict(names, **({policy: sp.Symbol(policy, real=True)} if policy else {}))
         g = _expr(path, f"{where}.guard", spec.get("guard"), gnames)
         direction = spec.get("direction", 1)
