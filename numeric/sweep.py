@@ -351,6 +351,9 @@ class HybridSweepSpec(_Grid):
             raise InvalidParameter("scan_points", scan_points, "an integer between 3 and 12")
         chunks = _chunk_lengths(axes, chunks, 4, 8)
         sec = model.section(section)
+        if sec.box is None:  # the scan is the sweep's only seed: without a box every grid point is empty
+            raise InvalidParameter("section", sec.name, f"a section of {model.name} with a scan box (box = [[lo, hi], "
+                                   "...]): the sweep scans it at every grid point, and this one declares none")
         values = {k: sp.sstr(v) for k, v in model.values.items()}
         return cls(str(source), model.name, values, sec.name, axes, chunks, arith, dps, max_branches, str(out),
                    tuple(sec.coordinate_names), scan_every, scan_points, by_value)

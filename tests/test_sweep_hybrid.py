@@ -82,6 +82,8 @@ def test_hybrid_spec_refuses_bad_input():
         HybridSweepSpec.build("lls", [GRID], arith="float64")
     with pytest.raises(InvalidParameter):
         HybridSweepSpec.build("lls", ["k=-1:1:2"])  # outside the parameter's range
+    with pytest.raises(InvalidParameter, match="scan box"):  # no seed: was an atlas of 0 fixed points, exit 0
+        HybridSweepSpec.build("oscillator", ["damping=0:1/5:3"])
 
 
 @pytest.mark.parametrize("argv", [
