@@ -112,8 +112,9 @@ def test_cli_all_returns_an_array_of_contract_objects(capsys, monkeypatch):
     assert code == 0, err
     objs = json.loads(out)
     keys = {"x", "coordinates", "residual", "iterations", "eigenvalues", "det", "stability", "singular",
-            "symmetric", "symmetry_residual", "dps", "apex"}
+            "symmetric", "symmetry_residual", "dps", "apex", "precision"}
     assert isinstance(objs, list) and len(objs) >= 2 and all(set(o) == keys for o in objs)
+    assert all(o["precision"]["dps"] == 20 and o["precision"]["working_dps"] > 20 for o in objs)
     assert any(abs(float(o["x"][0]) - 0.8939) < 1e-3 and o["stability"] == "unstable" for o in objs)
     code = cli.main(["fixed-point", "--policy", "omega*t + k*acos(z0) + alpha_A", "--param", f"omega={OMEGA}",
                      "--param", f"k={K}", "--param", "alpha_A=pi", "--E0", E0, "--gamma", GAMMA, "--dps", "15",
