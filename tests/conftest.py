@@ -15,17 +15,22 @@ settings.load_profile("ci" if os.environ.get("CI") else "default")
 
 @pytest.fixture(autouse=True)
 def _mpmath_precision_is_restored():
-    """Every test starts at mpmath's and python-flint's default precisions and must leave them there."""
+    """Every test starts at mpmath's, python-flint's and gmpy2's precisions and must leave them there."""
     import flint
+    import gmpy2
 
     mpmath.mp.dps = 15
     flint_prec = flint.ctx.prec
+    gmpy2_prec = gmpy2.get_context().precision
     yield
     leaked = mpmath.mp.dps
     mpmath.mp.dps = 15
     leaked_flint, flint.ctx.prec = flint.ctx.prec, flint_prec
+    leaked_gmpy2 = gmpy2.get_context().precision
+    gmpy2.get_context().precision = gmpy2_prec
     assert leaked == 15, f"test leaked mpmath precision mp.dps={leaked}"
     assert leaked_flint == flint_prec, f"test leaked python-flint precision ctx.prec={leaked_flint} (was {flint_prec})"
+    assert leaked_gmpy2 == gmpy2_prec, f"test leaked gmpy2 context precision={leaked_gmpy2} (was {gmpy2_prec})"
 
 
 @pytest.fixture(scope="module")
