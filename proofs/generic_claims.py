@@ -94,10 +94,17 @@ def generic_claims(model, fp) -> list[tuple[str, str, ClaimResult]]:
             out.append(("Theorem 1", f"the flow up to {name!r} preserves volume at fixed time (det Phi = 1)",
                         ClaimResult(Verdict.CONFIRMED if ok else Verdict.REFUTED, "1", nstr(det, 12), nstr(abs(det - 1), 3),
                                     nstr(tol, 3), "variational equations along the periodic orbit")))
-        out.append(("Theorem 2; Definition 3", "the fixed point lies on a symmetric orbit",
-                    ClaimResult(Verdict.CONFIRMED if fp.symmetric else Verdict.REFUTED, None, str(fp.symmetric), None, None,
-                                "section symmetry test (its reversor must hold)" if fp.symmetry_defect is not None
-                                else "the model declares no symmetry test")))
+        if fp.symmetry_defect is None:  # nothing decided: say so as the hypothesis, not as "not symmetric"
+            out.append(("Theorem 2; Definition 3", f"section {fp.section!r} declares a symmetry test (the hypothesis of "
+                                                   "the symmetric-orbit check)",
+                        ClaimResult(Verdict.REFUTED, None, "no symmetry test", None, None,
+                                    "the section declares no `symmetry` expressions, so whether the fixed point lies on a "
+                                    "symmetric orbit is not decided here (the Theorem 3 rows test S(xbar) = xbar)")))
+        else:
+            out.append(("Theorem 2; Definition 3", "the fixed point lies on a symmetric orbit",
+                        ClaimResult(Verdict.CONFIRMED if fp.symmetric else Verdict.REFUTED, None, str(fp.symmetric),
+                                    nstr(fp.symmetry_defect, 3), nstr(mpmath.mpf(10) ** (-(fp.dps - 5)), 3),
+                                    "section symmetry test (its reversor must hold)")))
         if fp.symmetric:
             ok = abs(abs(fp.det) - 1) <= tol
             out.append(("Theorem 4", "|det DP| = 1 at the symmetric fixed point",

@@ -242,6 +242,10 @@ def test_oscillator_theorem3_is_the_return_maps_det_and_damping_removes_the_hypo
     claims = generic_claims(model, fp)
     for ref in ("Lemma 1", "Lemma 2", "Lemma 3", "Theorem 3", "Theorem 3 (section)"):
         assert _rows(claims, ref, "oscillator")[0].verdict == "confirmed", ref
+    # the section declares no symmetry test: the row must not call the orbit non-symmetric (Theorem 3
+    # just confirmed S(xbar) = xbar, i.e. a symmetric orbit)
+    (sym,) = [(st, r) for rf, st, r in claims if rf == "Theorem 2; Definition 3"]
+    assert "declares a symmetry test" in sym[0] and sym[1].computed_value == "no symmetry test"
     with mpmath.workdps(DPS):  # P = S on this section: the return map's own variational Jacobian
         det = mpmath.mpf(_rows(claims, "Theorem 3 (section)", "oscillator")[0].computed_value)
         assert abs(det - fp.det) < 1e-20
