@@ -217,7 +217,8 @@ def _interval_bracket(H, D, t_start, t_end, start_sign: int, max_cells: int):
     Cells are processed left to right.  A cell whose enclosure of ``h`` excludes 0 holds no root; a
     cell where the enclosure of ``dh/dt`` excludes 0 is monotone, so it holds a root iff the end
     values differ in sign (the first such cell is returned); other cells are bisected.  Below a
-    relative width of ``1e-13`` a cell without sign change is a tangency (no crossing).  Returns
+    relative width of ``1e-13`` a cell without sign change is a tangency or a pair of crossings the
+    enclosures cannot separate: the search is then ``"undecided"`` (not certified).  Returns
     ``"undecided"`` when ``max_cells`` is exceeded.
     """
 
@@ -261,7 +262,8 @@ def _interval_bracket(H, D, t_start, t_end, start_sign: int, max_cells: int):
         if hi - lo < _TANGENCY_WIDTH * max(1, abs(hi)):
             if s_lo != s_hi:
                 return lo, hi
-            continue
+            # a tangency or a pair of crossings closer than the cell: not decided by the enclosures
+            return "undecided"
         stack.append((mid, hi))
         stack.append((lo, mid))
     return None

@@ -159,3 +159,12 @@ def test_refinement_reaches_working_precision_two_precisions():
     with mpmath.workdps(60):
         assert abs(lo.t - hi.t) < mpmath.mpf(10) ** -29 * abs(hi.t)
         assert abs(lo.residual) < mpmath.mpf(10) ** -29
+
+
+def test_a_pair_closer_than_the_enclosures_resolve_is_not_certified():
+    """Two crossings 1e-14 apart at t = 1/3 (h > 0 between 0 and 1/3): the enclosures cannot split
+    them, so the answer must not be certified (it was t = None, 'no root', with certified True)."""
+    a, d = sp.Rational(1, 3), sp.Rational(1, 10**14)
+    fr = first_root_of_expression((t - a) * (t - a - d), t, 0, 1, dps=40)
+    with mpmath.workdps(40):
+        assert not fr.certified or (fr.t is not None and abs(fr.t - mpmath.mpf(a.p) / a.q) < mpmath.mpf(10) ** -30)
