@@ -297,7 +297,7 @@ class _Translator:
         if isinstance(node, ast.Name):
             if node.id not in self.names:
                 allowed = ", ".join(sorted(set(self.names) | set(FUNCTIONS)))
-                raise self.fail(f"unknown name {node.id!r}; allowed: {allowed}")
+                raise self.fail(f"unknown name {node.id!r} in the {self.what}; allowed: {allowed}")
             return self.names[node.id]
         fam = _family(node)
         if fam == "sign":
