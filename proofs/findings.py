@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from symfactor.symbolic.derivation import Derivation, get
+from symfactor.symbolic.errors import InvalidParameter
 
 from .verdict import FINDING_VERDICTS, Verdict
 
@@ -61,8 +62,7 @@ class Finding:
 
     def __post_init__(self):
         if self.verdict not in FINDING_VERDICTS:
-            raise ValueError(f"Finding.verdict: received {self.verdict!r}, expected one of "
-                             f"{tuple(map(str, FINDING_VERDICTS))}")
+            raise InvalidParameter("Finding.verdict", self.verdict, f"one of {tuple(map(str, FINDING_VERDICTS))}")
         object.__setattr__(self, "verdict", Verdict(self.verdict))
 
     def to_dict(self) -> dict:

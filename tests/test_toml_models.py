@@ -193,3 +193,16 @@ def test_a_raising_build_is_one_line(tmp_path, capsys):
     line = _refused(tmp_path, capsys, "def build():\n    raise TypeError('user bug\\nsecond line')\n", "build()",
                     name="mine.py")
     assert "raised TypeError: user bug" in line
+
+
+@pytest.mark.parametrize("domain", ["1", "2*pi"])
+def test_a_domain_without_a_state_variable_is_refused(domain, tmp_path, capsys):
+    """``domain = ["1"]`` would hold everywhere and silently check nothing."""
+    text = _toml("-x").replace('field = ["-x"]', f'field = ["-x"]\ndomain = ["{domain}"]')
+    line = _refused(tmp_path, capsys, text, "phases[0].domain[0]")
+    assert "no state variable" in line
+
+
+def test_a_domain_of_the_state_is_kept():
+    m = model_from_toml(_toml("-x").replace('field = ["-x"]', 'field = ["-x"]\ndomain = ["x"]'), "m.toml")
+    assert [str(e) for e in m.phases[0].domain] == ["x"]

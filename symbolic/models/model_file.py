@@ -208,8 +208,12 @@ def model_from_toml(text: str, path="<toml>") -> HybridModel:
         if "domain" in spec:
             names = dict(pnames, **{str(s): s for s in phases[pn].state})
             dom = _list(path, f"{where}.domain", spec["domain"])
-            phases[pn] = replace(phases[pn], domain=tuple(_expr(path, f"{where}.domain[{j}]", e, names)
-                                                          for j, e in enumerate(dom)))
+            exprs = tuple(_expr(path, f"{where}.domain[{j}]", e, names) for j, e in enumerate(dom))
+            for j, e in enumerate(exprs):
+                if not (e.free_symbols & set(phases[pn].state)):
+                    raise ModelFileError(path, f"{where}.domain[{j}]", f"{e} has no state variable; expected an "
+                                         f"expression of {[str(v) for v in phases[pn].state]} that stays > 0 in the phase")
+            phases[pn] = replace(phases[pn], domain=exprs)
     if not phases:
         raise ModelFileError(path, "phases", "at least one phase")
     cycle = []
