@@ -19,6 +19,7 @@ from symfactor.numeric.return_map import ReturnMap
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models import slip2d, slip3d
 from symfactor.symbolic.policy import Policy, body_constant
+from test_newton import _system  # the same two-equation system as the ladder's own tests (tests/ is on sys.path)
 
 BETA = sp.pi / 2 - sp.Rational(10562, 10000)  # Fig. 5, beta read from the horizontal
 M3 = slip3d()
@@ -70,17 +71,6 @@ def test_limited_scan_stops_early_with_the_first_candidate_of_the_full_scan():
 def test_locate_is_validated():
     with pytest.raises(InvalidParameter, match="locate"):
         symmetric_candidates(M3, body_constant(BETA), locate="float32")
-
-
-def _system(calls):
-    def evaluate(p, x):
-        calls.append(p)
-        with mp.workdps(p + 8):
-            a, b = x
-            F = [a**2 + b**2 - 2, mpmath.exp(a - 1) - b]
-            J = mpmath.matrix([[2 * a, 2 * b], [mpmath.exp(a - 1), -1]])
-        return F, J, ("at", p)
-    return evaluate
 
 
 def test_residual_hint_skips_the_rung_at_its_floor_and_keeps_every_iterate():

@@ -33,9 +33,8 @@ from ..precision import ball_bits
 from .arith import BallError, workprec
 from .hybrid_map import BallHybridMap
 from .krawczyk import krawczyk
-from .proof import (STABILITY_CLASSES, FixedPointProof, _classify, _det, _eigen_enclosures, _result, _s,
-                    centre_balls, default_radius, dyadic_radius, jacobian_prec_for, spectral_radius_bound)
-from .roots import charpoly_eigenvalues
+from .proof import (STABILITY_CLASSES, FixedPointProof, _classify, _det, _result, _s, centre_balls,
+                    eigenvalue_enclosures, default_radius, dyadic_radius, jacobian_prec_for, spectral_radius_bound)
 
 __all__ = ["prove_hybrid_fixed_point", "prove_hybrid_fixed_points", "POLICY_LABEL"]
 
@@ -174,12 +173,9 @@ def prove_hybrid_fixed_point(model: HybridModel, *, section: str | None = None, 
         })
         det = _det(DP)
         details["singular"] = bool(det.contains(0))
-        eigs = _eigen_enclosures(DP)
-        if eigs is None:  # the second route: the roots of the characteristic polynomial
-            eigs = charpoly_eigenvalues(DP)
+        eigs = eigenvalue_enclosures(DP, details)
         if eigs is None:
             eigs, stability = [], "undecided"
-            details["eigen"] = "eigenvalues not isolated by acb_mat.eig nor as roots of the characteristic polynomial"
         else:
             rho = spectral_radius_bound(DP)
             details["spectral_radius_bound"] = None if rho is None else f"{float(arb(rho.upper())):.12f}"

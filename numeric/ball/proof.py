@@ -81,6 +81,18 @@ def centre_balls(center, names, dps: int) -> tuple[list, tuple]:
     c = [arb(v.mid()) for v in c]
     return c, tuple(v.str(dps + CONVERSION_GUARD_DIGITS, radius=False) for v in c)
 
+
+def eigenvalue_enclosures(J, details: dict) -> list | None:
+    """Enclosures of the eigenvalues of the ball matrix ``J``: by ``acb_mat.eig``, else as the roots of
+    its characteristic polynomial (:func:`.roots.charpoly_eigenvalues`); ``None``, with the reason in
+    ``details["eigen"]``, when neither route isolates them."""
+    eigs = _eigen_enclosures(J)
+    if eigs is None:  # the second route: the roots of the characteristic polynomial
+        eigs = charpoly_eigenvalues(J)
+    if eigs is None:
+        details["eigen"] = "eigenvalues not isolated by acb_mat.eig nor as roots of the characteristic polynomial"
+    return eigs
+
 def dyadic_radius(r) -> arb:
     """The largest power of two ``<= r`` (an exact radius not above the requested one).
 
@@ -399,13 +411,10 @@ def prove_fixed_point(model: SlipModel, policy=None, *, guess=None, dps: int = 3
         DR = rb.jacobian
         det = _det(DR)
         details["singular"] = bool(det.contains(0))
-        eigs = _eigen_enclosures(DR)
-        if eigs is None:  # the second route: the roots of the characteristic polynomial
-            eigs = charpoly_eigenvalues(DR)
+        eigs = eigenvalue_enclosures(DR, details)
         if eigs is None:
             eigs = []
             stability = "undecided"
-            details["eigen"] = "eigenvalues not isolated by acb_mat.eig nor as roots of the characteristic polynomial"
         else:
             rho = spectral_radius_bound(DR)
             details["spectral_radius_bound"] = None if rho is None else f"{float(arb(rho.upper())):.12f}"
