@@ -514,6 +514,14 @@ def _flight_error(code, x0, info, name, active_after):
 
 
 # ============================================================================ the map
+
+def _moves_less(f, x, tol) -> bool:
+    """``max |f(x) - x| < tol`` for a map ``f`` returning a result with ``.x``; False where ``f`` refuses ``x``."""
+    try:
+        return bool(np.max(np.abs(f(x).x - x)) < tol)
+    except SymfactorError:
+        return False
+
 class FastReturnMap:
     """Return map ``R = R2 o R1`` (eq. (24)) of a SLIP model and policy, in double precision.
 
@@ -1121,11 +1129,8 @@ class FastReturnMap:
 
                 zr = brentq(g, zm[i], zm[i + 1], xtol=1e-15)
                 xr = self.mid_stance_curve([zr]).x[0]
-                try:
-                    if np.max(np.abs(self.R2(xr).x - xr)) < 1e-8:
-                        roots.append(xr)
-                except SymfactorError:
-                    pass
+                if _moves_less(self.R2, xr, 1e-8):
+                    roots.append(xr)
         return roots
 
     def _midstance_liftoff_3d(self, zm, thdm):
@@ -1207,11 +1212,8 @@ class FastReturnMap:
             x = self.G(lo[k])
             if any(np.max(np.abs(x - f)) < 1e-8 for f in found):
                 continue
-            try:
-                if np.max(np.abs(self.R(x).x - x)) < 1e-9:
-                    found.append(x)
-            except SymfactorError:
-                continue
+            if _moves_less(self.R, x, 1e-9):
+                found.append(x)
         return found
 
     def fixed_point(self, guess=None, *, tol=1e-13, max_iter=30) -> FastFixedPoint:
