@@ -441,6 +441,9 @@ def first_root_of_expression(expr, symbol, t_start, t_end, *, dps: int, params: 
     NotReal
         ``h`` is complex (beyond rounding) at a point the scan evaluates.
     """
+    if not hasattr(expr, "free_symbols"):  # a string would be sympified (evaluated) by lambdify
+        raise InvalidParameter("expr", repr(expr)[:60], "a SymPy expression (user text goes through the whitelist "
+                               "parser, symfactor.symbolic.expressions)")
     params = dict(params or {})
     names = tuple(params)
     f, g, f_iv, g_iv = _compile(expr, symbol, names)

@@ -48,6 +48,7 @@ import mpmath
 import sympy as sp
 
 from .errors import InvalidPolicy, NotApplicable
+from .expressions import safe_sympify
 from .models.hybrid import FLOW_TIME, Guard, HybridModel, Phase
 
 __all__ = ["FlightPhase", "flight_phase", "HybridDeterminant", "general_determinant", "insert_policy",
@@ -208,7 +209,7 @@ class HybridDeterminant:
 
     def apply_operator(self, expr) -> sp.Expr:
         """:math:`L\\,expr` (``expr`` in ``t`` and ``start``)."""
-        expr = sp.sympify(expr)
+        expr = safe_sympify(expr, "expr")
         return sp.Add(*[c * sp.diff(expr, w) for w, c in self.operator]).doit()
 
     def pde(self) -> str:
@@ -285,7 +286,7 @@ def insert_policy(hd: HybridDeterminant, expr: sp.Expr, form: sp.Expr) -> sp.Exp
 
 def _check_policy(fp: FlightPhase, expr) -> sp.Expr:
     """``expr`` with the model's parameters bound; refused if it uses other names than the policy's."""
-    expr = sp.sympify(expr).subs(fp.parameters)
+    expr = safe_sympify(expr, "policy").subs(fp.parameters)
     extra = expr.free_symbols - set(fp.variables.values())
     if extra:
         raise InvalidPolicy(f"policy {sp.sstr(expr)} uses {sorted(map(str, extra))}; the flight phase "
@@ -403,7 +404,7 @@ def touchdown_time(fp: FlightPhase, expr, state: dict, *, dps: int = 30):
     """
     from symfactor.numeric.first_root import first_root_of_expression  # the one numeric service
 
-    h = fp.threshold.subs(fp.policy_symbol, expr)
+    h = fp.threshold.subs(fp.policy_symbol, safe_sympify(expr, "policy"))
     end = min(float(fp.t_max), 20.0)
     try:
         return first_root_of_expression(h, t, 0, end, dps=dps, params=state, expect_sign=-fp.guard.direction).t
@@ -567,6 +568,7 @@ def guard_branches(fp: FlightPhase, expr) -> tuple:
     ``c = g(x(T; G X), policy(T, G X))`` and substituted; ``holds`` when the result simplifies to 0.
     The SLIP's Appendix-A argument is the branch ``2 pi n - acos(z)`` (the toe ahead of the hip).
     """
+    expr = safe_sympify(expr, "policy")
     psi = fp.policy_symbol
     X0 = list(fp.start)
     XT = [sp.Symbol(f"{s.name[:-1]}_T", real=True) for s in fp.start]

@@ -18,7 +18,7 @@ import sympy as sp
 from symfactor.proofs import cli
 from symfactor.symbolic.errors import InvalidModel, NotApplicable
 from symfactor.symbolic.hybrid_flight_map import (check_involution, classify_singular, det_touchdown_map,
-                                                  flight_phase, general_determinant)
+                                                  det_at_symmetric_touchdown, flight_phase, general_determinant)
 from symfactor.symbolic.models import builtin_model, slip2d, slip3d, t, theta0, z0, zd0
 from symfactor.symbolic.models.hybrid import Phase, real_symbols
 from symfactor.symbolic.models.model_file import ModelFileError, load_model_file, model_from_toml
@@ -269,3 +269,16 @@ def test_characteristic_invariants_are_the_apex_coordinates():
     for e in inv.values():
         assert sp.simplify(hd.apply_operator(e)) == 0
     assert len(inv) == len(hd.operator) - 1
+
+
+_HOSTILE = '__import__("os").system("echo PWNED")'
+
+
+@pytest.mark.parametrize("fn", [det_touchdown_map, det_at_symmetric_touchdown, classify_singular, check_involution])
+def test_a_policy_string_is_refused_not_sympified(fn, capfd):
+    """The Python API takes SymPy expressions; a string (which sympify would evaluate) is refused."""
+    from symfactor.symbolic.errors import InvalidExpression
+
+    with pytest.raises(InvalidExpression, match="whitelist parser"):
+        fn(flight_phase(load_model_file(CUBIC)), _HOSTILE)
+    assert "PWNED" not in capfd.readouterr().out

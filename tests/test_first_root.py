@@ -168,3 +168,10 @@ def test_a_pair_closer_than_the_enclosures_resolve_is_not_certified():
     fr = first_root_of_expression((t - a) * (t - a - d), t, 0, 1, dps=40)
     with mpmath.workdps(40):
         assert not fr.certified or (fr.t is not None and abs(fr.t - mpmath.mpf(a.p) / a.q) < mpmath.mpf(10) ** -30)
+
+
+def test_the_expression_entry_point_refuses_a_string(capfd):
+    """``first_root_of_expression`` lambdifies; a string would be evaluated, so it is refused."""
+    with pytest.raises(InvalidParameter, match="SymPy expression"):
+        first_root_of_expression('__import__("os").system("echo PWNED")', t, 0, 1, dps=20)
+    assert "PWNED" not in capfd.readouterr().out
