@@ -315,46 +315,11 @@ class HybridMap:
             J = _mat(self._sigma_jac(c), len(state), self.n) if jacobian else None
             times, residuals, states = [], [], []
             for leg in self._legs:
-                n = leg.n
-                if leg.closed is not None:
-                    te, xe, D, res = _closed_leg(leg, state, dps, jacobian)
-                    times.append(te)
-                    residuals.append(res)
-                    states.append(tuple(xe))
-                    if jacobian:
-                        J = _matmul(D, J)
-                    state = xe
-                    if leg.reset is not None:
-                        if jacobian:
-                            J = _matmul(_mat(leg.reset_jac(state), len(leg.reset.outputs), n), J)
-                        state = list(leg.reset(state))
-                    continue
-                if jacobian:
-                    start = state + [gmpy2.mpfr(1 if a == b else 0) for a in range(n) for b in range(n)]
-                    te, st, _ = flow_to_guard(leg.tape_var, n, start, leg.direction, dps, t_max=leg.t_max, what=leg.name)
-                else:
-                    te, st, _ = flow_to_guard(leg.tape, n, state, leg.direction, dps, t_max=leg.t_max, what=leg.name)
-                xe = st[:n]
-                (res,) = leg.guard(xe)
-                times.append(te)
-                residuals.append(res)
-                states.append(tuple(xe))
-                if jacobian:
-                    Phi = _mat(st[n:], n, n)
-                    f = leg.field(xe)
-                    dg = leg.grad(xe)
-                    den = gmpy2.fsum(a * b for a, b in zip(dg, f))
-                    if den == 0:
-                        raise InvalidState(f"{leg.name}: tangential event (grad g . f = 0)")
-                    gPhi = [gmpy2.fsum(dg[k] * Phi[k][j] for k in range(n)) for j in range(n)]
-                    D = [[Phi[a][b] - f[a] * gPhi[b] / den for b in range(n)] for a in range(n)]
-                    J = _matmul(D, J)
-                state = xe
-                if leg.reset is not None:
-                    if jacobian:
-                        R = _mat(leg.reset_jac(state), len(leg.reset.outputs), n)
-                        J = _matmul(R, J)
-                    state = list(leg.reset(state))
+                step = leg_step(leg, state, dps, jacobian)
+                times.append(step.t)
+                residuals.append(step.residual)
+                states.append(tuple(step.x))
+                state, J = step.after_reset(leg, J)
             y = list(self._pi(state))
             if jacobian:
                 J = _matmul(_mat(self._pi_jac(state), self.n, len(state)), J)
@@ -398,6 +363,58 @@ def _closed_leg(leg: _Leg, state, dps: int, jacobian: bool):
     grad_t = [-v / ht for v in hx]  # implicit-function theorem on h(t, x0) = 0, the policy's x0 included
     D = [[Fx[a][b] + ft[a] * grad_t[b] for b in range(n)] for a in range(n)]
     return te, list(xe), D, h
+
+
+@dataclass(frozen=True)
+class LegStep:
+    """One leg of the cycle from a state: the event time ``t``, the event state ``x`` (before the
+    reset), the guard re-evaluated there, the state-transition matrix ``Phi`` at the event (an
+    integrated leg with ``jacobian``) and the event-corrected derivative ``D`` of the leg's map
+    (``Phi + f grad t``, or the closed form's), both ``None`` without ``jacobian``."""
+
+    t: object
+    x: list
+    residual: object
+    Phi: list | None
+    D: list | None
+
+    def after_reset(self, leg: "_Leg", J):
+        """``(state, J)`` after the leg's reset: the event state mapped, ``J`` chained through ``D``
+        and the reset's Jacobian (``J`` stays ``None`` without a Jacobian)."""
+        state = self.x
+        if J is not None:
+            J = _matmul(self.D, J)
+        if leg.reset is not None:
+            if J is not None:
+                J = _matmul(_mat(leg.reset_jac(state), len(leg.reset.outputs), leg.n), J)
+            state = list(leg.reset(state))
+        return state, J
+
+
+def leg_step(leg: "_Leg", state, dps: int, jacobian: bool) -> LegStep:
+    """Run one leg from ``state`` to its event (closed-form flow or Taylor integration with the
+    variational equations), inside the caller's gmpy2 context."""
+    if leg.closed is not None:
+        te, xe, D, res = _closed_leg(leg, state, dps, jacobian)
+        return LegStep(te, xe, res, None, D)
+    n = leg.n
+    if jacobian:
+        start = list(state) + [gmpy2.mpfr(1 if a == b else 0) for a in range(n) for b in range(n)]
+        te, st, _ = flow_to_guard(leg.tape_var, n, start, leg.direction, dps, t_max=leg.t_max, what=leg.name)
+    else:
+        te, st, _ = flow_to_guard(leg.tape, n, list(state), leg.direction, dps, t_max=leg.t_max, what=leg.name)
+    xe = list(st[:n])
+    (res,) = leg.guard(xe)
+    if not jacobian:
+        return LegStep(te, xe, res, None, None)
+    Phi = _mat(st[n:], n, n)
+    f, dg = leg.field(xe), leg.grad(xe)
+    den = gmpy2.fsum(a * b for a, b in zip(dg, f))
+    if den == 0:
+        raise InvalidState(f"{leg.name}: tangential event (grad g . f = 0)")
+    gPhi = [gmpy2.fsum(dg[k] * Phi[k][j] for k in range(n)) for j in range(n)]
+    D = [[Phi[a][b] - f[a] * gPhi[b] / den for b in range(n)] for a in range(n)]
+    return LegStep(te, xe, res, Phi, D)
 
 
 _LEGS: dict = {}

@@ -34,7 +34,7 @@ from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models.hybrid import HybridModel
 
 from .events import flow_to_guard
-from .hybrid_map import HybridMap, _jac_exprs, _legs, _mat, _matmul
+from .hybrid_map import HybridMap, _jac_exprs, _legs, _mat, _matmul, leg_step
 from .taylor import cached_tape, compile_tape, mpfr_context, prec_bits, to_mpf, to_mpfr
 
 __all__ = ["memory_variables", "restart_exprs", "observed_variables", "ReversedFlow", "FlowResult"]
@@ -179,17 +179,8 @@ class ReversedFlow:
         return mpfr_context(prec_bits(self.dps))
 
     def _flow(self, x, jacobian):
-        leg, n = self.leg, self.n
-        if not jacobian:
-            t, st, _ = flow_to_guard(leg.tape, n, x, leg.direction, self.dps, t_max=leg.t_max, what=leg.name)
-            return t, st[:n], None
-        start = list(x) + [gmpy2.mpfr(1 if a == b else 0) for a in range(n) for b in range(n)]
-        t, st, _ = flow_to_guard(leg.tape_var, n, start, leg.direction, self.dps, t_max=leg.t_max, what=leg.name)
-        xe, Phi = st[:n], _mat(st[n:], n, n)
-        f, dg = leg.field(xe), leg.grad(xe)
-        den = gmpy2.fsum(a * b for a, b in zip(dg, f))
-        gPhi = [gmpy2.fsum(dg[k] * Phi[k][j] for k in range(n)) for j in range(n)]
-        return t, xe, [[Phi[a][b] - f[a] * gPhi[b] / den for b in range(n)] for a in range(n)]
+        step = leg_step(self.leg, x, self.dps, jacobian)
+        return step.t, step.x, step.D
 
     def _RG(self, y, jacobian):
         gy = list(self._G(y))
@@ -228,19 +219,7 @@ class ReversedFlow:
             state = list(hm._sigma(c))
             J = _mat(hm._sigma_jac(c), len(state), hm.n)
             for leg in self.legs[:self.index]:
-                n = leg.n
-                start = state + [gmpy2.mpfr(1 if a == b else 0) for a in range(n) for b in range(n)]
-                _t, st, _ = flow_to_guard(leg.tape_var, n, start, leg.direction, self.dps, t_max=leg.t_max,
-                                          what=leg.name)
-                xe, Phi = st[:n], _mat(st[n:], n, n)
-                f, dg = leg.field(xe), leg.grad(xe)
-                den = gmpy2.fsum(a * b for a, b in zip(dg, f))
-                gPhi = [gmpy2.fsum(dg[k] * Phi[k][j] for k in range(n)) for j in range(n)]
-                J = _matmul([[Phi[a][b] - f[a] * gPhi[b] / den for b in range(n)] for a in range(n)], J)
-                state = xe
-                if leg.reset is not None:
-                    J = _matmul(_mat(leg.reset_jac(state), len(leg.reset.outputs), n), J)
-                    state = list(leg.reset(state))
+                state, J = leg_step(leg, state, self.dps, True).after_reset(leg, J)
             with mpmath.mp.workdps(self.dps):
                 return self._out(state), self._matrix(J)
 

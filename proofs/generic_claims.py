@@ -38,13 +38,11 @@ restarted; ``xbar`` is not a fixed point of ``S``.
 
 from __future__ import annotations
 
-import gmpy2
 import mpmath
 
 import sympy as sp
 
-from symfactor.numeric.events import flow_to_guard
-from symfactor.numeric.hybrid_map import HybridMap, _legs
+from symfactor.numeric.hybrid_map import HybridMap, _legs, leg_step
 from symfactor.numeric.reversed_flow import ReversedFlow, memory_variables, observed_variables, restart_exprs
 from symfactor.symbolic.derivation import identity_holds
 from symfactor.symbolic.errors import SymfactorError
@@ -64,15 +62,11 @@ def phase_dets(model, coords, section=None, dps: int = 30):
     with mpfr_context(prec_bits(dps)):
         state = list(P._sigma([to_mpfr(v) for v in coords]))
         for leg in _legs(model):
-            n = leg.n
-            start = state + [gmpy2.mpfr(1 if i == j else 0) for i in range(n) for j in range(n)]
-            _t, st, _ = flow_to_guard(leg.tape_var, n, start, leg.direction, dps, t_max=leg.t_max, what=leg.name)
-            with mpmath.mp.workdps(dps):
-                out.append((leg.name, mpmath.det(mpmath.matrix([[to_mpf(st[n + n * i + j]) for j in range(n)]
-                                                                 for i in range(n)]))))
-            state = st[:n]
-            if leg.reset is not None:
-                state = list(leg.reset(state))
+            step = leg_step(leg, state, dps, True)
+            if step.Phi is not None:  # an integrated leg: det of its state-transition matrix (a closed-form leg has none)
+                with mpmath.mp.workdps(dps):
+                    out.append((leg.name, mpmath.det(mpmath.matrix([[to_mpf(v) for v in row] for row in step.Phi]))))
+            state, _ = step.after_reset(leg, None)
     return out
 
 
