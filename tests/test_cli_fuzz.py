@@ -38,6 +38,10 @@ DERIVE_EXAMPLES = 700
 HOSTILE_EXAMPLES = 1300
 NUMERIC_EXAMPLES = 60
 PER_EXAMPLE_SECONDS = 20
+#: ``derive`` answers a valid policy too heavy for SymPy with its own one-line TimeLimitExceeded (exit 2):
+#: its limit is set below the watchdog, so the contract under test is the tool's (its default is 60 s;
+#: a run found ``sin(1)**117 * 1/t`` taking 1-6 s alone and over 20 s once late in a long fuzz process).
+DERIVE_LIMIT = ("--time-limit", str(PER_EXAMPLE_SECONDS - 5))
 MEMORY_HEADROOM = 3 * 2**30  # bytes of address space an example may add
 
 FUNCS = ["sin", "cos", "tan", "asin", "acos", "atan", "sqrt", "exp", "log"]
@@ -208,7 +212,7 @@ def _fuzz_settings(examples: int):
 def test_fuzz_derive_det(run_main, data):
     run, stats = run_main
     policy = data.draw(_policy(), label="policy")
-    run(["derive", "det", *data.draw(_options(policy), label="options"), "--json"])
+    run(["derive", "det", *data.draw(_options(policy), label="options"), "--json", *DERIVE_LIMIT])
 
 
 @_fuzz_settings(HOSTILE_EXAMPLES)
@@ -217,7 +221,7 @@ def test_fuzz_derive_det_hostile(run_main, data):
     """The hostile classes weighted up (each refused early, so many more examples fit the budget)."""
     run, stats = run_main
     policy = data.draw(_policy(weights=(1, 3, 3, 2, 2, 2)), label="policy")
-    run(["derive", "det", *data.draw(_options(policy, hostile=True), label="options"), "--json"])
+    run(["derive", "det", *data.draw(_options(policy, hostile=True), label="options"), "--json", *DERIVE_LIMIT])
 
 
 NUMERIC_POLICY = st.one_of(
