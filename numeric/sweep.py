@@ -44,8 +44,10 @@ named by the section's coordinates and the branches are ordered by the first of 
 
 from __future__ import annotations
 
+import functools
 import json
 import os
+import re
 import shutil
 import tempfile
 import time
@@ -62,8 +64,8 @@ from symfactor.symbolic.policy import Policy
 
 from ._util import check_dps
 
-__all__ = ["GridAxis", "SweepSpec", "HybridSweepSpec", "parse_grid", "sweep", "compute_chunk", "chunk_ids", "open_atlas",
-           "run_sweep", "SweepFailed", "STABILITY_CLASSES", "ATLAS", "MARKERS"]
+__all__ = ["GridAxis", "SweepSpec", "HybridSweepSpec", "parse_grid", "sweep", "sweep_spec", "compute_chunk", "chunk_ids",
+           "open_atlas", "run_sweep", "SweepFailed", "STABILITY_CLASSES", "ATLAS", "MARKERS"]
 
 ATLAS = "atlas.zarr"
 MARKERS = "chunks"
@@ -146,20 +148,22 @@ class GridAxis:
         return {"name": self.name, "start": str(self.start), "stop": str(self.stop), "n": self.n}
 
 
+#: ``NAME=START:STOP:N``: an identifier (blanks around it allowed), then three ``:``-separated fields.
+_GRID_SPEC = re.compile(r"\s*(?P<name>[^\W\d]\w*)\s*=(?P<start>[^:]*):(?P<stop>[^:]*):(?P<n>[^:]*)")
+
+
 def parse_grid(text: str) -> GridAxis:
     """``"NAME=START:STOP:N"`` (START, STOP constant expressions such as ``0``, ``3.5``, ``pi/2``)."""
-    if not isinstance(text, str) or "=" not in text:
+    m = _GRID_SPEC.fullmatch(text) if isinstance(text, str) else None
+    if m is None:
         raise InvalidParameter("--grid", text, "NAME=START:STOP:N")
-    name, _, rng = text.partition("=")
-    parts = rng.split(":")
-    if len(parts) != 3 or not name.strip().isidentifier():
-        raise InvalidParameter("--grid", text, "NAME=START:STOP:N")
+    name = m["name"]
     try:
-        n = int(parts[2])
+        n = int(m["n"])
     except ValueError:
         raise InvalidParameter("--grid", text, "NAME=START:STOP:N with N an integer") from None
-    return GridAxis(name.strip(), parse_constant(parts[0], f"--grid {name} START"),
-                    parse_constant(parts[1], f"--grid {name} STOP"), n)
+    return GridAxis(name, parse_constant(m["start"], f"--grid {name} START"),
+                    parse_constant(m["stop"], f"--grid {name} STOP"), n)
 
 
 # ============================================================================ the specification
@@ -374,6 +378,34 @@ class HybridSweepSpec(_Grid):
                 "chunks": list(self.chunks), "arith": self.arith, "dps": self.dps, "max_branches": self.max_branches,
                 "scan_every": self.scan_every, "scan_points": self.scan_points, "coordinates": list(self.coordinates),
                 **({} if self.model is None else {"digest": _model_digest(self.model)})}
+
+
+@functools.singledispatch
+def sweep_spec(model, policy, grid, *, arith=None, dps=30, chunks=None, max_branches=6, out="", scan_every=1,
+               section=None, source=None):
+    """The sweep specification of ``model``: one extension point on the model's kind.
+
+    :func:`functools.singledispatch` on the type of ``model``; each model kind registers its
+    specification builder (:meth:`SweepSpec.build` for a SlipModel, registered below), so
+    :func:`sweep` does not branch on the kind.  This default is the HybridModel's: a
+    HybridModel, a built-in model name or a model file path (:meth:`HybridSweepSpec.build`
+    refuses anything else); ``policy`` must be ``None`` and ``arith`` defaults to ``mpfr``.
+    """
+    if policy is not None:
+        raise InvalidParameter("policy", policy, "None for a HybridModel (its control law is part of the model)")
+    return HybridSweepSpec.build(model, grid, source=source, section=section, arith=arith or "mpfr", dps=dps,
+                                 chunks=chunks, max_branches=max_branches, out=out, scan_every=scan_every)
+
+
+@sweep_spec.register(SlipModel)
+def _slip_sweep_spec(model, policy, grid, *, arith=None, dps=30, chunks=None, max_branches=6, out="", scan_every=1,
+                     section=None, source=None):
+    """A SlipModel's :class:`SweepSpec` (``arith`` default ``float64``; its section is the touchdown section)."""
+    for name, value in (("section", section), ("source", source)):
+        if value is not None:
+            raise InvalidParameter(name, value, "None for a SlipModel (a HybridModel option)")
+    return SweepSpec.build(model, policy, grid, arith=arith or "float64", dps=dps, chunks=chunks,
+                           max_branches=max_branches, out=out, scan_every=scan_every)
 
 
 _HYBRID_BASE: dict = {}
@@ -1253,15 +1285,8 @@ def sweep(model, policy: Policy | None, grid, *, arith: str | None = None, dps: 
     if out is None:
         tmp = tempfile.mkdtemp(prefix="symfactor-atlas-")
         out = tmp
-    if isinstance(model, SlipModel):
-        spec = SweepSpec.build(model, policy, grid, arith=arith or "float64", dps=dps, chunks=chunks,
-                               max_branches=max_branches, out=str(Path(out).resolve()), scan_every=scan_every)
-    else:
-        if policy is not None:
-            raise InvalidParameter("policy", policy, "None for a HybridModel (its control law is part of the model)")
-        spec = HybridSweepSpec.build(model, grid, source=source, section=section, arith=arith or "mpfr", dps=dps,
-                                     chunks=chunks, max_branches=max_branches, out=str(Path(out).resolve()),
-                                     scan_every=scan_every)
+    spec = sweep_spec(model, policy, grid, arith=arith, dps=dps, chunks=chunks, max_branches=max_branches,
+                      out=str(Path(out).resolve()), scan_every=scan_every, section=section, source=source)
     try:
         run_sweep(spec, client=client, workers=workers, scheduler=scheduler, progress=progress, processes=processes)
         ds = open_atlas(out)

@@ -37,7 +37,8 @@ def add_parser(subparsers) -> None:
     p.add_argument("--section", default=None, help="--model: the section (default the model's first)")
     p.add_argument("--strides", type=int, default=40, help="--model: strides per orbit (1..2000, default 40)")
     p.add_argument("--starts", type=int, default=3, metavar="N",
-                   help="--model: initial conditions on an N x N grid over the section box (1..8, default 3)")
+                   help="--model: initial conditions on a regular grid over the section box, N x N for a 2-D "
+                        "section, about N*N cells in any dimension (1..8, default 3)")
     p.add_argument("--json", action="store_true", help="print the list of files written as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(run=run)

@@ -6,9 +6,9 @@ One home for the portrait of a :class:`~symfactor.symbolic.models.hybrid.HybridM
 * :func:`iterate` -- one orbit of ``P`` (:class:`~symfactor.numeric.hybrid_map.HybridMap`) from a
   start, stopped where ``P`` cannot be evaluated or the orbit leaves a view box (its status says
   which);
-* :func:`grid_starts` / :func:`near_starts` -- initial conditions: a grid over the section's scan
-  box (cell centres; for a section of more than 2 coordinates the first points of the Halton
-  sequence, :class:`scipy.stats.qmc.Halton`) and points near each fixed point;
+* :func:`grid_starts` / :func:`near_starts` -- initial conditions: the cell centres of a regular
+  grid over the section's scan box (about ``per_axis**2`` in any dimension, ``per_axis`` per axis
+  for a 2-D section) and points near each fixed point;
 * :func:`draw` -- the orbits in the plane of two coordinates with the fixed points marked by
   their stability class (:data:`MARKERS`);
 * :func:`model_portrait` / :func:`plot_model_portrait` / :func:`write_model_portrait` -- the
@@ -75,16 +75,13 @@ def section_box(model, section) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def grid_starts(lo, hi, per_axis: int) -> list[list[float]]:
-    """Initial conditions over the box: the ``per_axis**2`` cell centres of a regular grid for a 2-D
-    box, the first ``per_axis**2`` points of the (unscrambled) Halton sequence for a larger one."""
+    """Initial conditions over the box: the cell centres of a regular grid, about ``per_axis**2``
+    of them in any dimension ``n``: ``m = max(1, round(per_axis ** (2 / n)))`` cells per axis
+    (for a 2-D box exactly ``per_axis`` per axis)."""
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    if len(lo) == 2:
-        c = (np.arange(per_axis) + 0.5) / per_axis
-        u = np.array(list(itertools.product(c, c)))
-    else:
-        from scipy.stats import qmc
-
-        u = qmc.Halton(d=len(lo), scramble=False).random(per_axis ** 2 + 1)[1:]  # 0 is the box corner
+    m = max(1, round(per_axis ** (2 / len(lo))))
+    c = (np.arange(m) + 0.5) / m
+    u = np.array(list(itertools.product(c, repeat=len(lo))))
     return (lo + u * (hi - lo)).tolist()
 
 

@@ -76,7 +76,7 @@ class PdeOperator:
 
 
 @lru_cache(maxsize=None)
-def pde_operator(model_or_dof) -> PdeOperator:
+def pde_operator(dof: int) -> PdeOperator:
     """Derive the operator of the PDE (40) from :math:`\\det D_xF_2 = 0`.
 
     The combined numerator of (31) is :math:`\\sin\\phi\\cdot\\sum_v c_v\\partial_v\\phi`; the
@@ -85,7 +85,10 @@ def pde_operator(model_or_dof) -> PdeOperator:
 
     Parameters
     ----------
-    model_or_dof : SlipModel or {2, 3}
+    dof : {2, 3}
+        The SLIP's degrees of freedom, ``model.dof`` of a
+        :class:`~symfactor.symbolic.models.SlipModel` (the operator depends on nothing else of the
+        model: :func:`apply_operator` takes the model); one cached derivation per value.
 
     Returns
     -------
@@ -93,7 +96,6 @@ def pde_operator(model_or_dof) -> PdeOperator:
         For 3DoF: :math:`\\partial_t - \\dot z_0\\partial_{z_0} + \\partial_{\\dot z_0}
         - \\dot\\theta_0\\partial_{\\theta_0}` (no :math:`\\partial_{\\dot\\theta_0}` term).
     """
-    dof = model_or_dof.dof if isinstance(model_or_dof, SlipModel) else model_or_dof
     gd = general_determinant(dof)
     reduced = sp.expand(gd.combined_num / sp.sin(gd.phi))
     coeffs = []

@@ -34,7 +34,8 @@ from .arith import BallError, workprec
 from .hybrid_map import BallHybridMap
 from .krawczyk import krawczyk
 from .proof import (STABILITY_CLASSES, FixedPointProof, _classify, _det, _result, _s, centre_balls,
-                    eigenvalue_enclosures, default_radius, dyadic_radius, jacobian_prec_for, spectral_radius_bound)
+                    eigenvalue_enclosures, default_radius, dyadic_radius, jacobian_prec_for, prove_fixed_point,
+                    spectral_radius_bound)
 
 __all__ = ["prove_hybrid_fixed_point", "prove_hybrid_fixed_points", "POLICY_LABEL"]
 
@@ -198,3 +199,17 @@ def prove_hybrid_fixed_point(model: HybridModel, *, section: str | None = None, 
                        stmt(claim or (stability if stability != "undecided" else "classified")), ok, stability, claim,
                        center_txt, r, eigs, det, reason, t0, center_seconds, dps, prec, details,
                        existence=existence, jacobian=DP if keep_jacobian else None)
+
+
+@prove_fixed_point.register(HybridModel)
+def _prove_hybrid(model: HybridModel, policy=None, *, guess=None, dps: int = 30, radius=None, center=None,
+                  claim: str | None = None, prec: int | None = None, order: int | None = None,
+                  remainder_factor=None, neutral_radius=None, keep_jacobian: bool = False,
+                  jacobian_prec: int | None = None, section: str | None = None) -> FixedPointProof:
+    """:func:`~.proof.prove_fixed_point` of a HybridModel: :func:`prove_hybrid_fixed_point` (no policy)."""
+    if policy is not None or neutral_radius is not None:
+        raise InvalidParameter("policy", policy, f"None for the HybridModel {model.name} (its control law is part "
+                               "of the model; neutral_radius is the SLIP's)")
+    return prove_hybrid_fixed_point(model, section=section, guess=guess, dps=dps, radius=radius, center=center,
+                                    claim=claim, prec=prec, order=order, remainder_factor=remainder_factor,
+                                    keep_jacobian=keep_jacobian, jacobian_prec=jacobian_prec)

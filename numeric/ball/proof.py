@@ -49,6 +49,7 @@ the recurrences of the SymPy field it is compiled from.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -274,15 +275,20 @@ def _params(model, policy):
     return out
 
 
-def prove_fixed_point(model: SlipModel, policy=None, *, guess=None, dps: int = 30, radius=None, center=None,
+@functools.singledispatch
+def prove_fixed_point(model, policy=None, *, guess=None, dps: int = 30, radius=None, center=None,
                       claim: str | None = None, prec: int | None = None, order: int | None = None,
                       remainder_factor=None, neutral_radius=None, keep_jacobian: bool = False,
                       jacobian_prec: int | None = None, section: str | None = None) -> FixedPointProof:
     """Prove existence, uniqueness and the stability class of a fixed point of ``R`` in a box.
 
-    A :class:`~symfactor.symbolic.models.hybrid.HybridModel` (its control law part of its
-    equations: ``policy`` must be ``None``; ``section`` picks the section) is proved by
-    :func:`~.hybrid_proof.prove_hybrid_fixed_point`; the rest of this docstring is the SLIP's.
+    One extension point (:func:`functools.singledispatch` on the model's type): each model kind
+    registers its prover next to its implementation, so no caller branches on the kind.  A
+    :class:`~symfactor.symbolic.models.SlipModel` is proved here (this docstring is the SLIP's);
+    a :class:`~symfactor.symbolic.models.hybrid.HybridModel` (its control law part of its
+    equations: ``policy`` must be ``None``; ``section`` picks the section) by
+    :func:`~.hybrid_proof.prove_hybrid_fixed_point`, registered in :mod:`.hybrid_proof`.  Any
+    other type is refused (:class:`InvalidParameter`).
 
     Parameters
     ----------
@@ -325,19 +331,15 @@ def prove_fixed_point(model: SlipModel, policy=None, *, guess=None, dps: int = 3
     -------
     FixedPointProof
     """
-    from symfactor.symbolic.models.hybrid import HybridModel  # noqa: PLC0415
+    raise InvalidParameter("model", model, "a SlipModel (slip2d / slip3d) or a HybridModel")
 
-    if isinstance(model, HybridModel):
-        if policy is not None or neutral_radius is not None:
-            raise InvalidParameter("policy", policy, f"None for the HybridModel {model.name} (its control law is part "
-                                   "of the model; neutral_radius is the SLIP's)")
-        from .hybrid_proof import prove_hybrid_fixed_point  # noqa: PLC0415 - imports this module
 
-        return prove_hybrid_fixed_point(model, section=section, guess=guess, dps=dps, radius=radius, center=center,
-                                        claim=claim, prec=prec, order=order, remainder_factor=remainder_factor,
-                                        keep_jacobian=keep_jacobian, jacobian_prec=jacobian_prec)
-    if not isinstance(model, SlipModel):
-        raise InvalidParameter("model", model, "a SlipModel (slip2d / slip3d) or a HybridModel")
+@prove_fixed_point.register(SlipModel)
+def _prove_slip(model: SlipModel, policy=None, *, guess=None, dps: int = 30, radius=None, center=None,
+                claim: str | None = None, prec: int | None = None, order: int | None = None,
+                remainder_factor=None, neutral_radius=None, keep_jacobian: bool = False,
+                jacobian_prec: int | None = None, section: str | None = None) -> FixedPointProof:
+    """:func:`prove_fixed_point` of a SlipModel (the parameters are documented there)."""
     if section is not None:
         raise InvalidParameter("section", section, "None for a SlipModel (its section is the touchdown section)")
     if claim is not None and claim not in STABILITY_CLASSES[:3]:
