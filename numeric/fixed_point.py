@@ -58,6 +58,9 @@ SCAN_DPS = 20
 #: place for the scan and the Newton ladder's hint; 3 saves the 3DoF polish one evaluation but
 #: costs the 2DoF scans as much in secant steps, measured).
 SCAN_TOL_GUARD = 6
+#: Quasi-Newton steps of the solve of the parameters besides ``z_m`` (thetad_m in 3DoF) at a full
+#: solve; the scan grid takes 2 and accepts the iterate unconverged.
+_EXTRA_STEPS = 30
 _CLASSES = ("asymptotically stable", "neutral", "unstable")
 
 #: Scan grid sizes accepted (each grid point is one stance integration; 2000 take ~25 s in 2DoF).
@@ -280,6 +283,8 @@ class _Family:
         self._family_index = [model.state.index(c) for c in self.family]
         self._family_masses = tuple((k, m) for k, c in enumerate(self.family)
                                     for v, m in zip(model.velocities, model.masses) if v == c)
+        #: zeros for the parameters besides z_m (the default of :meth:`midstance_state`)
+        self.zeros = (mpmath.mpf(0),) * (len(self.family) - 1)
         self._iyd = model.state.index(model.velocities[0])
         self.izd = model.reduced_pairs[0][1]
         V = model.V
@@ -291,15 +296,15 @@ class _Family:
         self._memo: dict = {}
         self._float_memo: dict = {}
 
-    def liftoff_float(self, zm, thdm=0):
+    def liftoff_float(self, zm, *extra):
         """Reduced liftoff state of the symmetric orbit by the float64 compiled core
         (:func:`symfactor.numeric.fast.stance_float64`, the same stance tapes), as mpf, or None
-        if there is none (memoised).  Used only to locate brackets."""
+        if there is none (memoised).  Used only to locate brackets and roots."""
         from .fast import stance_float64  # noqa: PLC0415  (numba: loaded only by a float scan)
 
-        key = (float(zm), float(thdm))
+        key = (float(zm), *(float(v) for v in extra))
         if key not in self._float_memo:
-            xh, lo = self.midstance_state(zm, thdm), None
+            xh, lo = self.midstance_state(zm, *extra), None
             if xh is not None:
                 try:
                     _t, X, _ = stance_float64(self.model, [float(v) for v in xh], t_max=float(self._t_max))
@@ -309,10 +314,12 @@ class _Family:
             self._float_memo[key] = lo
         return self._float_memo[key]
 
-    def midstance_state(self, zm, thdm=0):
-        E0, I = mp_const(self.model.E0), mp_const(self.model.I)
+    def midstance_state(self, zm, *extra):
+        """Full mid-stance state of the family member ``(z_m, *extra)`` (the parameters besides
+        ``z_m`` default to 0), or None when ``ydot^2 <= 0``."""
+        E0 = mp_const(self.model.E0)
         zero = mpmath.mpf(0)
-        prm = (zm, thdm)[: len(self.family)]
+        prm = (zm, *extra, *self.zeros[len(extra):])
         yd2 = 2 * (E0 - zm - self._V(zero, zm, zero))
         for k, m in self._family_masses:
             yd2 -= mp_const(m) * prm[k] ** 2
@@ -324,15 +331,15 @@ class _Family:
         full[self._iyd] = mpmath.sqrt(yd2)
         return tuple(full)
 
-    def liftoff(self, zm, thdm=0):
+    def liftoff(self, zm, *extra):
         """Reduced liftoff state of the symmetric orbit, or None if there is none (memoised)."""
-        key = (mpmath.nstr(zm, self.dps + 5), mpmath.nstr(thdm, self.dps + 5), mp.prec)
+        key = (*(mpmath.nstr(v, self.dps + 5) for v in (zm, *extra)), mp.prec)
         if key not in self._memo:
-            self._memo[key] = self._liftoff(zm, thdm)
+            self._memo[key] = self._liftoff(zm, extra)
         return self._memo[key]
 
-    def _liftoff(self, zm, thdm):
-        xh = self.midstance_state(zm, thdm)
+    def _liftoff(self, zm, extra):
+        xh = self.midstance_state(zm, *extra)
         if xh is None:
             return None
         try:
@@ -353,9 +360,9 @@ class _Family:
             return None
         return (g1, *(lo[ip] + lo[iv] * zd0 for ip, iv in self.model.reduced_pairs[1:]))
 
-    def z_range(self, thdm=0):
-        """Interval of mid-stance heights with ydot^2 > 0 (scanned on a grid)."""
-        lowest = next((zm for zm in self._z_grid() if self.midstance_state(zm, thdm) is not None), None)
+    def z_range(self):
+        """Interval of mid-stance heights with ydot^2 > 0 (the other parameters 0; scanned on a grid)."""
+        lowest = next((zm for zm in self._z_grid() if self.midstance_state(zm) is not None), None)
         if lowest is None:
             return None
         return lowest, mpmath.mpf(399) / 400
@@ -390,6 +397,52 @@ class _Family:
                 a, c = c, d
                 d = a + r * (b - a)
         return min(e(grid[i]), e((a + b) / 2))
+
+
+def _fd_jacobian(F, x, Fx, h):
+    """Difference Jacobian of ``F`` at ``x``: columns ``(F(x) - F(x - h e_j)) / h`` (an ``mpmath.matrix``,
+    ``len(Fx)`` rows), or None when ``F`` is undefined at a shifted point."""
+    B = mpmath.matrix(len(Fx), len(x))
+    for j in range(len(x)):
+        Fj = F(tuple(v - h if i == j else v for i, v in enumerate(x)))
+        if Fj is None:
+            return None
+        for i in range(len(Fx)):
+            B[i, j] = (Fx[i] - Fj[i]) / h
+    return B
+
+
+def _broyden(F, x, Fx, B, tol, steps: int):
+    """Quasi-Newton on ``F(x) = 0`` with Broyden's (good) rank-one update of the Jacobian estimate ``B``.
+
+    Starts at ``x`` with ``Fx = F(x)``; ``F`` returns a sequence or None (undefined there).  Stops
+    when every ``|F_i| <= tol``, after ``steps`` steps, where ``F`` is undefined or ``B`` is
+    singular.  With one unknown this is the secant method; with none, ``F`` is the empty
+    sequence and meets ``tol`` at once.  Returns ``(x, F(x), converged)`` of the last iterate
+    (``F(x)`` None when undefined there).
+    """
+    x = tuple(x)
+    for _ in range(steps):
+        if Fx is None or all(abs(v) <= tol for v in Fx):
+            break
+        try:
+            s = mpmath.lu_solve(B, mpmath.matrix(list(Fx)))
+        except ZeroDivisionError:
+            break
+        xn = tuple(x[i] - s[i] for i in range(len(x)))
+        Fn = F(xn)
+        if Fn is not None:
+            dF = [Fn[i] - Fx[i] for i in range(len(Fx))]
+            ss = sum(v * v for v in s)
+            if not ss > 0:
+                break
+            for i in range(len(Fx)):  # B += (dF - B dx) dx^T / |dx|^2, dx = -s
+                r = dF[i] + sum(B[i, j] * s[j] for j in range(len(x)))
+                for j in range(len(x)):
+                    B[i, j] -= r * s[j] / ss
+        x, Fx = xn, Fn
+    ok = Fx is not None and all(abs(v) <= tol for v in Fx)
+    return x, Fx, ok
 
 
 def _secant_bisect(f, a, b, fa, fb, tol, max_iter=80):
@@ -554,47 +607,40 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
                 "fixed point")
         lo_z, hi_z = rng
 
-        # the parameters besides z_m (thetad_m, 3DoF) solve the apex conditions
+        # the parameters besides z_m (thetad_m in 3DoF, none in 2DoF) solve their apex conditions
         cache = {}
+        pairs = model.reduced_pairs[1:]  # each extra parameter's position and rate: theta0 + thetad0 zd0 = 0
 
-        def thd_for(zm, steps=30, lift=fam.liftoff):
-            """Solve the apex-pitch condition theta0 + thetad0 zd0 = 0 for thetad_m (secant) on the
-            liftoffs ``lift``; ``()`` when the family has no parameter besides ``z_m`` (2DoF)."""
-            if len(fam.family) == 1:
-                return ()
-            key = (mpmath.nstr(zm, dps), steps, lift == fam.liftoff)
+        def extras_for(zm, steps=_EXTRA_STEPS, lift=fam.liftoff, tol=tol):
+            """Solve the apex conditions ``q0 + qd0 zd0 = 0`` of the parameters besides ``z_m`` on the
+            liftoffs ``lift`` (quasi-Newton from ``0.05`` with a difference Jacobian towards 0: the
+            conditions are nearly linear; with one parameter the secant method); ``()`` when there
+            are none.  With ``steps < _EXTRA_STEPS`` (the coarse grid solve) the last iterate is
+            accepted unconverged; None when there is no solution."""
+            key = (mpmath.nstr(zm, dps), steps, lift == fam.liftoff, tol)
             if key in cache:
                 return cache[key]
 
-            ip, iv = model.reduced_pairs[1]  # the pitch and its rate
-
-            def p(thd):
-                lo = lift(zm, thd)
+            def apex(prm):
+                lo = lift(zm, *prm)
                 if lo is None or not lo[fam.izd] > 0:
                     return None
-                return lo[ip] + lo[iv] * lo[fam.izd]
+                return [lo[ip] + lo[iv] * lo[fam.izd] for ip, iv in pairs]
 
+            h = mpmath.mpf("0.05")
+            x = tuple(h for _ in fam.zeros)
+            Fx = apex(x)
+            B = None if Fx is None else _fd_jacobian(apex, x, Fx, h)
             sol = None
-            a, fa = mpmath.mpf(0), p(mpmath.mpf(0))
-            if fa is not None:
-                # secant from 0 (the condition is nearly linear in thetad_m)
-                b = mpmath.mpf("0.05")
-                fb = p(b)
-                for _ in range(steps):
-                    if fb is None or fb == fa:
-                        break
-                    c = b - fb * (b - a) / (fb - fa)
-                    a, fa = b, fb
-                    b, fb = c, p(c)
-                    if fb is not None and abs(fb) <= tol:
-                        break
-                if fb is not None and (steps < 30 or abs(fb) <= tol):
-                    sol = (b,)
+            if B is not None:
+                x, Fx, ok = _broyden(apex, x, Fx, B, tol, steps)
+                if Fx is not None and (steps < _EXTRA_STEPS or ok):
+                    sol = x
             cache[key] = sol
             return sol
 
-        def g_scan(zm, steps=30, lift=fam.liftoff):
-            thd = thd_for(zm, steps, lift)
+        def g_scan(zm, steps=_EXTRA_STEPS, lift=fam.liftoff, tol=tol):
+            thd = extras_for(zm, steps, lift, tol)
             if thd is None:
                 return None
             lo = lift(zm, *thd)
@@ -607,7 +653,7 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             return g_scan(zm)
 
         def params_of(zm):
-            thd = thd_for(zm)
+            thd = extras_for(zm)
             return None if thd is None else (zm, *thd)
 
         # the grid uses a coarse pitch solve (2 secant steps) for 3DoF; brackets are refined fully.
