@@ -61,6 +61,16 @@ SCAN_TOL_GUARD = 6
 #: Quasi-Newton steps of the solve of the parameters besides ``z_m`` (thetad_m in 3DoF) at a full
 #: solve; the scan grid takes 2 and accepts the iterate unconverged.
 _EXTRA_STEPS = 30
+#: A float64-located root (``locate="float64"``): solved on the float64 core to ``_FLOAT_TOL`` (its
+#: values agree with MPFR's to about 1e-12), its difference Jacobian taken with step
+#: ``_FLOAT_STEP``, then at most ``_FINISH_STEPS`` quasi-Newton steps in MPFR.
+_FLOAT_TOL = mpmath.mpf("1e-10")
+_FLOAT_STEP = mpmath.mpf("1e-6")
+_FINISH_STEPS = 6
+#: ... and solved to ``10^-(dps - _FINISH_GUARD)``: a quasi-Newton step from the float64 root gains
+#: these digits for about one more stance orbit, and a candidate with a residual near ``1e-17``
+#: (dps 20) needs one Newton step fewer at dps 30 (2 evaluations of ``R`` and ``D R``, not 3).
+_FINISH_GUARD = 3
 _CLASSES = ("asymptotically stable", "neutral", "unstable")
 
 #: Scan grid sizes accepted (each grid point is one stance integration; 2000 take ~25 s in 2DoF).
@@ -561,8 +571,11 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
         Arithmetic of the grid and refinement orbits, which only locate brackets: ``"mpfr"`` at
         ``dps`` digits, ``"float64"`` on the compiled double-precision core
         (:func:`symfactor.numeric.fast.stance_float64`; its values agree with MPFR's to about
-        ``1e-12``, so the same cells are refined and bracketed).  Either way each bracket's ends
-        are re-evaluated and its root solved at ``dps`` digits.  ``"float64"`` pays when the
+        ``1e-12``, so the same cells are refined and bracketed).  With ``"mpfr"`` each bracket's
+        ends are re-evaluated and its root solved at ``dps`` digits; with ``"float64"`` the root
+        is solved on the float64 core and then finished at ``dps`` digits by quasi-Newton steps on
+        all the family's parameters and conditions, to ``10^-(dps - 3)`` (one or two MPFR orbits,
+        and a candidate the polish needs one Newton step fewer for); if that fails, as with ``"mpfr"``.  ``"float64"`` pays when the
         float64 core of the model is compiled anyway (numba: about 1.4 s to load from the cache,
         15-25 s to compile into an empty one) and the scan is long (the 3DoF pitch solve costs
         several stance orbits per height).
@@ -592,6 +605,7 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
     out = []
     with mp.workdps(dps):
         tol = mpmath.mpf(10) ** (-(dps - SCAN_TOL_GUARD))
+        tol_finish = mpmath.mpf(10) ** (-(dps - _FINISH_GUARD))
         rng = fam.z_range()
         if rng is None:
             e_min = fam.min_midstance_energy()
@@ -675,6 +689,35 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
                 progress(count[0], points + budget)
             return v
 
+        def all_conditions(prm, lift):
+            lo = lift(*prm)
+            c = None if lo is None else fam.conditions(lo)
+            return None if c is None else list(c)
+
+        def root_from_float(a, b):
+            """The family member with every symmetric-flight condition at most ``tol`` at ``dps`` digits,
+            located in the bracket ``[a, b]`` on the float64 core (full extra-parameter solve at
+            both ends and the root, to ``_FLOAT_TOL``), then finished by a quasi-Newton iteration
+            in MPFR on all the family's parameters and conditions (from the float64 root with its
+            float64 difference Jacobian: a step or two).  None when any stage fails or the root
+            leaves the bracket: the caller then solves the bracket in MPFR from its ends."""
+            gf = (lambda zm: g_scan(zm, _EXTRA_STEPS, lift0, _FLOAT_TOL))
+            ga, gb = gf(a), gf(b)
+            if ga is None or gb is None or (ga > 0) == (gb > 0):
+                return None
+            zf = _secant_bisect(gf, a, b, ga, gb, _FLOAT_TOL)
+            ef = None if zf is None else extras_for(zf, _EXTRA_STEPS, lift0, _FLOAT_TOL)
+            if ef is None:
+                return None
+            x0 = (zf, *ef)
+            Ff = all_conditions(x0, lift0)
+            B = None if Ff is None else _fd_jacobian(lambda v: all_conditions(v, lift0), x0, Ff, _FLOAT_STEP)
+            if B is None:
+                return None
+            mp_cond = (lambda v: all_conditions(v, fam.liftoff))
+            x, _Fx, ok = _broyden(mp_cond, x0, mp_cond(x0), B, tol_finish, _FINISH_STEPS)
+            return x if ok and min(a, b) <= x[0] <= max(a, b) else None
+
         grid = [hi_z - (hi_z - lo_z) * mpmath.mpf(i) / (points - 1) for i in range(points)]
         values: dict = {}
 
@@ -690,13 +733,15 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             if limit is not None and len(out) >= limit:
                 break
             brackets += 1
-            fa, fb = g(a), g(b)  # the full pitch solve at the ends (the same values in 2DoF)
-            if fa is None or fb is None or (fa > 0) == (fb > 0):
-                continue
-            zm = _secant_bisect(g, a, b, fa, fb, tol)
-            if zm is None:
-                continue
-            prm = params_of(zm)
+            prm = root_from_float(a, b) if locate == "float64" else None
+            if prm is None:  # the bracket solved at dps digits from its ends
+                fa, fb = g(a), g(b)  # the full pitch solve at the ends (the same values in 2DoF)
+                if fa is None or fb is None or (fa > 0) == (fb > 0):
+                    continue
+                zm = _secant_bisect(g, a, b, fa, fb, tol)
+                if zm is None:
+                    continue
+                prm = params_of(zm)
             lo = None if prm is None else fam.liftoff(*prm)
             if lo is None:
                 continue

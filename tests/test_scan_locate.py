@@ -46,6 +46,22 @@ def test_float64_located_3dof_candidate_is_the_mpfr_one():
         assert _close(R.R(xf).x, xf, mpmath.mpf(10) ** -12)
 
 
+def test_float64_located_root_is_finished_in_mpfr_to_a_fixed_point_of_R():
+    """The float64-located root is finished by a quasi-Newton step in MPFR on the family's conditions:
+    the candidate is a fixed point of the MPFR return map at dps 30 to ~1e-17 (the MPFR-located one
+    only to ~1e-14), and one Newton step polishes it to the fixed point of the MPFR-located start."""
+    pol = body_constant(BETA)
+    (xf, _), = symmetric_candidates(M3, pol, limit=1, locate="float64")
+    R = ReturnMap(M3, pol, dps=30)
+    with mp.workdps(30):
+        assert _close(R.R(xf).x, xf, mpmath.mpf(10) ** -16)
+    a = find_fixed_point(M3, pol, dps=30, locate="float64")
+    b = find_fixed_point(M3, pol, dps=30, locate="mpfr")
+    assert a.iterations == 1 and a.residual <= mpmath.mpf(10) ** -30 and b.residual <= mpmath.mpf(10) ** -30
+    with mp.workdps(30):
+        assert _close(a.x, b.x, mpmath.mpf(10) ** -29)
+
+
 def test_float64_and_mpfr_scans_agree_where_there_is_no_candidate():
     """The literal beta = 1.0562 (Fig. 5's vertical reading): no symmetric fixed point either way."""
     pol = body_constant(sp.Rational(10562, 10000))
