@@ -22,7 +22,11 @@ Methods (all integrate eq. (13) to the first upward crossing of ``y^2 + z^2 = 1`
   ``direction=event_direction.positive`` on ``y^2 + z^2 - 1``; ``+var`` integrates the first-order
   variational system (``var_ode_sys``).  JIT compilation is done once, outside the timing.
 
-"seconds" is the median over ``--repeats`` runs (at least 200 for the float64 rows); "digits" is the number of correct digits
+"seconds" is the median wall-clock time over ``--repeats`` runs (at least 200 for the float64 rows) and
+"cpu_seconds" the median CPU time of the same runs (``time.process_time``: all threads of this process;
+on a shared machine the wall clock also counts other processes' time slices, so the ratios are taken on
+CPU).  The four MPFR methods of a dps (symfactor, symfactor+jacobian, heyoka, heyoka+var) are measured
+interleaved, one run of each per round, so that a slow phase of the machine hits all of them; "digits" is the number of correct digits
 (``-log10`` of the largest error of ``t`` and the liftoff state, and of the state-transition
 matrix for the ``+jacobian``/``+var`` methods) against a reference computed by symfactor itself at
 dps + 20.  The dps-50 reference is also cross-checked once against ``mpmath.odefun`` at dps 70.
@@ -74,25 +78,42 @@ def flat(t, x, stm=None):
 
 
 def timed(fn, repeats):
-    times, out = [], None
+    """``(median wall seconds, median CPU seconds, last result)`` of ``repeats`` calls of ``fn``."""
+    return interleaved({None: fn}, repeats)[None]
+
+
+def interleaved(fns, repeats):
+    """:func:`timed` for several methods at once, one call of each per round (in dict order).
+
+    Returns ``{name: (median wall seconds, median CPU seconds, last result)}``.
+    """
+    wall = {k: [] for k in fns}
+    cpu = {k: [] for k in fns}
+    out = {}
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), out
+        for k, fn in fns.items():
+            c0, t0 = time.process_time(), time.perf_counter()
+            out[k] = fn()
+            t1, c1 = time.perf_counter(), time.process_time()
+            wall[k].append(t1 - t0)
+            cpu[k].append(c1 - c0)
+    return {k: (statistics.median(wall[k]), statistics.median(cpu[k]), out[k]) for k in fns}
 
 
 # ------------------------------------------------------------------------------ methods
-def run_symfactor(dps, repeats, jacobian):
+def symfactor_case(dps, jacobian):
+    """``(once, result)``: one timed liftoff, and its flat values from what ``once`` returned."""
     x0 = touchdown(dps + 10)
     integrate_stance(MODEL, x0, dps=dps, jacobian=jacobian)  # compile the tape once
+
     def once():
         clear_cache()  # time the integration, not the memo of repeated stances
         return integrate_stance(MODEL, x0, dps=dps, jacobian=jacobian)
 
-    sec, r = timed(once, repeats)
-    stm = [[r.stm[i, j] for j in range(4)] for i in range(4)] if jacobian else None
-    return sec, flat(r.t, r.x, stm)
+    def result(r):
+        stm = [[r.stm[i, j] for j in range(4)] for i in range(4)] if jacobian else None
+        return flat(r.t, r.x, stm)
+    return once, result
 
 
 def _mp_field(dps):
@@ -148,8 +169,8 @@ def run_float64(repeats):
 
     x0 = np.array([float(v) for v in touchdown(30)])
     stance_float64(MODEL, x0)  # compile or load the kernels once
-    sec, (t, x, _DF) = timed(lambda: stance_float64(MODEL, x0), max(repeats, 200))
-    return sec, flat(t, x)
+    sec, cpu, (t, x, _DF) = timed(lambda: stance_float64(MODEL, x0), max(repeats, 200))
+    return sec, cpu, flat(t, x)
 
 
 def run_heyoka_f64(repeats):
@@ -184,7 +205,8 @@ def heyoka_available():
         return False
 
 
-def run_heyoka(dps, repeats, var):
+def heyoka_case(dps, var):
+    """``(once, result)`` of heyoka's MPFR integrator (JIT-compiled here, outside the timing)."""
     import heyoka as hy
     import numpy as np
 
@@ -214,11 +236,13 @@ def run_heyoka(dps, repeats, var):
             raise RuntimeError(f"heyoka: no liftoff event ({oc[0]})")
         return ta.time, [ta.state[i] for i in range(4 + n_extra)]
 
-    sec, (te, st) = timed(once, repeats)
-    with mpmath.mp.workdps(dps + 10):
-        conv = lambda v: mpmath.mpf(str(v))  # noqa: E731 - heyoka.real prints all its digits
-        stm = [[conv(st[4 + i * 4 + j]) for j in range(4)] for i in range(4)] if var else None
-        return sec, flat(conv(te), [conv(v) for v in st[:4]], stm)
+    def result(out):
+        te, st = out
+        with mpmath.mp.workdps(dps + 10):
+            conv = lambda v: mpmath.mpf(str(v))  # noqa: E731 - heyoka.real prints all its digits
+            stm = [[conv(st[4 + i * 4 + j]) for j in range(4)] for i in range(4)] if var else None
+            return flat(conv(te), [conv(v) for v in st[:4]], stm)
+    return once, result
 
 
 # ------------------------------------------------------------------------------ driver
@@ -231,7 +255,7 @@ def reference(dps, jacobian):
 def cross_check_reference():
     """The dps-70 symfactor reference vs mpmath.odefun at dps 70: digits of agreement."""
     ref = reference(50, False)
-    _sec, od = run_odefun(70, 1)
+    _sec, _cpu, od = run_odefun(70, 1)
     return digits(od, ref, 70)
 
 
@@ -251,20 +275,28 @@ def main(argv=None):
         refs = {False: reference(dps, False), True: reference(dps, True)}
         cap = dps + 20
 
-        def add(method, sec, vals, jac=False):
-            runs.append({"dps": dps, "method": method, "seconds": sec, "digits": round(digits(vals, refs[jac], cap), 1)})
+        def add(method, sec, cpu, vals, jac=False):
+            runs.append({"dps": dps, "method": method, "seconds": sec, "cpu_seconds": cpu,
+                         "digits": round(digits(vals, refs[jac], cap), 1)})
 
-        add("symfactor", *run_symfactor(dps, args.repeats, False))
-        add("symfactor+jacobian", *run_symfactor(dps, args.repeats, True), jac=True)
+        cases = {"symfactor": symfactor_case(dps, False), "symfactor+jacobian": symfactor_case(dps, True)}
+        if heyoka_available():
+            cases["heyoka"] = heyoka_case(dps, False)
+            cases["heyoka+var"] = heyoka_case(dps, True)
+        mpfr = interleaved({k: once for k, (once, _result) in cases.items()}, args.repeats)
+        for k in ("symfactor", "symfactor+jacobian"):
+            sec, cpu, out = mpfr[k]
+            add(k, sec, cpu, cases[k][1](out), jac=k.endswith("jacobian"))
         add("mpmath.odefun", *run_odefun(dps, args.slow_repeats))
         if dps == 15:
             add("scipy.DOP853", *run_dop853(args.repeats))
             add("symfactor.float64", *run_float64(args.repeats))
             if heyoka_available():
                 add("heyoka.f64", *run_heyoka_f64(args.repeats))
-        if heyoka_available():
-            add("heyoka", *run_heyoka(dps, args.repeats, False))
-            add("heyoka+var", *run_heyoka(dps, args.repeats, True), jac=True)
+        for k in ("heyoka", "heyoka+var"):
+            if k in mpfr:
+                sec, cpu, out = mpfr[k]
+                add(k, sec, cpu, cases[k][1](out), jac=k.endswith("var"))
     check = None if args.no_cross_check else cross_check_reference()
     if args.json:
         out = {"runs": runs}
@@ -274,19 +306,22 @@ def main(argv=None):
         return 0
     print(f"stance liftoff from (z, zdot) = ({Z0}, {ZD0}), E0 = {E0}, gamma = {GAMMA}; median of {args.repeats} "
           f"(odefun {args.slow_repeats})")
-    print(f"{'dps':>4} {'method':<20} {'seconds':>10} {'digits':>7}  ratios (peer time / symfactor time)")
+    print(f"{'dps':>4} {'method':<20} {'seconds':>10} {'cpu s':>10} {'digits':>7}  ratios of CPU time (peer / symfactor)")
     for dps in args.dps:
         rows = [r for r in runs if r["dps"] == dps]
-        base = {False: next(r for r in rows if r["method"] == "symfactor")["seconds"],
-                True: next(r for r in rows if r["method"] == "symfactor+jacobian")["seconds"]}
+        by = {r["method"]: r["cpu_seconds"] for r in rows}
+        base = {False: by["symfactor"], True: by["symfactor+jacobian"]}
         for r in rows:
             jac = r["method"] in ("symfactor+jacobian", "heyoka+var")
-            ratio = r["seconds"] / base[jac]
+            ratio = r["cpu_seconds"] / base[jac]
             note = "" if r["method"].startswith("symfactor") else f"  {ratio:8.2f}x vs {'symfactor+jacobian' if jac else 'symfactor'}"
-            print(f"{dps:>4} {r['method']:<20} {r['seconds']:>10.3e} {r['digits']:>7.1f}{note}")
-    f64 = {r["method"]: r["seconds"] for r in runs if r["dps"] == 15}
+            print(f"{dps:>4} {r['method']:<20} {r['seconds']:>10.3e} {r['cpu_seconds']:>10.3e} {r['digits']:>7.1f}{note}")
+        if "heyoka" in by:
+            print(f"{dps:>4} MPFR, CPU: symfactor / heyoka = {by['symfactor'] / by['heyoka']:.2f}, "
+                  f"symfactor+jacobian / heyoka+var = {by['symfactor+jacobian'] / by['heyoka+var']:.2f}")
+    f64 = {r["method"]: r["cpu_seconds"] for r in runs if r["dps"] == 15}
     if "symfactor.float64" in f64 and "heyoka.f64" in f64:
-        print(f"float64 liftoff: symfactor.float64 / heyoka.f64 = {f64['symfactor.float64'] / f64['heyoka.f64']:.2f}, "
+        print(f"float64 liftoff (CPU): symfactor.float64 / heyoka.f64 = {f64['symfactor.float64'] / f64['heyoka.f64']:.2f}, "
               f"scipy.DOP853 / symfactor.float64 = {f64['scipy.DOP853'] / f64['symfactor.float64']:.1f}")
     if check is not None:
         print(f"reference (symfactor, dps 70) vs mpmath.odefun at dps 70: {check:.1f} digits agree")

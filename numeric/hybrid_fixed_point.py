@@ -9,7 +9,8 @@
    Newton of :mod:`symfactor.numeric.newton`.
 3. **Quality.**  Residual, eigenvalues (:func:`mpmath.eig`), ``det DP``, stability class from
    :func:`symfactor.numeric.fixed_point.classify`, and ``symmetric`` from the section's
-   symmetry test (the orbit is invariant under a reversor that holds).
+   symmetry test (the orbit is invariant under a reversor that holds); ``None`` (JSON ``null``:
+   not tested) when the section declares no symmetry test.
 
 Results are :class:`HybridFixedPoint` objects whose :meth:`~HybridFixedPoint.to_dict` is the
 contract of ``symfactor fixed-point``.
@@ -58,10 +59,11 @@ class HybridFixedPoint:
         :func:`~symfactor.numeric.fixed_point.classify` of the eigenvalues.
     singular : bool
         ``|det DP| <= 10^-(dps-5)``.
-    symmetric : bool
-        The section's symmetry test vanishes and its reversor holds (False when the model
-        declares none).
+    symmetric : bool or None
+        The section's symmetry test vanishes and its reversor holds; ``None`` (not tested, JSON
+        ``null``) when the section declares no symmetry test -- never ``False`` for "not tested".
     symmetry_defect : mpf or None
+        Max-norm of the symmetry test's expressions; ``None`` when not tested.
     times : tuple of mpf
         Phase durations of the periodic orbit.
     history : tuple of mpf
@@ -83,7 +85,7 @@ class HybridFixedPoint:
     det: object
     stability: str
     singular: bool
-    symmetric: bool
+    symmetric: bool | None
     symmetry_defect: object
     times: tuple
     history: tuple
@@ -109,7 +111,8 @@ class HybridFixedPoint:
             "x": [s(v) for v in self.x], "coordinates": list(self.coordinates), "residual": mpmath.nstr(self.residual, 5),
             "iterations": int(self.iterations),
             "eigenvalues": [[s(mpmath.re(v)), s(mpmath.im(v))] for v in self.eigenvalues],
-            "det": s(self.det), "stability": self.stability, "symmetric": bool(self.symmetric), "dps": d,
+            "det": s(self.det), "stability": self.stability,
+            "symmetric": None if self.symmetric is None else bool(self.symmetric), "dps": d,
             "singular": bool(self.singular), "moduli": [s(abs(v)) for v in self.eigenvalues],
             "times": [s(v) for v in self.times], "model": self.model, "section": self.section,
             "precision": None if self.precision is None else self.precision.to_dict(),
@@ -240,7 +243,7 @@ def symmetry_defect(hmap: HybridMap, x, ev):
     return bool(rev[sec.symmetry_reversor].holds), defect
 
 
-def fixed_point_at(hmap: HybridMap, guess, *, tol=None, max_iter: int = 40) -> FixedPoint:
+def fixed_point_at(hmap: HybridMap, guess, *, tol=None, max_iter: int = 40) -> HybridFixedPoint:
     """Polish ``guess`` to a fixed point of ``hmap`` and classify it."""
     dps = hmap.dps
     x, res, it, hist, r = newton(hmap, guess, tol=tol, max_iter=max_iter)
@@ -251,11 +254,13 @@ def fixed_point_at(hmap: HybridMap, guess, *, tol=None, max_iter: int = 40) -> F
         tol_c = mpmath.mpf(10) ** (-max(dps - 5, 5))
         stability, _ = classify(E, det, tol_c)
         holds, defect = symmetry_defect(hmap, x, r)
-        symmetric = bool(holds and defect <= mpmath.mpf(10) ** (-(dps - 5)))
+        # no symmetry test declared: not tested (None), which is not "not symmetric" (False)
+        symmetric = None if defect is None else bool(holds and defect <= mpmath.mpf(10) ** (-(dps - 5)))
     with mp.workdps(dps):
         return HybridFixedPoint(x=tuple(+v for v in x), residual=+res, iterations=it, jacobian=J * 1,
                                 eigenvalues=tuple(+v for v in E), det=+det, stability=stability,
-                                singular=bool(abs(det) <= tol_c), symmetric=symmetric, symmetry_defect=defect,
+                                singular=bool(abs(det) <= tol_c), symmetric=symmetric,
+                                symmetry_defect=None if defect is None else +defect,
                                 times=r.times, history=hist, dps=dps, coordinates=list(hmap.coordinates),
                                 model=hmap.model.name, section=hmap.section.name, precision=hmap.precision)
 

@@ -23,7 +23,12 @@ At every grid point (``scan_every = 1``; see :func:`sweep` for a sparser scan) t
 in that order along ``branch`` (ties in ``z`` to 1e-9, e.g. a fixed touchdown angle, by decreasing
 last coordinate; a canonical order, independent of the chunking); ``n_fixed_points`` holds
 how many were found (more than ``max_branches`` are reported by ``n_fixed_points > max_branches``, never
-silently dropped from the count).  Continuation between grid points matches fixed points by
+silently dropped from the count).  ``symmetric`` is a tri-state ``int8`` (:data:`SYMMETRIC_FLAGS`):
+1 symmetric, 0 tested and not symmetric, -1 not tested (a HybridModel section that declares no
+symmetry test, or an empty branch slot); ``n_errors`` counts the solver errors at each grid point
+(a model that cannot be built there, a scan or a Newton start that raised rather than converging
+or not), so "no fixed point found" and "the solver failed" are told apart; each chunk's marker
+keeps the first messages.  Continuation between grid points matches fixed points by
 distance (:mod:`symfactor.numeric.bifurcation`).
 
 Arithmetic
@@ -101,6 +106,11 @@ CURVES_KEPT = 64
 #: A warm start (a neighbour's fixed point) closer than this to a fixed point already found at the
 #: grid point is taken to continue that branch and is not iterated again.
 WARM_SKIP = 0.02
+#: The atlas's ``symmetric`` values (int8) and their meanings (also its ``flag_values`` /
+#: ``flag_meanings`` attributes): -1 is "not tested", never "not symmetric".
+SYMMETRIC_FLAGS = {1: "symmetric", 0: "not_symmetric", -1: "not_tested"}
+#: Solver-error messages kept per chunk in its done-marker (``n_errors`` counts them all).
+ERRORS_KEPT = 5
 
 
 # ============================================================================ the grid
@@ -673,7 +683,9 @@ class _Float64Point:
                 self._compiled = False
         return FastReturnMap(model, self.spec.policy_at(values) if self._compiled else self._policy(values))
 
-    def solve(self, values, warm, scan: bool = True) -> list:
+    def solve(self, values, warm, scan: bool = True, errors: list | None = None) -> list:
+        # ``errors`` (see _HybridPoint.solve): the footnote-12 scan raises when there is no
+        # symmetric orbit to scan (an answer, not an error), so nothing is recorded here
         fm = self._map(values)
         roots = []
         if scan:
@@ -823,8 +835,9 @@ class _MpfrPoint:
     def __init__(self, spec: SweepSpec):
         self.spec = spec
 
-    def solve(self, values, warm, scan: bool = True) -> list:
+    def solve(self, values, warm, scan: bool = True, errors: list | None = None) -> list:
         from .fixed_point import SCAN_DPS, find_fixed_point, symmetric_candidates  # noqa: PLC0415
+        from symfactor.symbolic.errors import NoConvergence  # noqa: PLC0415
 
         model, policy = self.spec.model_at(values), self.spec.policy_at(values)
         dps = self.spec.dps
@@ -841,7 +854,10 @@ class _MpfrPoint:
                 continue
             try:
                 fp = find_fixed_point(model, policy, guess=guess, dps=dps)
-            except SymfactorError:
+            except NoConvergence:  # Newton from this start did not converge: no fixed point from it
+                continue
+            except SymfactorError as exc:  # it raised: an error, not "no fixed point"
+                _record(errors, f"newton from {tuple(float(v) for v in guess)}", exc)
                 continue
             x = np.array([float(v) for v in fp.x])
             if any(np.max(np.abs(x - f["x"])) < SAME_POINT for f in found):
@@ -857,12 +873,19 @@ class _HybridPoint:
     """Fixed points of a HybridModel at grid points: the scan and Newton of
     :mod:`symfactor.numeric.hybrid_fixed_point` at ``dps`` (:func:`~symfactor.numeric.hybrid_fixed_point.scan`
     then :func:`~symfactor.numeric.hybrid_fixed_point.fixed_point_at`, as in ``fixed_points``), plus
-    Newton warm-started at the neighbours' fixed points."""
+    Newton warm-started at the neighbours' fixed points.
+
+    A Newton start that does not converge (:class:`NoConvergence`) yields no fixed point; anything
+    else that raises -- the model or map cannot be built at the grid point, the scan fails (e.g.
+    its box is empty there), a Newton start raises -- is a solver error, appended to ``errors``
+    (one line each) and counted in the atlas's ``n_errors``, never reported as "none found"."""
 
     def __init__(self, spec: "HybridSweepSpec"):
         self.spec = spec
 
-    def solve(self, values, warm, scan: bool = True) -> list:
+    def solve(self, values, warm, scan: bool = True, errors: list | None = None) -> list:
+        from symfactor.symbolic.errors import NoConvergence  # noqa: PLC0415
+
         from .hybrid_fixed_point import fixed_point_at  # noqa: PLC0415
         from .hybrid_fixed_point import scan as hybrid_scan  # noqa: PLC0415
         from .hybrid_map import HybridMap  # noqa: PLC0415
@@ -870,14 +893,15 @@ class _HybridPoint:
         spec = self.spec
         try:
             hmap = HybridMap(spec.model_at(values), spec.section, spec.dps)
-        except SymfactorError:
+        except SymfactorError as exc:
+            _record(errors, "map", exc)
             return []
         cands = []
         if scan:
             try:
                 cands = hybrid_scan(hmap, points=spec.scan_points)
-            except SymfactorError:
-                cands = []
+            except SymfactorError as exc:
+                _record(errors, "scan", exc)
         found = []
         for k, guess in enumerate(list(cands) + [tuple(repr(float(v)) for v in w) for w in warm]):
             g = np.array([float(v) for v in guess])
@@ -886,15 +910,25 @@ class _HybridPoint:
                 continue
             try:
                 fp = fixed_point_at(hmap, guess)
-            except SymfactorError:
+            except NoConvergence:  # Newton from this start did not converge: no fixed point from it
+                continue
+            except SymfactorError as exc:
+                _record(errors, f"newton from {tuple(float(v) for v in guess)}", exc)
                 continue
             x = np.array([float(v) for v in fp.x])
             if any(np.max(np.abs(x - f["x"])) < SAME_POINT for f in found):
                 continue
             found.append({"x": x, "eigenvalues": np.array([complex(v) for v in fp.eigenvalues]),
                           "abs_det": float(abs(fp.det)), "stability": fp.stability, "singular": bool(fp.singular),
-                          "symmetric": bool(fp.symmetric), "residual": float(fp.residual), "converged": True})
+                          "symmetric": -1 if fp.symmetric is None else int(fp.symmetric),
+                          "residual": float(fp.residual), "converged": True})
         return found
+
+
+def _record(errors: list | None, where: str, exc: BaseException) -> None:
+    """Append a solver error (as opposed to a search that found nothing) to ``errors``, one line."""
+    if errors is not None:
+        errors.append(f"{where}: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
 
 
 _SOLVERS: dict = {}
@@ -919,10 +953,12 @@ def _empty_block(spec: SweepSpec, shape) -> dict:
         "abs_det": np.full(shape + (B,), np.nan),
         "stability": np.full(shape + (B,), "", dtype=_STR),
         "singular": np.zeros(shape + (B,), dtype=bool),
-        "symmetric": np.zeros(shape + (B,), dtype=bool),
+        "symmetric": np.full(shape + (B,), -1, dtype=np.int8),
         "residual": np.full(shape + (B,), np.nan),
         "converged": np.zeros(shape + (B,), dtype=bool),
         "n_fixed_points": np.zeros(shape, dtype=np.int16),
+        "n_errors": np.zeros(shape, dtype=np.int16),
+        "messages": [],
     }
 
 
@@ -943,12 +979,15 @@ def _solve_block(spec: SweepSpec, slices) -> tuple[dict, int]:
     blk = _empty_block(spec, shape)
     solver = _solver(spec)
     done: dict = {}
+    errors: dict = {}  # grid point -> solver-error messages
     order = list(np.ndindex(*shape))
     every = spec.scan_every
     for n, local in enumerate(order):  # forward: scan (every ``scan_every``-th point) + warm starts
         values = {a.name: a.exact(s.start + i) for a, s, i in zip(spec.axes, slices, local)}
         warm = _neighbours(done, local, -1)
-        done[local] = solver.solve(values, warm, scan=(every == 1 or n % every == 0 or not warm))
+        errors[local] = []
+        done[local] = solver.solve(values, warm, scan=(every == 1 or n % every == 0 or not warm),
+                                   errors=errors[local])
     if every > 1:  # backward: continue branches a later scan found back through the chunk
         for local in reversed(order):
             values = {a.name: a.exact(s.start + i) for a, s, i in zip(spec.axes, slices, local)}
@@ -956,12 +995,15 @@ def _solve_block(spec: SweepSpec, slices) -> tuple[dict, int]:
             new = [w for w in _neighbours(done, local, +1, shape)
                    if not any(np.max(np.abs(w - h)) < WARM_SKIP for h in have)]
             if new:
-                done[local] = done[local] + [f for f in solver.solve(values, new, scan=False)
+                done[local] = done[local] + [f for f in solver.solve(values, new, scan=False, errors=errors[local])
                                              if not any(np.max(np.abs(f["x"] - h)) < SAME_POINT for h in have)]
     total = 0
     for local in order:
         pts = sorted(done[local], key=lambda f: (-round(float(f["x"][0]), 9), -float(f["x"][-1])))
         blk["n_fixed_points"][local] = len(pts)
+        blk["n_errors"][local] = min(len(errors[local]), np.iinfo(np.int16).max)
+        index = [s.start + i for s, i in zip(slices, local)]
+        blk["messages"] += [{"index": index, "error": e} for e in errors[local]][: ERRORS_KEPT - len(blk["messages"])]
         total += len(pts)
         for b, f in enumerate(pts[: spec.max_branches]):
             for key in ("x", "eigenvalues", "abs_det", "stability", "singular", "symmetric", "residual",
@@ -985,6 +1027,7 @@ def _dataset(spec: SweepSpec, blk: dict, slices=None):
         "residual": (gdims + ["branch"], blk["residual"]),
         "converged": (gdims + ["branch"], blk["converged"]),
         "n_fixed_points": (gdims, blk["n_fixed_points"]),
+        "n_errors": (gdims, blk["n_errors"]),
     }
     return xr.Dataset(var)
 
@@ -1031,10 +1074,16 @@ def _init_store(spec: SweepSpec, out: Path) -> None:
         "abs_det": (gdims + ["branch"], lazy((B,), float, np.nan)),
         "stability": (gdims + ["branch"], lazy((B,), _STR, "")),
         "singular": (gdims + ["branch"], lazy((B,), bool, False)),
-        "symmetric": (gdims + ["branch"], lazy((B,), bool, False)),
+        "symmetric": (gdims + ["branch"], lazy((B,), np.int8, -1),
+                      {"flag_values": list(SYMMETRIC_FLAGS), "flag_meanings": " ".join(SYMMETRIC_FLAGS.values()),
+                       "description": "1 symmetric, 0 tested and not symmetric, -1 not tested (the section "
+                                      "declares no symmetry test, or no fixed point in this branch slot)"}),
         "residual": (gdims + ["branch"], lazy((B,), float, np.nan)),
         "converged": (gdims + ["branch"], lazy((B,), bool, False)),
         "n_fixed_points": (gdims, lazy((), np.int16, 0)),
+        "n_errors": (gdims, lazy((), np.int16, 0),
+                     {"description": "solver errors at the grid point (raised, not 'no fixed point found'); "
+                                     "the chunk markers chunks/*.json keep the first messages"}),
     }, coords={**{a.name: a.values for a in spec.axes}, "branch": np.arange(B),
                "coordinate": list(spec.coordinates), "eigen": np.arange(n)}, attrs=_attrs(spec))
     tmp = out / (ATLAS + ".init")
@@ -1065,7 +1114,8 @@ def compute_chunk(spec: SweepSpec, cid) -> dict:
     region = {a.name: s for a, s in zip(spec.axes, slices)}
     ds.to_zarr(out / ATLAS, region=region, zarr_format=2, consolidated=False)
     info = {"chunk": list(cid), "points": int(np.prod([s.stop - s.start for s in slices])),
-            "fixed_points": int(total), "seconds": time.perf_counter() - t0, "pid": os.getpid()}
+            "fixed_points": int(total), "errors": int(blk["n_errors"].sum()), "error_examples": blk["messages"],
+            "seconds": time.perf_counter() - t0, "pid": os.getpid()}
     _write_atomic(mk, json.dumps(info).encode())
     info["skipped"] = False
     return info
@@ -1116,11 +1166,14 @@ def run_sweep(spec: SweepSpec, *, client=None, workers=None, scheduler=None, pro
     _prepare(spec, out)
     todo = [c for c in chunk_ids(spec) if not _marker(out, c).exists()]
     n_all = len(chunk_ids(spec))
-    stats = {"chunks": n_all, "computed": 0, "skipped": n_all - len(todo), "fixed_points": 0, "seconds": 0.0}
+    stats = {"chunks": n_all, "computed": 0, "skipped": n_all - len(todo), "fixed_points": 0, "errors": 0,
+             "seconds": 0.0}
     for c in chunk_ids(spec):
         mk = _marker(out, c)
         if mk.exists():
-            stats["fixed_points"] += json.loads(mk.read_text())["fixed_points"]
+            done = json.loads(mk.read_text())
+            stats["fixed_points"] += done["fixed_points"]
+            stats["errors"] += done.get("errors", 0)
     if not todo:
         return stats
     own = []
@@ -1167,6 +1220,7 @@ def run_sweep(spec: SweepSpec, *, client=None, workers=None, scheduler=None, pro
                 stats["computed" if not info.get("skipped") else "skipped"] += 1
                 if not info.get("skipped"):
                     stats["fixed_points"] += info["fixed_points"]
+                    stats["errors"] += info.get("errors", 0)
                 if bar:
                     bar.advance(info["fixed_points"] if not info.get("skipped") else 0)
                 submit_next()
@@ -1270,8 +1324,8 @@ def sweep(model, policy: Policy | None, grid, *, arith: str | None = None, dps: 
     xarray.Dataset
         Dims ``(*grid, branch, coordinate, eigen)``; variables ``x``, ``eigenvalues``,
         ``abs_det``, ``stability`` (eigenvalue class), ``singular`` (``|det| <= tol``),
-        ``symmetric``, ``residual``,
-        ``converged``, ``n_fixed_points``; attrs ``model``, ``policy``, ``fixed_params``, ``dps``,
+        ``symmetric`` (int8: 1, 0, -1 = not tested; :data:`SYMMETRIC_FLAGS`), ``residual``,
+        ``converged``, ``n_fixed_points``, ``n_errors`` (solver errors per grid point); attrs ``model``, ``policy``, ``fixed_params``, ``dps``,
         ``arith``, ``version``.  Lazy (dask) when ``out`` is given.
 
     Examples
