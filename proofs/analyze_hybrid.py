@@ -99,7 +99,8 @@ def hybrid_markdown(result: dict) -> str:
              "## Reversors (Definition 2), decided for these parameters", ""]
     lines += [f"- {r['name']} ({r['kind']} of phase {r['phase']!r}): **{r['holds']}**" for r in result["reversors"]]
     lines += fixed_points_section(result, 10, lambda f, ev: [
-        f"- x = ({', '.join(f['x'])}); symmetric: {f['symmetric']}; residual {f['residual']} after "
+        f"- x = ({', '.join(f['x'])}); symmetric: {'not tested' if f['symmetric'] is None else f['symmetric']}; "
+        f"residual {f['residual']} after "
         f"{f['iterations']} Newton iterations",
         f"- eigenvalues: {ev} (moduli {', '.join(m[:12] for m in f['moduli'])})",
         f"- det DP = {f['det']}; stability: **{f['stability']}**", "",
@@ -124,7 +125,8 @@ def print_hybrid_summary(result: dict, console=None) -> None:
         tab.add_row(f"reversor {r['name']} ({r['kind']})", str(r["holds"]))
     for n, f in enumerate(result["fixed_points"]):
         ev = ", ".join(f"{float(a):.6g}{float(b):+.6g}i" for a, b in f["eigenvalues"])
-        tab.add_row(f"fixed point {n + 1}", f"({', '.join(v[:12] for v in f['x'])})  symmetric={f['symmetric']}")
+        sym = "not tested" if f["symmetric"] is None else f["symmetric"]
+        tab.add_row(f"fixed point {n + 1}", f"({', '.join(v[:12] for v in f['x'])})  symmetric={sym}")
         tab.add_row("  eigenvalues", ev)
         tab.add_row("  stability", f["stability"])
         for c in f["claims"]:

@@ -100,7 +100,8 @@ def run_fixed_point(args) -> int:
             print(f"  eigenvalue  {re} {'+' if not im.startswith('-') else '-'} {im.lstrip('-')} i   |.| = {mod}")
         print(f"  det DP      {obj['det']}")
         print(f"  stability   {obj['stability']}" + ("  (singular)" if obj["singular"] else ""))
-        print(f"  symmetric   {obj['symmetric']}")
+        sym = "not tested (the section declares no symmetry test)" if obj["symmetric"] is None else obj["symmetric"]
+        print(f"  symmetric   {sym}")
     return 0
 
 

@@ -51,7 +51,8 @@ def _claims(args) -> int:
     if args.json:
         emit_json({"model": model.name, "fixed_point": fp.to_dict(), "claims": rows})
         return 0
-    print(f"{model.name}: fixed point {fp.to_dict()['x']} ({fp.stability}, symmetric {fp.symmetric})")
+    sym = "symmetry not tested" if fp.symmetric is None else f"symmetric {fp.symmetric}"
+    print(f"{model.name}: fixed point {fp.to_dict()['x']} ({fp.stability}, {sym})")
     for r in rows:
         print(f"  {r['verdict']:<10} {r['ref']:<24} {r['statement']}  [{r['computed']}]")
     return 0

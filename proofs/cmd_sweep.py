@@ -198,6 +198,9 @@ def run_sweep_command(args) -> int:
     figs = [] if args.no_plot else plot_atlas(out, force=args.force)
     print(f"atlas      {out / 'atlas.zarr'}  ({stats['chunks']} chunks: {stats['computed']} computed, "
           f"{stats['skipped']} already done; {stats['fixed_points']} fixed points; {stats['seconds']:.1f} s)")
+    if stats.get("errors"):
+        print(f"  {stats['errors']} solver errors (raised, not counted as 'no fixed point'; n_errors per grid point "
+              f"in the atlas, first messages in {out / 'chunks'}/*.json)")
     counts = ", ".join(f"{k} {v}" for k, v in obj["summary"]["counts"].items())
     print(f"bifurcations {path}  ({counts}; {obj['summary']['refined']} refined to {obj['dps']} digits)")
     s = obj["summary"]

@@ -66,7 +66,8 @@ def test_atlas_points_agree_with_single_mpfr_fixed_point_runs(tmp_path, client):
     assert set(ds.dims) >= {"k", "branch", "coordinate", "eigen"}
     assert ds.attrs["arith"] == "float64" and ds.attrs["policy"] == "(49) RHex-like"
     assert json.loads(ds.attrs["fixed_params"]) == {"E0": "21/10", "gamma": "13", "omega": "14", "alpha_A": "pi"}
-    assert ds["eigenvalues"].dtype == np.complex128 and ds["symmetric"].dtype == bool
+    assert ds["eigenvalues"].dtype == np.complex128 and ds["symmetric"].dtype == np.int8  # 1, 0, -1 = not tested
+    assert int(ds["n_errors"].sum()) == 0
     for i, k in enumerate([sp.Rational(3, 4)]):
         pol = rhex(14, k, sp.pi)
         conv = ds["converged"].values[i]
@@ -88,7 +89,7 @@ def test_atlas_points_agree_with_single_mpfr_fixed_point_runs(tmp_path, client):
             assert abs(abs(float(fp.det)) - float(ds["abs_det"].values[i][conv][j])) < 1e-8
             assert str(ds["stability"].values[i][conv][j]) == fp.stability
             assert bool(ds["singular"].values[i][conv][j]) == fp.singular
-            assert bool(ds["symmetric"].values[i][conv][j]) == fp.symmetric
+            assert int(ds["symmetric"].values[i][conv][j]) == int(fp.symmetric)  # the SLIP always tests it
             assert float(ds["residual"].values[i][conv][j]) < 1e-10
 
 
@@ -206,7 +207,7 @@ def test_scan_finds_the_fixed_points_at_the_square_root_end_of_the_curve(tmp_pat
                client=client).load()
     conv = ds["converged"].values[0, 0]
     X = ds["x"].values[0, 0][conv]
-    assert ds["symmetric"].values[0, 0][conv].all()
+    assert (ds["symmetric"].values[0, 0][conv] == 1).all()
     model = slip2d()  # E0 = 21/10, gamma = 13
     fm = FastReturnMap(model, rhex(omega, k, sp.pi))
     kf, wf = float(k), float(omega)

@@ -55,8 +55,9 @@ def test_atlas_points_match_independent_fixed_point_scans(atlas):
             ev = np.sort_complex(np.array([complex(v) for v in fp.eigenvalues]))
             np.testing.assert_allclose(np.sort_complex(ds["eigenvalues"].values[i, b]), ev, atol=1e-12)
             assert str(ds["stability"].values[i, b]) == fp.stability
-            assert bool(ds["symmetric"].values[i, b]) == fp.symmetric
+            assert fp.symmetric is not None and int(ds["symmetric"].values[i, b]) == int(fp.symmetric)
             assert bool(ds["converged"].values[i, b]) and float(ds["residual"].values[i, b]) < 1e-14
+        assert int(ds["n_errors"].values[i]) == 0  # every Newton start converged or did not: no solver error
     # the stable gait for d < 0 loses stability for d > 0 (Schmitt & Holmes: the COP ahead destabilises)
     assert [str(s) for s in ds["stability"].values[:, 0]] == ["asymptotically stable"] * 2 + ["unstable"] * 2
 
@@ -116,6 +117,79 @@ def test_tutorial_toml_atlas_neutral_family_has_no_spurious_crossings(tmp_path):
     for i, g in enumerate((20, 40, 60)):
         (fp,) = fixed_points(load_model_file(path).with_params(gamma3=g), dps=DPS)
         np.testing.assert_allclose(ds["x"].values[i, 0], [float(v) for v in fp.x], atol=1e-12)
-        assert str(ds["stability"].values[i, 0]) == fp.stability == "neutral" and bool(ds["symmetric"].values[i, 0])
+        assert str(ds["stability"].values[i, 0]) == fp.stability == "neutral" and fp.symmetric is True
+        assert int(ds["symmetric"].values[i, 0]) == 1
     spec = HybridSweepSpec.build(load_model_file(path), grid, source=path, dps=DPS, out=str((tmp_path / "a").resolve()))
     assert bifurcations(spec)["bifurcations"] == []
+
+
+# ---------------------------------------------------------------------------- not tested / solver errors
+def _tutorial_toml(tmp_path, name, *, symmetry=True, box_hi="0.98", extra=""):
+    """docs/define-a-model.md's my_slip.toml, optionally without its symmetry test or with the scan
+    box's upper end of zt replaced (e.g. by a parameter declared in ``extra``)."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "define-a-model.md").read_text()
+    text = re.search(r"```toml file=my_slip.toml\n(.*?)```", text, re.S).group(1)
+    assert 'box = [["0.8", "0.98"]' in text and "symmetry = " in text
+    text = text.replace('box = [["0.8", "0.98"]', f'box = [["0.8", "{box_hi}"]')
+    if not symmetry:
+        text = "\n".join(line for line in text.splitlines() if not line.startswith("symmetry"))
+    if extra:  # declared before the first parameter table (top-level keys must stay first)
+        text = text.replace("[parameters.gamma]", extra + "[parameters.gamma]", 1)
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+def test_no_symmetry_test_is_not_tested_not_false(tmp_path, capsys):
+    """A section without a symmetry test: ``symmetric`` is None (JSON null) -- not False -- in the
+    fixed point, the fixed-point JSON and the atlas (-1); the same model WITH the test decides the same
+    point symmetric, so False would have been a wrong answer, not a neutral one."""
+    from symfactor.symbolic.models.model_file import load_model_file
+
+    bare = _tutorial_toml(tmp_path, "bare.toml", symmetry=False)
+    full = _tutorial_toml(tmp_path, "full.toml")
+    (fp,) = fixed_points(load_model_file(bare), dps=DPS)
+    (ref,) = fixed_points(load_model_file(full), dps=DPS, guess=[mpmath.nstr(v, DPS) for v in fp.x])
+    assert fp.symmetric is None and fp.symmetry_defect is None and fp.to_dict()["symmetric"] is None
+    assert ref.symmetric is True and float(ref.symmetry_defect) < 1e-10
+    guess = ",".join(mpmath.nstr(v, DPS) for v in fp.x)
+    assert main(["fixed-point", "--model", bare, "--dps", str(DPS), "--guess", guess, "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["symmetric"] is None
+    ds = sweep(load_model_file(bare), None, ["gamma3=40:40:1"], source=bare, dps=DPS, out=tmp_path / "a", workers=1,
+               processes=False).load()
+    assert ds["symmetric"].dtype == np.int8 and int(ds["n_fixed_points"].values[0]) == 1
+    assert int(ds["symmetric"].values[0, 0]) == -1 and ds["symmetric"].attrs["flag_meanings"].split()[-1] == "not_tested"
+    np.testing.assert_allclose(ds["x"].values[0, 0], [float(v) for v in ref.x], atol=1e-12)
+
+
+def test_solver_error_is_counted_not_dropped_into_none_found(tmp_path):
+    """At zhi = 7/10 the section's scan box [0.8, zhi] is empty, so the scan raises (as ``fixed_points``
+    does there, checked directly): the atlas counts one solver error at that grid point and keeps its
+    message, instead of reporting "0 fixed points found"; at zhi = 49/50 there is no error and the
+    fixed point of an independent ``fixed_points`` run."""
+    from symfactor.numeric.sweep import HybridSweepSpec, run_sweep
+    from symfactor.symbolic.models.model_file import load_model_file
+
+    extra = '[parameters.zhi]\ndefault = "49/50"\ndoc = "upper end of the scan box in zt"\n'
+    path = _tutorial_toml(tmp_path, "zhi.toml", box_hi="zhi", extra=extra)
+    model = load_model_file(path)
+    with pytest.raises(InvalidParameter, match="box"):
+        fixed_points(model.with_params(zhi=sp.Rational(7, 10)), dps=DPS)
+    (ref,) = fixed_points(model, dps=DPS)
+    out = tmp_path / "a"
+    spec = HybridSweepSpec.build(model, ["zhi=7/10:49/50:2"], source=path, dps=DPS, out=str(out.resolve()))
+    stats = run_sweep(spec, workers=1, processes=False)
+    assert stats["errors"] == 1 and stats["fixed_points"] == 1
+    from symfactor.numeric.sweep import open_atlas
+
+    ds = open_atlas(out).load()
+    assert [int(v) for v in ds["n_errors"].values] == [1, 0]
+    assert [int(v) for v in ds["n_fixed_points"].values] == [0, 1]
+    np.testing.assert_allclose(ds["x"].values[1, 0], [float(v) for v in ref.x], atol=1e-12)
+    (marker,) = (out / "chunks").glob("*.json")
+    info = json.loads(marker.read_text())
+    assert info["errors"] == 1 and info["error_examples"][0]["index"] == [0]
+    assert info["error_examples"][0]["error"].startswith("scan: InvalidParameter") and "box" in info["error_examples"][0]["error"]
