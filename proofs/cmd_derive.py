@@ -23,7 +23,14 @@ sets a model parameter (if it is one) or a policy parameter.  A model without su
 ``route`` (``"generic"``), ``touchdown_map`` and ``pde``; for ``det``,
 ``det_at_symmetric_fixed_point`` is an object ``{branch of the guard: det}`` at the start states
 with ``F(x0) = G x0`` (``null`` without a flight reversor; ``symmetric_touchdown`` gives the
-touchdown time there and the remaining conditions on ``x0``, or why there is none).
+touchdown time there and the remaining conditions, or why there is none).
+
+One naming rule for both routes: ``det`` is a function of the flight's start state ``t, z0, zd0,
+...`` (the names a policy uses); everything at the symmetric point (``det_at_symmetric_fixed_point``,
+its branch keys, ``symmetric_touchdown``) is written in the touchdown state ``G x0`` named by the
+model's declared state (``z, zd, ...``: the fixed point's own coordinates, the form of eq. (50)),
+so the SLIP route's string and the generic route's toe-ahead branch are the same expression;
+``symmetric_touchdown.coordinates`` lists the names.
 
 Policy expressions are parsed by the whitelist parser; a malformed or unsafe expression is a
 :class:`~symfactor.symbolic.errors.InvalidExpression` (exit status 2, one line), and so is a policy

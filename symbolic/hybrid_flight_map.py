@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 import mpmath
 import sympy as sp
 
-from .errors import InvalidPolicy, NotApplicable
+from .errors import InvalidParameter, InvalidPolicy, NotApplicable
 from .expressions import safe_sympify
 from .models.hybrid import FLOW_TIME, Guard, HybridModel, Phase
 
@@ -311,30 +311,61 @@ def touchdown_map(fp: FlightPhase) -> sp.Matrix:
 class SymmetricTouchdown:
     """:math:`\\det DF` at a start state whose touchdown is its own reversal, ``F(x0) = G x0``.
 
+    Every expression is written in :attr:`coordinates`: by default the touchdown state
+    ``x = G x0`` in the phase's declared state names (``z, zd, ...``; the SLIP route's
+    :func:`~symfactor.symbolic.flight_map.det_at_symmetric_fixed_point` writes the same value in
+    the same names), or (``coordinates="liftoff"``) the start state ``x0`` (``z0, zd0, ...``).
+
     Attributes
     ----------
     time : sympy.Expr
         The touchdown time there, solved from ``x(T; x0) = G x0`` (the non-zero solution satisfying
-        the most components identically; for the SLIP ``T = 2 zd0``).
+        the most components identically; for the SLIP ``T = 2 zd0``, i.e. ``-2 zd`` in the touchdown
+        state).
     constraints : tuple of sympy.Expr
         Components of ``x(T; x0) - G x0`` that do not vanish identically at ``time``: conditions
         on ``x0`` (for the SLIP the decoupled horizontal position, ``2 y0 + 2 yd0 zd0``).
     values : tuple of (str, sympy.Expr)
         ``(branch, det)`` for each branch ``phi = B(G x0) (+ 2 pi n)`` of the guard at the
         touchdown state ``G x0`` (the branch is where the policy's angle lies; for the SLIP the
-        toe-ahead branch ``2 pi n - acos(z0)`` is the paper's (20)).
+        toe-ahead branch ``2 pi n - acos(z)`` is the paper's (20)).
+    coordinates : tuple of sympy.Symbol
+        The symbols the expressions are written in.
+    state : str
+        ``"touchdown"`` (``coordinates`` are the phase's state names, at ``x = G x0``) or
+        ``"liftoff"`` (the start symbols ``x0``).
     """
 
     time: sp.Expr
     constraints: tuple
     values: tuple
+    coordinates: tuple = ()
+    state: str = "touchdown"
 
     def to_dict(self) -> dict:
         return {"t_TD": sp.sstr(self.time), "constraints": [sp.sstr(c) for c in self.constraints],
-                "det": {b: sp.sstr(v) for b, v in self.values}}
+                "det": {b: sp.sstr(v) for b, v in self.values}, "state": self.state,
+                "coordinates": [c.name for c in self.coordinates]}
 
 
-def det_at_symmetric_touchdown(fp: FlightPhase, expr) -> SymmetricTouchdown:
+def _start_from_touchdown(fp: FlightPhase) -> dict:
+    """``x0`` in terms of the touchdown state ``x = G x0`` (the phase's state symbols):
+    ``{start symbol: expression in the state}``, from ``G^{-1}`` (``G`` itself when it is an
+    involution, as every reversal of a mechanical system here is)."""
+    X = sp.Matrix(fp.phase.state)
+    GX = fp.apply_reversor(X)  # G applied to the state symbols
+    back = fp.apply_reversor(GX)
+    if all(sp.simplify(a - b) == 0 for a, b in zip(back, X)):  # G o G = id: x0 = G x
+        return dict(zip(fp.start, list(GX)))
+    sol = sp.solve(list(fp.reversor - X), list(fp.start), dict=True)
+    if len(sol) != 1 or set(sol[0]) != set(fp.start):
+        raise NotApplicable(fp.model, f"its reversor {fp.reversor_name!r} cannot be inverted uniquely, so the "
+                                      "symmetric touchdown cannot be written in the touchdown state; use the liftoff "
+                                      "coordinates")
+    return sol[0]
+
+
+def det_at_symmetric_touchdown(fp: FlightPhase, expr, *, coordinates: str = "touchdown") -> SymmetricTouchdown:
     """:math:`\\det DF(x_0)` where ``F(x0) = G x0`` (a symmetric fixed point's liftoff state).
 
     As :func:`symfactor.symbolic.flight_map.det_at_symmetric_fixed_point` does for the SLIP: the
@@ -342,12 +373,24 @@ def det_at_symmetric_touchdown(fp: FlightPhase, expr) -> SymmetricTouchdown:
     the touchdown state ``G x0``) are substituted into the general ``num/den`` before the
     policy's partials are inserted.
 
+    Parameters
+    ----------
+    fp, expr
+    coordinates : {"touchdown", "liftoff"}
+        ``"touchdown"`` (default): every result in the touchdown state ``x = G x0``, named by the
+        phase's declared state (``z, zd, ...``: for the SLIP view the fixed point's own coordinates,
+        as the SLIP route writes eq. (50)); ``"liftoff"``: in the start state ``z0, zd0, ...``.
+
     Raises
     ------
     NotApplicable
         Without a verified reversor of the flight phase, or when ``x(T; x0) = G x0`` has no
         non-zero solution ``T``.
+    InvalidParameter
+        ``coordinates`` not one of the two.
     """
+    if coordinates not in ("touchdown", "liftoff"):
+        raise InvalidParameter("coordinates", coordinates, "'touchdown' or 'liftoff'")
     if fp.reversor is None:
         raise NotApplicable(fp.model, f"has no time-reversal symmetry of its phase {fp.phase.name!r} that holds for "
                                       "these parameters, so there is no symmetric touchdown F(x0) = G x0")
@@ -371,14 +414,20 @@ def det_at_symmetric_touchdown(fp: FlightPhase, expr) -> SymmetricTouchdown:
     g_td = fp.threshold.subs(t, 0).subs(dict(zip(X0, list(GX))), simultaneous=True)
     periodic = sp.simplify(g_td.subs(psi, psi + 2 * sp.pi) - g_td) == 0
     reps = {sp.Derivative(hd.phi, w): sp.diff(expr, w) for w in (t,) + fp.start}
+    if coordinates == "touchdown":
+        back = _start_from_touchdown(fp)
+        to = lambda e: sp.sympify(e).subs(back, simultaneous=True)  # noqa: E731
+        names = tuple(fp.phase.state)
+    else:
+        to, names = (lambda e: e), tuple(fp.start)  # noqa: E731
     values = []
     for b in sp.solve(g_td, psi):
         angle = b + (2 * sp.pi * BRANCH if periodic else 0)
         num = sp.sympify(hd.num).subs(reps).subs(hd.phi, angle).subs(t, T)
         den = sp.sympify(hd.den).subs(reps).subs(hd.phi, angle).subs(t, T)
-        text = sp.sstr(b) + (" + 2*pi*n" if periodic else "")
-        values.append((text, sp.factor(sp.together(sp.simplify(num / den)))))
-    return SymmetricTouchdown(T, constraints, tuple(values))
+        text = sp.sstr(to(b)) + (" + 2*pi*n" if periodic else "")
+        values.append((text, sp.factor(sp.together(to(sp.simplify(num / den))))))
+    return SymmetricTouchdown(to(T), tuple(sp.expand(to(c)) for c in constraints), tuple(values), names, coordinates)
 
 
 # ----------------------------------------------------------------------------- numeric touchdown

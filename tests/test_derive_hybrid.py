@@ -16,7 +16,7 @@ import pytest
 import sympy as sp
 
 from symfactor.proofs import cli
-from symfactor.symbolic.errors import InvalidModel, NotApplicable
+from symfactor.symbolic.errors import InvalidModel, InvalidParameter, NotApplicable
 from symfactor.symbolic.hybrid_flight_map import (check_involution, classify_singular, det_touchdown_map,
                                                   det_at_symmetric_touchdown, flight_phase, general_determinant)
 from symfactor.symbolic.models import builtin_model, slip2d, slip3d, t, theta0, z0, zd0
@@ -72,7 +72,7 @@ def test_det_at_symmetric_touchdown_equals_the_slip_route(name, policy):
     from symfactor.symbolic.hybrid_flight_map import det_at_symmetric_touchdown
 
     slip = slip2d() if name == "slip2d" else slip3d()
-    sym = det_at_symmetric_touchdown(flight_phase(builtin_model(name)), policy.bound(slip))
+    sym = det_at_symmetric_touchdown(flight_phase(builtin_model(name)), policy.bound(slip), coordinates="liftoff")
     assert sp.simplify(sym.time - 2 * zd0) == 0
     values = dict(sym.values)
     (ahead,) = [v for b, v in values.items() if b.startswith("-acos")]
@@ -80,6 +80,29 @@ def test_det_at_symmetric_touchdown_equals_the_slip_route(name, policy):
     assert sp.simplify(ahead - ref) == 0
     (behind,) = [v for b, v in values.items() if not b.startswith("-acos")]
     assert sp.simplify(behind - ref) != 0  # the other branch is a different number: the branch matters
+
+
+@pytest.mark.parametrize("name, policy", [("slip2d", rhex(14, sp.Rational(1, 6), sp.pi)), ("slip3d", rhex(14, 2, sp.pi))])
+def test_det_at_symmetric_touchdown_default_is_the_slip_route_in_its_names(name, policy):
+    """Default coordinates: the touchdown state G x0 in the model's state names, which is where the SLIP
+    route's det_at_symmetric_fixed_point (default "touchdown": z, zd[, theta, thetad]) lives; the two
+    independent derivations agree symbol for symbol (matched by name), and t_TD = 2 zd0 reads -2 zd."""
+    from symfactor.symbolic.flight_map import det_at_symmetric_fixed_point
+
+    slip = slip2d() if name == "slip2d" else slip3d()
+    fp = flight_phase(builtin_model(name))
+    sym = det_at_symmetric_touchdown(fp, policy.bound(slip))
+    assert sym.state == "touchdown" and sym.coordinates == tuple(fp.phase.state)
+    ref = det_at_symmetric_fixed_point(slip, policy)
+    by_name = {s.name: s for s in ref.free_symbols}
+    rename = {s: by_name.get(s.name, s) for s in fp.phase.state}
+    zd_ = {s.name: s for s in fp.phase.state}["zd"]
+    assert sp.simplify(sym.time + 2 * zd_) == 0
+    (ahead,) = [v for b, v in sym.values if b.startswith("-acos(z)")]
+    assert not ahead.free_symbols & set(fp.start)
+    assert sp.simplify(ahead.subs(rename, simultaneous=True) - ref) == 0
+    with pytest.raises(InvalidParameter, match="coordinates"):
+        det_at_symmetric_touchdown(fp, policy.bound(slip), coordinates="apex")
 
 
 @pytest.mark.parametrize("name, dof", [("slip2d", 2), ("slip3d", 3)])
@@ -143,7 +166,9 @@ def test_toml_cubic_variant_cli_det_is_the_slip_flight_det(capsys):
                                    "--json"])
     assert code == 0, err
     obj = json.loads(out)
-    assert obj["route"] == "generic" and obj["symmetric_touchdown"]["t_TD"] == "2*zd0"
+    # the symmetric point in the touchdown state (y, z, yd, zd) = G x0, as the SLIP route writes it
+    assert obj["route"] == "generic" and obj["symmetric_touchdown"]["t_TD"] == "-2*zd"
+    assert obj["symmetric_touchdown"]["coordinates"] == ["y", "z", "yd", "zd"]
     assert len(obj["det_at_symmetric_fixed_point"]) == 2  # one value per branch of z = cos(phi)
     from symfactor.symbolic.expressions import parse_expression
 
@@ -151,6 +176,15 @@ def test_toml_cubic_variant_cli_det_is_the_slip_flight_det(capsys):
     got = parse_expression(obj["det"], names)
     # the flight-map determinant does not see the leg spring: the SLIP's for the same policy
     assert sp.simplify(got - det_flight_map(slip2d(), rhex(14, sp.Rational(1, 2), sp.pi))) == 0
+    # one naming rule: the SLIP route's det_at_symmetric_fixed_point (z, zd) is the generic route's
+    # toe-ahead branch, read with the same names (they were (z, zd) vs (z0, zd0) before)
+    code, out, err = _run(capsys, ["derive", "det", "--policy", POL49, "--param", "k=1/2", "--json"])
+    assert code == 0, err
+    zz, zzd = sp.symbols("z zd", real=True)
+    slip_at = parse_expression(json.loads(out)["det_at_symmetric_fixed_point"], {"z": zz, "zd": zzd})
+    (ahead,) = [v for b, v in obj["det_at_symmetric_fixed_point"].items() if b.startswith("-acos(z)")]
+    assert sp.simplify(parse_expression(ahead, {"z": zz, "zd": zzd}) - slip_at) == 0
+    assert slip_at.free_symbols == {zz, zzd}
 
 
 def test_involution_generic_agrees_with_the_slip_route():
