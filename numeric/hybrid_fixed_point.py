@@ -229,9 +229,9 @@ def symmetry_defect(hmap: HybridMap, x, ev):
     if sec.symmetry is None:
         return None, None
     model = hmap.model
-    rev = {r.name: r for r in model.verified_reversors()}
-    if sec.symmetry_reversor not in rev:
-        raise InvalidParameter("symmetry_reversor", sec.symmetry_reversor, f"one of {sorted(rev)}")
+    names = sorted(r.name for r in model.reversors)
+    if sec.symmetry_reversor not in names:
+        raise InvalidParameter("symmetry_reversor", sec.symmetry_reversor, f"one of {names}")
     ph = model.phase(model.cycle[0].phase)
     inputs = list(sec.coordinates) + list(ph.state)
     exprs = [model.bind(e) for e in sec.symmetry]
@@ -240,7 +240,7 @@ def symmetry_defect(hmap: HybridMap, x, ev):
         vals = tape([to_mpfr(v) for v in list(x) + list(ev.states[0])])
     with mp.workdps(hmap.dps):
         defect = max(abs(to_mpf(v)) for v in vals)
-    return bool(rev[sec.symmetry_reversor].holds), defect
+    return bool(model.verified_reversor(sec.symmetry_reversor).holds), defect
 
 
 def fixed_point_at(hmap: HybridMap, guess, *, tol=None, max_iter: int = 40) -> HybridFixedPoint:

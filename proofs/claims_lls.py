@@ -52,7 +52,11 @@ def gait_reversal_offsets(signs) -> tuple[list, bool, bool]:
 
     Candidates: the real roots in ``d`` of the first non-vanishing residual component of (7) at a
     rational state point (other parameters at their defaults); each candidate is then decided
-    exactly.  Returns ``(offsets, holds_at_candidates, holds_generic)``.
+    exactly.  The point has ``theta = 0``, so the component is algebraic in ``d`` with rational
+    coefficients (no ``sin``/``cos`` surds for ``solve`` to eliminate); any point where it does not
+    vanish for every ``d`` is sound, as a symmetry for some ``d`` makes every component vanish at
+    every point (``theta = pi/6`` is the fallback).  Returns
+    ``(offsets, holds_at_candidates, holds_generic)``.
     """
     model = lls()
     ph = model.phases[0]
@@ -64,9 +68,13 @@ def gait_reversal_offsets(signs) -> tuple[list, bool, bool]:
     comps = [sp.expand(e) for e in res if sp.expand(e) != 0]
     if not comps:
         return [], True, True
-    pt = {X[0]: sp.Rational(1, 300), X[1]: sp.Rational(-1, 120), X[2]: sp.pi / 6,
-          X[3]: sp.Rational(1, 7), X[4]: sp.Rational(1, 5), X[5]: sp.Rational(2, 3)}
-    cands = sorted({r for r in sp.solve(comps[0].subs(pt), d) if r.is_real})
+    for th in (sp.Integer(0), sp.pi / 6):  # the second point only if the first gives no condition on d
+        pt = {X[0]: sp.Rational(1, 300), X[1]: sp.Rational(-1, 120), X[2]: th,
+              X[3]: sp.Rational(1, 7), X[4]: sp.Rational(1, 5), X[5]: sp.Rational(2, 3)}
+        at_pt = comps[0].subs(pt)
+        if sp.expand(at_pt) != 0:
+            break
+    cands = sorted({r for r in sp.solve(at_pt, d) if r.is_real})
     ok = all(check_symmetry(ph, list(G), "reversal", dict(model.with_params(d=r).subs)) for r in cands)
     return cands, ok, False
 
@@ -233,7 +241,7 @@ def _d0(ctx):
        "the stable gait is asymptotically stable for d < 0 (hip behind the COM) and unstable for d > 0; at d = 0 an "
        "eigenvalue crosses -1 (flip)", "numeric", expect=Verdict.CONFIRMED)
 def _stability(ctx):
-    lo = _fp(ctx, "-1/1000000", _STABLE_GUESS_D0, 20)
+    lo = _fp(ctx, "-1/1000000", _fp(ctx, "0", _STABLE_GUESS_D0).x, 20)  # from the computed d = 0 gait
     hi = _fp(ctx, "1/1000000", lo.x, 20)
     crit_lo = min(lo.eigenvalues, key=lambda e: abs(e + 1))
     crit_hi = min(hi.eigenvalues, key=lambda e: abs(e + 1))

@@ -111,12 +111,42 @@ def _rational_point(rng, state, ranges):
     return {s: sp.Rational(rng.randint(int(lo * 1000), int(hi * 1000)), 1000) for s, (lo, hi) in zip(state, ranges)}
 
 
+def _compiled(M, state):
+    """``point -> list of complex`` (or None): ``M`` compiled once by ``lambdify`` to mpmath,
+    evaluated at 45 digits (rounding far below the tolerance of :func:`_numeric_zero`); None when
+    it cannot be compiled."""
+    exprs = list(M)
+    if not set().union(*(sp.sympify(e).free_symbols for e in exprs)) <= set(state):
+        return None
+    try:
+        fn = sp.lambdify(list(state), exprs, modules="mpmath")
+    except Exception:  # an object lambdify cannot print
+        return None
+
+    def value(pt):
+        try:
+            with mpmath.workdps(45):
+                return [complex(mpmath.mpc(v)) for v in fn(*[mpmath.mpf(pt[s].p) / pt[s].q for s in state])]
+        except Exception:  # a pole or branch the compiled form does not handle: SymPy decides
+            return None
+
+    return value
+
+
 def _numeric_zero(M: sp.Matrix, state, ranges, *, points=6, seed=2004, tol=1e-25):
-    """``(True, None)`` if ``M`` vanishes at random rational points, else ``(False, point)``."""
+    """``(True, None)`` if ``M`` vanishes at random rational points, else ``(False, point)``.
+
+    Each point is evaluated by the compiled form first; a point it does not show to vanish is
+    decided (and reported) by SymPy's exact substitution and 30-digit ``N``."""
     M = instantiate_functions(M)
+    fast = _compiled(M, tuple(state))
     rng = random.Random(seed)
     for _ in range(points):
         pt = _rational_point(rng, state, ranges)
+        if fast is not None:
+            quick = fast(pt)
+            if quick is not None and all(abs(v) <= tol for v in quick):
+                continue
         vals = [sp.N(e.subs(pt), 30) for e in M]
         if any((not v.is_number) or abs(complex(v)) > tol for v in vals):
             return False, (pt, vals)

@@ -440,7 +440,25 @@ def check_symmetry(phase: Phase, G: Sequence[sp.Expr], kind: str, subs: Mapping)
     non-zero value at a random rational point (30 digits) refutes it; otherwise the full
     decision of :func:`symfactor.symbolic.symmetry.check_time_reversal` (reversals) or
     :func:`symfactor.symbolic.derivation.identity_holds` (simplify and rational points).
+    Decided once per field, map, kind and parameter values (cached for the process).
     """
+    key = (tuple(phase.state), tuple(phase.field), tuple(sp.sympify(e) for e in G), kind,
+           tuple(sorted(((sp.sympify(k), sp.sympify(v)) for k, v in subs.items()), key=lambda kv: str(kv[0]))))
+    hit = _SYMMETRY.get(key)
+    if hit is None:
+        hit = _check_symmetry(phase, G, kind, subs)
+        if len(_SYMMETRY) > 256:
+            _SYMMETRY.clear()
+        _SYMMETRY[key] = hit
+    return hit
+
+
+#: decided symmetries by (state, field, map, kind, parameter values): the symmetry solver, the
+#: reversor verification and the claims ask for the same map of the same field more than once
+_SYMMETRY: dict = {}
+
+
+def _check_symmetry(phase: Phase, G: Sequence[sp.Expr], kind: str, subs: Mapping) -> bool:
     from ..derivation import identity_holds
     from ..symmetry import check_time_reversal
 
@@ -571,17 +589,27 @@ class HybridModel(_ByValue):
             _VERIFIED[key] = hit
         return hit
 
+    def verified_reversor(self, name: str) -> Reversor:
+        """The reversor ``name`` with ``holds`` decided for the bound parameter values (only it:
+        a section's symmetry test needs one of them)."""
+        for r in self.reversors:
+            if r.name == name:
+                return replace(r, holds=check_symmetry(self.phase(r.phase), r.map, r.kind, self.subs))
+        raise InvalidParameter("reversor", name, f"one of {sorted(r.name for r in self.reversors)}")
+
     def diagonal_reversors(self, phase: str | None = None, kind: str = "reversal") -> list[tuple[int, ...]]:
         """The symmetry solver: every sign vector ``s`` with ``diag(s)`` a ``kind`` symmetry of the
         phase field for the bound parameters (all ``2^n`` decided by :func:`check_symmetry`).
 
-        Refutation first, shared by all candidates: the field is evaluated (30 digits, exact
-        rational input) at one random rational point ``p`` and at its ``2^n`` sign images
+        Refutation first, shared by all candidates: the field is evaluated (compiled, 45 digits;
+        else SymPy's evalf at 30) at one random rational point ``p`` and at its ``2^n`` sign images
         ``s p``; a candidate whose residual ``s_i f_i(p) + f_i(s p)`` (reversal; ``-`` for
         equivariance) is non-zero there is not a symmetry.  ``diag(s)`` is always an involution.
         Only the survivors go to :func:`check_symmetry` for the full decision."""
         import itertools
         import random
+
+        import mpmath
 
         ph = self.phase(phase) if phase is not None else self.first_phase
         X = list(ph.state)
@@ -591,11 +619,28 @@ class HybridModel(_ByValue):
         rng = random.Random(2004)
         p = [sp.Rational(rng.randint(-400, 400), 1000) for _ in X]
         values: dict[tuple, list] = {}
+        # the field compiled once (mpmath, 45 digits: rounding far below the 1e-25 threshold);
+        # SymPy's adaptive evalf (30 digits) where it cannot be compiled or evaluated
+        fast = None
+        if set().union(*(e.free_symbols for e in f)) <= set(X):
+            try:
+                fast = sp.lambdify(X, f, modules="mpmath")
+            except Exception:  # an object lambdify cannot print
+                fast = None
+
+        def evaluate(point):
+            if fast is not None:
+                try:
+                    with mpmath.workdps(45):
+                        return [complex(mpmath.mpc(v)) for v in fast(*[mpmath.mpf(c.p) / c.q for c in point])]
+                except Exception:  # a pole or branch the compiled form does not handle: evalf decides
+                    pass
+            vals = [sp.N(e.evalf(30, subs=dict(zip(X, point))), 30) for e in f]
+            return [complex(v) if v.is_number else None for v in vals]
 
         def at(sg):
             if sg not in values:
-                point = {x: a * v for x, a, v in zip(X, sg, p)}
-                values[sg] = [e.evalf(30, subs=point) for e in f]
+                values[sg] = evaluate([a * v for a, v in zip(sg, p)])
             return values[sg]
 
         sign = 1 if kind == "reversal" else -1
@@ -603,8 +648,7 @@ class HybridModel(_ByValue):
 
         def survives(sg) -> bool:
             for a, v0, v in zip(sg, f0, at(sg)):
-                r = sp.N(a * v0 + sign * v, 30)
-                if not r.is_number or abs(complex(r)) > 1e-25:
+                if v0 is None or v is None or abs(a * v0 + sign * v) > 1e-25:
                     return False
             return True
 

@@ -31,6 +31,8 @@ horizontal plane I. Theory", Biol. Cybern. 83 (2000) 501-515.
 
 from __future__ import annotations
 
+import functools
+
 import sympy as sp
 
 from .hybrid import Guard, HybridModel, Parameter, Phase, Reversor, Section, Transition, real_symbols
@@ -68,6 +70,14 @@ def noether_charge(L, q, qd, generator) -> tuple[sp.Expr, sp.Expr]:
 
 def lls(**values) -> HybridModel:
     """The LLS step map as a :class:`HybridModel` (parameters by keyword, validated)."""
+    base = _lls()
+    return base.with_params(**values) if values else base
+
+
+@functools.lru_cache(maxsize=None)
+def _lls() -> HybridModel:
+    """The LLS at its default parameter values, built once (the stance field is derived from the
+    Lagrangian); :meth:`HybridModel.with_params` gives the others (immutable, shared)."""
     L, eta = lls_lagrangian()
     q, qd = (x, y, theta), (xd, yd, thetad)
     # rotation about the foot, counter-clockwise: (x, y) -> (x - eps y, y + eps x), theta -> theta - eps
@@ -125,6 +135,6 @@ def lls(**values) -> HybridModel:
     return HybridModel(
         name="lls", parameters=params, phases=(stance,),
         cycle=(Transition("left stance", liftoff, t_max=20 * sp.pi * sp.sqrt(m / k)),),
-        sections=sections, reversors=reversors, values=values,
+        sections=sections, reversors=reversors,
         doc="Lateral Leg Spring (Schmitt & Holmes 2000): step map P = M o F at touchdown",
     )
