@@ -97,12 +97,22 @@ def _catalogue():
     return items
 
 
+def _classified(ctx, label: str):
+    """:func:`classify` of the catalogue policy ``label`` (:func:`_catalogue`), once per run: the
+    classification, velocity-sensing and no-deadbeat claims share it."""
+    def run(lab):
+        m, pol = next((m, pol) for ll, m, pol in _catalogue() if ll == lab)
+        return classify(m, pol)
+
+    return ctx.cached("classify-singular", run, label)
+
+
 @claim("sec3.3.1.classification", "Sec. 3.3.1–3.4; eqs. (44)–(47), (49), (52), (53)",
        "(44)–(47) and (52) are globally singular (det D_xF2 ≡ 0); (49) and (53) are not", "symbolic", expect=Verdict.PROVED)
 def _classification(ctx):
     lines, ok = [], True
-    for lab, m, pol in _catalogue():
-        r = classify(m, pol)
+    for lab, _m, _pol in _catalogue():
+        r = _classified(ctx, lab)
         good = r.globally_singular == _EXPECTED[lab]
         ok &= good
         detail = "residual Lφ ≡ 0" if r.globally_singular else f"Lφ = {sp.sstr(r.residual)[:80]}; counterexample {r.counterexample}"
@@ -152,8 +162,8 @@ def _velocity(ctx):
     bijective = g["jacobian"] == 1 and len(g["inverse"]) == 1
     general = g["free_of_phi"] and unique_zero and bijective
     lines, examples_ok = [], True
-    for lab, m, pol in _catalogue()[:4]:
-        r = classify(m, pol)
+    for lab, _m, _pol in _catalogue()[:4]:
+        r = _classified(ctx, lab)
         sens = r.sensing
         examples_ok &= bool(sens.get("velocity_sensing"))
         lines.append(f"{lab}: uses {sens.get('uses')}, explicit velocity {sens.get('explicit_velocity')}, apex detection "
@@ -191,6 +201,17 @@ def _deadbeat(ctx):
                        mpmath.nstr(worst, 3), nstr(t_), note)
 
 
+def _identically_zero(e, witness) -> bool:
+    """Is ``e`` identically zero?  ``False`` at once when it is nonzero at the point ``witness``
+    (``evalf`` to 20 digits with its error control, ``|e| > 1e-10``: a value that disproves the
+    identity, and spares the ``simplify`` that would fail to reach 0); otherwise the exact
+    :func:`~symfactor.symbolic.zero.is_zero`, which alone can answer ``True``."""
+    v = sp.N(e.subs(witness), 20)
+    if v.is_number and abs(v) > sp.Float("1e-10"):
+        return False
+    return is_zero(e)
+
+
 @claim("eq44.touchdown-height", "eq. (44) with (19); Sec. 3.3.1 interval; Fig. 5 caption",
        "with φ = 2π − β the COM is above the touchdown height sin β on (ż0 ∓ √(ż0² + 2(z0 − sin β)))", "symbolic", expect=Verdict.DISCREPANCY)
 def _eq44(ctx):
@@ -200,11 +221,12 @@ def _eq44(ctx):
     c_touch = sp.simplify(sp.cos(2 * sp.pi - beta))
     derived = [sp.simplify(r.subs(c, c_touch)) for r in roots]
     printed = [zd0 - sp.sqrt(zd0**2 + 2 * (z0 - sp.sin(beta))), zd0 + sp.sqrt(zd0**2 + 2 * (z0 - sp.sin(beta)))]
-    same = all(any(is_zero(p - d) for d in derived) for p in printed)
+    witness = {z0: sp.Rational(99, 100), zd0: sp.Rational(1, 5), beta: sp.Rational(1, 3)}  # both heights: real roots
+    same = all(any(_identically_zero(p - d, witness) for d in derived) for p in printed)
     # the horizontal reading: phi = 2 pi - (pi/2 - beta) gives touchdown height sin(beta)
     c_h = sp.simplify(sp.cos(2 * sp.pi - (sp.pi / 2 - beta)))
     hor = [sp.simplify(r.subs(c, c_h)) for r in roots]
-    same_h = all(any(is_zero(p - d) for d in hor) for p in printed)
+    same_h = all(any(_identically_zero(p - d, witness) for d in hor) for p in printed)
     b = mpmath.mpf("1.0562")
     note = ("Solving z0 + ż0 t − t²/2 = cos φ with (44) φ = 2π − β (β from the vertical, as (19) measures φ) gives the "
             f"touchdown height cos β and the interval {sp.sstr(derived)}; the printed interval uses sin β "
@@ -331,7 +353,7 @@ def _no_deadbeat(ctx):
 
     pol = body_constant()
     params = sorted(s.name for s in pol.expr.free_symbols if s not in set(POLICY_VARIABLES.values()))
-    r = classify(model3(), body_constant(sp.Rational(10562, 10000)))
+    r = _classified(ctx, "(52)")  # (52) with the Fig. 5 beta = 1.0562, as in the classification claim
     section_dim = len(model3().reduced)
     fp = fig5_fixed_point(ctx, "horizontal")
     if isinstance(fp, Exception):
