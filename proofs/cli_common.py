@@ -42,7 +42,8 @@ _PITCH_PARAMS = frozenset(k for k in DEFAULT_3D if k.startswith("c_"))
 
 
 def add_model_options(p: argparse.ArgumentParser, *, potential: bool = True) -> None:
-    p.add_argument("--model", default="slip2d", help="slip2d (default), slip3d; fixed-point and derive also: a built-in (symfactor models) or a model file PATH")
+    p.add_argument("--model", default="slip2d", help="slip2d (default), slip3d, another built-in (symfactor models) or a "
+                                                     "model file PATH")
     (_, e_hi), (_, g_hi), (i_lo, i_hi) = (MODEL_BOUNDS[k] for k in ("E0", "gamma", "I"))
     p.add_argument("--E0", default=None, help=f"total energy (default 2.1; 0 < E0 <= {e_hi})")
     p.add_argument("--gamma", default=None,
@@ -59,7 +60,8 @@ def add_policy_options(p: argparse.ArgumentParser, *, required: bool = True) -> 
                    help=f"leg angle phi(t, z0, zd0, theta0, thetad0), defined from liftoff t=0 (ASCII, at most "
                         f"{MAX_LENGTH} characters, nesting depth {MAX_DEPTH}, {MAX_TOWER} nested variable exponents, "
                         f"constants finite and within 1e-{MAX_LOG10}..1e{MAX_LOG10}; use --policy=-t for a leading "
-                        "minus)")
+                        "minus); for another --model with a policy variable (derive, fixed-point, orbit): phi(t, "
+                        "<state>0 of the guard's phase), e.g. y0, z0, yd0, zd0; refused by the other commands")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="value of a named parameter (number or constant expression); repeatable; model "
                         f"constants (c_tt, c_tp, c_pp, potential parameters) within +-{MODEL_CONSTANT_BOUND}")

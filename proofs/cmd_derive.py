@@ -49,7 +49,7 @@ from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.expressions import check_real
 
 __all__ = ["add_parser", "run_det", "run_singular", "run_involution", "run_latex", "det_json", "singular_json",
-           "involution_json"]
+           "involution_json", "hybrid_inputs", "hybrid_model_and_policy"]
 
 
 def det_json(model, policy) -> dict:
@@ -124,7 +124,6 @@ def hybrid_inputs(args, *, need_reversor: bool = False):
     values).  SLIP options and ``--active-after apex`` are refused in one line.
     """
     from symfactor.proofs.cmd_hybrid import load_model
-    from symfactor.symbolic.expressions import expression_names, parse_constant, parse_expression
     from symfactor.symbolic.hybrid_flight_map import flight_phase
 
     for opt in _SLIP_OPTIONS:
@@ -134,7 +133,16 @@ def hybrid_inputs(args, *, need_reversor: bool = False):
     if getattr(args, "active_after", "liftoff") != "liftoff":
         raise InvalidParameter("--active-after", args.active_after, f"liftoff for --model {args.model} (the generic "
                                "route applies the policy from the start of the flight phase)")
-    model = load_model(args.model)
+    model, policy_params = _model_and_policy_params(args, load_model(args.model))
+    fp = flight_phase(model, need_reversor=need_reversor)
+    return fp, _parse_policy(args.policy, fp.variables, model, policy_params)
+
+
+def _model_and_policy_params(args, model):
+    """``(model with the model's --param values, {policy parameter: value})``: ``--param NAME=VALUE``
+    sets the model parameter NAME if there is one, else a parameter of the policy."""
+    from symfactor.symbolic.expressions import parse_constant
+
     model_params, policy_params = {}, {}
     names = {p.name for p in model.parameters}
     for item in args.param or ():
@@ -145,19 +153,70 @@ def hybrid_inputs(args, *, need_reversor: bool = False):
         if name in model_params or name in policy_params:
             raise InvalidParameter(name, item, "each --param NAME given once")
         target[name] = parse_constant(value, name)
-    if model_params:
-        model = model.with_params(**model_params)
-    fp = flight_phase(model, need_reversor=need_reversor)
-    used = expression_names(args.policy, "policy")
+    return (model.with_params(**model_params) if model_params else model), policy_params
+
+
+def _parse_policy(text: str, variables: dict, model, policy_params: dict):
+    """The policy text parsed by the whitelist parser in ``variables`` (``t`` and the start state),
+    the model's and the policy's parameter values substituted; an unused policy parameter, a name
+    the parser does not know and a value that is not real are refused (one line)."""
+    from symfactor.symbolic.expressions import expression_names, parse_expression
+
+    used = expression_names(text, "policy")
     for name, value in policy_params.items():
         if name not in used:
-            raise InvalidParameter(name, str(value), f"a parameter of the policy or of the model {sorted(names)}; "
-                                                     "check the spelling")
-    values = {k: v for k, v in model.values.items() if k not in fp.variables}
+            raise InvalidParameter(name, str(value), f"a parameter of the policy or of the model "
+                                                     f"{sorted(p.name for p in model.parameters)}; check the spelling")
+    values = {k: v for k, v in model.values.items() if k not in variables}
     values.update(policy_params)
-    expr = parse_expression(args.policy, fp.variables, values, what="policy")
-    check_real(expr, args.policy, "policy (with its parameters and the model's)")
-    return fp, expr
+    expr = parse_expression(text, variables, values, what="policy")
+    check_real(expr, text, "policy (with its parameters and the model's)")
+    return expr
+
+
+def hybrid_model_and_policy(args):
+    """``(model, policy)`` of ``--model M [--policy EXPR] [--param ...]`` for the HybridModel engine
+    (``fixed-point``, ``orbit``: :class:`~symfactor.numeric.hybrid_map.HybridMap` ``policy=``).
+
+    The policy binds the model's policy variable (a guard's ``policy``): an expression in ``t`` (time
+    since the guard's phase began) and that phase's start state ``<name>0``, with ``--param`` as in
+    :func:`hybrid_inputs`.  ``policy`` is ``None`` for a model without a policy variable.
+
+    Raises
+    ------
+    InvalidParameter
+        One line: ``--policy`` for a model without a policy variable, or missing for one with a
+        policy variable; several policy variables (bound from Python only); ``--active-after apex``.
+    """
+    from symfactor.proofs.cmd_hybrid import load_model
+    from symfactor.symbolic.models.hybrid import FLOW_TIME
+    from symfactor.symbolic.policy import Policy
+
+    model, policy_params = _model_and_policy_params(args, load_model(args.model))
+    text = getattr(args, "policy", None)
+    if not model.policy:
+        if text is not None:
+            raise InvalidParameter("--policy", text, f"no --policy for --model {args.model}: it declares no policy "
+                                   "variable (its control law is part of the model)")
+        if policy_params:
+            name = next(iter(policy_params))
+            raise InvalidParameter("--param", name, f"NAME one of the parameters of {model.name}: "
+                                   f"{[p.name for p in model.parameters]}")
+        return model, None
+    if getattr(args, "active_after", "liftoff") != "liftoff":
+        raise InvalidParameter("--active-after", args.active_after, f"liftoff for --model {args.model} (the policy "
+                               "holds from the start of its guard's phase)")
+    if len(model.policy) > 1:
+        raise InvalidParameter("--policy", text, f"one policy variable; {model.name} has {list(model.policy)} "
+                               "(bind them from Python: HybridMap(model, policy={name: Policy}))")
+    (name,) = model.policy
+    starts = {f"{s}0": sp.Symbol(f"{s}0", real=True) for tr in model.cycle if tr.guard.policy == name
+              for s in model.phase(tr.phase).state}
+    if text is None:
+        raise InvalidParameter("--policy", None, f"a policy {name}(t, {', '.join(starts)}) for the policy variable "
+                               f"{name!r} of {model.name}")
+    expr = _parse_policy(text, {"t": FLOW_TIME, **starts}, model, policy_params)
+    return model, Policy(expr, {}, "liftoff", name=text)
 
 
 def hybrid_det_json(fp, expr) -> dict:

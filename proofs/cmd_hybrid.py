@@ -21,10 +21,18 @@ SLIP_NAMES = ("slip2d", "slip3d")
 _SLIP_ONLY = ("policy", "E0", "gamma", "I", "potential", "angle_of_attack")
 
 
-def refuse_slip_options(args) -> None:
-    """Refuse the SLIP-only options (``--policy``, ``--E0`` ...) for a non-SLIP ``--model``, one line each."""
+def refuse_slip_options(args, *, policy: bool = False) -> None:
+    """Refuse the SLIP-only options (``--policy``, ``--E0`` ...) for a non-SLIP ``--model``, one line each.
+
+    ``policy=True``: the command binds a model's policy variable with ``--policy``
+    (:func:`symfactor.proofs.cmd_derive.hybrid_model_and_policy`), so ``--policy`` is not refused here.
+    """
+    if getattr(args, "policy", None) is not None and not policy:
+        raise InvalidParameter("--policy", args.policy, f"no --policy for `symfactor {getattr(args, 'command', '')}` "
+                               f"with --model {args.model} (a model's policy variable is bound by derive, fixed-point "
+                               "and orbit; a SLIP policy needs --model slip2d|slip3d)")
     for opt in _SLIP_ONLY:
-        if getattr(args, opt, None) is not None:
+        if opt != "policy" and getattr(args, opt, None) is not None:
             raise InvalidParameter(f"--{opt.replace('_', '-')}", getattr(args, opt),
                                    f"no such option for --model {args.model} (a SLIP option; model parameters go "
                                    "through --param NAME=VALUE)")
@@ -69,22 +77,21 @@ def _params(items, model) -> dict:
 
 
 def run_fixed_point(args) -> int:
-    refuse_slip_options(args)
+    refuse_slip_options(args, policy=True)
     if getattr(args, "units", "model") not in (None, "model"):
         raise InvalidParameter("--units", args.units, f"nothing for --model {args.model} (its parameters carry units)")
     from symfactor.numeric.hybrid_fixed_point import fixed_points
 
-    model = load_model(args.model, getattr(args, "param", []))
-    if not model.runnable:
-        raise InvalidParameter("--model", args.model, f"a runnable model; {model.name} has unbound policy variables "
-                               f"{list(model.policy)} (run it through its own engine)")
+    from .cmd_derive import hybrid_model_and_policy
+
+    model, policy = hybrid_model_and_policy(args)  # --policy binds the model's policy variable, if it has one
     dps = check_dps(args.dps)
     section = model.section()
     guess = parse_vector(args.guess, "--guess", len(section.coordinates)) if args.guess is not None else None
     if args.all and guess is not None:
         raise InvalidParameter("--all", "with --guess", "--all (scan for every fixed point) or --guess, not both")
     points = min(max(int(getattr(args, "scan_points", 9)), 3), 12)
-    fps = fixed_points(model, dps=dps, guess=guess, points=points)
+    fps = fixed_points(model, dps=dps, guess=guess, points=points, policy=policy)
     objs = [fp.to_dict() for fp in fps]
     if args.json:
         emit_json(objs if args.all else objs[0])
@@ -212,10 +219,12 @@ def run_orbit(args) -> int:
 
     from .cli_common import check_count
 
-    refuse_slip_options(args)
-    model = load_model(args.model, getattr(args, "param", []))
+    from .cmd_derive import hybrid_model_and_policy
+
+    refuse_slip_options(args, policy=True)
+    model, policy = hybrid_model_and_policy(args)  # --policy binds the model's policy variable, if it has one
     dps = check_dps(args.dps)
-    P = HybridMap(model, dps=dps)
+    P = HybridMap(model, dps=dps, policy=policy)
     check_count(args.strides, "--strides", 0, 100_000)
     x = parse_vector(args.x0, "--x0", P.n)
     if getattr(args, "json", False) and getattr(args, "jsonl", False):

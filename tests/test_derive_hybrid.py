@@ -316,3 +316,52 @@ def test_a_policy_string_is_refused_not_sympified(fn, capfd):
     with pytest.raises(InvalidExpression, match="whitelist parser"):
         fn(flight_phase(load_model_file(CUBIC)), _HOSTILE)
     assert "PWNED" not in capfd.readouterr().out
+
+
+# ---------------------------------------------------------------------------- --policy outside derive
+def test_fixed_point_and_orbit_bind_the_policy_variable_of_a_model_file(capsys):
+    """fixed-point / orbit --model PATH --policy EXPR bind the model's policy variable (they refused
+    --policy as 'a SLIP option'): the cubic TOML at gamma3 = 0 under (49), k = 1, has the SLIP
+    engine's symmetric fixed point (numeric/fixed_point.py's own scan, an independent route), and one
+    stride from it returns to it."""
+    import json
+
+    from symfactor.numeric.fixed_point import find_fixed_point
+
+    ref = find_fixed_point(slip2d(), rhex(14, 1, sp.pi), dps=20)
+    argv = ["--model", str(CUBIC), "--policy", "14*t + k*acos(z0) + pi", "--param", "k=1", "--param", "gamma3=0",
+            "--dps", "20"]
+    code, out, err = _run(capsys, ["fixed-point", *argv, "--guess", "0.88,-0.08", "--json"])
+    assert code == 0, err
+    xs = json.loads(out)["x"]
+    with mpmath.workdps(30):
+        x = [mpmath.mpf(v) for v in xs]
+        assert max(abs(a - b) for a, b in zip(x, ref.x)) < mpmath.mpf("1e-18")
+    code, out, err = _run(capsys, ["orbit", *argv, "--x0", ",".join(xs), "--strides", "1", "--json"])
+    assert code == 0, err
+    with mpmath.workdps(30):
+        p0, p1 = ([mpmath.mpf(v) for v in p] for p in json.loads(out)["points"])
+        assert max(abs(a - b) for a, b in zip(p0, p1)) < mpmath.mpf("1e-18")
+
+
+@pytest.mark.parametrize("argv, name", [
+    (["fixed-point", "--model", "lls", "--policy", "t"], "--policy"),  # lls has no policy variable
+    (["orbit", "--model", "lls", "--policy", "t", "--x0", "0,1", "--strides", "1"], "--policy"),
+    (["fixed-point", "--model", str(CUBIC), "--guess", "0.88,-0.08"], "--policy"),  # needed: phi is unbound
+    (["fixed-point", "--model", str(CUBIC), "--policy", "14*t + acos(z0) + pi", "--active-after", "apex"],
+     "--active-after"),
+    (["fixed-point", "--model", str(CUBIC), "--policy", "14*t + k*acos(z0) + pi", "--param", "k=1",
+      "--param", "kk=2"], "kk"),
+    (["analyze", "--model", str(CUBIC), "--policy", "t"], "--policy"),
+    (["prove", "--model", str(CUBIC), "--policy", "t"], "--policy"),
+    (["sweep", "--model", str(CUBIC), "--policy", "t", "--grid", "gamma3=0:1:2", "--out", "unused-dir"], "--policy"),
+    (["continuation", "--model", "lls", "--policy", "t", "--vary", "d=0:1/1000:2"], "--policy"),
+])
+def test_commands_refuse_a_policy_they_do_not_use_in_one_line(capsys, argv, name):
+    try:
+        code, out, err = _run(capsys, argv)
+    except SystemExit as exc:  # argparse: a command without the option (one line, status 2)
+        out, err = capsys.readouterr()
+        code = exc.code
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert name in err
