@@ -229,7 +229,8 @@ def kinematic_rate_variant(model: SlipModel | None = None, *, dps: int = 30) -> 
     Returns
     -------
     dict
-        ``"L_phiB"``, ``"L_K"`` (symbolic), ``"states"`` (decimal strings), ``"det"`` (mpf).
+        ``"L_phiB"``, ``"L_K"`` (symbolic, as :math:`L` gives them, not simplified), ``"states"``
+        (decimal strings), ``"det"`` (mpf).
     """
     import mpmath
 
@@ -240,7 +241,7 @@ def kinematic_rate_variant(model: SlipModel | None = None, *, dps: int = 30) -> 
     yd0 = sp.sqrt(2 * (E0 - z0) - zd0**2 - I * thetad0**2)
     B = sp.acos(z0) + theta0
     K = z0 * yd0 - y0 * zd0 + thetad0
-    LB, LK = sp.simplify(L(B)), sp.simplify(L(K))
+    LB, LK = L(B), L(K)  # evaluated numerically below: simplify would only change their printed form
     f = sp.lambdify((z0, theta0, zd0, thetad0), [B, K, LB, LK], "mpmath")
     rows, states = [], []
     with mpmath.workdps(dps):
