@@ -326,10 +326,12 @@ def eq50_expression() -> sp.Expr:
     """The derived closed form of eq. (50): :math:`\\det D_xF_2(G\\bar x)` for policy (49).
 
     In the touchdown fixed point ``z, zd`` and the symbols ``k, omega`` (``alpha_A`` drops out).
-    Derived by :func:`det_at_symmetric_fixed_point`; returned over a common denominator.
+    Derived by :func:`det_at_symmetric_fixed_point`; returned over a common denominator
+    (``together`` and ``factor``, exact rational rewriting in ``sqrt(1 - z^2)``; a prior
+    ``simplify`` gave the identical expression at ten times the cost).
     """
     raw = det_at_symmetric_fixed_point(slip2d(), rhex(), keep_symbolic=True)
-    return sp.factor(sp.together(sp.simplify(raw)))
+    return sp.factor(sp.together(raw))
 
 
 @lru_cache(maxsize=None)
