@@ -297,6 +297,20 @@ class SweepSpec(_Grid):
                 "grid": [a.to_dict() for a in self.axes], "chunks": list(self.chunks), "arith": self.arith,
                 "dps": self.dps, "max_branches": self.max_branches, "scan_every": self.scan_every}
 
+    def point_solver(self):
+        """The solver of one grid point: float64 (:class:`_Float64Point`) or MPFR (:class:`_MpfrPoint`)."""
+        return _Float64Point(self) if self.arith == "float64" else _MpfrPoint(self)
+
+    def store_attrs(self, version: str) -> dict:
+        """The atlas attributes of this sweep (``version``: symfactor's)."""
+        return {"model": self.model_name, "dof": self.dof, "potential": str(self.V_r * self.V_p),
+                "policy": self.policy_name, "policy_expr": sp.sstr(self.policy_expr),
+                "active_after": self.active_after, "fixed_params": json.dumps(self.fixed_params()),
+                "grid": json.dumps([a.to_dict() for a in self.axes]), "dps": self.dps, "arith": self.arith,
+                "max_branches": self.max_branches, "scan_every": self.scan_every, "version": version,
+                "stability_tolerance": FLOAT_CLASS_TOL if self.arith == "float64" else f"1e-{max(self.dps - 5, 5)}",
+                "branch_order": "decreasing touchdown height z (x[..., 0], to 1e-9), then decreasing last coordinate"}
+
 
 @dataclass(frozen=True)
 class HybridSweepSpec(_Grid):
@@ -388,6 +402,19 @@ class HybridSweepSpec(_Grid):
                 "chunks": list(self.chunks), "arith": self.arith, "dps": self.dps, "max_branches": self.max_branches,
                 "scan_every": self.scan_every, "scan_points": self.scan_points, "coordinates": list(self.coordinates),
                 **({} if self.model is None else {"digest": _model_digest(self.model)})}
+
+    def point_solver(self):
+        """The solver of one grid point (:class:`_HybridPoint`, MPFR)."""
+        return _HybridPoint(self)
+
+    def store_attrs(self, version: str) -> dict:
+        """The atlas attributes of this sweep (``version``: symfactor's)."""
+        return {"model": self.model_name, "source": self.source, "section": self.section, "policy": "",
+                "fixed_params": json.dumps(self.fixed_params()), "grid": json.dumps([a.to_dict() for a in self.axes]),
+                "dps": self.dps, "arith": self.arith, "max_branches": self.max_branches,
+                "scan_every": self.scan_every, "version": version, "stability_tolerance": f"1e-{max(self.dps - 5, 5)}",
+                "engine": "symfactor.numeric.hybrid_fixed_point (MPFR; stored as float64)",
+                "branch_order": f"decreasing {self.coordinates[0]} (x[..., 0], to 1e-9), then decreasing last coordinate"}
 
 
 @functools.singledispatch
@@ -938,10 +965,7 @@ def _solver(spec: SweepSpec):
     key = (repr(spec.to_dict()), spec.arith)
     if key not in _SOLVERS:
         _SOLVERS.clear()
-        if isinstance(spec, HybridSweepSpec):
-            _SOLVERS[key] = _HybridPoint(spec)
-        else:
-            _SOLVERS[key] = _Float64Point(spec) if spec.arith == "float64" else _MpfrPoint(spec)
+        _SOLVERS[key] = spec.point_solver()
     return _SOLVERS[key]
 
 
@@ -1039,20 +1063,7 @@ def _attrs(spec: SweepSpec) -> dict:
         ver = version("symfactor")
     except PackageNotFoundError:
         ver = "unknown"
-    if isinstance(spec, HybridSweepSpec):
-        return {"model": spec.model_name, "source": spec.source, "section": spec.section, "policy": "",
-                "fixed_params": json.dumps(spec.fixed_params()), "grid": json.dumps([a.to_dict() for a in spec.axes]),
-                "dps": spec.dps, "arith": spec.arith, "max_branches": spec.max_branches,
-                "scan_every": spec.scan_every, "version": ver, "stability_tolerance": f"1e-{max(spec.dps - 5, 5)}",
-                "engine": "symfactor.numeric.hybrid_fixed_point (MPFR; stored as float64)",
-                "branch_order": f"decreasing {spec.coordinates[0]} (x[..., 0], to 1e-9), then decreasing last coordinate"}
-    return {"model": spec.model_name, "dof": spec.dof, "potential": str(spec.V_r * spec.V_p),
-            "policy": spec.policy_name, "policy_expr": sp.sstr(spec.policy_expr),
-            "active_after": spec.active_after, "fixed_params": json.dumps(spec.fixed_params()),
-            "grid": json.dumps([a.to_dict() for a in spec.axes]), "dps": spec.dps, "arith": spec.arith,
-            "max_branches": spec.max_branches, "scan_every": spec.scan_every, "version": ver,
-            "stability_tolerance": FLOAT_CLASS_TOL if spec.arith == "float64" else f"1e-{max(spec.dps - 5, 5)}",
-            "branch_order": "decreasing touchdown height z (x[..., 0], to 1e-9), then decreasing last coordinate"}
+    return spec.store_attrs(ver)
 
 
 def _init_store(spec: SweepSpec, out: Path) -> None:
