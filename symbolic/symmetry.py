@@ -184,7 +184,8 @@ class SymmetryCheck:
         return self.holds and self.involution
 
 
-def check_time_reversal(field, state: Sequence[sp.Symbol], G, *, ranges=None) -> SymmetryCheck:
+def check_time_reversal(field, state: Sequence[sp.Symbol], G, *, ranges=None,
+                        simplify_failing: bool = True) -> SymmetryCheck:
     """Check eq. (7), :math:`D_xG\\cdot f = -f\\circ G`, and :math:`G\\circ G = \\mathrm{id}`.
 
     Parameters
@@ -199,6 +200,9 @@ def check_time_reversal(field, state: Sequence[sp.Symbol], G, *, ranges=None) ->
         expressions in ``state``).
     ranges : sequence of (lo, hi), optional
         Boxes for the random rational evaluation points (default ``(-0.9, 0.9)``).
+    simplify_failing : bool
+        ``False``: when a rational point refutes (7), the residual is returned as ``expand`` left
+        it, not ``simplify``'d (for a caller that uses only ``holds``; the verdict is the same).
 
     Returns
     -------
@@ -216,12 +220,15 @@ def check_time_reversal(field, state: Sequence[sp.Symbol], G, *, ranges=None) ->
     Gx = _as_map(G, state)
     DG = Gx.jacobian(state)
     fG = f.subs(dict(zip(state, Gx)), simultaneous=True)
-    residual = _simplify_all(DG * f + fG)
+    num_ok, bad = _numeric_zero(DG * f + fG, state, ranges)
+    if num_ok or simplify_failing:
+        residual = _simplify_all(DG * f + fG)
+    else:  # refuted at a rational point: the exact residual is not needed in its simplest form
+        residual = (DG * f + fG).applyfunc(lambda e: sp.expand(sp.sympify(e).doit()))
     GG = Gx.subs(dict(zip(state, Gx)), simultaneous=True)
     inv_res = _simplify_all(GG - sp.Matrix(state))
     inv_ok = all(e == 0 for e in inv_res) and _numeric_zero(GG - sp.Matrix(state), state, ranges)[0]
     sym_ok = all(e == 0 for e in residual)
-    num_ok, bad = _numeric_zero(DG * f + fG, state, ranges)
     counter = None
     if not num_ok:
         pt, vals = bad
@@ -366,7 +373,8 @@ def derive_stance_symmetry() -> Derivation:
     p2_suffices = bool(check_time_reversal(p2_only.stance_field(), p2_only.state, G3, ranges=_RANGES3))
     proved &= p2_suffices
     p3_only = generic_stance_model(3, V=(sp.sqrt(y**2 + z**2) - 1) * (1 + y))
-    p3_fails = not check_time_reversal(p3_only.stance_field(), p3_only.state, G3, ranges=_RANGES3).holds
+    p3_fails = not check_time_reversal(p3_only.stance_field(), p3_only.state, G3, ranges=_RANGES3,
+                                       simplify_failing=False).holds
     proved &= p3_fails
     data = {"holds_3dof": bool(c3), "holds_2dof": bool(c2), "holds_broken": bool(cb.holds),
             "G1_diagonal": tuple(int(g) for g in G3.diagonal()), "solutions_3dof": tuple(sols3),
