@@ -52,7 +52,7 @@ import sympy as sp
 
 from symfactor.symbolic.errors import InvalidExpression, InvalidParameter
 
-from . import codegen_mpfr
+from . import codegen_fixed, codegen_mpfr
 from .jit import cached_code
 from .numbers import KINDS as _KINDS
 from .numbers import namespace, to_mpfr
@@ -158,17 +158,54 @@ class Tape:
         out = fn(x, order, self._constants(kind))
         return out if self.mode == "map" or not self.aux else out[0]
 
-    def series_aux(self, x, order: int, kind: str = "mpfr"):
+    def series_aux(self, x, order: int, kind: str = "mpfr", step_bound_log2: int | None = None):
         """``"ode"`` mode with auxiliary outputs: ``(state coefficients, aux coefficients)``.
 
         The auxiliary expressions (e.g. an event function) share the tape's subexpressions;
         their coefficients ``0..order`` cost one extra order of the tape.
+
+        ``step_bound_log2`` (``mpfr`` only): the caller promises to use the coefficients only on
+        steps ``|h| <= 2^step_bound_log2``; the orders ``k >= 1`` are then computed in scaled fixed
+        point (:mod:`.codegen_fixed`, same recurrences, errors ``2^-(prec + 32)`` absolute in the
+        scaled time ``t / 2^step_bound_log2``) when the tape's operations allow, else as without it.
         """
         if self.mode != "ode" or not self.aux:
             raise InvalidParameter("tape", self.mode, "an 'ode' tape compiled with aux expressions")
         if len(x) != len(self.inputs):
             raise InvalidParameter("x", len(x), f"{len(self.inputs)} inputs {self.inputs}")
+        if step_bound_log2 is not None and kind == "mpfr":
+            fn = self._fixed_function(order)
+            if fn is not None:
+                try:
+                    out = fn(x, order, self._constants(kind), int(step_bound_log2))
+                except ArithmeticError:
+                    out = None  # a zero divisor (the mpfr code reports the non-finite series) or a Spill
+                if out is not None:
+                    return out
         return self._function(kind, order)(x, order, self._constants(kind))
+
+    def _fixed_function(self, order: int):
+        """The scaled fixed-point evaluator of this ``order`` (:mod:`.codegen_fixed`), or None."""
+        if self._fn is None:
+            object.__setattr__(self, "_fn", {})
+        key = ("fixed", order)
+        if key in self._fn:
+            return self._fn[key]
+        fn = None
+        if (order >= 1 and codegen_fixed.supports(self.ops, self.mode, self.aux)
+                and codegen_mpfr.estimate_products(self.ops, order) <= codegen_mpfr.UNROLL_MAX_PRODUCTS):
+            code = cached_code(f"{codegen_mpfr.generator_hash()}|{codegen_fixed.generator_hash()}|fixed|{order}|"
+                               f"{self.source}",
+                               lambda: codegen_fixed.emit_fixed(self._builder_view(), self.outputs, self.aux, order),
+                               f"<taylor tape fixed order {order}>")
+            ns = dict(self._namespace("mpfr"))
+            ns.update(codegen_fixed.namespace())
+            exec(code, ns)  # noqa: S102 - our own generated code
+            fn = ns["run"]
+        if len(self._fn) > 64:
+            self._fn.clear()
+        self._fn[key] = fn
+        return fn
 
     def _function(self, kind: str, order: int):
         """The compiled evaluator: unrolled for this ``order`` if small enough, else the loop code."""

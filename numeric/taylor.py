@@ -6,6 +6,8 @@ The machinery lives in one-concept modules:
 * :mod:`symfactor.numeric.tape` -- the compiler from SymPy expressions to a :class:`Tape` of
   elementary operations (one operation table, the Taylor recurrences in its docstring);
 * :mod:`symfactor.numeric.codegen_mpfr` -- Python code for the tape on ``mpfr`` / ``float``;
+* :mod:`symfactor.numeric.codegen_fixed` -- Python code for an ODE tape's orders ``k >= 1`` in
+  scaled fixed point on GMP integers (the MPFR-precision stance steps after the first);
 * :mod:`symfactor.numeric.codegen_float` -- float64 machine code (numba) for the same tape, and
   :mod:`symfactor.numeric.jit` which compiles and caches it.
 

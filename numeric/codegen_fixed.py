@@ -1,0 +1,340 @@
+"""Python code for an ODE Taylor tape in scaled fixed point (GMP integers), for MPFR-precision runs.
+
+Same recurrences as :mod:`.codegen_mpfr` (the operation table of :mod:`.tape`), another
+arithmetic for the orders ``k >= 1``.  Order 0 is evaluated in ``mpfr`` exactly as there; then
+every coefficient is an integer ``V`` standing for ``V 2^-F`` in *scaled time* ``s = t / H``,
+``H = 2^sg`` (the coefficient ``k`` of a node is ``v_k H^k``).  The recurrences are homogeneous
+in that scaling, so only the ODE rows change, ``X_{k+1} = H F_k / (k + 1)``.  A convolution is an
+exact integer sum of exact integer products, shifted once (one rounding of ``2^-F`` absolute),
+which costs about 60 % of an ``mpfr`` product collected by ``fsum`` (measured with gmpy2 2.3 at
+191 bits: 54 vs 88 ns per product).
+
+Precision.  ``F = prec + GUARD_BITS - min(0, e_min)`` with ``e_min`` the smallest binary exponent
+of the nonzero order-0 values of all nodes, so that every order-0 value (the state included) is
+represented exactly and keeps at least ``prec + GUARD_BITS`` significant bits; an integer is
+never truncated above its top bit.  The higher coefficients are held to ``2^-F`` absolute in
+scaled time: on a step ``|h| <= H`` the Taylor polynomial ``sum_k x_k h^k = sum_k X_k (h/H)^k``
+then carries an absolute error of order ``order * 2^-F`` (relative to ``max(1, |x|)``, the error
+measure of the step-size control), with ``GUARD_BITS`` bits to spare over ``prec``.  The caller
+must therefore take steps no longer than ``H`` (see :meth:`~symfactor.numeric.tape.Tape.series_aux`).
+
+Only the kinds in :data:`KINDS` are generated; a tape with any other kind keeps the ``mpfr``
+code.  A non-finite order-0 value (a singular field) returns None, and a zero divisor raises
+:class:`ZeroDivisionError`; the caller then runs the ``mpfr`` code, whose non-finite numbers the
+integrators report.
+"""
+
+from __future__ import annotations
+
+import gmpy2
+
+from .codegen_mpfr import _order0, needed
+
+__all__ = ["KINDS", "GUARD_BITS", "SLACK_BITS", "Spill", "supports", "emit_fixed", "namespace", "generator_hash"]
+
+_HASH: list = []
+
+
+def generator_hash() -> str:
+    """SHA-256 of this module's source: part of the key of cached generated code."""
+    if not _HASH:
+        import hashlib
+        import inspect
+        import sys
+
+        _HASH.append(hashlib.sha256(inspect.getsource(sys.modules[__name__]).encode()).hexdigest()[:16])
+    return _HASH[0]
+
+#: Operation kinds the fixed-point generator handles (the others fall back to mpfr code).
+KINDS = frozenset(("const", "add", "sub", "neg", "cadd", "cmul", "mul", "recip", "div", "sqrt"))
+
+#: Bits kept below the working precision by the fixed-point coefficients.
+GUARD_BITS = 32
+
+#: Growth allowed to a packed or shared coefficient over the largest order-0 value (bits).
+SLACK_BITS = 16
+
+
+def supports(ops, mode: str, aux) -> bool:
+    """True for an ODE tape with auxiliary outputs made only of :data:`KINDS`."""
+    return mode == "ode" and bool(aux) and all(op.kind in KINDS for op in ops)
+
+
+def _fix_exp(vals):
+    """``(min(0, e_min), max(0, e_max))`` of the binary exponents of the nonzero values, or None
+    if a value is not finite."""
+    lo = hi = 0
+    get_exp, is_finite = gmpy2.get_exp, gmpy2.is_finite
+    for v in vals:
+        if v:
+            if not is_finite(v):
+                return None
+            g = get_exp(v)
+            if g < lo:
+                lo = g
+            elif g > hi:
+                hi = g
+    return lo, hi
+
+
+class Spill(ArithmeticError):
+    """A packed or shared coefficient outgrew its bound (the fields could overlap): use mpfr code."""
+
+
+def _spill():
+    raise Spill("fixed-point coefficient beyond its packing bound")
+
+
+def _fields(S, m, W, MW, HW, TW, F):
+    """The ``m`` signed ``W``-bit fields of ``S`` (lowest first), each shifted down by ``F``."""
+    out = []
+    for _ in range(m - 1):
+        f = S & MW
+        if f >= HW:
+            f -= TW
+        out.append(f >> F)
+        S = (S - f) >> W
+    out.append(S >> F)
+    return out
+
+
+def _back(vals, F, sg):
+    """The integers ``vals`` (coefficients ``1..`` in scaled fixed point) as ``mpfr`` coefficients ``1..``.
+
+    ``V * 2^-(F + sg k)`` is one correctly rounded ``mpz x mpfr`` product by an exact power of two
+    (the ``mpfr(V)`` constructor costs four times as much).
+    """
+    mul_2exp, one = gmpy2.mul_2exp, gmpy2.mpfr(1)
+    return [v * mul_2exp(one, -(F + sg * k)) for k, v in enumerate(vals, 1)]
+
+
+def _fix(v, F):
+    """The integer ``v 2^F`` (exact: ``F`` is chosen so that it is an integer; see module docstring).
+
+    Through the mantissa: ``mpz(mul_2exp(v, F))`` costs six times as much with gmpy2 2.3.
+    """
+    m, e = v.as_mantissa_exp()
+    return m << (e + F)
+
+
+def _scales(F, sg, order):
+    """``2^-(F + sg k)`` for ``k = 0..order`` (exact ``mpfr`` powers of two)."""
+    mul_2exp, one = gmpy2.mul_2exp, gmpy2.mpfr(1)
+    return [mul_2exp(one, -(F + sg * k)) for k in range(order + 1)]
+
+
+def namespace() -> dict:
+    """Functions the generated code calls (besides :func:`symfactor.numeric.numbers.namespace`)."""
+    return {"fix_exp": _fix_exp, "back": _back, "mpz": gmpy2.mpz, "mul_2exp": gmpy2.mul_2exp,
+            "get_prec": lambda: gmpy2.get_context().precision, "GUARD": GUARD_BITS, "SLACK": SLACK_BITS,
+            "fields": _fields, "spill": _spill, "scales": _scales,
+            "fix": _fix}
+
+
+def _groups(ops, kinds):
+    """Products sharing an operand: ``[(shared, [(out, other), ...]), ...]``, each with >= 2 members.
+
+    Greedy: the node shared by most still-unassigned products first.  Squares and constants
+    are left out.
+    """
+    cand = [op for op in ops if op.kind == "mul" and op.args[0] != op.args[1]
+            and kinds.get(op.args[0]) != "const" and kinds.get(op.args[1]) != "const"]
+    free = {op.out: op for op in cand}
+    groups = []
+    while True:
+        count: dict = {}
+        for op in free.values():
+            for a in op.args:
+                count[a] = count.get(a, 0) + 1
+        best = max(count.items(), key=lambda kv: (kv[1], -kv[0]), default=(None, 0))
+        if best[1] < 2:
+            return groups
+        shared = best[0]
+        members = [(op.out, op.args[1] if op.args[0] == shared else op.args[0])
+                   for op in sorted(free.values(), key=lambda o: o.out) if shared in op.args]
+        for out, _other in members:
+            del free[out]
+        groups.append((shared, members))
+
+
+def emit_fixed(b, outputs, aux, order: int) -> str:
+    """Source of ``run(x, order, K, sg)`` for an ODE tape (see module docstring).
+
+    Returns ``(states, aux)`` coefficient lists like the ``mpfr`` code, or None when an order-0
+    value is not finite.  Products sharing an operand ``s`` (:func:`_groups`, e.g. a Hessian entry
+    times the four entries of a row of ``Phi``) are computed together: the other operands'
+    coefficients ``j`` are packed into one integer ``PK_j = sum_c b_{c,j} 2^(W c)`` and
+    ``sum_j s_j PK_{k-j}`` is one integer product per term, whose ``W``-bit fields are the
+    convolutions.  ``W`` exceeds twice the bit bound ``B`` of every packed or shared coefficient
+    (checked as each is made; beyond it :class:`Spill` is raised and the caller runs the mpfr code).
+    """
+    n_in = len(b.inputs)
+    kinds = {op.out: op.kind for op in b.ops}
+    consts = {op.out: op.const for op in b.ops if op.kind == "cmul"}
+    groups = _groups(b.ops, kinds)
+    member_of = {out: g for g, (_s, members) in enumerate(groups) for out, _o in members}
+    bounded = sorted({s for s, _m in groups} | {o for _s, m in groups for _out, o in m})
+    V = lambda i, j: f"V{i}_{j}"  # noqa: E731
+
+    def zero(i, j):
+        return kinds.get(i) == "const" and j >= 1
+
+    def conv(a, c, lo, hi, k):
+        return [f"{V(a, j)} * {V(c, k - j)}" for j in range(lo, hi + 1) if not (zero(a, j) or zero(c, k - j))]
+
+    def total(items):
+        return " + ".join(items) if items else "0"
+
+    lines = ["def run(x, order, K, sg):"]
+    lines += [f"    K{ci} = K[{ci}]" for ci in range(len(b.constants))]
+    lines += [f"    v{i}_0 = x[{i}]" for i in range(n_in)]
+    # ---------------------------------------------------------------- order 0 in mpfr
+    for op in b.ops:
+        v0, _extra = _order0(op, lambda j: f"v{op.args[j]}_0", f"v{op.out}_0")
+        lines.append(f"    v{op.out}_0 = {v0}")
+    every = [f"v{i}_0" for i in range(b.n) if i < n_in or i in kinds] + [f"K{c}" for c in sorted(set(consts.values()))]
+    lines.append("    e_ = fix_exp((" + ", ".join(every) + ",))")
+    lines.append("    if e_ is None:")
+    lines.append("        return None")
+    lines.append("    F = get_prec() + GUARD - e_[0]")
+    for i in range(b.n):
+        if i < n_in or i in kinds:
+            lines.append(f"    {V(i, 0)} = fix(v{i}_0, F)")
+    for i, c in consts.items():
+        lines.append(f"    KF{i} = fix(K{c}, F)")
+    for op in b.ops:
+        if op.kind == "sqrt":
+            lines.append(f"    TV{op.out} = {V(op.out, 0)} << 1")
+    lines.append("    up = sg if sg > 0 else 0")
+    lines.append("    dn = -sg if sg < 0 else 0")
+    if groups:
+        # bound B on the packed and shared coefficients, field width W > 2 B + log2(order + 1) + 1
+        lines.append("    LIM = mpz(1) << (F + e_[1] + SLACK)")
+        lines.append(f"    W = 2 * (F + e_[1] + SLACK) + {(order + 1).bit_length() + 2}")
+        lines.append("    TW = mpz(1) << W; MW = TW - 1; HW = TW >> 1")
+
+    def check(i, k):
+        return [f"if not -LIM < {V(i, k)} < LIM: spill()"] if i in bounded else []
+
+    def pack(g, k):
+        _s, members = groups[g]
+        parts = [V(o, k) if c == 0 else f"({V(o, k)} << {c} * W)" if c > 1 else f"({V(o, k)} << W)"
+                 for c, (_out, o) in enumerate(members)]
+        return f"PK{g}_{k} = " + " + ".join(parts)
+
+    if groups:
+        for i in bounded:
+            lines += ["    " + t for t in check(i, 0)]
+        for g in range(len(groups)):
+            lines.append("    " + pack(g, 0))
+    for j, oi in enumerate(outputs):
+        lines.append(f"    {V(j, 1)} = ({V(oi, 0)} << up) >> dn")
+        lines += ["    " + t for t in check(j, 1)]
+
+    aux_keep = needed(b, aux)
+
+    def op_text(op, k):
+        i, kd = op.out, op.kind
+        a = op.args[0] if op.args else None
+        h = (k + 1) >> 1
+        if kd in ("add", "sub"):
+            c = op.args[1]
+            A = None if zero(a, k) else V(a, k)
+            B = None if zero(c, k) else V(c, k)
+            if A is None and B is None:
+                return "0"
+            if B is None:
+                return A
+            if A is None:
+                return B if kd == "add" else f"-{B}"
+            return f"{A} {'+' if kd == 'add' else '-'} {B}"
+        if kd == "neg":
+            return "0" if zero(a, k) else f"-{V(a, k)}"
+        if kd == "cadd":
+            return "0" if zero(a, k) else V(a, k)
+        if kd == "cmul":
+            return "0" if zero(a, k) else f"({V(a, k)} * KF{i}) >> F"
+        if kd == "mul" and op.args[0] == op.args[1]:
+            s = conv(a, a, 0, h - 1, k)
+            parts = [f"(({total(s)}) << 1)"] if s else []
+            if not k & 1 and not zero(a, h):
+                parts.append(f"{V(a, h)} * {V(a, h)}")
+            return f"({total(parts)}) >> F"
+        if kd == "mul":
+            return f"({total(conv(a, op.args[1], 0, k, k))}) >> F"
+        if kd == "recip":
+            return f"(-({total(conv(a, i, 1, k, k))})) // {V(a, 0)}"
+        if kd == "div":
+            c = op.args[1]
+            num = "0" if zero(a, k) else f"({V(a, k)} << F)"
+            return f"({num} - ({total(conv(c, i, 1, k, k))})) // {V(c, 0)}"
+        if kd == "sqrt":
+            s = conv(i, i, 1, h - 1, k)
+            parts = [f"(({total(s)}) << 1)"] if s else []
+            if not k & 1:
+                parts.append(f"{V(i, h)} * {V(i, h)}")
+            num = "0" if zero(a, k) else f"({V(a, k)} << F)"
+            return f"({num} - ({total(parts)})) // TV{i}"
+        raise AssertionError(kd)  # pragma: no cover - supports() admits only KINDS
+
+    def group_lines(g, k):
+        s, members = groups[g]
+        out = [pack(g, k)]
+        terms = [f"{V(s, j)} * PK{g}_{k - j}" for j in range(k + 1)]
+        out.append(f"S_ = {' + '.join(terms)}")
+        names = ", ".join(V(m, k) for m, _o in members)
+        out.append(f"{names}{',' if len(members) == 1 else ''} = fields(S_, {len(members)}, W, MW, HW, TW, F)")
+        for m, _o in members:
+            out += check(m, k)
+        return out
+
+    def body(k, with_outputs):
+        # items: single ops, or (at orders with outputs) a whole group once its operands exist
+        items = []
+        seen_group = set()
+        for op in b.ops:
+            if op.kind == "const" or (not with_outputs and op.out not in aux_keep):
+                continue  # constants vanish for k >= 1; the last order only feeds the aux outputs
+            g = member_of.get(op.out) if with_outputs else None
+            if g is None:
+                items.append(("op", op, set(op.args), {op.out}))
+            elif g not in seen_group:
+                seen_group.add(g)
+                s, members = groups[g]
+                items.append(("group", g, {s} | {o for _m, o in members}, {m for m, _o in members}))
+        made = set(range(n_in)) | {i for i, kd in kinds.items() if kd == "const"}
+        out = []
+        while items:
+            for idx, (kind, what, deps, gives) in enumerate(items):
+                if deps <= made:
+                    break
+            else:  # pragma: no cover - the tape is in dependency order
+                raise AssertionError("cyclic tape")
+            items.pop(idx)
+            if kind == "op":
+                out.append(f"{V(what.out, k)} = {op_text(what, k)}")
+                out += check(what.out, k)
+            else:
+                out += group_lines(what, k)
+            made |= gives
+        if with_outputs:
+            out.append(f"d_ = {k + 1} << dn")
+            for j, oi in enumerate(outputs):
+                src = "0" if zero(oi, k) else f"({V(oi, k)} << up) // d_"
+                out.append(f"{V(j, k + 1)} = {src}")
+                out += check(j, k + 1)
+        return out
+
+    for k in range(1, order):
+        lines += ["    " + t for t in body(k, True)]
+    lines += ["    " + t for t in body(order, False)]
+    lines.append("    P_ = scales(F, sg, order)")
+    states = "(" + ", ".join("[x[%d], " % i + ", ".join(f"{V(i, j)} * P_[{j}]" for j in range(1, order + 1)) + "]"
+                             for i in range(n_in)) + ",)"
+
+    def aux_list(a):
+        if kinds.get(a) == "const":
+            return f"[v{a}_0" + ", zero" * order + "]"
+        return f"[v{a}_0, " + ", ".join(f"{V(a, j)} * P_[{j}]" for j in range(1, order + 1)) + "]"
+    lines.append(f"    return {states}, (" + ", ".join(aux_list(a) for a in aux) + ",)")
+    return "\n".join(lines) + "\n"

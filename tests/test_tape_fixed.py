@@ -1,0 +1,137 @@
+"""The scaled fixed-point arithmetic of ODE tapes (numeric/codegen_fixed.py).
+
+Routes compared: SymPy's series of closed-form solutions (independent), the tape's own mpfr code
+(the other arithmetic, same recurrences), and mpmath.odefun for the stance integration that
+uses it.  Errors are measured as the module promises: ``|x_k - ref_k| 2^(sg k)`` (absolute, in
+the scaled time ``t / 2^sg``, relative to the scaled coefficient where that exceeds 1).
+"""
+
+import gmpy2
+import mpmath
+import pytest
+import sympy as sp
+
+from symfactor.numeric import codegen_fixed
+from symfactor.numeric.taylor import compile_tape, mpfr_context, prec_bits, to_mpfr
+
+x, w, t = sp.symbols("x w t", real=True)
+PREC = 200
+ORDER = 24
+
+
+def _scaled_error(got, ref, sg):
+    """Largest ``|g_k - r_k| H^k / max(1, |r_k| H^k)``, ``H = 2^sg``."""
+    out = gmpy2.mpfr(0)
+    for k, (g, r) in enumerate(zip(got, ref)):
+        scale = gmpy2.mpfr(2) ** (sg * k)
+        out = max(out, abs(gmpy2.mpfr(g) - gmpy2.mpfr(r)) * scale / max(1, abs(gmpy2.mpfr(r)) * scale))
+    return out
+
+
+def _sympy_solution_coeffs(sol, x0, order):
+    ser = sp.series(sol, t, 0, order + 1).removeO()
+    return [gmpy2.mpfr(str(sp.N(ser.coeff(t, k), 80))) for k in range(order + 1)]
+
+
+# (right-hand side f(x), closed-form solution with x(0) = x0 as a function of t and x0)
+CASES = [
+    (x**2, lambda a: a / (1 - a * t)),                       # mul (square)
+    (1 / x, lambda a: sp.sqrt(a**2 + 2 * t)),                 # recip
+    (sp.sqrt(x), lambda a: (sp.sqrt(a) + t / 2) ** 2),        # sqrt
+    (3 * x / (1 + x), None),                                  # div, cadd, cmul: against the mpfr code only
+]
+
+
+@pytest.mark.parametrize("rhs, solution", CASES, ids=[str(c[0]) for c in CASES])
+@pytest.mark.parametrize("sg", [-3, -1])
+def test_fixed_point_coefficients_match_closed_form_solutions(rhs, solution, sg):
+    x0 = sp.Rational(7, 10)
+    tape = compile_tape([rhs], [x], aux=[x**3 - 1])
+    with mpfr_context(PREC):
+        s0 = [to_mpfr(x0)]
+        (fixed,), (gfixed,) = tape.series_aux(s0, ORDER, step_bound_log2=sg)
+        (plain,), (gplain,) = tape.series_aux(s0, ORDER)
+        bound = gmpy2.mpfr(2) ** -(PREC - 8)
+        assert _scaled_error(fixed, plain, sg) < bound
+        assert _scaled_error(gfixed, gplain, sg) < bound
+        if solution is not None:
+            ref = _sympy_solution_coeffs(solution(x0), x0, ORDER)
+            assert _scaled_error(fixed, ref, sg) < bound
+            assert _scaled_error(plain, ref, sg) < bound
+
+
+def test_fixed_point_slip_stance_and_variational_tapes_agree_with_mpfr():
+    """Both SLIP stance tapes (the variational one with packed products sharing an operand:
+    Hessian entries times the rows of Phi) agree with the mpfr code to 2^-(prec - 8) scaled."""
+    from symfactor.numeric.stance import _compiled, _var_tape, taylor_order
+    from symfactor.symbolic.models import slip2d
+
+    model = slip2d()
+    comp = _compiled(model)
+    tapes = (comp.stance, _var_tape(model, comp))
+    groups = codegen_fixed._groups(tapes[1].ops, {op.out: op.kind for op in tapes[1].ops})
+    assert max(len(m) for _s, m in groups) >= 4  # the packing is exercised
+    dps = 40
+    order = taylor_order(dps)
+    with mpfr_context(prec_bits(dps)):
+        state = [to_mpfr(v) for v in ("-0.31", "0.93", "1.7", "0.2")]
+        for tape, st in ((tapes[0], state), (tapes[1], state + [gmpy2.mpfr(k % 3 - 1) / 7 for k in range(16)])):
+            for sg in (-2, -4):
+                fs, fa = tape.series_aux(st, order, step_bound_log2=sg)
+                ms, ma = tape.series_aux(st, order)
+                worst = max(_scaled_error(a, b, sg) for a, b in zip(fs + fa, ms + ma))
+                assert worst < gmpy2.mpfr(2) ** -(gmpy2.get_context().precision - 8)
+
+
+def test_fallbacks_give_the_mpfr_result():
+    """A coefficient beyond the packing bound (a step bound far above the radius of convergence),
+    a singular start and an unsupported operation all return exactly the mpfr code's series."""
+    with mpfr_context(PREC):
+        packed = compile_tape([w * x, w * (x + 1)], [x, w], aux=[x * w])
+        assert codegen_fixed._groups(packed.ops, {op.out: op.kind for op in packed.ops})
+        s0 = [gmpy2.mpfr("0.5"), gmpy2.mpfr("-0.25")]
+        assert packed.series_aux(s0, ORDER, step_bound_log2=12) == packed.series_aux(s0, ORDER)
+        assert packed.series_aux(s0, ORDER, step_bound_log2=-3) != packed.series_aux(s0, ORDER)  # fixed point ran
+        singular = compile_tape([1 / x], [x], aux=[x])
+        fs = singular.series_aux([gmpy2.mpfr(0)], 6, step_bound_log2=-2)
+        assert not gmpy2.is_finite(fs[0][0][1])
+        trig = compile_tape([sp.sin(x)], [x], aux=[x])
+        assert trig._fixed_function(6) is None
+        assert trig.series_aux([gmpy2.mpfr("0.3")], 6, step_bound_log2=-2) == trig.series_aux([gmpy2.mpfr("0.3")], 6)
+
+
+def test_constant_output_and_constant_aux():
+    """x' = 1 (a constant rate), y' = x y, aux = a constant: y = y0 exp(t^2/2)."""
+    y = sp.Symbol("y", real=True)
+    tape = compile_tape([sp.Integer(1), x * y], [x, y], aux=[sp.Integer(2), y])
+    with mpfr_context(PREC):
+        (xs, ys), (c, ya) = tape.series_aux([gmpy2.mpfr(0), gmpy2.mpfr(3)], ORDER, step_bound_log2=-1)
+        ref = _sympy_solution_coeffs(3 * sp.exp(t**2 / 2), 0, ORDER)
+        assert _scaled_error(ys, ref, -1) < gmpy2.mpfr(2) ** -(PREC - 8)
+        assert ya == ys
+        assert xs[:3] == [0, 1, 0] and all(v == 0 for v in xs[3:])
+        assert c[0] == 2 and all(v == 0 for v in c[1:])
+
+
+def test_stance_with_fixed_point_steps_matches_mpmath_odefun():
+    """integrate_stance (fixed-point orders after the first step) vs mpmath.odefun + findroot."""
+    from symfactor.numeric.stance import clear_cache, integrate_stance
+    from symfactor.symbolic.models import slip2d
+
+    dps = 25
+    with mpmath.workdps(dps + 10):
+        z0, zd0 = mpmath.mpf("0.8772"), mpmath.mpf("-0.0764")
+        x0 = [-mpmath.sqrt(1 - z0**2), z0, mpmath.sqrt(2 * (mpmath.mpf("2.1") - z0) - zd0**2), zd0]
+    clear_cache()
+    r = integrate_stance(slip2d(), x0, dps=dps)
+    assert r.steps > 2
+    with mpmath.workdps(dps + 5):
+        def field(_t, s):
+            yy, zz, yd, zd = s
+            zeta = mpmath.sqrt(yy * yy + zz * zz)
+            c = 13 * (zeta - 1) / zeta
+            return [yd, zd, -c * yy, -1 - c * zz]
+        sol = mpmath.odefun(field, 0, x0)
+        te = mpmath.findroot(lambda tt: (lambda s: s[0] ** 2 + s[1] ** 2 - 1)(sol(tt)), r.t)
+        assert abs(te - r.t) < mpmath.mpf(10) ** -(dps - 2)
+        assert max(abs(a - b) for a, b in zip(sol(te), r.x)) < mpmath.mpf(10) ** -(dps - 2)
