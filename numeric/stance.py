@@ -481,6 +481,7 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
     sign = -1 if t_end is not None and t_end < 0 else 1
     first = True
     on_section = False
+    bound = None
     if t_end is None:
         g0 = tape.series_aux(state, 1)[1][0][0]
         if g0 > tol_section:
@@ -495,7 +496,9 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
         if steps >= MAX_STEPS:
             raise NoLiftoff(t_max if t_max is not None else float(t_end), [float(v) for v in state[:n]],
                             f"step size collapsed after {steps} steps (singular field: leg length near 0?)")
-        series, (gser,) = tape.series_aux(state, order)
+        # after the first step, the coefficients are computed for steps up to 2^bound (twice the
+        # last step or more; scaled fixed point, see Tape.series_aux), redone if the step is longer
+        series, (gser,) = tape.series_aux(state, order, step_bound_log2=bound)
         if not _finite(series):
             raise InvalidState(f"stance field not finite at state {[float(v) for v in state[:n]]} (leg length zeta = 0?)")
         if t_end is not None:
