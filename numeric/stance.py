@@ -507,7 +507,12 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
             hmax = max(float(t_max) - float(t), 1e-300)  # never step past t_max
         # step control on the state only: the variational series share its radius of convergence,
         # and a run with jacobian=True then takes exactly the steps of one without
-        h = gmpy2.mpfr(_step_size(series[:n], order, hmax))
+        hf = _step_size(series[:n], order, hmax)
+        if bound is not None and hf > math.ldexp(1.0, bound):
+            series, (gser,) = tape.series_aux(state, order)
+            hf = _step_size(series[:n], order, hmax)
+        bound = math.frexp(hf)[1] + 1
+        h = gmpy2.mpfr(hf)
         if t_end is not None:
             rem = abs(t_end - t)
             if h >= rem:
