@@ -126,9 +126,11 @@ class NoFixedPointFound(NoConvergence):
     def __init__(self, what: str, report: dict):
         self.what, self.report = what, dict(report)
         self.residual = self.tol = self.iterations = None
+        errs = report.get("errors", 0)
+        raised = f", {errs} of them raised, first: {report.get('first_error')}" if errs else ""
         Exception.__init__(self, f"{what}: no fixed point found ({report.get('evaluated', 0)} of "
                                  f"{report.get('grid', 0)} grid points evaluated, {report.get('starts', 0)} Newton "
-                                 "starts); give a starting point with --guess or widen the section's box")
+                                 f"starts{raised}); give a starting point with --guess or widen the section's box")
 
 
 def _eval(hmap: HybridMap, x, jacobian=True):
@@ -183,6 +185,9 @@ def _box(hmap: HybridMap):
 def scan(hmap: HybridMap, *, points: int = 9, report: dict | None = None) -> list:
     """Fixed points found from a ``points^n`` grid over the section's box (low precision).
 
+    ``report`` (if given) receives ``grid``, ``evaluated``, ``starts``, ``found`` and ``errors``
+    (Newton starts that raised, as opposed to not converging) with ``first_error``.
+
     Returns
     -------
     list of tuple of mpf
@@ -207,10 +212,14 @@ def scan(hmap: HybridMap, *, points: int = 9, report: dict | None = None) -> lis
     starts.sort(key=lambda t: t[0])
     found: list = []
     scale = [b - a for a, b in box]
+    errors: list = []  # Newton starts that raised (not merely did not converge)
     for _, x in starts:
         try:
             xf, *_ = newton(low, x, tol=mpmath.mpf(10) ** (-(low.dps - 3)), max_iter=25)
-        except SymfactorError:
+        except NoConvergence:
+            continue
+        except SymfactorError as exc:
+            errors.append(f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
             continue
         if not all(a - 0.5 * s <= float(v) <= b + 0.5 * s for v, (a, b), s in zip(xf, box, scale)):
             continue
@@ -218,13 +227,16 @@ def scan(hmap: HybridMap, *, points: int = 9, report: dict | None = None) -> lis
             continue
         found.append(xf)
     if report is not None:
-        report.update(grid=points**hmap.n, evaluated=len(res), starts=len(starts), found=len(found))
+        report.update(grid=points**hmap.n, evaluated=len(res), starts=len(starts), found=len(found),
+                      errors=len(errors), first_error=errors[0] if errors else None)
     return sorted(found, key=lambda v: [float(c) for c in v])
 
 
-def symmetry_defect(hmap: HybridMap, x, ev):
+def symmetry_defect(hmap: HybridMap, x, ev, *, tol=None):
     """``(holds, defect)``: the section's symmetry test at ``x`` with the state after the first
-    transition of the evaluation ``ev``; ``holds`` is False when the named reversor does not hold."""
+    transition of the evaluation ``ev``; ``holds`` is False when the named reversor does not hold.
+    With ``tol``, a defect above it leaves the reversor undecided (``holds`` None): the orbit is
+    not symmetric whether it holds or not."""
     sec = hmap.section
     if sec.symmetry is None:
         return None, None
@@ -240,6 +252,8 @@ def symmetry_defect(hmap: HybridMap, x, ev):
         vals = tape([to_mpfr(v) for v in list(x) + list(ev.states[0])])
     with mp.workdps(hmap.dps):
         defect = max(abs(to_mpf(v)) for v in vals)
+        if tol is not None and defect > tol:
+            return None, defect
     return bool(model.verified_reversor(sec.symmetry_reversor).holds), defect
 
 
@@ -253,9 +267,10 @@ def fixed_point_at(hmap: HybridMap, guess, *, tol=None, max_iter: int = 40) -> H
         det = mpmath.det(J)
         tol_c = mpmath.mpf(10) ** (-max(dps - 5, 5))
         stability, _ = classify(E, det, tol_c)
-        holds, defect = symmetry_defect(hmap, x, r)
+        sym_tol = mpmath.mpf(10) ** (-(dps - 5))
+        holds, defect = symmetry_defect(hmap, x, r, tol=sym_tol)
         # no symmetry test declared: not tested (None), which is not "not symmetric" (False)
-        symmetric = None if defect is None else bool(holds and defect <= mpmath.mpf(10) ** (-(dps - 5)))
+        symmetric = None if defect is None else bool(holds and defect <= sym_tol)
     with mp.workdps(dps):
         return HybridFixedPoint(x=tuple(+v for v in x), residual=+res, iterations=it, jacobian=J * 1,
                                 eigenvalues=tuple(+v for v in E), det=+det, stability=stability,

@@ -925,10 +925,13 @@ class _HybridPoint:
             return []
         cands = []
         if scan:
+            info: dict = {}
             try:
-                cands = hybrid_scan(hmap, points=spec.scan_points)
+                cands = hybrid_scan(hmap, points=spec.scan_points, report=info)
             except SymfactorError as exc:
                 _record(errors, "scan", exc)
+            if info.get("errors") and errors is not None:  # scan's Newton starts that raised
+                errors += [f"scan newton start: {info['first_error']}"] * info["errors"]
         found = []
         for k, guess in enumerate(list(cands) + [tuple(repr(float(v)) for v in w) for w in warm]):
             g = np.array([float(v) for v in guess])

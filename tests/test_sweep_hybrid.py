@@ -193,3 +193,33 @@ def test_solver_error_is_counted_not_dropped_into_none_found(tmp_path):
     info = json.loads(marker.read_text())
     assert info["errors"] == 1 and info["error_examples"][0]["index"] == [0]
     assert info["error_examples"][0]["error"].startswith("scan: InvalidParameter") and "box" in info["error_examples"][0]["error"]
+
+
+def test_scan_counts_newton_starts_that_raise(tmp_path, monkeypatch):
+    """A Newton start that raises (here: made to, as a map that leaves its domain at an iterate would)
+    is counted in the scan's report, named in NoFixedPointFound's message and counted by the atlas
+    solver -- not merged into "did not converge"."""
+    import symfactor.numeric.hybrid_fixed_point as hfp
+    from symfactor.numeric.hybrid_map import HybridMap
+    from symfactor.numeric.sweep import _HybridPoint
+    from symfactor.symbolic.errors import NoTouchdown
+    from symfactor.symbolic.models.model_file import load_model_file
+
+    path = _tutorial_toml(tmp_path, "m.toml")
+    model = load_model_file(path)
+    assert hfp.scan(HybridMap(model, None, DPS), points=5, report=(ok := {})) and ok["errors"] == 0
+
+    def raising(*args, **kwargs):
+        raise NoTouchdown("made to raise by the test")
+
+    monkeypatch.setattr(hfp, "newton", raising)
+    info: dict = {}
+    assert hfp.scan(HybridMap(model, None, DPS), points=5, report=info) == []
+    assert info["starts"] >= 1 and info["errors"] == info["starts"] and "made to raise" in info["first_error"]
+    with pytest.raises(hfp.NoFixedPointFound, match="raised, first: NoTouchdown"):
+        fixed_points(model, dps=DPS, points=5)
+    spec = HybridSweepSpec.build(model, ["gamma3=40:40:1"], source=path, dps=DPS, out=str(tmp_path / "a"),
+                                 scan_points=5)
+    errors: list = []
+    assert _HybridPoint(spec).solve({"gamma3": sp.Integer(40)}, [], errors=errors) == []
+    assert len(errors) == info["starts"] and errors[0].startswith("scan newton start: NoTouchdown")
