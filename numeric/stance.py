@@ -59,6 +59,9 @@ __all__ = ["Event", "LIFTOFF", "StanceResult", "integrate_stance", "stance_flow"
 
 MAX_STEPS = 20000
 
+#: Order of the probe series whose step estimate bounds the first step (see ``_run``).
+_PROBE_ORDER = 8
+
 
 @dataclass(frozen=True)
 class Event:
@@ -481,9 +484,12 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
     sign = -1 if t_end is not None and t_end < 0 else 1
     first = True
     on_section = False
-    bound = None
+    # a low-order probe: g(x0), and a first step estimate whose double bounds the first step (2^bound)
+    probe = tape.series_aux(state, _PROBE_ORDER)
+    h_probe = _step_size(probe[0][:n], _PROBE_ORDER, float(abs(t_end)) if t_end is not None else float(t_max))
+    bound = math.frexp(h_probe)[1] + 1 if math.isfinite(h_probe) else None
     if t_end is None:
-        g0 = tape.series_aux(state, 1)[1][0][0]
+        g0 = probe[1][0][0]
         if g0 > tol_section:
             raise InvalidState(
                 f"state {[float(v) for v in x0]} has zeta^2 - 1 = {float(g0):.3e} > 0 (tolerance 1e-{dps - 3} "
@@ -496,8 +502,8 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
         if steps >= MAX_STEPS:
             raise NoLiftoff(t_max if t_max is not None else float(t_end), [float(v) for v in state[:n]],
                             f"step size collapsed after {steps} steps (singular field: leg length near 0?)")
-        # after the first step, the coefficients are computed for steps up to 2^bound (twice the
-        # last step or more; scaled fixed point, see Tape.series_aux), redone if the step is longer
+        # the coefficients are computed for steps up to 2^bound (twice the last step or the probe's
+        # estimate, or more; scaled fixed point, see Tape.series_aux), redone if the step is longer
         series, (gser,) = tape.series_aux(state, order, step_bound_log2=bound)
         if not _finite(series):
             raise InvalidState(f"stance field not finite at state {[float(v) for v in state[:n]]} (leg length zeta = 0?)")
