@@ -11,9 +11,21 @@ A *model branch* is an ``if``/``elif``/``while``/conditional expression/comprehe
 * compares one of the model's shape data (``section_dim``, ``state_dim``, ``symmetric_family``,
   ``reduced_pairs``, ...: what :class:`~symfactor.symbolic.models.slip.SlipModel` declares so
   that nobody needs ``dof``) with a literal number -- branching on that data is the same branch;
-* dispatches on the model's type (``isinstance(m, SlipModel)``/``HybridModel``), unless the
-  branch only refuses the input (its body is a single ``raise``: type validation at an API
-  boundary).
+* dispatches on the model's *kind* through the type of an object the engine keeps per model kind
+  (:data:`MODEL_TYPES`: the models ``SlipModel``/``HybridModel``, their sweep specifications
+  ``SweepSpec``/``HybridSweepSpec``, maps ``ReturnMap``/``HybridMap``/``FastReturnMap``/ball maps,
+  fixed points ``FixedPoint``/``HybridFixedPoint``/``FastFixedPoint``, grid-point solvers, ...):
+  ``isinstance(x, C)``, ``issubclass(X, C)``, ``type(x) is C`` / ``==`` / ``in (...)``,
+  ``type(x).__name__ == "C"``, or a ``match`` case pattern ``C()``;
+* calls a model-kind predicate (:data:`MODEL_PREDICATES`: ``is_hybrid(args)``, ``is_slip(...)``),
+  or tests membership in a named tuple of model names (:data:`MODEL_NAME_SETS`: ``SLIP_NAMES``);
+
+unless the branch only refuses the input: an ``if`` without ``else`` whose body is a single
+``raise`` and whose test is only type checks (type validation at an API boundary).
+
+``name in BUILTIN_NAMES`` (the registry of built-in models against a model file path) is how a
+model is *loaded*, the same for every kind, and is not counted; neither is a dispatch on a policy
+or number type (``CompiledPolicy``, ``mpfr``), which is not the model's kind.
 
 A comparison of two computed values (an input's shape against the model's ``section_dim``) is
 validation against the model's data, not a branch on which model it is, and is not counted.
@@ -40,7 +52,22 @@ MODEL_NAMES = {"slip2d", "slip3d", "lls", "oscillator"}
 #: The model's shape data (``symbolic/models/slip.py``); compared with a literal it is a model branch.
 SHAPE_NAMES = {"section_dim", "state_dim", "symmetric_family", "family", "_family", "reduced_pairs", "reduced_masses",
                "reduced_index", "configuration", "velocities", "masses", "G_signs", "G_hat_signs"}
-MODEL_TYPES = {"SlipModel", "HybridModel"}
+#: Classes the engine keeps once per model kind (``grep -n "^class" numeric/ proofs/``): a type
+#: dispatch on any of them is a branch on which kind of model runs.
+MODEL_TYPES = {
+    "SlipModel", "HybridModel", "ThresholdOscillator",                        # the models
+    "SweepSpec", "HybridSweepSpec",                                           # numeric/sweep.py
+    "_Float64Point", "_MpfrPoint", "_HybridPoint",                            # its grid-point solvers
+    "ReturnMap", "HybridMap", "FastReturnMap", "_HybridR",                    # the maps
+    "BallReturnMap", "BallHybridMap", "BallMap", "HybridBallMap",             # numeric/ball/
+    "MapResult", "MapEvaluation", "StrideResult", "ApexResult",               # map evaluations
+    "FixedPoint", "HybridFixedPoint", "FastFixedPoint", "FixedPointProof",    # fixed points and proofs
+    "Orbit", "FastOrbit",
+}
+#: Predicates on which kind of model a command runs (``proofs/cmd_hybrid.py``).
+MODEL_PREDICATES = {"is_hybrid", "is_slip", "is_slip2d", "is_slip3d", "is_lls", "is_oscillator"}
+#: Named tuples of built-in model names (``x in SLIP_NAMES`` is ``x in ("slip2d", "slip3d")``).
+MODEL_NAME_SETS = {"SLIP_NAMES"}
 
 
 def _names(node: ast.AST) -> set[str]:
@@ -74,8 +101,11 @@ def _mentions_model(test: ast.AST) -> bool:
             return True
         if isinstance(node, ast.Name) and node.id == "dof":
             return True
-        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "isinstance" \
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) \
+                and node.func.id in ("isinstance", "issubclass") \
                 and len(node.args) == 2 and _names(node.args[1]) & MODEL_TYPES:
+            return True
+        if isinstance(node, ast.Call) and _callee(node) in MODEL_PREDICATES:  # is_hybrid(args)
             return True
         if isinstance(node, ast.Compare):
             parts = [node.left, *node.comparators]
@@ -83,6 +113,13 @@ def _mentions_model(test: ast.AST) -> bool:
                                                     p.elts if isinstance(p, (ast.Tuple, ast.List, ast.Set)) else ())]
             if any(isinstance(e, ast.Constant) and e.value in MODEL_NAMES for e in consts):  # == "slip3d", in ("slip2d", ...)
                 return True
+            if any(_names(p) & MODEL_NAME_SETS for p in node.comparators):  # in SLIP_NAMES
+                return True
+            if any(_is_type_of(p) for p in parts):  # type(x) is SweepSpec, type(x).__name__ == "HybridMap"
+                others = [p for p in parts if not _is_type_of(p)]
+                if any(_names(p) & MODEL_TYPES or (isinstance(e, ast.Constant) and e.value in MODEL_TYPES)
+                       for p in others for e in ast.walk(p)):
+                    return True
             numbers = [p for p in parts if _is_number(p)]
             if numbers and any(_names(p) & SHAPE_NAMES for p in parts if not _is_number(p)):
                 return True
@@ -93,12 +130,33 @@ def _mentions_model(test: ast.AST) -> bool:
     return False
 
 
+def _callee(call: ast.Call) -> str | None:
+    """The called name: ``f`` of ``f(...)`` or ``m.f(...)``."""
+    f = call.func
+    return f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else None
+
+
+def _is_type_of(p: ast.AST) -> bool:
+    """``type(x)`` or ``type(x).__name__`` (also ``x.__class__``)."""
+    if isinstance(p, ast.Attribute) and p.attr in ("__name__", "__qualname__"):
+        p = p.value
+    if isinstance(p, ast.Attribute) and p.attr == "__class__":
+        return True
+    return isinstance(p, ast.Call) and isinstance(p.func, ast.Name) and p.func.id == "type" and len(p.args) == 1
+
+
+def _case_names_type(pattern: ast.AST) -> bool:
+    """A ``match`` case pattern ``SweepSpec()`` (a class pattern naming a model-kind class)."""
+    return any(isinstance(p, ast.MatchClass) and _names(p.cls) & MODEL_TYPES for p in ast.walk(pattern))
+
+
 def _only_refuses(node: ast.AST) -> bool:
     """An ``if`` whose test is a type check and whose body is one ``raise`` (validation)."""
     if not isinstance(node, ast.If) or node.orelse or len(node.body) != 1 or not isinstance(node.body[0], ast.Raise):
         return False
     calls = [n for n in ast.walk(node.test) if isinstance(n, ast.Call)]
-    return bool(calls) and all(isinstance(c.func, ast.Name) and c.func.id == "isinstance" for c in calls) \
+    return bool(calls) and all(isinstance(c.func, ast.Name) and c.func.id in ("isinstance", "issubclass")
+                               for c in calls) \
         and not any(_mentions_model(c) for c in ast.walk(node.test) if isinstance(c, ast.Compare)) \
         and "dof" not in _names(node.test)
 
@@ -120,7 +178,7 @@ def branches(root: Path = ROOT) -> list[tuple[str, int, str]]:
                     if not _mentions_model(test):  # a case pattern naming a model or a size
                         for case in node.cases:
                             if any(isinstance(p, ast.Constant) and (p.value in MODEL_NAMES)
-                                   for p in ast.walk(case.pattern)):
+                                   for p in ast.walk(case.pattern)) or _case_names_type(case.pattern):
                                 test = case.pattern
                                 break
                         else:
