@@ -119,3 +119,21 @@ def test_lls_is_built_once_and_parameters_are_validated_as_before():
         lls(d=1)
     with pytest.raises(InvalidParameter, match="'q'"):
         lls(q=1)
+
+
+def test_symmetric_flag_equals_the_full_decision_when_the_reversor_is_left_undecided():
+    import mpmath
+
+    from symfactor.numeric.hybrid_fixed_point import fixed_points, symmetry_defect
+    from symfactor.numeric.hybrid_map import HybridMap
+
+    for d, guess in ((sp.Rational(-1, 400), ("-0.17", "1.36")), (0, ("-0.17", "0.01"))):
+        fp = fixed_points(lls(d=d), dps=15, guess=list(guess))[0]
+        hmap = HybridMap(lls(d=d), dps=15)
+        ev = hmap(fp.x, jacobian=True)
+        holds, defect = symmetry_defect(hmap, fp.x, ev)  # the reversor always decided
+        tol = mpmath.mpf(10) ** -10
+        lazy, lazy_defect = symmetry_defect(hmap, fp.x, ev, tol=tol)
+        assert lazy_defect == defect and holds is (d == 0)
+        assert lazy is (None if defect > tol else holds)
+        assert fp.symmetric is bool(holds and defect <= tol) is (d == 0)
