@@ -575,8 +575,8 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
         ends are re-evaluated and its root solved at ``dps`` digits; with ``"float64"`` the root
         is solved on the float64 core and then finished at ``dps`` digits by quasi-Newton steps on
         all the family's parameters and conditions, to ``10^-(dps - 3)`` (one or two MPFR orbits,
-        and a candidate the polish needs one Newton step fewer for); if that fails, as with ``"mpfr"``.  ``"float64"`` pays when the
-        float64 core of the model is compiled anyway (numba: about 1.4 s to load from the cache,
+        and a candidate the polish needs one Newton step fewer for); if that fails, as with
+        ``"mpfr"``.  ``"float64"`` pays when the float64 core of the model is compiled anyway (numba: about 1.4 s to load from the cache,
         15-25 s to compile into an empty one) and the scan is long (the 3DoF pitch solve costs
         several stance orbits per height).
 
@@ -695,8 +695,8 @@ def symmetric_candidates(model: SlipModel, policy, *, points: int = 40, dps: int
             return None if c is None else list(c)
 
         def root_from_float(a, b):
-            """The family member with every symmetric-flight condition at most ``tol`` at ``dps`` digits,
-            located in the bracket ``[a, b]`` on the float64 core (full extra-parameter solve at
+            """The family member with every symmetric-flight condition at most ``tol_finish`` at ``dps``
+            digits, located in the bracket ``[a, b]`` on the float64 core (full extra-parameter solve at
             both ends and the root, to ``_FLOAT_TOL``), then finished by a quasi-Newton iteration
             in MPFR on all the family's parameters and conditions (from the float64 root with its
             float64 difference Jacobian: a step or two).  None when any stage fails or the root
