@@ -2,8 +2,10 @@
 model files (``--model PATH.toml`` / ``PATH.py``), called by :mod:`symfactor.proofs.cmd_numeric`.
 
 Model parameters come through ``--param NAME=VALUE`` (validated against each parameter's range);
-SLIP-only options (``--policy``, ``--E0``, ``--gamma``, ``--I``, ``--potential``, SI options) are
-refused in one line.  Output: the ``fixed-point`` contract (``x``, ``coordinates``, ``residual``,
+SLIP-only options (``--E0``, ``--gamma``, ``--I``, ``--potential``, SI options) are refused in one
+line.  ``--policy EXPR`` binds the model's policy variable in ``fixed-point`` and ``orbit``
+(:func:`symfactor.proofs.cmd_derive.hybrid_model_and_policy`; ``--param`` then also sets the
+policy's parameters); a model without a policy variable, and the other commands, refuse it.  Output: the ``fixed-point`` contract (``x``, ``coordinates``, ``residual``,
 ``iterations``, ``eigenvalues``, ``det``, ``stability``, ``symmetric``, ``dps``) plus
 ``singular``, ``moduli``, ``times``, ``model``, ``section``; with ``--all`` a list.
 """
