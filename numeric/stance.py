@@ -297,14 +297,9 @@ def _descartes(c, a, w):
         q[k] = q[k] * p
         p = p * w
     q.reverse()
-    # shift by 1: Horner scheme, additions only
-    n = len(q) - 1
-    for i in range(n):
-        for j in range(n - 1, i - 1, -1):
-            q[j] = q[j] + q[j + 1]
     count = 0
     last = 0
-    for v in q:
+    for v in _shift_by_one(q):
         if v > 0:
             s = 1
         elif v < 0:
@@ -315,6 +310,17 @@ def _descartes(c, a, w):
             count += 1
         last = s
     return count
+
+
+def _shift_by_one(q):
+    """The coefficients of ``Q(u + 1)``, exactly: the ``mpfr`` coefficients as integers over one
+    power of two, shifted by python-flint's ``fmpz_poly`` composition (for the signs only)."""
+    from flint import fmpz_poly
+
+    parts = [v.as_mantissa_exp() for v in q]
+    e0 = min((int(e) for m, e in parts if m), default=0)
+    ints = [int(m) << (int(e) - e0) if m else 0 for m, e in parts]
+    return fmpz_poly(ints)(fmpz_poly([1, 1])).coeffs()
 
 
 def _horner_d(c, x):
