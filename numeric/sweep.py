@@ -301,6 +301,12 @@ class SweepSpec(_Grid):
         """The solver of one grid point: float64 (:class:`_Float64Point`) or MPFR (:class:`_MpfrPoint`)."""
         return _Float64Point(self) if self.arith == "float64" else _MpfrPoint(self)
 
+    def exact_map(self, values: dict, dps: int):
+        """The MPFR return map at the exact grid ``values`` (``R(x, jacobian=)``, ``precision``), ``dps`` digits."""
+        from .return_map import ReturnMap  # noqa: PLC0415
+
+        return ReturnMap(self.model_at(values), self.policy_at(values), dps=dps)
+
     def store_attrs(self, version: str) -> dict:
         """The atlas attributes of this sweep (``version``: symfactor's)."""
         return {"model": self.model_name, "dof": self.dof, "potential": str(self.V_r * self.V_p),
@@ -407,6 +413,13 @@ class HybridSweepSpec(_Grid):
         """The solver of one grid point (:class:`_HybridPoint`, MPFR)."""
         return _HybridPoint(self)
 
+    def exact_map(self, values: dict, dps: int):
+        """The MPFR section map at the exact grid ``values``, with a ReturnMap's ``R(x, jacobian=)`` and
+        ``precision`` (:class:`_HybridR`), ``dps`` digits."""
+        from .hybrid_map import HybridMap  # noqa: PLC0415
+
+        return _HybridR(HybridMap(self.model_at(values), self.section, dps))
+
     def store_attrs(self, version: str) -> dict:
         """The atlas attributes of this sweep (``version``: symfactor's)."""
         return {"model": self.model_name, "source": self.source, "section": self.section, "policy": "",
@@ -415,6 +428,17 @@ class HybridSweepSpec(_Grid):
                 "scan_every": self.scan_every, "version": version, "stability_tolerance": f"1e-{max(self.dps - 5, 5)}",
                 "engine": "symfactor.numeric.hybrid_fixed_point (MPFR; stored as float64)",
                 "branch_order": f"decreasing {self.coordinates[0]} (x[..., 0], to 1e-9), then decreasing last coordinate"}
+
+
+class _HybridR:
+    """A :class:`~symfactor.numeric.hybrid_map.HybridMap` with the ``R(x, jacobian=)`` call of a ReturnMap."""
+
+    def __init__(self, hmap):
+        self.hmap = hmap
+        self.precision = hmap.precision
+
+    def R(self, x, jacobian=True):
+        return self.hmap(list(x), jacobian=jacobian)
 
 
 @functools.singledispatch
@@ -711,8 +735,9 @@ class _Float64Point:
         return FastReturnMap(model, self.spec.policy_at(values) if self._compiled else self._policy(values))
 
     def solve(self, values, warm, scan: bool = True, errors: list | None = None) -> list:
-        # ``errors`` (see _HybridPoint.solve): the footnote-12 scan raises when there is no
-        # symmetric orbit to scan (an answer, not an error), so nothing is recorded here
+        # ``errors`` (see _HybridPoint.solve) is not filled on the float64 path: a raising scan here
+        # also means "no symmetric stance orbit at these parameters" (an answer), which this path
+        # does not yet tell apart from a failure
         fm = self._map(values)
         roots = []
         if scan:
