@@ -59,7 +59,7 @@ from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 
 from .newton import Ladder, newton
 from .precision import CONVERSION_GUARD_DIGITS, FD_GUARD_DIGITS, MAP_GUARD_DIGITS, Precision
-from .sweep import ATLAS, HybridSweepSpec, SweepSpec, _write_atomic, open_atlas
+from .sweep import ATLAS, SweepSpec, _write_atomic, open_atlas
 
 __all__ = ["Crossing", "Bifurcation", "detect", "refine", "bifurcations", "write_bifurcations", "TYPES",
            "indicator_float"]
@@ -290,10 +290,11 @@ def _exact(v) -> sp.Expr:
 
 
 def refine(spec: SweepSpec, crossing: Crossing, *, dps: int | None = None, max_iter: int = 30) -> Bifurcation:
-    """Refine ``crossing`` by Newton on the extended system in MPFR to ``dps`` digits."""
-    from .hybrid_map import HybridMap  # noqa: PLC0415
-    from .return_map import ReturnMap  # noqa: PLC0415
+    """Refine ``crossing`` by Newton on the extended system in MPFR to ``dps`` digits.
 
+    The map at each parameter value is the spec's own (:meth:`SweepSpec.exact_map`,
+    :meth:`HybridSweepSpec.exact_map`): any kind of sweep refines here without a branch on it.
+    """
     dps = spec.dps if dps is None else dps
     wp = dps + FD_GUARD_DIGITS  # the maps are asked for wp digits: the forward differences lose half of them
     n = spec.n
@@ -310,10 +311,7 @@ def refine(spec: SweepSpec, crossing: Crossing, *, dps: int | None = None, max_i
                 maps.clear()
             vals = dict(fixed)
             vals[crossing.axis] = _exact(p)
-            if isinstance(spec, HybridSweepSpec):
-                maps[key] = _HybridR(HybridMap(spec.model_at(vals), spec.section, wp))
-            else:
-                maps[key] = ReturnMap(spec.model_at(vals), spec.policy_at(vals), dps=wp)
+            maps[key] = spec.exact_map(vals, wp)
         return maps[key]
 
     def F(u):
@@ -377,17 +375,6 @@ def refine(spec: SweepSpec, crossing: Crossing, *, dps: int | None = None, max_i
                            tuple((mpmath.nstr(mpmath.re(v), dps), mpmath.nstr(mpmath.im(v), dps)) for v in E),
                            mpmath.nstr(res, 5) if res is not None else "nan", bool(ok and inside), it, dps, msg,
                            precision=record)
-
-
-class _HybridR:
-    """A :class:`~symfactor.numeric.hybrid_map.HybridMap` with the ``R(x, jacobian=)`` call of a ReturnMap."""
-
-    def __init__(self, hmap):
-        self.hmap = hmap
-        self.precision = hmap.precision
-
-    def R(self, x, jacobian=True):
-        return self.hmap(list(x), jacobian=jacobian)
 
 
 def _decimal(value: sp.Expr, dps: int) -> str:

@@ -26,6 +26,7 @@ wrote (its output manifest, :mod:`symfactor.proofs.output`) is refused (exit 2) 
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import re
@@ -36,12 +37,13 @@ from symfactor.numeric.bifurcation import BIFURCATIONS, bifurcations
 from symfactor.numeric.sweep import ATLAS, MARKERS, SPEC, HybridSweepSpec, SweepSpec, parse_grid, run_sweep
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.expressions import parse_params
-from symfactor.symbolic.models import BUILTIN_NAMES
+from symfactor.symbolic.models import BUILTIN_NAMES, SlipModel
+from symfactor.symbolic.models.hybrid import HybridModel
 from symfactor.symbolic.policy import Policy
 
 from .atlas_plot import plot_atlas
 from .cli_common import DPS_RANGE, add_model_options, add_policy_options, check_count, check_dps, model_from_args
-from .cmd_hybrid import is_hybrid, load_model, refuse_slip_options
+from .cmd_hybrid import SLIP_NAMES, load_model, refuse_slip_options
 from .output import OutputDir
 
 __all__ = ["add_parser", "run_sweep_command", "run_atlas_plot"]
@@ -124,12 +126,50 @@ def _chunks(text, n_axes):
     return tuple(vals)
 
 
-def _hybrid_spec(args, grid, dps, out) -> HybridSweepSpec:
-    """The spec of ``--model lls|PATH``: ``--param`` sets the model's fixed parameters, SLIP options refused."""
+def _slip_model(args) -> SlipModel:
+    """The SlipModel of ``--model slip2d|slip3d`` and the SLIP options (``--policy`` required)."""
+    if args.policy is None:
+        raise InvalidParameter("--policy", None, f"a leg-angle policy for --model {args.model} (e.g. --policy "
+                               "'pi/2 - k*t')")
+    return model_from_args(args)
+
+
+def _hybrid_model(args) -> HybridModel:
+    """The HybridModel of ``--model lls|PATH``: ``--param`` sets its fixed parameters, SLIP options refused."""
     refuse_slip_options(args)
     if args.active_after != "liftoff":
         raise InvalidParameter("--active-after", args.active_after, f"nothing for --model {args.model} (a SLIP option)")
-    model = load_model(args.model, args.param)
+    return load_model(args.model, args.param)
+
+
+#: ``--model NAME`` -> the loader of its model: the one place a name picks the model's kind (the
+#: SLIP names build a SlipModel from the SLIP options; any other name or a model file PATH is a
+#: HybridModel).  From the model on, :func:`_spec` dispatches on its type.
+_LOADERS = dict.fromkeys(SLIP_NAMES, _slip_model)
+
+
+def _model(args):
+    return _LOADERS.get(args.model, _hybrid_model)(args)
+
+
+@functools.singledispatch
+def _spec(model, args, grid, dps, out):
+    """The sweep specification of the loaded ``--model``: one builder registered per model kind."""
+    raise InvalidParameter("--model", args.model, "slip2d, slip3d, a built-in HybridModel or a model file PATH")
+
+
+@_spec.register(SlipModel)
+def _slip_spec(model: SlipModel, args, grid, dps, out) -> SweepSpec:
+    """The :class:`SweepSpec` of a SLIP: ``--policy`` with the grid parameters left free, float64 default."""
+    policy = _policy(args, [g.name for g in grid])
+    return SweepSpec.build(model, policy, grid, arith=args.arith or "float64", dps=dps,
+                           chunks=_chunks(args.chunks, len(grid)), max_branches=args.max_branches,
+                           out=str(out.resolve()), scan_every=args.scan_every)
+
+
+@_spec.register(HybridModel)
+def _hybrid_spec(model: HybridModel, args, grid, dps, out) -> HybridSweepSpec:
+    """The :class:`HybridSweepSpec` of ``--model lls|PATH`` (its ``source`` the name or the resolved path)."""
     source = args.model if args.model in BUILTIN_NAMES else str(Path(args.model).resolve())
     given = {item.split("=", 1)[0].strip() for item in args.param or []}
     for g in grid:
@@ -155,17 +195,7 @@ def run_sweep_command(args) -> int:
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
     out = _check_out(args.out, args.force)
-    if is_hybrid(args):
-        spec = _hybrid_spec(args, grid, dps, out)
-    else:
-        if args.policy is None:
-            raise InvalidParameter("--policy", None, f"a leg-angle policy for --model {args.model} (e.g. --policy "
-                                   "'pi/2 - k*t')")
-        model = model_from_args(args)
-        policy = _policy(args, names)
-        spec = SweepSpec.build(model, policy, grid, arith=args.arith or "float64", dps=dps,
-                               chunks=_chunks(args.chunks, len(grid)), max_branches=args.max_branches,
-                               out=str(out.resolve()), scan_every=args.scan_every)
+    spec = _spec(_model(args), args, grid, dps, out)
     from dask.distributed import Client, LocalCluster  # noqa: PLC0415
 
     if args.scheduler:
