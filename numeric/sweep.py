@@ -1175,12 +1175,28 @@ def _prepare(spec: SweepSpec, out: Path) -> None:
             raise InvalidParameter("--out", str(out), "a new directory, or the directory of this same sweep to "
                                    "resume (it holds a different sweep; sweep.json differs)")
         if (out / ATLAS).exists():
+            _check_schema(out)
             return
     elif (out / ATLAS).exists() or (out / MARKERS).exists():
         raise InvalidParameter("--out", str(out), "a new directory, or one made by symfactor sweep (it has an "
                                "atlas.zarr but no sweep.json)")
     _init_store(spec, out)
     _write_atomic(spec_file, json.dumps(want, indent=2).encode())
+
+
+def _check_schema(out: Path) -> None:
+    """Refuse to resume an atlas of the older layout (``symmetric`` bool, no ``n_errors``): its chunks
+    would be written with the tri-state int8 flag cast to bool (-1, "not tested", as True)."""
+    import zarr  # noqa: PLC0415
+
+    try:
+        group = zarr.open_group(str(out / ATLAS), mode="r")
+        ok = "n_errors" in group and group["symmetric"].dtype == np.int8
+    except Exception:  # noqa: BLE001 -- a store zarr cannot read is refused the same way
+        ok = False
+    if not ok:
+        raise InvalidParameter("--out", str(out), "a new directory: its atlas.zarr has an older layout (symmetric "
+                               "as bool, no n_errors) that this version cannot resume")
 
 
 def run_sweep(spec: SweepSpec, *, client=None, workers=None, scheduler=None, progress=False, max_in_flight=None,

@@ -223,3 +223,24 @@ def test_scan_counts_newton_starts_that_raise(tmp_path, monkeypatch):
     errors: list = []
     assert _HybridPoint(spec).solve({"gamma3": sp.Integer(40)}, [], errors=errors) == []
     assert len(errors) == info["starts"] and errors[0].startswith("scan newton start: NoTouchdown")
+
+
+def test_an_atlas_of_the_older_layout_is_not_resumed(tmp_path):
+    """A directory whose atlas.zarr stores ``symmetric`` as bool without ``n_errors`` (the layout before
+    the tri-state flag) is refused in one line instead of resumed with -1 cast to True."""
+    import xarray as xr
+
+    from symfactor.numeric.sweep import run_sweep
+    from symfactor.symbolic.models.model_file import load_model_file
+
+    extra = '[parameters.zhi]\ndefault = "49/50"\n'
+    path = _tutorial_toml(tmp_path, "zhi.toml", box_hi="zhi", extra=extra)
+    out = tmp_path / "a"
+    spec = HybridSweepSpec.build(load_model_file(path), ["zhi=7/10:7/10:1"], source=path, dps=DPS, out=str(out))
+    run_sweep(spec, workers=1, processes=False)  # the empty box: no scan, one error; fast
+    run_sweep(spec, workers=1, processes=False)  # the same layout resumes (nothing to do)
+    ds = xr.open_zarr(out / "atlas.zarr").load()
+    old = ds.drop_vars("n_errors").assign(symmetric=ds["symmetric"] == 1)
+    old.to_zarr(out / "atlas.zarr", mode="w", zarr_format=2, consolidated=True)
+    with pytest.raises(InvalidParameter, match="older layout"):
+        run_sweep(spec, workers=1, processes=False)
