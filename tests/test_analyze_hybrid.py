@@ -67,7 +67,7 @@ def test_claims_and_reversors_match_the_models_command(analysis, capsys):
     assert [(c["ref"], c["statement"], c["verdict"]) for c in f["claims"]] == \
         [(c["ref"], c["statement"], c["verdict"]) for c in ref]
     # a non-symmetric gait (d != 0): Theorem 2 refuted, so Theorem 4 is not claimed
-    assert not f["symmetric"] and not any(c["ref"] == "Theorem 4" for c in f["claims"])
+    assert f["symmetric"] is False and not any(c["ref"] == "Theorem 4" for c in f["claims"])  # tested: not None
 
 
 @pytest.mark.parametrize("argv", [["--policy", "t"], ["--param", "nope=1"], ["--guess", "1"], ["--E0", "2"],
