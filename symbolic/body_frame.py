@@ -148,7 +148,7 @@ def singularity_operator(model: SlipModel | None = None) -> tuple[LinearOperator
     num = sp.expand(num)
     coeffs = {}
     derivs = {v: sp.Derivative(Phi, v) for v in [t] + x0}
-    L_of_Phi = sp.expand(sp.simplify(num / sp.sin(Phi)))
+    L_of_Phi = sp.expand(sp.cancel(num / sp.sin(Phi)))  # exact: sin(Phi) divides every term of num
     for v, d in derivs.items():
         coeffs[v] = sp.simplify(L_of_Phi.coeff(d))
     rest = sp.simplify(L_of_Phi - sum(c * derivs[v] for v, c in coeffs.items()))
