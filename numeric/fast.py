@@ -69,6 +69,7 @@ from symfactor.symbolic.policy import POLICY_VARIABLES, Policy
 from . import float_flight as ff
 from . import float_stance as fs
 from . import codegen_float
+from .float_newton import float_newton
 from .jit import callbacks, flight_kernels, stance_kernels
 from .stance import LIFTOFF, _field_jacobian
 from .tape import cached_tape, compile_tape
@@ -1216,6 +1217,12 @@ class FastReturnMap:
                 found.append(x)
         return found
 
+    def _R_rows(self, X, jacobian):
+        """:meth:`R` row by row in the ``evaluate`` form of :func:`~.float_newton.float_newton` (raises on failure)."""
+        rs = [self.R(x, jacobian=jacobian) for x in X]
+        return (np.array([r.x for r in rs]), np.array([r.jacobian for r in rs]) if jacobian else None,
+                np.ones(len(rs), dtype=bool))
+
     def fixed_point(self, guess=None, *, tol=1e-13, max_iter=30) -> FastFixedPoint:
         """A fixed point of ``R`` by Newton's method with the exact Jacobian.
 
@@ -1231,31 +1238,14 @@ class FastReturnMap:
             x = min(roots, key=lambda r: abs(r[self._izd]))
         else:
             x = self._as_state(guess, "guess")
-        eye = np.eye(self.n)
-        res = float("inf")
-        for it in range(1, max_iter + 1):
+        # the one float64 Newton (numeric/float_newton.py): one start, damped, failures raised
+        nr = float_newton(self._R_rows, x, tol=tol, max_iter=max_iter, damped=True, errors="raise")
+        x, res, it, J = nr.x[0], float(nr.residual[0]), int(nr.iterations[0]), nr.jacobian[0]
+        if not nr.converged[0]:  # iterations used up: accepted within 1e3 * tol at the last iterate
             r = self.R(x, jacobian=True)
-            F = r.x - x
-            res = float(np.max(np.abs(F)))
-            if res <= tol:
-                break
-            dx = np.linalg.solve(r.jacobian - eye, -F)
-            lam = 1.0
-            while lam > 1e-3:
-                try:
-                    xn = x + lam * dx
-                    if float(np.max(np.abs(self.R(xn).x - xn))) < res or lam < 0.1:
-                        break
-                except SymfactorError:
-                    pass
-                lam *= 0.5
-            x = x + lam * dx
-        else:
-            r = self.R(x, jacobian=True)
-            res = float(np.max(np.abs(r.x - x)))
-            if res > 1e3 * tol:
+            res, it, J = float(np.max(np.abs(r.x - x))), max_iter, r.jacobian
+            if not res <= 1e3 * tol:
                 raise NoConvergence("Newton on R(x) = x (double precision)", res, tol, max_iter)
-        J = r.jacobian
         ev = np.linalg.eigvals(J)
         det = float(np.linalg.det(J))
         m = np.max(np.abs(ev))

@@ -829,41 +829,17 @@ class _Float64Point:
         search; a step longer than 0.25 in the max-norm is a jump to another branch and is
         refused).  Returns, per row, the fixed point's record or None."""
         from .fixed_point import classify  # noqa: PLC0415
+        from .float_newton import float_newton  # noqa: PLC0415
 
-        X = np.array(X, dtype=float, ndmin=2)
-        B, n = X.shape
-        eye = np.eye(n)
-        active, ok = np.ones(B, dtype=bool), np.zeros(B, dtype=bool)
-        res, J = np.full(B, np.inf), np.full((B, n, n), np.nan)
-        for _ in range(max_iter):
-            idx = np.flatnonzero(active)
-            if idx.size == 0:
-                break
-            try:
-                r = fm.R_batch(X[idx], jacobian=True)
-            except SymfactorError:
-                active[idx] = False
-                break
-            F = r.x - X[idx]
-            rs = np.max(np.abs(F), axis=1)
-            good = np.array([st == "ok" for st in r.status]) & np.isfinite(rs)
-            active[idx[~good]] = False
-            res[idx[good]], J[idx[good]] = rs[good], r.jacobian[good]
-            conv = good & (rs <= tol)
-            ok[idx[conv]] = True
-            active[idx[conv]] = False
-            for j in np.flatnonzero(good & ~conv):
-                b = idx[j]
-                try:
-                    dx = np.linalg.solve(J[b] - eye, -F[j])
-                except np.linalg.LinAlgError:
-                    active[b] = False
-                    continue
-                if not np.all(np.isfinite(dx)) or np.max(np.abs(dx)) > 0.25:
-                    active[b] = False
-                    continue
-                X[b] = X[b] + dx
-        ok |= active & (res <= FLOAT_TOL)  # iterations used up: accepted at FLOAT_TOL
+        def rows(Xr, jacobian):
+            r = fm.R_batch(Xr, jacobian=jacobian)
+            return r.x, r.jacobian, np.array([st == "ok" for st in r.status])
+
+        # the one float64 Newton (numeric/float_newton.py): batched, undamped, a jump > 0.25 refused
+        nr = float_newton(rows, X, tol=tol, max_iter=max_iter, max_step=0.25)
+        X, res, J = nr.x, nr.residual, nr.jacobian
+        B = len(X)
+        ok = nr.converged | (nr.active & (res <= FLOAT_TOL))  # iterations used up: accepted at FLOAT_TOL
         out = [None] * B
         idx = np.flatnonzero(ok)
         if idx.size == 0:
