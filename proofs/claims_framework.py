@@ -93,10 +93,23 @@ class ThresholdOscillator:
             raise InvalidParameter("c1", self.c1, "a non-zero clock rate")
 
     # -------------------------------------------------------------- dynamics
+    def _num(self, name: str):
+        """The parameter ``name`` as an mpf at the current precision, parsed once per precision
+        (the flows below are evaluated thousands of times by the first-root scans)."""
+        memo = self.__dict__.setdefault("_parsed", {})  # not a field: equality and hash are unchanged
+        key = (name, mpmath.mp.prec)
+        if key not in memo:
+            memo[key] = mpmath.mpf(getattr(self, name))
+        return memo[key]
+
     @property
     def A(self):
-        a, c = mpmath.mpf(self.shear), mpmath.mpf(self.damping)
-        return mpmath.matrix([[a, 1], [-1, -a - c]])
+        key = ("A", mpmath.mp.prec)
+        memo = self.__dict__.setdefault("_parsed", {})
+        if key not in memo:
+            a, c = self._num("shear"), self._num("damping")
+            memo[key] = mpmath.matrix([[a, 1], [-1, -a - c]])
+        return memo[key]
 
     def field(self, x):
         A = self.A
@@ -104,7 +117,7 @@ class ThresholdOscillator:
 
     def stm(self, t):
         """State-transition matrix ``exp(A t)`` (the flow is linear)."""
-        if mpmath.mpf(self.damping) == 0 and mpmath.mpf(self.shear) == 0:
+        if self._num("damping") == 0 and self._num("shear") == 0:
             c, s = mpmath.cos(t), mpmath.sin(t)
             return mpmath.matrix([[c, s], [-s, c]])
         # 2 x 2 closed form (Cayley-Hamilton): exp(M) = e^m (C I + S (M - m I)), m = tr M / 2,
@@ -135,7 +148,7 @@ class ThresholdOscillator:
 
     def h(self, x0, t):
         """Threshold function ``h_k(x0, t) = q(t) + k q0 - c0 - c1 t``."""
-        return self.flow(x0, t)[0] + mpmath.mpf(self.k) * x0[0] - mpmath.mpf(self.c0) - mpmath.mpf(self.c1) * t
+        return self.flow(x0, t)[0] + self._num("k") * x0[0] - self._num("c0") - self._num("c1") * t
 
     def time(self, x0, t_max=12):
         """First root ``t > 0`` of the threshold equation, to working precision, by the engine's one
