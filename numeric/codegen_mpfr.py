@@ -12,7 +12,9 @@ variational row ``-(a b + c d)``); the last order of an ODE tape computes only w
 auxiliary outputs need.  The functions the code calls come from
 :func:`symfactor.numeric.numbers.namespace`.
 
-The float64 machine-code generator for the same tapes is :mod:`symfactor.numeric.codegen_float`.
+The float64 machine-code generator for the same tapes is :mod:`symfactor.numeric.codegen_float`;
+:mod:`symfactor.numeric.codegen_fixed` generates the orders ``k >= 1`` of an ODE tape in scaled
+fixed point (GMP integers), used by the stance integrator at MPFR precision.
 """
 
 from __future__ import annotations

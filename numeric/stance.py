@@ -18,6 +18,11 @@ convergence; so ``jacobian=True`` takes the same steps).  Arithmetic is done at 
 (``INTEGRATOR_GUARD_BITS`` of :mod:`symfactor.numeric.precision`; ``dps`` is the digits the caller asks
 of the integrator -- a return map asks for its working digits, and no digit guard is added here).
 
+Arithmetic: every step's coefficients ``k >= 1`` are computed in scaled fixed point on GMP integers
+(:mod:`symfactor.numeric.codegen_fixed`, absolute errors ``2^-(prec+32)`` in the time ``t / 2^b``)
+for steps ``|h| <= 2^b``, ``2^b`` at least twice the previous step (the first step: twice the step
+an order-8 probe series suggests); a longer step is redone with the ``mpfr`` code.
+
 Events (never missed inside a step): on every step the Taylor polynomial ``P(tau)`` of ``g`` is
 formed; the number of its roots in ``(0, h]`` is bounded by Descartes' rule of signs applied to
 ``(1+u)^p P(h/(1+u))`` (a rigorous upper bound for the polynomial, which equals ``g`` on the step
