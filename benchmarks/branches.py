@@ -25,7 +25,10 @@ unless the branch only refuses the input: an ``if`` without ``else`` whose body 
 
 ``name in BUILTIN_NAMES`` (the registry of built-in models against a model file path) is how a
 model is *loaded*, the same for every kind, and is not counted; neither is a dispatch on a policy
-or number type (``CompiledPolicy``, ``mpfr``), which is not the model's kind.
+or number type (``CompiledPolicy``, ``mpfr``), which is not the model's kind.  The declared
+extension points are not branches either: a :func:`functools.singledispatch` registration per
+kind, a method of each kind's class, and the one table that maps a ``--model`` name to its kind
+(``proofs/cmd_hybrid.py`` ``model_kind``/``by_kind``: each command passes one runner per kind).
 
 A comparison of two computed values (an input's shape against the model's ``section_dim``) is
 validation against the model's data, not a branch on which model it is, and is not counted.

@@ -67,13 +67,16 @@ def run_hybrid(args) -> int:
 
 
 def run(args) -> int:
+    from .cmd_hybrid import by_kind
+
+    return by_kind(args, slip=_run_slip, hybrid=run_hybrid)(args)
+
+
+def _run_slip(args) -> int:
     from .analyze import print_summary, write_analysis
-    from .cmd_hybrid import is_hybrid
 
     from symfactor.numeric.flight import compile_policy
 
-    if is_hybrid(args):
-        return run_hybrid(args)
     if args.policy is None:
         from symfactor.symbolic.errors import InvalidParameter
 

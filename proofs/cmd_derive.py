@@ -259,17 +259,19 @@ def _limited(fn, what, generic=None, need_reversor=False):
         seconds = args.time_limit
         if not (lo <= seconds <= hi):
             raise InvalidParameter("--time-limit", seconds, f"seconds in {lo:g}..{hi:g}")
-        from symfactor.proofs.cmd_hybrid import is_hybrid
+        from symfactor.proofs.cmd_hybrid import by_kind
 
-        if is_hybrid(args):  # not a built-in SLIP: the generic route
+        def generic_route():  # not a built-in SLIP: the generic route
             fp, expr = hybrid_inputs(args, need_reversor=need_reversor)
             with time_limit(seconds, f"derive {what}"):
-                obj = generic(fp, expr)
-            return _print(obj, args)
-        model, policy = _inputs(args)
-        with time_limit(seconds, f"derive {what}"):
-            obj = fn(model, policy)
-        return _print(obj, args)
+                return generic(fp, expr)
+
+        def slip_route():
+            model, policy = _inputs(args)
+            with time_limit(seconds, f"derive {what}"):
+                return fn(model, policy)
+
+        return _print(by_kind(args, slip=slip_route, hybrid=generic_route)(), args)
     return run
 
 

@@ -17,7 +17,7 @@ from symfactor.symbolic.models import BUILTIN_NAMES, builtin_model
 
 from .cli_common import DPS_RANGE, check_dps, emit_json, parse_vector
 
-__all__ = ["is_hybrid", "load_model", "run_fixed_point", "SLIP_NAMES"]
+__all__ = ["by_kind", "is_hybrid", "load_model", "model_kind", "run_fixed_point", "SLIP_NAMES"]
 
 SLIP_NAMES = ("slip2d", "slip3d")
 _SLIP_ONLY = ("policy", "E0", "gamma", "I", "potential", "angle_of_attack")
@@ -40,9 +40,25 @@ def refuse_slip_options(args, *, policy: bool = False) -> None:
                                    "through --param NAME=VALUE)")
 
 
+#: The model kind of ``--model NAME``: the one place a name picks a kind.  The SLIP names run on the
+#: SLIP engine; any other name (a built-in HybridModel) or a model file PATH is a HybridModel.
+_KINDS = dict.fromkeys(SLIP_NAMES, "slip")
+
+
+def model_kind(args) -> str:
+    """``"slip"`` (``--model slip2d|slip3d``, the default) or ``"hybrid"`` (any other name or a PATH)."""
+    return _KINDS.get(getattr(args, "model", "slip2d"), "hybrid")
+
+
+def by_kind(args, *, slip, hybrid):
+    """The callable registered for ``--model``'s kind (:func:`model_kind`): each command passes one
+    runner per kind, so no command branches on which kind of model it runs."""
+    return {"slip": slip, "hybrid": hybrid}[model_kind(args)]
+
+
 def is_hybrid(args) -> bool:
     """True when ``--model`` names a non-SLIP built-in or a model file."""
-    return getattr(args, "model", "slip2d") not in SLIP_NAMES
+    return model_kind(args) == "hybrid"
 
 
 def load_model(name: str, param_items=()):

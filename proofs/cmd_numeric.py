@@ -171,9 +171,11 @@ def _slip_setup(args):
 
 
 def run_fixed_point(args) -> int:
-    from .cmd_hybrid import is_hybrid, run_fixed_point as run_hybrid  # non-SLIP models: proofs/cmd_hybrid.py
-    if is_hybrid(args):
-        return run_hybrid(args)
+    from .cmd_hybrid import by_kind, run_fixed_point as run_hybrid  # non-SLIP models: proofs/cmd_hybrid.py
+    return by_kind(args, slip=_run_slip_fixed_point, hybrid=run_hybrid)(args)
+
+
+def _run_slip_fixed_point(args) -> int:
     units, E0, model, policy, dps = _slip_setup(args)
     n = len(model.reduced)
     check_count(args.scan_points, "--scan-points", POINTS_MIN, POINTS_MAX)
@@ -242,9 +244,11 @@ def _x0_from_si(units: SlipUnits, parts: list[str], dps: int) -> list[str]:
 
 
 def run_orbit(args) -> int:
-    from .cmd_hybrid import is_hybrid, run_orbit as run_hybrid  # non-SLIP models: proofs/cmd_hybrid.py
-    if is_hybrid(args):
-        return run_hybrid(args)
+    from .cmd_hybrid import by_kind, run_orbit as run_hybrid  # non-SLIP models: proofs/cmd_hybrid.py
+    return by_kind(args, slip=_run_slip_orbit, hybrid=run_hybrid)(args)
+
+
+def _run_slip_orbit(args) -> int:
     units, E0, model, policy, dps = _slip_setup(args)
     n = len(model.reduced)
     check_count(args.strides, "--strides", 0, MAX_STRIDES)

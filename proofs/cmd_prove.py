@@ -106,15 +106,26 @@ def _print(obj) -> None:
 def run_prove(args) -> int:
     dps = check_dps(args.dps)
     out = output_dir(args.out, force=args.force, command="prove") if args.out is not None else None
-    from .cmd_hybrid import is_hybrid  # noqa: PLC0415
+    from .cmd_hybrid import by_kind  # noqa: PLC0415
 
-    if args.section is not None and not is_hybrid(args):
+    obj = by_kind(args, slip=_slip, hybrid=_hybrid)(args, dps)
+    if out is not None:
+        with out as o:
+            o.write_text("proofs.json", json.dumps(obj, indent=2) + "\n")
+    if args.json:
+        emit_json(obj)
+    else:
+        _print(obj)
+    return 0 if obj["summary"]["not_proved"] == 0 else 1
+
+
+def _slip(args, dps) -> dict:
+    """``prove`` of the SLIP: the paper's gaits, or one user gait with ``--policy``."""
+    if args.section is not None:
         from symfactor.symbolic.errors import InvalidParameter  # noqa: PLC0415
 
         raise InvalidParameter("--section", args.section, "no --section for the SLIP (a HybridModel's section name)")
-    if is_hybrid(args):
-        obj = _hybrid(args, dps)
-    elif args.policy is None:
+    if args.policy is None:
         user_opts = [name for name, given in (
             ("--guess", args.guess is not None), ("--claim", args.claim is not None),
             ("--radius", args.radius is not None), ("--model", args.model != "slip2d"), ("--E0", args.E0 is not None),
@@ -133,14 +144,7 @@ def run_prove(args) -> int:
 
             raise InvalidParameter("--only", args.only, "no --only with --policy (one user gait is proved)")
         obj = _user(args, dps)
-    if out is not None:
-        with out as o:
-            o.write_text("proofs.json", json.dumps(obj, indent=2) + "\n")
-    if args.json:
-        emit_json(obj)
-    else:
-        _print(obj)
-    return 0 if obj["summary"]["not_proved"] == 0 else 1
+    return obj
 
 
 def add_parser(subparsers) -> None:

@@ -43,7 +43,7 @@ from symfactor.symbolic.policy import Policy
 
 from .atlas_plot import plot_atlas
 from .cli_common import DPS_RANGE, add_model_options, add_policy_options, check_count, check_dps, model_from_args
-from .cmd_hybrid import SLIP_NAMES, load_model, refuse_slip_options
+from .cmd_hybrid import by_kind, load_model, refuse_slip_options
 from .output import OutputDir
 
 __all__ = ["add_parser", "run_sweep_command", "run_atlas_plot"]
@@ -142,14 +142,10 @@ def _hybrid_model(args) -> HybridModel:
     return load_model(args.model, args.param)
 
 
-#: ``--model NAME`` -> the loader of its model: the one place a name picks the model's kind (the
-#: SLIP names build a SlipModel from the SLIP options; any other name or a model file PATH is a
-#: HybridModel).  From the model on, :func:`_spec` dispatches on its type.
-_LOADERS = dict.fromkeys(SLIP_NAMES, _slip_model)
-
-
 def _model(args):
-    return _LOADERS.get(args.model, _hybrid_model)(args)
+    """The model of ``--model``: its kind's loader (:func:`~.cmd_hybrid.by_kind`); from the model on,
+    :func:`_spec` dispatches on its type."""
+    return by_kind(args, slip=_slip_model, hybrid=_hybrid_model)(args)
 
 
 @functools.singledispatch

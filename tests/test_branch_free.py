@@ -144,9 +144,24 @@ def test_scanner_counts_model_kind_dispatch(tmp_path):
     assert [line for _, line, _ in hits] == [3, 7, 9, 10, 12, 19, 21]
 
 
-def test_scanner_finds_no_kind_branch_in_bifurcation_and_cmd_sweep():
+def test_scanner_finds_no_kind_branch_in_the_changed_files():
     hits = runpy.run_path(str(ROOT / "benchmarks" / "branches.py"))["branches"](ROOT)
-    assert not [h for h in hits if h[0] in ("numeric/bifurcation.py", "proofs/cmd_sweep.py")]
+    changed = {"numeric/bifurcation.py", "proofs/cmd_sweep.py", "proofs/cmd_numeric.py", "proofs/cmd_prove.py",
+               "proofs/cmd_analyze.py", "proofs/cmd_derive.py", "proofs/cmd_hybrid.py"}
+    assert not [h for h in hits if h[0] in changed]
+
+
+@pytest.mark.parametrize("model, kind", [("slip2d", "slip"), ("slip3d", "slip"), (None, "slip"), ("lls", "hybrid"),
+                                         ("oscillator", "hybrid"), ("my/model.toml", "hybrid")])
+def test_model_kind_is_the_one_name_table(model, kind):
+    # the table the commands dispatch through, against the kinds written here (None: --model not given)
+    import argparse
+
+    from symfactor.proofs.cmd_hybrid import by_kind, is_hybrid, model_kind
+
+    args = argparse.Namespace(**({} if model is None else {"model": model}))
+    assert model_kind(args) == kind and is_hybrid(args) == (kind == "hybrid")
+    assert by_kind(args, slip="S", hybrid="H") == {"slip": "S", "hybrid": "H"}[kind]
 
 
 def test_cli_sweep_spec_is_registered_per_model_kind(tmp_path):
