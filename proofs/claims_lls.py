@@ -241,8 +241,9 @@ def _d0(ctx):
        "the stable gait is asymptotically stable for d < 0 (hip behind the COM) and unstable for d > 0; at d = 0 an "
        "eigenvalue crosses -1 (flip)", "numeric", expect=Verdict.CONFIRMED)
 def _stability(ctx):
-    lo = _fp(ctx, "-1/1000000", _fp(ctx, "0", _STABLE_GUESS_D0).x, 20)  # from the computed d = 0 gait
-    hi = _fp(ctx, "1/1000000", lo.x, 20)
+    at0 = _fp(ctx, "0", _STABLE_GUESS_D0).x
+    lo = _fp(ctx, "-1/1000000", at0, 20)  # Newton from the computed d = 0 gait
+    hi = _fp(ctx, "1/1000000", [2 * a - b for a, b in zip(at0, lo.x)], 20)  # continued linearly in d through it
     crit_lo = min(lo.eigenvalues, key=lambda e: abs(e + 1))
     crit_hi = min(hi.eigenvalues, key=lambda e: abs(e + 1))
     ok = (lo.stability == "asymptotically stable" and hi.stability == "unstable"
