@@ -30,7 +30,7 @@ import gmpy2
 
 from .codegen_mpfr import _order0, needed
 
-__all__ = ["KINDS", "GUARD_BITS", "SLACK_BITS", "Spill", "supports", "emit_fixed", "namespace", "generator_hash"]
+__all__ = ["KINDS", "GUARD_BITS", "SLACK_BITS", "MIN_PRODUCTS", "Spill", "supports", "emit_fixed", "namespace", "generator_hash"]
 
 _HASH: list = []
 
@@ -53,6 +53,12 @@ GUARD_BITS = 32
 
 #: Growth allowed to a packed or shared coefficient over the largest order-0 value (bits).
 SLACK_BITS = 16
+
+#: Fewest estimated products (:func:`~symfactor.numeric.codegen_mpfr.estimate_products`) for which
+#: the fixed-point code is used: below, its fixed costs (conversions, shifts) outweigh the cheaper
+#: products.  Measured on the SLIP stance tape: mpfr 0.21 vs fixed 0.21 ms at order 29 (~1960
+#: products), 0.44 vs 0.36 ms at order 41 (~3900); the variational tape gains from order 23 (~8100).
+MIN_PRODUCTS = 3000
 
 
 def supports(ops, mode: str, aux) -> bool:

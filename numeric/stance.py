@@ -495,10 +495,15 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
     sign = -1 if t_end is not None and t_end < 0 else 1
     first = True
     on_section = False
-    # a low-order probe: g(x0), and a first step estimate whose double bounds the first step (2^bound)
-    probe = tape.series_aux(state, _PROBE_ORDER)
-    h_probe = _step_size(probe[0][:n], _PROBE_ORDER, float(abs(t_end)) if t_end is not None else float(t_max))
-    bound = math.frexp(h_probe)[1] + 1 if math.isfinite(h_probe) else None
+    # a low-order probe: g(x0), and (for fixed-point steps) a first step estimate whose double
+    # bounds the first step (2^bound)
+    bound = None
+    if tape.uses_fixed_point(order):
+        probe = tape.series_aux(state, _PROBE_ORDER)
+        h_probe = _step_size(probe[0][:n], _PROBE_ORDER, float(abs(t_end)) if t_end is not None else float(t_max))
+        bound = math.frexp(h_probe)[1] + 1 if math.isfinite(h_probe) else None
+    else:
+        probe = tape.series_aux(state, 1)
     if t_end is None:
         g0 = probe[1][0][0]
         if g0 > tol_section:

@@ -184,6 +184,10 @@ class Tape:
                     return out
         return self._function(kind, order)(x, order, self._constants(kind))
 
+    def uses_fixed_point(self, order: int) -> bool:
+        """True if :meth:`series_aux` with a ``step_bound_log2`` runs fixed-point code at ``order``."""
+        return self._fixed_function(order) is not None
+
     def _fixed_function(self, order: int):
         """The scaled fixed-point evaluator of this ``order`` (:mod:`.codegen_fixed`), or None."""
         if self._fn is None:
@@ -193,7 +197,8 @@ class Tape:
             return self._fn[key]
         fn = None
         if (order >= 1 and codegen_fixed.supports(self.ops, self.mode, self.aux)
-                and codegen_mpfr.estimate_products(self.ops, order) <= codegen_mpfr.UNROLL_MAX_PRODUCTS):
+                and codegen_fixed.MIN_PRODUCTS <= codegen_mpfr.estimate_products(self.ops, order)
+                <= codegen_mpfr.UNROLL_MAX_PRODUCTS):
             code = cached_code(f"{codegen_mpfr.generator_hash()}|{codegen_fixed.generator_hash()}|fixed|{order}|"
                                f"{self.source}",
                                lambda: codegen_fixed.emit_fixed(self._builder_view(), self.outputs, self.aux, order),

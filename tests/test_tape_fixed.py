@@ -15,6 +15,19 @@ from symfactor.numeric import codegen_fixed
 from symfactor.numeric.taylor import compile_tape, mpfr_context, prec_bits, to_mpfr
 
 x, w, t = sp.symbols("x w t", real=True)
+
+
+@pytest.fixture(autouse=True)
+def _fixed_point_for_small_tapes(monkeypatch):
+    """These tapes are small: lift the size threshold so that the fixed-point code runs on them
+    (and afterwards forget the evaluators the process-wide cached tapes made meanwhile)."""
+    from symfactor.numeric import tape as tape_module
+
+    monkeypatch.setattr(codegen_fixed, "MIN_PRODUCTS", 0)
+    yield
+    for cached in tape_module._CACHE.values():
+        for key in [k for k in (cached._fn or {}) if isinstance(k, tuple) and k[0] == "fixed"]:
+            del cached._fn[key]
 PREC = 200
 ORDER = 24
 
@@ -47,6 +60,7 @@ CASES = [
 def test_fixed_point_coefficients_match_closed_form_solutions(rhs, solution, sg):
     x0 = sp.Rational(7, 10)
     tape = compile_tape([rhs], [x], aux=[x**3 - 1])
+    assert tape._fixed_function(ORDER) is not None
     with mpfr_context(PREC):
         s0 = [to_mpfr(x0)]
         (fixed,), (gfixed,) = tape.series_aux(s0, ORDER, step_bound_log2=sg)
@@ -76,6 +90,7 @@ def test_fixed_point_slip_stance_and_variational_tapes_agree_with_mpfr():
     with mpfr_context(prec_bits(dps)):
         state = [to_mpfr(v) for v in ("-0.31", "0.93", "1.7", "0.2")]
         for tape, st in ((tapes[0], state), (tapes[1], state + [gmpy2.mpfr(k % 3 - 1) / 7 for k in range(16)])):
+            assert tape._fixed_function(order) is not None
             for sg in (-2, -4):
                 fs, fa = tape.series_aux(st, order, step_bound_log2=sg)
                 ms, ma = tape.series_aux(st, order)
@@ -104,6 +119,7 @@ def test_constant_output_and_constant_aux():
     """x' = 1 (a constant rate), y' = x y, aux = a constant: y = y0 exp(t^2/2)."""
     y = sp.Symbol("y", real=True)
     tape = compile_tape([sp.Integer(1), x * y], [x, y], aux=[sp.Integer(2), y])
+    assert tape._fixed_function(ORDER) is not None
     with mpfr_context(PREC):
         (xs, ys), (c, ya) = tape.series_aux([gmpy2.mpfr(0), gmpy2.mpfr(3)], ORDER, step_bound_log2=-1)
         ref = _sympy_solution_coeffs(3 * sp.exp(t**2 / 2), 0, ORDER)
@@ -114,7 +130,7 @@ def test_constant_output_and_constant_aux():
 
 
 def test_stance_with_fixed_point_steps_matches_mpmath_odefun():
-    """integrate_stance (fixed-point orders after the first step) vs mpmath.odefun + findroot."""
+    """integrate_stance (fixed-point orders on every step) vs mpmath.odefun + findroot."""
     from symfactor.numeric.stance import clear_cache, integrate_stance
     from symfactor.symbolic.models import slip2d
 
