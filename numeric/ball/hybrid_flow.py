@@ -186,13 +186,28 @@ def validated_flow(bt, n: int, X, prec: int, order: int, *, event=None, start_on
     first = True
     tol = arb(2) ** (-(prec - 12))
     rest = None
+    # Step control (speed only: every step is validated whatever its size).  ``fac`` corrects the
+    # coefficient-decay rule _choose_h by what the previous step's remainder showed, aiming at
+    # ``target``; a rejected remainder shrinks the step by the same power law.  The remainder
+    # ``x_p(B) h^p`` over the wide a priori box grows about like ``h^(p+1)`` (B widens with h).
+    fac = 1.0
+    learn = remainder_factor is None  # honesty tests (an inflated remainder) keep the fixed 0.6 rule
+    target = float(tol) * 2.0 ** -10
+
+    def power_step(big) -> float:
+        b = float(big)
+        return 2.0 if b <= 0 else (target / b) ** (1.0 / (order + 1))
+
     while True:
         if steps >= MAX_STEPS:
             raise BallError(f"{what} integration", f"{steps} steps without the event")
         c = bt.series(X, order)
-        hf = _choose_h(c, n, order)
+        h_rule = _choose_h(c, n, order)
+        hf = h_rule * fac
+        truncated = False
         if t_end is not None:
             rest = float((t_end - t).mid())
+            truncated = hf >= rest
             hf = min(hf, rest)
         h = _dyadic_step(hf)
         if t_end is not None and (t + h > t_end or hf == rest):
@@ -202,17 +217,24 @@ def validated_flow(bt, n: int, X, prec: int, order: int, *, event=None, start_on
             try:
                 enc = validated_step(bt, X, h, order, coeffs=c, remainder_factor=remainder_factor)
                 big = max((r * h ** order).abs_upper() for r in enc.remainder[:n])
-                if big > tol and _attempt < 20 and remainder_factor is None:
-                    raise BallError("remainder", "too large")
+                if big > tol and _attempt < 20 and learn:
+                    truncated = False
+                    h = _dyadic_step(float(h.mid()) * min(0.9, max(0.25, power_step(big))))
+                    if t_end is not None and t + h > t_end:
+                        h = t_end - t
+                    continue
                 if event is not None:
                     hit = scan_step(enc, event[0], event[1], comps, start_on_guard and first)
                 break
             except BallError:
+                truncated = False
                 h = _dyadic_step(float(h.mid()) * 0.6)
                 if t_end is not None and t + h > t_end:
                     h = t_end - t
         else:
             raise BallError(f"{what} step", f"no validated step at t = {float(t.mid()):.6g}")
+        if learn and not truncated:
+            fac = min(4.0, max(1e-3, float(h.mid()) / h_rule * min(1.5, power_step(big))))
         steps += 1
         first = False
         if hit is not None:

@@ -30,16 +30,22 @@ from __future__ import annotations
 from dataclasses import dataclass
 from operator import mul
 
+import flint
 from flint import arb
 
 from symfactor.symbolic.errors import InvalidParameter
 
-from .arith import BallError, to_ball
+from .arith import BallError, to_ball, workprec
 
 __all__ = ["BallTape", "StepEnclosure", "validated_step", "interval_0h"]
 
 _TINY_REL = arb(2) ** -100  # inflation of the trial box (any size works: the box is then verified)
 _TINY_ABS = arb(2) ** -200
+#: Arb bits of the evaluations over the wide a priori box ``B`` (the Picard test's ``f(B)`` and the
+#: remainder coefficient ``x_p(B)``).  ``B`` spans the whole step (width about ``h |f|``), so these
+#: balls are wide from wrapping -- the remainder's radius exceeds its midpoint by ~1e10 and more --
+#: and more bits do not tighten them; below ``flint.ctx.prec`` they are just as rigorous and cheaper.
+WIDE_BITS = 64
 
 
 def _fsum(terms):
@@ -203,8 +209,10 @@ def validated_step(bt: BallTape, x, h: arb, order: int, *, inflate: float = 0.1,
         w = b.rad() * inflate + abs(b.mid()) * _TINY_REL + _TINY_ABS
         B.append(arb(b.mid(), b.rad() * (1 + inflate)) + arb(0, w))
     ok = False
+    wide = min(flint.ctx.prec, WIDE_BITS)
     for _ in range(tries):
-        fB = bt.field(B)
+        with workprec(wide):
+            fB = bt.field(B)
         N = [xi + H * fi for xi, fi in zip(x, fB)]
         if all(bi.contains_interior(ni) for bi, ni in zip(B, N)):
             ok = True
@@ -214,7 +222,8 @@ def validated_step(bt: BallTape, x, h: arb, order: int, *, inflate: float = 0.1,
         B = [bi if bi.contains_interior(ni) else arb(ni.union(bi).mid(), ni.union(bi).rad() * 2) for ni, bi in zip(N, B)]
     if not ok:
         raise BallError("a priori enclosure", f"no box with X + [0, h] f(B) inside B for h = {h.mid()}")
-    cB = bt.series(B, order)
+    with workprec(wide):
+        cB = bt.series(B, order)
     rem = [s[order] for s in cB]
     if remainder_factor is not None:
         rem = [arb(r.mid(), r.rad() * remainder_factor + abs(r.mid()) * remainder_factor) for r in rem]
