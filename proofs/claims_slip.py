@@ -128,8 +128,9 @@ def _eq13(ctx):
         # Hamilton's equations in (q, qdot): qdot = dE/dp, M qddot = -dE/dq, with p = M qdot
         ham = sp.Matrix([sp.diff(E, v) / mass for v, mass in zip(m.velocities, m.masses)]
                         + [-sp.diff(E, q) / mass for q, mass in zip(m.configuration, m.masses)])
-        diff = sp.simplify(ham - m.stance_field())
-        div = sp.simplify(sum(sp.diff(m.stance_field()[i], m.state[i]) for i in range(len(m.state))))
+        f1 = m.stance_field()
+        diff = sp.simplify(ham - f1)
+        div = sp.simplify(sum(sp.diff(f1[i], m.state[i]) for i in range(len(m.state))))
         out.append((m.dof, diff == sp.zeros(*diff.shape), div))
     fp = fixed_point(ctx, "1")
     zb, zdb = fp.x

@@ -156,7 +156,9 @@ def stance_lemma2_proof() -> tuple[bool, list]:
     The two facts used are checked here: :math:`\\zeta\\circ\\hat G = \\zeta` (symbolically, on
     the model's :math:`\\hat G`, 2DoF and 3DoF) and eq. (8) for the stance flow, which follows
     from (7) proved for a generic P2 potential by
-    :func:`symfactor.symbolic.symmetry.check_time_reversal`.  The terms are then normalised by
+    :func:`symfactor.symbolic.symmetry.check_time_reversal` (through
+    :func:`~symfactor.symbolic.symmetry.generic_stance_reversal`, computed once and shared with the
+    derivation of (14)).  The terms are then normalised by
     (8), the group law of a flow and :math:`G\\circ G = \\mathrm{id}`.
 
     Returns
@@ -164,7 +166,7 @@ def stance_lemma2_proof() -> tuple[bool, list]:
     (bool, list)
         Whether (28) holds and the equation chain as ``(lhs, rhs)`` SymPy pairs.
     """
-    from .symmetry import check_time_reversal, generic_stance_model
+    from .symmetry import generic_stance_model, generic_stance_reversal
 
     ok = True
     for dof in (2, 3):
@@ -173,7 +175,7 @@ def stance_lemma2_proof() -> tuple[bool, list]:
         GX = m.G_hat * X
         zeta = lambda v: sp.sqrt(v[0] ** 2 + v[1] ** 2)  # noqa: E731 - y, z are the first two
         ok &= identity_holds(zeta(GX), zeta(X), list(m.state))
-        ok &= bool(check_time_reversal(m.stance_field(), m.state, m.G_hat))
+        ok &= bool(generic_stance_reversal(dof))  # (7) for the generic P2 stance field (shared with (14))
     tt = sp.Symbol("t", real=True)
     lhs_term = ("G", ("f", tt, "x0"))
     lemma = _h1(lhs_term, tt)

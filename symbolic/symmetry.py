@@ -21,6 +21,7 @@ registered derivations return the solution sets for the stance (13) and flight (
 
 from __future__ import annotations
 
+import functools
 import itertools
 import random
 from collections.abc import Mapping, Sequence
@@ -31,7 +32,8 @@ import sympy as sp
 
 from .derivation import Derivation, Equation, identity_holds, register
 from .errors import InvalidParameter
-from .models import SlipModel, generic_slip, p2_configuration, slip2d, slip3d, t, theta, y, z
+from .models import (SlipModel, generic_slip, p2_configuration, slip2d, slip3d, slip_of_dof, t, theta, thetad, y, yd,
+                     z, zd)
 from .zero import simplify_residual
 
 __all__ = [
@@ -333,6 +335,27 @@ def generic_stance_model(dof: int = 3, V: sp.Expr | None = None) -> SlipModel:
 
 _RANGES3 = [(-0.7, 0.7), (0.5, 1.2), (-0.5, 0.5), (-1, 1), (-1, 1), (-1, 1)]
 _RANGES2 = [(-0.7, 0.7), (0.5, 1.2), (-1, 1), (-1, 1)]
+#: The sample box of each stance coordinate (``_RANGES3``/``_RANGES2`` by symbol).
+_RANGE_OF = dict(zip((y, z, theta, yd, zd, thetad), _RANGES3))
+
+
+@functools.lru_cache(maxsize=None)
+def generic_stance_reversal(dof: int) -> SymmetryCheck:
+    """(7) for the stance field (13) with a generic P2 potential and the model's :math:`\\hat G`.
+
+    Computed once per process and shared by the derivations of (14) and (28) (the returned
+    check is shared: do not modify its matrices).
+    """
+    m = generic_stance_model(dof)
+    return check_time_reversal(m.stance_field(), m.state, m.G_hat, ranges=[_RANGE_OF[c] for c in m.state])
+
+
+@functools.lru_cache(maxsize=None)
+def flight_time_reversals(dof: int) -> tuple[tuple[int, ...], ...]:
+    """:func:`diagonal_time_reversals` of the flight field (16) of the ``dof`` model (computed once
+    per process; shared by the derivations of (18) and (8))."""
+    m = slip_of_dof(dof)
+    return tuple(diagonal_time_reversals(m.flight_field(), m.state))
 
 
 def diag_latex(signs) -> str:
@@ -347,14 +370,12 @@ def derive_stance_symmetry() -> Derivation:
     steps = []
     proved = True
     gen3 = generic_stance_model(3)
-    gen2 = generic_stance_model(2)
     G3 = slip3d().G_hat
-    G2 = slip2d().G_hat
     steps.append("Generic P2 potential $V = U(y,z,\\theta) + U(-y,z,-\\theta)$ with $U$ an undefined "
                  "function; stance field (13) built by the model code.")
     steps.append(Equation(r"\hat f_1", gen3.stance_field(), "(13)"))
-    c3 = check_time_reversal(gen3.stance_field(), gen3.state, G3, ranges=_RANGES3)
-    c2 = check_time_reversal(gen2.stance_field(), gen2.state, G2, ranges=_RANGES2)
+    c3 = generic_stance_reversal(3)
+    c2 = generic_stance_reversal(2)
     proved &= bool(c3) and bool(c2)
     steps.append(Equation(r"D_x\hat G_1\,\hat f_1 + \hat f_1\circ\hat G_1", c3.residual, "(7)",
                           note="residual with U undefined (3DoF); also zero for 2DoF"))
@@ -386,10 +407,10 @@ def derive_stance_symmetry() -> Derivation:
 @register("time_reversal_flight")
 def derive_flight_symmetries() -> Derivation:
     """Eq. (18): all diagonal involutive time reversals of the flight field (16)."""
-    m3, m2 = slip3d(), slip2d()
+    m3 = slip3d()
     f3 = m3.flight_field()
-    sols3 = diagonal_time_reversals(f3, m3.state)
-    sols2 = diagonal_time_reversals(m2.flight_field(), m2.state)
+    sols3 = list(flight_time_reversals(3))
+    sols2 = list(flight_time_reversals(2))
     s = sp.symbols("s1:7", real=True)
     Gs = sp.diag(*s)
     X = sp.Matrix(m3.state)
@@ -417,7 +438,7 @@ def derive_flight_flow_symmetry() -> Derivation:
     for m in (slip3d(), slip2d()):
         flow = m.flight_flow()
         ok &= check_flow_symmetry(flow, m.state, m.G_hat)
-        for signs in diagonal_time_reversals(m.flight_field(), m.state):
+        for signs in flight_time_reversals(m.dof):
             ok &= check_flow_symmetry(flow, m.state, sp.diag(*signs))
     m = slip3d()
     steps.append(Equation(r"\hat f_2^t(\hat x_0)", m.flight_flow(), "(17)"))

@@ -83,3 +83,46 @@ def test_energy_not_conserved_by_a_wrong_field():
     f[3] = f[3] + 2
     dE = (sp.Matrix([m.energy()]).jacobian(m.state) * f)[0]
     assert not identity_holds(dE, 0, list(m.state), [R3[0], R3[1], R3[3], R3[4]])
+
+
+@pytest.mark.parametrize("potential, vanishes", [
+    ("gamma/2*(zeta-1)**2*(1 + 3*psi**2)", True),
+    ("gamma/2*(zeta**2 - 1)", True),
+    ("gamma/2*(sqrt(y**2 + z**2) - 1)**2", True),
+    ("(y**2 + z**2)**(3/2) - 1", True),
+    ("gamma/2*(zeta-1)**2 + 1/10", False),
+    ("(y**2 + z**2 - 1)*(1 + y**2)", False),   # zero on the circle, but not by setting zeta = 1
+])
+def test_rest_length_route_agrees_with_the_angle_parametrised_circle(potential, vanishes):
+    """P3's exact shortcut (zeta = 1 substituted) against V(sin a, cos a) at 40 digits on the circle:
+    a True must mean V vanishes there; a False only means the shortcut is undecided."""
+    import mpmath
+
+    from symfactor.symbolic.models.slip import DEFAULT_2D, _potential_expr, _vanishes_at_rest_length, _PSI, _ZETA, psi
+
+    V = _potential_expr(potential, dict(DEFAULT_2D))
+    assert _vanishes_at_rest_length(V) is vanishes
+    a = sp.Symbol("a", real=True)
+    on_circle = V.subs({zeta: _ZETA, psi: _PSI}).subs({y: sp.sin(a), z: sp.cos(a), sp.Symbol("gamma", real=True): 13},
+                                                      simultaneous=True)
+    values = [abs(sp.N(on_circle.subs(a, sp.Rational(k, 7)), 40)) for k in range(-8, 9)]
+    if vanishes:
+        assert max(values) < mpmath.mpf(10) ** -35
+    if potential.endswith("1/10"):
+        assert min(values) > 0.09  # the shortcut is undecided and the model is refused (test above)
+
+
+def test_p3_by_the_angle_route_when_the_shortcut_is_undecided():
+    # V = (y^2 + z^2 - 1)(1 + y^2) vanishes on the circle only after sin^2 + cos^2 = 1: built, not refused
+    m = slip2d(potential="(y**2 + z**2 - 1)*(1 + y**2)")
+    assert sp.simplify(m.V.subs({y: sp.sin(sp.Symbol("a")), z: sp.cos(sp.Symbol("a"))})) == 0
+
+
+def test_cached_stance_field_is_a_fresh_matrix_equal_to_the_field_built_from_V():
+    m = slip3d()
+    f = m.stance_field()
+    f[0] = sp.Integer(99)  # a caller's change does not reach the model
+    g = m.stance_field()
+    assert g[0] == yd
+    fresh = sp.Matrix([yd, zd, thetad, -sp.diff(m.V, y), -1 - sp.diff(m.V, z), -sp.diff(m.V, theta) / m.I])
+    assert (g - fresh).applyfunc(sp.expand) == sp.zeros(6, 1)

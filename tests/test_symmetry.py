@@ -135,3 +135,35 @@ def test_time_reversal_holds_iff_potential_is_p2(a, b, c, odd):
     bad = check_time_reversal(generic_stance_model(3, V=V_even + odd * y * z**2).stance_field(),
                               slip3d().state, G, ranges=R3)
     assert not bad.holds and bad.counterexample is not None
+
+
+def test_shared_flight_reversals_equal_a_direct_enumeration():
+    """flight_time_reversals (cached, screened numerically then checked) against all 2^n sign
+    matrices tested by exact substitution into (7)."""
+    import itertools
+
+    from symfactor.symbolic.models import slip_of_dof
+    from symfactor.symbolic.symmetry import flight_time_reversals
+
+    for dof in (2, 3):
+        m = slip_of_dof(dof)
+        f, X = m.flight_field(), sp.Matrix(m.state)
+        direct = []
+        for signs in itertools.product((1, -1), repeat=len(m.state)):
+            G = sp.diag(*signs)
+            if G * f + f.subs(dict(zip(m.state, G * X)), simultaneous=True) == sp.zeros(len(m.state), 1):
+                direct.append(signs)
+        assert flight_time_reversals(dof) == tuple(direct)
+        assert flight_time_reversals(dof) is flight_time_reversals(dof)  # computed once
+
+
+def test_shared_generic_stance_reversal_holds_and_matches_a_fresh_check():
+    from symfactor.symbolic.symmetry import check_time_reversal, generic_stance_model, generic_stance_reversal
+
+    for dof in (2, 3):
+        shared = generic_stance_reversal(dof)
+        assert shared is generic_stance_reversal(dof)
+        m = generic_stance_model(dof)
+        fresh = check_time_reversal(m.stance_field(), m.state, m.G_hat)  # other sample box
+        assert shared.holds and shared.involution and bool(fresh)
+        assert shared.residual == fresh.residual == sp.zeros(len(m.state), 1)

@@ -68,6 +68,18 @@ def _random_rational(rng: random.Random, lo: float, hi: float) -> sp.Rational:
     return sp.Rational(rng.randint(int(lo * 997), int(hi * 997)), 997)
 
 
+def _vanishes_at_rest_length(V: sp.Expr) -> bool:
+    """True when ``V`` is *exactly* ``0`` once the leg length is set to its rest value 1.
+
+    On the circle ``zeta = 1`` the leg length ``zeta`` (a symbol of ``V``, or ``sqrt(y^2 + z^2)``
+    and its powers written out) equals 1, so substituting 1 for it is exact there; a result that
+    is literally ``0`` proves P3 without sampling or simplification (``(zeta - 1) W`` for every
+    finite ``W``).  ``False`` means undecided: :meth:`SlipModel.from_potential` then decides on
+    the angle-parametrised circle as before.
+    """
+    return sp.sympify(V).subs(zeta, 1).subs(_ZETA, 1) == 0
+
+
 def _is_zero(expr: sp.Expr, symbols, ranges, *, seed: int = 2004, points: int = 6) -> bool:
     """True when ``expr`` simplifies to zero *and* vanishes at random rational points."""
     expr = sp.sympify(expr)
@@ -158,6 +170,7 @@ class SlipModel:
         if "gamma" in self.params and not self.params["gamma"] > 0:
             raise InvalidParameter("gamma", self.params["gamma"], "a positive leg stiffness")
         _check_bounds(self.params)
+        object.__setattr__(self, "_derived", {})  # V and the stance field, built once (not fields)
         if self.check:
             self.validate()
 
@@ -171,12 +184,13 @@ class SlipModel:
         ``zeta - 1`` and ``V_p`` as ``V / (zeta - 1)``.
         """
         Vc = sp.sympify(V).subs({zeta: _ZETA, psi: _PSI})
-        # P3 on zeta = 1, parametrised by the angle.
-        a = sp.Symbol("a", real=True)
-        on_circle = Vc.subs({y: sp.sin(a), z: sp.cos(a)}, simultaneous=True)
-        on_circle = on_circle.subs({sp.Symbol(k, real=True): v for k, v in params.items()})
-        if not _is_zero(on_circle, [a, theta], [(-1.2, 1.2), (-1, 1)]):
-            raise InvalidModel("P3", f"V = {V} does not vanish on the rest-length circle zeta = 1")
+        if not _vanishes_at_rest_length(V):
+            # P3 on zeta = 1, parametrised by the angle.
+            a = sp.Symbol("a", real=True)
+            on_circle = Vc.subs({y: sp.sin(a), z: sp.cos(a)}, simultaneous=True)
+            on_circle = on_circle.subs({sp.Symbol(k, real=True): v for k, v in params.items()})
+            if not _is_zero(on_circle, [a, theta], [(-1.2, 1.2), (-1, 1)]):
+                raise InvalidModel("P3", f"V = {V} does not vanish on the rest-length circle zeta = 1")
         return cls(dof=dof, V_r=zeta - 1, V_p=sp.simplify(Vc / (_ZETA - 1)), params=params, name=name)
 
     # ------------------------------------------------------------------ potential
@@ -195,7 +209,9 @@ class SlipModel:
     @property
     def V(self) -> sp.Expr:
         """The potential ``V(y, z, theta)`` with parameter values substituted (P3 product)."""
-        return self._bind(self.V_r * self.V_p).subs({zeta: _ZETA, psi: _PSI})
+        if "V" not in self._derived:
+            self._derived["V"] = self._bind(self.V_r * self.V_p).subs({zeta: _ZETA, psi: _PSI})
+        return self._derived["V"]
 
     @property
     def V_symbolic(self) -> sp.Expr:
@@ -329,12 +345,14 @@ class SlipModel:
 
     # ------------------------------------------------------------------ vector fields
     def stance_field(self) -> sp.Matrix:
-        """Stance vector field :math:`\\hat f_1` of eq. (13)."""
-        V = self.V
-        rows = [yd, zd, -sp.diff(V, y), -1 - sp.diff(V, z)]
-        if self.dof == 3:
-            rows = [yd, zd, thetad, -sp.diff(V, y), -1 - sp.diff(V, z), -sp.diff(V, theta) / self.I]
-        return sp.Matrix(rows)
+        """Stance vector field :math:`\\hat f_1` of eq. (13) (a fresh copy of the field built once)."""
+        if "stance" not in self._derived:
+            V = self.V
+            rows = [yd, zd, -sp.diff(V, y), -1 - sp.diff(V, z)]
+            if self.dof == 3:
+                rows = [yd, zd, thetad, -sp.diff(V, y), -1 - sp.diff(V, z), -sp.diff(V, theta) / self.I]
+            self._derived["stance"] = sp.ImmutableMatrix(rows)
+        return sp.Matrix(self._derived["stance"])
 
     def flight_field(self) -> sp.Matrix:
         """Flight vector field :math:`\\hat f_2` of eq. (16)."""
