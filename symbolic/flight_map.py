@@ -150,7 +150,7 @@ def general_determinant(dof: int) -> GeneralDeterminant:
     T = t_TD(*X)
     F = reduced_flow(dof, T)
     J = F.jacobian(sp.Matrix(X))
-    det_in_t = sp.expand(J.det(method="berkowitz"))
+    det_in_t = sp.expand(J.det(method="laplace"))  # cofactor expansion, then the canonical expanded form
     # (ii) implicit differentiation of h2(t_TD(x0), x0) = 0
     P = _phi_of(dof)
     h2 = reduced_flow(dof, t)[0] - sp.cos(P)
@@ -313,8 +313,8 @@ def eigenvalues_at_fixed_point(dof: int):
     G = _default_model(dof).G
     DR = (DF * G).subs(T, 2 * zd0)
     lam = sp.Symbol("lambda")
-    cp = sp.factor((DR - lam * sp.eye(dof * 2 - 2)).det(method="berkowitz"))
-    return lam, cp, sp.expand(DF.det(method="berkowitz").subs(T, 2 * zd0)), DR
+    cp = sp.factor((DR - lam * sp.eye(dof * 2 - 2)).det(method="laplace"))
+    return lam, cp, sp.expand(DF.det(method="laplace").subs(T, 2 * zd0)), DR
 
 
 # ------------------------------------------------------------------------------ eq. (50)
@@ -407,8 +407,9 @@ def k_intervals():
 def k_intervals_at(z_bar, zd_bar, omega) -> dict:
     """The three sets of ``k`` for a concrete (exact or decimal) fixed point and ``omega``.
 
-    Solves ``|det| < 1``, ``= 1`` and ``> 1`` with ``sympy.solve_univariate_inequality`` on the
-    derived eq. (50) (independent of :func:`k_intervals`, which it is tested against).
+    Solves ``|det| < 1`` with ``sympy.solve_univariate_inequality`` and ``= 1`` with
+    ``sympy.solve`` on the derived eq. (50) (independent of :func:`k_intervals`, which it is
+    tested against); ``> 1`` is the rest of the real line (exact set algebra).
 
     Parameters
     ----------
@@ -433,8 +434,9 @@ def k_intervals_at(z_bar, zd_bar, omega) -> dict:
     kk = sp.Symbol("k", real=True)
     N, D = N.subs(_K, kk), D.subs(_K, kk)
     lt = sp.solve_univariate_inequality(N**2 - D**2 < 0, kk, relational=False)
-    gt = sp.solve_univariate_inequality(N**2 - D**2 > 0, kk, relational=False)
     eq = sp.FiniteSet(*sp.solve(N**2 - D**2, kk))
+    # N^2 - D^2 is a real polynomial in k, defined on all of R: its positive set is the rest
+    gt = sp.Complement(sp.Reals, sp.Union(lt, eq))
     return {"<1": lt, "=1": eq, ">1": gt}
 
 
@@ -566,8 +568,8 @@ def derive_relations() -> Derivation:
         detG = model.G.det()
         det_G[dof] = detG
         A = sp.Matrix(n, n, lambda i, j: sp.Symbol(f"a_{i}{j}"))  # generic D_xF_2(Gx)
-        det_R2 = (A * model.G).det(method="berkowitz")
-        rel_ok = sp.expand(det_R2 - detG * A.det(method="berkowitz")) == 0  # det(A G) = det G det A
+        det_R2 = (A * model.G).det(method="laplace")
+        rel_ok = sp.expand(det_R2 - detG * A.det(method="laplace")) == 0  # det(A G) = det G det A
         ok = ok and rel_ok
         steps.append(Equation(rf"\det G_{{{dof}\mathrm{{DoF}}}}", detG))
         sign = "" if detG == 1 else ("-" if detG == -1 else latex_of(detG) + r"\,")
@@ -605,7 +607,7 @@ def derive_factorisation() -> Derivation:
     for n in (2, 3):
         A = sp.Matrix(n, n, lambda i, j: sp.Symbol(f"a_{i}{j}"))
         B = sp.Matrix(n, n, lambda i, j: sp.Symbol(f"b_{i}{j}"))
-        holds = sp.expand((A * B).det(method="berkowitz") - A.det(method="berkowitz") * B.det(method="berkowitz")) == 0
+        holds = sp.expand((A * B).det(method="laplace") - A.det(method="laplace") * B.det(method="laplace")) == 0
         ok = ok and holds
         steps.append(f"Generic {n}x{n} matrices: $\\det(AB) - \\det A\\det B$ expands to zero: {holds}.")
     J = sp.Symbol("J1")

@@ -39,6 +39,7 @@ from .errors import InvalidParameter, InvalidPolicy, NotReal
 from .expressions import exact_number
 from .models import SlipModel, slip2d, slip3d, t, theta0, thetad0, z0, zd0
 from .policy import Policy, alpha, rhex_family
+from .zero import is_zero
 
 __all__ = [
     "InvolutionResult",
@@ -217,6 +218,17 @@ def flight_flow_reduced(model: SlipModel, x0=None, time: sp.Expr = t) -> sp.Matr
     izd = model.reduced_pairs[0][1]
     x[0], x[izd] = x[0] - time**2 / 2, x0[izd] - time
     return sp.Matrix(x)
+
+
+def _polynomial_normal_form(expr: sp.Expr) -> sp.Expr:
+    """``expr`` expanded when that leaves a single symbol or number (which is then also what
+    ``simplify`` returns: nothing is simpler), else ``sympy.simplify(expr)``.
+
+    The flight height ``z1(T)`` of the reflected state is a polynomial in ``T`` and the liftoff
+    state that collapses to ``z0`` on expansion.
+    """
+    expanded = sp.expand(expr)
+    return expanded if expanded.is_Atom else sp.simplify(expr)
 
 
 def _phi_at(phi: sp.Expr, model: SlipModel, x, time) -> sp.Expr:
@@ -434,7 +446,7 @@ def check_flight_involution(model: SlipModel, policy: Policy, *, dps: int = 30, 
     zT_expr = xT[0]
     xT[0] = ZT
     x1 = list(model.G * sp.Matrix(xT))
-    z1_at_T = sp.simplify(flight_flow_reduced(model, x1, T)[0].subs(ZT, zT_expr))
+    z1_at_T = _polynomial_normal_form(flight_flow_reduced(model, x1, T)[0].subs(ZT, zT_expr))
     phi0 = _phi_at(phi, model, x0, T)
     phi1 = _phi_at(phi, model, x1, T)
     raw = z1_at_T - sp.cos(phi1)  # h2(S2 x0, T), with Z_T = z(T) of the original flight
@@ -449,7 +461,7 @@ def check_flight_involution(model: SlipModel, policy: Policy, *, dps: int = 30, 
         else:
             method = "threshold equation solved for z0, as phi does not depend on z0"
             elim = {z0: sp.cos(phi0) - zd0 * T + T**2 / 2}
-        cond = raw.replace(sp.acos, lambda arg: (2 * sp.pi * n - phi0) if sp.simplify(arg - ZT) == 0 else sp.acos(arg))
+        cond = raw.replace(sp.acos, lambda arg: (2 * sp.pi * n - phi0) if is_zero(arg - ZT) else sp.acos(arg))
         cond = cond.subs(ZT, sp.cos(phi0)).subs(elim)
         condition = sp.simplify(cond)
         symbolic_zero = condition == 0

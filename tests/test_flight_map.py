@@ -201,3 +201,15 @@ def test_k_intervals_at_takes_exact_strings_and_floats_without_sympify():
         assert exc.value.name == "z_bar"
     with pytest.raises(InvalidParameter):
         fm.k_intervals_at("0.8772", "-0.0764", True)
+
+
+@pytest.mark.parametrize("zb, zdb, om", [(sp.Rational(8772, 10000), sp.Rational(-764, 10000), 14),
+                                         (sp.Rational(1, 2), sp.Rational(-1, 3), -5)])
+def test_k_set_above_one_equals_solve_univariate_inequality(zb, zdb, om):
+    """'>1' is formed as R minus the other two sets; here solved directly as N^2 - D^2 > 0."""
+    N, D = sp.fraction(sp.together(fm.eq50_expression().subs({z: zb, zd: zdb, fm._OMEGA: om})))
+    kk = sp.Symbol("k", real=True)
+    q = (N**2 - D**2).subs(fm._K, kk)
+    direct = sp.solve_univariate_inequality(q > 0, kk, relational=False)
+    got = fm.k_intervals_at(zb, zdb, om)[">1"]
+    assert got == direct and sp.srepr(got) == sp.srepr(direct)
