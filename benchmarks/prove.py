@@ -7,7 +7,10 @@ For every gait of :data:`symfactor.proofs.prove.PAPER_GAITS` (the five Fig. 3(a)
 that centre (``prove_fixed_point(center=...)``: R at the centre, R and DR over the box, Krawczyk,
 eigenvalue enclosures, the neutral-case certificates), with the verdict and the class.
 
-    python3 benchmarks/prove.py [--dps 30] [--only GLOB] [--json]
+    python3 benchmarks/prove.py [--dps 30] [--only GLOB] [--repeat N] [--json]
+
+With ``--repeat N`` every timing is the median of N runs (the fixed-point search and the proof are
+both repeated; the verdict and class must be the same in every run).
 
 Acceptance (issue 12): all ball proofs together < 60 s on this machine (moonshot < 10 s).
 """
@@ -17,6 +20,7 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import json
+import statistics
 import time
 
 from symfactor.numeric.ball.proof import prove_fixed_point
@@ -28,22 +32,44 @@ HYBRID_GAITS = (("lls.A", "lls", ("-0.179346", "1.364177"), "asymptotically stab
                 ("lls.B", "lls", ("-0.760639", "5.155379"), "unstable"))
 
 
-def run(dps: int, only: str | None):
+def _timed(fn):
+    w0, c0 = time.perf_counter(), time.process_time()
+    out = fn()
+    return out, time.perf_counter() - w0, time.process_time() - c0
+
+
+def _only(found):
+    (fp,) = found  # the Newton start finds exactly one fixed point
+    return fp
+
+
+def _row(gid, search, prove, repeat: int) -> dict:
+    """Median wall/CPU seconds of ``repeat`` runs of the MPFR search and of the proof from its centre."""
+    t = {k: [] for k in ("mpfr_wall", "mpfr_cpu", "ball_wall", "ball_cpu")}
+    outcomes = set()
+    for _ in range(repeat):
+        fp, w, c = _timed(search)
+        t["mpfr_wall"].append(w)
+        t["mpfr_cpu"].append(c)
+        p, w, c = _timed(lambda: prove(fp))
+        t["ball_wall"].append(w)
+        t["ball_cpu"].append(c)
+        outcomes.add((p.verdict, p.stability, f"{float(p.radius):.3e}"))
+    if len(outcomes) != 1:
+        raise RuntimeError(f"{gid}: the repeated proofs disagree: {sorted(outcomes)}")
+    return {"id": gid, "verdict": p.verdict, "stability": p.stability, "radius": f"{float(p.radius):.3e}",
+            **{k: round(statistics.median(v), 3) for k, v in t.items()},
+            "krawczyk_contraction": p.details.get("krawczyk_contraction"), "repeat": repeat}
+
+
+def run(dps: int, only: str | None, repeat: int = 1):
     rows = []
     for g in PAPER_GAITS:
         if only and not fnmatch.fnmatch(g.id, only):
             continue
         model, policy = g.build()
-        w0, c0 = time.perf_counter(), time.process_time()
-        fp = find_fixed_point(model, policy, dps=dps)
-        mp_wall, mp_cpu = time.perf_counter() - w0, time.process_time() - c0
-        w0, c0 = time.perf_counter(), time.process_time()
-        p = prove_fixed_point(model, policy, dps=dps, center=fp.x, claim=g.claim)
-        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-        rows.append({"id": g.id, "verdict": p.verdict, "stability": p.stability, "radius": f"{float(p.radius):.3e}",
-                     "mpfr_wall": round(mp_wall, 3), "mpfr_cpu": round(mp_cpu, 3),
-                     "ball_wall": round(wall, 3), "ball_cpu": round(cpu, 3),
-                     "krawczyk_contraction": p.details.get("krawczyk_contraction")})
+        rows.append(_row(g.id, lambda: find_fixed_point(model, policy, dps=dps),
+                         lambda fp: prove_fixed_point(model, policy, dps=dps, center=fp.x, claim=g.claim), repeat))
     from symfactor.numeric.ball.hybrid_proof import prove_hybrid_fixed_point
     from symfactor.numeric.hybrid_fixed_point import fixed_points
     from symfactor.symbolic.models import builtin_model
@@ -52,16 +78,8 @@ def run(dps: int, only: str | None):
         if only and not fnmatch.fnmatch(gid, only):
             continue
         model = builtin_model(name)
-        w0, c0 = time.perf_counter(), time.process_time()
-        (fp,) = fixed_points(model, dps=dps, guess=list(guess))
-        mp_wall, mp_cpu = time.perf_counter() - w0, time.process_time() - c0
-        w0, c0 = time.perf_counter(), time.process_time()
-        p = prove_hybrid_fixed_point(model, dps=dps, center=fp.x, claim=claim)
-        wall, cpu = time.perf_counter() - w0, time.process_time() - c0
-        rows.append({"id": gid, "verdict": p.verdict, "stability": p.stability, "radius": f"{float(p.radius):.3e}",
-                     "mpfr_wall": round(mp_wall, 3), "mpfr_cpu": round(mp_cpu, 3),
-                     "ball_wall": round(wall, 3), "ball_cpu": round(cpu, 3),
-                     "krawczyk_contraction": p.details.get("krawczyk_contraction")})
+        rows.append(_row(gid, lambda: _only(fixed_points(model, dps=dps, guess=list(guess))),
+                         lambda fp: prove_hybrid_fixed_point(model, dps=dps, center=fp.x, claim=claim), repeat))
     return rows
 
 
@@ -69,12 +87,15 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dps", type=int, default=30)
     ap.add_argument("--only", default=None)
+    ap.add_argument("--repeat", type=int, default=1, help="median of this many runs (default 1)")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args()
-    rows = run(a.dps, a.only)
+    if a.repeat < 1:
+        ap.error(f"--repeat: received {a.repeat}, expected an integer >= 1")
+    rows = run(a.dps, a.only, a.repeat)
     total = {k: round(sum(r[k] for r in rows), 3) for k in ("mpfr_wall", "mpfr_cpu", "ball_wall", "ball_cpu")}
     if a.json:
-        print(json.dumps({"dps": a.dps, "rows": rows, "total": total}, indent=2))
+        print(json.dumps({"dps": a.dps, "repeat": a.repeat, "rows": rows, "total": total}, indent=2))
         return
     print(f"{'gait':<20} {'verdict':<11} {'class':<28} {'radius':<10} {'MPFR wall/cpu s':>16} {'ball wall/cpu s':>16}")
     for r in rows:
