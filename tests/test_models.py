@@ -126,3 +126,15 @@ def test_cached_stance_field_is_a_fresh_matrix_equal_to_the_field_built_from_V()
     assert g[0] == yd
     fresh = sp.Matrix([yd, zd, thetad, -sp.diff(m.V, y), -1 - sp.diff(m.V, z), -sp.diff(m.V, theta) / m.I])
     assert (g - fresh).applyfunc(sp.expand) == sp.zeros(6, 1)
+
+
+def test_default_models_are_shared_and_equal_to_freshly_built_ones():
+    from symfactor.symbolic.models.slip import DEFAULT_2D, DEFAULT_3D
+
+    assert slip2d() is slip2d() and slip3d() is slip3d()
+    g = sp.Symbol("gamma", real=True)
+    fresh2 = SlipModel(2, V_r=g / 2 * (zeta - 1) ** 2, params=dict(DEFAULT_2D), name="slip2d")
+    assert slip2d() == fresh2 and slip2d(gamma=13) == fresh2 and slip2d(gamma=13) is not slip2d()
+    assert slip2d().stance_field() == fresh2.stance_field()
+    assert slip2d(name="other") is not slip2d() and slip3d(I="0.5") != slip3d()
+    assert slip3d().params == DEFAULT_3D

@@ -16,6 +16,7 @@ Coordinates (dimensionless, Section 2.4.1):
 
 from __future__ import annotations
 
+import functools
 import random
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -423,8 +424,18 @@ class SlipModel:
         return f"SlipModel({label}: V={sp.sstr(self.V_symbolic)}; {params})"
 
 
-def slip2d(E0=None, gamma=None, potential: sp.Expr | str | None = None, params=None, name="slip2d") -> SlipModel:
+@functools.cache
+def _paper_model(dof: int) -> SlipModel:
+    """The paper's model of ``dof`` with every default: built and validated once per process
+    (a :class:`SlipModel` is immutable, so every caller may share it and its derived fields)."""
+    return slip3d(name="slip3d", _shared=False) if dof == 3 else slip2d(name="slip2d", _shared=False)
+
+
+def slip2d(E0=None, gamma=None, potential: sp.Expr | str | None = None, params=None, name="slip2d", *,
+           _shared: bool = True) -> SlipModel:
     """The 2DoF SLIP; defaults ``E0 = 2.1``, ``V = gamma/2 (zeta - 1)^2`` with ``gamma = 13``."""
+    if _shared and E0 is None and gamma is None and potential is None and not params and name == "slip2d":
+        return _paper_model(2)
     p = dict(DEFAULT_2D)
     p.update(params or {})
     if E0 is not None:
@@ -438,8 +449,12 @@ def slip2d(E0=None, gamma=None, potential: sp.Expr | str | None = None, params=N
     return SlipModel.from_potential(2, V, p, name=name)
 
 
-def slip3d(E0=None, gamma=None, I=None, potential: sp.Expr | str | None = None, params=None, name="slip3d") -> SlipModel:
+def slip3d(E0=None, gamma=None, I=None, potential: sp.Expr | str | None = None, params=None, name="slip3d", *,
+           _shared: bool = True) -> SlipModel:
     """The 3DoF SLIP of Fig. 5: ``V_r = gamma/2 (zeta-1)^2``, ``V_p = 1 + c_tt theta^2 + c_tp theta psi + c_pp psi^2``."""
+    if (_shared and E0 is None and gamma is None and I is None and potential is None and not params
+            and name == "slip3d"):
+        return _paper_model(3)
     p = dict(DEFAULT_3D)
     p.update(params or {})
     for key, val in (("E0", E0), ("gamma", gamma), ("I", I)):
