@@ -147,12 +147,26 @@ class BallFlight:
     newton_contracted: bool
 
 
+_GUESSES: dict = {}
+
+
 def _mpf_guess(model, policy, X0):
+    """The MPFR first touchdown root of the midpoint state: a starting guess for the interval Newton
+    only (existence, uniqueness and first-root are certified in balls).  Boxes whose midpoints agree
+    to 14 digits (the centre and the box of one proof, at two precisions) share one search."""
     from symfactor.numeric.flight import touchdown  # noqa: PLC0415 - the MPFR root is only a starting guess
 
+    key = (repr(model), repr(policy), tuple(v.mid().str(14, radius=False) for v in X0))
+    hit = _GUESSES.get(key)
+    if hit is not None:
+        return hit
     with mpmath.mp.workdps(30):
         mids = [mpmath.mpf(v.mid().str(40, radius=False)) for v in X0]
-    return touchdown(model, policy, mids, dps=25).t
+    tg = touchdown(model, policy, mids, dps=25).t
+    if len(_GUESSES) > 256:
+        _GUESSES.clear()
+    _GUESSES[key] = tg
+    return tg
 
 
 def _newton_interval(bp, X0, tg: arb):

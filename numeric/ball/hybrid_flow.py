@@ -280,13 +280,13 @@ class BallPhaseFlow:
 
 
 def flow_to_guard(bt_state, bt_var, event: BallEvent, field, x0, *, prec: int, order: int, jacobian: bool = False,
-                  start_on_guard: bool = False, t_max=None, remainder_factor=None) -> BallPhaseFlow:
+                  start_on_guard: bool = False, t_max=None, remainder_factor=None, phi0=None) -> BallPhaseFlow:
     """Enclose the flow of one phase from the start balls ``x0`` to its guard.
 
     Parameters
     ----------
     bt_state, bt_var : BallTape
-        Field tape and field+variational tape (``n + n^2`` inputs, ``Phi`` row-major).
+        Field tape and field+variational tape (``n + n m`` inputs, ``Phi`` row-major, ``n x m``).
     event : BallEvent
     field : callable
         ``f(x)`` on balls (list -> list), for the event-time correction.
@@ -294,6 +294,11 @@ def flow_to_guard(bt_state, bt_var, event: BallEvent, field, x0, *, prec: int, o
     start_on_guard : bool
         The caller has proved ``g(x0) = 0`` exactly for the starts meant; otherwise ``s g(x0) < 0``
         is required of the balls here.
+    phi0 : list of lists of arb, optional
+        ``n x m`` initial value ``V`` of the variational equations (default the identity, ``m = n``):
+        ``stm``, ``jacobian`` and ``grad_t`` are then ``Phi V``, ``DF V`` and ``grad t V`` (all
+        linear in ``Phi``), with ``bt_var`` the tape of ``x' = f``, ``Y' = Df Y`` for ``n x m`` ``Y``.
+        A chain rule ``DF(x0(u)) D x0(u)`` needs only the ``m`` columns of ``D x0``.
 
     Raises
     ------
@@ -306,8 +311,11 @@ def flow_to_guard(bt_state, bt_var, event: BallEvent, field, x0, *, prec: int, o
         if not g0 < 0:
             raise BallError(f"{event.name}: start before the guard",
                             f"direction * g(x0) = {g0.str(5)} not proved < 0 (and the start is not proved on the guard)")
+    if phi0 is None:
+        phi0 = [[arb(1 if i == j else 0) for j in range(n)] for i in range(n)]
+    m = len(phi0[0])
     if jacobian:
-        X += [arb(1 if i == j else 0) for i in range(n) for j in range(n)]
+        X += [phi0[i][j] for i in range(n) for j in range(m)]
     bt = bt_var if jacobian else bt_state
     te, st, steps, contracted = validated_flow(bt, n, X, prec, order, event=(event.sg, event.sgd),
                                                start_on_guard=start_on_guard, t_max=t_max,
@@ -319,12 +327,12 @@ def flow_to_guard(bt_state, bt_var, event: BallEvent, field, x0, *, prec: int, o
     if jacobian:
         f = field(xe)
         dg = event.grad(xe)
-        Phi = [[st[n + i * n + j] for j in range(n)] for i in range(n)]
+        Phi = [[st[n + i * m + j] for j in range(m)] for i in range(n)]
         den = sum((dg[k] * f[k] for k in range(n)), arb(0))
         if not event.direction * den > 0:
             raise BallError(f"{event.name}: transversality", f"direction * grad g . f = {den.str(5)} not proved > 0")
-        gt = [-sum((dg[k] * Phi[k][j] for k in range(n)), arb(0)) / den for j in range(n)]
-        jac = [[Phi[i][j] + f[i] * gt[j] for j in range(n)] for i in range(n)]
+        gt = [-sum((dg[k] * Phi[k][j] for k in range(n)), arb(0)) / den for j in range(m)]
+        jac = [[Phi[i][j] + f[i] * gt[j] for j in range(m)] for i in range(n)]
         stm = Phi
     return BallPhaseFlow(t=te, x=tuple(xe), stm=stm, jacobian=jac, grad_t=gt, steps=steps,
                          newton_contracted=contracted, start_on_guard=start_on_guard, growth=growth)

@@ -112,14 +112,15 @@ class BallReturnMap:
             for v in xh:
                 if not v.is_finite():
                     raise BallError("touchdown lift", "Sigma not finite (ydot^2 <= 0?)")
+            # D R1 = Pi G_hat (D F1_hat D Sigma): the variational flow of the n/2 columns of D Sigma only
             st = ball_stance(self.model, xh, prec=self.prec, order=self.order, jacobian=jacobian,
-                             remainder_factor=self.remainder_factor)
+                             remainder_factor=self.remainder_factor, columns=self._dsigma(*X) if jacobian else None)
             full = [g * v for g, v in zip(self._ghat, st.x)]
             out = tuple(full[i] for i in self._pi)
             J = None
             if jacobian:
                 PG = [[arb(self._ghat[j]) if j == self._pi[i] else arb(0) for j in range(len(full))] for i in range(self.n)]
-                J = _matmul(_matmul(PG, st.jacobian), self._dsigma(*X))
+                J = _matmul(PG, st.jacobian)
             return BallMap(x=out, jacobian=J, stance=st)
 
     def R2(self, x, jacobian: bool = False) -> BallMap:

@@ -36,6 +36,7 @@ import math
 from dataclasses import dataclass, fields
 
 import flint
+import sympy as sp
 from flint import arb
 
 from symfactor.symbolic.errors import InvalidParameter
@@ -45,7 +46,7 @@ from .arith import to_ball, workprec
 from .hybrid_flow import BallEvent, BallPhaseFlow, flow_to_guard, validated_flow
 from .taylor import BallTape
 
-__all__ = ["BallStance", "ball_stance", "ball_flow", "ball_tapes", "order_for"]
+__all__ = ["BallStance", "ball_stance", "ball_flow", "ball_tapes", "ball_column_tape", "order_for"]
 
 
 def order_for(prec: int) -> int:
@@ -65,6 +66,39 @@ def ball_tapes(model: SlipModel):
     if hit is None:
         hit = (BallTape(_stance_tape(model, False)), BallTape(_stance_tape(model, True)))
         _TAPES[key] = hit
+    return hit
+
+
+_COLUMN_TAPES: dict = {}
+
+
+def ball_column_tape(model: SlipModel, m: int) -> BallTape:
+    """Tape of ``x' = f``, ``Y' = Df Y`` with ``Y`` of ``n x m`` (the variational flow applied to ``m``
+    columns), on balls (cached per model and ``m``).
+
+    ``R1 = Pi G_hat F1_hat Sigma`` needs ``D F1_hat`` only through ``D F1_hat D Sigma``, and
+    ``D Sigma`` has ``m = n/2`` columns (the reduced coordinates): integrating ``Y(0) = D Sigma``
+    instead of ``Phi(0) = I`` halves the variational part (2DoF: 8 entries instead of 16).
+    """
+    from symfactor.numeric.stance import LIFTOFF, _field_jacobian  # noqa: PLC0415 - the engine's D f of (13)
+    from symfactor.numeric.taylor import cached_tape, compile_tape  # noqa: PLC0415
+
+    key = (repr(model), m)
+    hit = _COLUMN_TAPES.get(key)
+    if hit is None:
+        def build():
+            f = list(model.stance_field())
+            X = list(model.state)
+            n = len(X)
+            J = _field_jacobian(model)
+            Y = [[sp.Symbol(f"_Y_{i}_{j}", real=True) for j in range(m)] for i in range(n)]
+            rhs = f + [sum((J[i, k] * Y[k][j] for k in range(n) if J[i, k] != 0), sp.Integer(0))
+                       for i in range(n) for j in range(m)]
+            return compile_tape(rhs, X + [Y[i][j] for i in range(n) for j in range(m)], mode="ode",
+                                aux=[LIFTOFF.function])
+
+        hit = BallTape(cached_tape((repr(model), f"stance+var{m}", str(LIFTOFF.function)), build))
+        _COLUMN_TAPES[key] = hit
     return hit
 
 
@@ -132,7 +166,7 @@ def _liftoff_event(model) -> BallEvent:
 
 
 def ball_stance(model: SlipModel, x0, *, prec: int = 128, order: int | None = None, jacobian: bool = False,
-                t_max=100, remainder_factor=None) -> BallStance:
+                t_max=100, remainder_factor=None, columns=None) -> BallStance:
     """Enclose the stance map from a ball of touchdown states ``x0`` (full state, on ``zeta = 1``).
 
     Parameters
@@ -149,6 +183,10 @@ def ball_stance(model: SlipModel, x0, *, prec: int = 128, order: int | None = No
         Integrate the variational equations, return ``stm``, ``grad_t``, ``jacobian``.
     remainder_factor : number, optional
         Honesty tests: inflate every remainder ball by this factor.
+    columns : list of lists of arb, optional
+        With ``jacobian``: an ``n x m`` ball matrix ``V``; ``stm``, ``jacobian`` and ``grad_t`` are
+        then ``Phi V``, ``D F1_hat V`` and ``grad t V`` (:func:`ball_column_tape`), e.g.
+        ``V = D Sigma`` for ``D R1``.
 
     Raises
     ------
@@ -168,8 +206,14 @@ def ball_stance(model: SlipModel, x0, *, prec: int = 128, order: int | None = No
                                    "(y^2 + z^2 - 1 must contain 0; lift with Sigma)")
         rf = None if remainder_factor is None else to_ball(remainder_factor)
         ts, tv = ball_tapes(model)
+        V = None
+        if jacobian and columns is not None:
+            V = [[to_ball(v, "columns") for v in row] for row in columns]
+            if len(V) != n or not V[0] or any(len(row) != len(V[0]) for row in V):
+                raise InvalidParameter("columns", columns, f"an {n} x m matrix of balls")
+            tv = ball_column_tape(model, len(V[0]))
         pf = flow_to_guard(ts, tv, _liftoff_event(model), ts.field, X0, prec=prec, order=order, jacobian=jacobian,
-                           start_on_guard=True, t_max=t_max, remainder_factor=rf)
+                           start_on_guard=True, t_max=t_max, remainder_factor=rf, phi0=V)
         return BallStance(**{f.name: getattr(pf, f.name) for f in fields(pf)}, prec=flint.ctx.prec)
 
 
