@@ -27,6 +27,13 @@ of the phase map is, in balls (``s grad g . f > 0`` proved: a transversal event)
 
 The SLIP stance (:mod:`.stance`, liftoff ``g = y^2 + z^2 - 1``) is the case ``s = +1`` with the
 start on the guard; it runs through :func:`validated_flow` too.
+
+**Step sizes** only decide the cost, never the rigour (every step is validated).  The remainder
+over the wide a priori box is dominated by wrapping, so the coefficient-decay rule alone
+overshoots (half of its steps used to be rejected and redone); :func:`validated_flow` corrects
+the rule by the factor the previous step's remainder asked for, aiming at ``2^-10`` of the
+tolerance ``2^-(prec-12)``.  With ``remainder_factor`` (honesty tests) the remainder is not
+controlled and steps shrink by the fixed factor 0.6 on a failed certificate only.
 """
 
 from __future__ import annotations
