@@ -28,7 +28,7 @@ from flint import arb
 from symfactor.symbolic.errors import InvalidParameter, SymfactorError
 
 __all__ = ["BallError", "workprec", "to_ball", "ball_interval", "compile_expr", "compile_matrix", "hull", "upper",
-           "lower", "mag", "arb_str"]
+           "lower", "mag", "arb_str", "cache_key"]
 
 
 class BallError(SymfactorError, ArithmeticError):
@@ -108,6 +108,26 @@ def to_ball(value, name: str = "value") -> arb:
     if isinstance(value, float):
         raise InvalidParameter(name, value, "an exact number (int, mpf, mpfr, SymPy number or decimal string), not a float")
     raise InvalidParameter(name, value, "a real number (int, mpf, mpfr, SymPy number or decimal string)")
+
+
+_KEYS: dict = {}
+
+
+def cache_key(obj) -> str:
+    """``repr(obj)`` of a frozen model or policy, memoised per object.
+
+    The ball maps look their compiled tapes and policies up by it on every call, and SymPy's
+    printing costs about a millisecond a time.  The object is kept alive with its key, so its
+    ``id`` cannot be reused while it is cached.
+    """
+    hit = _KEYS.get(id(obj))
+    if hit is not None and hit[0] is obj:
+        return hit[1]
+    key = repr(obj)
+    if len(_KEYS) > 512:
+        _KEYS.clear()
+    _KEYS[id(obj)] = (obj, key)
+    return key
 
 
 def ball_interval(lo: arb, hi: arb) -> arb:

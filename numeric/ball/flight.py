@@ -38,7 +38,7 @@ from symfactor.symbolic.errors import InvalidParameter, InvalidPolicy
 from symfactor.symbolic.models import SlipModel, t as T_SYM
 from symfactor.symbolic.policy import Policy
 
-from .arith import BallError, compile_expr, hull, to_ball
+from .arith import BallError, cache_key, compile_expr, hull, to_ball
 
 __all__ = ["BallFlight", "BallPolicy", "ball_policy", "ball_touchdown"]
 
@@ -90,7 +90,7 @@ def ball_policy(model: SlipModel, policy) -> BallPolicy:
     if not isinstance(policy, Policy):
         raise InvalidPolicy(f"policy {getattr(policy, 'name', policy)}: ball arithmetic needs a SymPy Policy "
                             "(a callable policy has no expression to enclose)")
-    key = (repr(model), repr(policy))
+    key = (cache_key(model), cache_key(policy))
     hit = _CACHE.get(key)
     if hit is not None:
         return hit
@@ -156,7 +156,7 @@ def _mpf_guess(model, policy, X0):
     to 14 digits (the centre and the box of one proof, at two precisions) share one search."""
     from symfactor.numeric.flight import touchdown  # noqa: PLC0415 - the MPFR root is only a starting guess
 
-    key = (repr(model), repr(policy), tuple(v.mid().str(14, radius=False) for v in X0))
+    key = (cache_key(model), cache_key(policy), tuple(v.mid().str(14, radius=False) for v in X0))
     hit = _GUESSES.get(key)
     if hit is not None:
         return hit

@@ -42,7 +42,7 @@ from flint import arb
 from symfactor.symbolic.errors import InvalidParameter
 from symfactor.symbolic.models import SlipModel, y, yd, z, zd
 
-from .arith import to_ball, workprec
+from .arith import cache_key, to_ball, workprec
 from .hybrid_flow import BallEvent, BallPhaseFlow, flow_to_guard, validated_flow
 from .taylor import BallTape
 
@@ -61,7 +61,7 @@ def ball_tapes(model: SlipModel):
     """``(state tape, state+variational tape)`` of the stance field on balls (cached per model)."""
     from symfactor.numeric.stance import _stance_tape  # noqa: PLC0415 - the MPFR path's compiled tapes
 
-    key = repr(model)
+    key = cache_key(model)
     hit = _TAPES.get(key)
     if hit is None:
         hit = (BallTape(_stance_tape(model, False)), BallTape(_stance_tape(model, True)))
@@ -83,7 +83,7 @@ def ball_column_tape(model: SlipModel, m: int) -> BallTape:
     from symfactor.numeric.stance import LIFTOFF, _field_jacobian  # noqa: PLC0415 - the engine's D f of (13)
     from symfactor.numeric.taylor import cached_tape, compile_tape  # noqa: PLC0415
 
-    key = (repr(model), m)
+    key = (cache_key(model), m)
     hit = _COLUMN_TAPES.get(key)
     if hit is None:
         def build():
