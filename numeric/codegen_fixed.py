@@ -46,7 +46,7 @@ def generator_hash() -> str:
     return _HASH[0]
 
 #: Operation kinds the fixed-point generator handles (the others fall back to mpfr code).
-KINDS = frozenset(("const", "add", "sub", "neg", "cadd", "cmul", "mul", "recip", "div", "sqrt"))
+KINDS = frozenset(("const", "add", "sub", "neg", "cadd", "cmul", "mul", "recip", "div", "sqrt", "atan", "asin"))
 
 #: Bits kept below the working precision by the fixed-point coefficients.
 GUARD_BITS = 32
@@ -163,6 +163,35 @@ def _groups(ops, kinds):
         groups.append((shared, members))
 
 
+def _schedulable(ops, groups):
+    """``groups`` without those that cannot be evaluated as one step (a member's output feeding,
+    directly or through other groups, a partner's coefficient of the same order): dissolved one
+    at a time, first blocked first, until every order can be scheduled."""
+    groups = list(groups)
+    while True:
+        member_of = {out: g for g, (_s, members) in enumerate(groups) for out, _o in members}
+        items, seen = [], set()
+        for op in ops:
+            g = member_of.get(op.out)
+            if g is None:
+                items.append((None, set(op.args), {op.out}))
+            elif g not in seen:
+                seen.add(g)
+                sh, members = groups[g]
+                items.append((g, {sh} | {o for _m, o in members}, {m for m, _o in members}))
+        made = {i for op in ops for i in op.args} - {op.out for op in ops}  # inputs
+        blocked = None
+        while items:
+            idx = next((i for i, (_g, deps, _gv) in enumerate(items) if deps <= made), None)
+            if idx is None:
+                blocked = next(g for g, _d, _gv in items if g is not None)
+                break
+            made |= items.pop(idx)[2]
+        if blocked is None:
+            return groups
+        del groups[blocked]
+
+
 def emit_fixed(b, outputs, aux, order: int) -> str:
     """Source of ``run(x, order, K, sg)`` for an ODE tape (see module docstring).
 
@@ -177,7 +206,7 @@ def emit_fixed(b, outputs, aux, order: int) -> str:
     n_in = len(b.inputs)
     kinds = {op.out: op.kind for op in b.ops}
     consts = {op.out: op.const for op in b.ops if op.kind == "cmul"}
-    groups = _groups(b.ops, kinds)
+    groups = _schedulable(b.ops, _groups(b.ops, kinds))
     member_of = {out: g for g, (_s, members) in enumerate(groups) for out, _o in members}
     bounded = sorted({s for s, _m in groups} | {o for _s, m in groups for _out, o in m})
     V = lambda i, j: f"V{i}_{j}"  # noqa: E731
@@ -193,6 +222,8 @@ def emit_fixed(b, outputs, aux, order: int) -> str:
 
     lines = ["def run(x, order, K, sg):"]
     lines += [f"    K{ci} = K[{ci}]" for ci in range(len(b.constants))]
+    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
+        lines.append("    K_halfpi = K[-1]")
     lines += [f"    v{i}_0 = x[{i}]" for i in range(n_in)]
     # ---------------------------------------------------------------- order 0 in mpfr
     for op in b.ops:
@@ -211,6 +242,8 @@ def emit_fixed(b, outputs, aux, order: int) -> str:
     for op in b.ops:
         if op.kind == "sqrt":
             lines.append(f"    TV{op.out} = {V(op.out, 0)} << 1")
+        elif op.kind in ("atan", "asin"):
+            lines.append(f"    W{op.out}_0 = 0")  # w_j = j v_j
     lines.append("    up = sg if sg > 0 else 0")
     lines.append("    dn = -sg if sg < 0 else 0")
     if groups:
@@ -281,6 +314,12 @@ def emit_fixed(b, outputs, aux, order: int) -> str:
                 parts.append(f"{V(i, h)} * {V(i, h)}")
             num = "0" if zero(a, k) else f"({V(a, k)} << F)"
             return f"({num} - ({total(parts)})) // TV{i}"
+        if kd in ("atan", "asin"):
+            # v_k = (+-k a_k - sum_{j=1}^{k-1} w_j d_{k-j}) / (k d_0), w_j = j v_j (d = 1 + a^2 or sqrt(1 - a^2))
+            d = op.args[1]
+            s = [f"W{i}_{j} * {V(d, k - j)}" for j in range(1, k) if not zero(d, k - j)]
+            num = "0" if zero(a, k) else f"({'-' if op.param == -1 else ''}{k} * {V(a, k)} << F)"
+            return f"({num} - ({total(s)})) // ({k} * {V(d, 0)})"
         raise AssertionError(kd)  # pragma: no cover - supports() admits only KINDS
 
     def group_lines(g, k):
@@ -319,6 +358,8 @@ def emit_fixed(b, outputs, aux, order: int) -> str:
             items.pop(idx)
             if kind == "op":
                 out.append(f"{V(what.out, k)} = {op_text(what, k)}")
+                if what.kind in ("atan", "asin"):
+                    out.append(f"W{what.out}_{k} = {k} * {V(what.out, k)}")
                 out += check(what.out, k)
             else:
                 out += group_lines(what, k)

@@ -52,6 +52,7 @@ CASES = [
     (1 / x, lambda a: sp.sqrt(a**2 + 2 * t)),                 # recip
     (sp.sqrt(x), lambda a: (sp.sqrt(a) + t / 2) ** 2),        # sqrt
     (3 * x / (1 + x), None),                                  # div, cadd, cmul: against the mpfr code only
+    (sp.atan(x) + sp.asin(x / 2) - sp.acos(x / 3), None),     # atan, asin, acos (pi/2 - asin)
 ]
 
 
@@ -115,6 +116,21 @@ def test_fallbacks_give_the_mpfr_result():
         assert trig.series_aux([gmpy2.mpfr("0.3")], 6, step_bound_log2=-2) == trig.series_aux([gmpy2.mpfr("0.3")], 6)
 
 
+def test_inverse_trigonometric_aux_series_match_sympy():
+    """x' = 1, so atan(x), asin(x/2), acos(x/3) along the solution are the Taylor series of those
+    functions at x0 (reference: mpmath.taylor at 130 digits)."""
+    funcs = [sp.atan(x), sp.asin(x / 2), sp.acos(x / 3)]
+    refs = [mpmath.atan, lambda u: mpmath.asin(u / 2), lambda u: mpmath.acos(u / 3)]
+    tape = compile_tape([sp.Integer(1)], [x], aux=funcs)
+    assert tape._fixed_function(ORDER) is not None
+    with mpfr_context(PREC):
+        _states, aux = tape.series_aux([gmpy2.mpfr("0.3")], ORDER, step_bound_log2=-1)
+        for f, got in zip(refs, aux):
+            with mpmath.workdps(130):
+                ref = [str(c) for c in mpmath.taylor(f, mpmath.mpf("0.3"), ORDER)]
+            assert _scaled_error(got, ref, -1) < gmpy2.mpfr(2) ** -(PREC - 8)
+
+
 def test_constant_output_and_constant_aux():
     """x' = 1 (a constant rate), y' = x y, aux = a constant: y = y0 exp(t^2/2)."""
     y = sp.Symbol("y", real=True)
@@ -151,3 +167,17 @@ def test_stance_with_fixed_point_steps_matches_mpmath_odefun():
         te = mpmath.findroot(lambda tt: (lambda s: s[0] ** 2 + s[1] ** 2 - 1)(sol(tt)), r.t)
         assert abs(te - r.t) < mpmath.mpf(10) ** -(dps - 2)
         assert max(abs(a - b) for a, b in zip(sol(te), r.x)) < mpmath.mpf(10) ** -(dps - 2)
+
+
+def test_products_whose_partner_depends_on_another_member_are_not_packed():
+    """w x and w sqrt(w x + 2) share w, but the second partner needs the first product's
+    coefficient of the same order: that group is dissolved, and the code still agrees."""
+    tape = compile_tape([w * x, w * sp.sqrt(w * x + 2)], [x, w], aux=[x])
+    kinds = {op.out: op.kind for op in tape.ops}
+    assert codegen_fixed._groups(tape.ops, kinds) and not codegen_fixed._schedulable(tape.ops, codegen_fixed._groups(tape.ops, kinds))
+    assert tape._fixed_function(ORDER) is not None
+    with mpfr_context(PREC):
+        s0 = [gmpy2.mpfr("0.4"), gmpy2.mpfr("0.7")]
+        fs, fa = tape.series_aux(s0, ORDER, step_bound_log2=-3)
+        ms, ma = tape.series_aux(s0, ORDER)
+        assert max(_scaled_error(a, b, -3) for a, b in zip(fs + fa, ms + ma)) < gmpy2.mpfr(2) ** -(PREC - 8)
