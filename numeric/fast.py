@@ -90,6 +90,12 @@ __all__ = [
 _T_MAX_STANCE = 50.0
 #: Default mid-stance heights of :meth:`FastReturnMap.symmetric_fixed_points` (the sweep's grid).
 SCAN_Z_MID = np.linspace(0.005, 0.9995, 800)
+#: Grading of :meth:`FastReturnMap.symmetric_family` towards each branch end inside the grid (where
+#: the curve stops existing, or folds back in ``z_m`` in 3DoF), bisected to ``tol``: ``points`` heights
+#: ``z_end -+ width s^2``.
+SCAN_GRADE = {"width": 0.02, "points": 50, "tol": 1e-7}
+#: :meth:`FastReturnMap.symmetric_family` is bisected until neighbouring ``(thetad_m, x)`` differ by at most this.
+SCAN_BISECT_DX = 0.02
 
 
 # ============================================================================ policies
@@ -481,6 +487,8 @@ def _shape_data(model: SlipModel) -> dict:
 
 
 _SHAPES: dict = {}
+#: :meth:`FastReturnMap.symmetric_family` per (model, heights, grading, bisection): policy-independent.
+_FAMILIES: dict = {}
 
 
 def _flight_error(code, x0, info, name, active_after):
@@ -515,13 +523,6 @@ def _flight_error(code, x0, info, name, active_after):
 
 
 # ============================================================================ the map
-
-def _moves_less(f, x, tol) -> bool:
-    """``max |f(x) - x| < tol`` for a map ``f`` returning a result with ``.x``; False where ``f`` refuses ``x``."""
-    try:
-        return bool(np.max(np.abs(f(x).x - x)) < tol)
-    except SymfactorError:
-        return False
 
 class FastReturnMap:
     """Return map ``R = R2 o R1`` (eq. (24)) of a SLIP model and policy, in double precision.
@@ -1095,127 +1096,69 @@ class FastReturnMap:
                     ts[i] = 2 * t[k]
         return FastBatch(xs, None, ts, tuple(status))
 
-    def symmetric_fixed_points(self, z_mid=None) -> list[np.ndarray]:
-        """Symmetric fixed points (2DoF): roots on the footnote-12 curve of ``R2(x) = x``.
+    def touchdown_condition(self, X, phi=None) -> np.ndarray:
+        """The policy's symmetric-flight condition :math:`h_2(Gx, 2\\dot z_0)` on rows ``X`` of touchdown states.
 
-        Along the curve ``x(z_m)`` the condition is that the liftoff state ``G x`` touches down
-        exactly at the symmetric time ``2 zd0``: :math:`h_2(Gx, 2\\dot z_0) = 0`, and that this is
-        the first touchdown.  The default grid of mid-stance heights is :data:`SCAN_Z_MID` (800
-        points on ``[0.005, 0.9995]``; the former 200 points on ``[0.5, 0.999]`` missed the fixed
-        point at ``z_m ~ 0.509`` of (49) at ``k = 3/4``, ``omega = 14``).
+        The liftoff state ``G x`` touches down exactly at the symmetric time ``2 zd0`` where it
+        vanishes.  ``phi(T, X0)`` (rows of liftoff states) defaults to the map's policy.
         """
+        X0 = self.G(np.atleast_2d(np.asarray(X, dtype=float)))
+        ts = 2 * X0[:, self._izd]
+        with np.errstate(invalid="ignore"):
+            ph = self._phi(ts, X0) if phi is None else phi(ts, X0)
+            return X0[:, 0] + X0[:, self._izd] * ts - 0.5 * ts * ts - np.cos(ph)
+
+    def symmetric_family(self, z_mid=None, *, grade=SCAN_GRADE, bisect_dx=SCAN_BISECT_DX):
+        """Every branch of the curve of symmetric stance orbits (:func:`.symmetric_family.family`;
+        it depends on the model only, and is kept per model): default heights :data:`SCAN_Z_MID`,
+        graded towards each branch end (:data:`SCAN_GRADE`) and bisected where it is steep
+        (:data:`SCAN_BISECT_DX`)."""
+        import weakref  # noqa: PLC0415
+
+        from . import symmetric_family as sf  # noqa: PLC0415
+
         zm = SCAN_Z_MID if z_mid is None else np.asarray(z_mid, dtype=float)
-        curve = self.mid_stance_curve(zm)
+        key = (id(self.model), zm.tobytes(), repr(grade), bisect_dx)
+        hit = _FAMILIES.get(key)
+        if hit is not None and hit[0]() is self.model:
+            return hit[1]
+        fam = sf.family(self, zm, grade=grade, bisect_dx=bisect_dx)
+        if len(_FAMILIES) > 16:
+            _FAMILIES.clear()
+        _FAMILIES[key] = (weakref.ref(self.model), fam)
+        return fam
 
-        def conds(X):
-            X0 = self.G(X)
-            ts = 2 * X0[:, self._izd]
-            return X0[:, 0] + X0[:, self._izd] * ts - 0.5 * ts * ts - np.cos(self._phi(ts, X0))
+    def symmetric_fixed_points(self, z_mid=None, *, family=None, condition=None, exact=True, ztol=1e-15,
+                               screen=1e-9) -> list[np.ndarray]:
+        """Symmetric fixed points: roots of ``R(x) = x`` on the family of symmetric stance orbits.
 
-        def cond(xx):
-            return float(conds(np.asarray(xx, dtype=float)[None, :])[0])
+        The family's model-only conditions (every position but ``z`` symmetric at the flight
+        apex: none in 2DoF, the pitch in 3DoF) cut it down to a curve, computed branch by branch
+        (:meth:`symmetric_family`, or ``family`` if given); along every branch the sign changes of
+        the policy's condition :meth:`touchdown_condition` (or ``condition``) are refined by the
+        secant method kept inside the bracket, on the exact branch or (``exact=False``) on its
+        cubic spline, to ``ztol`` in ``z_m``, and a root is kept if the flight ``R2`` moves it by at
+        most ``screen`` (:func:`.symmetric_family.roots`).  The default heights are
+        :data:`SCAN_Z_MID` (800 points on ``[0.005, 0.9995]``; the former 200 points on
+        ``[0.5, 0.999]`` missed the fixed point at ``z_m ~ 0.509`` of (49) at ``k = 3/4``,
+        ``omega = 14``).  One method for every family dimension: with no extra family parameter
+        (2DoF) the model-only conditions are empty and each branch is a run of the footnote-12
+        curve; in 3DoF the pitch condition is solved for ``thetad_m`` at every height.
 
-        ok = np.array([s == "ok" for s in curve.status], dtype=bool)
-        vals = np.full(len(zm), np.nan)
-        if ok.any():
-            vals[ok] = conds(curve.x[ok])
-        roots = []
-        for i in range(len(zm) - 1):
-            if np.isfinite(vals[i]) and np.isfinite(vals[i + 1]) and vals[i] * vals[i + 1] < 0:
-                def g(zz):
-                    c = self.mid_stance_curve([zz])
-                    _raise(c.status[0])
-                    return cond(c.x[0])
-                from scipy.optimize import brentq  # noqa: PLC0415
-
-                zr = brentq(g, zm[i], zm[i + 1], xtol=1e-15)
-                xr = self.mid_stance_curve([zr]).x[0]
-                if _moves_less(self.R2, xr, 1e-8):
-                    roots.append(xr)
-        return roots
-
-    def _midstance_liftoff_3d(self, zm, thdm):
-        """Liftoff states (reduced, before G-hat) of symmetric stance orbits from mid-stance
-        ``y = 0, theta = 0, zd = 0`` with height ``zm`` and pitch rate ``thdm`` (3DoF)."""
-        zm = np.atleast_1d(np.asarray(zm, dtype=float))
-        thdm = np.broadcast_to(np.asarray(thdm, dtype=float), zm.shape)
-        full, _ = self._midstance_full(np.column_stack([zm, thdm]))
-        out = np.full((zm.size, self.n), np.nan)
-        good = np.isfinite(full[:, self._iyd]) & (zm > 0) & (zm < 1)
-        if good.any():
-            _, xl, _, st = _integrate_stance(self._stance, full[good], False, _T_MAX_STANCE)
-            ok = np.array([s == "ok" for s in st])
-            idx = np.nonzero(good)[0]
-            out[idx[ok]] = xl[ok][:, self._pi]
-        return out
-
-    def _symmetry_conditions(self, lo):
-        """For reduced liftoff states ``lo`` (rows): the two conditions for ``R2(G lo) = G lo``
-        (3DoF): apex pitch ``theta0 + thetad0 zd0 = 0`` and touchdown at the symmetric time
-        ``h2(lo, 2 zd0) = 0``."""
-        out = np.full((lo.shape[0], len(self._pairs)), np.nan)
-        good = np.all(np.isfinite(lo), axis=1)
-        if good.any():
-            x0 = lo[good]
-            izd = self._izd
-            T = 2 * x0[:, izd]
-            for j, (ip, iv) in enumerate(self._pairs[1:]):  # every other position symmetric at the apex
-                out[good, j] = x0[:, ip] + x0[:, iv] * x0[:, izd]
-            out[good, -1] = x0[:, 0] + x0[:, izd] * T - 0.5 * T * T - np.cos(self._phi(T, x0))
-        return out
-
-    def symmetric_fixed_points_3d(self, z_mid=None, thetad_mid=None) -> list[np.ndarray]:
-        """Symmetric fixed points (3DoF) on the two-parameter family of symmetric stance orbits.
-
-        A coarse grid over mid-stance ``(z_m, thetad_m)`` locates near-zeros of the two
-        conditions of :meth:`_symmetry_conditions`; Newton with finite-difference Jacobian (step
-        1e-7) polishes them; each is verified by ``R(x) = x`` to 1e-9.
+        Returns
+        -------
+        list of ndarray
+            Touchdown states, branch by branch in the order of ``z_m``.
         """
-        zm = np.linspace(0.3, 0.995, 40) if z_mid is None else np.asarray(z_mid, dtype=float)
-        tm = np.linspace(-2.0, 2.0, 25) if thetad_mid is None else np.asarray(thetad_mid, dtype=float)
-        ZM, TM = np.meshgrid(zm, tm)
-        lo = self._midstance_liftoff_3d(ZM.ravel(), TM.ravel())
-        c = self._symmetry_conditions(lo).reshape(len(tm), len(zm), 2)
-        starts = []
-        for i in range(len(tm) - 1):
-            for j in range(len(zm) - 1):
-                cell = c[i:i + 2, j:j + 2]
-                if not np.all(np.isfinite(cell)):
-                    continue
-                if (cell[..., 0].min() <= 0 <= cell[..., 0].max()) and (cell[..., 1].min() <= 0 <= cell[..., 1].max()):
-                    starts.append((0.5 * (zm[j] + zm[j + 1]), 0.5 * (tm[i] + tm[i + 1])))
-        found = []
-        if not starts:
-            return found
-        P = np.array(starts, dtype=float)
-        eps = 1e-7
-        for _ in range(12):  # Newton on all starts at once, finite-difference Jacobian
-            batch = np.concatenate([P, P + [eps, 0.0], P + [0.0, eps]])
-            C = self._symmetry_conditions(self._midstance_liftoff_3d(batch[:, 0], batch[:, 1]))
-            S = len(P)
-            F, Fz, Ft = C[:S], C[S:2 * S], C[2 * S:]
-            J = np.stack([(Fz - F) / eps, (Ft - F) / eps], axis=2)
-            with np.errstate(all="ignore"):
-                det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
-                dz = (J[:, 1, 1] * F[:, 0] - J[:, 0, 1] * F[:, 1]) / det
-                dt = (-J[:, 1, 0] * F[:, 0] + J[:, 0, 0] * F[:, 1]) / det
-            step = np.column_stack([dz, dt])
-            step = np.where(np.isfinite(step), step, 0.0)
-            P = P - np.clip(step, -0.05, 0.05)
-            if np.all(np.abs(step) < 1e-13):
-                break
-        lo = self._midstance_liftoff_3d(P[:, 0], P[:, 1])
-        C = self._symmetry_conditions(lo)
-        worst = np.max(np.where(np.isfinite(C), np.abs(C), np.inf), axis=1)
-        for k in np.argsort(worst):
-            if not (np.all(np.isfinite(C[k])) and np.max(np.abs(C[k])) < 1e-10):
-                continue
-            x = self.G(lo[k])
-            if any(np.max(np.abs(x - f)) < 1e-8 for f in found):
-                continue
-            if _moves_less(self.R, x, 1e-9):
-                found.append(x)
-        return found
+        from . import symmetric_family as sf  # noqa: PLC0415
+
+        fam = self.symmetric_family(z_mid) if family is None else family
+        return sf.roots(self, fam, self.touchdown_condition if condition is None else condition, exact=exact,
+                        ztol=ztol, screen=screen)
+
+    def symmetric_fixed_points_3d(self, z_mid=None) -> list[np.ndarray]:
+        """The former name of :meth:`symmetric_fixed_points` (one method for every family dimension)."""
+        return self.symmetric_fixed_points(z_mid)
 
     def _R_rows(self, X, jacobian):
         """:meth:`R` row by row in the ``evaluate`` form of :func:`~.float_newton.float_newton` (raises on failure)."""
@@ -1226,12 +1169,11 @@ class FastReturnMap:
     def fixed_point(self, guess=None, *, tol=1e-13, max_iter=30) -> FastFixedPoint:
         """A fixed point of ``R`` by Newton's method with the exact Jacobian.
 
-        Without ``guess`` (2DoF) the first symmetric fixed point of :meth:`symmetric_fixed_points`
-        is used as the start.
+        Without ``guess`` the symmetric fixed point of :meth:`symmetric_fixed_points` with the least
+        ``|zd|`` is used as the start.
         """
         if guess is None:
-            # a curve of symmetric orbits is bracketed (brentq), a surface gridded (Newton)
-            roots = self.symmetric_fixed_points() if len(self._family) == 1 else self.symmetric_fixed_points_3d()
+            roots = self.symmetric_fixed_points()
             if not roots:
                 raise NoConvergence("symmetric fixed point search on the family of symmetric stance orbits",
                                     float("nan"), tol, hint="no symmetric fixed point found; give a guess")

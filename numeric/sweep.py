@@ -33,9 +33,10 @@ distance (:mod:`symfactor.numeric.bifurcation`).
 
 Arithmetic
 ----------
-``float64``: :class:`symfactor.numeric.fast.FastReturnMap` (public API only): the 2DoF scan on
-``mid_stance_curve`` (computed once per model, :class:`_ScanCurve`) screened by ``R2_batch``, the
-3DoF scan ``symmetric_fixed_points_3d``, and Newton on ``R_batch`` with the exact Jacobian.
+``float64``: :class:`symfactor.numeric.fast.FastReturnMap` (public API only): one scan for any
+family dimension, ``symmetric_fixed_points`` on the model's ``symmetric_family`` (every branch of
+the curve of symmetric stance orbits, computed once per model) screened by ``R2_batch``, and
+Newton on ``R_batch`` with the exact Jacobian.
 ``mpfr``: :func:`symfactor.numeric.fixed_point.symmetric_candidates` and
 :func:`~symfactor.numeric.fixed_point.find_fixed_point` at ``dps`` digits (values stored as
 float64).
@@ -86,9 +87,9 @@ SAME_POINT = 1e-7
 #: Mid-stance heights of the float64 scan (2DoF): FastReturnMap's default grid (200 points on
 #: [0.5, 0.999]) misses close root pairs near the low end (e.g. z_m ~ 0.509 for (49) at k = 3/4,
 #: omega = 14, found by the MPFR scan); this one is 4x finer and starts near 0.  The scan itself is
-#: :meth:`_Float64Point._scan_2d` on :class:`_ScanCurve`, which grades this grid towards the ends of
-#: the curve's domain (:data:`SCAN_EDGE`) and bisects it where the curve moves by more than
-#: :data:`SCAN_DX` between neighbours (the curve is computed once per model).
+#: :meth:`_Float64Point._scan` on the model's family of symmetric stance orbits, which grades this
+#: grid towards each branch end (:data:`SCAN_EDGE`) and bisects it where the branch moves by more
+#: than :data:`SCAN_DX` between neighbours (the family is computed once per model).
 SCAN_Z = np.linspace(0.005, 0.9995, 800)
 #: Where the mid-stance curve stops existing inside the scan range (``E0 - z_m - V = 0``: the curve
 #: has a square-root end, e.g. z_m ~ 0.5046 for E0 = 2.1, gamma = 13), ``points`` mid-stance
@@ -586,84 +587,6 @@ def _marker(out: Path, cid) -> Path:
 
 
 # ============================================================================ solving one grid point
-def _inside(v, lo, hi) -> np.ndarray:
-    return np.isfinite(v) & (v > lo) & (v < hi)
-
-
-class _ScanCurve:
-    """The footnote-12 mid-stance curve ``x(z_m)`` of one model on the scan grid (2DoF).
-
-    ``z`` is :data:`SCAN_Z`, graded towards the ends of the curve's domain (:data:`SCAN_EDGE`) and,
-    with ``bisect``, bisected where neighbouring points differ by more than :data:`SCAN_DX` (a
-    build of ~3000 stance integrations instead of ~1000, which pays back in Newton iterations from
-    the finer cubic's roots when the curve serves several grid points); ``x`` holds the curve there (:meth:`FastReturnMap.mid_stance_curve`, NaN where
-    it does not exist).  Between neighbouring finite points, :meth:`at` evaluates a cubic spline
-    through each run of finite points (scipy ``CubicSpline``): the scan refines its roots on it and
-    then integrates the exact curve once at the roots.
-    """
-
-    def __init__(self, fm, bisect: bool = True):
-        from scipy.interpolate import CubicSpline  # noqa: PLC0415
-
-        z = SCAN_Z
-        x = fm.mid_stance_curve(z).x
-        z, x = self._grade_ends(fm, z, x)
-        if bisect:
-            z, x = self._bisect_steep(fm, z, x)
-        fin = np.isfinite(x).all(axis=1)
-        coef = np.full((4, z.size - 1, x.shape[1]), np.nan)
-        idx = np.flatnonzero(fin)
-        for run in np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1):
-            if run.size >= 2:
-                coef[:, run[0]:run[-1]] = CubicSpline(z[run], x[run], axis=0).c
-        self.z, self.x, self.coef = z, x, coef
-
-    @staticmethod
-    def _grade_ends(fm, z, x):
-        fin = np.isfinite(x[:, 0])
-        k = np.flatnonzero(fin[:-1] != fin[1:])
-        if k.size == 0:
-            return z, x
-        up = fin[k + 1]  # the curve exists above the edge
-        good, bad = np.where(up, z[k + 1], z[k]), np.where(up, z[k], z[k + 1])
-        for _ in range(60):  # bisection to the end of the domain (to 1e-11), all edges at once
-            if np.all(np.abs(good - bad) <= 1e-11):
-                break
-            m = 0.5 * (good + bad)
-            okm = np.isfinite(fm.mid_stance_curve(m).x[:, 0])
-            good, bad = np.where(okm, m, good), np.where(okm, bad, m)
-        s = np.linspace(0.0, 1.0, SCAN_EDGE["points"] + 1) ** 2
-        extra = (good[:, None] + np.where(up, 1.0, -1.0)[:, None] * SCAN_EDGE["width"] * s[None, :]).ravel()
-        extra = extra[(extra > z[0]) & (extra < z[-1])]
-        extra = np.setdiff1d(extra, z)
-        if extra.size == 0:
-            return z, x
-        zz = np.concatenate([z, extra])
-        xx = np.concatenate([x, fm.mid_stance_curve(extra).x])
-        o = np.argsort(zz, kind="stable")
-        return zz[o], xx[o]
-
-    @staticmethod
-    def _bisect_steep(fm, z, x, rounds=16):
-        for _ in range(rounds):
-            fin = np.isfinite(x).all(axis=1)
-            steep = np.flatnonzero(fin[:-1] & fin[1:] & (np.max(np.abs(np.diff(x, axis=0)), axis=1) > SCAN_DX))
-            if steep.size == 0:
-                break
-            m = 0.5 * (z[steep] + z[steep + 1])
-            zz = np.concatenate([z, m])
-            xx = np.concatenate([x, fm.mid_stance_curve(m).x])
-            o = np.argsort(zz, kind="stable")
-            z, x = zz[o], xx[o]
-        return z, x
-
-    def at(self, i, zz) -> np.ndarray:
-        """The cubic of interval ``i[j]`` (``z[i[j]] <= zz[j] <= z[i[j] + 1]``) at ``zz[j]``."""
-        d = (zz - self.z[i])[:, None]
-        c = self.coef[:, i]
-        return ((c[0] * d + c[1]) * d + c[2]) * d + c[3]
-
-
 class _Float64Point:
     """float64 fixed points at grid points, through FastReturnMap's public API.
 
@@ -742,7 +665,7 @@ class _Float64Point:
         roots = []
         if scan:
             try:
-                roots = self._scan_2d(fm, values) if self.spec.dof == 2 else fm.symmetric_fixed_points_3d()
+                roots = self._scan(fm, values)
             except SymfactorError:
                 roots = []
         found = []
@@ -757,70 +680,37 @@ class _Float64Point:
                 found.append(f)
         return found
 
-    def _cond(self, X, pv) -> np.ndarray:
-        """The symmetric-flight condition ``h2(G x, 2 zd0)`` on rows ``X`` of the curve."""
-        z0, zd0 = X[:, 0], -X[:, 1]
-        T = 2.0 * zd0
-        with np.errstate(invalid="ignore"):
-            phi = np.broadcast_to(np.asarray(self._f(T, z0, zd0, *pv), dtype=float), T.shape)
-            return z0 + zd0 * T - 0.5 * T * T - np.cos(phi)
+    def _scan(self, fm, values) -> list:
+        """Footnote 12 scan: the roots of the symmetric-flight condition along the family of symmetric stance orbits.
 
-    def _scan_2d(self, fm, values, ztol=1e-12, max_iter=60) -> list:
-        """Footnote 12 scan: the roots of the symmetric-flight condition along the mid-stance curve.
-
-        The curve depends on the model only, so it is computed once per model on the scan grid
-        (:class:`_ScanCurve`: :data:`SCAN_Z` graded and refined where the curve is steep, exact
-        points and a piecewise cubic through them).  At each grid point the condition ``h2(G x, 2 zd0) = 0`` is evaluated on the grid's
-        exact points; every sign change is refined on the cubic by the secant method kept inside the
-        bracket (regula falsi or bisection where the secant leaves it; numpy, all brackets at once)
-        until the step is below ``ztol`` in ``z_m``, then the curve is integrated once at the roots.
-        A root that the flight ``R2`` moves by more than :data:`SCAN_SCREEN` (the flight from ``G x``
-        touches down before the symmetric time, or fails) is not a fixed point and is dropped;
-        the others are polished by Newton on the full map (:meth:`_newton`).
+        The family (every branch of its curve, :meth:`FastReturnMap.symmetric_family
+        <symfactor.numeric.fast.FastReturnMap.symmetric_family>`) depends on the model only, so it
+        is computed once per model on :data:`SCAN_Z`, graded towards each branch end
+        (:data:`SCAN_EDGE`) and, where a model serves several grid points, bisected until
+        neighbouring points differ by at most :data:`SCAN_DX`.  At each grid point the condition
+        ``h2(G x, 2 zd0) = 0`` (the policy lambdified once, this point's parameter values bound)
+        is refined on each branch's cubic spline to ``1e-12`` in ``z_m`` and evaluated exactly
+        at the roots (:meth:`FastReturnMap.symmetric_fixed_points
+        <symfactor.numeric.fast.FastReturnMap.symmetric_fixed_points>` with ``exact=False``); a
+        root that the flight ``R2`` moves by more than :data:`SCAN_SCREEN` is dropped, the others
+        are polished by Newton on the full map (:meth:`_newton`).
         """
         allv = {**self.spec.model_params, **self.spec.policy_params, **values}
         pv = tuple(float(allv[s.name]) for s in self._psyms)
         key = self._model_key(values)
-        curve = self._curves.get(key)
-        if curve is None:
+        fam = self._curves.get(key)
+        if fam is None:
             if len(self._curves) >= CURVES_KEPT:  # the oldest goes (a chunk walks its models in order)
                 del self._curves[next(iter(self._curves))]
-            curve = self._curves[key] = _ScanCurve(fm, bisect=self._points_per_model > 1)
-        g = self._cond(curve.x, pv)
-        i = np.nonzero(np.isfinite(g[:-1]) & np.isfinite(g[1:]) & (g[:-1] * g[1:] < 0))[0]
-        if i.size == 0:
-            return []
-        lo, hi, flo, fhi = curve.z[i].copy(), curve.z[i + 1].copy(), g[i].copy(), g[i + 1].copy()
-        p, fp, q, fq = lo.copy(), flo.copy(), hi.copy(), fhi.copy()
-        root = np.full(i.size, np.nan)
-        active = np.ones(i.size, dtype=bool)
-        for _ in range(max_iter):  # secant from the last two iterates, kept inside the bracket [lo, hi]
-            with np.errstate(invalid="ignore", divide="ignore"):  # fq == fp: the fallbacks below
-                sec = q - fq * (q - p) / (fq - fp)
-                rf = lo - flo * (hi - lo) / (fhi - flo)
-            done = active & ((np.abs(sec - q) <= ztol) | (fq == 0))
-            root[done] = np.where(np.isfinite(sec[done]) & (fq[done] != 0), sec[done], q[done])
-            active &= ~done
-            if not active.any():
-                break
-            m = np.where(_inside(sec, lo, hi), sec, np.where(_inside(rf, lo, hi), rf, 0.5 * (lo + hi)))
-            m = np.where(active, m, q)
-            f = self._cond(curve.at(i, m), pv)
-            f = np.where(np.isfinite(f), f, 0.0)
-            left = f * flo > 0
-            lo, flo = np.where(left, m, lo), np.where(left, f, flo)
-            hi, fhi = np.where(left, hi, m), np.where(left, fhi, f)
-            p, fp = np.where(active, q, p), np.where(active, fq, fp)
-            q, fq = m, f
-        b = np.where(np.isnan(root), q, root)
-        cm = fm.mid_stance_curve(b)
-        ok = np.array([s == "ok" for s in cm.status])
-        if not ok.any():
-            return []
-        X = cm.x[ok]
-        r = fm.R2_batch(X)  # R1(x) = x on the curve (a symmetric stance), so R(x) - x = R2(x) - x
-        res = np.max(np.abs(r.x - X), axis=1)
-        return [X[j] for j in range(len(X)) if r.status[j] == "ok" and res[j] <= SCAN_SCREEN]
+            fam = self._curves[key] = fm.symmetric_family(
+                SCAN_Z, grade=SCAN_EDGE, bisect_dx=SCAN_DX if self._points_per_model > 1 else None)
+        f = self._f
+
+        def phi(T, X0):
+            return np.broadcast_to(np.asarray(f(T, *X0.T, *pv), dtype=float), T.shape)
+
+        return fm.symmetric_fixed_points(family=fam, condition=lambda X: fm.touchdown_condition(X, phi), exact=False,
+                                         ztol=1e-12, screen=SCAN_SCREEN)
 
     @staticmethod
     def _newton(fm, X, tol=1e-13, max_iter=12) -> list:
