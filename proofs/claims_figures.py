@@ -312,13 +312,21 @@ def fig5_fixed_point(ctx, reading):
 
     def run(rd):
         try:
-            # the scan locates on the float64 core, which fig5.stable-3dof loads anyway (fig5_data);
+            # the scan locates on the float64 core, which the Fig. 5 trajectory (fig5_orbit) loads anyway;
             # the fixed point is solved and polished at ctx.dps as with an MPFR scan
             return find_fixed_point(model3(), body_constant(beta), dps=ctx.dps, locate="float64")
         except SymfactorError as exc:
             return exc
 
     return ctx.cached("fig5-fixed-point", run, reading)
+
+
+def fig5_trajectory(ctx, hor):
+    """The Fig. 5 double-precision trajectory (40 strides, :func:`~symfactor.proofs.figures.fig5_orbit`)
+    from the horizontal reading's fixed point ``hor`` (computed at ``ctx.dps``), once per run."""
+    from symfactor.proofs.figures import fig5_orbit
+
+    return ctx.cached("fig5-orbit", lambda: fig5_orbit(hor.x, 40))
 
 
 @claim("fig5.stable-3dof", "Fig. 5 caption (β = 1.0562); eq. (52); Sec. 3.4",
@@ -344,11 +352,9 @@ def _fig5(ctx):
                    f"{mpmath.nstr(th_ + thd_ * fl.t + th_, 3)}.")
     data_txt = ""
     try:
-        from symfactor.proofs.figures import fig5_data
-
-        d = ctx.cached("fig5-data", lambda: fig5_data(strides=40))
-        data_txt = (f" Double-precision trajectory (Fig. 5 data, {len(d['points']) - 1} strides): distance to x̄ "
-                    f"{d['distance'][0]:.2e} → {d['distance'][-1]:.2e}.")
+        _, pts, dist = fig5_trajectory(ctx, hor)
+        data_txt = (f" Double-precision trajectory (Fig. 5 data, {len(pts) - 1} strides): distance to x̄ "
+                    f"{dist[0]:.2e} → {dist[-1]:.2e}.")
     except Exception as exc:
         data_txt = f" (trajectory data unavailable: {type(exc).__name__})"
     ver_txt = (f"no symmetric fixed point ({str(ver)[:160]})" if isinstance(ver, Exception) else
@@ -383,10 +389,10 @@ def _fig5_z0(ctx):
         z_, th_ = hor.x[0], hor.x[1]
         at_fp = abs(z_ - mpmath.cos(th_ + mpmath.pi / 2 - mpmath.mpf(FIG5_BETA.p) / FIG5_BETA.q))
     # every image point R(x) lies on the curve, whatever x: the double-precision Fig. 5 orbit starts off it
-    from symfactor.proofs.figures import fig5_data
-
-    d = ctx.cached("fig5-data", lambda: fig5_data(strides=40))
-    pts = np.asarray(d["points"], dtype=float)
+    if isinstance(hor, Exception):
+        raise hor
+    _, pts, _ = fig5_trajectory(ctx, hor)
+    pts = np.asarray(pts, dtype=float)
     dev = np.abs(pts[:, 0] - np.cos(pts[:, 1] + np.pi / 2 - beta))
     start_dev, image_dev = float(dev[0]), float(dev[1:].max())
     fp_ok = at_fp is not None and at_fp <= tol(ctx)

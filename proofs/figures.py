@@ -48,6 +48,7 @@ __all__ = [
     "fig3_orbit_data",
     "fig4_data",
     "fig5_data",
+    "fig5_orbit",
     "deadbeat_profile",
     "FIGURES",
 ]
@@ -602,13 +603,8 @@ def fig5_data(*, strides: int = 60, reading: str = "horizontal", start=None) -> 
     chk = checks[reading]
     if "x" not in chk:
         raise NoConvergence(f"Fig. 5 fixed point ({reading} reading)", chk.get("error"), 0)
-    fm = FastReturnMap(model, _fig5_policy(reading))
     xbar = np.array(chk["x"])
-    x0 = xbar + np.array([0.0, 0.003, 0.0, 0.0]) if start is None else np.asarray(start, dtype=float)
-    # start on the touchdown manifold of (52): z0 = cos(phi) at touchdown, via one stride
-    orb = fm.orbit(x0, strides)
-    pts = orb.points
-    dist = np.linalg.norm(pts - xbar, axis=1)
+    orb, pts, dist = fig5_orbit(xbar, strides, reading=reading, start=start)
     beta = float(FIG5_BETA)
     return {
         "figure": "fig5", "axes": ["zd0", "theta0", "thetad0"], "reading": reading,
@@ -632,6 +628,23 @@ def fig5_data(*, strides: int = 60, reading: str = "horizontal", start=None) -> 
                     "basin is small: perturbations of a few hundredths in zd0 or thetad0 already make the runner fall "
                     "(toe below ground at liftoff, or touchdown off the section)."),
     }
+
+
+def fig5_orbit(xbar, strides: int, *, reading: str = "horizontal", start=None):
+    """The Fig. 5 trajectory: ``strides`` strides of the 3DoF return map with policy (52) from
+    ``start`` (default ``xbar + (0, 0.003, 0, 0)``), on the float64 core.
+
+    Returns ``(orbit, points, distance)``: the :class:`~symfactor.numeric.fast.FastOrbit`, its
+    points and their Euclidean distances to ``xbar`` (any fixed point of the reading, e.g. the
+    MPFR one, rounded to double).  :func:`fig5_data` calls it after its own scan for ``xbar``.
+    """
+    fm = FastReturnMap(slip3d(), _fig5_policy(reading))
+    xbar = np.asarray([float(v) for v in xbar], dtype=float)
+    x0 = xbar + np.array([0.0, 0.003, 0.0, 0.0]) if start is None else np.asarray(start, dtype=float)
+    # start on the touchdown manifold of (52): z0 = cos(phi) at touchdown, via one stride
+    orb = fm.orbit(x0, strides)
+    pts = orb.points
+    return orb, pts, np.linalg.norm(pts - xbar, axis=1)
 
 
 def _reading_summary(chk) -> str:

@@ -86,7 +86,7 @@ def _fig5_fakes(monkeypatch, off_curve_images: bool):
             th, 0.0, 0.0] for i, th in enumerate(thetas)]
     from symfactor.proofs import figures
 
-    monkeypatch.setattr(figures, "fig5_data", lambda strides=40: {"points": pts, "distance": [0.0] * len(pts)})
+    monkeypatch.setattr(figures, "fig5_orbit", lambda xbar, strides: (None, np.asarray(pts), np.zeros(len(pts))))
     registry.clear_cache()
 
 
