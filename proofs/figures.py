@@ -624,7 +624,7 @@ def fig5_data(*, strides: int = 60, reading: str = "horizontal", start=None) -> 
                     + ("(as the caption's z0 = cos(theta0 + pi/2 - beta) implies; phi = 2 pi - (pi/2 - beta) - theta(t))"
                        if reading == "horizontal" else "(as (19) measures phi; phi = 2 pi - beta - theta(t))")
                     + f". The other reading gives: {_reading_summary(checks['vertical' if reading == 'horizontal' else 'horizontal'])}."
-                    + f" Start x_bar + {np.round(x0 - xbar, 6).tolist()} (z, theta, zd, thetad); with (52) active from liftoff the "
+                    + f" Start x_bar + {np.round(pts[0] - xbar, 6).tolist()} (z, theta, zd, thetad); with (52) active from liftoff the "
                     "basin is small: perturbations of a few hundredths in zd0 or thetad0 already make the runner fall "
                     "(toe below ground at liftoff, or touchdown off the section)."),
     }
