@@ -26,11 +26,13 @@ positivity test of each step's Taylor polynomial as the SLIP stance's ``z > 0``
 
 from __future__ import annotations
 
+import math
+
 import gmpy2
 
 from symfactor.symbolic.errors import InvalidState, NoLiftoff
 
-from .stance import (MAX_STEPS, _advance, _finite, _positive_on, _step_size, event_in_step, event_polynomial,
+from .stance import (_PROBE_ORDER, MAX_STEPS, _advance, _finite, _positive_on, _step_size, event_in_step, event_polynomial,
                      taylor_order)
 
 __all__ = ["flow_to_guard", "closed_form_to_guard"]
@@ -75,15 +77,25 @@ def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, w
         raise InvalidState(f"{what}: the start {[float(v) for v in x0[:n]]} is already past the guard "
                            f"(direction*g = {float(g0):.3e} > 0); expected a state before the event surface")
     on_surface = abs(g0) <= tol_surface
+    bound = _first_step_bound(tape, state, n, t_max, order)
     first = True
     steps = 0
     while True:
         if steps >= MAX_STEPS:
             raise NoLiftoff(t_max, [float(v) for v in state[:n]], f"{what}: step size collapsed after {steps} steps")
-        series, (gser, *domain) = tape.series_aux(state, order)
+        # scaled fixed-point coefficients for steps up to 2^bound (Tape.series_aux), redone in
+        # mpfr when the step control asks for a longer step -- the rule of stance._run
+        series, (gser, *domain) = tape.series_aux(state, order, step_bound_log2=bound)
         if not _finite(series):
             raise InvalidState(f"{what}: the field is not finite at state {[float(v) for v in state[:n]]}")
-        h = gmpy2.mpfr(_step_size(series[:n], order, max(t_max - float(t), 1e-300)))
+        hmax = max(t_max - float(t), 1e-300)
+        hf = _step_size(series[:n], order, hmax)
+        if bound is not None and hf > math.ldexp(1.0, bound):
+            series, (gser, *domain) = tape.series_aux(state, order)
+            hf = _step_size(series[:n], order, hmax)
+        if bound is not None:
+            bound = math.frexp(hf)[1] + 1
+        h = gmpy2.mpfr(hf)
         steps += 1
         poly = event_polynomial(
             [direction * c for c in gser], first and on_surface, tol_surface,
@@ -103,6 +115,17 @@ def flow_to_guard(tape, n: int, x0, direction: int, dps: int, *, t_max: float, w
         t = t + h
         if t >= t_max:
             raise NoLiftoff(t_max, [float(v) for v in state[:n]], f"{what}: no crossing")
+
+
+def _first_step_bound(tape, state, n, t_max, order):
+    """``b`` with ``2^b`` twice the step an order-``_PROBE_ORDER`` probe series suggests (the first
+    step's fixed-point bound, as in :func:`symfactor.numeric.stance._run`), or None when the tape
+    has no fixed-point code at ``order``."""
+    if not tape.uses_fixed_point(order):
+        return None
+    probe = tape.series_aux(state, _PROBE_ORDER)
+    h_probe = _step_size(probe[0][:n], _PROBE_ORDER, float(t_max))
+    return math.frexp(h_probe)[1] + 1 if math.isfinite(h_probe) else None
 
 
 def closed_form_to_guard(h_expr, time, state, x0, direction: int, dps: int, *, t_max: float, what: str = "guard",

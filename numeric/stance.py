@@ -64,6 +64,8 @@ __all__ = ["Event", "LIFTOFF", "StanceResult", "integrate_stance", "stance_flow"
 
 MAX_STEPS = 20000
 
+_fma = gmpy2.fma
+
 #: Order of the probe series whose step estimate bounds the first step (see ``_run``).
 _PROBE_ORDER = 8
 
@@ -329,12 +331,40 @@ def _shift_by_one(q):
 
 
 def _horner_d(c, x):
+    """``(P(x), P'(x))`` by Horner's scheme with fused multiply-adds (one rounding each)."""
     p = c[-1] * 1
     d = p * 0
-    for a in reversed(c[:-1]):
-        d = d * x + p
-        p = p * x + a
+    for a in c[-2::-1]:
+        d = _fma(d, x, p)
+        p = _fma(p, x, a)
     return p, d
+
+
+def _float_newton(c, a, b):
+    """A double-precision start for :func:`_newton_root`: safeguarded Newton on the rounded
+    coefficients in ``[a, b]`` (``P(a) < 0 <= P(b)``), or None when the doubles cannot resolve it."""
+    f = [float(v) for v in c]
+    lo, hi = float(a), float(b)
+    if not (math.isfinite(lo) and math.isfinite(hi) and all(math.isfinite(v) for v in f)):
+        return None
+    x = 0.5 * (lo + hi)
+    for _ in range(60):
+        p = f[-1]
+        d = 0.0
+        for v in f[-2::-1]:
+            d = d * x + p
+            p = p * x + v
+        if p < 0:
+            lo = x
+        else:
+            hi = x
+        xn = x - p / d if d > 0 else 0.5 * (lo + hi)
+        if not lo <= xn <= hi:
+            xn = 0.5 * (lo + hi)
+        if abs(xn - x) <= 4e-16 * abs(x) or hi - lo <= 4e-16 * abs(x):
+            return xn
+        x = xn
+    return None
 
 
 def _first_upward_root_bracket(c, h, depth_max=80):
@@ -363,8 +393,14 @@ def _first_upward_root_bracket(c, h, depth_max=80):
 
 
 def _newton_root(c, a, b, tol, maxit=200):
-    """Root of ``P`` in ``[a, b]`` with ``P(a) < 0 <= P(b)``: Newton safeguarded by bisection."""
+    """Root of ``P`` in ``[a, b]`` with ``P(a) < 0 <= P(b)``: Newton safeguarded by bisection,
+    started from the double-precision root of the rounded coefficients when that lies in the bracket."""
     x = (a + b) / 2
+    xf = _float_newton(c, a, b)
+    if xf is not None:
+        xs = gmpy2.mpfr(xf)
+        if a < xs < b:
+            x = xs
     for it in range(maxit):
         p, d = _horner_d(c, x)
         if p == 0:
@@ -383,10 +419,56 @@ def _newton_root(c, a, b, tol, maxit=200):
                         "the event polynomial is too flat; the leg may graze zeta = 1")
 
 
+#: Relative error bound per coefficient of the double-precision filters below (rounding of the
+#: coefficient, of ``|h|`` and of its powers, of the product and of the sum of non-negative terms:
+#: at most ``4 (len + 2)`` units of ``2^-53``), and the absolute slack for underflowed powers.
+_FILTER_ULPS = 4
+_FILTER_SLACK = 1e-200
+_FILTER_MAX = 1e250
+
+
+def _float_sums(c, h, signed):
+    """``(c_0, sum_k t_k |h|^k)`` in doubles, ``t_k = max(c_k, 0)`` (``signed``) or ``|c_k|``, with a
+    rigorous upper bound ``S`` of the exact sum, or None outside the safe range of doubles."""
+    ah = abs(float(h))
+    f = list(map(float, c))
+    size = sum(map(abs, f))  # not finite (NaN, inf) or beyond the safe range: no filter
+    if not (ah <= 1e10 and size < _FILTER_MAX):
+        return None
+    acc = 0.0
+    p = ah
+    if signed:
+        for v in f[1:]:
+            if v > 0:
+                acc += v * p
+            p *= ah
+    else:
+        for v in f[1:]:
+            acc += abs(v) * p
+            p *= ah
+    rel = _FILTER_ULPS * (len(f) + 2) * 2.0 ** -53
+    return f[0], acc * (1 + rel) + len(f) * _FILTER_SLACK
+
+
+def _float_positive(c, h):
+    """True if ``c_0 - sum_k |c_k| |h|^k > 0`` provably (doubles with a rigorous error bound);
+    False means "not shown" (the ``mpfr`` test decides)."""
+    r = _float_sums(c, h, False)
+    return r is not None and r[0] * (1 - 2.0 ** -52) - r[1] > 0
+
+
+def _float_negative(c, h):
+    """True if ``c_0 + sum_k max(c_k, 0) |h|^k < 0`` provably (see :func:`_float_positive`)."""
+    r = _float_sums(c, h, True)
+    return r is not None and r[0] * (1 - 2.0 ** -52) + r[1] < 0
+
+
 def _positive_on(c, h):
     """True if the polynomial is > 0 on ``[0, h]`` (cheap bound, else Descartes with bisection)."""
     if c[0] <= 0:
         return False
+    if _float_positive(c, h):
+        return True
     ah = abs(h)
     bound = c[0]
     p = ah
@@ -405,6 +487,8 @@ def _negative_on(c, h):
     """Cheap rigorous test that ``P < 0`` on ``[0, h]`` (``h > 0``): ``c_0 + sum_k max(c_k, 0) h^k < 0``."""
     if not c[0] < 0:
         return False
+    if _float_negative(c, h):
+        return True
     acc = c[0]
     p = h
     for a in c[1:]:
@@ -475,7 +559,15 @@ def _finite(series):
 
 # ------------------------------------------------------------------------------ integrator core
 def _advance(series, tau):
-    return [horner(s, tau) for s in series]
+    """Every series' Taylor polynomial at ``tau`` (Horner with fused multiply-adds, one rounding each)."""
+    fma = _fma
+    out = []
+    for s in series:
+        acc = s[-1] * 1
+        for a in s[-2::-1]:
+            acc = fma(acc, tau, a)
+        out.append(acc)
+    return out
 
 
 def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
