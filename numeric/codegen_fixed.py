@@ -18,6 +18,12 @@ then carries an absolute error of order ``order * 2^-F`` (relative to ``max(1, |
 measure of the step-size control), with ``GUARD_BITS`` bits to spare over ``prec``.  The caller
 must therefore take steps no longer than ``H`` (see :meth:`~symfactor.numeric.tape.Tape.series_aux`).
 
+Two code shapes, as for the ``mpfr`` code: :func:`emit_fixed` unrolls one order (every
+coefficient a local variable), :func:`emit_fixed_loop` loops over the orders on coefficient lists
+for the tapes too large to unroll (:data:`~symfactor.numeric.codegen_mpfr.UNROLL_MAX_PRODUCTS`,
+e.g. the 3DoF variational tape); both compute the same integers (same recurrences, groups,
+bounds and roundings), so their results are identical.
+
 Only the kinds in :data:`KINDS` are generated; a tape with any other kind keeps the ``mpfr``
 code.  A non-finite order-0 value (a singular field) returns None, and a zero divisor raises
 :class:`ZeroDivisionError`; the caller then runs the ``mpfr`` code, whose non-finite numbers the
@@ -30,7 +36,8 @@ import gmpy2
 
 from .codegen_mpfr import _order0, needed
 
-__all__ = ["KINDS", "GUARD_BITS", "SLACK_BITS", "MIN_PRODUCTS", "Spill", "supports", "emit_fixed", "namespace", "generator_hash"]
+__all__ = ["KINDS", "GUARD_BITS", "SLACK_BITS", "MIN_PRODUCTS", "Spill", "supports", "emit_fixed", "emit_fixed_loop",
+           "namespace", "generator_hash"]
 
 _HASH: list = []
 
@@ -124,18 +131,9 @@ def _fix(v, F):
 
 
 def _scales(F, sg, order):
-    """``2^-(F + sg k)`` for ``k = 0..order`` (exact ``mpfr`` powers of two).
-
-    A chain of products by ``2^-sg`` (each exact): ``gmpy2.mul_2exp`` costs about 1 us a call with
-    gmpy2 2.3, 65 us for the 65 scales of an order-64 step against 7 us for the products.
-    """
-    one = gmpy2.mpfr(1)
-    s, q = gmpy2.mul_2exp(one, -F), gmpy2.mul_2exp(one, -sg)
-    out = [s]
-    for _ in range(order):
-        s = s * q
-        out.append(s)
-    return out
+    """``2^-(F + sg k)`` for ``k = 0..order`` (exact ``mpfr`` powers of two)."""
+    mul_2exp, one = gmpy2.mul_2exp, gmpy2.mpfr(1)
+    return [mul_2exp(one, -(F + sg * k)) for k in range(order + 1)]
 
 
 def namespace() -> dict:
@@ -392,5 +390,231 @@ def emit_fixed(b, outputs, aux, order: int) -> str:
         if kinds.get(a) == "const":
             return f"[v{a}_0" + ", zero" * order + "]"
         return f"[v{a}_0, " + ", ".join(f"{V(a, j)} * P_[{j}]" for j in range(1, order + 1)) + "]"
+    lines.append(f"    return {states}, (" + ", ".join(aux_list(a) for a in aux) + ",)")
+    return "\n".join(lines) + "\n"
+
+
+def _list_nodes(b, aux, groups):
+    """Nodes whose coefficient list the loop code keeps (read at orders other than ``k``, or returned)."""
+    member_of = {out for _s, members in groups for out, _o in members}
+    last = needed(b, aux)  # the last order computes these one by one (no groups)
+    keep = set(range(len(b.inputs))) | set(aux)
+    for op in b.ops:
+        kd = op.kind
+        if kd == "mul" and op.out in member_of and op.out not in last:
+            continue  # its operands: the shared one is added with the group, the other is packed
+        if kd == "mul":
+            keep.update(op.args)
+        elif kd == "recip":
+            keep.update((op.args[0], op.out))
+        elif kd == "div":
+            keep.update((op.args[1], op.out))
+        elif kd == "sqrt":
+            keep.add(op.out)
+        elif kd in ("atan", "asin"):
+            keep.add(op.args[1])
+    keep.update(s for s, _m in groups)
+    return keep
+
+
+def emit_fixed_loop(b, outputs, aux) -> str:
+    """Source of ``run(x, order, K, sg)`` like :func:`emit_fixed`, as a loop over the orders.
+
+    For tapes too large to unroll (:data:`~symfactor.numeric.codegen_mpfr.UNROLL_MAX_PRODUCTS`, e.g.
+    the variational tape of the 3DoF SLIP): the same integer recurrences, the same product
+    groups and packing bound, the same rounding (each stored coefficient one floor shift or one
+    floor division), so the results are bit-identical to :func:`emit_fixed`'s at every order.
+    Coefficient lists hold the integers ``V_0..V_k``; a node read only at the current order is a
+    local variable; a group's packed operands are one list per distinct tuple of other operands
+    (rows of ``Phi`` shared by several Jacobian entries are packed once per order).
+    """
+    n_in = len(b.inputs)
+    kinds = {op.out: op.kind for op in b.ops}
+    consts = {op.out: op.const for op in b.ops if op.kind == "cmul"}
+    groups = _schedulable(b.ops, _groups(b.ops, kinds))
+    member_of = {out: g for g, (_s, members) in enumerate(groups) for out, _o in members}
+    bounded = sorted({s for s, _m in groups} | {o for _s, m in groups for _out, o in m})
+    lists = _list_nodes(b, aux, groups)
+    packs: dict = {}  # tuple of other operands -> pack index
+    for _s, members in groups:
+        packs.setdefault(tuple(o for _m, o in members), len(packs))
+    pack_of = [packs[tuple(o for _m, o in members)] for _s, members in groups]
+    C = lambda i: f"c{i}"  # noqa: E731  the current coefficient
+    L = lambda i: f"v{i}"  # noqa: E731  the list
+
+    lines = ["def run(x, order, K, sg):"]
+    lines += [f"    K{ci} = K[{ci}]" for ci in range(len(b.constants))]
+    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
+        lines.append("    K_halfpi = K[-1]")
+    lines += [f"    v{i}_0 = x[{i}]" for i in range(n_in)]
+    for op in b.ops:
+        v0, _extra = _order0(op, lambda j: f"v{op.args[j]}_0", f"v{op.out}_0")
+        lines.append(f"    v{op.out}_0 = {v0}")
+    every = [f"v{i}_0" for i in range(b.n) if i < n_in or i in kinds] + [f"K{c}" for c in sorted(set(consts.values()))]
+    lines.append("    e_ = fix_exp((" + ", ".join(every) + ",))")
+    lines.append("    if e_ is None:")
+    lines.append("        return None")
+    lines.append("    F = get_prec() + GUARD - e_[0]")
+    nodes = [i for i in range(b.n) if i < n_in or i in kinds]
+    for i in nodes:
+        lines.append(f"    {C(i)} = fix(v{i}_0, F)")
+        if i in lists:
+            lines.append(f"    {L(i)} = [{C(i)}]; a{i} = {L(i)}.append")
+    for i, c in consts.items():
+        lines.append(f"    KF{i} = fix(K{c}, F)")
+    for op in b.ops:
+        if op.kind == "sqrt":
+            lines.append(f"    TV{op.out} = {C(op.out)} << 1")
+        elif op.kind in ("atan", "asin"):
+            lines.append(f"    w{op.out} = [0]; aw{op.out} = w{op.out}.append")
+    lines.append("    up = sg if sg > 0 else 0")
+    lines.append("    dn = -sg if sg < 0 else 0")
+    if groups:
+        lines.append("    LIM = mpz(1) << (F + e_[1] + SLACK)")
+        lines.append("    W = 2 * (F + e_[1] + SLACK) + (order + 1).bit_length() + 2")
+        lines.append("    TW = mpz(1) << W; MW = TW - 1; HW = TW >> 1")
+        lines.append("    W2 = 2 * W")
+
+    def check(i):
+        return [f"if not -LIM < {C(i)} < LIM: spill()"] if i in bounded else []
+
+    def pack_text(others):
+        parts = [C(o) if c == 0 else f"({C(o)} << W)" if c == 1 else f"({C(o)} << W2)" if c == 2
+                 else f"({C(o)} << {c} * W)" for c, o in enumerate(others)]
+        return " + ".join(parts)
+
+    if groups:
+        for i in bounded:
+            lines += ["    " + t for t in check(i)]
+        for others, p in packs.items():
+            lines.append(f"    PK{p} = [{pack_text(others)}]; aPK{p} = PK{p}.append")
+    # x_1 = H f_0 (all right-hand sides first: an output may be a state's coefficient)
+    lines.append("    " + ", ".join(f"o{j}_" for j in range(len(outputs))) + ", = "
+                 + ", ".join(f"({C(oi)} << up) >> dn" for oi in outputs) + ",")
+    for j in range(len(outputs)):
+        lines.append(f"    {C(j)} = o{j}_")
+        lines += ["    " + t for t in check(j)]
+        lines.append(f"    a{j}({C(j)})")
+
+    aux_keep = needed(b, aux)
+
+    def conv(a, c):  # sum_{j=0}^{k} a_j c_{k-j} (both lists hold 0..k)
+        return f"sum(map(mul, {L(a)}, reversed({L(c)})))"
+
+    def op_text(op, odd):
+        i, kd = op.out, op.kind
+        a = op.args[0] if op.args else None
+        if kd == "const":
+            return "0"
+        if kd in ("add", "sub"):
+            return f"{C(a)} {'+' if kd == 'add' else '-'} {C(op.args[1])}"
+        if kd == "neg":
+            return f"-{C(a)}"
+        if kd == "cadd":
+            return C(a)
+        if kd == "cmul":
+            return f"({C(a)} * KF{i}) >> F"
+        if kd == "mul" and a == op.args[1]:
+            A = L(a)
+            s = f"(sum(map(mul, {A}, {A}[k:k - h_:-1])) << 1)"
+            return f"({s}) >> F" if odd else f"({s} + {A}[h_] * {A}[h_]) >> F"
+        if kd == "mul":
+            return f"{conv(a, op.args[1])} >> F"
+        if kd == "recip":
+            return f"-sum(map(mul, {L(a)}[1:], reversed({L(i)}))) // {L(a)}[0]"
+        if kd == "div":
+            c = op.args[1]
+            return f"(({C(a)} << F) - sum(map(mul, {L(c)}[1:], reversed({L(i)})))) // {L(c)}[0]"
+        if kd == "sqrt":
+            o = L(i)
+            s = f"(sum(map(mul, {o}[1:h_], {o}[k - 1:k - h_:-1])) << 1)"
+            if not odd:
+                s = f"({s} + {o}[h_] * {o}[h_])"
+            return f"(({C(a)} << F) - {s}) // TV{i}"
+        if kd in ("atan", "asin"):
+            d = op.args[1]
+            sign = "-" if op.param == -1 else ""
+            return (f"(({sign}k * {C(a)} << F) - sum(map(mul, w{i}[1:], reversed({L(d)}[1:k])))) "
+                    f"// (k * {L(d)}[0])")
+        raise AssertionError(kd)  # pragma: no cover - supports() admits only KINDS
+
+    def schedule(with_outputs):
+        items, seen = [], set()
+        for op in b.ops:
+            if not with_outputs and op.out not in aux_keep:
+                continue
+            g = member_of.get(op.out) if with_outputs else None
+            if g is None:
+                items.append(("op", op, set(op.args), {op.out}))
+            elif g not in seen:
+                seen.add(g)
+                s, members = groups[g]
+                items.append(("group", g, {s} | {o for _m, o in members}, {m for m, _o in members}))
+        made = set(range(n_in)) | {i for i, kd in kinds.items() if kd == "const"}
+        out = []
+        while items:
+            for idx, (_kind, _what, deps, _gives) in enumerate(items):
+                if deps <= made:
+                    break
+            else:  # pragma: no cover - the tape is in dependency order
+                raise AssertionError("cyclic tape")
+            it = items.pop(idx)
+            out.append(it)
+            made |= it[3]
+        return out
+
+    def body(odd, with_outputs):
+        out = []
+        packed = set()
+        for kind, what, _deps, _gives in schedule(with_outputs):
+            if kind == "op":
+                i = what.out
+                out.append(f"{C(i)} = {op_text(what, odd)}")
+                if what.kind in ("atan", "asin"):
+                    out.append(f"aw{i}(k * {C(i)})")
+                out += check(i)
+                if i in lists:
+                    out.append(f"a{i}({C(i)})")
+            else:
+                s, members = groups[what]
+                p = pack_of[what]
+                if p not in packed:
+                    packed.add(p)
+                    out.append(f"aPK{p}({pack_text([o for _m, o in members])})")
+                names = ", ".join(C(m) for m, _o in members)
+                out.append(f"{names}{',' if len(members) == 1 else ''} = fields(sum(map(mul, {L(s)}, reversed(PK{p}))), "
+                           f"{len(members)}, W, MW, HW, TW, F)")
+                for m, _o in members:
+                    out += check(m)
+                    if m in lists:
+                        out.append(f"a{m}({C(m)})")
+        if with_outputs:
+            out.append("d_ = (k + 1) << dn")
+            out.append(", ".join(f"o{j}_" for j in range(len(outputs))) + ", = "
+                       + ", ".join(f"({C(oi)} << up) // d_" for oi in outputs) + ",")
+            for j in range(len(outputs)):
+                out.append(f"{C(j)} = o{j}_")
+                out += check(j)
+                out.append(f"a{j}({C(j)})")
+        return out
+
+    def parity(pad, with_outputs):
+        res = [pad + "h_ = (k + 1) >> 1", pad + "if k & 1:"]
+        res += [pad + "    " + t for t in body(True, with_outputs)] or [pad + "    pass"]
+        res.append(pad + "else:")
+        res += [pad + "    " + t for t in body(False, with_outputs)] or [pad + "    pass"]
+        return res
+
+    lines.append("    for k in range(1, order):")
+    lines += parity(" " * 8, True)
+    lines.append("    k = order")
+    lines += parity(" " * 4, False)
+    lines.append("    P_ = scales(F, sg, order)")
+    states = "(" + ", ".join(f"[x[{i}], *map(mul, {L(i)}[1:], P_[1:])]" for i in range(n_in)) + ",)"
+
+    def aux_list(a):
+        if kinds.get(a) == "const":
+            return f"[v{a}_0" + " ] + [zero] * order"
+        return f"[v{a}_0, *map(mul, {L(a)}[1:], P_[1:])]"
     lines.append(f"    return {states}, (" + ", ".join(aux_list(a) for a in aux) + ",)")
     return "\n".join(lines) + "\n"

@@ -14,7 +14,7 @@ auxiliary outputs need.  The functions the code calls come from
 
 The float64 machine-code generator for the same tapes is :mod:`symfactor.numeric.codegen_float`;
 :mod:`symfactor.numeric.codegen_fixed` generates the orders ``k >= 1`` of an ODE tape in scaled
-fixed point (GMP integers), used by the stance integrator at MPFR precision.
+fixed point (GMP integers), in the same two shapes, used by the stance integrator at MPFR precision.
 """
 
 from __future__ import annotations

@@ -167,7 +167,8 @@ class Tape:
         ``step_bound_log2`` (``mpfr`` only): the caller promises to use the coefficients only on
         steps ``|h| <= 2^step_bound_log2``; the orders ``k >= 1`` are then computed in scaled fixed
         point (:mod:`.codegen_fixed`, same recurrences, errors ``2^-(prec + 32)`` absolute in the
-        scaled time ``t / 2^step_bound_log2``) when the tape's operations allow, else as without it.
+        scaled time ``t / 2^step_bound_log2``; unrolled or, beyond ``UNROLL_MAX_PRODUCTS``, in loop
+        form) when the tape's operations allow, else as without it.
         """
         if self.mode != "ode" or not self.aux:
             raise InvalidParameter("tape", self.mode, "an 'ode' tape compiled with aux expressions")
@@ -189,16 +190,34 @@ class Tape:
         return self._fixed_function(order) is not None
 
     def _fixed_function(self, order: int):
-        """The scaled fixed-point evaluator of this ``order`` (:mod:`.codegen_fixed`), or None."""
+        """The scaled fixed-point evaluator of this ``order`` (:mod:`.codegen_fixed`), or None: the
+        unrolled code of the order, or for a tape too large to unroll the loop code (one function
+        for every order, cached under ``"fixed-loop"``)."""
         if self._fn is None:
             object.__setattr__(self, "_fn", {})
         key = ("fixed", order)
         if key in self._fn:
             return self._fn[key]
         fn = None
-        if (order >= 1 and codegen_fixed.supports(self.ops, self.mode, self.aux)
-                and codegen_fixed.MIN_PRODUCTS <= codegen_mpfr.estimate_products(self.ops, order)
-                <= codegen_mpfr.UNROLL_MAX_PRODUCTS):
+        products = codegen_mpfr.estimate_products(self.ops, order)
+        if not (order >= 1 and codegen_fixed.supports(self.ops, self.mode, self.aux)
+                and codegen_fixed.MIN_PRODUCTS <= products):
+            pass
+        elif products > codegen_mpfr.UNROLL_MAX_PRODUCTS:
+            # too large to unroll: the loop form, one function for every order
+            fn = self._fn.get("fixed-loop")
+            if fn is None:
+                code = cached_code(f"{codegen_mpfr.generator_hash()}|{codegen_fixed.generator_hash()}|fixed-loop|"
+                                   f"{self.source}",
+                                   lambda: codegen_fixed.emit_fixed_loop(self._builder_view(), self.outputs, self.aux),
+                                   "<taylor tape fixed loop>")
+                ns = dict(self._namespace("mpfr"))
+                ns.update(codegen_fixed.namespace())
+                ns["mul"] = mul
+                exec(code, ns)  # noqa: S102 - our own generated code
+                fn = ns["run"]
+                self._fn["fixed-loop"] = fn
+        else:
             code = cached_code(f"{codegen_mpfr.generator_hash()}|{codegen_fixed.generator_hash()}|fixed|{order}|"
                                f"{self.source}",
                                lambda: codegen_fixed.emit_fixed(self._builder_view(), self.outputs, self.aux, order),

@@ -26,8 +26,48 @@ def _fixed_point_for_small_tapes(monkeypatch):
     monkeypatch.setattr(codegen_fixed, "MIN_PRODUCTS", 0)
     yield
     for cached in tape_module._CACHE.values():
-        for key in [k for k in (cached._fn or {}) if isinstance(k, tuple) and k[0] == "fixed"]:
+        for key in [k for k in (cached._fn or {}) if isinstance(k, tuple) and k[0] == "fixed" or k == "fixed-loop"]:
             del cached._fn[key]
+
+
+@pytest.fixture
+def loop_code(monkeypatch):
+    """Every tape above 0 products counts as too large to unroll: the fixed-point *loop* code
+    (:func:`codegen_fixed.emit_fixed_loop`) runs, against the mpfr loop code; afterwards the
+    cached tapes forget every evaluator made meanwhile."""
+    from symfactor.numeric import codegen_mpfr
+    from symfactor.numeric import tape as tape_module
+
+    monkeypatch.setattr(codegen_mpfr, "UNROLL_MAX_PRODUCTS", 0)
+    yield
+    for cached in tape_module._CACHE.values():
+        (cached._fn or {}).clear()
+
+
+@pytest.fixture(params=["unrolled", "loop"])
+def shape(request):
+    """Both code shapes of the fixed-point generator."""
+    if request.param == "loop":
+        request.getfixturevalue("loop_code")
+    return request.param
+
+
+def _loop_function(tape):
+    """The fixed-point loop code of ``tape``, built directly (whatever the tape's size)."""
+    from operator import mul
+
+    ns = dict(tape._namespace("mpfr"))
+    ns.update(codegen_fixed.namespace())
+    ns["mul"] = mul
+    exec(codegen_fixed.emit_fixed_loop(tape._builder_view(), tape.outputs, tape.aux), ns)  # noqa: S102
+    return ns["run"]
+
+
+def _unrolled_function(tape, order):
+    ns = dict(tape._namespace("mpfr"))
+    ns.update(codegen_fixed.namespace())
+    exec(codegen_fixed.emit_fixed(tape._builder_view(), tape.outputs, tape.aux, order), ns)  # noqa: S102
+    return ns["run"]
 PREC = 200
 ORDER = 24
 
@@ -58,7 +98,7 @@ CASES = [
 
 @pytest.mark.parametrize("rhs, solution", CASES, ids=[str(c[0]) for c in CASES])
 @pytest.mark.parametrize("sg", [-3, -1])
-def test_fixed_point_coefficients_match_closed_form_solutions(rhs, solution, sg):
+def test_fixed_point_coefficients_match_closed_form_solutions(rhs, solution, sg, shape):
     x0 = sp.Rational(7, 10)
     tape = compile_tape([rhs], [x], aux=[x**3 - 1])
     assert tape._fixed_function(ORDER) is not None
@@ -75,7 +115,7 @@ def test_fixed_point_coefficients_match_closed_form_solutions(rhs, solution, sg)
             assert _scaled_error(plain, ref, sg) < bound
 
 
-def test_fixed_point_slip_stance_and_variational_tapes_agree_with_mpfr():
+def test_fixed_point_slip_stance_and_variational_tapes_agree_with_mpfr(shape):
     """Both SLIP stance tapes (the variational one with packed products sharing an operand:
     Hessian entries times the rows of Phi) agree with the mpfr code to 2^-(prec - 8) scaled."""
     from symfactor.numeric.stance import _compiled, _var_tape, taylor_order
@@ -99,7 +139,7 @@ def test_fixed_point_slip_stance_and_variational_tapes_agree_with_mpfr():
                 assert worst < gmpy2.mpfr(2) ** -(gmpy2.get_context().precision - 8)
 
 
-def test_fallbacks_give_the_mpfr_result():
+def test_fallbacks_give_the_mpfr_result(shape):
     """A coefficient beyond the packing bound (a step bound far above the radius of convergence),
     a singular start and an unsupported operation all return exactly the mpfr code's series."""
     with mpfr_context(PREC):
@@ -116,7 +156,7 @@ def test_fallbacks_give_the_mpfr_result():
         assert trig.series_aux([gmpy2.mpfr("0.3")], 6, step_bound_log2=-2) == trig.series_aux([gmpy2.mpfr("0.3")], 6)
 
 
-def test_inverse_trigonometric_aux_series_match_sympy():
+def test_inverse_trigonometric_aux_series_match_sympy(shape):
     """x' = 1, so atan(x), asin(x/2), acos(x/3) along the solution are the Taylor series of those
     functions at x0 (reference: mpmath.taylor at 130 digits)."""
     funcs = [sp.atan(x), sp.asin(x / 2), sp.acos(x / 3)]
@@ -131,7 +171,7 @@ def test_inverse_trigonometric_aux_series_match_sympy():
             assert _scaled_error(got, ref, -1) < gmpy2.mpfr(2) ** -(PREC - 8)
 
 
-def test_constant_output_and_constant_aux():
+def test_constant_output_and_constant_aux(shape):
     """x' = 1 (a constant rate), y' = x y, aux = a constant: y = y0 exp(t^2/2)."""
     y = sp.Symbol("y", real=True)
     tape = compile_tape([sp.Integer(1), x * y], [x, y], aux=[sp.Integer(2), y])
@@ -169,7 +209,7 @@ def test_stance_with_fixed_point_steps_matches_mpmath_odefun():
         assert max(abs(a - b) for a, b in zip(sol(te), r.x)) < mpmath.mpf(10) ** -(dps - 2)
 
 
-def test_products_whose_partner_depends_on_another_member_are_not_packed():
+def test_products_whose_partner_depends_on_another_member_are_not_packed(shape):
     """w x and w sqrt(w x + 2) share w, but the second partner needs the first product's
     coefficient of the same order: that group is dissolved, and the code still agrees."""
     tape = compile_tape([w * x, w * sp.sqrt(w * x + 2)], [x, w], aux=[x])
@@ -181,3 +221,110 @@ def test_products_whose_partner_depends_on_another_member_are_not_packed():
         fs, fa = tape.series_aux(s0, ORDER, step_bound_log2=-3)
         ms, ma = tape.series_aux(s0, ORDER)
         assert max(_scaled_error(a, b, -3) for a, b in zip(fs + fa, ms + ma)) < gmpy2.mpfr(2) ** -(PREC - 8)
+
+
+def _same(a, b):
+    """Bit-identical ``(states, aux)`` coefficient lists (or both None)."""
+    if a is None or b is None:
+        return a is b
+    return all(len(p) == len(q) and all(u == v for u, v in zip(p, q)) for p, q in zip(a[0] + a[1], b[0] + b[1]))
+
+
+@pytest.mark.parametrize("name", ["slip2d", "slip3d"])
+def test_loop_code_is_bit_identical_to_the_unrolled_code(name):
+    """Both SLIP variational tapes (product groups, shared packed rows of Phi, atan in 3DoF) and the
+    small cases: the loop code returns exactly the unrolled code's integers' images, at several
+    orders and step bounds, spilling where the unrolled code spills."""
+    from symfactor.numeric.stance import _compiled, _var_tape
+    from symfactor.symbolic import models
+
+    model = getattr(models, name)()
+    var = _var_tape(model, _compiled(model))
+    n = len(model.state)
+    start = {4: ("-0.31", "0.93", "1.7", "0.2"), 6: ("-0.4", "0.9165", "0.05", "1.9", "-0.3", "0.1")}[n]
+    with mpfr_context(PREC):
+        st = [to_mpfr(v) for v in start] + [gmpy2.mpfr(k % 3 - 1) / 7 for k in range(n * n)]
+        cases = [(var, st)] + [(compile_tape([rhs], [x], aux=[x**3 - 1]), [gmpy2.mpfr("0.7")]) for rhs, _s in CASES]
+        spilled = ran = 0
+        for tape, s0 in cases:
+            loop = _loop_function(tape)
+            K = tape._constants("mpfr")
+            for order in (1, 2, 7, 16):
+                unrolled = _unrolled_function(tape, order)
+                for sg in (-4, -2, 1):
+                    got = []
+                    for fn in (loop, unrolled):
+                        try:
+                            got.append(fn(s0, order, K, sg))
+                        except codegen_fixed.Spill:
+                            got.append("spill")
+                    if got[0] == "spill" or got[1] == "spill":
+                        assert got[0] == got[1] == "spill"
+                        spilled += 1
+                    else:
+                        assert _same(*got)
+                        ran += 1
+        assert ran > 20 and spilled >= 1
+
+
+def test_large_variational_tape_runs_the_loop_code_and_agrees_with_mpfr():
+    """The 3DoF variational tape at the stance order of dps 50 is beyond the unrolling limit: the
+    fixed-point loop code runs (no monkeypatching) and agrees with the mpfr loop code to
+    2^-(prec - 8) in the scaled time."""
+    from symfactor.numeric import codegen_mpfr
+    from symfactor.numeric.stance import _compiled, _var_tape, taylor_order
+    from symfactor.symbolic.models import slip3d
+
+    model = slip3d()
+    var = _var_tape(model, _compiled(model))
+    dps = 50
+    order = taylor_order(dps)
+    assert codegen_mpfr.estimate_products(var.ops, order) > codegen_mpfr.UNROLL_MAX_PRODUCTS
+    with mpfr_context(prec_bits(dps)):
+        st = [to_mpfr(v) for v in ("-0.4", "0.9165", "0.05", "1.9", "-0.3", "0.1")]
+        st += [gmpy2.mpfr(1 if i == j else 0) for i in range(6) for j in range(6)]
+        assert var.uses_fixed_point(order) and "fixed-loop" in var._fn
+        for sg in (-3, -5):
+            fs, fa = var.series_aux(st, order, step_bound_log2=sg)
+            ms, ma = var.series_aux(st, order)
+            assert fs != ms  # the fixed-point code ran (the mpfr code differs in the last bits)
+            worst = max(_scaled_error(a, b, sg) for a, b in zip(fs + fa, ms + ma))
+            assert worst < gmpy2.mpfr(2) ** -(gmpy2.get_context().precision - 8)
+
+
+def test_stance_jacobian_with_fixed_point_loop_steps_matches_mpmath_odefun(loop_code):
+    """integrate_stance(jacobian=True) of the 2DoF SLIP with every tape in loop form (so the
+    variational steps are fixed-point loop code) vs mpmath.odefun of the state and the variational
+    equations Phi' = Df Phi written here by hand, at the liftoff time found by findroot."""
+    from symfactor.numeric.stance import _compiled, _var_tape, clear_cache, integrate_stance, taylor_order
+    from symfactor.symbolic.models import slip2d
+
+    dps = 25
+    model = slip2d()
+    with mpmath.workdps(dps + 10):
+        z0, zd0 = mpmath.mpf("0.8772"), mpmath.mpf("-0.0764")
+        x0 = [-mpmath.sqrt(1 - z0**2), z0, mpmath.sqrt(2 * (mpmath.mpf("2.1") - z0) - zd0**2), zd0]
+    clear_cache()
+    r = integrate_stance(model, x0, dps=dps, jacobian=True)
+    clear_cache()
+    var = _var_tape(model, _compiled(model))
+    assert "fixed-loop" in var._fn and var._fn[("fixed", taylor_order(dps))] is not None
+    with mpmath.workdps(dps + 5):
+        def field(_t, s):
+            yy, zz, yd, zd = s[:4]
+            zeta = mpmath.sqrt(yy * yy + zz * zz)
+            c = 13 * (zeta - 1) / zeta
+            # d/dq of -c q: c' = 13 / zeta^2 * (q / zeta)
+            dc = [13 * yy / zeta**3, 13 * zz / zeta**3]
+            A = [[0, 0, 1, 0], [0, 0, 0, 1],
+                 [-c - dc[0] * yy, -dc[1] * yy, 0, 0],
+                 [-dc[0] * zz, -c - dc[1] * zz, 0, 0]]
+            P = [s[4 + 4 * i: 8 + 4 * i] for i in range(4)]
+            dP = [sum(A[i][k] * P[k][j] for k in range(4)) for i in range(4) for j in range(4)]
+            return [yd, zd, -c * yy, -1 - c * zz] + dP
+        sol = mpmath.odefun(field, 0, x0 + [1 if i == j else 0 for i in range(4) for j in range(4)])
+        te = mpmath.findroot(lambda tt: (lambda s: s[0] ** 2 + s[1] ** 2 - 1)(sol(tt)), r.t)
+        assert abs(te - r.t) < mpmath.mpf(10) ** -(dps - 2)
+        end = sol(te)
+        stm = [[end[4 + 4 * i + j] for j in range(4)] for i in range(4)]
+        assert max(abs(r.stm[i, j] - stm[i][j]) for i in range(4) for j in range(4)) < mpmath.mpf(10) ** -(dps - 3)
