@@ -131,9 +131,18 @@ def _fix(v, F):
 
 
 def _scales(F, sg, order):
-    """``2^-(F + sg k)`` for ``k = 0..order`` (exact ``mpfr`` powers of two)."""
-    mul_2exp, one = gmpy2.mul_2exp, gmpy2.mpfr(1)
-    return [mul_2exp(one, -(F + sg * k)) for k in range(order + 1)]
+    """``2^-(F + sg k)`` for ``k = 0..order`` (exact ``mpfr`` powers of two).
+
+    A chain of products by ``2^-sg`` (each exact): ``gmpy2.mul_2exp`` costs about 1 us a call with
+    gmpy2 2.3, 65 us for the 65 scales of an order-64 step against 7 us for the products.
+    """
+    one = gmpy2.mpfr(1)
+    s, q = gmpy2.mul_2exp(one, -F), gmpy2.mul_2exp(one, -sg)
+    out = [s]
+    for _ in range(order):
+        s = s * q
+        out.append(s)
+    return out
 
 
 def namespace() -> dict:
