@@ -208,11 +208,12 @@ def _schedulable(ops, groups):
         del groups[blocked]
 
 
-def emit_fixed(b, outputs, aux, order: int) -> str:
+def emit_fixed(b, outputs, aux, order: int, raw: bool = False) -> str:
     """Source of ``run(x, order, K, sg)`` for an ODE tape (see module docstring).
 
     Returns ``(states, aux)`` coefficient lists like the ``mpfr`` code, or None when an order-0
-    value is not finite.  Products sharing an operand ``s`` (:func:`_groups`, e.g. a Hessian entry
+    value is not finite (``raw``: ``(F, states, aux)``, every coefficient ``k = 0..order`` left as
+    the integer ``V`` standing for ``V 2^-(F + sg k)``).  Products sharing an operand ``s`` (:func:`_groups`, e.g. a Hessian entry
     times the four entries of a row of ``Phi``) are computed together: the other operands'
     coefficients ``j`` are packed into one integer ``PK_j = sum_c b_{c,j} 2^(W c)`` and
     ``sum_j s_j PK_{k-j}`` is one integer product per term, whose ``W``-bit fields are the
@@ -391,6 +392,14 @@ def emit_fixed(b, outputs, aux, order: int) -> str:
     for k in range(1, order):
         lines += ["    " + t for t in body(k, True)]
     lines += ["    " + t for t in body(order, False)]
+    if raw:
+        def raw_list(a):
+            if kinds.get(a) == "const":
+                return f"[{V(a, 0)}" + ", 0" * order + "]"
+            return "[" + ", ".join(V(a, j) for j in range(order + 1)) + "]"
+        lines.append("    return F, (" + ", ".join(raw_list(i) for i in range(n_in)) + ",), ("
+                     + ", ".join(raw_list(a) for a in aux) + ",)")
+        return "\n".join(lines) + "\n"
     lines.append("    P_ = scales(F, sg, order)")
     states = "(" + ", ".join("[x[%d], " % i + ", ".join(f"{V(i, j)} * P_[{j}]" for j in range(1, order + 1)) + "]"
                              for i in range(n_in)) + ",)"

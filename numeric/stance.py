@@ -56,6 +56,7 @@ import sympy as sp
 from symfactor.symbolic.errors import InvalidParameter, InvalidState, NoConvergence, NoLiftoff
 from symfactor.symbolic.models import SlipModel, y, z
 
+from .codegen_fixed import _scales as fixed_scales
 from .precision import INTEGRATOR_GUARD_BITS, TAYLOR_MARGIN_DIGITS, check_dps
 from .taylor import cached_tape, compile_tape, horner, mpfr_context, prec_bits, to_mpf, to_mpfr
 
@@ -570,6 +571,47 @@ def _advance(series, tau):
     return out
 
 
+def _fixed_float(v, e):
+    """The integer ``v`` times ``2^e`` as a double: 0 on underflow, +-inf on overflow (as ``float``
+    of the ``mpfr`` coefficient); a long ``v`` is cut to 64 bits first."""
+    b = v.bit_length()
+    try:
+        if b > 960:
+            return math.ldexp(float(v >> (b - 64)), e + b - 64)
+        return math.ldexp(float(v), e)
+    except OverflowError:
+        return math.inf if v > 0 else -math.inf
+
+
+def _fixed_step_size(ints, F, sg, order, hmax):
+    """:func:`_step_size` from the integer coefficients of :meth:`Tape.series_aux_fixed`
+    (coefficient ``k`` of a list is ``V 2^-(F + sg k)``)."""
+    return _step_size([(_fixed_float(s[0], -F),) + (0.0,) * (order - 2)
+                       + (_fixed_float(s[order - 1], -(F + sg * (order - 1))), _fixed_float(s[order], -(F + sg * order)))
+                       for s in ints], order, hmax)
+
+
+def _advance_fixed(ints, tau, F, sg):
+    """:func:`_advance` on the integer coefficients of :meth:`Tape.series_aux_fixed`.
+
+    Horner's scheme in the scaled time ``s = tau / 2^sg`` (``|s| <= 1``) held as the integer
+    ``S = floor(s 2^F)``: each step ``acc S 2^-F`` is floored, so the value carries an absolute
+    error below ``(order + 1) 2^-F`` (with ``F >= prec + 32`` bits, see
+    :mod:`~symfactor.numeric.codegen_fixed`), and is rounded to ``mpfr`` once.
+    """
+    m, e = tau.as_mantissa_exp()
+    shift = int(e) - sg + F
+    S = m << shift if shift >= 0 else m >> -shift
+    scale = fixed_scales(F, 0, 0)[0]
+    out = []
+    for s in ints:
+        acc = s[-1]
+        for v in s[-2::-1]:
+            acc = ((acc * S) >> F) + v
+        out.append(acc * scale)
+    return out
+
+
 def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
     n = len(model.state)
     comp = _compiled(model)
@@ -610,21 +652,40 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
         if steps >= MAX_STEPS:
             raise NoLiftoff(t_max if t_max is not None else float(t_end), [float(v) for v in state[:n]],
                             f"step size collapsed after {steps} steps (singular field: leg length near 0?)")
-        # the coefficients are computed for steps up to 2^bound (twice the last step or the probe's
-        # estimate, or more; scaled fixed point, see Tape.series_aux), redone if the step is longer
-        series, (gser,) = tape.series_aux(state, order, step_bound_log2=bound)
-        if not _finite(series):
-            raise InvalidState(f"stance field not finite at state {[float(v) for v in state[:n]]} (leg length zeta = 0?)")
         if t_end is not None:
             hmax = float(abs(t_end - t))
         else:
             hmax = max(float(t_max) - float(t), 1e-300)  # never step past t_max
-        # step control on the state only: the variational series share its radius of convergence,
-        # and a run with jacobian=True then takes exactly the steps of one without
-        hf = _step_size(series[:n], order, hmax)
-        if bound is not None and hf > math.ldexp(1.0, bound):
-            series, (gser,) = tape.series_aux(state, order)
+        # the coefficients are computed for steps up to 2^bound (twice the last step or the probe's
+        # estimate, or more) in scaled fixed point and kept as integers (Tape.series_aux_fixed):
+        # the state is advanced by an integer Horner scheme, and only the event's and z's series
+        # are converted to mpfr; the mpfr code when there is none or the step is longer.
+        # Step control on the state only: the variational series share its radius of convergence,
+        # and a run with jacobian=True then takes exactly the steps of one without.
+        fixed = tape.series_aux_fixed(state, order, bound) if bound is not None else None
+        longer = False
+        if fixed is not None:
+            hf = _fixed_step_size(fixed[1][:n], fixed[0], bound, order, hmax)
+            if hf > math.ldexp(1.0, bound):
+                fixed, longer = None, True
+        if fixed is not None:
+            F, ints, (gints,) = fixed
+            scales = fixed_scales(F, bound, order)
+            gser = [v * p for v, p in zip(gints, scales)]
+            zser = [v * p for v, p in zip(ints[zi], scales)]
+            sg = bound
+        else:
+            # no integer coefficients: fixed point converted to mpfr (the loop form of a tape too
+            # large to unroll), redone in mpfr for a longer step; or the mpfr code
+            series, (gser,) = tape.series_aux(state, order, step_bound_log2=None if longer else bound)
+            if not _finite(series):
+                raise InvalidState(f"stance field not finite at state {[float(v) for v in state[:n]]} "
+                                   "(leg length zeta = 0?)")
             hf = _step_size(series[:n], order, hmax)
+            if not longer and bound is not None and hf > math.ldexp(1.0, bound):
+                series, (gser,) = tape.series_aux(state, order)
+                hf = _step_size(series[:n], order, hmax)
+            zser = series[zi]
         bound = math.frexp(hf)[1] + 1
         h = gmpy2.mpfr(hf)
         if t_end is not None:
@@ -647,14 +708,13 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
             first = False
             h, tau = event_in_step(poly, h, t)
             if tau is not None:
-                zc = series[zi]
-                if not _positive_on(zc, tau):
+                if not _positive_on(zser, tau):
                     raise InvalidState(f"leg collapsed: COM height z reached 0 during stance near t = {float(t)}")
-                return t + tau, _advance(series, tau), steps, tau
-        if not _positive_on(series[zi], h):
+                return t + tau, (_advance_fixed(ints, tau, F, sg) if fixed else _advance(series, tau)), steps, tau
+        if not _positive_on(zser, h):
             raise InvalidState(f"leg collapsed: COM height z reaches 0 during stance near t = {float(t)} "
                                f"(state {[float(v) for v in state[:n]]})")
-        state = _advance(series, h)
+        state = _advance_fixed(ints, h, F, sg) if fixed else _advance(series, h)
         t = t + h
         if t_end is None and t >= t_max:
             raise NoLiftoff(t_max, [float(v) for v in state[:n]], "the leg length did not return to 1")

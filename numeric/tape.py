@@ -185,17 +185,40 @@ class Tape:
                     return out
         return self._function(kind, order)(x, order, self._constants(kind))
 
+    def series_aux_fixed(self, x, order: int, step_bound_log2: int):
+        """:meth:`series_aux` in scaled fixed point, the coefficients left as integers, or None.
+
+        Returns ``(F, states, aux)``: coefficient ``k`` of every list is the integer ``V`` standing
+        for ``V 2^-(F + step_bound_log2 k)`` (:func:`.codegen_fixed.emit_fixed` with ``raw``; the
+        same numbers :meth:`series_aux` converts to ``mpfr``), for steps
+        ``|h| <= 2^step_bound_log2``.  None where there is no unrolled fixed-point code at this
+        order (the loop form has no integer variant: call :meth:`series_aux`), or for a non-finite
+        order 0, a zero divisor or a spill.
+        """
+        if self.mode != "ode" or not self.aux:
+            raise InvalidParameter("tape", self.mode, "an 'ode' tape compiled with aux expressions")
+        if len(x) != len(self.inputs):
+            raise InvalidParameter("x", len(x), f"{len(self.inputs)} inputs {self.inputs}")
+        fn = self._fixed_function(order, raw=True)
+        if fn is None:
+            return None
+        try:
+            return fn(x, order, self._constants("mpfr"), int(step_bound_log2))
+        except ArithmeticError:
+            return None
+
     def uses_fixed_point(self, order: int) -> bool:
         """True if :meth:`series_aux` with a ``step_bound_log2`` runs fixed-point code at ``order``."""
         return self._fixed_function(order) is not None
 
-    def _fixed_function(self, order: int):
+    def _fixed_function(self, order: int, raw: bool = False):
         """The scaled fixed-point evaluator of this ``order`` (:mod:`.codegen_fixed`), or None: the
         unrolled code of the order, or for a tape too large to unroll the loop code (one function
-        for every order, cached under ``"fixed-loop"``)."""
+        for every order, cached under ``"fixed-loop"``).  ``raw``: the unrolled variant returning
+        the integer coefficients (:meth:`series_aux_fixed`; None for the loop form)."""
         if self._fn is None:
             object.__setattr__(self, "_fn", {})
-        key = ("fixed", order)
+        key = ("fixed", order, "raw") if raw else ("fixed", order)
         if key in self._fn:
             return self._fn[key]
         fn = None
@@ -203,6 +226,8 @@ class Tape:
         if not (order >= 1 and codegen_fixed.supports(self.ops, self.mode, self.aux)
                 and codegen_fixed.MIN_PRODUCTS <= products):
             pass
+        elif products > codegen_mpfr.UNROLL_MAX_PRODUCTS and raw:
+            pass  # no integer-returning loop form (series_aux_fixed's callers then use series_aux)
         elif products > codegen_mpfr.UNROLL_MAX_PRODUCTS:
             # too large to unroll: the loop form, one function for every order
             fn = self._fn.get("fixed-loop")
@@ -218,10 +243,12 @@ class Tape:
                 fn = ns["run"]
                 self._fn["fixed-loop"] = fn
         else:
-            code = cached_code(f"{codegen_mpfr.generator_hash()}|{codegen_fixed.generator_hash()}|fixed|{order}|"
+            tag = "fixed-raw" if raw else "fixed"
+            code = cached_code(f"{codegen_mpfr.generator_hash()}|{codegen_fixed.generator_hash()}|{tag}|{order}|"
                                f"{self.source}",
-                               lambda: codegen_fixed.emit_fixed(self._builder_view(), self.outputs, self.aux, order),
-                               f"<taylor tape fixed order {order}>")
+                               lambda: codegen_fixed.emit_fixed(self._builder_view(), self.outputs, self.aux, order,
+                                                                raw=raw),
+                               f"<taylor tape {tag} order {order}>")
             ns = dict(self._namespace("mpfr"))
             ns.update(codegen_fixed.namespace())
             exec(code, ns)  # noqa: S102 - our own generated code

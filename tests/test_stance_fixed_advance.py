@@ -1,0 +1,94 @@
+"""The stance integrator's integer route (numeric/stance.py on Tape.series_aux_fixed).
+
+Routes compared: the tape's integer coefficients against the same tape's mpfr-converted
+coefficients (series_aux with step_bound_log2), the integer Horner step against an exact rational
+evaluation of the same polynomial (fractions.Fraction), and the whole liftoff at dps 50 (integer
+route on every step, checked to have run) against dps 70 and against mpmath.odefun + findroot.
+"""
+
+from fractions import Fraction
+
+import gmpy2
+import mpmath
+import pytest
+
+from symfactor.numeric import stance
+from symfactor.numeric.stance import _advance_fixed, _compiled, _var_tape, integrate_stance, taylor_order
+from symfactor.numeric.taylor import mpfr_context, prec_bits
+from symfactor.symbolic.models import slip2d
+
+M2 = slip2d()
+DPS = 50
+
+
+def touchdown(dps, z0="0.8772", zd0="-0.0764"):
+    with mpmath.workdps(dps):
+        z0, zd0 = mpmath.mpf(z0), mpmath.mpf(zd0)
+        return [-mpmath.sqrt(1 - z0**2), z0, mpmath.sqrt(2 * (mpmath.mpf("2.1") - z0) - zd0**2), zd0]
+
+
+def _start():
+    return [gmpy2.mpfr(str(v)) for v in touchdown(DPS + 10)]
+
+
+@pytest.mark.parametrize("jacobian", [False, True], ids=["stance", "stance+var"])
+@pytest.mark.parametrize("sg", [-4, -3, -2])
+def test_integer_coefficients_are_the_converted_ones(jacobian, sg):
+    order = taylor_order(DPS)
+    tape = _var_tape(M2, _compiled(M2)) if jacobian else _compiled(M2).stance
+    with mpfr_context(prec_bits(DPS, 24)):
+        x = _start() + ([gmpy2.mpfr(int(i == j)) for i in range(4) for j in range(4)] if jacobian else [])
+        raw = tape.series_aux_fixed(x, order, sg)
+        assert raw is not None
+        F, ints, aux = raw
+        series, gser = tape.series_aux(x, order, step_bound_log2=sg)
+        one = gmpy2.mpfr(1)
+        conv = [[v * gmpy2.mul_2exp(one, -(F + sg * k)) for k, v in enumerate(s)] for s in ints + aux]
+        assert conv == list(series) + list(gser)
+
+
+@pytest.mark.parametrize("s", ["0.999", "0.37", "-0.61", "1e-7"])
+def test_integer_horner_against_exact_rational_evaluation(s):
+    order, sg = taylor_order(DPS), -2
+    tape = _compiled(M2).stance
+    with mpfr_context(prec_bits(DPS, 24)):
+        prec = gmpy2.get_context().precision
+        F, ints, _aux = tape.series_aux_fixed(_start(), order, sg)
+        tau = gmpy2.mpfr(s) * gmpy2.mpfr(2) ** sg
+        got = _advance_fixed(ints, tau, F, sg)
+        st = Fraction(int(tau.as_integer_ratio()[0]), int(tau.as_integer_ratio()[1])) / Fraction(2) ** sg
+        for g, coeffs in zip(got, ints):
+            exact = sum(Fraction(int(v), 2**F) * st**k for k, v in enumerate(coeffs))
+            err = abs(Fraction(*(int(u) for u in g.as_integer_ratio())) - exact)
+            assert err <= Fraction(order + 2, 2**F) + abs(exact) * Fraction(1, 2 ** (prec - 1)), (s, float(err))
+
+
+def test_liftoff_on_the_integer_route_two_precisions_and_odefun(monkeypatch):
+    calls = []
+    real = stance._advance_fixed
+    monkeypatch.setattr(stance, "_advance_fixed", lambda *a: calls.append(1) or real(*a))
+    stance.clear_cache()
+    a = integrate_stance(M2, touchdown(DPS + 10), dps=DPS, jacobian=True)
+    b = integrate_stance(M2, touchdown(DPS + 10), dps=DPS)
+    assert len(calls) >= 2 * a.steps - 2  # every step of both runs but possibly a long first one
+    stance.clear_cache()
+    monkeypatch.setattr(stance, "_advance_fixed", real)
+    ref = integrate_stance(M2, touchdown(90), dps=70, jacobian=True)
+    with mpmath.workdps(DPS + 20):
+        tol = mpmath.mpf(10) ** -(DPS - 2)
+        assert a.t == b.t and a.x == b.x and a.steps == b.steps
+        assert abs(a.t - ref.t) < tol
+        assert max(abs(u - v) for u, v in zip(a.x, ref.x)) < tol
+        assert max(abs(a.stm[i, j] - ref.stm[i, j]) for i in range(4) for j in range(4)) < 100 * tol
+    with mpmath.workdps(DPS + 5):
+        x0 = touchdown(DPS + 10)
+
+        def field(_t, s):
+            yy, zz, yd, zd = s
+            zeta = mpmath.sqrt(yy * yy + zz * zz)
+            c = 13 * (zeta - 1) / zeta
+            return [yd, zd, -c * yy, -1 - c * zz]
+        sol = mpmath.odefun(field, 0, x0)
+        te = mpmath.findroot(lambda tt: (lambda s: s[0] ** 2 + s[1] ** 2 - 1)(sol(tt)), a.t)
+        assert abs(te - a.t) < mpmath.mpf(10) ** -(DPS - 3)
+        assert max(abs(u - v) for u, v in zip(sol(te), a.x)) < mpmath.mpf(10) ** -(DPS - 3)
