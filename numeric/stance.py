@@ -21,7 +21,11 @@ of the integrator -- a return map asks for its working digits, and no digit guar
 Arithmetic: every step's coefficients ``k >= 1`` are computed in scaled fixed point on GMP integers
 (:mod:`symfactor.numeric.codegen_fixed`, absolute errors ``2^-(prec+32)`` in the time ``t / 2^b``)
 for steps ``|h| <= 2^b``, ``2^b`` at least twice the previous step (the first step: twice the step
-an order-8 probe series suggests); a longer step is redone with the ``mpfr`` code.
+an order-8 probe series suggests); a longer step is redone with the ``mpfr`` code.  Where the tape
+has unrolled fixed-point code the coefficients stay integers (:meth:`Tape.series_aux_fixed`): the
+step size is read from them, the state is advanced by an integer Horner scheme in the scaled time
+(one ``mpfr`` rounding per component), and only the series of ``g`` and of ``z`` are converted to
+``mpfr`` for the event and positivity tests below.
 
 Events (never missed inside a step): on every step the Taylor polynomial ``P(tau)`` of ``g`` is
 formed; the number of its roots in ``(0, h]`` is bounded by Descartes' rule of signs applied to
@@ -66,6 +70,7 @@ __all__ = ["Event", "LIFTOFF", "StanceResult", "integrate_stance", "stance_flow"
 MAX_STEPS = 20000
 
 _fma = gmpy2.fma
+_HALF = gmpy2.mpfr(0.5)
 
 #: Order of the probe series whose step estimate bounds the first step (see ``_run``).
 _PROBE_ORDER = 8
@@ -602,7 +607,7 @@ def _advance_fixed(ints, tau, F, sg):
     m, e = tau.as_mantissa_exp()
     shift = int(e) - sg + F
     S = m << shift if shift >= 0 else m >> -shift
-    scale = fixed_scales(F, 0, 0)[0]
+    scale = _HALF ** F  # 2^-F, exact (gmpy2.mul_2exp costs six times as much)
     out = []
     for s in ints:
         acc = s[-1]
