@@ -427,31 +427,39 @@ def _newton_root(c, a, b, tol, maxit=200):
 
 #: Relative error bound per coefficient of the double-precision filters below (rounding of the
 #: coefficient, of ``|h|`` and of its powers, of the product and of the sum of non-negative terms:
-#: at most ``4 (len + 2)`` units of ``2^-53``), and the absolute slack for underflowed powers.
+#: at most ``4 (len + 2)`` units of ``2^-53``); the absolute slack per coefficient for a product or
+#: a coefficient in the subnormal range (``|h| <= 1``, so every power is at most 1); the largest
+#: coefficient sum filtered; below ``_FILTER_TINY`` a power ends the sum, the rest bounded by
+#: ``sum_k |c_k|`` times that power.
 _FILTER_ULPS = 4
-_FILTER_SLACK = 1e-200
+_FILTER_SLACK = 1e-300
 _FILTER_MAX = 1e250
+_FILTER_TINY = 1e-280
 
 
 def _float_sums(c, h, signed):
-    """``(c_0, sum_k t_k |h|^k)`` in doubles, ``t_k = max(c_k, 0)`` (``signed``) or ``|c_k|``, with a
-    rigorous upper bound ``S`` of the exact sum, or None outside the safe range of doubles."""
+    """``(c_0, S)`` in doubles: ``S`` a rigorous upper bound of ``sum_{k>=1} t_k |h|^k``,
+    ``t_k = max(c_k, 0)`` (``signed``) or ``|c_k|``; None outside the safe range (``|h| > 1``, a
+    coefficient sum not below ``_FILTER_MAX``, a non-finite or unconvertible coefficient)."""
     ah = abs(float(h))
-    f = list(map(float, c))
-    size = sum(map(abs, f))  # not finite (NaN, inf) or beyond the safe range: no filter
-    if not (ah <= 1e10 and size < _FILTER_MAX):
+    try:
+        f = list(map(float, c))
+    except OverflowError:  # an integer coefficient beyond the doubles (a very fine fixed point)
+        return None
+    size = sum(map(abs, f))  # NaN or inf when a coefficient is
+    if not (ah <= 1.0 and size < _FILTER_MAX):
         return None
     acc = 0.0
     p = ah
-    if signed:
-        for v in f[1:]:
-            if v > 0:
-                acc += v * p
-            p *= ah
-    else:
-        for v in f[1:]:
-            acc += abs(v) * p
-            p *= ah
+    for v in f[1:]:
+        if p < _FILTER_TINY:  # p decreases (ah <= 1): every remaining term is at most |c_k| p
+            acc += size * p
+            break
+        if v > 0:
+            acc += v * p
+        elif not signed:
+            acc -= v * p
+        p *= ah
     rel = _FILTER_ULPS * (len(f) + 2) * 2.0 ** -53
     return f[0], acc * (1 + rel) + len(f) * _FILTER_SLACK
 
@@ -617,6 +625,21 @@ def _advance_fixed(ints, tau, F, sg):
     return out
 
 
+def _scaled(h, sg):
+    """``h / 2^sg`` as a double."""
+    return math.ldexp(float(h), -sg)
+
+
+def _z_positive(fixed, zser, ints, zi, h, F, sg, order):
+    """:func:`_positive_on` for ``z`` on ``[0, h]``: on the integer coefficients by the double
+    filter first, else on the ``mpfr`` series (converted from the integers if need be)."""
+    if not fixed:
+        return _positive_on(zser, h)
+    if _float_positive(ints[zi], _scaled(h, sg)):
+        return True
+    return _positive_on([v * p for v, p in zip(ints[zi], fixed_scales(F, sg, order))], h)
+
+
 def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
     n = len(model.state)
     comp = _compiled(model)
@@ -675,9 +698,7 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
                 fixed, longer = None, True
         if fixed is not None:
             F, ints, (gints,) = fixed
-            scales = fixed_scales(F, bound, order)
-            gser = [v * p for v, p in zip(gints, scales)]
-            zser = [v * p for v, p in zip(ints[zi], scales)]
+            gser = zser = None  # converted to mpfr only when the double filters cannot decide
             sg = bound
         else:
             # no integer coefficients: fixed point converted to mpfr (the loop form of a tape too
@@ -691,6 +712,7 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
                 series, (gser,) = tape.series_aux(state, order)
                 hf = _step_size(series[:n], order, hmax)
             zser = series[zi]
+            ints = F = sg = None
         bound = math.frexp(hf)[1] + 1
         h = gmpy2.mpfr(hf)
         if t_end is not None:
@@ -699,7 +721,14 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
                 h = rem
             h = h * sign
         steps += 1
-        if t_end is None:
+        # integer coefficients: the rigorous double filters read them in the scaled time
+        # s = h / 2^sg (the common factor 2^-F of every coefficient does not change a sign)
+        if t_end is None and fixed and not (first and on_section) and _float_negative(gints, _scaled(h, sg)):
+            first = False  # g < 0 on the whole step (hence g(0) < 0 too): no event in it
+        elif t_end is None:
+            if fixed:
+                scales = fixed_scales(F, sg, order)
+                gser = [v * p for v, p in zip(gints, scales)]
             # the root at t = 0 is removed by rule: divide P by tau (and again by tau for a
             # grazing touchdown whose radial velocity vanishes to working precision, so that
             # compression is decided by the next derivative)
@@ -713,10 +742,10 @@ def _run(model, x0, dps, *, jacobian, t_end=None, t_max=None):
             first = False
             h, tau = event_in_step(poly, h, t)
             if tau is not None:
-                if not _positive_on(zser, tau):
+                if not _z_positive(fixed, zser, ints, zi, tau, F, sg, order):
                     raise InvalidState(f"leg collapsed: COM height z reached 0 during stance near t = {float(t)}")
                 return t + tau, (_advance_fixed(ints, tau, F, sg) if fixed else _advance(series, tau)), steps, tau
-        if not _positive_on(zser, h):
+        if not _z_positive(fixed, zser, ints, zi, h, F, sg, order):
             raise InvalidState(f"leg collapsed: COM height z reaches 0 during stance near t = {float(t)} "
                                f"(state {[float(v) for v in state[:n]]})")
         state = _advance_fixed(ints, h, F, sg) if fixed else _advance(series, h)

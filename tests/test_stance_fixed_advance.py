@@ -11,6 +11,8 @@ from fractions import Fraction
 import gmpy2
 import mpmath
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from symfactor.numeric import stance
 from symfactor.numeric.stance import _advance_fixed, _compiled, _var_tape, integrate_stance, taylor_order
@@ -92,3 +94,43 @@ def test_liftoff_on_the_integer_route_two_precisions_and_odefun(monkeypatch):
         te = mpmath.findroot(lambda tt: (lambda s: s[0] ** 2 + s[1] ** 2 - 1)(sol(tt)), a.t)
         assert abs(te - a.t) < mpmath.mpf(10) ** -(DPS - 3)
         assert max(abs(u - v) for u, v in zip(sol(te), a.x)) < mpmath.mpf(10) ** -(DPS - 3)
+
+
+_COEF = st.tuples(st.integers(-(2**60), 2**60), st.integers(-1150, 150))
+
+
+@settings(max_examples=300, deadline=None)
+@given(coeffs=st.lists(_COEF, min_size=2, max_size=70), hm=st.integers(0, 2**53), he=st.integers(-1100, 0),
+       as_ints=st.booleans())
+def test_double_filters_never_claim_a_false_bound(coeffs, hm, he, as_ints):
+    """_float_negative / _float_positive (mpfr coefficients, or the integers of the fixed-point
+    route) against the exact rational value of the bound they certify; wide exponent ranges so
+    that the powers and products reach the subnormal doubles."""
+    h = Fraction(hm, 2**53) * Fraction(2) ** he
+    if as_ints:
+        c = [gmpy2.mpz(m << max(e, 0)) for m, e in coeffs]
+        exact_c = [Fraction(int(v)) for v in c]
+    with mpfr_context(200):
+        if not as_ints:
+            c = [gmpy2.mpfr(m) * gmpy2.mpfr(2) ** e for m, e in coeffs]
+            exact_c = [Fraction(*(int(u) for u in v.as_integer_ratio())) for v in c]
+        hh = gmpy2.mpfr(hm) * gmpy2.mpfr(2) ** (he - 53)
+        neg, pos = stance._float_negative(c, hh), stance._float_positive(c, hh)
+    powers = [h**k for k in range(len(c))]
+    if neg:
+        assert exact_c[0] + sum(max(v, 0) * p for v, p in zip(exact_c[1:], powers[1:])) < 0
+    if pos:
+        assert exact_c[0] - sum(abs(v) * p for v, p in zip(exact_c[1:], powers[1:])) > 0
+
+
+def test_double_filters_decide_the_clear_cases():
+    with mpfr_context(200):
+        c = [gmpy2.mpfr(-1), gmpy2.mpfr("0.1"), gmpy2.mpfr("0.1")]
+        assert stance._float_negative(c, gmpy2.mpfr("0.5")) and not stance._float_positive(c, gmpy2.mpfr("0.5"))
+        assert stance._float_positive([gmpy2.mpfr(1), gmpy2.mpfr("-0.1")], gmpy2.mpfr("0.5"))
+        assert not stance._float_negative([gmpy2.mpfr(-1), gmpy2.mpfr(3)], gmpy2.mpfr("0.5"))
+        assert stance._float_sums(c, gmpy2.mpfr(2), True) is None  # |h| > 1: the mpfr test decides
+    assert stance._float_negative([gmpy2.mpz(-(2**300)), gmpy2.mpz(2**301)], 0.75) is False
+    assert stance._float_negative([gmpy2.mpz(-(2**300)), gmpy2.mpz(2**301)], 0.5) is False  # equality: not < 0
+    assert stance._float_negative([gmpy2.mpz(-(2**300)), gmpy2.mpz(2**301)], 0.49)
+    assert stance._float_negative([gmpy2.mpz(-(2**1100)), 1], 0.1) is False  # beyond the doubles
