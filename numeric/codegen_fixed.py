@@ -36,7 +36,7 @@ import gmpy2
 
 from .codegen_mpfr import _order0, needed
 
-__all__ = ["KINDS", "GUARD_BITS", "SLACK_BITS", "MIN_PRODUCTS", "Spill", "supports", "emit_fixed", "emit_fixed_loop",
+__all__ = ["KINDS", "GUARD_BITS", "SLACK_BITS", "SPAN", "MIN_PRODUCTS", "Spill", "supports", "emit_fixed", "emit_fixed_loop",
            "namespace", "generator_hash"]
 
 _HASH: list = []
@@ -57,6 +57,14 @@ KINDS = frozenset(("const", "add", "sub", "neg", "cadd", "cmul", "mul", "recip",
 
 #: Bits kept below the working precision by the fixed-point coefficients.
 GUARD_BITS = 32
+
+#: Widest exponent span, in multiples of the working precision, of the order-0 values that the
+#: fixed-point code takes: a value below ``2^-(SPAN prec)`` or above ``2^(SPAN prec)`` returns None
+#: (the mpfr code runs).  ``F`` grows with the smallest exponent, so a state component of ``1e-10000``
+#: made every product a 33000-bit one (1.6 s instead of 0.09 s for a stance) and ``1e-1000000`` one of
+#: 3.3 million bits (no answer in 5 minutes); rounding residues of the section (``~2^-prec``) and their
+#: squares stay inside.
+SPAN = 3
 
 #: Growth allowed to a packed or shared coefficient over the largest order-0 value (bits).
 SLACK_BITS = 16
@@ -148,7 +156,7 @@ def _scales(F, sg, order):
 def namespace() -> dict:
     """Functions the generated code calls (besides :func:`symfactor.numeric.numbers.namespace`)."""
     return {"fix_exp": _fix_exp, "back": _back, "mpz": gmpy2.mpz, "mul_2exp": gmpy2.mul_2exp,
-            "get_prec": lambda: gmpy2.get_context().precision, "GUARD": GUARD_BITS, "SLACK": SLACK_BITS,
+            "get_prec": lambda: gmpy2.get_context().precision, "GUARD": GUARD_BITS, "SLACK": SLACK_BITS, "SPAN": SPAN,
             "fields": _fields, "spill": _spill, "scales": _scales,
             "fix": _fix}
 
@@ -248,7 +256,7 @@ def emit_fixed(b, outputs, aux, order: int, raw: bool = False) -> str:
         lines.append(f"    v{op.out}_0 = {v0}")
     every = [f"v{i}_0" for i in range(b.n) if i < n_in or i in kinds] + [f"K{c}" for c in sorted(set(consts.values()))]
     lines.append("    e_ = fix_exp((" + ", ".join(every) + ",))")
-    lines.append("    if e_ is None:")
+    lines.append("    if e_ is None or -e_[0] > SPAN * get_prec() or e_[1] > SPAN * get_prec():")
     lines.append("        return None")
     lines.append("    F = get_prec() + GUARD - e_[0]")
     for i in range(b.n):
@@ -470,7 +478,7 @@ def emit_fixed_loop(b, outputs, aux) -> str:
         lines.append(f"    v{op.out}_0 = {v0}")
     every = [f"v{i}_0" for i in range(b.n) if i < n_in or i in kinds] + [f"K{c}" for c in sorted(set(consts.values()))]
     lines.append("    e_ = fix_exp((" + ", ".join(every) + ",))")
-    lines.append("    if e_ is None:")
+    lines.append("    if e_ is None or -e_[0] > SPAN * get_prec() or e_[1] > SPAN * get_prec():")
     lines.append("        return None")
     lines.append("    F = get_prec() + GUARD - e_[0]")
     nodes = [i for i in range(b.n) if i < n_in or i in kinds]

@@ -156,6 +156,45 @@ def test_fallbacks_give_the_mpfr_result(shape):
         assert trig.series_aux([gmpy2.mpfr("0.3")], 6, step_bound_log2=-2) == trig.series_aux([gmpy2.mpfr("0.3")], 6)
 
 
+@pytest.mark.parametrize("tiny", ["1e-10000", "-1e-1000000", "1e100000"])
+def test_values_far_outside_the_precision_span_run_the_mpfr_code(shape, tiny):
+    """An order-0 value below 2^-(SPAN prec) or above 2^(SPAN prec) makes the fixed point
+    ``F`` (and every integer) enormous: such a start runs the mpfr code, exactly.  (Before the span
+    check a stance with a component 1e-1000000 gave no answer in 5 minutes.)"""
+    with mpfr_context(PREC):
+        tape = compile_tape([w * x, w * (x + 1)], [x, w], aux=[x * w])
+        s0 = [gmpy2.mpfr(tiny), gmpy2.mpfr("-0.25")]
+        assert tape.series_aux(s0, ORDER, step_bound_log2=-3) == tape.series_aux(s0, ORDER)
+        inside = [gmpy2.mpfr(2) ** -(2 * PREC), gmpy2.mpfr("-0.25")]  # the square of a rounding residue
+        assert tape.series_aux(inside, ORDER, step_bound_log2=-3) != tape.series_aux(inside, ORDER)  # fixed point ran
+
+
+def test_stance_with_a_component_of_1e_minus_a_million_is_the_stance_from_zero():
+    """A touchdown state whose zd is -1e-1000000 lifts off as the one with zd = 0 (to working
+    precision), and in the time of an ordinary stance (the mpfr code runs its steps)."""
+    import signal
+
+    from symfactor.numeric.stance import integrate_stance
+    from symfactor.symbolic.models import slip2d
+
+    def hang(*_):
+        raise TimeoutError("no answer within 60 s")
+
+    previous = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(60)
+    try:
+        with mpmath.mp.workdps(30):
+            z = mpmath.mpf("0.8772")
+            y, yd = -mpmath.sqrt(1 - z ** 2), mpmath.sqrt(2 * (mpmath.mpf("2.1") - z))
+            a = integrate_stance(slip2d(), [y, z, yd, -mpmath.mpf("1e-1000000")], dps=30, jacobian=True)
+            b = integrate_stance(slip2d(), [y, z, yd, mpmath.mpf(0)], dps=30, jacobian=True)
+            assert abs(a.t - b.t) < mpmath.mpf(10) ** -28
+            assert max(abs(u - v) for u, v in zip(a.x, b.x)) < mpmath.mpf(10) ** -28
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+
+
 def test_inverse_trigonometric_aux_series_match_sympy(shape):
     """x' = 1, so atan(x), asin(x/2), acos(x/3) along the solution are the Taylor series of those
     functions at x0 (reference: mpmath.taylor at 130 digits)."""
