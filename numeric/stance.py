@@ -325,13 +325,28 @@ def _descartes(c, a, w):
     return count
 
 
+#: Widest binary-exponent span of the coefficients that :func:`_shift_by_one` turns into exact
+#: integers; a wider one (a coefficient of 1e-1000000 beside 1) would make integers of millions of
+#: bits, and the shift is then the ``mpfr`` Horner additions used before the exact route.
+SHIFT_SPAN_BITS = 1 << 14
+
+
 def _shift_by_one(q):
     """The coefficients of ``Q(u + 1)``, exactly: the ``mpfr`` coefficients as integers over one
-    power of two, shifted by python-flint's ``fmpz_poly`` composition (for the signs only)."""
+    power of two, shifted by python-flint's ``fmpz_poly`` composition (for the signs only).  Beyond
+    :data:`SHIFT_SPAN_BITS` of exponent span: Horner additions in ``mpfr``."""
     from flint import fmpz_poly
 
     parts = [v.as_mantissa_exp() for v in q]
-    e0 = min((int(e) for m, e in parts if m), default=0)
+    es = [int(e) for m, e in parts if m]
+    e0 = min(es, default=0)
+    if es and max(es) - e0 > SHIFT_SPAN_BITS:
+        q = list(q)
+        n = len(q) - 1
+        for i in range(n):
+            for j in range(n - 1, i - 1, -1):
+                q[j] = q[j] + q[j + 1]
+        return q
     ints = [int(m) << (int(e) - e0) if m else 0 for m, e in parts]
     return fmpz_poly(ints)(fmpz_poly([1, 1])).coeffs()
 

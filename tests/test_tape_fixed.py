@@ -367,3 +367,20 @@ def test_stance_jacobian_with_fixed_point_loop_steps_matches_mpmath_odefun(loop_
         end = sol(te)
         stm = [[end[4 + 4 * i + j] for j in range(4)] for i in range(4)]
         assert max(abs(r.stm[i, j] - stm[i][j]) for i in range(4) for j in range(4)) < mpmath.mpf(10) ** -(dps - 3)
+
+
+@pytest.mark.parametrize("first", ["1e-1000000", "1e-10", "-1e300000"])
+def test_descartes_shift_by_one_signs_against_fractions_at_any_exponent_span(first):
+    """stance._shift_by_one: the signs of Q(u + 1) equal the exact rational ones, also when one
+    coefficient is 1e-1000000 beside 1 (exact integers would have millions of bits: the mpfr route)."""
+    from fractions import Fraction
+    from math import comb
+
+    from symfactor.numeric.stance import _shift_by_one
+
+    with mpfr_context(PREC):
+        q = [gmpy2.mpfr(first), gmpy2.mpfr(-3), gmpy2.mpfr(2), gmpy2.mpfr("0.5")]
+        got = [(v > 0) - (v < 0) for v in _shift_by_one(q)]
+        c = [Fraction(*(int(u) for u in v.as_integer_ratio())) for v in q]
+    ref = [sum(c[k] * comb(k, j) for k in range(j, len(c))) for j in range(len(c))]
+    assert got == [(v > 0) - (v < 0) for v in ref]
