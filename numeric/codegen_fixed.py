@@ -161,6 +161,36 @@ def namespace() -> dict:
             "fix": _fix}
 
 
+def _schedule(ops, n_in, kinds, member_of, groups, aux_keep, with_outputs, skip_const):
+    """The order of one order's code: ``[(kind, what, deps, gives)]``, single ops (``"op"``) or, at
+    orders with outputs, a whole product group (``"group"``) once all its operands exist.  Without
+    outputs only the ops feeding the aux outputs (``aux_keep``); ``skip_const`` leaves constants out
+    (the unrolled code, where they vanish for ``k >= 1``).  Shared by both generators."""
+    items, seen = [], set()
+    for op in ops:
+        if (skip_const and op.kind == "const") or (not with_outputs and op.out not in aux_keep):
+            continue
+        g = member_of.get(op.out) if with_outputs else None
+        if g is None:
+            items.append(("op", op, set(op.args), {op.out}))
+        elif g not in seen:
+            seen.add(g)
+            s, members = groups[g]
+            items.append(("group", g, {s} | {o for _m, o in members}, {m for m, _o in members}))
+    made = set(range(n_in)) | {i for i, kd in kinds.items() if kd == "const"}
+    out = []
+    while items:
+        for idx, (_kind, _what, deps, _gives) in enumerate(items):
+            if deps <= made:
+                break
+        else:  # pragma: no cover - the tape is in dependency order
+            raise AssertionError("cyclic tape")
+        it = items.pop(idx)
+        out.append(it)
+        made |= it[3]
+    return out
+
+
 def _groups(ops, kinds):
     """Products sharing an operand: ``[(shared, [(out, other), ...]), ...]``, each with >= 2 members.
 
@@ -359,28 +389,10 @@ def emit_fixed(b, outputs, aux, order: int, raw: bool = False) -> str:
         return out
 
     def body(k, with_outputs):
-        # items: single ops, or (at orders with outputs) a whole group once its operands exist
-        items = []
-        seen_group = set()
-        for op in b.ops:
-            if op.kind == "const" or (not with_outputs and op.out not in aux_keep):
-                continue  # constants vanish for k >= 1; the last order only feeds the aux outputs
-            g = member_of.get(op.out) if with_outputs else None
-            if g is None:
-                items.append(("op", op, set(op.args), {op.out}))
-            elif g not in seen_group:
-                seen_group.add(g)
-                s, members = groups[g]
-                items.append(("group", g, {s} | {o for _m, o in members}, {m for m, _o in members}))
-        made = set(range(n_in)) | {i for i, kd in kinds.items() if kd == "const"}
+        # constants vanish for k >= 1; the last order only feeds the aux outputs
         out = []
-        while items:
-            for idx, (kind, what, deps, gives) in enumerate(items):
-                if deps <= made:
-                    break
-            else:  # pragma: no cover - the tape is in dependency order
-                raise AssertionError("cyclic tape")
-            items.pop(idx)
+        for kind, what, _deps, _gives in _schedule(b.ops, n_in, kinds, member_of, groups, aux_keep,
+                                                   with_outputs, skip_const=True):
             if kind == "op":
                 out.append(f"{V(what.out, k)} = {op_text(what, k)}")
                 if what.kind in ("atan", "asin"):
@@ -388,7 +400,6 @@ def emit_fixed(b, outputs, aux, order: int, raw: bool = False) -> str:
                 out += check(what.out, k)
             else:
                 out += group_lines(what, k)
-            made |= gives
         if with_outputs:
             out.append(f"d_ = {k + 1} << dn")
             for j, oi in enumerate(outputs):
@@ -565,29 +576,7 @@ def emit_fixed_loop(b, outputs, aux) -> str:
         raise AssertionError(kd)  # pragma: no cover - supports() admits only KINDS
 
     def schedule(with_outputs):
-        items, seen = [], set()
-        for op in b.ops:
-            if not with_outputs and op.out not in aux_keep:
-                continue
-            g = member_of.get(op.out) if with_outputs else None
-            if g is None:
-                items.append(("op", op, set(op.args), {op.out}))
-            elif g not in seen:
-                seen.add(g)
-                s, members = groups[g]
-                items.append(("group", g, {s} | {o for _m, o in members}, {m for m, _o in members}))
-        made = set(range(n_in)) | {i for i, kd in kinds.items() if kd == "const"}
-        out = []
-        while items:
-            for idx, (_kind, _what, deps, _gives) in enumerate(items):
-                if deps <= made:
-                    break
-            else:  # pragma: no cover - the tape is in dependency order
-                raise AssertionError("cyclic tape")
-            it = items.pop(idx)
-            out.append(it)
-            made |= it[3]
-        return out
+        return _schedule(b.ops, n_in, kinds, member_of, groups, aux_keep, with_outputs, skip_const=False)
 
     def body(odd, with_outputs):
         out = []
