@@ -19,6 +19,8 @@ from symfactor.numeric.stance import _advance_fixed, _compiled, _var_tape, integ
 from symfactor.numeric.taylor import mpfr_context, prec_bits
 from symfactor.symbolic.models import slip2d
 
+from test_tape_fixed import odefun_liftoff  # the same independent reference (tests/ is on sys.path)
+
 M2 = slip2d()
 DPS = 50
 
@@ -84,16 +86,9 @@ def test_liftoff_on_the_integer_route_two_precisions_and_odefun(monkeypatch):
         assert max(abs(a.stm[i, j] - ref.stm[i, j]) for i in range(4) for j in range(4)) < 100 * tol
     with mpmath.workdps(DPS + 5):
         x0 = touchdown(DPS + 10)
-
-        def field(_t, s):
-            yy, zz, yd, zd = s
-            zeta = mpmath.sqrt(yy * yy + zz * zz)
-            c = 13 * (zeta - 1) / zeta
-            return [yd, zd, -c * yy, -1 - c * zz]
-        sol = mpmath.odefun(field, 0, x0)
-        te = mpmath.findroot(lambda tt: (lambda s: s[0] ** 2 + s[1] ** 2 - 1)(sol(tt)), a.t)
+        te, xe = odefun_liftoff(x0, a.t)
         assert abs(te - a.t) < mpmath.mpf(10) ** -(DPS - 3)
-        assert max(abs(u - v) for u, v in zip(sol(te), a.x)) < mpmath.mpf(10) ** -(DPS - 3)
+        assert max(abs(u - v) for u, v in zip(xe, a.x)) < mpmath.mpf(10) ** -(DPS - 3)
 
 
 _COEF = st.tuples(st.integers(-(2**60), 2**60), st.integers(-1150, 150))

@@ -224,6 +224,19 @@ def test_constant_output_and_constant_aux(shape):
         assert c[0] == 2 and all(v == 0 for v in c[1:])
 
 
+def odefun_liftoff(x0, t_guess):
+    """The independent reference: the paper's 2DoF stance (gamma = 13) by mpmath.odefun, the
+    liftoff ``y^2 + z^2 = 1`` by findroot from ``t_guess``; ``(t, x)`` at the current precision."""
+    def field(_t, s):
+        yy, zz, yd, zd = s
+        zeta = mpmath.sqrt(yy * yy + zz * zz)
+        c = 13 * (zeta - 1) / zeta
+        return [yd, zd, -c * yy, -1 - c * zz]
+    sol = mpmath.odefun(field, 0, x0)
+    te = mpmath.findroot(lambda tt: (lambda s: s[0] ** 2 + s[1] ** 2 - 1)(sol(tt)), t_guess)
+    return te, sol(te)
+
+
 def test_stance_with_fixed_point_steps_matches_mpmath_odefun():
     """integrate_stance (fixed-point orders on every step) vs mpmath.odefun + findroot."""
     from symfactor.numeric.stance import clear_cache, integrate_stance
@@ -237,15 +250,9 @@ def test_stance_with_fixed_point_steps_matches_mpmath_odefun():
     r = integrate_stance(slip2d(), x0, dps=dps)
     assert r.steps > 2
     with mpmath.workdps(dps + 5):
-        def field(_t, s):
-            yy, zz, yd, zd = s
-            zeta = mpmath.sqrt(yy * yy + zz * zz)
-            c = 13 * (zeta - 1) / zeta
-            return [yd, zd, -c * yy, -1 - c * zz]
-        sol = mpmath.odefun(field, 0, x0)
-        te = mpmath.findroot(lambda tt: (lambda s: s[0] ** 2 + s[1] ** 2 - 1)(sol(tt)), r.t)
+        te, xe = odefun_liftoff(x0, r.t)
         assert abs(te - r.t) < mpmath.mpf(10) ** -(dps - 2)
-        assert max(abs(a - b) for a, b in zip(sol(te), r.x)) < mpmath.mpf(10) ** -(dps - 2)
+        assert max(abs(a - b) for a, b in zip(xe, r.x)) < mpmath.mpf(10) ** -(dps - 2)
 
 
 def test_products_whose_partner_depends_on_another_member_are_not_packed(shape):
