@@ -161,6 +161,25 @@ def namespace() -> dict:
             "fix": _fix}
 
 
+def _head(b, n_in, kinds, consts) -> list:
+    """The generated function's head, shared by both generators: order 0 in ``mpfr``, the
+    exponent span (None, i.e. the mpfr code, outside ``2^(+-SPAN prec)``) and ``F``."""
+    lines = ["def run(x, order, K, sg):"]
+    lines += [f"    K{ci} = K[{ci}]" for ci in range(len(b.constants))]
+    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
+        lines.append("    K_halfpi = K[-1]")
+    lines += [f"    v{i}_0 = x[{i}]" for i in range(n_in)]
+    for op in b.ops:
+        v0, _extra = _order0(op, lambda j: f"v{op.args[j]}_0", f"v{op.out}_0")
+        lines.append(f"    v{op.out}_0 = {v0}")
+    every = [f"v{i}_0" for i in range(b.n) if i < n_in or i in kinds] + [f"K{c}" for c in sorted(set(consts.values()))]
+    lines.append("    e_ = fix_exp((" + ", ".join(every) + ",))")
+    lines.append("    if e_ is None or -e_[0] > SPAN * get_prec() or e_[1] > SPAN * get_prec():")
+    lines.append("        return None")
+    lines.append("    F = get_prec() + GUARD - e_[0]")
+    return lines
+
+
 def _schedule(ops, n_in, kinds, member_of, groups, aux_keep, with_outputs, skip_const):
     """The order of one order's code: ``[(kind, what, deps, gives)]``, single ops (``"op"``) or, at
     orders with outputs, a whole product group (``"group"``) once all its operands exist.  Without
@@ -275,20 +294,7 @@ def emit_fixed(b, outputs, aux, order: int, raw: bool = False) -> str:
     def total(items):
         return " + ".join(items) if items else "0"
 
-    lines = ["def run(x, order, K, sg):"]
-    lines += [f"    K{ci} = K[{ci}]" for ci in range(len(b.constants))]
-    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
-        lines.append("    K_halfpi = K[-1]")
-    lines += [f"    v{i}_0 = x[{i}]" for i in range(n_in)]
-    # ---------------------------------------------------------------- order 0 in mpfr
-    for op in b.ops:
-        v0, _extra = _order0(op, lambda j: f"v{op.args[j]}_0", f"v{op.out}_0")
-        lines.append(f"    v{op.out}_0 = {v0}")
-    every = [f"v{i}_0" for i in range(b.n) if i < n_in or i in kinds] + [f"K{c}" for c in sorted(set(consts.values()))]
-    lines.append("    e_ = fix_exp((" + ", ".join(every) + ",))")
-    lines.append("    if e_ is None or -e_[0] > SPAN * get_prec() or e_[1] > SPAN * get_prec():")
-    lines.append("        return None")
-    lines.append("    F = get_prec() + GUARD - e_[0]")
+    lines = _head(b, n_in, kinds, consts)
     for i in range(b.n):
         if i < n_in or i in kinds:
             lines.append(f"    {V(i, 0)} = fix(v{i}_0, F)")
@@ -479,19 +485,7 @@ def emit_fixed_loop(b, outputs, aux) -> str:
     C = lambda i: f"c{i}"  # noqa: E731  the current coefficient
     L = lambda i: f"v{i}"  # noqa: E731  the list
 
-    lines = ["def run(x, order, K, sg):"]
-    lines += [f"    K{ci} = K[{ci}]" for ci in range(len(b.constants))]
-    if any(op.kind == "asin" and op.param == -1 for op in b.ops):
-        lines.append("    K_halfpi = K[-1]")
-    lines += [f"    v{i}_0 = x[{i}]" for i in range(n_in)]
-    for op in b.ops:
-        v0, _extra = _order0(op, lambda j: f"v{op.args[j]}_0", f"v{op.out}_0")
-        lines.append(f"    v{op.out}_0 = {v0}")
-    every = [f"v{i}_0" for i in range(b.n) if i < n_in or i in kinds] + [f"K{c}" for c in sorted(set(consts.values()))]
-    lines.append("    e_ = fix_exp((" + ", ".join(every) + ",))")
-    lines.append("    if e_ is None or -e_[0] > SPAN * get_prec() or e_[1] > SPAN * get_prec():")
-    lines.append("        return None")
-    lines.append("    F = get_prec() + GUARD - e_[0]")
+    lines = _head(b, n_in, kinds, consts)
     nodes = [i for i in range(b.n) if i < n_in or i in kinds]
     for i in nodes:
         lines.append(f"    {C(i)} = fix(v{i}_0, F)")
